@@ -1,0 +1,166 @@
+"""Compiled per-pair work of the skeleton algorithm (paper sec. II-B).
+
+One call evaluates every pair: segment endpoints in the world, closest points (the algorithm of
+:func:`wbc.geometry.closest_points`, which is the reference these kernels are tested against),
+distances, normals and the Jacobians of the collision points (eq. 9). Python never loops over pairs.
+
+Jacobians are returned in the robot's independent coordinates: the model Jacobian column k is
+mapped through the coupling matrix S (q_model = S q), stored as triplets (k, j, S[k, j]).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .geometry import PARALLEL_EPS, POINT_EPS
+
+#: Distance (m) below which the normal (pa - pb) / d is undefined and the fallback is used.
+DEGENERATE_DISTANCE = 1e-12
+
+
+@numba.njit(cache=True, inline="always")
+def _clamp01(x):
+    return min(1.0, max(0.0, x))
+
+
+@numba.njit(cache=True)
+def closest_params(a1, a2, b1, b2):  # pragma: no cover - compiled
+    """(sa, sb) of the closest points of segments [a1, a2], [b1, b2]; see wbc.geometry."""
+    da = a2 - a1
+    db = b2 - b1
+    r = a1 - b1
+    aa = da @ da
+    bb = db @ db
+    ab = da @ db
+    ar = da @ r
+    br = db @ r
+    inv_aa = 0.0 if aa <= POINT_EPS else 1.0 / aa
+    inv_bb = 0.0 if bb <= POINT_EPS else 1.0 / bb
+    best = np.inf
+    bs = 0.0
+    bt = 0.0
+    c = np.cross(da, db)
+    cc = c @ c
+    s0 = -1.0
+    t0 = -1.0
+    if cc > PARALLEL_EPS * aa * bb:
+        w = b1 - a1
+        s = np.cross(w, db) @ c / cc
+        t = np.cross(w, da) @ c / cc
+        if 0.0 <= s <= 1.0 and 0.0 <= t <= 1.0:
+            s0, t0 = s, t
+    elif aa > POINT_EPS and bb > POINT_EPS:
+        s1 = -ar * inv_aa
+        s2 = (ab - ar) * inv_aa
+        lo = max(0.0, min(s1, s2))
+        hi = min(1.0, max(s1, s2))
+        if lo <= hi:
+            s0 = 0.5 * (lo + hi)
+            t0 = _clamp01((br + s0 * ab) * inv_bb)
+    if s0 >= 0.0:
+        e = r + s0 * da - t0 * db
+        best, bs, bt = e @ e, s0, t0
+    for k in range(4):
+        if k == 0:
+            s, t = 0.0, _clamp01(br * inv_bb)
+        elif k == 1:
+            s, t = 1.0, _clamp01((br + ab) * inv_bb)
+        elif k == 2:
+            s, t = _clamp01(-ar * inv_aa), 0.0
+        else:
+            s, t = _clamp01((ab - ar) * inv_aa), 1.0
+        e = r + s * da - t * db
+        d2 = e @ e
+        if d2 < best:
+            best, bs, bt = d2, s, t
+    return bs, bt
+
+
+@numba.njit(cache=True)
+def fallback_normal(da, db):  # pragma: no cover - compiled
+    """Unit normal for touching segments (d = 0): the common normal da x db when the segments are
+    not parallel; else the direction perpendicular to the (longer) segment closest to a world axis
+    orthogonal to it; world z when both segments are points."""
+    c = np.cross(da, db)
+    cc = c @ c
+    if cc > PARALLEL_EPS * (da @ da) * (db @ db) and cc > 0.0:
+        return c / np.sqrt(cc)
+    u = da if da @ da >= db @ db else db
+    uu = u @ u
+    if uu <= POINT_EPS:
+        return np.array([0.0, 0.0, 1.0])
+    k = np.argmin(np.abs(u))
+    e = np.zeros(3)
+    e[k] = 1.0
+    c = np.cross(u, e)
+    return c / np.sqrt(c @ c)
+
+
+@numba.njit(cache=True)
+def segment_endpoints(oR, op, seg_joint, seg_a, seg_b, A, B):  # pragma: no cover - compiled
+    """World endpoints A[s], B[s] of every segment from its joint's placement (oR, op)."""
+    for s in range(seg_joint.shape[0]):
+        j = seg_joint[s]
+        A[s] = op[j] + oR[j] @ seg_a[s]
+        B[s] = op[j] + oR[j] @ seg_b[s]
+
+
+@numba.njit(cache=True)
+def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n):  # pragma: no cover
+    """Closest points, distance, clearance d - r_a - r_b and normal (b -> a) of every pair."""
+    for p in range(pair_a.shape[0]):
+        i = pair_a[p]
+        j = pair_b[p]
+        s, t = closest_params(A[i], B[i], A[j], B[j])
+        da = B[i] - A[i]
+        db = B[j] - A[j]
+        pa[p] = A[i] + s * da
+        pb[p] = A[j] + t * db
+        e = (A[i] - A[j]) + s * da - t * db
+        dist = np.sqrt(e @ e)
+        sa[p] = s
+        sb[p] = t
+        d[p] = dist
+        clearance[p] = dist - r_sum[p]
+        if dist > DEGENERATE_DISTANCE:
+            n[p] = e / dist
+        else:
+            n[p] = fallback_normal(da, db)
+
+
+@numba.njit(cache=True)
+def point_jacobian(J, support_row, p, S_k, S_j, S_v, out):  # pragma: no cover - compiled
+    """out (3, nv) = Jacobian of the world point p fixed on a joint with the given support row."""
+    out[:] = 0.0
+    for e in range(S_k.shape[0]):
+        k = S_k[e]
+        if support_row[k]:
+            v = S_v[e]
+            col = S_j[e]
+            wx, wy, wz = J[3, k], J[4, k], J[5, k]
+            out[0, col] += v * (J[0, k] + wy * p[2] - wz * p[1])
+            out[1, col] += v * (J[1, k] + wz * p[0] - wx * p[2])
+            out[2, col] += v * (J[2, k] + wx * p[1] - wy * p[0])
+
+
+@numba.njit(cache=True)
+def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v,
+                   Ja, Jb, grad):  # pragma: no cover - compiled
+    """Collision-point Jacobians Ja, Jb (pairs, 3, nv) (eq. 9) and grad = n^T (Ja - Jb) (pairs, nv),
+    the gradient of the distance with respect to q."""
+    for p in range(pair_a.shape[0]):
+        point_jacobian(J, support[seg_joint[pair_a[p]]], pa[p], S_k, S_j, S_v, Ja[p])
+        point_jacobian(J, support[seg_joint[pair_b[p]]], pb[p], S_k, S_j, S_v, Jb[p])
+        for c in range(grad.shape[1]):
+            grad[p, c] = (n[p, 0] * (Ja[p, 0, c] - Jb[p, 0, c]) + n[p, 1] * (Ja[p, 1, c] - Jb[p, 1, c])
+                          + n[p, 2] * (Ja[p, 2, c] - Jb[p, 2, c]))
+
+
+@numba.njit(cache=True)
+def evaluate_pairs(oR, op, J, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum,
+                   S_k, S_j, S_v, A, B, pa, pb, sa, sb, d, clearance, n, Ja, Jb, grad):  # pragma: no cover
+    """Everything of eq. (1)-(9) for all pairs, in one call."""
+    segment_endpoints(oR, op, seg_joint, seg_a, seg_b, A, B)
+    closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n)
+    pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, Ja, Jb, grad)

@@ -1,0 +1,139 @@
+"""Compiled forward kinematics and world joint Jacobians of a tree of 1-DoF joints.
+
+pinocchio computes the same quantities (``computeJointJacobians``: ``data.oMi`` and ``data.J``),
+but reading its placements back into Python costs about 2 us per joint, which alone would exceed
+the per-tick budget. This kernel writes every joint placement and the world Jacobian into
+preallocated numpy arrays in one call; tests check it against pinocchio to 1e-12.
+
+Conventions are pinocchio's ``WORLD`` ones: column k of ``J`` is the spatial velocity of joint k's
+motion, expressed at the world origin, linear part first: ``[o_k x w_k; w_k]`` for a revolute joint
+with world axis w_k through o_k, ``[w_k; 0]`` for a prismatic one. The Jacobian of a point p fixed
+on joint i is ``J[:3, k] + J[3:, k] x p`` over the columns k that support joint i.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pinocchio as pin
+
+REVOLUTE = 0
+PRISMATIC = 1
+
+_AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
+
+
+def _joint_kind_axis(joint) -> tuple[int, np.ndarray]:
+    name = joint.shortname()
+    for prefix, kind in (("JointModelR", REVOLUTE), ("JointModelP", PRISMATIC)):
+        suffix = name[len(prefix):]
+        if name.startswith(prefix) and suffix in _AXES:
+            return kind, np.array(_AXES[suffix])
+    if name == "JointModelRevoluteUnaligned":
+        return REVOLUTE, np.array(joint.axis, dtype=float)
+    if name == "JointModelPrismaticUnaligned":
+        return PRISMATIC, np.array(joint.axis, dtype=float)
+    raise ValueError(
+        f"joint type {name} is not supported: the kinematics handles revolute and prismatic "
+        "joints with one degree of freedom (URDF types revolute and prismatic; fixed joints become frames)")
+
+
+class TreeKinematics:
+    """The constant data of a pinocchio model's joint tree, ready for :func:`forward`.
+
+    Attributes (njoints = model.njoints, joint 0 is the universe):
+        parents (njoints,), R0 (njoints, 3, 3), p0 (njoints, 3): parent joint and joint placement
+        in the parent joint frame; axis (njoints, 3), kind (njoints,), iq (njoints,): motion axis in
+        the joint frame, REVOLUTE or PRISMATIC, index in q; support (njoints, nv) bool: columns
+        that move joint i.
+    """
+
+    def __init__(self, model: pin.Model):
+        if model.nq != model.nv:
+            raise ValueError(f"model has nq = {model.nq} != nv = {model.nv}: only 1-DoF joints are supported")
+        nj = model.njoints
+        self.njoints = nj
+        self.nv = model.nv
+        self.parents = np.array(model.parents, dtype=np.int64)
+        self.R0 = np.zeros((nj, 3, 3))
+        self.p0 = np.zeros((nj, 3))
+        self.axis = np.zeros((nj, 3))
+        self.kind = np.zeros(nj, dtype=np.int64)
+        self.iq = np.zeros(nj, dtype=np.int64)
+        self.support = np.zeros((nj, model.nv), dtype=np.bool_)
+        self.R0[0] = np.eye(3)
+        for i in range(1, nj):
+            self.R0[i] = model.jointPlacements[i].rotation
+            self.p0[i] = model.jointPlacements[i].translation
+            self.kind[i], self.axis[i] = _joint_kind_axis(model.joints[i])
+            self.iq[i] = model.joints[i].idx_q
+            self.support[i] = self.support[self.parents[i]]
+            self.support[i, model.joints[i].idx_v] = True
+
+    def buffers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """New output arrays (oR, op, J) of shapes (njoints, 3, 3), (njoints, 3), (6, nv)."""
+        oR = np.zeros((self.njoints, 3, 3))
+        oR[0] = np.eye(3)
+        return oR, np.zeros((self.njoints, 3)), np.zeros((6, self.nv))
+
+    def compute(self, q: np.ndarray, oR: np.ndarray, op: np.ndarray, J: np.ndarray) -> None:
+        """Fill oR, op (world placement of every joint, m) and J (world joint Jacobian) for q (rad, m)."""
+        forward(q, self.parents, self.R0, self.p0, self.axis, self.kind, self.iq, oR, op, J)
+
+
+@numba.njit(cache=True, fastmath=False)
+def forward(q, parents, R0, p0, axis, kind, iq, oR, op, J):  # pragma: no cover - compiled
+    """Forward kinematics and world joint Jacobian; see the module docstring for conventions."""
+    for i in range(1, parents.shape[0]):
+        par = parents[i]
+        qi = q[iq[i]]
+        # M = oR[par] @ R0[i]
+        M = np.empty((3, 3))
+        for r in range(3):
+            for c in range(3):
+                M[r, c] = oR[par, r, 0] * R0[i, 0, c] + oR[par, r, 1] * R0[i, 1, c] + oR[par, r, 2] * R0[i, 2, c]
+        for r in range(3):
+            op[i, r] = op[par, r] + oR[par, r, 0] * p0[i, 0] + oR[par, r, 1] * p0[i, 1] + oR[par, r, 2] * p0[i, 2]
+        ax, ay, az = axis[i, 0], axis[i, 1], axis[i, 2]
+        w0 = M[0, 0] * ax + M[0, 1] * ay + M[0, 2] * az
+        w1 = M[1, 0] * ax + M[1, 1] * ay + M[1, 2] * az
+        w2 = M[2, 0] * ax + M[2, 1] * ay + M[2, 2] * az
+        if kind[i] == 0:
+            # Rodrigues: R = I + sin q [a]x + (1 - cos q) [a]x^2
+            s = np.sin(qi)
+            v = 1.0 - np.cos(qi)
+            Rj = np.empty((3, 3))
+            Rj[0, 0] = 1.0 - v * (ay * ay + az * az)
+            Rj[1, 1] = 1.0 - v * (ax * ax + az * az)
+            Rj[2, 2] = 1.0 - v * (ax * ax + ay * ay)
+            Rj[0, 1] = -s * az + v * ax * ay
+            Rj[1, 0] = s * az + v * ax * ay
+            Rj[0, 2] = s * ay + v * ax * az
+            Rj[2, 0] = -s * ay + v * ax * az
+            Rj[1, 2] = -s * ax + v * ay * az
+            Rj[2, 1] = s * ax + v * ay * az
+            for r in range(3):
+                for c in range(3):
+                    oR[i, r, c] = M[r, 0] * Rj[0, c] + M[r, 1] * Rj[1, c] + M[r, 2] * Rj[2, c]
+            o0, o1, o2 = op[i, 0], op[i, 1], op[i, 2]
+            col = iq[i]
+            J[0, col] = o1 * w2 - o2 * w1
+            J[1, col] = o2 * w0 - o0 * w2
+            J[2, col] = o0 * w1 - o1 * w0
+            J[3, col] = w0
+            J[4, col] = w1
+            J[5, col] = w2
+        else:
+            for r in range(3):
+                for c in range(3):
+                    oR[i, r, c] = M[r, c]
+            op[i, 0] += w0 * qi
+            op[i, 1] += w1 * qi
+            op[i, 2] += w2 * qi
+            col = iq[i]
+            J[0, col] = w0
+            J[1, col] = w1
+            J[2, col] = w2
+            J[3, col] = 0.0
+            J[4, col] = 0.0
+            J[5, col] = 0.0
