@@ -24,43 +24,51 @@ def _clamp01(x):
     return min(1.0, max(0.0, x))
 
 
+@numba.njit(cache=True, inline="always")
+def _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t):
+    ex = rx + s * dax - t * dbx
+    ey = ry + s * day - t * dby
+    ez = rz + s * daz - t * dbz
+    return ex * ex + ey * ey + ez * ez
+
+
 @numba.njit(cache=True)
 def closest_params(a1, a2, b1, b2):  # pragma: no cover - compiled
-    """(sa, sb) of the closest points of segments [a1, a2], [b1, b2]; see wbc.geometry."""
-    da = a2 - a1
-    db = b2 - b1
-    r = a1 - b1
-    aa = da @ da
-    bb = db @ db
-    ab = da @ db
-    ar = da @ r
-    br = db @ r
+    """(sa, sb) of the closest points of segments [a1, a2], [b1, b2] (arrays (3,)); the algorithm
+    of :func:`wbc.geometry.closest_points`, written with scalars so that nothing is allocated."""
+    dax, day, daz = a2[0] - a1[0], a2[1] - a1[1], a2[2] - a1[2]
+    dbx, dby, dbz = b2[0] - b1[0], b2[1] - b1[1], b2[2] - b1[2]
+    rx, ry, rz = a1[0] - b1[0], a1[1] - b1[1], a1[2] - b1[2]
+    aa = dax * dax + day * day + daz * daz
+    bb = dbx * dbx + dby * dby + dbz * dbz
+    ab = dax * dbx + day * dby + daz * dbz
+    ar = dax * rx + day * ry + daz * rz
+    br = dbx * rx + dby * ry + dbz * rz
     inv_aa = 0.0 if aa <= POINT_EPS else 1.0 / aa
     inv_bb = 0.0 if bb <= POINT_EPS else 1.0 / bb
+    cx = day * dbz - daz * dby
+    cy = daz * dbx - dax * dbz
+    cz = dax * dby - day * dbx
+    cc = cx * cx + cy * cy + cz * cz
     best = np.inf
     bs = 0.0
     bt = 0.0
-    c = np.cross(da, db)
-    cc = c @ c
-    s0 = -1.0
-    t0 = -1.0
     if cc > PARALLEL_EPS * aa * bb:
-        w = b1 - a1
-        s = np.cross(w, db) @ c / cc
-        t = np.cross(w, da) @ c / cc
+        # w = b1 - a1 = -r; s = ((w x db) . c) / cc, t = ((w x da) . c) / cc
+        wx, wy, wz = -rx, -ry, -rz
+        s = ((wy * dbz - wz * dby) * cx + (wz * dbx - wx * dbz) * cy + (wx * dby - wy * dbx) * cz) / cc
+        t = ((wy * daz - wz * day) * cx + (wz * dax - wx * daz) * cy + (wx * day - wy * dax) * cz) / cc
         if 0.0 <= s <= 1.0 and 0.0 <= t <= 1.0:
-            s0, t0 = s, t
+            best, bs, bt = _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t), s, t
     elif aa > POINT_EPS and bb > POINT_EPS:
         s1 = -ar * inv_aa
         s2 = (ab - ar) * inv_aa
         lo = max(0.0, min(s1, s2))
         hi = min(1.0, max(s1, s2))
         if lo <= hi:
-            s0 = 0.5 * (lo + hi)
-            t0 = _clamp01((br + s0 * ab) * inv_bb)
-    if s0 >= 0.0:
-        e = r + s0 * da - t0 * db
-        best, bs, bt = e @ e, s0, t0
+            s = 0.5 * (lo + hi)
+            t = _clamp01((br + s * ab) * inv_bb)
+            best, bs, bt = _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t), s, t
     for k in range(4):
         if k == 0:
             s, t = 0.0, _clamp01(br * inv_bb)
@@ -70,8 +78,7 @@ def closest_params(a1, a2, b1, b2):  # pragma: no cover - compiled
             s, t = _clamp01(-ar * inv_aa), 0.0
         else:
             s, t = _clamp01((ab - ar) * inv_aa), 1.0
-        e = r + s * da - t * db
-        d2 = e @ e
+        d2 = _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t)
         if d2 < best:
             best, bs, bt = d2, s, t
     return bs, bt
@@ -102,8 +109,9 @@ def segment_endpoints(oR, op, seg_joint, seg_a, seg_b, A, B):  # pragma: no cove
     """World endpoints A[s], B[s] of every segment from its joint's placement (oR, op)."""
     for s in range(seg_joint.shape[0]):
         j = seg_joint[s]
-        A[s] = op[j] + oR[j] @ seg_a[s]
-        B[s] = op[j] + oR[j] @ seg_b[s]
+        for r in range(3):
+            A[s, r] = op[j, r] + oR[j, r, 0] * seg_a[s, 0] + oR[j, r, 1] * seg_a[s, 1] + oR[j, r, 2] * seg_a[s, 2]
+            B[s, r] = op[j, r] + oR[j, r, 0] * seg_b[s, 0] + oR[j, r, 1] * seg_b[s, 1] + oR[j, r, 2] * seg_b[s, 2]
 
 
 @numba.njit(cache=True)
@@ -113,20 +121,25 @@ def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n):  
         i = pair_a[p]
         j = pair_b[p]
         s, t = closest_params(A[i], B[i], A[j], B[j])
-        da = B[i] - A[i]
-        db = B[j] - A[j]
-        pa[p] = A[i] + s * da
-        pb[p] = A[j] + t * db
-        e = (A[i] - A[j]) + s * da - t * db
-        dist = np.sqrt(e @ e)
+        dist2 = 0.0
+        for c in range(3):
+            da = B[i, c] - A[i, c]
+            db = B[j, c] - A[j, c]
+            pa[p, c] = A[i, c] + s * da
+            pb[p, c] = A[j, c] + t * db
+            e = (A[i, c] - A[j, c]) + s * da - t * db
+            n[p, c] = e
+            dist2 += e * e
+        dist = np.sqrt(dist2)
         sa[p] = s
         sb[p] = t
         d[p] = dist
         clearance[p] = dist - r_sum[p]
         if dist > DEGENERATE_DISTANCE:
-            n[p] = e / dist
+            for c in range(3):
+                n[p, c] /= dist
         else:
-            n[p] = fallback_normal(da, db)
+            n[p] = fallback_normal(B[i] - A[i], B[j] - A[j])
 
 
 @numba.njit(cache=True)

@@ -30,9 +30,9 @@ def _joint_kind_axis(joint) -> tuple[int, np.ndarray]:
         if name.startswith(prefix) and suffix in _AXES:
             return kind, np.array(_AXES[suffix])
     if name == "JointModelRevoluteUnaligned":
-        return REVOLUTE, np.array(joint.axis, dtype=float)
+        return REVOLUTE, np.array(joint.extract().axis, dtype=float)
     if name == "JointModelPrismaticUnaligned":
-        return PRISMATIC, np.array(joint.axis, dtype=float)
+        return PRISMATIC, np.array(joint.extract().axis, dtype=float)
     raise ValueError(
         f"joint type {name} is not supported: the kinematics handles revolute and prismatic "
         "joints with one degree of freedom (URDF types revolute and prismatic; fixed joints become frames)")
@@ -84,11 +84,12 @@ class TreeKinematics:
 @numba.njit(cache=True, fastmath=False)
 def forward(q, parents, R0, p0, axis, kind, iq, oR, op, J):  # pragma: no cover - compiled
     """Forward kinematics and world joint Jacobian; see the module docstring for conventions."""
+    M = np.empty((3, 3))
+    Rj = np.empty((3, 3))
     for i in range(1, parents.shape[0]):
         par = parents[i]
         qi = q[iq[i]]
         # M = oR[par] @ R0[i]
-        M = np.empty((3, 3))
         for r in range(3):
             for c in range(3):
                 M[r, c] = oR[par, r, 0] * R0[i, 0, c] + oR[par, r, 1] * R0[i, 1, c] + oR[par, r, 2] * R0[i, 2, c]
@@ -102,7 +103,6 @@ def forward(q, parents, R0, p0, axis, kind, iq, oR, op, J):  # pragma: no cover 
             # Rodrigues: R = I + sin q [a]x + (1 - cos q) [a]x^2
             s = np.sin(qi)
             v = 1.0 - np.cos(qi)
-            Rj = np.empty((3, 3))
             Rj[0, 0] = 1.0 - v * (ay * ay + az * az)
             Rj[1, 1] = 1.0 - v * (ax * ax + az * az)
             Rj[2, 2] = 1.0 - v * (ax * ax + ay * ay)

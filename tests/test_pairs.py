@@ -1,0 +1,123 @@
+"""Pair evaluation: the analytic and coal backends agree, the Jacobians match finite differences."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from wbc.geometry import closest_points
+from wbc.pairs import PairEvaluator
+
+
+@pytest.fixture(scope="module")
+def evaluators(justin):
+    return PairEvaluator(justin, "analytic"), PairEvaluator(justin, "coal")
+
+
+def test_backends_agree_at_random_configurations(justin, evaluators):
+    ea, ec = evaluators
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        q = justin.random_configuration(rng)
+        A, C = ea.evaluate(q), ec.evaluate(q)
+        np.testing.assert_allclose(A.d, C.d, atol=1e-9)
+        np.testing.assert_allclose(A.clearance, C.clearance, atol=1e-9)
+        np.testing.assert_allclose(A.pa, C.pa, atol=1e-9)
+        np.testing.assert_allclose(A.pb, C.pb, atol=1e-9)
+        np.testing.assert_allclose(A.normal, C.normal, atol=1e-7)
+        np.testing.assert_allclose(A.Ja, C.Ja, atol=1e-9)
+        np.testing.assert_allclose(A.Jb, C.Jb, atol=1e-9)
+
+
+def test_matches_numpy_reference(justin, evaluators):
+    """World endpoints from pinocchio, closest points from wbc.geometry."""
+    ea = evaluators[0]
+    sk, m, d = justin.skeleton, justin.model, justin.model.createData()
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        q = justin.random_configuration(rng)
+        res = ea.evaluate(q)
+        pin.forwardKinematics(m, d, justin.full(q))
+        A = np.array([d.oMi[int(j)].act(a) for j, a in zip(sk.joint, sk.a_joint, strict=True)])
+        B = np.array([d.oMi[int(j)].act(b) for j, b in zip(sk.joint, sk.b_joint, strict=True)])
+        i, j = sk.pair_index.T
+        pa, pb, sa, sb, dist = closest_points(A[i], B[i], A[j], B[j])
+        np.testing.assert_allclose(res.d, dist, atol=1e-12)
+        np.testing.assert_allclose(res.pa, pa, atol=1e-12)
+        np.testing.assert_allclose(res.sb, sb, atol=1e-9)
+        np.testing.assert_allclose(res.clearance, dist - sk.radius[i] - sk.radius[j], atol=1e-12)
+        np.testing.assert_allclose(res.normal, (pa - pb) / dist[:, None], atol=1e-12)
+
+
+def test_collision_point_jacobians_match_finite_differences(justin, evaluators):
+    """J_a is the Jacobian of the body-fixed point at the witness position (eq. 9)."""
+    ea = evaluators[0]
+    sk, m, d = justin.skeleton, justin.model, justin.model.createData()
+    rng = np.random.default_rng(9)
+    eps = 1e-6
+    for _ in range(5):
+        q = justin.random_configuration(rng)
+        res = ea.evaluate(q)
+        pin.forwardKinematics(m, d, justin.full(q))
+        local_a = [d.oMi[int(sk.joint[i])].actInv(p) for i, p in zip(sk.pair_index[:, 0], res.pa, strict=True)]
+        local_b = [d.oMi[int(sk.joint[i])].actInv(p) for i, p in zip(sk.pair_index[:, 1], res.pb, strict=True)]
+        fd_a = np.zeros_like(res.Ja)
+        fd_b = np.zeros_like(res.Jb)
+        for k in range(justin.nv):
+            dq = np.zeros(justin.nv)
+            dq[k] = eps
+            pts = []
+            for sign in (1, -1):
+                pin.forwardKinematics(m, d, justin.full(q + sign * dq))
+                pts.append((np.array([d.oMi[int(sk.joint[i])].act(p) for i, p in zip(sk.pair_index[:, 0], local_a,
+                                                                                     strict=True)]),
+                            np.array([d.oMi[int(sk.joint[i])].act(p) for i, p in zip(sk.pair_index[:, 1], local_b,
+                                                                                     strict=True)])))
+            fd_a[:, :, k] = (pts[0][0] - pts[1][0]) / (2 * eps)
+            fd_b[:, :, k] = (pts[0][1] - pts[1][1]) / (2 * eps)
+        np.testing.assert_allclose(res.Ja, fd_a, atol=1e-8)
+        np.testing.assert_allclose(res.Jb, fd_b, atol=1e-8)
+
+
+def test_distance_gradient_matches_finite_differences(justin, evaluators):
+    """grad d = n^T (J_a - J_b): the sliding of the witness points along the segments adds nothing
+    to first order (docs/theory.md)."""
+    ea = evaluators[0]
+    rng = np.random.default_rng(10)
+    eps = 1e-7
+    checked = 0
+    for _ in range(10):
+        q = justin.random_configuration(rng)
+        res = ea.evaluate(q)
+        fd = np.zeros_like(res.grad)
+        for k in range(justin.nv):
+            dq = np.zeros(justin.nv)
+            dq[k] = eps
+            fd[:, k] = (ea.evaluate(q + dq).d - ea.evaluate(q - dq).d) / (2 * eps)
+        # distances are smooth where the closest points are unique and apart
+        ok = res.d > 1e-3
+        np.testing.assert_allclose(res.grad[ok], fd[ok], atol=1e-6)
+        checked += ok.sum()
+    assert checked > 150
+
+
+def test_result_shapes_and_names(justin, evaluators):
+    res = evaluators[0].evaluate(justin.neutral())
+    P = len(justin.skeleton.pairs)
+    assert res.names[0] == ("abdomen", "left_upper") and len(res.names) == P
+    assert res.Ja.shape == (P, 3, justin.nv) and res.grad.shape == (P, justin.nv)
+    assert np.allclose(np.linalg.norm(res.normal, axis=1), 1.0)
+
+
+def test_touching_segments_get_the_fallback_normal(justin):
+    """Two segments made to intersect: d = 0 and the normal is the unit common normal."""
+    from wbc.kernels import fallback_normal
+    n = fallback_normal(np.array([1.0, 0, 0]), np.array([0, 2.0, 0]))
+    np.testing.assert_allclose(n, [0, 0, 1])
+    n = fallback_normal(np.array([1.0, 0, 0]), np.array([-3.0, 0, 0]))
+    assert abs(n @ [1, 0, 0]) < 1e-15 and np.linalg.norm(n) == pytest.approx(1.0)
+    np.testing.assert_allclose(fallback_normal(np.zeros(3), np.zeros(3)), [0, 0, 1])
+
+
+def test_unknown_backend(justin):
+    with pytest.raises(ValueError, match=r"backend must be one of \('analytic', 'coal'\), got 'fcl'"):
+        PairEvaluator(justin, "fcl")

@@ -1,0 +1,178 @@
+"""Evaluation of every skeleton pair for a configuration (paper sec. II-B, eq. 1-11).
+
+Two backends behind one interface:
+
+- ``"analytic"``: compiled forward kinematics (:mod:`wbc.kinematics`) and the closest-point
+  algorithm of :mod:`wbc.geometry` for all pairs in one compiled call (:mod:`wbc.kernels`).
+- ``"coal"``: a pinocchio GeometryModel of capsules, ``computeDistances`` with coal, and the same
+  collision-point Jacobians from pinocchio's world joint Jacobians.
+
+Both return a :class:`PairResult`. The collision point used for the Jacobians is the body-fixed
+point at the witness position (see docs/theory.md for why this, and not the sliding point of
+eq. 10-11, is what the torque needs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from .kernels import DEGENERATE_DISTANCE, evaluate_pairs, fallback_normal, pair_jacobians
+from .robot import Robot
+
+BACKENDS = ("analytic", "coal")
+
+
+@dataclass
+class PairResult:
+    """Every pair of the skeleton at one configuration; arrays indexed by pair (P pairs).
+
+    Attributes:
+        names: (P,) list of (segment a, segment b).
+        pa, pb: (P, 3) witness points on the segments, world frame (m).
+        sa, sb: (P,) their normalised positions along the segments, in [0, 1].
+        d: (P,) distance |pa - pb| between the segments (m), eq. (8).
+        clearance: (P,) d - d0, the gap between the capsule surfaces (m); d0 = r_a + r_b.
+        normal: (P, 3) unit vector from pb to pa; when d < 1e-12 m, the fallback of
+            :func:`wbc.kernels.fallback_normal` (common normal of the two segments).
+        Ja, Jb: (P, 3, nv) world linear Jacobians of the body-fixed points at pa and pb, eq. (9).
+        grad: (P, nv) gradient of d with respect to q, n^T (Ja - Jb).
+    """
+
+    names: list[tuple[str, str]]
+    pa: np.ndarray
+    pb: np.ndarray
+    sa: np.ndarray
+    sb: np.ndarray
+    d: np.ndarray
+    clearance: np.ndarray
+    normal: np.ndarray
+    Ja: np.ndarray
+    Jb: np.ndarray
+    grad: np.ndarray
+
+    def copy(self) -> PairResult:
+        return PairResult(list(self.names), *(getattr(self, f).copy() for f in
+                          ("pa", "pb", "sa", "sb", "d", "clearance", "normal", "Ja", "Jb", "grad")))
+
+
+class PairEvaluator:
+    """Evaluates every pair of ``robot.skeleton`` with one call per tick.
+
+    ``evaluate`` returns a new :class:`PairResult`; with ``copy=False`` (the control loop's way) it
+    returns the evaluator's own buffers, which the next call overwrites.
+
+    Args:
+        robot: the robot.
+        backend: "analytic" or "coal".
+    """
+
+    def __init__(self, robot: Robot, backend: str = "analytic"):
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        self.robot = robot
+        self.backend = backend
+        sk = robot.skeleton
+        P, nv, ns = len(sk.pairs), robot.nv, len(sk.segments)
+        self._kin = robot.kinematics
+        self._support = robot.kinematics.support
+        self._pair_a = np.ascontiguousarray(sk.pair_index[:, 0])
+        self._pair_b = np.ascontiguousarray(sk.pair_index[:, 1])
+        self._r_sum = sk.radius[self._pair_a] + sk.radius[self._pair_b]
+        self._S = robot.coupling_triplets
+        self._A = np.zeros((ns, 3))
+        self._B = np.zeros((ns, 3))
+        self.result = PairResult(
+            names=[(p.a, p.b) for p in sk.pairs],
+            pa=np.zeros((P, 3)), pb=np.zeros((P, 3)), sa=np.zeros(P), sb=np.zeros(P), d=np.zeros(P),
+            clearance=np.zeros(P), normal=np.zeros((P, 3)), Ja=np.zeros((P, 3, nv)),
+            Jb=np.zeros((P, 3, nv)), grad=np.zeros((P, nv)))
+        r = self.result
+        self._kernel_args = (self._support, sk.joint, sk.a_joint, sk.b_joint, self._pair_a, self._pair_b,
+                             self._r_sum, *self._S, self._A, self._B, r.pa, r.pb, r.sa, r.sb, r.d,
+                             r.clearance, r.normal, r.Ja, r.Jb, r.grad)
+        if backend == "analytic":
+            self._oR, self._op, self._J = self._kin.buffers()
+        else:
+            self._build_coal()
+
+    def _build_coal(self) -> None:
+        sk, model = self.robot.skeleton, self.robot.model
+        self._gmodel = pin.GeometryModel()
+        for k, seg in enumerate(sk.segments):
+            a, b = sk.a_joint[k], sk.b_joint[k]
+            axis = b - a
+            length = float(np.linalg.norm(axis))
+            R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), axis / length).matrix() \
+                if length > 0 else np.eye(3)
+            placement = pin.SE3(R, 0.5 * (a + b))
+            geom = pin.GeometryObject(seg.name, int(sk.joint[k]), placement,
+                                      coal.Capsule(seg.radius, length))  # radius, full length
+            self._gmodel.addGeometryObject(geom)
+        for ia, ib in sk.pair_index:
+            self._gmodel.addCollisionPair(pin.CollisionPair(int(ia), int(ib)))
+        self._gdata = pin.GeometryData(self._gmodel)
+        self._data = model.createData()
+        self._J = self._data.J  # a view on pinocchio's world joint Jacobians
+
+    def evaluate(self, q: np.ndarray, copy: bool = True) -> PairResult:
+        """All pairs at the independent configuration q (nq,) (rad)."""
+        return self.evaluate_model(self.robot.full(q), copy)
+
+    def evaluate_model(self, q_model: np.ndarray, copy: bool = True) -> PairResult:
+        """All pairs at a model configuration (model.nq,), coupled joints included."""
+        if self.backend == "analytic":
+            self._kin.compute(q_model, self._oR, self._op, self._J)
+            res = self.evaluate_kinematics(self._oR, self._op, self._J)
+        else:
+            res = self._evaluate_coal(q_model)
+        return res.copy() if copy else res
+
+    def evaluate_kinematics(self, oR: np.ndarray, op: np.ndarray, J: np.ndarray) -> PairResult:
+        """All pairs from joint placements and world joint Jacobians already computed this tick
+        (see :class:`wbc.kinematics.TreeKinematics`); analytic backend only. Returns the evaluator's
+        buffers, overwritten by the next call."""
+        evaluate_pairs(oR, op, J, *self._kernel_args)
+        return self.result
+
+    def _evaluate_coal(self, q_model: np.ndarray) -> PairResult:
+        model, data, r = self.robot.model, self._data, self.result
+        sk = self.robot.skeleton
+        pin.computeJointJacobians(model, data, q_model)
+        pin.updateGeometryPlacements(model, data, self._gmodel, self._gdata)
+        pin.computeDistances(self._gmodel, self._gdata)
+        rows = [(res.normal, res.getNearestPoint1(), res.getNearestPoint2(), res.min_distance)
+                for res in self._gdata.distanceResults]
+        n12 = np.array([row[0] for row in rows])  # unit, from capsule a to capsule b
+        p1 = np.array([row[1] for row in rows])
+        p2 = np.array([row[2] for row in rows])
+        r.clearance[:] = [row[3] for row in rows]
+        ia, ib = self._pair_a, self._pair_b
+        r.pa[:] = p1 - sk.radius[ia, None] * n12
+        r.pb[:] = p2 + sk.radius[ib, None] * n12
+        r.d[:] = r.clearance + self._r_sum
+        oMi = data.oMi
+        for k, j in enumerate(sk.joint):
+            M = oMi[int(j)]
+            self._A[k] = M.act(sk.a_joint[k])
+            self._B[k] = M.act(sk.b_joint[k])
+        A, B = self._A, self._B
+        r.sa[:] = _param(A[ia], B[ia], r.pa)
+        r.sb[:] = _param(A[ib], B[ib], r.pb)
+        r.normal[:] = -n12
+        for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
+            r.normal[k] = fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
+        pair_jacobians(self._J, self._support, sk.joint, ia, ib, r.pa, r.pb, r.normal, *self._S,
+                       r.Ja, r.Jb, r.grad)
+        return r
+
+
+def _param(p1: np.ndarray, p2: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Normalised positions (n,) of the points x (n, 3) along the segments [p1, p2] (n, 3)."""
+    u = p2 - p1
+    uu = np.einsum("ij,ij->i", u, u)
+    t = np.einsum("ij,ij->i", x - p1, u) / np.where(uu > 0, uu, 1.0)
+    return np.clip(np.where(uu > 0, t, 0.0), 0.0, 1.0)
