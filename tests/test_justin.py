@@ -75,7 +75,8 @@ def test_neutral_is_collision_free_non_singular_arms_in_front(justin):
     pin.updateFramePlacements(m, d)
     for side in ("left", "right"):
         fid = justin.frame_id(f"{side}_tcp")
-        J = (pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED) @ justin.coupling)[:, list(justin.arms[side].joints)]
+        J = pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED) @ justin.coupling
+        J = J[:, list(justin.arms[side].joints)]
         assert np.linalg.svd(J, compute_uv=False).min() > 0.1
         assert d.oMf[fid].translation[0] > 0.4  # in front of the torso
         assert abs(q[justin.arms[side].joints[3]]) > 1.0  # elbow bent

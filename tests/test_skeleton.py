@@ -59,7 +59,8 @@ def test_unknown_key_in_spec(tmp_path):
     spec = tmp_path / "robot.toml"
     spec.write_text(f'urdf = "{urdf}"\n[[segments]]\nname = "s"\nframe = "left_arm_link4"\n'
                     'a = [0, 0, 0]\nb = [0, 0, 0.3]\nradus = 0.1\n')
-    with pytest.raises(SkeletonError, match=r"segments\[0\] \('s'\): unknown keys \['radus'\], missing keys \['radius'\]"):
+    msg = r"segments\[0\] \('s'\): unknown keys \['radus'\], missing keys \['radius'\]"
+    with pytest.raises(SkeletonError, match=msg):
         wbc.robots.load_spec(spec)
 
 
