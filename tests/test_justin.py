@@ -69,7 +69,10 @@ def test_neutral_is_collision_free_non_singular_arms_in_front(justin):
     q = justin.neutral()
     assert np.all(q >= justin.lower) and np.all(q <= justin.upper)
     res = PairEvaluator(justin).evaluate(q)
-    assert res.clearance.min() > 0.1
+    assert res.clearance.min() > 0.2
+    for k, (a, b) in enumerate(res.names):
+        if a != "abdomen":  # the shoulders sit 0.23 m from the abdomen whatever the arms do
+            assert res.clearance[k] > 0.30, (a, b)
     m, d = justin.model, justin.data
     pin.computeJointJacobians(m, d, justin.full(q))
     pin.updateFramePlacements(m, d)
@@ -92,3 +95,20 @@ def test_check_configuration(justin):
         justin.check_configuration(np.zeros(18))
     with pytest.raises(ValueError, match="q must be finite"):
         justin.check_configuration(np.full(17, np.nan))
+
+
+def test_excluded_pairs_cannot_collide(justin):
+    """The spec drops (upper arm, own hand): over random configurations their clearance stays well
+    above zero, so the exclusion removes no possible contact."""
+    import wbc
+    from wbc.pairs import PairEvaluator
+    from wbc.skeleton import build_skeleton
+    sk_all = build_skeleton(justin.model, justin.skeleton.segments)
+    full = wbc.Robot(justin.model, justin.skeleton.segments, coupling={"torso_4": {"torso_2": -1.0, "torso_3": -1.0}})
+    ev = PairEvaluator(full)
+    cols = [k for k, p in enumerate(sk_all.pairs) if {p.a, p.b} in ({"left_upper", "left_hand"},
+                                                                    {"right_upper", "right_hand"})]
+    rng = np.random.default_rng(11)
+    worst = min(ev.evaluate(justin.random_configuration(rng), copy=False).clearance[cols].min()
+                for _ in range(20000))
+    assert worst > 0.1

@@ -65,7 +65,7 @@ def test_unknown_key_in_spec(tmp_path):
 
 
 def test_default_pairs_drop_chain_neighbours(justin):
-    pairs = {frozenset((p.a, p.b)) for p in justin.skeleton.pairs}
+    pairs = {frozenset((p.a, p.b)) for p in build_skeleton(justin.model, justin.skeleton.segments).pairs}
     neighbours = [("abdomen", "chest"), ("chest", "left_upper"), ("chest", "right_upper"),
                   ("left_upper", "left_fore"), ("left_fore", "left_hand"),
                   ("right_upper", "right_fore"), ("right_fore", "right_hand")]
@@ -74,6 +74,13 @@ def test_default_pairs_drop_chain_neighbours(justin):
     assert len(pairs) == 8 * 7 // 2 - len(neighbours) == 21
     assert frozenset(("left_hand", "right_hand")) in pairs
     assert frozenset(("left_upper", "left_hand")) in pairs
+
+
+def test_justin_spec_excludes_upper_arm_with_own_hand(justin):
+    names = {frozenset((p.a, p.b)) for p in justin.skeleton.pairs}
+    assert len(names) == 19
+    assert frozenset(("left_upper", "left_hand")) not in names
+    assert frozenset(("right_upper", "right_hand")) not in names
 
 
 def test_exclusions_and_explicit_pairs(justin):

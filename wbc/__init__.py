@@ -1,8 +1,16 @@
 """wbc: whole-body torque control for multi-arm robots with the skeleton algorithm for
 self-collision avoidance (De Santis et al., DLR Justin)."""
 
-from . import geometry, robots
+from . import (
+           geometry,
+           robots,
+           scenarios,  # noqa: I001  (needs Controller and Simulator)
+)
+from .controller import Controller, Diagnostics
 from .robot import Arm, Robot
+from .simulator import Log, Simulator
 from .skeleton import Pair, Segment, Skeleton, SkeletonError
+from .state import State
 
-__all__ = ["Arm", "Pair", "Robot", "Segment", "Skeleton", "SkeletonError", "geometry", "robots"]
+__all__ = ["Arm", "Controller", "Diagnostics", "Log", "Pair", "Robot", "Segment", "Simulator", "Skeleton",
+           "SkeletonError", "State", "geometry", "robots", "scenarios"]

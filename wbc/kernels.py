@@ -19,6 +19,14 @@ from .geometry import PARALLEL_EPS, POINT_EPS
 DEGENERATE_DISTANCE = 1e-12
 
 
+@numba.njit(cache=True)
+def expand(x, S_k, S_j, S_v, out):  # pragma: no cover - compiled
+    """out = S x: model coordinates of the independent coordinates x."""
+    out[:] = 0.0
+    for e in range(S_k.shape[0]):
+        out[S_k[e]] += S_v[e] * x[S_j[e]]
+
+
 @numba.njit(cache=True, inline="always")
 def _clamp01(x):
     return min(1.0, max(0.0, x))
@@ -158,11 +166,17 @@ def point_jacobian(J, support_row, p, S_k, S_j, S_v, out):  # pragma: no cover -
 
 
 @numba.njit(cache=True)
-def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v,
+def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
                    Ja, Jb, grad):  # pragma: no cover - compiled
     """Collision-point Jacobians Ja, Jb (pairs, 3, nv) (eq. 9) and grad = n^T (Ja - Jb) (pairs, nv),
-    the gradient of the distance with respect to q."""
+    the gradient of the distance with respect to q, for the pairs with clearance < cutoff; zero for
+    the others."""
     for p in range(pair_a.shape[0]):
+        if clearance[p] >= cutoff:
+            Ja[p] = 0.0
+            Jb[p] = 0.0
+            grad[p] = 0.0
+            continue
         point_jacobian(J, support[seg_joint[pair_a[p]]], pa[p], S_k, S_j, S_v, Ja[p])
         point_jacobian(J, support[seg_joint[pair_b[p]]], pb[p], S_k, S_j, S_v, Jb[p])
         for c in range(grad.shape[1]):
@@ -172,8 +186,29 @@ def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S
 
 @numba.njit(cache=True)
 def evaluate_pairs(oR, op, J, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum,
-                   S_k, S_j, S_v, A, B, pa, pb, sa, sb, d, clearance, n, Ja, Jb, grad):  # pragma: no cover
-    """Everything of eq. (1)-(9) for all pairs, in one call."""
+                   S_k, S_j, S_v, cutoff, A, B, pa, pb, sa, sb, d, clearance, n, Ja, Jb, grad):  # pragma: no cover
+    """Everything of eq. (1)-(9) for all pairs, in one call; returns the index of the pair with the
+    smallest clearance."""
     segment_endpoints(oR, op, seg_joint, seg_a, seg_b, A, B)
     closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n)
-    pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, Ja, Jb, grad)
+    pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
+                   Ja, Jb, grad)
+    return np.argmin(clearance)
+
+
+@numba.njit(cache=True)
+def frame_kinematics(oR, op, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out, p_out, J_out):  # pragma: no cover
+    """World placement (R_out, p_out) of a frame rigid on `joint` with placement (Rf, pf) in it,
+    and its 6 x nv Jacobian J_out: linear velocity of the frame origin on top, angular velocity
+    below, both in world axes (pinocchio's LOCAL_WORLD_ALIGNED), in independent coordinates."""
+    for r in range(3):
+        p_out[r] = op[joint, r] + oR[joint, r, 0] * pf[0] + oR[joint, r, 1] * pf[1] + oR[joint, r, 2] * pf[2]
+        for c in range(3):
+            R_out[r, c] = oR[joint, r, 0] * Rf[0, c] + oR[joint, r, 1] * Rf[1, c] + oR[joint, r, 2] * Rf[2, c]
+    point_jacobian(J, support_row, p_out, S_k, S_j, S_v, J_out[:3])
+    J_out[3:] = 0.0
+    for e in range(S_k.shape[0]):
+        k = S_k[e]
+        if support_row[k]:
+            for r in range(3):
+                J_out[3 + r, S_j[e]] += S_v[e] * J[3 + r, k]

@@ -77,8 +77,15 @@ class TreeKinematics:
         return oR, np.zeros((self.njoints, 3)), np.zeros((6, self.nv))
 
     def compute(self, q: np.ndarray, oR: np.ndarray, op: np.ndarray, J: np.ndarray) -> None:
-        """Fill oR, op (world placement of every joint, m) and J (world joint Jacobian) for q (rad, m)."""
+        """Fill oR, op (world placement of every joint, m) and J (world joint Jacobian) for the
+        model configuration q (model.nq,) (rad, m)."""
         forward(q, self.parents, self.R0, self.p0, self.axis, self.kind, self.iq, oR, op, J)
+
+    def compute_coupled(self, q: np.ndarray, S_k, S_j, S_v, q_model: np.ndarray, oR: np.ndarray,
+                        op: np.ndarray, J: np.ndarray) -> None:
+        """As :meth:`compute` for independent coordinates q with q_model = S q (written too)."""
+        forward_coupled(q, S_k, S_j, S_v, q_model, self.parents, self.R0, self.p0, self.axis, self.kind,
+                        self.iq, oR, op, J)
 
 
 @numba.njit(cache=True, fastmath=False)
@@ -137,3 +144,13 @@ def forward(q, parents, R0, p0, axis, kind, iq, oR, op, J):  # pragma: no cover 
             J[3, col] = 0.0
             J[4, col] = 0.0
             J[5, col] = 0.0
+
+
+
+@numba.njit(cache=True)
+def forward_coupled(q, S_k, S_j, S_v, q_model, parents, R0, p0, axis, kind, iq, oR, op, J):  # pragma: no cover
+    """q_model = S q, then :func:`forward`."""
+    q_model[:] = 0.0
+    for e in range(S_k.shape[0]):
+        q_model[S_k[e]] += S_v[e] * q[S_j[e]]
+    forward(q_model, parents, R0, p0, axis, kind, iq, oR, op, J)

@@ -38,7 +38,8 @@ class PairResult:
         clearance: (P,) d - d0, the gap between the capsule surfaces (m); d0 = r_a + r_b.
         normal: (P, 3) unit vector from pb to pa; when d < 1e-12 m, the fallback of
             :func:`wbc.kernels.fallback_normal` (common normal of the two segments).
-        Ja, Jb: (P, 3, nv) world linear Jacobians of the body-fixed points at pa and pb, eq. (9).
+        Ja, Jb: (P, 3, nv) world linear Jacobians of the body-fixed points at pa and pb, eq. (9)
+            (zero for pairs beyond the evaluator's jacobian_cutoff).
         grad: (P, nv) gradient of d with respect to q, n^T (Ja - Jb).
     """
 
@@ -68,11 +69,17 @@ class PairEvaluator:
     Args:
         robot: the robot.
         backend: "analytic" or "coal".
+        jacobian_cutoff: Jacobians (Ja, Jb, grad) are computed for the pairs with clearance below
+            this (m) and are zero for the others; the controller sets it to the largest d_start of
+            its avoidance tasks. Default: every pair.
     """
 
-    def __init__(self, robot: Robot, backend: str = "analytic"):
+    def __init__(self, robot: Robot, backend: str = "analytic", jacobian_cutoff: float = np.inf):
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        if not jacobian_cutoff > 0:
+            raise ValueError(f"jacobian_cutoff must be > 0 m, got {jacobian_cutoff!r}")
+        self.jacobian_cutoff = float(jacobian_cutoff)
         self.robot = robot
         self.backend = backend
         sk = robot.skeleton
@@ -91,8 +98,11 @@ class PairEvaluator:
             clearance=np.zeros(P), normal=np.zeros((P, 3)), Ja=np.zeros((P, 3, nv)),
             Jb=np.zeros((P, 3, nv)), grad=np.zeros((P, nv)))
         r = self.result
-        self._kernel_args = (self._support, sk.joint, sk.a_joint, sk.b_joint, self._pair_a, self._pair_b,
-                             self._r_sum, *self._S, self._A, self._B, r.pa, r.pb, r.sa, r.sb, r.d,
+        self.min_index = 0  #: index of the pair with the smallest clearance at the last evaluation
+        #: the constant and output arrays of :func:`wbc.kernels.evaluate_pairs` after (oR, op, J)
+        self.kernel_args = (self._support, sk.joint, sk.a_joint, sk.b_joint, self._pair_a, self._pair_b,
+                             self._r_sum, *self._S, self.jacobian_cutoff, self._A, self._B, r.pa, r.pb,
+                             r.sa, r.sb, r.d,
                              r.clearance, r.normal, r.Ja, r.Jb, r.grad)
         if backend == "analytic":
             self._oR, self._op, self._J = self._kin.buffers()
@@ -135,7 +145,7 @@ class PairEvaluator:
         """All pairs from joint placements and world joint Jacobians already computed this tick
         (see :class:`wbc.kinematics.TreeKinematics`); analytic backend only. Returns the evaluator's
         buffers, overwritten by the next call."""
-        evaluate_pairs(oR, op, J, *self._kernel_args)
+        self.min_index = int(evaluate_pairs(oR, op, J, *self.kernel_args))
         return self.result
 
     def _evaluate_coal(self, q_model: np.ndarray) -> PairResult:
@@ -166,7 +176,8 @@ class PairEvaluator:
         for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
             r.normal[k] = fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
         pair_jacobians(self._J, self._support, sk.joint, ia, ib, r.pa, r.pb, r.normal, *self._S,
-                       r.Ja, r.Jb, r.grad)
+                       r.clearance, self.jacobian_cutoff, r.Ja, r.Jb, r.grad)
+        self.min_index = int(np.argmin(r.clearance))
         return r
 
 

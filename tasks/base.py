@@ -1,0 +1,25 @@
+"""The interface every task implements."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.state import State
+
+
+class Task:
+    """A control task. In "sum" mode, ``compute(state, out)`` writes the task's joint torque (nv,)
+    in N m into ``out`` and returns its potential energy (J), the part of the storage function V it
+    contributes (paper II-D). Tasks read the :class:`wbc.state.State` of the tick and never
+    recompute kinematics."""
+
+    name: str = "task"
+
+    def compute(self, state: State, out: np.ndarray) -> float:
+        raise NotImplementedError
+
+    def torque(self, state: State) -> np.ndarray:
+        """The task's torque (nv,) at the state, as a new array (convenience for scripts and tests)."""
+        out = np.zeros(state.robot.nv)
+        self.compute(state, out)
+        return out

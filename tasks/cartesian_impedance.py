@@ -1,0 +1,141 @@
+"""Cartesian impedance at a frame (the TCP task of eq. 21)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numba
+import numpy as np
+import pinocchio as pin
+
+from wbc.checks import nonnegative
+from wbc.dynamics import inverse_quadratic
+from wbc.kernels import frame_kinematics
+from wbc.robot import Robot
+from wbc.so3 import jlog3, log3
+from wbc.state import State
+
+from .base import Task
+
+Target = pin.SE3 | Callable[[float], pin.SE3]
+
+
+class CartesianImpedance(Task):
+    """A spring-damper between a frame and its target pose, tau = J^T f_TCP (eq. 21).
+
+    The wrench on the frame is f = -K_p (p - p_d) - D_p pdot (world axes) and the moment
+    m = R (-Jlog3(R_e)^T K_r e) - D_r omega with R_e = R_d^T R and e = log3(R_e): the exact negative
+    gradient of U = 1/2 (p - p_d)^T K_p (p - p_d) + 1/2 e^T K_r e, so the task is passive.
+
+    Damping design: each of the six Cartesian axes i gets D_i = 2 zeta sqrt(K_i m_i), where
+    m_i = 1 / (J M^-1 J^T)_ii is the inertia the robot shows along that axis when the others are
+    free. This is critical damping of each axis for zeta = 1, always positive, and needs no matrix
+    square root; it ignores the coupling between axes in the Cartesian inertia (docs/theory.md).
+
+    Args:
+        robot: the robot.
+        frame: the URDF frame, e.g. "left_tcp".
+        target: a pin.SE3 in the world, or a callable of time t (s) returning one; None holds the
+            frame's pose at robot.neutral(). ``set_target`` changes it later.
+        stiffness: translational K_p (N/m), a number or 3 values (world axes); or 6 values, the
+            last 3 rotational.
+        rotational_stiffness: K_r (N m/rad), a number or 3 values (axes of the target frame);
+            None means 0.01 m^2 times the translational stiffness.
+        damping_ratio: zeta >= 0.
+    """
+
+    def __init__(self, robot: Robot, frame: str, target: Target | None = None, stiffness=500.0,
+                 damping_ratio: float = 0.7, rotational_stiffness=None, name: str | None = None):
+        self.robot = robot
+        self.frame = frame
+        self.frame_id = robot.frame_id(frame)
+        self.name = name or f"impedance_{frame}"
+        k = np.asarray(stiffness, dtype=float)
+        if k.shape == (6,):
+            if rotational_stiffness is not None:
+                raise ValueError("stiffness has 6 values: rotational_stiffness must then be None")
+            kp, kr = k[:3], k[3:]
+        else:
+            kp = nonnegative("stiffness", stiffness, 3)
+            kr = 0.01 * kp if rotational_stiffness is None else rotational_stiffness
+        self.Kp = nonnegative("stiffness", kp, 3)
+        self.Kr = nonnegative("rotational_stiffness", kr, 3)
+        self._K6 = np.concatenate([self.Kp, self.Kr])
+        self.damping_ratio = float(nonnegative("damping_ratio", damping_ratio))
+        f = robot.model.frames[self.frame_id]
+        self._frame_consts = (robot.kinematics.support[f.parentJoint], int(f.parentJoint),
+                              np.ascontiguousarray(f.placement.rotation),
+                              np.ascontiguousarray(f.placement.translation), *robot.coupling_triplets)
+        self._R, self._p, self._J = np.empty((3, 3)), np.empty(3), np.empty((6, robot.nv))
+        if target is None:
+            data = robot.model.createData()
+            pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
+            target = data.oMf[self.frame_id].copy()
+        self.set_target(target)
+
+    def set_target(self, target: Target) -> None:
+        """A new target: pin.SE3 (world) or a callable t -> pin.SE3."""
+        if isinstance(target, pin.SE3):
+            self._fixed = (target.rotation.copy(), target.translation.copy())
+            self._target_fn = None
+        elif callable(target):
+            self._target_fn = target
+        else:
+            raise ValueError(f"target must be a pinocchio.SE3 or a callable t -> SE3, got {type(target).__name__}")
+
+    def target_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(R_d, p_d) at time t."""
+        if self._target_fn is None:
+            return self._fixed
+        M = self._target_fn(t)
+        return M.rotation, M.translation
+
+    def compute(self, state: State, out: np.ndarray) -> float:
+        Rd, pd = self.target_at(state.t)
+        return frame_impedance(state.oR, state.op, state.J, *self._frame_consts, self._R, self._p, self._J,
+                               Rd, pd, self.Kp, self.Kr, self.damping_ratio, state.L, state.v, out)
+
+
+@numba.njit(cache=True)
+def frame_impedance(oR, op, Jw, support_row, joint, Rf, pf, S_k, S_j, S_v, R, p, J,
+                    Rd, pd, Kp, Kr, zeta, L, v, tau):  # pragma: no cover - compiled
+    """The frame's kinematics (into R, p, J) and then :func:`impedance_torque`, in one call."""
+    frame_kinematics(oR, op, Jw, support_row, joint, Rf, pf, S_k, S_j, S_v, R, p, J)
+    return impedance_torque(R, p, J, Rd, pd, Kp, Kr, zeta, L, v, tau)
+
+
+@numba.njit(cache=True)
+def impedance_torque(R, p, J, Rd, pd, Kp, Kr, zeta, L, v, tau):  # pragma: no cover - compiled
+    """tau = J^T (f, m) of :class:`CartesianImpedance` (written into tau); returns U (J)."""
+    nv = v.shape[0]
+    ep = p - pd
+    Re = Rd.T @ R
+    eo = log3(Re)
+    Jl = jlog3(eo)
+    w = np.empty(6)
+    K6 = np.empty(6)
+    for i in range(3):
+        w[i] = -Kp[i] * ep[i]
+        K6[i] = Kp[i]
+        K6[3 + i] = Kr[i]
+    ml = np.zeros(3)
+    for i in range(3):
+        for j in range(3):
+            ml[i] -= Jl[j, i] * Kr[j] * eo[j]
+    for i in range(3):
+        w[3 + i] = R[i, 0] * ml[0] + R[i, 1] * ml[1] + R[i, 2] * ml[2]
+    for i in range(6):
+        inv_mass = inverse_quadratic(L, J[i])
+        twist = 0.0
+        for a in range(nv):
+            twist += J[i, a] * v[a]
+        w[i] -= 2.0 * zeta * np.sqrt(K6[i] / max(inv_mass, 1e-12)) * twist
+    for a in range(nv):
+        s = 0.0
+        for i in range(6):
+            s += J[i, a] * w[i]
+        tau[a] = s
+    U = 0.0
+    for i in range(3):
+        U += 0.5 * (Kp[i] * ep[i] * ep[i] + Kr[i] * eo[i] * eo[i])
+    return U

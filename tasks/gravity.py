@@ -1,0 +1,24 @@
+"""Gravity compensation: tau = g(q)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.robot import Robot
+from wbc.state import State
+
+from .base import Task
+
+
+class GravityCompensation(Task):
+    """tau = g(q), the gravity torque of the model (N m), so that the other tasks act on a
+    weightless robot. Its potential is zero: it cancels the gravity potential of the robot, so the
+    closed loop's storage function holds neither (paper II-D, U(q))."""
+
+    def __init__(self, robot: Robot, name: str = "gravity"):
+        self.robot = robot
+        self.name = name
+
+    def compute(self, state: State, out: np.ndarray) -> float:
+        out[:] = state.g
+        return 0.0

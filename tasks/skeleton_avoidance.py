@@ -1,0 +1,123 @@
+"""Self-collision avoidance with the skeleton algorithm (paper sec. II-C, II-D, eq. 12-20)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.checks import nonnegative, positive
+from wbc.pairs import PairEvaluator, PairResult
+from wbc.repulsion import (
+    CUSTOM,
+    SHAPES,
+    CustomShape,
+    avoidance,
+    check_custom_shape,
+    saturation_clearance,
+    shape_values,
+)
+from wbc.robot import Robot
+from wbc.state import State
+
+from .base import Task
+
+
+class SkeletonAvoidance(Task):
+    """Repulsion between every pair of skeleton capsules closer than d_start (eq. 12-20).
+
+    For each pair with clearance c = d - d0 < d_start, forces f_a = (h(c) - c_a n^T pdot_a) n and
+    f_b = -(h(c) + c_b n^T pdot_b) n act on the collision points (n: unit normal from b to a), and
+    tau_c = J_a^T f_a + J_b^T f_b (eq. 20). The potential U_c = sum int_c^inf h (eq. 14, 17).
+
+    Args:
+        robot: the robot; its skeleton gives the pairs.
+        d_start: clearance (m) below which a pair repels; the paper uses 0.30 m.
+        shape: "linear", "hyperbolic", "exponential", a :class:`wbc.repulsion.CustomShape`, or a
+            tuple (h, potential) of vectorised callables of the clearance.
+        stiffness: k of the built-in shapes: N/m for linear and exponential, N m for hyperbolic.
+        damping: c_a = c_b (N s/m) along the normal; None means critical damping, 2 zeta
+            sqrt(kappa m) with m the effective mass of the collision point along the normal and
+            kappa = -dh/dc the shape's local stiffness.
+        damping_ratio: zeta of the default damping.
+        d1: where the exponential shape turns linear (m), 0 < d1 < d_start; default d_start / 3.
+        max_force: saturation of h (N); h never exceeds it, at any clearance.
+        extra_damping: factor on the damping of every collision point that is not the closest one
+            of its segment (paper II-C: one collision point per segment).
+        damping_ramp: clearance band (m) below d_start over which the damping fades in (C1), so
+            the torque stays continuous when a pair becomes active; default 0.2 d_start.
+    """
+
+    def __init__(self, robot: Robot, d_start: float = 0.30, shape: str | CustomShape | tuple = "linear",
+                 stiffness: float = 200.0, damping: float | None = None, damping_ratio: float = 1.0,
+                 d1: float | None = None, max_force: float = 200.0, extra_damping: float = 3.0,
+                 damping_ramp: float | None = None, name: str = "skeleton"):
+        self.robot = robot
+        self.name = name
+        self.d_start = positive("d_start", d_start)
+        self.stiffness = positive("stiffness", stiffness)
+        self.max_force = positive("max_force", max_force)
+        self.damping = -1.0 if damping is None else float(nonnegative("damping", damping))
+        self.damping_ratio = float(nonnegative("damping_ratio", damping_ratio))
+        self.extra_damping = float(nonnegative("extra_damping", extra_damping))
+        if self.extra_damping < 1.0:
+            raise ValueError(f"extra_damping must be >= 1, got {extra_damping!r}")
+        self.damping_ramp = positive("damping_ramp", 0.2 * self.d_start if damping_ramp is None else damping_ramp)
+        self.d1 = self.d_start / 3 if d1 is None else positive("d1", d1)
+        if not self.d1 < self.d_start:
+            raise ValueError(f"d1 must be < d_start = {self.d_start}, got {d1!r}")
+        self.custom: CustomShape | None = None
+        if isinstance(shape, str):
+            if shape not in SHAPES:
+                raise ValueError(f"shape must be one of {SHAPES} or a CustomShape / (h, potential), got {shape!r}")
+            self.shape = shape
+            self._code = SHAPES.index(shape)
+            self._c_sat = float(saturation_clearance(self._code, self.stiffness, self.d_start, self.d1,
+                                                     self.max_force))
+        else:
+            if isinstance(shape, tuple) and len(shape) == 2 and all(callable(f) for f in shape):
+                shape = CustomShape(*shape)
+            if not isinstance(shape, CustomShape):
+                raise ValueError(f"shape must be one of {SHAPES} or a CustomShape / (h, potential), got {shape!r}")
+            check_custom_shape(shape, self.d_start)
+            self.shape, self.custom, self._code, self._c_sat = "custom", shape, CUSTOM, -np.inf
+        sk = robot.skeleton
+        P = len(sk.pairs)
+        self._pair_a = np.ascontiguousarray(sk.pair_index[:, 0])
+        self._pair_b = np.ascontiguousarray(sk.pair_index[:, 1])
+        self._n_segments = len(sk.segments)
+        self.h = np.zeros(P)            #: last tick: repulsion magnitude per pair (N)
+        self.fa = np.zeros((P, 3))      #: last tick: force on the collision point of segment a (N)
+        self.fb = np.zeros((P, 3))      #: last tick: force on the collision point of segment b (N)
+        self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with clearance < d_start
+        self._zeros = np.zeros(P)
+        self._evaluator: PairEvaluator | None = None
+
+    def shape_values(self, clearance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(h, U, kappa) at the clearances (m): force magnitude (N), potential (J), -dh/dc (N/m)."""
+        c = np.ascontiguousarray(clearance, dtype=float)
+        if self.custom is not None:
+            return self.custom.evaluate(c, self.d_start)
+        return shape_values(self._code, c, self.stiffness, self.d_start, self.d1, self.max_force, self._c_sat)
+
+    def compute(self, state: State, out: np.ndarray) -> float:
+        pairs = state.pairs
+        if self.custom is not None:
+            hg, Ug, kg = self.custom.evaluate(pairs.clearance, self.d_start)
+        else:
+            hg = Ug = kg = self._zeros
+        U = avoidance(pairs.clearance, pairs.normal, pairs.Ja, pairs.Jb, self._pair_a, self._pair_b,
+                      self._n_segments, state.v, state.L, self._code, self.stiffness, self.d_start,
+                      self.d1, self.max_force, self._c_sat, hg, Ug, kg, self.damping, self.damping_ratio,
+                      self.extra_damping, self.damping_ramp, out, self.h, self.fa, self.fb, self.active)
+        return U
+
+    def evaluate(self, q: np.ndarray) -> PairResult:
+        """Every pair at configuration q (nv,): names, witness points, d, clearance d - d0, ..."""
+        if self._evaluator is None:
+            self._evaluator = PairEvaluator(self.robot)
+        return self._evaluator.evaluate(self.robot.check_configuration(q))
+
+    def potential(self, q: np.ndarray) -> float:
+        """U_c,tot at configuration q (J), eq. (14) summed over the pairs."""
+        return float(np.sum(self.shape_values(self.evaluate(q).clearance)[1]))
+
+

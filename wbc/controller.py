@@ -1,0 +1,178 @@
+"""The controller: one State per tick, every task read from it, the torques combined (eq. 21)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from .checks import choice
+from .robot import Robot
+from .state import State
+
+MODES = ("sum",)
+
+
+@dataclass(slots=True)
+class Diagnostics:
+    """What one tick did (its arrays are this record's own).
+
+    Attributes:
+        t: time (s).
+        mode: the mode that produced tau.
+        tau: the commanded torque (nv,), N m.
+        torques: (tasks, nv) each task's torque, rows in the order of task_names.
+        task_names: the tasks' names.
+        potentials: (tasks,) each task's potential (J).
+        active_mask: (pairs,) pairs with clearance < d_start of the avoidance task.
+        min_clearance: smallest clearance over all pairs (m), and min_pair its names.
+        T: kinetic energy (J).
+        avoidance: row indices of the avoidance tasks.
+        pair_names: names of all pairs.
+    Derived: U_c, the total repulsion potential U_c,tot (J); V = T + sum of the potentials, the
+    storage function (paper II-D); task_torques, active, active_names.
+        fallback: None, or why tau is not what the mode computed.
+    """
+
+    t: float
+    mode: str
+    tau: np.ndarray
+    torques: np.ndarray
+    task_names: list[str]
+    potentials: np.ndarray
+    active_mask: np.ndarray
+    min_clearance: float
+    min_pair: tuple[str, str]
+    T: float
+    avoidance: list[int]
+    pair_names: list[tuple[str, str]] = field(repr=False, default_factory=list)
+    fallback: str | None = None
+
+    @property
+    def U_c(self) -> float:
+        """U_c,tot (J)."""
+        return float(sum(self.potentials[k] for k in self.avoidance))
+
+    @property
+    def V(self) -> float:
+        """The storage function V = T + U + U_c,tot (J)."""
+        return self.T + float(self.potentials.sum())
+
+    @property
+    def task_torques(self) -> dict[str, np.ndarray]:
+        """{task name: its torque (nv,)}."""
+        return dict(zip(self.task_names, self.torques, strict=True))
+
+    @property
+    def active(self) -> np.ndarray:
+        """Indices of the active pairs."""
+        return np.flatnonzero(self.active_mask)
+
+    @property
+    def active_names(self) -> list[tuple[str, str]]:
+        """Segment names of the active pairs."""
+        return [self.pair_names[i] for i in self.active]
+
+
+@numba.njit(cache=True)
+def _all_finite(x, y):  # pragma: no cover - compiled
+    for i in range(x.shape[0]):
+        if not (np.isfinite(x[i]) and np.isfinite(y[i])):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _sum_rows(rows, U, out):  # pragma: no cover - compiled
+    """out = sum of the rows whose entries and potential U[k] are all finite; a row that is not is
+    left out and its U set to 0. Returns True if every row was finite."""
+    out[:] = 0.0
+    all_ok = True
+    for k in range(rows.shape[0]):
+        ok = np.isfinite(U[k])
+        for j in range(rows.shape[1]):
+            if not np.isfinite(rows[k, j]):
+                ok = False
+        if ok:
+            for j in range(rows.shape[1]):
+                out[j] += rows[k, j]
+        else:
+            U[k] = 0.0
+            all_ok = False
+    return all_ok
+
+
+class Controller:
+    """Combines tasks into a joint torque.
+
+    Args:
+        robot: the robot.
+        tasks: the task objects; their names must be distinct.
+        mode: "sum": tau = sum of the tasks' torques (eq. 21).
+        backend: pair evaluation backend of the State, "analytic" or "coal".
+
+    ``compute(q, v, t)`` returns tau (nv,) and keeps the tick's :class:`Diagnostics` in
+    ``ctrl.diagnostics``; ``ctrl.state`` is the tick's :class:`wbc.state.State`.
+    """
+
+    def __init__(self, robot: Robot, tasks: Sequence, mode: str = "sum", backend: str = "analytic"):
+        self.robot = robot
+        self.tasks = list(tasks)
+        names = [t.name for t in self.tasks]
+        if len(set(names)) != len(names):
+            raise ValueError(f"tasks must have distinct names, got {names}")
+        for task in self.tasks:
+            if not callable(getattr(task, "compute", None)):
+                raise ValueError(f"tasks must be wbc.tasks objects with compute(state, out), got {task!r}")
+        self.task_names = names
+        self.mode = mode
+        self._avoidance = [k for k, t in enumerate(self.tasks) if hasattr(t, "active") and hasattr(t, "d_start")]
+        cutoff = max((self.tasks[k].d_start for k in self._avoidance), default=np.inf)
+        self.state = State(robot, backend, jacobian_cutoff=cutoff)
+        self._names = self.state.pairs.names
+        self._no_pairs = np.zeros(len(self._names), dtype=bool)
+        self._rows = np.zeros((len(self.tasks), robot.nv))
+        self._row_views = list(zip(self.tasks, self._rows, strict=True))
+        self._shape = (robot.nv,)
+        self.diagnostics: Diagnostics | None = None
+
+    @property
+    def mode(self) -> str:
+        return self._mode
+
+    @mode.setter
+    def mode(self, value: str) -> None:
+        self._mode = choice("mode", value, MODES)
+
+    def _checked(self, q, v) -> tuple[np.ndarray, np.ndarray]:
+        s = self._shape
+        if (type(q) is np.ndarray and type(v) is np.ndarray and q.dtype == np.float64 and v.dtype == np.float64
+                and q.shape == s and v.shape == s and _all_finite(q, v)):
+            return q, v
+        return self.robot.check_configuration(q, "q"), self.robot.check_configuration(v, "v")
+
+    def compute(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """Joint torque (nv,) N m at positions q (nv,) rad, velocities v (nv,) rad/s, time t (s)."""
+        q, v = self._checked(q, v)
+        st = self.state
+        st.update(q, v, t)
+        U = np.empty(len(self.tasks))
+        for k, (task, row) in enumerate(self._row_views):
+            U[k] = task.compute(st, row)
+        tau = np.empty(self.robot.nv)
+        fallback = None
+        if not _sum_rows(self._rows, U, tau):
+            bad = [n for n, row in zip(self.task_names, self._rows, strict=True) if not np.all(np.isfinite(row))]
+            fallback = f"non-finite output from {bad or 'a potential'}: dropped this tick"
+        self.diagnostics = self._diagnostics(t, tau, U, fallback)
+        return tau
+
+    def _diagnostics(self, t: float, tau: np.ndarray, U: np.ndarray, fallback: str | None) -> Diagnostics:
+        st = self.state
+        k = st.min_pair
+        active = self.tasks[self._avoidance[0]].active.copy() if self._avoidance else self._no_pairs
+        return Diagnostics(t, self._mode, tau, self._rows.copy(), self.task_names, U, active,
+                           float(st.pairs.clearance[k]), self._names[k], st.T, self._avoidance, self._names,
+                           fallback)

@@ -1,0 +1,168 @@
+"""Compiled rigid-body dynamics terms of a tick: mass matrix, gravity torque, their reduction to
+the robot's independent coordinates, and the Cholesky factor of the mass matrix.
+
+From the joint placements and world joint Jacobians of :mod:`wbc.kinematics`, the composite
+inertia of every subtree is accumulated in world coordinates (mass m, first moment h = m c and
+rotational inertia about the world origin I_O). With J_i the world twist of joint i,
+M[i, j] = J_j . (I^c_i J_i) for j an ancestor of i (the composite-rigid-body algorithm written in
+the world frame) and g_i = -(m J_i,lin . gvec + J_i,ang . (h x gvec)) over the subtree of i. With
+q_model = S q (S as triplets k, j, S[k, j]) the robot's quantities are M = S^T M_m S and
+g = S^T g_m, and M = L L^T is factorised once per tick; tasks use L for M^-1 products.
+
+pinocchio computes the same M (``crba``) and g (``computeGeneralizedGravity``); tests check this
+kernel against both. It exists because each call into pinocchio or numpy costs 2-10 us on these
+machines inside a control loop, and one compiled call that reuses the tick's kinematics costs less.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+class Inertias:
+    """Constant body data of a pinocchio model for :func:`dynamics`: mass (njoints,) kg, centre of
+    mass in the joint frame (njoints, 3) m, rotational inertia about it in the joint frame
+    (njoints, 3, 3) kg m^2, and the gravity vector (3,) m/s^2; plus scratch arrays."""
+
+    def __init__(self, model):
+        nj = model.njoints
+        self.mass = np.array([model.inertias[i].mass for i in range(nj)])
+        self.lever = np.array([model.inertias[i].lever for i in range(nj)])
+        self.inertia = np.array([model.inertias[i].inertia for i in range(nj)])
+        self.gravity = np.array(model.gravity.linear, dtype=float)
+        self.scratch = (np.zeros(nj), np.zeros((nj, 3)), np.zeros((nj, 3, 3)),
+                        np.zeros((model.nv, model.nv)), np.zeros(model.nv))
+
+
+@numba.njit(cache=True)
+def dynamics(oR, op, J, parents, iq, mass, lever, inertia, gvec, S_k, S_j, S_v, v,
+             cm, ch, cI, Mm, gm, M, g, L):  # pragma: no cover - compiled
+    """Fill M (nv, nv), g (nv,) and L (M = L L^T) in independent coordinates; cm, ch, cI, Mm, gm
+    are scratch (composite masses, first moments, inertias about the origin; model M and g).
+    Returns the kinetic energy 1/2 v^T M v (J)."""
+    nj = parents.shape[0]
+    cm[:] = 0.0
+    ch[:] = 0.0
+    cI[:] = 0.0
+    Mm[:] = 0.0
+    for i in range(1, nj):
+        m = mass[i]
+        c0 = op[i, 0] + oR[i, 0, 0] * lever[i, 0] + oR[i, 0, 1] * lever[i, 1] + oR[i, 0, 2] * lever[i, 2]
+        c1 = op[i, 1] + oR[i, 1, 0] * lever[i, 0] + oR[i, 1, 1] * lever[i, 1] + oR[i, 1, 2] * lever[i, 2]
+        c2 = op[i, 2] + oR[i, 2, 0] * lever[i, 0] + oR[i, 2, 1] * lever[i, 1] + oR[i, 2, 2] * lever[i, 2]
+        c = (c0, c1, c2)
+        cc = c0 * c0 + c1 * c1 + c2 * c2
+        for r in range(3):  # I_O = R I R^T + m (|c|^2 1 - c c^T)
+            for s in range(3):
+                acc = 0.0
+                for a in range(3):
+                    for b in range(3):
+                        acc += oR[i, r, a] * inertia[i, a, b] * oR[i, s, b]
+                cI[i, r, s] = acc - m * c[r] * c[s] + (m * cc if r == s else 0.0)
+            ch[i, r] = m * c[r]
+        cm[i] = m
+    for i in range(nj - 1, 1, -1):
+        p = parents[i]
+        if p > 0:
+            cm[p] += cm[i]
+            ch[p] += ch[i]
+            cI[p] += cI[i]
+    gx, gy, gz = gvec[0], gvec[1], gvec[2]
+    for i in range(1, nj):
+        ci = iq[i]
+        vx, vy, vz = J[0, ci], J[1, ci], J[2, ci]
+        wx, wy, wz = J[3, ci], J[4, ci], J[5, ci]
+        m = cm[i]
+        hx, hy, hz = ch[i, 0], ch[i, 1], ch[i, 2]
+        # F = I^c_i J_i: linear m v - h x w, angular h x v + I_O w
+        f0 = m * vx - (hy * wz - hz * wy)
+        f1 = m * vy - (hz * wx - hx * wz)
+        f2 = m * vz - (hx * wy - hy * wx)
+        f3 = hy * vz - hz * vy + cI[i, 0, 0] * wx + cI[i, 0, 1] * wy + cI[i, 0, 2] * wz
+        f4 = hz * vx - hx * vz + cI[i, 1, 0] * wx + cI[i, 1, 1] * wy + cI[i, 1, 2] * wz
+        f5 = hx * vy - hy * vx + cI[i, 2, 0] * wx + cI[i, 2, 1] * wy + cI[i, 2, 2] * wz
+        j = i
+        while j > 0:
+            cj = iq[j]
+            x = J[0, cj] * f0 + J[1, cj] * f1 + J[2, cj] * f2 + J[3, cj] * f3 + J[4, cj] * f4 + J[5, cj] * f5
+            Mm[ci, cj] = x
+            Mm[cj, ci] = x
+            j = parents[j]
+        gm[ci] = -(m * (vx * gx + vy * gy + vz * gz)
+                   + wx * (hy * gz - hz * gy) + wy * (hz * gx - hx * gz) + wz * (hx * gy - hy * gx))
+    return reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L)
+
+
+@numba.njit(cache=True)
+def reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L):  # pragma: no cover - compiled
+    """M = S^T Mm S, g = S^T gm, L with M = L L^T; returns 1/2 v^T M v."""
+    nv = M.shape[0]
+    ne = S_k.shape[0]
+    M[:] = 0.0
+    g[:] = 0.0
+    for e in range(ne):
+        a = S_j[e]
+        ka = S_k[e]
+        g[a] += S_v[e] * gm[ka]
+        for f in range(ne):
+            M[a, S_j[f]] += S_v[e] * S_v[f] * Mm[ka, S_k[f]]
+    for j in range(nv):
+        s = M[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        L[j, j] = np.sqrt(s) if s > 1e-300 else 1e-150
+        for i in range(j + 1, nv):
+            s = M[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    T = 0.0
+    for i in range(nv):
+        for j in range(nv):
+            T += v[i] * M[i, j] * v[j]
+    return 0.5 * T
+
+
+@numba.njit(cache=True)
+def inverse_quadratic(L, x):  # pragma: no cover - compiled
+    """x^T M^-1 x = |L^-1 x|^2 for M = L L^T."""
+    n = x.shape[0]
+    y = np.empty(n)
+    out = 0.0
+    for i in range(n):
+        s = x[i]
+        for k in range(i):
+            s -= L[i, k] * y[k]
+        y[i] = s / L[i, i]
+        out += y[i] * y[i]
+    return out
+
+
+@numba.njit(cache=True)
+def cholesky_solve(L, b, out):  # pragma: no cover - compiled
+    """out = M^-1 b for M = L L^T."""
+    n = b.shape[0]
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * out[k]
+        out[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = out[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * out[k]
+        out[i] = s / L[i, i]
+
+
+@numba.njit(cache=True)
+def cholesky_inverse(L, out):  # pragma: no cover - compiled
+    """out = M^-1 for M = L L^T."""
+    n = L.shape[0]
+    e = np.zeros(n)
+    col = np.empty(n)
+    for c in range(n):
+        e[:] = 0.0
+        e[c] = 1.0
+        cholesky_solve(L, e, col)
+        out[:, c] = col
