@@ -42,6 +42,8 @@ class SkeletonAvoidance(Task):
         max_force: saturation of h (N); h never exceeds it, at any clearance.
         extra_damping: factor on the damping of every collision point that is not the closest one
             of its segment (paper II-C: one collision point per segment).
+        extra_damping_band: clearance band (m) over which that factor grows from 1 to extra_damping
+            as a pair falls behind the segment's closest one, so the torque stays continuous.
         damping_ramp: clearance band (m) below d_start over which the damping fades in (C1), so
             the torque stays continuous when a pair becomes active; default 0.2 d_start.
     """
@@ -49,7 +51,7 @@ class SkeletonAvoidance(Task):
     def __init__(self, robot: Robot, d_start: float = 0.30, shape: str | CustomShape | tuple = "linear",
                  stiffness: float = 200.0, damping: float | None = None, damping_ratio: float = 1.0,
                  d1: float | None = None, max_force: float = 200.0, extra_damping: float = 3.0,
-                 damping_ramp: float | None = None, name: str = "skeleton"):
+                 extra_damping_band: float = 0.02, damping_ramp: float | None = None, name: str = "skeleton"):
         self.robot = robot
         self.name = name
         self.d_start = positive("d_start", d_start)
@@ -60,6 +62,7 @@ class SkeletonAvoidance(Task):
         self.extra_damping = float(nonnegative("extra_damping", extra_damping))
         if self.extra_damping < 1.0:
             raise ValueError(f"extra_damping must be >= 1, got {extra_damping!r}")
+        self.extra_damping_band = positive("extra_damping_band", extra_damping_band)
         self.damping_ramp = positive("damping_ramp", 0.2 * self.d_start if damping_ramp is None else damping_ramp)
         self.d1 = self.d_start / 3 if d1 is None else positive("d1", d1)
         if not self.d1 < self.d_start:
@@ -107,7 +110,8 @@ class SkeletonAvoidance(Task):
         U = avoidance(pairs.clearance, pairs.normal, pairs.Ja, pairs.Jb, self._pair_a, self._pair_b,
                       self._n_segments, state.v, state.L, self._code, self.stiffness, self.d_start,
                       self.d1, self.max_force, self._c_sat, hg, Ug, kg, self.damping, self.damping_ratio,
-                      self.extra_damping, self.damping_ramp, out, self.h, self.fa, self.fb, self.active)
+                      self.extra_damping, self.extra_damping_band, self.damping_ramp, out, self.h, self.fa, self.fb,
+                      self.active)
         return U
 
     def evaluate(self, q: np.ndarray) -> PairResult:

@@ -120,12 +120,12 @@ class Controller:
     def __init__(self, robot: Robot, tasks: Sequence, mode: str = "sum", backend: str = "analytic"):
         self.robot = robot
         self.tasks = list(tasks)
+        for k, task in enumerate(self.tasks):
+            if not (callable(getattr(task, "compute", None)) and isinstance(getattr(task, "name", None), str)):
+                raise ValueError(f"tasks[{k}] must be a wbc.tasks.Task (a name and compute(state, out)), got {task!r}")
         names = [t.name for t in self.tasks]
         if len(set(names)) != len(names):
             raise ValueError(f"tasks must have distinct names, got {names}")
-        for task in self.tasks:
-            if not callable(getattr(task, "compute", None)):
-                raise ValueError(f"tasks must be wbc.tasks objects with compute(state, out), got {task!r}")
         self.task_names = names
         self.mode = mode
         self._avoidance = [k for k, t in enumerate(self.tasks) if hasattr(t, "active") and hasattr(t, "d_start")]

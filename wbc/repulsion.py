@@ -127,14 +127,16 @@ def smoothstep(x):  # pragma: no cover - compiled
 @numba.njit(cache=True)
 def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, n_segments, v, L,
               code, k, d_start, d1, max_force, c_sat, h_given, U_given, kappa_given,
-              damping, zeta, extra, ramp, tau, h_out, fa, fb, active):  # pragma: no cover - compiled
+              damping, zeta, extra, extra_band, ramp, tau, h_out, fa, fb, active):  # pragma: no cover - compiled
     """Repulsion and damping forces of every active pair (c < d_start) and their joint torque.
 
     f_a = (h - c_a n^T pdot_a) n, f_b = (-h - c_b n^T pdot_b) n (eq. 12-13, 18-19, with
     D_a = c_a n n^T), tau = sum J_a^T f_a + J_b^T f_b (eq. 20). c_a is `damping` (N s/m) if >= 0,
     else 2 zeta sqrt(kappa m_a) with m_a = 1 / (n^T J_a M^-1 J_a^T n) the effective mass along the
-    normal (M = L L^T); times smoothstep((d_start - c) / ramp) so that it fades in continuously, and times
-    `extra` on every collision point that is not the closest one of its segment (paper II-C).
+    normal (M = L L^T); times smoothstep((d_start - c) / ramp) so that it fades in continuously, and
+    times up to `extra` on every collision point that is not the closest one of its segment (paper
+    II-C): the factor is 1 + (extra - 1) smoothstep((c - c_min) / extra_band), c_min the smallest
+    active clearance on that segment, so it too changes continuously when the closest pair changes.
     Returns the total potential U_c,tot (J); writes tau (nv,), h_out, fa, fb, active.
     """
     P = clearance.shape[0]
@@ -179,10 +181,8 @@ def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, n_segments, v, L,
             mb_inv = inverse_quadratic(L, jb)
             ca = 2.0 * zeta * np.sqrt(kappa / ma_inv) * w if ma_inv > 1e-12 else 0.0
             cb = 2.0 * zeta * np.sqrt(kappa / mb_inv) * w if mb_inv > 1e-12 else 0.0
-        if c > seg_min[pair_a[p]]:
-            ca *= extra
-        if c > seg_min[pair_b[p]]:
-            cb *= extra
+        ca *= 1.0 + (extra - 1.0) * smoothstep((c - seg_min[pair_a[p]]) / extra_band)
+        cb *= 1.0 + (extra - 1.0) * smoothstep((c - seg_min[pair_b[p]]) / extra_band)
         sa_f = h - ca * va
         sb_f = -h - cb * vb
         fa[p, 0], fa[p, 1], fa[p, 2] = sa_f * n0, sa_f * n1, sa_f * n2

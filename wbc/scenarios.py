@@ -71,14 +71,15 @@ class HumanPush:
 def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_stiffness=(400.0, 400.0),
                  avoidance: dict | None = None) -> Controller:
     """The experiments' controller: gravity, an impedance at each TCP holding its neutral pose
-    (stiffness (left, right) N/m), a weak posture task towards neutral, and skeleton avoidance."""
+    (stiffness (left, right) N/m), a weak posture task towards neutral, and skeleton avoidance
+    (linear shape, 200 N/m, critical damping; ``avoidance`` overrides its arguments)."""
     from wbc.tasks import CartesianImpedance, GravityCompensation, JointPosture, SkeletonAvoidance
 
     tasks = [GravityCompensation(robot)]
     for arm, k in zip(("left", "right"), tcp_stiffness, strict=True):
         tasks.append(CartesianImpedance(robot, robot.arms[arm].tcp, stiffness=k, damping_ratio=0.7))
     tasks.append(JointPosture(robot, robot.neutral(), stiffness=5.0))
-    tasks.append(SkeletonAvoidance(robot, d_start=d_start, **({"stiffness": 300.0} | (avoidance or {}))))
+    tasks.append(SkeletonAvoidance(robot, d_start=d_start, **({"stiffness": 200.0} | (avoidance or {}))))
     return Controller(robot, tasks, mode=mode)
 
 
@@ -99,7 +100,7 @@ def experiment1(mode: str = "sum", duration: float = 5.0, robot: Robot | None = 
     choice("mode", mode, MODES)
     robot = _robot(robot)
     ctrl = justin_stack(robot, mode, tcp_stiffness=(400.0, 50.0))
-    push = HumanPush("right_tcp", target=[0.55, 0.25, 1.15], stiffness=400.0, max_force=60.0,
+    push = HumanPush("right_tcp", target=[0.55, 0.35, 1.15], stiffness=400.0, max_force=80.0,
                      start=0.5, duration=duration - 1.5, damping=10.0)
     return Simulator(robot, ctrl).run(duration, disturbance=push, progress=progress)
 
@@ -114,8 +115,7 @@ def experiment2(mode: str = "sum", duration: float = 6.0, robot: Robot | None = 
     choice("mode", mode, MODES)
     robot = _robot(robot)
     ctrl = justin_stack(robot, mode)
-    pushes = [HumanPush("left_tcp", target=[0.55, -0.10, 1.12], stiffness=400.0, max_force=50.0,
-                        start=0.5, duration=duration - 2.0, damping=10.0),
-              HumanPush("right_tcp", target=[0.55, 0.10, 1.12], stiffness=400.0, max_force=50.0,
-                        start=0.5, duration=duration - 2.0, damping=10.0)]
+    pushes = [HumanPush(f"{arm}_tcp", target=[0.55, y, 1.12], stiffness=400.0, max_force=100.0,
+                        start=0.5, duration=duration - 2.0, damping=10.0)
+              for arm, y in (("left", -0.10), ("right", 0.10))]
     return Simulator(robot, ctrl).run(duration, disturbance=pushes, progress=progress)
