@@ -8,7 +8,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import nonnegative
+from wbc.checks import nonnegative, scalar
 from wbc.dynamics import inverse_quadratic
 from wbc.kernels import frame_kinematics
 from wbc.robot import Robot
@@ -50,7 +50,7 @@ class CartesianImpedance(Task):
         self.frame = frame
         self.frame_id = robot.frame_id(frame)
         self.name = name or f"impedance_{frame}"
-        k = np.asarray(stiffness, dtype=float)
+        k = nonnegative("stiffness", stiffness)
         if k.shape == (6,):
             if rotational_stiffness is not None:
                 raise ValueError("stiffness has 6 values: rotational_stiffness must then be None")
@@ -61,7 +61,7 @@ class CartesianImpedance(Task):
         self.Kp = nonnegative("stiffness", kp, 3)
         self.Kr = nonnegative("rotational_stiffness", kr, 3)
         self._K6 = np.concatenate([self.Kp, self.Kr])
-        self.damping_ratio = float(nonnegative("damping_ratio", damping_ratio))
+        self.damping_ratio = scalar("damping_ratio", damping_ratio)
         f = robot.model.frames[self.frame_id]
         self._frame_consts = (robot.kinematics.support[f.parentJoint], int(f.parentJoint),
                               np.ascontiguousarray(f.placement.rotation),
@@ -88,7 +88,7 @@ class CartesianImpedance(Task):
         if self._target_fn is None:
             return self._fixed
         M = self._target_fn(t)
-        return M.rotation, M.translation
+        return np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation)
 
     def compute(self, state: State, out: np.ndarray) -> float:
         Rd, pd = self.target_at(state.t)

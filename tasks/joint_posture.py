@@ -34,6 +34,11 @@ class JointPosture(Task):
         if joints is None:
             idx = np.arange(robot.nv)
         else:
+            if isinstance(joints, str):
+                joints = [joints]
+            bad = [j for j in joints if not isinstance(j, str | int | np.integer) or isinstance(j, bool)]
+            if bad:
+                raise ValueError(f"joints must be joint names or integer indices, got {bad!r}")
             idx = np.array([robot.joint_index(j) if isinstance(j, str) else int(j) for j in joints], dtype=int)
             if idx.size == 0 or np.any(idx < 0) or np.any(idx >= robot.nv) or len(set(idx)) != idx.size:
                 raise ValueError(f"joints must be distinct joint names or indices in [0, {robot.nv}), got {joints!r}")

@@ -81,17 +81,16 @@ def test_log3_small_angles(lo, hi):
 
 
 def test_log3_near_pi_recovers_the_rotation():
-    """For pi - 1e-2 <= angle < pi the logarithm is unique: w = angle * axis, exp3(w) = R.
-
-    Tolerance 1e-7: this log3 takes the angle from arccos of the trace, which loses half the digits
-    next to pi (errors up to ~3e-8 at delta = 1e-8); see the strict xfail below for 1e-9."""
+    """For pi - 1e-2 <= angle < pi the logarithm is unique: w = angle * axis (as pinocchio's), exp3(w) = R.
+    Needs the angle from atan2(|v|, cos): arccos of the trace alone loses half the digits here."""
     rng = np.random.default_rng(3)
     for a, th, R in near_pi_cases(rng, N):
         w = log3(R)
         assert w @ a > 0  # the sign of the axis
-        assert abs(np.linalg.norm(w) - th) < 1e-7
-        np.testing.assert_allclose(w, th * a, rtol=0, atol=1e-7)
-        np.testing.assert_allclose(pin.exp3(w), R, rtol=0, atol=1e-7)
+        assert abs(np.linalg.norm(w) - th) < 1e-9
+        np.testing.assert_allclose(w, th * a, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(w, pin.log3(R), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(pin.exp3(w), R, rtol=0, atol=1e-9)
 
 
 def test_log3_of_half_turns():
@@ -99,22 +98,9 @@ def test_log3_of_half_turns():
     rng = np.random.default_rng(4)
     for a, R in half_turns(rng, N):
         w = log3(R)
-        assert abs(np.linalg.norm(w) - np.pi) < 1e-7
+        assert abs(np.linalg.norm(w) - np.pi) < 1e-9
         np.testing.assert_allclose(np.cross(w, a), np.zeros(3), rtol=0, atol=1e-9)
-        np.testing.assert_allclose(pin.exp3(w), R, rtol=0, atol=1e-7)
-
-
-@pytest.mark.xfail(strict=True, reason="log3 near pi: theta = arccos((tr R - 1) / 2) loses half the digits "
-                                       "(exp3(log3(R)) off by up to ~3e-8; pinocchio: 1e-15)")
-def test_log3_near_pi_to_1e9():
-    """The accuracy asked for near pi: exp3(log3(R)) = R and |w| = angle to 1e-9, as pinocchio does."""
-    rng = np.random.default_rng(5)
-    cases = [(a, th, R) for a, th, R in near_pi_cases(rng, 500)] + [(a, np.pi, R) for a, R in half_turns(rng, 500)]
-    for _a, th, R in cases:
-        np.testing.assert_allclose(pin.exp3(pin.log3(R)), R, rtol=0, atol=1e-9)  # the reference can
-        w = log3(R)
         np.testing.assert_allclose(pin.exp3(w), R, rtol=0, atol=1e-9)
-        assert abs(np.linalg.norm(w) - th) < 1e-9
 
 
 # ---------------------------------------------------------------- jlog3

@@ -7,7 +7,10 @@ import numpy as np
 
 def nonnegative(name: str, value, size: int | None = None) -> np.ndarray:
     """value as a float array, broadcast to (size,) if size is given; finite and >= 0."""
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number or an array of numbers, got {value!r}") from None
     if size is not None:
         if arr.ndim == 0:
             arr = np.full(size, float(arr))
@@ -34,3 +37,11 @@ def choice(name: str, value, allowed) -> str:
     if value not in allowed:
         raise ValueError(f"{name} must be one of {tuple(allowed)}, got {value!r}")
     return value
+
+
+def scalar(name: str, value) -> float:
+    """value as a finite float >= 0 (a single number)."""
+    arr = nonnegative(name, value)
+    if arr.ndim != 0:
+        raise ValueError(f"{name} must be a single number, got {value!r}")
+    return float(arr)

@@ -14,11 +14,12 @@ import numpy as np
 def log3(R):  # pragma: no cover - compiled
     """Rotation vector (3,) of the rotation matrix R (3, 3)."""
     tr = R[0, 0] + R[1, 1] + R[2, 2]
-    c = min(1.0, max(-1.0, 0.5 * (tr - 1.0)))
-    theta = np.arccos(c)
     vx = 0.5 * (R[2, 1] - R[1, 2])
     vy = 0.5 * (R[0, 2] - R[2, 0])
     vz = 0.5 * (R[1, 0] - R[0, 1])
+    # |v| = sin(theta), (tr - 1)/2 = cos(theta): atan2 keeps full precision near 0 and pi
+    theta = np.arctan2(np.sqrt(vx * vx + vy * vy + vz * vz), 0.5 * (tr - 1.0))
+    c = np.cos(theta)
     w = np.empty(3)
     if theta < 1e-4:
         f = 1.0 + theta * theta / 6.0  # theta / sin(theta)

@@ -68,14 +68,16 @@ class State:
         self._tick_args = (*self._trip, self.q_model, kin.parents, kin.R0, kin.p0, kin.axis, kin.kind, kin.iq,
                            self.oR, self.op, self.J, *self._pairs.kernel_args, *self._dyn_consts,
                            *self._dyn_scratch, self.M, self.g, self.L)
-        self.q = robot.neutral()
+        self.q = robot.neutral()  # the tick's own copies of q and v
         self.v = np.zeros(robot.nv)
         self.t = 0.0
         self.update(self.q, self.v, 0.0)
 
     def update(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
         """Compute everything for this tick. q, v: (nv,) independent positions (rad) and velocities."""
-        self.q, self.v, self.t = q, v, t
+        np.copyto(self.q, q)
+        np.copyto(self.v, v)
+        self.t = t
         if self._analytic:
             self.min_pair, self.T = analytic_tick(q, v, *self._tick_args)
         else:
@@ -112,7 +114,7 @@ class State:
 
     def frame(self, frame: int | str) -> FrameState:
         """Placement and Jacobian of a frame (pinocchio frame id or URDF name), computed once per tick."""
-        fid = frame if type(frame) is int else self.robot.frame_id(frame)
+        fid = int(frame) if isinstance(frame, int | np.integer) else self.robot.frame_id(frame)
         entry = self._frames.get(fid)
         if entry is None:
             f = self.model.frames[fid]

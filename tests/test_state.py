@@ -1,0 +1,152 @@
+"""wbc.State against pinocchio on the model coordinates q_model = S q (S = robot.coupling)."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import wbc
+
+FRAMES = ("left_tcp", "right_tcp", "torso_4_link")  # torso_4_link hangs on the coupled joint
+
+
+@pytest.fixture(scope="module")
+def states(justin):
+    return wbc.State(justin), wbc.State(justin, backend="coal")
+
+
+def samples(robot, seed, n):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        yield robot.random_configuration(rng), rng.normal(0.0, 1.0, robot.nv), float(rng.uniform(0, 10))
+
+
+def reference(robot, q, v):
+    """M, g, h in independent coordinates from pinocchio."""
+    m, d, S = robot.model, robot.model.createData(), robot.coupling
+    qm, vm = S @ q, S @ v
+    Mm = pin.crba(m, d, qm)  # upper triangle only
+    Mm = np.triu(Mm) + np.triu(Mm, 1).T
+    g = S.T @ pin.computeGeneralizedGravity(m, d, qm)
+    h = S.T @ pin.nonLinearEffects(m, d, qm, vm)
+    return S.T @ Mm @ S, g, h
+
+
+def test_dynamics_match_pinocchio(justin, states):
+    st = states[0]
+    S = justin.coupling
+    rng = np.random.default_rng(100)
+    for q, v, t in samples(justin, 1, 40):
+        st.update(q, v, t)
+        M, g, h = reference(justin, q, v)
+        assert st.t == t
+        np.testing.assert_allclose(st.q_model, S @ q, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(st.M, M, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(st.g, g, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(st.L @ st.L.T, M, rtol=0, atol=1e-10)
+        Minv = np.linalg.inv(M)
+        np.testing.assert_allclose(st.Minv, Minv, rtol=1e-8, atol=1e-10 * np.abs(Minv).max())
+        b = rng.normal(0.0, 10.0, justin.nv)
+        x = np.linalg.solve(M, b)
+        np.testing.assert_allclose(st.solve(b), x, rtol=1e-8, atol=1e-10 * np.abs(x).max())
+        np.testing.assert_allclose(st.h, h, rtol=0, atol=1e-9)
+        assert st.T == pytest.approx(0.5 * v @ M @ v, rel=1e-12, abs=1e-12)
+
+
+def test_cholesky_factor_is_lower_triangular(justin, states):
+    st = states[0]
+    for q, v, t in samples(justin, 2, 5):
+        st.update(q, v, t)
+        assert np.all(np.triu(st.L, 1) == 0)
+        assert np.all(np.diag(st.L) > 0)
+
+
+def test_h_reduces_to_gravity_at_rest(justin, states):
+    st = states[0]
+    for q, _, t in samples(justin, 3, 5):
+        st.update(q, np.zeros(justin.nv), t)
+        _, g, _ = reference(justin, q, np.zeros(justin.nv))
+        np.testing.assert_allclose(st.h, g, rtol=0, atol=1e-9)
+        assert st.T == 0.0
+
+
+def test_frames_match_pinocchio(justin, states):
+    st = states[0]
+    m, d, S = justin.model, justin.model.createData(), justin.coupling
+    for q, v, t in samples(justin, 4, 30):
+        st.update(q, v, t)
+        pin.framesForwardKinematics(m, d, S @ q)
+        pin.computeJointJacobians(m, d, S @ q)
+        for name in FRAMES:
+            fid = justin.frame_id(name)
+            f = st.frame(name)
+            np.testing.assert_allclose(f.R, d.oMf[fid].rotation, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(f.p, d.oMf[fid].translation, rtol=0, atol=1e-12)
+            J = pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED) @ S
+            np.testing.assert_allclose(f.J, J, rtol=0, atol=1e-12)
+            g = st.frame(fid)  # by pinocchio frame id
+            np.testing.assert_allclose(g.p, d.oMf[fid].translation, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(g.J, J, rtol=0, atol=1e-12)
+
+
+def test_frame_jacobian_matches_finite_differences(justin, states):
+    """The coupling through the passive torso joint: J S v is the frame's velocity in q."""
+    st = states[0]
+    m, d, S = justin.model, justin.model.createData(), justin.coupling
+    eps = 1e-7
+    for q, _, t in samples(justin, 5, 3):
+        st.update(q, np.zeros(justin.nv), t)
+        J = st.frame("left_tcp").J.copy()
+        fid = justin.frame_id("left_tcp")
+        fd = np.zeros_like(J)
+        for k in range(justin.nv):
+            dq = np.zeros(justin.nv)
+            dq[k] = eps
+            pin.framesForwardKinematics(m, d, S @ (q + dq))
+            plus = d.oMf[fid].copy()
+            pin.framesForwardKinematics(m, d, S @ (q - dq))
+            minus = d.oMf[fid].copy()
+            fd[:3, k] = (plus.translation - minus.translation) / (2 * eps)
+            fd[3:, k] = pin.log3(plus.rotation @ minus.rotation.T) / (2 * eps)  # world angular velocity
+        np.testing.assert_allclose(J, fd, rtol=0, atol=1e-7)
+
+
+def test_caches_follow_the_tick(justin, states):
+    """Minv, h and frames are cached within a tick and recomputed after the next update."""
+    st = states[0]
+    m, d, S = justin.model, justin.model.createData(), justin.coupling
+    fid = justin.frame_id("left_tcp")
+    (q1, v1, _), (q2, v2, _) = samples(justin, 6, 2)
+    st.update(q1, v1)
+    st.Minv, st.h, st.frame("left_tcp")  # fill the caches
+    st.update(q2, v2)
+    M, _, h = reference(justin, q2, v2)
+    Minv = np.linalg.inv(M)
+    np.testing.assert_allclose(st.Minv, Minv, rtol=1e-8, atol=1e-10 * np.abs(Minv).max())
+    np.testing.assert_allclose(st.h, h, rtol=0, atol=1e-9)
+    pin.framesForwardKinematics(m, d, S @ q2)
+    np.testing.assert_allclose(st.frame("left_tcp").p, d.oMf[fid].translation, rtol=0, atol=1e-12)
+
+
+def test_pairs_and_closest_pair(justin, states):
+    st = states[0]
+    P = len(justin.skeleton.pairs)
+    for q, v, t in samples(justin, 7, 30):
+        st.update(q, v, t)
+        assert st.pairs.clearance.shape == (P,) and len(st.pairs.names) == P
+        assert st.min_pair == int(np.argmin(st.pairs.clearance))
+    st.update(justin.neutral(), np.zeros(justin.nv))
+    assert st.pairs.names[st.min_pair][0] == "abdomen"  # the upper arms sit closest to the abdomen at neutral
+
+
+def test_coal_backend_gives_the_same_state(justin, states):
+    sa, sc = states
+    for q, v, t in samples(justin, 8, 30):
+        sa.update(q, v, t)
+        sc.update(q, v, t)
+        M, g, _ = reference(justin, q, v)
+        np.testing.assert_allclose(sc.M, M, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(sc.g, g, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(sc.pairs.d, sa.pairs.d, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(sc.pairs.clearance, sa.pairs.clearance, rtol=0, atol=1e-9)
+        assert sc.min_pair == int(np.argmin(sc.pairs.clearance))
+        assert sc.T == pytest.approx(0.5 * v @ M @ v, rel=1e-12, abs=1e-12)
