@@ -133,8 +133,7 @@ class Controller:
         self.state = State(robot, backend, jacobian_cutoff=cutoff)
         self._names = self.state.pairs.names
         self._no_pairs = np.zeros(len(self._names), dtype=bool)
-        self._rows = np.zeros((len(self.tasks), robot.nv))
-        self._row_views = list(zip(self.tasks, self._rows, strict=True))
+        self._computes = [task.compute for task in self.tasks]
         self._shape = (robot.nv,)
         self.diagnostics: Diagnostics | None = None
 
@@ -158,21 +157,23 @@ class Controller:
         q, v = self._checked(q, v)
         st = self.state
         st.update(q, v, t)
-        U = np.empty(len(self.tasks))
-        for k, (task, row) in enumerate(self._row_views):
-            U[k] = task.compute(st, row)
+        rows = np.empty((len(self._computes), self.robot.nv))  # this tick's own: the record keeps it
+        U = np.empty(len(self._computes))
+        for k, compute in enumerate(self._computes):
+            U[k] = compute(st, rows[k])
         tau = np.empty(self.robot.nv)
         fallback = None
-        if not _sum_rows(self._rows, U, tau):
-            bad = [n for n, row in zip(self.task_names, self._rows, strict=True) if not np.all(np.isfinite(row))]
+        if not _sum_rows(rows, U, tau):
+            bad = [n for n, row in zip(self.task_names, rows, strict=True) if not np.all(np.isfinite(row))]
             fallback = f"non-finite output from {bad or 'a potential'}: dropped this tick"
-        self.diagnostics = self._diagnostics(t, tau, U, fallback)
+        self.diagnostics = self._diagnostics(t, tau, rows, U, fallback)
         return tau
 
-    def _diagnostics(self, t: float, tau: np.ndarray, U: np.ndarray, fallback: str | None) -> Diagnostics:
+    def _diagnostics(self, t: float, tau: np.ndarray, rows: np.ndarray, U: np.ndarray,
+                     fallback: str | None) -> Diagnostics:
         st = self.state
         k = st.min_pair
         active = self.tasks[self._avoidance[0]].active.copy() if self._avoidance else self._no_pairs
-        return Diagnostics(t, self._mode, tau, self._rows.copy(), self.task_names, U, active,
+        return Diagnostics(t, self._mode, tau, rows, self.task_names, U, active,
                            float(st.pairs.clearance[k]), self._names[k], st.T, self._avoidance, self._names,
                            fallback)
