@@ -8,11 +8,13 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .checks import choice
+from .checks import choice, nonnegative
+from .qp import QPInfo, QPSettings, TorqueQP
+from .repulsion import smoothstep
 from .robot import Robot
 from .state import State
 
-MODES = ("sum",)
+MODES = ("sum", "qp")
 
 
 @dataclass(slots=True)
@@ -31,6 +33,8 @@ class Diagnostics:
         T: kinetic energy (J).
         avoidance: row indices of the avoidance tasks.
         pair_names: names of all pairs.
+        qp: the QP's :class:`wbc.qp.QPInfo` when the QP was solved this tick.
+        blend: weight of the current mode while a mode switch is being blended (1 otherwise).
     Derived: U_c, the total repulsion potential U_c,tot (J); V = T + sum of the potentials, the
     storage function (paper II-D); task_torques, active, active_names.
         fallback: None, or why tau is not what the mode computed.
@@ -49,6 +53,8 @@ class Diagnostics:
     avoidance: list[int]
     pair_names: list[tuple[str, str]] = field(repr=False, default_factory=list)
     fallback: str | None = None
+    qp: QPInfo | None = None
+    blend: float = 1.0
 
     @property
     def U_c(self) -> float:
@@ -110,14 +116,21 @@ class Controller:
     Args:
         robot: the robot.
         tasks: the task objects; their names must be distinct.
-        mode: "sum": tau = sum of the tasks' torques (eq. 21).
+        mode: "sum": tau = sum of the tasks' torques (eq. 21); "qp": the torque nearest to that sum
+            (metric M^-1) that keeps every pair's barrier, the torque limits and the joint limits
+            (:mod:`wbc.qp`).
         backend: pair evaluation backend of the State, "analytic" or "coal".
+        qp_solver: "proxqp" or "qpsolvers:<name>" (:func:`wbc.qp.available_solvers`).
+        qp_settings: :class:`wbc.qp.QPSettings`.
+        blend_time: when ``mode`` changes between ticks, the torque moves from the old mode's to
+            the new mode's over this time (s), with a C1 ramp.
 
     ``compute(q, v, t)`` returns tau (nv,) and keeps the tick's :class:`Diagnostics` in
     ``ctrl.diagnostics``; ``ctrl.state`` is the tick's :class:`wbc.state.State`.
     """
 
-    def __init__(self, robot: Robot, tasks: Sequence, mode: str = "sum", backend: str = "analytic"):
+    def __init__(self, robot: Robot, tasks: Sequence, mode: str = "sum", backend: str = "analytic",
+                 qp_solver: str = "proxqp", qp_settings: QPSettings | None = None, blend_time: float = 0.2):
         self.robot = robot
         self.tasks = list(tasks)
         for k, task in enumerate(self.tasks):
@@ -127,11 +140,15 @@ class Controller:
         if len(set(names)) != len(names):
             raise ValueError(f"tasks must have distinct names, got {names}")
         self.task_names = names
-        self.mode = mode
+        self._mode = choice("mode", mode, MODES)
+        self._blend_from: str | None = None
+        self._blend_start: float | None = None
+        self.blend_time = float(nonnegative("blend_time", blend_time))
         self._avoidance = [k for k, t in enumerate(self.tasks) if hasattr(t, "active") and hasattr(t, "d_start")]
         cutoff = max((self.tasks[k].d_start for k in self._avoidance), default=np.inf)
         self.state = State(robot, backend, jacobian_cutoff=cutoff)
         self._names = self.state.pairs.names
+        self.qp = TorqueQP(robot, 0.0 if cutoff == np.inf else cutoff, qp_solver, qp_settings)
         self._no_pairs = np.zeros(len(self._names), dtype=bool)
         self._computes = [task.compute for task in self.tasks]
         self._shape = (robot.nv,)
@@ -143,7 +160,10 @@ class Controller:
 
     @mode.setter
     def mode(self, value: str) -> None:
-        self._mode = choice("mode", value, MODES)
+        value = choice("mode", value, MODES)
+        if value != self._mode:
+            self._blend_from, self._blend_start = self._mode, None
+        self._mode = value
 
     def _checked(self, q, v) -> tuple[np.ndarray, np.ndarray]:
         s = self._shape
@@ -152,8 +172,12 @@ class Controller:
             return q, v
         return self.robot.check_configuration(q, "q"), self.robot.check_configuration(v, "v")
 
-    def compute(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> np.ndarray:
-        """Joint torque (nv,) N m at positions q (nv,) rad, velocities v (nv,) rad/s, time t (s)."""
+    def compute(self, q: np.ndarray, v: np.ndarray, t: float = 0.0, tau_ext: np.ndarray | None = None) -> np.ndarray:
+        """Joint torque (nv,) N m at positions q (nv,) rad, velocities v (nv,) rad/s, time t (s).
+
+        tau_ext: the external joint torque (nv,) N m as the joint torque sensors estimate it; the
+        QP mode uses it to predict the acceleration its barrier rows bound (the sum mode ignores it).
+        """
         q, v = self._checked(q, v)
         st = self.state
         st.update(q, v, t)
@@ -166,7 +190,25 @@ class Controller:
         if not _sum_rows(rows, U, tau):
             bad = [n for n, row in zip(self.task_names, rows, strict=True) if not np.all(np.isfinite(row))]
             fallback = f"non-finite output from {bad or 'a potential'}: dropped this tick"
-        self.diagnostics = self._diagnostics(t, tau, rows, U, fallback)
+        info = None
+        need_qp = self._mode == "qp" or self._blend_from == "qp"
+        if need_qp:
+            tau_qp, info = self.qp.solve(st, tau, tau_ext)
+            fallback = info.fallback or fallback
+        blend = 1.0
+        if self._blend_from is not None:
+            if self._blend_start is None:
+                self._blend_start = t
+            blend = smoothstep((t - self._blend_start) / self.blend_time) if self.blend_time > 0 else 1.0
+            if blend >= 1.0:
+                self._blend_from = None
+        if self._mode == "qp":
+            tau = tau_qp if blend >= 1.0 else blend * tau_qp + (1.0 - blend) * tau
+        elif need_qp:
+            tau = blend * tau + (1.0 - blend) * tau_qp
+        d = self._diagnostics(t, tau, rows, U, fallback)
+        d.qp, d.blend = info, blend
+        self.diagnostics = d
         return tau
 
     def _diagnostics(self, t: float, tau: np.ndarray, rows: np.ndarray, U: np.ndarray,

@@ -166,3 +166,58 @@ def cholesky_inverse(L, out):  # pragma: no cover - compiled
         e[c] = 1.0
         cholesky_solve(L, e, col)
         out[:, c] = col
+
+
+@numba.njit(cache=True)
+def nonlinear_effects(oR, op, J, parents, iq, mass, lever, inertia, gvec, V, A, out):  # pragma: no cover
+    """h = C(q, v) v + g(q) (model coordinates) by the recursive Newton-Euler algorithm in world
+    coordinates, from the body twists V and bias accelerations A of :func:`wbc.kinematics.velocity_bias`
+    (qdd = 0): f_i = I_i (A_i - a_g) + V_i x* (I_i V_i), accumulated from the leaves, h_i = s_i . F_i."""
+    nj = parents.shape[0]
+    F = np.zeros((nj, 6))
+    for i in range(1, nj):
+        m = mass[i]
+        c = np.empty(3)
+        for r in range(3):
+            c[r] = op[i, r] + oR[i, r, 0] * lever[i, 0] + oR[i, r, 1] * lever[i, 1] + oR[i, r, 2] * lever[i, 2]
+        hx, hy, hz = m * c[0], m * c[1], m * c[2]
+        cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
+        IO = np.empty((3, 3))
+        for r in range(3):
+            for s in range(3):
+                acc = 0.0
+                for a in range(3):
+                    for b in range(3):
+                        acc += oR[i, r, a] * inertia[i, a, b] * oR[i, s, b]
+                IO[r, s] = acc - m * c[r] * c[s] + (m * cc if r == s else 0.0)
+        # momentum of V and force of the acceleration A - a_g (a_g = [gvec; 0])
+        vx, vy, vz, wx, wy, wz = V[i, 0], V[i, 1], V[i, 2], V[i, 3], V[i, 4], V[i, 5]
+        ax, ay, az = A[i, 0] - gvec[0], A[i, 1] - gvec[1], A[i, 2] - gvec[2]
+        bx, by, bz = A[i, 3], A[i, 4], A[i, 5]
+        p0 = m * vx - (hy * wz - hz * wy)
+        p1 = m * vy - (hz * wx - hx * wz)
+        p2 = m * vz - (hx * wy - hy * wx)
+        l0 = hy * vz - hz * vy + IO[0, 0] * wx + IO[0, 1] * wy + IO[0, 2] * wz
+        l1 = hz * vx - hx * vz + IO[1, 0] * wx + IO[1, 1] * wy + IO[1, 2] * wz
+        l2 = hx * vy - hy * vx + IO[2, 0] * wx + IO[2, 1] * wy + IO[2, 2] * wz
+        f0 = m * ax - (hy * bz - hz * by)
+        f1 = m * ay - (hz * bx - hx * bz)
+        f2 = m * az - (hx * by - hy * bx)
+        n0 = hy * az - hz * ay + IO[0, 0] * bx + IO[0, 1] * by + IO[0, 2] * bz
+        n1 = hz * ax - hx * az + IO[1, 0] * bx + IO[1, 1] * by + IO[1, 2] * bz
+        n2 = hx * ay - hy * ax + IO[2, 0] * bx + IO[2, 1] * by + IO[2, 2] * bz
+        # force cross product [v; w] x* [p; l] = [w x p; v x p + w x l]
+        F[i, 0] += f0 + wy * p2 - wz * p1
+        F[i, 1] += f1 + wz * p0 - wx * p2
+        F[i, 2] += f2 + wx * p1 - wy * p0
+        F[i, 3] += n0 + vy * p2 - vz * p1 + wy * l2 - wz * l1
+        F[i, 4] += n1 + vz * p0 - vx * p2 + wz * l0 - wx * l2
+        F[i, 5] += n2 + vx * p1 - vy * p0 + wx * l1 - wy * l0
+    for i in range(nj - 1, 0, -1):
+        ci = iq[i]
+        out[ci] = (J[0, ci] * F[i, 0] + J[1, ci] * F[i, 1] + J[2, ci] * F[i, 2]
+                   + J[3, ci] * F[i, 3] + J[4, ci] * F[i, 4] + J[5, ci] * F[i, 5])
+        p = parents[i]
+        if p > 0:
+            for r in range(6):
+                F[p, r] += F[i, r]

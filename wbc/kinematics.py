@@ -154,3 +154,49 @@ def forward_coupled(q, S_k, S_j, S_v, q_model, parents, R0, p0, axis, kind, iq, 
     for e in range(S_k.shape[0]):
         q_model[S_k[e]] += S_v[e] * q[S_j[e]]
     forward(q_model, parents, R0, p0, axis, kind, iq, oR, op, J)
+
+
+@numba.njit(cache=True)
+def velocity_bias(J, parents, iq, v_model, V, A):  # pragma: no cover - compiled
+    """Body twists V (njoints, 6) and bias accelerations A (njoints, 6) (the spatial acceleration
+    at qdd = 0, J-dot v), world Plücker coordinates at the origin, linear part first:
+    V_i = V_p + s_i v_i and A_i = A_p + (V_p x s_i) v_i with s_i the joint's column of J."""
+    V[0] = 0.0
+    A[0] = 0.0
+    for i in range(1, parents.shape[0]):
+        p = parents[i]
+        c = iq[i]
+        vi = v_model[c]
+        sv0, sv1, sv2 = J[0, c], J[1, c], J[2, c]
+        sw0, sw1, sw2 = J[3, c], J[4, c], J[5, c]
+        pv0, pv1, pv2 = V[p, 0], V[p, 1], V[p, 2]
+        pw0, pw1, pw2 = V[p, 3], V[p, 4], V[p, 5]
+        # motion cross product [pv; pw] x [sv; sw] = [pw x sv + pv x sw; pw x sw]
+        A[i, 0] = A[p, 0] + vi * (pw1 * sv2 - pw2 * sv1 + pv1 * sw2 - pv2 * sw1)
+        A[i, 1] = A[p, 1] + vi * (pw2 * sv0 - pw0 * sv2 + pv2 * sw0 - pv0 * sw2)
+        A[i, 2] = A[p, 2] + vi * (pw0 * sv1 - pw1 * sv0 + pv0 * sw1 - pv1 * sw0)
+        A[i, 3] = A[p, 3] + vi * (pw1 * sw2 - pw2 * sw1)
+        A[i, 4] = A[p, 4] + vi * (pw2 * sw0 - pw0 * sw2)
+        A[i, 5] = A[p, 5] + vi * (pw0 * sw1 - pw1 * sw0)
+        V[i, 0] = pv0 + sv0 * vi
+        V[i, 1] = pv1 + sv1 * vi
+        V[i, 2] = pv2 + sv2 * vi
+        V[i, 3] = pw0 + sw0 * vi
+        V[i, 4] = pw1 + sw1 * vi
+        V[i, 5] = pw2 + sw2 * vi
+
+
+@numba.njit(cache=True, inline="always")
+def point_velocity_bias(V, A, i, x):  # pragma: no cover - compiled
+    """Velocity (3,) and bias acceleration (3,) of the world point x fixed on body i:
+    v = v_O + w x x, a = a_O + alpha x x + w x v."""
+    v = np.empty(3)
+    a = np.empty(3)
+    w0, w1, w2 = V[i, 3], V[i, 4], V[i, 5]
+    v[0] = V[i, 0] + w1 * x[2] - w2 * x[1]
+    v[1] = V[i, 1] + w2 * x[0] - w0 * x[2]
+    v[2] = V[i, 2] + w0 * x[1] - w1 * x[0]
+    a[0] = A[i, 0] + A[i, 4] * x[2] - A[i, 5] * x[1] + w1 * v[2] - w2 * v[1]
+    a[1] = A[i, 1] + A[i, 5] * x[0] - A[i, 3] * x[2] + w2 * v[0] - w0 * v[2]
+    a[2] = A[i, 2] + A[i, 3] * x[1] - A[i, 4] * x[0] + w0 * v[1] - w1 * v[0]
+    return v, a

@@ -111,9 +111,11 @@ class Simulator:
         if progress is None:
             progress = duration > 3.0 and "PYTEST_CURRENT_TEST" not in os.environ
         lo, hi = -robot.effort_limit, robot.effort_limit
+        tau_ext = np.zeros(nv)
         for i in tqdm(range(n), disable=not progress, unit="tick", desc="simulating"):
             t = i * dt
-            tau = ctrl.compute(q, v, t)
+            # the controller sees the last tick's external torque, as a joint torque sensor reports it
+            tau = ctrl.compute(q, v, t, tau_ext)
             st = ctrl.state
             diag = ctrl.diagnostics
             if self.torque_limits:

@@ -13,11 +13,10 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-import pinocchio as pin
 
-from .dynamics import Inertias, cholesky_inverse, cholesky_solve, dynamics
-from .kernels import evaluate_pairs, expand, frame_kinematics
-from .kinematics import forward_coupled
+from .dynamics import Inertias, cholesky_inverse, cholesky_solve, dynamics, nonlinear_effects
+from .kernels import evaluate_pairs, frame_kinematics
+from .kinematics import forward_coupled, velocity_bias
 from .pairs import PairEvaluator, PairResult
 from .robot import Robot
 
@@ -39,8 +38,9 @@ class State:
     joint placements and world joint Jacobians of the model; pairs: the skeleton's
     :class:`PairResult`, min_pair: the index of the closest pair; M (nv, nv) mass matrix (kg m^2)
     and its Cholesky factor L; g (nv,) gravity torque (N m); T kinetic energy (J). On first use in
-    the tick: Minv, h (nonlinear effects C v + g, N m), frame(name_or_id). The arrays are
-    overwritten by the next update.
+    the tick: Minv, h (nonlinear effects C v + g, N m; computing it also fills V and A, the body
+    twists and bias accelerations of :func:`wbc.kinematics.velocity_bias`), frame(name_or_id). The
+    arrays are overwritten by the next update.
     """
 
     def __init__(self, robot: Robot, backend: str = "analytic", jacobian_cutoff: float = np.inf):
@@ -60,6 +60,8 @@ class State:
         self.q_model, self.v_model = np.zeros(nm), np.zeros(nm)
         self.M, self.L, self.g = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
         self._Minv_buf = np.zeros((nv, nv))
+        self.V, self.A = np.zeros((robot.model.njoints, 6)), np.zeros((robot.model.njoints, 6))
+        self._hm, self._h_buf = np.zeros(nm), np.zeros(nv)
         inertias = Inertias(robot.model)
         kin = robot.kinematics
         self._dyn_consts = (kin.parents, kin.iq, inertias.mass, inertias.lever, inertias.inertia, inertias.gravity)
@@ -106,10 +108,11 @@ class State:
 
     @property
     def h(self) -> np.ndarray:
-        """Nonlinear effects S^T (C(q, v) v + g(q)) (nv,), N m."""
+        """Nonlinear effects S^T (C(q, v) v + g(q)) (nv,), N m; also fills V and A."""
         if self._h is None:
-            expand(self.v, *self._trip, self.v_model)
-            self._h = self._St @ pin.nonLinearEffects(self.model, self.data, self.q_model, self.v_model)
+            bias_and_h(self.v, *self._trip, self.v_model, self.J, self._kin.parents, self._kin.iq, self.oR, self.op,
+                       *self._dyn_consts[2:], self.V, self.A, self._hm, self._h_buf)
+            self._h = self._h_buf
         return self._h
 
     def frame(self, frame: int | str) -> FrameState:
@@ -143,3 +146,17 @@ def analytic_tick(q, v, S_k, S_j, S_v, q_model, parents, R0, p0, axis, kind, iq,
     T = dynamics(oR, op, J, parents2, iq2, mass, lever, inertia, gvec, S_k, S_j, S_v, v, cm, ch, cI, Mm, gm,
                  M, g, L)
     return k, T
+
+
+@numba.njit(cache=True)
+def bias_and_h(v, S_k, S_j, S_v, v_model, J, parents, iq, oR, op, mass, lever, inertia, gvec, V, A, hm,
+               h):  # pragma: no cover - compiled
+    """v_model = S v, body twists V and bias accelerations A, and h = S^T (C v + g)."""
+    v_model[:] = 0.0
+    for e in range(S_k.shape[0]):
+        v_model[S_k[e]] += S_v[e] * v[S_j[e]]
+    velocity_bias(J, parents, iq, v_model, V, A)
+    nonlinear_effects(oR, op, J, parents, iq, mass, lever, inertia, gvec, V, A, hm)
+    h[:] = 0.0
+    for e in range(S_k.shape[0]):
+        h[S_j[e]] += S_v[e] * hm[S_k[e]]

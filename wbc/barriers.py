@@ -1,0 +1,100 @@
+"""Acceleration-level barrier rows of the torque QP: one per skeleton pair within d_start, and the
+joint position and velocity limits (docs/theory.md, "QP mode").
+
+For a pair with clearance c (m) and rate cdot = grad . v, the row asks
+
+    cddot + k1 cdot + k2 (c - margin) >= -(1 - w(c)) a_relax,
+
+an exponential control barrier function (velocity damper) that keeps c >= margin, written in the
+torque tau with qdd = M^-1 (tau - h): cddot = grad . qdd + drift. The drift is
+n . (a_a - a_b) + |v_t|^2 / d: the bias accelerations (J-dot v) of the two body-fixed collision
+points along the normal, plus the turning of the normal with the tangential relative velocity v_t.
+w(c) = smoothstep((d_start - c) / band) relaxes the row by a_relax (m/s^2) where it switches on,
+so that it never binds at c = d_start and the torque stays continuous when a pair becomes active.
+
+For joint i with limits [lo, hi] (rad) and speed limit vmax (rad/s), the acceleration bounds are
+qdd <= kq2 (hi - q) - kq1 qdot and qdd <= (vmax - qdot) / T_v (and their mirror images below).
+Like the pair rows they switch on smoothly: each bound is relaxed by (1 - w) a_relax_q, with
+w = smoothstep((q_band - gap) / q_band) for the position bound (gap: distance to the limit, rad)
+and w = smoothstep((|qdot| / vmax - 0.7) / 0.3) for the velocity bound. A dense QP's cost grows
+with its number of rows, so only the K joints nearest their limits (smallest time to reach them at
+the current speed, with a floor) get a row.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .kinematics import point_velocity_bias
+from .repulsion import smoothstep
+
+
+@numba.njit(cache=True)
+def pair_rows(clearance, d, normal, pa, pb, grad, joint_a, joint_b, V, A, v, Minv, Minv_h,
+              k1, k2, margin, d_start, band, a_relax, C, l, u, slack_col, active):  # pragma: no cover
+    """Fill one row of C (rows, n) and its bounds l, u per pair; inactive pairs get an empty row
+    with l = -inf. The shared slack variable (column slack_col) enters every active row with +1."""
+    nv = v.shape[0]
+    for p in range(clearance.shape[0]):
+        C[p, :] = 0.0
+        u[p] = np.inf
+        c = clearance[p]
+        if c >= d_start:
+            l[p] = -np.inf
+            active[p] = False
+            continue
+        active[p] = True
+        va, aa = point_velocity_bias(V, A, joint_a[p], pa[p])
+        vb, ab = point_velocity_bias(V, A, joint_b[p], pb[p])
+        n0, n1, n2 = normal[p, 0], normal[p, 1], normal[p, 2]
+        r0, r1, r2 = va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]
+        rn = n0 * r0 + n1 * r1 + n2 * r2
+        t0, t1, t2 = r0 - rn * n0, r1 - rn * n1, r2 - rn * n2
+        drift = n0 * (aa[0] - ab[0]) + n1 * (aa[1] - ab[1]) + n2 * (aa[2] - ab[2])
+        if d[p] > 1e-9:
+            drift += (t0 * t0 + t1 * t1 + t2 * t2) / d[p]
+        cdot = 0.0
+        for j in range(nv):
+            cdot += grad[p, j] * v[j]
+        w = smoothstep((d_start - c) / band)
+        b = -drift - k1 * cdot - k2 * (c - margin) - (1.0 - w) * a_relax
+        gh = 0.0
+        for j in range(nv):
+            s = 0.0
+            for k in range(nv):
+                s += grad[p, k] * Minv[k, j]
+            C[p, j] = s
+        for j in range(nv):
+            gh += grad[p, j] * Minv_h[j]
+        C[p, slack_col] = 1.0
+        l[p] = b + gh
+
+
+@numba.njit(cache=True)
+def joint_rows(q, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, Minv, Minv_h, C, l, u, row0,
+               K):  # pragma: no cover - compiled
+    """Rows row0 .. row0 + K - 1: l <= Minv[i] tau <= u for the K joints nearest their limits, with
+    the acceleration bounds shifted by (M^-1 h)_i. Returns the joints chosen."""
+    nv = q.shape[0]
+    urgency = np.empty(nv)
+    for i in range(nv):
+        gap = min(upper[i] - q[i], q[i] - lower[i])
+        urgency[i] = gap / max(abs(v[i]), 0.1)
+    chosen = np.argsort(urgency)[:K]
+    for r in range(K):
+        i = chosen[r]
+        rv = a_relax_q * (1.0 - smoothstep((abs(v[i]) / vmax[i] - 0.7) / 0.3))
+        ru = a_relax_q * (1.0 - smoothstep((q_band - (upper[i] - q[i])) / q_band))
+        rl = a_relax_q * (1.0 - smoothstep((q_band - (q[i] - lower[i])) / q_band))
+        hi = min(kq2 * (upper[i] - q[i]) - kq1 * v[i] + ru, (vmax[i] - v[i]) / T_v + rv)
+        lo = max(-kq2 * (q[i] - lower[i]) - kq1 * v[i] - rl, (-vmax[i] - v[i]) / T_v - rv)
+        if lo > hi:
+            lo = hi = 0.5 * (lo + hi)
+        row = row0 + r
+        C[row, :] = 0.0
+        for j in range(nv):
+            C[row, j] = Minv[i, j]
+        l[row] = lo + Minv_h[i]
+        u[row] = hi + Minv_h[i]
+    return chosen

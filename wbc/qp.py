@@ -1,0 +1,236 @@
+"""The torque QP of mode "qp" (docs/theory.md, "QP mode").
+
+Decision variables x = (tau, s): the joint torque tau (nv,) and one slack s >= 0 shared by the
+barrier rows of the skeleton pairs. The cost keeps the torque nearest to the summation mode's
+torque tau0 = sum of the tasks' torques in the metric M^-1,
+
+    1/2 (tau - tau0)^T M^-1 (tau - tau0) + w_s/2 s^2,
+
+so that with no constraint binding the QP returns tau0, the summation mode's behaviour. Rows: the
+barrier of every pair within d_start (:func:`wbc.barriers.pair_rows`, relaxed by s), acceleration
+bounds from the position and velocity limits of the K joints nearest their limits
+(:func:`wbc.barriers.joint_rows`), and the torque limits as box bounds. The slack makes the barrier
+rows feasible against the torque limits; if joint rows conflict with the rest, ProxQP's closest
+primal-feasible solve answers (status PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE). Both are reported.
+
+ProxQP's dense solver is built once with fixed dimensions (inactive pair rows have l = -inf) and
+updated and warm-started on every tick that needs it: when tau0 itself meets every row and bound it
+is the QP's solution (the unconstrained minimiser of the strictly convex cost is feasible, so the
+KKT conditions hold with zero multipliers) and the solver is not called; the diagnostics report
+status "unconstrained". Any solver of qpsolvers can be chosen instead of ProxQP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+import proxsuite
+import qpsolvers
+
+from .barriers import joint_rows, pair_rows
+from .robot import Robot
+from .state import State
+
+
+def available_solvers() -> tuple[str, ...]:
+    """"proxqp" (proxsuite's dense solver, direct) and every solver qpsolvers finds installed."""
+    return ("proxqp",) + tuple(f"qpsolvers:{s}" for s in qpsolvers.available_solvers)
+
+
+@dataclass
+class QPSettings:
+    """Parameters of the barrier rows and the solver.
+
+    k1 (1/s), k2 (1/s^2): barrier gains, cddot + k1 cdot + k2 (c - margin) >= 0;
+    margin (m): the clearance the barrier keeps; band (m), a_relax (m/s^2): the barrier is relaxed by
+    (1 - smoothstep((d_start - c)/band)) a_relax so it switches on continuously;
+    slack_weight: w_s; kq1, kq2, T_v: joint-limit barrier gains (1/s, 1/s^2) and velocity-limit
+    horizon (s); q_band (rad), a_relax_q (rad/s^2): the joint rows' smooth switch-on (see
+    :mod:`wbc.barriers`); joint_rows: K, how many joints get a limit row; eps_abs: solver tolerance;
+    max_iter: ProxQP iterations.
+    """
+
+    k1: float = 12.0
+    k2: float = 36.0
+    margin: float = 0.02
+    band: float = 0.10
+    a_relax: float = 20.0
+    slack_weight: float = 1e4
+    joint_rows: int = 4
+    kq1: float = 20.0
+    kq2: float = 100.0
+    T_v: float = 0.01
+    q_band: float = 0.3
+    a_relax_q: float = 1000.0
+    eps_abs: float = 1e-7
+    max_iter: int = 200
+
+
+@dataclass
+class QPInfo:
+    """Outcome of one solve: status (the solver's word), iterations, the barrier slack s (m/s^2;
+    > 0 means a barrier was relaxed), relaxed (the joint rows could not all be met either), the
+    binding pair rows, the joints with a limit row, fallback (None or why tau0 was used)."""
+
+    status: str
+    iterations: int
+    slack: float
+    relaxed: bool
+    binding: np.ndarray
+    limit_joints: np.ndarray
+    fallback: str | None = None
+
+
+@numba.njit(cache=True)
+def _assemble(Minv, tau0, h, slack_weight, H, g, Minv_h, clearance, d, normal, pa, pb, grad, joint_a, joint_b,
+              V, A, q, v, k1, k2, margin, d_start, band, a_relax, active, lower, upper, vmax, kq1, kq2, T_v,
+              q_band, a_relax_q, K, C, l, u):  # pragma: no cover - compiled
+    """H, g of the cost, then the pair rows and the K joint rows; returns the joints with a row."""
+    nv = v.shape[0]
+    H[:] = 0.0
+    g[:] = 0.0
+    for i in range(nv):
+        s = 0.0
+        t = 0.0
+        for j in range(nv):
+            H[i, j] = Minv[i, j]
+            s += Minv[i, j] * tau0[j]
+            t += Minv[i, j] * h[j]
+        g[i] = -s
+        Minv_h[i] = t
+    H[nv, nv] = slack_weight
+    P = clearance.shape[0]
+    pair_rows(clearance, d, normal, pa, pb, grad, joint_a, joint_b, V, A, v, Minv, Minv_h, k1, k2, margin, d_start,
+              band, a_relax, C, l, u, nv, active)
+    if K == 0:
+        return np.zeros(0, dtype=np.int64)
+    return joint_rows(q, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, Minv, Minv_h, C, l, u, P, K)
+
+
+@numba.njit(cache=True)
+def _feasible(tau, C, l, u, tau_max):  # pragma: no cover - compiled
+    """tau (with zero slack) meets every row l <= C x <= u and |tau| <= tau_max."""
+    nv = tau.shape[0]
+    for i in range(nv):
+        if abs(tau[i]) > tau_max[i]:
+            return False
+    for r in range(C.shape[0]):
+        s = 0.0
+        for j in range(nv):
+            s += C[r, j] * tau[j]
+        if s < l[r] or s > u[r]:
+            return False
+    return True
+
+
+class TorqueQP:
+    """Builds and solves the torque QP of one controller; see the module docstring.
+
+    Args:
+        robot: the robot.
+        d_start: clearance below which a pair gets its barrier row (the avoidance task's d_start).
+        solver: "proxqp" or "qpsolvers:<name>" (see :func:`available_solvers`).
+        settings: :class:`QPSettings`.
+    """
+
+    def __init__(self, robot: Robot, d_start: float, solver: str = "proxqp", settings: QPSettings | None = None):
+        solvers = available_solvers()
+        if solver not in solvers:
+            raise ValueError(f"solver must be one of {solvers}, got {solver!r}")
+        self.robot = robot
+        self.solver = solver
+        self.d_start = float(d_start)
+        self.settings = settings or QPSettings()
+        nv, P = robot.nv, len(robot.skeleton.pairs)
+        self.nv, self.P = nv, P
+        self.K = min(int(self.settings.joint_rows), nv)
+        n, n_in = nv + 1, P + self.K
+        self.H, self.g = np.zeros((n, n)), np.zeros(n)
+        self.C, self.l, self.u = np.zeros((n_in, n)), np.zeros(n_in), np.zeros(n_in)
+        self.l_box = np.concatenate([-robot.effort_limit, [0.0]])
+        self.u_box = np.concatenate([robot.effort_limit, [np.inf]])
+        self._Minv_h = np.zeros(nv)
+        self._active = np.zeros(P, dtype=np.bool_)
+        self._limit_joints = np.zeros(0, dtype=np.int64)
+        sk = robot.skeleton
+        self._joint_a = sk.joint[sk.pair_index[:, 0]].copy()
+        self._joint_b = sk.joint[sk.pair_index[:, 1]].copy()
+        self._qp = None
+        self._x0 = np.zeros(nv + 1)
+        self.x = None  #: the last solution (tau, s)
+
+    def _build(self) -> None:
+        n, n_in = self.H.shape[0], self.C.shape[0]
+        qp = proxsuite.proxqp.dense.QP(n, 0, n_in, True)
+        qp.settings.eps_abs = self.settings.eps_abs
+        qp.settings.eps_rel = 0.0
+        qp.settings.max_iter = self.settings.max_iter
+        qp.settings.verbose = False
+        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        qp.settings.primal_infeasibility_solving = True
+        qp.init(self.H, self.g, None, None, self.C, self.l, self.u, self.l_box, self.u_box)
+        self._qp = qp
+
+    def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> None:
+        """Fill H, g, C, l, u for the state and the nominal torque tau0 (nv,); tau_ext (nv,), the
+        measured external joint torque, enters the predicted acceleration qdd = M^-1 (tau + tau_ext - h)."""
+        s, r, pr = self.settings, self.robot, state.pairs
+        Minv, h = state.Minv, state.h  # h also fills state.V, state.A (twists, bias accelerations)
+        if tau_ext is not None:
+            h = h - tau_ext
+        self._limit_joints = _assemble(
+            Minv, tau0, h, s.slack_weight, self.H, self.g, self._Minv_h,
+            pr.clearance, pr.d, pr.normal, pr.pa, pr.pb, pr.grad, self._joint_a, self._joint_b, state.V, state.A,
+            state.q, state.v, s.k1, s.k2, s.margin, self.d_start, s.band, s.a_relax, self._active,
+            r.lower, r.upper, r.velocity_limit, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q, self.K, self.C, self.l,
+            self.u)
+
+    def solve(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> tuple[np.ndarray, QPInfo]:
+        """The QP torque (nv,) and what happened; on any solver failure, tau0 clipped to the torque
+        limits and the reason in info.fallback. Never raises for numerical reasons."""
+        self.assemble(state, tau0, tau_ext)
+        nv = self.nv
+        if _feasible(tau0, self.C, self.l, self.u, self.u_box[:nv]):
+            # the cost's unconstrained minimiser meets every row and bound: it is the QP's solution
+            x = self._x0
+            x[:nv] = tau0
+            return tau0.copy(), QPInfo("unconstrained", 0, 0.0, False, np.zeros(0, dtype=int),
+                                       self._limit_joints.copy())
+        try:
+            x, status, iters = (self._solve_proxqp() if self.solver == "proxqp" else self._solve_qpsolvers())
+        except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
+            x, status, iters = None, f"error: {type(exc).__name__}: {exc}", 0
+        if x is None or not np.all(np.isfinite(x)):
+            tau = np.clip(tau0, -self.robot.effort_limit, self.robot.effort_limit)
+            return tau, QPInfo(status, iters, 0.0, False, np.zeros(0, dtype=int), self._limit_joints,
+                               fallback=f"QP not solved ({status}): summation torque used")
+        self.x = x
+        tau = np.clip(x[:nv], -self.robot.effort_limit, self.robot.effort_limit)
+        rows = self.C[: self.P, :nv] @ tau + x[nv] - self.l[: self.P]
+        binding = np.flatnonzero(self._active & (rows < 1e-6 * (1.0 + np.abs(self.l[: self.P]))))
+        return tau, QPInfo(status, iters, float(x[nv]), status.endswith("CLOSEST_PRIMAL_FEASIBLE"), binding,
+                           self._limit_joints.copy())
+
+    def _solve_proxqp(self):
+        if self._qp is None:
+            self._build()
+        else:
+            self._qp.update(self.H, self.g, None, None, self.C, self.l, self.u, self.l_box, self.u_box)
+        self._qp.solve()
+        res = self._qp.results
+        status = res.info.status
+        out = proxsuite.proxqp.QPSolverOutput
+        ok = status in (out.PROXQP_SOLVED, out.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE)
+        return (res.x.copy() if ok else None), str(status).rsplit(".", 1)[-1], int(res.info.iter)
+
+    def _solve_qpsolvers(self):
+        name = self.solver.split(":", 1)[1]
+        upper = np.isfinite(self.u)
+        lower = np.isfinite(self.l)
+        G = np.vstack([self.C[upper], -self.C[lower]])
+        hv = np.concatenate([self.u[upper], -self.l[lower]])
+        ub = np.where(np.isfinite(self.u_box), self.u_box, 1e20)
+        x = qpsolvers.solve_qp(self.H, self.g, G, hv, lb=self.l_box, ub=ub, solver=name)
+        return x, "solved" if x is not None else "failed", 0
