@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from wbc.checks import nonnegative, positive
@@ -46,12 +48,18 @@ class SkeletonAvoidance(Task):
             as a pair falls behind the segment's closest one, so the torque stays continuous.
         damping_ramp: clearance band (m) below d_start over which the damping fades in (C1), so
             the torque stays continuous when a pair becomes active; default 0.2 d_start.
+        master: the master arm (a name of robot.arms) or None (paper II-D): its TCP task is primary
+            and the avoidance acts in its null space; the other arms are slaves unless ``slaves``
+            says otherwise. See :mod:`wbc.priority`.
+        slaves: the slave arms: the avoidance is their primary task and their TCP tasks act in its
+            null space; with master=None and both arms slaves, a human arm plays the master (pHRI).
     """
 
     def __init__(self, robot: Robot, d_start: float = 0.30, shape: str | CustomShape | tuple = "linear",
                  stiffness: float = 200.0, damping: float | None = None, damping_ratio: float = 1.0,
                  d1: float | None = None, max_force: float = 200.0, extra_damping: float = 3.0,
-                 extra_damping_band: float = 0.02, damping_ramp: float | None = None, name: str = "skeleton"):
+                 extra_damping_band: float = 0.02, damping_ramp: float | None = None,
+                 master: str | None = None, slaves: Sequence[str] | None = None, name: str = "skeleton"):
         self.robot = robot
         self.name = name
         self.d_start = positive("d_start", d_start)
@@ -64,6 +72,16 @@ class SkeletonAvoidance(Task):
             raise ValueError(f"extra_damping must be >= 1, got {extra_damping!r}")
         self.extra_damping_band = positive("extra_damping_band", extra_damping_band)
         self.damping_ramp = positive("damping_ramp", 0.2 * self.d_start if damping_ramp is None else damping_ramp)
+        arms = list(robot.arms)
+        if master is not None and master not in arms:
+            raise ValueError(f"master must be one of {arms} or None, got {master!r}")
+        if slaves is None:
+            slaves = [a for a in arms if a != master] if master is not None else []
+        slaves = list(slaves)
+        for s in slaves:
+            if s not in arms or s == master:
+                raise ValueError(f"slaves must be arms of {arms} other than the master, got {slaves!r}")
+        self.master, self.slaves = master, tuple(slaves)
         self.d1 = self.d_start / 3 if d1 is None else positive("d1", d1)
         if not self.d1 < self.d_start:
             raise ValueError(f"d1 must be < d_start = {self.d_start}, got {d1!r}")

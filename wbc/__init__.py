@@ -1,11 +1,7 @@
 """wbc: whole-body torque control for multi-arm robots with the skeleton algorithm for
 self-collision avoidance (De Santis et al., DLR Justin)."""
 
-from . import (
-           geometry,
-           robots,
-           scenarios,  # noqa: I001  (needs Controller and Simulator)
-)
+from . import geometry, robots, scenarios, tasks
 from .controller import Controller, Diagnostics
 from .robot import Arm, Robot
 from .simulator import Log, Simulator
@@ -13,4 +9,4 @@ from .skeleton import Pair, Segment, Skeleton, SkeletonError
 from .state import State
 
 __all__ = ["Arm", "Controller", "Diagnostics", "Log", "Pair", "Robot", "Segment", "Simulator", "Skeleton",
-           "SkeletonError", "State", "geometry", "robots", "scenarios"]
+           "SkeletonError", "State", "geometry", "robots", "scenarios", "tasks"]

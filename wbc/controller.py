@@ -9,6 +9,7 @@ import numba
 import numpy as np
 
 from .checks import choice, nonnegative
+from .priority import prioritised_torque, segment_arms
 from .qp import QPInfo, QPSettings, TorqueQP
 from .repulsion import smoothstep
 from .robot import Robot
@@ -149,10 +150,39 @@ class Controller:
         self.state = State(robot, backend, jacobian_cutoff=cutoff)
         self._names = self.state.pairs.names
         self.qp = TorqueQP(robot, 0.0 if cutoff == np.inf else cutoff, qp_solver, qp_settings)
+        self._setup_priority()
         self._no_pairs = np.zeros(len(self._names), dtype=bool)
         self._computes = [task.compute for task in self.tasks]
         self._shape = (robot.nv,)
         self.diagnostics: Diagnostics | None = None
+
+    def _setup_priority(self) -> None:
+        """Roles of the tasks for master/slave prioritisation (wbc.priority), if the avoidance task
+        names a master or slaves."""
+        self._priority = None
+        sca = self.tasks[self._avoidance[0]] if self._avoidance else None
+        if sca is None or (getattr(sca, "master", None) is None and not getattr(sca, "slaves", ())):
+            return
+        masters = [sca.master] if sca.master else []
+        tcp_of = {self.robot.arms[a].tcp: a for a in self.robot.arms}
+        roles = []
+        for k, task in enumerate(self.tasks):
+            arm = tcp_of.get(getattr(task, "frame", None))
+            if k == self._avoidance[0]:
+                roles.append("avoidance")
+            elif type(task).__name__ == "GravityCompensation":
+                roles.append("gravity")
+            elif arm in masters:
+                roles.append("master")
+            elif arm in sca.slaves:
+                roles.append("slave")
+            else:
+                roles.append("other")
+        seg_arm = segment_arms(self.robot)
+        pi = self.robot.skeleton.pair_index
+        pair_is_slave = np.array([seg_arm[a] in sca.slaves or seg_arm[b] in sca.slaves for a, b in pi])
+        self._priority = (np.array(roles), [self.robot.arms[a].tcp for a in masters], pair_is_slave,
+                          sca.d_start, sca.damping_ramp)
 
     @property
     def mode(self) -> str:
@@ -190,10 +220,17 @@ class Controller:
         if not _sum_rows(rows, U, tau):
             bad = [n for n, row in zip(self.task_names, rows, strict=True) if not np.all(np.isfinite(row))]
             fallback = f"non-finite output from {bad or 'a potential'}: dropped this tick"
+            rows[~np.all(np.isfinite(rows), axis=1)] = 0.0
+        if self._priority is not None:
+            roles, tcps, pair_is_slave, d_start, band = self._priority
+            tau = prioritised_torque(st, rows, roles, [st.frame(f).J for f in tcps], pair_is_slave, d_start, band)
         info = None
         need_qp = self._mode == "qp" or self._blend_from == "qp"
         if need_qp:
-            tau_qp, info = self.qp.solve(st, tau, tau_ext)
+            primary = None
+            if self._priority is not None and self._priority[1]:
+                primary = np.vstack([st.frame(f).J for f in self._priority[1]])
+            tau_qp, info = self.qp.solve(st, tau, tau_ext, primary)
             fallback = info.fallback or fallback
         blend = 1.0
         if self._blend_from is not None:

@@ -125,6 +125,10 @@ def _feasible(tau, C, l, u, tau_max):  # pragma: no cover - compiled
     return True
 
 
+#: tolerance (m/s^2) within which level 2 keeps level 1's primary-task acceleration
+PRIORITY_TOL = 1e-4
+
+
 class TorqueQP:
     """Builds and solves the torque QP of one controller; see the module docstring.
 
@@ -157,21 +161,19 @@ class TorqueQP:
         sk = robot.skeleton
         self._joint_a = sk.joint[sk.pair_index[:, 0]].copy()
         self._joint_b = sk.joint[sk.pair_index[:, 1]].copy()
-        self._qp = None
+        self._qps: dict[str, proxsuite.proxqp.dense.QP] = {}
         self._x0 = np.zeros(nv + 1)
         self.x = None  #: the last solution (tau, s)
 
-    def _build(self) -> None:
-        n, n_in = self.H.shape[0], self.C.shape[0]
-        qp = proxsuite.proxqp.dense.QP(n, 0, n_in, True)
+    def _build(self, n_in: int) -> proxsuite.proxqp.dense.QP:
+        qp = proxsuite.proxqp.dense.QP(self.H.shape[0], 0, n_in, True)
         qp.settings.eps_abs = self.settings.eps_abs
         qp.settings.eps_rel = 0.0
         qp.settings.max_iter = self.settings.max_iter
         qp.settings.verbose = False
         qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         qp.settings.primal_infeasibility_solving = True
-        qp.init(self.H, self.g, None, None, self.C, self.l, self.u, self.l_box, self.u_box)
-        self._qp = qp
+        return qp
 
     def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> None:
         """Fill H, g, C, l, u for the state and the nominal torque tau0 (nv,); tau_ext (nv,), the
@@ -187,9 +189,16 @@ class TorqueQP:
             r.lower, r.upper, r.velocity_limit, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q, self.K, self.C, self.l,
             self.u)
 
-    def solve(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> tuple[np.ndarray, QPInfo]:
+    def solve(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None,
+              primary: np.ndarray | None = None) -> tuple[np.ndarray, QPInfo]:
         """The QP torque (nv,) and what happened; on any solver failure, tau0 clipped to the torque
-        limits and the reason in info.fallback. Never raises for numerical reasons."""
+        limits and the reason in info.fallback. Never raises for numerical reasons.
+
+        primary: (m, nv) Jacobian of a primary task (the master TCPs). The QP is then solved in two
+        levels with strict priority: level 1 keeps the primary task's acceleration J M^-1 tau
+        nearest to what tau0 commands, subject to every row; level 2 minimises the usual cost with
+        level 1's primary acceleration as an equality constraint.
+        """
         self.assemble(state, tau0, tau_ext)
         nv = self.nv
         if _feasible(tau0, self.C, self.l, self.u, self.u_box[:nv]):
@@ -199,7 +208,10 @@ class TorqueQP:
             return tau0.copy(), QPInfo("unconstrained", 0, 0.0, False, np.zeros(0, dtype=int),
                                        self._limit_joints.copy())
         try:
-            x, status, iters = (self._solve_proxqp() if self.solver == "proxqp" else self._solve_qpsolvers())
+            if primary is None:
+                x, status, iters = self._solve("single", self.H, self.g, self.C, self.l, self.u)
+            else:
+                x, status, iters = self._solve_levels(state.Minv, primary, tau0)
         except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
             x, status, iters = None, f"error: {type(exc).__name__}: {exc}", 0
         if x is None or not np.all(np.isfinite(x)):
@@ -213,24 +225,59 @@ class TorqueQP:
         return tau, QPInfo(status, iters, float(x[nv]), status.endswith("CLOSEST_PRIMAL_FEASIBLE"), binding,
                            self._limit_joints.copy())
 
-    def _solve_proxqp(self):
-        if self._qp is None:
-            self._build()
+    def _solve_levels(self, Minv: np.ndarray, primary: np.ndarray, tau0: np.ndarray):
+        """Level 1: min |J M^-1 (tau - tau0)|^2_Lambda + delta |tau - tau0|^2_M^-1 s.t. the rows,
+        Lambda = (J M^-1 J^T)^-1 the task's inertia and delta = 1e-2 a regulariser that keeps the
+        Hessian well conditioned (it only picks among level-1 optima when a row conflicts with the
+        task); level 2: the usual cost s.t. the rows and J M^-1 tau within PRIORITY_TOL (m/s^2) of
+        level 1's. If level 1 fails the single-level QP answers; if level 2 fails, level 1's
+        torque is used; both are reported in the status."""
+        nv = self.nv
+        JM = primary @ Minv
+        Lam = np.linalg.inv(JM @ primary.T + 1e-9 * np.eye(JM.shape[0]))
+        H1 = np.zeros_like(self.H)
+        H1[:nv, :nv] = JM.T @ Lam @ JM + 1e-2 * Minv
+        H1[nv, nv] = self.H[nv, nv]
+        g1 = np.zeros_like(self.g)
+        g1[:nv] = -H1[:nv, :nv] @ tau0
+        x1, status1, it1 = self._solve("level1", H1, g1, self.C, self.l, self.u)
+        if x1 is None:
+            x, status, it = self._solve("single", self.H, self.g, self.C, self.l, self.u)
+            return x, f"level 1 {status1}: single-level QP {status}", it1 + it
+        a1 = JM @ x1[:nv]
+        C2 = np.zeros((self.C.shape[0] + JM.shape[0], nv + 1))
+        C2[: self.C.shape[0]] = self.C
+        C2[self.C.shape[0]:, :nv] = JM
+        l2 = np.concatenate([self.l, a1 - PRIORITY_TOL])
+        u2 = np.concatenate([self.u, a1 + PRIORITY_TOL])
+        x2, status2, it2 = self._solve("level2", self.H, self.g, C2, l2, u2)
+        if x2 is None:
+            return x1, f"level 2 {status2}: level 1 torque used", it1 + it2
+        return x2, status2, it1 + it2
+
+    def _solve(self, key: str, H, g, C, l, u):
+        """One QP with rows l <= C x <= u and the box bounds; (x or None, status, iterations)."""
+        if self.solver != "proxqp":
+            return self._solve_qpsolvers(H, g, C, l, u)
+        qp = self._qps.get(key)
+        if qp is None:
+            qp = self._qps[key] = self._build(C.shape[0])
+            qp.init(H, g, None, None, C, l, u, self.l_box, self.u_box)
         else:
-            self._qp.update(self.H, self.g, None, None, self.C, self.l, self.u, self.l_box, self.u_box)
-        self._qp.solve()
-        res = self._qp.results
+            qp.update(H, g, None, None, C, l, u, self.l_box, self.u_box)
+        qp.solve()
+        res = qp.results
         status = res.info.status
         out = proxsuite.proxqp.QPSolverOutput
         ok = status in (out.PROXQP_SOLVED, out.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE)
         return (res.x.copy() if ok else None), str(status).rsplit(".", 1)[-1], int(res.info.iter)
 
-    def _solve_qpsolvers(self):
+    def _solve_qpsolvers(self, H, g, C, l, u):
         name = self.solver.split(":", 1)[1]
-        upper = np.isfinite(self.u)
-        lower = np.isfinite(self.l)
-        G = np.vstack([self.C[upper], -self.C[lower]])
-        hv = np.concatenate([self.u[upper], -self.l[lower]])
+        upper = np.isfinite(u)
+        lower = np.isfinite(l)
+        G = np.vstack([C[upper], -C[lower]])
+        hv = np.concatenate([u[upper], -l[lower]])
         ub = np.where(np.isfinite(self.u_box), self.u_box, 1e20)
-        x = qpsolvers.solve_qp(self.H, self.g, G, hv, lb=self.l_box, ub=ub, solver=name)
+        x = qpsolvers.solve_qp(H, g, G, hv, lb=self.l_box, ub=ub, solver=name)
         return x, "solved" if x is not None else "failed", 0

@@ -119,3 +119,31 @@ def experiment2(mode: str = "sum", duration: float = 6.0, robot: Robot | None = 
                         start=0.5, duration=duration - 2.0, damping=10.0)
               for arm, y in (("left", -0.10), ("right", 0.10))]
     return Simulator(robot, ctrl).run(duration, disturbance=pushes, progress=progress)
+
+
+def master_slave(master: str = "left", mode: str = "sum", duration: float = 9.0, robot: Robot | None = None,
+                 progress: bool | None = None) -> tuple[Log, np.ndarray]:
+    """Paper II-D: the master arm's TCP target lies just past the slave arm's hand; the master
+    reaches it while the slave yields. Returns the log and the master's target position (m).
+
+    master: "left" or "right" (the other arm is the slave).
+    """
+    import pinocchio as pin
+
+    choice("mode", mode, MODES)
+    robot = _robot(robot)
+    choice("master", master, tuple(robot.arms))
+    slave = next(a for a in robot.arms if a != master)
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
+    slave_tcp = data.oMf[robot.frame_id(robot.arms[slave].tcp)].translation
+    master_pose = data.oMf[robot.frame_id(robot.arms[master].tcp)].copy()
+    side = np.sign(slave_tcp[1])
+    target = slave_tcp + np.array([-0.05, -side * 0.10, 0.05])
+    # a stiffer repulsion than the experiments': the slave must clear the master's way on its own
+    ctrl = justin_stack(robot, mode, avoidance={"master": master, "stiffness": 600.0})
+    for task in ctrl.tasks:
+        if getattr(task, "frame", None) == robot.arms[master].tcp:
+            task.set_target(pin.SE3(master_pose.rotation, target))
+    log = Simulator(robot, ctrl).run(duration, progress=progress)
+    return log, target

@@ -1,0 +1,94 @@
+"""Master/slave prioritisation (paper II-D): null-space projectors, the scenario in both modes, pHRI."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import wbc
+from wbc.priority import projector, segment_arms
+from wbc.scenarios import justin_stack
+
+
+def close_state(justin):
+    q = justin.neutral()
+    q[justin.joint_index("left_arm_1")] += 0.45
+    q[justin.joint_index("right_arm_1")] -= 0.45
+    st = wbc.State(justin)
+    st.update(q, np.random.default_rng(0).normal(size=justin.nv) * 0.2)
+    return st
+
+
+def test_projector_is_dynamically_consistent(justin):
+    st = close_state(justin)
+    J = st.frame("left_tcp").J
+    NT = projector(J, st.Minv)
+    tau = np.random.default_rng(1).normal(size=justin.nv) * 10
+    # a projected torque accelerates the TCP by nothing
+    assert np.abs(J @ st.Minv @ (NT @ tau)).max() < 1e-4 * np.abs(J @ st.Minv @ tau).max()
+    np.testing.assert_allclose(NT @ NT, NT, atol=1e-4)  # a projector (up to the EPS regularisation)
+    np.testing.assert_allclose(NT @ J.T, 0.0, atol=1e-4)  # TCP forces are not passed on
+
+
+def test_segments_know_their_arm(justin):
+    arms = dict(zip(justin.skeleton.names, segment_arms(justin), strict=True))
+    assert arms["left_fore"] == "left" and arms["right_hand"] == "right" and arms["chest"] == ""
+
+
+def test_priority_arguments_are_checked(justin):
+    with pytest.raises(ValueError, match=r"master must be one of \['left', 'right'\] or None"):
+        wbc.tasks.SkeletonAvoidance(justin, master="middle")
+    with pytest.raises(ValueError, match="slaves must be arms"):
+        wbc.tasks.SkeletonAvoidance(justin, master="left", slaves=["left"])
+    sca = wbc.tasks.SkeletonAvoidance(justin, master="right")
+    assert sca.slaves == ("left",)
+
+
+def test_master_tcp_is_not_disturbed_by_lower_levels(justin):
+    """With master = left, the torque's effect on the left TCP acceleration is the left impedance's."""
+    ctrl = justin_stack(justin, avoidance={"master": "left"})
+    st = close_state(justin)
+    tau = ctrl.compute(st.q, st.v)
+    st = ctrl.state
+    J = st.frame("left_tcp").J
+    d = ctrl.diagnostics
+    own = d.task_torques["gravity"] + d.task_torques["impedance_left_tcp"]
+    np.testing.assert_allclose(J @ st.Minv @ tau, J @ st.Minv @ own, atol=1e-4)
+    assert np.abs(tau - d.torques.sum(axis=0)).max() > 0.1  # the projection did something
+
+
+def test_phri_both_slaves_put_the_tcp_tasks_behind_the_avoidance(justin):
+    ctrl = justin_stack(justin, avoidance={"slaves": ("left", "right")})
+    st = close_state(justin)
+    ctrl.compute(st.q, st.v)
+    st, d = ctrl.state, ctrl.diagnostics
+    roles = ctrl._priority[0]
+    assert list(roles) == ["gravity", "slave", "slave", "other", "avoidance"]
+    full = st.pairs.clearance < 0.30 - 0.2 * 0.30  # rows at full weight
+    assert full.sum() >= 2
+    G = st.pairs.grad[full]
+    tcp = d.task_torques["impedance_left_tcp"] + d.task_torques["impedance_right_tcp"]
+    tau = ctrl.compute(st.q.copy(), st.v.copy())
+    others = tau - d.task_torques["gravity"] - d.task_torques["skeleton"]
+    # what the TCP and posture tasks add does not accelerate the active pairs' clearances
+    assert np.abs(G @ st.Minv @ others).max() < 1e-3 * np.abs(G @ st.Minv @ tcp).max() + 1e-9
+
+
+def tcp_error(justin, log, master, target):
+    data = justin.model.createData()
+    errs = []
+    for q in log.q[-1000::100]:
+        pin.framesForwardKinematics(justin.model, data, justin.full(q))
+        errs.append(np.linalg.norm(data.oMf[justin.frame_id(f"{master}_tcp")].translation - target))
+    return max(errs)
+
+
+@pytest.mark.parametrize("mode", ["sum", "qp"])
+@pytest.mark.parametrize("master", ["left", "right"])
+def test_master_reaches_past_the_yielding_slave(justin, master, mode):
+    log, target = wbc.scenarios.master_slave(master, mode, robot=justin)
+    slave = "right" if master == "left" else "left"
+    assert tcp_error(justin, log, master, target) < 2e-3  # steady state over the last second
+    assert log.min_clearance > 0.0
+    s = list(justin.arms[slave].joints)
+    assert np.abs(log.q[-1, s] - log.q[0, s]).max() > 0.3  # the slave yields
+    assert not log.fallback
