@@ -72,10 +72,11 @@ def pair_rows(clearance, d, normal, pa, pb, grad, joint_a, joint_b, V, A, v, Min
 
 
 @numba.njit(cache=True)
-def joint_rows(q, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, Minv, Minv_h, C, l, u, row0,
-               K):  # pragma: no cover - compiled
-    """Rows row0 .. row0 + K - 1: l <= Minv[i] tau <= u for the K joints nearest their limits, with
-    the acceleration bounds shifted by (M^-1 h)_i. Returns the joints chosen."""
+def joint_rows(q, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, Minv, Minv_h, C, l, u, row0, K,
+               sigma_col):  # pragma: no cover - compiled
+    """Rows row0 + 2r (upper: Minv[i] tau - sigma <= hi) and row0 + 2r + 1 (lower: Minv[i] tau + sigma
+    >= lo), bounds shifted by (M^-1 h)_i, for the K joints nearest their limits; sigma >= 0 is the
+    joint rows' slack (column sigma_col). Returns the joints chosen."""
     nv = q.shape[0]
     urgency = np.empty(nv)
     for i in range(nv):
@@ -89,12 +90,17 @@ def joint_rows(q, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, Minv,
         rl = a_relax_q * (1.0 - smoothstep((q_band - (q[i] - lower[i])) / q_band))
         hi = min(kq2 * (upper[i] - q[i]) - kq1 * v[i] + ru, (vmax[i] - v[i]) / T_v + rv)
         lo = max(-kq2 * (q[i] - lower[i]) - kq1 * v[i] - rl, (-vmax[i] - v[i]) / T_v - rv)
-        if lo > hi:
-            lo = hi = 0.5 * (lo + hi)
-        row = row0 + r
-        C[row, :] = 0.0
+        up = row0 + 2 * r
+        dn = up + 1
+        C[up, :] = 0.0
+        C[dn, :] = 0.0
         for j in range(nv):
-            C[row, j] = Minv[i, j]
-        l[row] = lo + Minv_h[i]
-        u[row] = hi + Minv_h[i]
+            C[up, j] = Minv[i, j]
+            C[dn, j] = Minv[i, j]
+        C[up, sigma_col] = -1.0
+        C[dn, sigma_col] = 1.0
+        l[up] = -np.inf
+        u[up] = hi + Minv_h[i]
+        l[dn] = lo + Minv_h[i]
+        u[dn] = np.inf
     return chosen

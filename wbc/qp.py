@@ -1,17 +1,19 @@
 """The torque QP of mode "qp" (docs/theory.md, "QP mode").
 
-Decision variables x = (tau, s): the joint torque tau (nv,) and one slack s >= 0 shared by the
-barrier rows of the skeleton pairs. The cost keeps the torque nearest to the summation mode's
-torque tau0 = sum of the tasks' torques in the metric M^-1,
+Decision variables x = (tau, s, sigma): the joint torque tau (nv,), one slack s >= 0 shared by the
+barrier rows of the skeleton pairs and one slack sigma >= 0 shared by the joint-limit rows. The cost
+keeps the torque nearest to the summation mode's torque tau0 = sum of the tasks' torques in the
+metric M^-1,
 
-    1/2 (tau - tau0)^T M^-1 (tau - tau0) + w_s/2 s^2,
+    1/2 (tau - tau0)^T M^-1 (tau - tau0) + w_s/2 (s^2 + sigma^2),
 
 so that with no constraint binding the QP returns tau0, the summation mode's behaviour. Rows: the
 barrier of every pair within d_start (:func:`wbc.barriers.pair_rows`, relaxed by s), acceleration
 bounds from the position and velocity limits of the K joints nearest their limits
-(:func:`wbc.barriers.joint_rows`), and the torque limits as box bounds. The slack makes the barrier
-rows feasible against the torque limits; if joint rows conflict with the rest, ProxQP's closest
-primal-feasible solve answers (status PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE). Both are reported.
+(:func:`wbc.barriers.joint_rows`, relaxed by sigma), and the torque limits as hard box bounds. The
+slacks make every problem feasible whatever the torque limits. The penalty is soft: a binding row
+leaves a slack of order (violation it would need) / w_s, about 1e-3 m/s^2 with w_s = 1e4; a slack
+above ``QPSettings.relaxed_above`` means the row was given up, and is reported as ``relaxed``.
 
 ProxQP's dense solver is built once with fixed dimensions (inactive pair rows have l = -inf) and
 updated and warm-started on every tick that needs it: when tau0 itself meets every row and bound it
@@ -46,7 +48,8 @@ class QPSettings:
     k1 (1/s), k2 (1/s^2): barrier gains, cddot + k1 cdot + k2 (c - margin) >= 0;
     margin (m): the clearance the barrier keeps; band (m), a_relax (m/s^2): the barrier is relaxed by
     (1 - smoothstep((d_start - c)/band)) a_relax so it switches on continuously;
-    slack_weight: w_s; kq1, kq2, T_v: joint-limit barrier gains (1/s, 1/s^2) and velocity-limit
+    slack_weight: w_s; relaxed_above: slack (m/s^2, rad/s^2) above which a row counts as given up;
+    kq1, kq2, T_v: joint-limit barrier gains (1/s, 1/s^2) and velocity-limit
     horizon (s); q_band (rad), a_relax_q (rad/s^2): the joint rows' smooth switch-on (see
     :mod:`wbc.barriers`); joint_rows: K, how many joints get a limit row; eps_abs: solver tolerance;
     max_iter: ProxQP iterations.
@@ -58,6 +61,7 @@ class QPSettings:
     band: float = 0.10
     a_relax: float = 20.0
     slack_weight: float = 1e4
+    relaxed_above: float = 0.05
     joint_rows: int = 4
     kq1: float = 20.0
     kq2: float = 100.0
@@ -70,13 +74,15 @@ class QPSettings:
 
 @dataclass
 class QPInfo:
-    """Outcome of one solve: status (the solver's word), iterations, the barrier slack s (m/s^2;
-    > 0 means a barrier was relaxed), relaxed (the joint rows could not all be met either), the
-    binding pair rows, the joints with a limit row, fallback (None or why tau0 was used)."""
+    """Outcome of one solve: status (the solver's word, or "unconstrained" when tau0 met every row),
+    iterations, the barrier slack s (m/s^2) and the joint-row slack sigma (rad/s^2), relaxed (a slack
+    above QPSettings.relaxed_above: a row was given up for the torque limits), the binding pair rows,
+    the joints with a limit row, fallback (None or why tau0 was used)."""
 
     status: str
     iterations: int
     slack: float
+    joint_slack: float
     relaxed: bool
     binding: np.ndarray
     limit_joints: np.ndarray
@@ -101,12 +107,14 @@ def _assemble(Minv, tau0, h, slack_weight, H, g, Minv_h, clearance, d, normal, p
         g[i] = -s
         Minv_h[i] = t
     H[nv, nv] = slack_weight
+    H[nv + 1, nv + 1] = slack_weight
     P = clearance.shape[0]
     pair_rows(clearance, d, normal, pa, pb, grad, joint_a, joint_b, V, A, v, Minv, Minv_h, k1, k2, margin, d_start,
               band, a_relax, C, l, u, nv, active)
     if K == 0:
         return np.zeros(0, dtype=np.int64)
-    return joint_rows(q, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, Minv, Minv_h, C, l, u, P, K)
+    return joint_rows(q, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, Minv, Minv_h, C, l, u, P, K,
+                      nv + 1)
 
 
 @numba.njit(cache=True)
@@ -150,11 +158,11 @@ class TorqueQP:
         nv, P = robot.nv, len(robot.skeleton.pairs)
         self.nv, self.P = nv, P
         self.K = min(int(self.settings.joint_rows), nv)
-        n, n_in = nv + 1, P + self.K
+        n, n_in = nv + 2, P + 2 * self.K
         self.H, self.g = np.zeros((n, n)), np.zeros(n)
         self.C, self.l, self.u = np.zeros((n_in, n)), np.zeros(n_in), np.zeros(n_in)
-        self.l_box = np.concatenate([-robot.effort_limit, [0.0]])
-        self.u_box = np.concatenate([robot.effort_limit, [np.inf]])
+        self.l_box = np.concatenate([-robot.effort_limit, [0.0, 0.0]])
+        self.u_box = np.concatenate([robot.effort_limit, [np.inf, np.inf]])
         self._Minv_h = np.zeros(nv)
         self._active = np.zeros(P, dtype=np.bool_)
         self._limit_joints = np.zeros(0, dtype=np.int64)
@@ -162,8 +170,8 @@ class TorqueQP:
         self._joint_a = sk.joint[sk.pair_index[:, 0]].copy()
         self._joint_b = sk.joint[sk.pair_index[:, 1]].copy()
         self._qps: dict[str, proxsuite.proxqp.dense.QP] = {}
-        self._x0 = np.zeros(nv + 1)
-        self.x = None  #: the last solution (tau, s)
+        self._x0 = np.zeros(nv + 2)
+        self.x = None  #: the last solution (tau, s, sigma), or the torque used on a fallback
 
     def _build(self, n_in: int) -> proxsuite.proxqp.dense.QP:
         qp = proxsuite.proxqp.dense.QP(self.H.shape[0], 0, n_in, True)
@@ -203,9 +211,9 @@ class TorqueQP:
         nv = self.nv
         if _feasible(tau0, self.C, self.l, self.u, self.u_box[:nv]):
             # the cost's unconstrained minimiser meets every row and bound: it is the QP's solution
-            x = self._x0
-            x[:nv] = tau0
-            return tau0.copy(), QPInfo("unconstrained", 0, 0.0, False, np.zeros(0, dtype=int),
+            self.x = self._x0.copy()
+            self.x[:nv] = tau0
+            return tau0.copy(), QPInfo("unconstrained", 0, 0.0, 0.0, False, np.zeros(0, dtype=int),
                                        self._limit_joints.copy())
         try:
             if primary is None:
@@ -216,13 +224,15 @@ class TorqueQP:
             x, status, iters = None, f"error: {type(exc).__name__}: {exc}", 0
         if x is None or not np.all(np.isfinite(x)):
             tau = np.clip(tau0, -self.robot.effort_limit, self.robot.effort_limit)
-            return tau, QPInfo(status, iters, 0.0, False, np.zeros(0, dtype=int), self._limit_joints,
+            self.x = np.concatenate([tau, [0.0, 0.0]])
+            return tau, QPInfo(status, iters, 0.0, 0.0, False, np.zeros(0, dtype=int), self._limit_joints.copy(),
                                fallback=f"QP not solved ({status}): summation torque used")
         self.x = x
         tau = np.clip(x[:nv], -self.robot.effort_limit, self.robot.effort_limit)
         rows = self.C[: self.P, :nv] @ tau + x[nv] - self.l[: self.P]
         binding = np.flatnonzero(self._active & (rows < 1e-6 * (1.0 + np.abs(self.l[: self.P]))))
-        return tau, QPInfo(status, iters, float(x[nv]), status.endswith("CLOSEST_PRIMAL_FEASIBLE"), binding,
+        relaxed = bool(max(x[nv], x[nv + 1]) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
+        return tau, QPInfo(status, iters, float(x[nv]), float(x[nv + 1]), relaxed, binding,
                            self._limit_joints.copy())
 
     def _solve_levels(self, Minv: np.ndarray, primary: np.ndarray, tau0: np.ndarray):
@@ -237,7 +247,7 @@ class TorqueQP:
         Lam = np.linalg.inv(JM @ primary.T + 1e-9 * np.eye(JM.shape[0]))
         H1 = np.zeros_like(self.H)
         H1[:nv, :nv] = JM.T @ Lam @ JM + 1e-2 * Minv
-        H1[nv, nv] = self.H[nv, nv]
+        H1[nv:, nv:] = self.H[nv:, nv:]
         g1 = np.zeros_like(self.g)
         g1[:nv] = -H1[:nv, :nv] @ tau0
         x1, status1, it1 = self._solve("level1", H1, g1, self.C, self.l, self.u)
@@ -245,7 +255,7 @@ class TorqueQP:
             x, status, it = self._solve("single", self.H, self.g, self.C, self.l, self.u)
             return x, f"level 1 {status1}: single-level QP {status}", it1 + it
         a1 = JM @ x1[:nv]
-        C2 = np.zeros((self.C.shape[0] + JM.shape[0], nv + 1))
+        C2 = np.zeros((self.C.shape[0] + JM.shape[0], nv + 2))
         C2[: self.C.shape[0]] = self.C
         C2[self.C.shape[0]:, :nv] = JM
         l2 = np.concatenate([self.l, a1 - PRIORITY_TOL])
