@@ -2,7 +2,8 @@
 
 Prints the pair table at the neutral posture, runs experiment 1 (a user drives the right arm into
 the left, paper Fig. 5) and experiment 2 (both hands pushed together and held, paper Fig. 6),
-writes their Fig. 6 plots as PNG under out/ and prints a summary of each run.
+writes their Fig. 6 plots as PNG and their replays as self-contained HTML under out/, and prints a
+summary of each run.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import argparse
 from pathlib import Path
 
 import wbc
-from wbc import report
+from wbc import report, viz
 from wbc.pairs import PairEvaluator
 from wbc.scenarios import D_START
 
@@ -37,6 +38,8 @@ def main(argv: list[str] | None = None) -> None:
             print(f"torso / arm RMS of the avoidance torque change while the hands are held: {share:.3f}")
         for path in report.fig6(log, robot, D_START, out, name):
             print(f"wrote {path}")
+        viz.replay_html(log, robot, out / f"{name}.html")
+        print(f"wrote {out / f'{name}.html'} (open it in a browser)")
 
 
 if __name__ == "__main__":

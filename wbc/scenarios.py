@@ -100,8 +100,9 @@ def experiment1(mode: str = "sum", duration: float = 5.0, robot: Robot | None = 
     choice("mode", mode, MODES)
     robot = _robot(robot)
     ctrl = justin_stack(robot, mode, tcp_stiffness=(400.0, 50.0))
+    duration = positive("duration", duration)
     push = HumanPush("right_tcp", target=[0.55, 0.35, 1.15], stiffness=400.0, max_force=80.0,
-                     start=0.5, duration=duration - 1.5, damping=10.0)
+                     start=min(0.5, 0.1 * duration), duration=max(duration - 1.5, 0.5 * duration), damping=10.0)
     return Simulator(robot, ctrl).run(duration, disturbance=push, progress=progress)
 
 
@@ -115,8 +116,9 @@ def experiment2(mode: str = "sum", duration: float = 6.0, robot: Robot | None = 
     choice("mode", mode, MODES)
     robot = _robot(robot)
     ctrl = justin_stack(robot, mode)
+    duration = positive("duration", duration)
     pushes = [HumanPush(f"{arm}_tcp", target=[0.55, y, 1.12], stiffness=400.0, max_force=100.0,
-                        start=0.5, duration=duration - 2.0, damping=10.0)
+                        start=min(0.5, 0.1 * duration), duration=max(duration - 2.0, 0.5 * duration), damping=10.0)
               for arm, y in (("left", -0.10), ("right", 0.10))]
     return Simulator(robot, ctrl).run(duration, disturbance=pushes, progress=progress)
 

@@ -36,7 +36,11 @@ class Log:
         task_torques: {task name: (N, nv)}; V, U_c, T (N,): storage function, repulsion potential,
         kinetic energy (J); forces: {disturbance name: (N, 3)} the disturbance forces (N);
         saturated (N,) bool: the controller's torque exceeded a limit and was clipped;
-        fallback: {tick index: reason} where the controller reported a fallback.
+        fallback: {tick index: reason} where the controller reported a fallback;
+        repulsion (N, P): the avoidance task's repulsion magnitude h per pair (N), or None;
+        targets: {impedance task name: (N, 3)} its target position (m);
+        force_frames, force_targets: {disturbance name: frame name / target (3,)} of the pushes;
+        d_start: the avoidance task's d_start (m), or None.
     """
 
     t: np.ndarray
@@ -53,6 +57,11 @@ class Log:
     forces: dict[str, np.ndarray]
     saturated: np.ndarray
     fallback: dict[int, str] = field(default_factory=dict)
+    repulsion: np.ndarray | None = None
+    targets: dict[str, np.ndarray] = field(default_factory=dict)
+    force_frames: dict[str, str] = field(default_factory=dict)
+    force_targets: dict[str, np.ndarray] = field(default_factory=dict)
+    d_start: float | None = None
 
     @property
     def min_clearance(self) -> float:
@@ -86,12 +95,13 @@ class Simulator:
 
     def run(self, duration: float, q0: np.ndarray | None = None, v0: np.ndarray | None = None,
             disturbance: Disturbance | Sequence[Disturbance] | None = None,
-            progress: bool | None = None) -> Log:
+            progress: bool | None = None, viewer=None) -> Log:
         """Simulate for `duration` s from (q0, v0) (defaults: robot.neutral(), zeros).
 
         disturbance: callables (t, state) -> generalised external torque (nv,), such as
         :class:`wbc.scenarios.HumanPush`. progress: a tqdm bar; None shows one for runs longer than
-        3 s outside pytest.
+        3 s outside pytest. viewer: a :class:`wbc.viz.LiveViewer` fed every tick (it redraws at its
+        own rate).
         """
         robot, ctrl, dt = self.robot, self.controller, self.dt
         duration = positive("duration", duration)
@@ -108,6 +118,15 @@ class Simulator:
                   task_torques={t.name: np.zeros((n, nv)) for t in ctrl.tasks}, V=np.zeros(n), U_c=np.zeros(n),
                   T=np.zeros(n), forces={_name(d, k): np.zeros((n, 3)) for k, d in enumerate(dists)},
                   saturated=np.zeros(n, dtype=bool))
+        sca = [t for t in ctrl.tasks if hasattr(t, "d_start") and hasattr(t, "h")]
+        imps = [t for t in ctrl.tasks if hasattr(t, "target_at")]
+        if sca:
+            log.repulsion, log.d_start = np.zeros((n, P)), sca[0].d_start
+        log.targets = {t.name: np.zeros((n, 3)) for t in imps}
+        for k, d in enumerate(dists):
+            if hasattr(d, "frame") and hasattr(d, "target"):
+                log.force_frames[_name(d, k)] = d.frame
+                log.force_targets[_name(d, k)] = np.asarray(d.target, dtype=float).copy()
         if progress is None:
             progress = duration > 3.0 and "PYTEST_CURRENT_TEST" not in os.environ
         lo, hi = -robot.effort_limit, robot.effort_limit
@@ -135,10 +154,22 @@ class Simulator:
             log.V[i], log.U_c[i], log.T[i] = diag.V, diag.U_c, diag.T
             if diag.fallback:
                 log.fallback[i] = diag.fallback
+            if sca:
+                log.repulsion[i] = sca[0].h
+            for task in imps:
+                log.targets[task.name][i] = task.target_at(t)[1]
+            if viewer is not None:
+                viewer.update(q, _overlay(log, i))
             qdd = st.solve(tau + tau_ext - st.h)
             v = v + dt * qdd
             q = q + dt * v
         return log
+
+
+def _overlay(log: Log, i: int):
+    from .viz import overlay_from_log
+
+    return overlay_from_log(log, i)
 
 
 def _name(dist, k: int) -> str:

@@ -1,0 +1,126 @@
+"""The meshcat scene: objects, per-frame updates (colours by clearance, points and arrows of active
+pairs), the HTML replay, the live viewer on 127.0.0.1, and the command line."""
+
+import base64
+import re
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import umsgpack
+
+import wbc
+from wbc import cli, viz
+
+
+@pytest.fixture(scope="module")
+def short_log(justin):
+    return wbc.scenarios.experiment2("sum", duration=1.5, robot=justin)
+
+
+def close_configuration(justin):
+    q = justin.neutral()
+    q[justin.joint_index("left_arm_1")] += 0.6
+    q[justin.joint_index("right_arm_1")] -= 0.6
+    return q
+
+
+def test_colour_levels():
+    assert [viz.clearance_level(c, 0.3) for c in (0.5, 0.3, 0.25, 0.15, 0.05, -0.1)] == [0, 0, 1, 2, 3, 3]
+
+
+def test_updates_follow_the_clearances(justin):
+    scene = viz.SceneBuilder(justin, 0.30)
+    q = close_configuration(justin)
+    res = wbc.pairs.PairEvaluator(justin).evaluate(q)
+    ups = {u.path: u for u in scene.updates(q, viz.Overlay(repulsion=np.full(len(res.names), 50.0)))}
+    for k, seg in enumerate(justin.skeleton.segments):
+        cmin = min(res.clearance[p] for p, ab in enumerate(justin.skeleton.pair_index) if k in ab)
+        level = viz.clearance_level(cmin, 0.30)
+        assert ups[f"skeleton/{seg.name}/{level}"].visible
+        assert sum(ups[f"skeleton/{seg.name}/{lv}"].visible for lv in range(4)) == 1
+        pose = ups[f"skeleton/{seg.name}/{level}"].pose
+        axis = pose[:3, 1] * seg.length / 2  # the capsule runs along its local Y
+        ends = sorted([tuple(np.round(pose[:3, 3] - axis, 9)), tuple(np.round(pose[:3, 3] + axis, 9))])
+        a = scene.pairs._A[k]
+        assert any(np.allclose(e, a, atol=1e-9) for e in ends)
+    active = res.clearance < 0.30
+    assert active.sum() >= 3
+    for k in range(len(res.names)):
+        assert ups[f"points/{k}/a"].visible == active[k] and ups[f"forces/{k}/a/shaft"].visible == active[k]
+        if active[k]:
+            np.testing.assert_allclose(ups[f"points/{k}/a"].pose[:3, 3], res.pa[k], atol=1e-12)
+            shaft = ups[f"forces/{k}/a/shaft"]
+            assert shaft.scale[1] == pytest.approx(50.0 * viz.FORCE_SCALE)
+            np.testing.assert_allclose(shaft.pose[:3, 1], res.normal[k], atol=1e-9)  # along n, away from b
+
+
+def test_replay_html_is_self_contained(justin, short_log, tmp_path):
+    path = tmp_path / "r.html"
+    html = viz.replay_html(short_log, justin, path)
+    assert path.read_text() == html
+    assert "MeshCat.Viewer" in html and "http" not in html.split("<script>")[-1][:200]
+    blobs = re.findall(r'"([A-Za-z0-9+/=]{40,})"', html.split("var commands = ")[1])
+    cmds = [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+    kinds = {c["type"] for c in cmds}
+    assert {"set_object", "set_transform", "set_property", "set_animation"} <= kinds
+    anim = next(c for c in cmds if c["type"] == "set_animation")
+    paths = {a["path"] for a in anim["animations"]}
+    assert "/robot/left_arm_link4_0" in paths and "/pushes/push_left_tcp/force/shaft" in paths
+    assert any(p.startswith("/targets/impedance_left_tcp") for p in paths)
+
+
+def test_live_viewer_binds_to_localhost_and_stops(justin):
+    with viz.LiveViewer(justin, rate=50.0) as viewer:
+        assert viewer.url.startswith("http://127.0.0.1:")
+        proc = viewer.vis.window.server_proc
+        q = close_configuration(justin)
+        for _ in range(3):
+            viewer.update(q)
+            time.sleep(0.1)
+        assert viewer.frames_drawn >= 1
+    assert proc.poll() is not None  # the server is gone
+
+
+def test_simulator_feeds_a_viewer_without_waiting_for_it(justin):
+    class Recorder:
+        def __init__(self):
+            self.n = 0
+
+        def update(self, q, overlay=None):
+            self.n += 1
+            assert overlay is not None and "push_left_tcp" in overlay.pushes
+
+    rec = Recorder()
+    ctrl = wbc.scenarios.justin_stack(justin)
+    push = wbc.scenarios.HumanPush("left_tcp", target=[0.5, 0.0, 1.1], start=0.0, duration=0.1)
+    wbc.Simulator(justin, ctrl).run(0.05, disturbance=push, viewer=rec)
+    assert rec.n == 50
+
+
+def test_cli_sim_writes_replay_and_plots(tmp_path, capsys):
+    assert cli.main(["sim", "experiment2", "--duration", "1.0", "--html", str(tmp_path / "e.html"),
+                     "--plot", str(tmp_path / "e.png")]) == 0
+    out = capsys.readouterr().out
+    assert "capsules touched: no" in out and (tmp_path / "e.html").stat().st_size > 100_000
+    assert (tmp_path / "e_fig6a_distances.png").exists() and (tmp_path / "e_fig6b_torques.png").exists()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["sim", "experiment3"], "invalid choice: 'experiment3' (choose from 'experiment1', 'experiment2'"),
+    (["sim", "experiment1", "--mode", "lqr"], "invalid choice: 'lqr' (choose from 'sum', 'qp')"),
+    (["view", "nao"], "invalid choice: 'nao' (choose from 'justin')"),
+    (["sim", "experiment1", "--duration", "-2"], "must be > 0"),
+])
+def test_cli_errors_list_the_valid_values(argv, message, capsys):
+    with pytest.raises(SystemExit):
+        cli.main(argv)
+    assert message in capsys.readouterr().err
+
+
+def test_cli_view_prints_its_url():
+    out = subprocess.run([sys.executable, "-m", "wbc.cli", "view", "justin", "--seconds", "1"], capture_output=True,
+                         text=True, timeout=60, check=True).stdout
+    assert "meshcat viewer: http://127.0.0.1:" in out
