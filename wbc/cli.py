@@ -84,7 +84,8 @@ def parser() -> argparse.ArgumentParser:
     s = sub.add_parser("sim", help="simulate a scenario and print its summary")
     s.add_argument("scenario", choices=SCENARIOS, help="scenario to run")
     s.add_argument("--mode", default="sum", choices=wbc.controller.MODES, help="controller mode (default: sum)")
-    s.add_argument("--duration", type=_positive, default=None, help="simulated time (s); the scenario's default if left out")
+    s.add_argument("--duration", type=_positive, default=None,
+                   help="simulated time (s); the scenario's default if left out")
     s.add_argument("--html", default=None, help="write a self-contained HTML replay here")
     s.add_argument("--plot", default=None, help="write the Fig. 6 plots next to this path (<stem>_fig6a/b)")
     s.set_defaults(func=cmd_sim)
