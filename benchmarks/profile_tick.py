@@ -1,0 +1,74 @@
+"""Where the sum-mode tick spends its time: the tick taken apart into its calls, each timed with
+perf_counter in the loop along the experiment trajectories (medians; their sum is close to the
+whole tick's median). Run: .venv/bin/python benchmarks/profile_tick.py"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import bench_tick  # noqa: E402
+
+import wbc  # noqa: E402
+from wbc.controller import _sum_rows  # noqa: E402
+from wbc.scenarios import justin_stack  # noqa: E402
+
+
+def run(states=None, mode: str = "sum") -> dict:
+    robot = wbc.robots.load("justin")
+    states = bench_tick.trajectory(robot, mode) if states is None else states
+    ctrl = justin_stack(robot, mode)
+    st = ctrl.state
+    clock = time.perf_counter
+    acc: dict[str, list[float]] = {}
+
+    def rec(name, dt):
+        acc.setdefault(name, []).append(dt)
+
+    for q, v, t in states:
+        t0 = clock()
+        ctrl._checked(q, v)
+        t1 = clock()
+        st.update(q, v, t)
+        t2 = clock()
+        rec("input checks", t1 - t0)
+        rec("State.update (kinematics, pairs, M, g, Cholesky)", t2 - t1)
+        rows = np.empty((len(ctrl.tasks), robot.nv))
+        U = np.empty(len(ctrl.tasks))
+        for k, task in enumerate(ctrl.tasks):
+            a = clock()
+            U[k] = task.compute(st, rows[k])
+            rec(f"task {task.name}", clock() - a)
+        a = clock()
+        tau = np.empty(robot.nv)
+        _sum_rows(rows, U, tau)
+        b = clock()
+        if mode == "qp":
+            ctrl.qp.solve(st, tau)
+        c = clock()
+        ctrl._diagnostics(t, tau, rows, U, None)
+        d = clock()
+        rec("sum of the rows", b - a)
+        if mode == "qp":
+            rec("QP (assemble, solve)", c - b)
+        rec("diagnostics record", d - c)
+        rec("total", d - t0)
+    return {"mode": mode} | {k: float(np.median(x) * 1e6) for k, x in acc.items()}
+
+
+def report(res: dict) -> str:
+    total = res["total"]
+    lines = [f"{res.get('mode', 'sum')}-mode tick taken apart (median us, share of the total):"]
+    for k, x in res.items():
+        if k == "mode":
+            continue
+        lines.append(f"  {k:<52} {x:6.1f} us  {100 * x / total:5.1f} %")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(report(run(mode=sys.argv[1] if len(sys.argv) > 1 else "sum")))
