@@ -1,11 +1,11 @@
 PY := .venv/bin/python
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test bench docs lint clean
 
 .venv: pyproject.toml
 	python3 -m venv .venv
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[dev]"
+	$(PY) -m pip install --quiet -e ".[dev,docs]"
 	touch .venv
 
 demo: .venv
@@ -16,6 +16,9 @@ test: .venv
 
 bench: .venv
 	$(PY) benchmarks/run.py
+
+docs: .venv
+	NO_MKDOCS_2_WARNING=1 .venv/bin/mkdocs build --strict --site-dir build/site
 
 lint: .venv
 	.venv/bin/ruff check .

@@ -16,6 +16,7 @@ class Task:
     name: str = "task"
 
     def compute(self, state: State, out: np.ndarray) -> float:
+        """Write the task's torque (nv,) N m at this state into out; return its potential (J)."""
         raise NotImplementedError
 
     def torque(self, state: State) -> np.ndarray:

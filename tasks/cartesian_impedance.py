@@ -91,6 +91,7 @@ class CartesianImpedance(Task):
         return np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation)
 
     def compute(self, state: State, out: np.ndarray) -> float:
+        """J^T (f, m) into out (N m); returns the spring potential U (J)."""
         Rd, pd = self.target_at(state.t)
         return frame_impedance(state.oR, state.op, state.J, *self._frame_consts, self._R, self._p, self._J,
                                Rd, pd, self.Kp, self.Kr, self.damping_ratio, state.L, state.v, out)

@@ -20,5 +20,6 @@ class GravityCompensation(Task):
         self.name = name
 
     def compute(self, state: State, out: np.ndarray) -> float:
+        """g(q) into out; potential 0 (J)."""
         out[:] = state.g
         return 0.0

@@ -50,6 +50,7 @@ class JointPosture(Task):
         self._no_damping = np.zeros(idx.size)
 
     def compute(self, state: State, out: np.ndarray) -> float:
+        """K (q_ref - q) - D v into out (N m); returns 1/2 e^T K e (J)."""
         D = self._no_damping if self.damping is None else self.damping
         return posture_torque(state.q, state.v, self.q_ref, self.joints, self.stiffness, D,
                               self.damping is None, state.M, out)

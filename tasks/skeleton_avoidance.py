@@ -120,6 +120,7 @@ class SkeletonAvoidance(Task):
         return shape_values(self._code, c, self.stiffness, self.d_start, self.d1, self.max_force, self._c_sat)
 
     def compute(self, state: State, out: np.ndarray) -> float:
+        """tau_c of eq. (20) into out (N m); returns U_c,tot (J), eq. (14)."""
         pairs = state.pairs
         if self.custom is not None:
             hg, Ug, kg = self.custom.evaluate(pairs.clearance, self.d_start)

@@ -20,6 +20,7 @@ def _run_scenario(name: str, mode: str, duration: float | None, viewer=None):
 
 
 def cmd_demo(args) -> int:
+    """``wbc demo``: the paper's experiments headless (see :mod:`wbc.demo`)."""
     from wbc import demo
 
     demo.main(["--out", args.out, "--mode", args.mode])
@@ -27,6 +28,7 @@ def cmd_demo(args) -> int:
 
 
 def cmd_sim(args) -> int:
+    """``wbc sim``: simulate a scenario, print its summary, write a replay and plots if asked."""
     import wbc
     from wbc import report, viz
 
@@ -46,6 +48,7 @@ def cmd_sim(args) -> int:
 
 
 def cmd_view(args) -> int:
+    """``wbc view``: the robot and its skeleton in the live viewer, until Ctrl-C or --seconds."""
     import wbc
     from wbc import viz
 
@@ -73,6 +76,7 @@ def _positive(text: str) -> float:
 
 
 def parser() -> argparse.ArgumentParser:
+    """The argument parser of ``wbc`` and its three subcommands."""
     import wbc
 
     p = argparse.ArgumentParser(prog="wbc", description="Whole-body control with the skeleton algorithm.")
@@ -97,6 +101,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``wbc`` console script; returns the exit status."""
     args = parser().parse_args(argv)
     return args.func(args)
 

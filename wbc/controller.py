@@ -186,6 +186,7 @@ class Controller:
 
     @property
     def mode(self) -> str:
+        """"sum" or "qp"; setting it between ticks blends the torque over blend_time."""
         return self._mode
 
     @mode.setter

@@ -56,6 +56,7 @@ class PairResult:
     grad: np.ndarray
 
     def copy(self) -> PairResult:
+        """A deep copy (arrays included)."""
         return PairResult(list(self.names), *(getattr(self, f).copy() for f in
                           ("pa", "pb", "sa", "sb", "d", "clearance", "normal", "Ja", "Jb", "grad")))
 

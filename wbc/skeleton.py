@@ -80,6 +80,7 @@ class Skeleton:
 
     @property
     def names(self) -> list[str]:
+        """The segments' names, in spec order."""
         return [s.name for s in self.segments]
 
     def index(self, name: str) -> int:

@@ -1,0 +1,42 @@
+site_name: wbc — whole-body control with the skeleton algorithm
+repo_url: ""
+docs_dir: docs
+theme:
+  name: material
+nav:
+  - Home: index.md
+  - Installation: installation.md
+  - Concepts: concepts.md
+  - Guides:
+      - Summation mode: summation.md
+      - QP mode and priorities: qp.md
+      - Watching the robot: visualisation.md
+      - "Example: compose a task stack": examples/compose_task_stack.md
+      - "Example: switch modes": examples/switch_modes.md
+      - "Example: master and slave": examples/master_slave.md
+      - "Example: a custom potential": examples/custom_potential.md
+      - "Example: your own robot": examples/custom_robot.md
+      - "Example: HTML replay": examples/replay_to_html.md
+  - Theory: theory.md
+  - Benchmarks: benchmarks.md
+  - API reference: api.md
+markdown_extensions:
+  - tables
+  - admonition
+  - toc:
+      permalink: true
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: google
+            docstring_options:
+              warn_unknown_params: false
+              warn_missing_types: false
+            show_source: false
+            show_root_heading: true
+            members_order: source
+            filters: ["!^_"]

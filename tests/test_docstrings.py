@@ -1,0 +1,34 @@
+"""Every public class, function and method of the library has a docstring."""
+
+import importlib
+import inspect
+
+import pytest
+
+MODULES = ["wbc.geometry", "wbc.skeleton", "wbc.robot", "wbc.kinematics", "wbc.kernels", "wbc.pairs", "wbc.dynamics",
+           "wbc.state", "wbc.so3", "wbc.repulsion", "wbc.barriers", "wbc.qp", "wbc.priority", "wbc.controller",
+           "wbc.simulator", "wbc.scenarios", "wbc.report", "wbc.viz", "wbc.cli", "wbc.checks", "wbc.robots",
+           "wbc.tasks.base", "wbc.tasks.gravity", "wbc.tasks.cartesian_impedance", "wbc.tasks.joint_posture",
+           "wbc.tasks.skeleton_avoidance"]
+
+
+def public_members(module):
+    for name, obj in vars(module).items():
+        if name.startswith("_") or getattr(obj, "__module__", None) != module.__name__:
+            continue
+        if inspect.isclass(obj):
+            yield f"{module.__name__}.{name}", obj
+            for mname, member in vars(obj).items():
+                if not mname.startswith("_") and (inspect.isfunction(member) or isinstance(member, property)):
+                    yield f"{module.__name__}.{name}.{mname}", member
+        elif inspect.isfunction(obj) or hasattr(obj, "py_func"):
+            yield f"{module.__name__}.{name}", obj
+
+
+@pytest.mark.parametrize("module_name", MODULES)
+def test_public_api_is_documented(module_name):
+    module = importlib.import_module(module_name)
+    assert module.__doc__ and module.__doc__.strip()
+    missing = [name for name, obj in public_members(module)
+               if not ((getattr(obj, "py_func", None) or obj).__doc__ or "").strip()]
+    assert not missing, f"no docstring: {missing}"
