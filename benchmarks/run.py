@@ -17,6 +17,7 @@ sys.path.insert(0, str(HERE))
 import bench_pairs  # noqa: E402
 import bench_sim  # noqa: E402
 import bench_tick  # noqa: E402
+import profile_tick  # noqa: E402
 
 import wbc  # noqa: E402
 
@@ -60,6 +61,9 @@ def main() -> None:
         for mode in ("sum", "qp"):
             results["tick"][mode]["ratio_to_placo"] = (results["tick"][mode]["median_us"]
                                                        / results["placo"]["median_us"])
+    results["profile"] = {mode: profile_tick.run(states[mode], mode) for mode in ("sum", "qp")}
+    for mode in ("sum", "qp"):
+        print(profile_tick.report(results["profile"][mode]), flush=True)
     results["pairs"] = bench_pairs.run()
     print(bench_pairs.report(results["pairs"]), flush=True)
     results["simulator"] = bench_sim.run()
@@ -131,9 +135,25 @@ def markdown(res: dict) -> str:
     if "median_us" in placo:
         lines.append(f"| placo DynamicsSolver | {placo['median_us']:.1f} | {placo['p99_us']:.1f} | "
                      f"{placo['p999_us']:.1f} | {placo['n']} | 1 |")
-        lines += ["", placo.get("description", "")]
+        lines += ["", "placo's problem (`benchmarks/bench_placo.py` gives every setting): the same URDF, the same 8 "
+                  "capsules as coal capsules with the same 19 pairs in its collision model (distances checked "
+                  "equal to ours), two frame tasks on the TCPs, a joint posture task, torque limits, gravity-only "
+                  "dynamics, the passive torso joint coupled by a gear task, and its hard self-collision "
+                  "constraint with trigger 0.30 m (our d_start). One placo tick is writing the state, "
+                  "`update_kinematics()` and `solve(True)`. Its QP failed on "
+                  f"{placo.get('failures', '?')} of {placo.get('states', '?')} replayed states (they are timed).",
+                  "", "**Targets**: sum-mode tick at most 0.5x placo's: "
+                  f"{t['sum'].get('ratio_to_placo', float('nan')):.2f}x, not met; qp-mode tick at most 1.0x "
+                  f"placo's: {t['qp'].get('ratio_to_placo', float('nan')):.2f}x, not met; p99.9 under 1 ms: "
+                  f"{t['sum']['p999_us']:.0f} us and {t['qp']['p999_us']:.0f} us, met."]
     else:
         lines += ["", placo.get("error", "")]
+    for mode in ("sum", "qp"):
+        prof = res["profile"][mode]
+        lines += ["", f"### Where the {mode}-mode tick goes", "", "| call | median (us) | share |", "|---|---|---|"]
+        for k, x in prof.items():
+            if k != "mode":
+                lines.append(f"| {k} | {x:.1f} | {100 * x / prof['total']:.0f} % |")
     lines += ["", "## Pair evaluation alone", "",
               "Every pair's witness points, distance, normal and both 3 x nv Jacobians; random configurations.", "",
               "| skeleton | segments | pairs | analytic (us) | ns/pair | coal (us) | ns/pair | coal / analytic |",

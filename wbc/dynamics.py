@@ -35,6 +35,37 @@ class Inertias:
                         np.zeros((model.nv, model.nv)), np.zeros(model.nv))
 
 
+@numba.njit(cache=True, inline="always")
+def _body_inertia(oR, op, lever, inertia, m, i, IO):  # pragma: no cover - compiled
+    """World first moment h = m c (3-tuple) of body i, and its rotational inertia about the world
+    origin written into IO (3, 3): R I R^T + m (|c|^2 1 - c c^T)."""
+    c0 = op[i, 0] + oR[i, 0, 0] * lever[i, 0] + oR[i, 0, 1] * lever[i, 1] + oR[i, 0, 2] * lever[i, 2]
+    c1 = op[i, 1] + oR[i, 1, 0] * lever[i, 0] + oR[i, 1, 1] * lever[i, 1] + oR[i, 1, 2] * lever[i, 2]
+    c2 = op[i, 2] + oR[i, 2, 0] * lever[i, 0] + oR[i, 2, 1] * lever[i, 1] + oR[i, 2, 2] * lever[i, 2]
+    c = (c0, c1, c2)
+    cc = c0 * c0 + c1 * c1 + c2 * c2
+    for r in range(3):
+        for s in range(3):
+            acc = 0.0
+            for a in range(3):
+                for b in range(3):
+                    acc += oR[i, r, a] * inertia[i, a, b] * oR[i, s, b]
+            IO[r, s] = acc - m * c[r] * c[s] + (m * cc if r == s else 0.0)
+    return m * c0, m * c1, m * c2
+
+
+@numba.njit(cache=True, inline="always")
+def _inertia_times(m, hx, hy, hz, IO, vx, vy, vz, wx, wy, wz):  # pragma: no cover - compiled
+    """The spatial inertia (m, h, I_O) at the world origin applied to the motion [v; w]:
+    [m v - h x w; h x v + I_O w] (linear first)."""
+    return (m * vx - (hy * wz - hz * wy),
+            m * vy - (hz * wx - hx * wz),
+            m * vz - (hx * wy - hy * wx),
+            hy * vz - hz * vy + IO[0, 0] * wx + IO[0, 1] * wy + IO[0, 2] * wz,
+            hz * vx - hx * vz + IO[1, 0] * wx + IO[1, 1] * wy + IO[1, 2] * wz,
+            hx * vy - hy * vx + IO[2, 0] * wx + IO[2, 1] * wy + IO[2, 2] * wz)
+
+
 @numba.njit(cache=True)
 def dynamics(oR, op, J, parents, iq, mass, lever, inertia, gvec, S_k, S_j, S_v, v,
              cm, ch, cI, Mm, gm, M, g, L):  # pragma: no cover - compiled
@@ -47,21 +78,8 @@ def dynamics(oR, op, J, parents, iq, mass, lever, inertia, gvec, S_k, S_j, S_v, 
     cI[:] = 0.0
     Mm[:] = 0.0
     for i in range(1, nj):
-        m = mass[i]
-        c0 = op[i, 0] + oR[i, 0, 0] * lever[i, 0] + oR[i, 0, 1] * lever[i, 1] + oR[i, 0, 2] * lever[i, 2]
-        c1 = op[i, 1] + oR[i, 1, 0] * lever[i, 0] + oR[i, 1, 1] * lever[i, 1] + oR[i, 1, 2] * lever[i, 2]
-        c2 = op[i, 2] + oR[i, 2, 0] * lever[i, 0] + oR[i, 2, 1] * lever[i, 1] + oR[i, 2, 2] * lever[i, 2]
-        c = (c0, c1, c2)
-        cc = c0 * c0 + c1 * c1 + c2 * c2
-        for r in range(3):  # I_O = R I R^T + m (|c|^2 1 - c c^T)
-            for s in range(3):
-                acc = 0.0
-                for a in range(3):
-                    for b in range(3):
-                        acc += oR[i, r, a] * inertia[i, a, b] * oR[i, s, b]
-                cI[i, r, s] = acc - m * c[r] * c[s] + (m * cc if r == s else 0.0)
-            ch[i, r] = m * c[r]
-        cm[i] = m
+        ch[i, 0], ch[i, 1], ch[i, 2] = _body_inertia(oR, op, lever, inertia, mass[i], i, cI[i])
+        cm[i] = mass[i]
     for i in range(nj - 1, 1, -1):
         p = parents[i]
         if p > 0:
@@ -75,13 +93,7 @@ def dynamics(oR, op, J, parents, iq, mass, lever, inertia, gvec, S_k, S_j, S_v, 
         wx, wy, wz = J[3, ci], J[4, ci], J[5, ci]
         m = cm[i]
         hx, hy, hz = ch[i, 0], ch[i, 1], ch[i, 2]
-        # F = I^c_i J_i: linear m v - h x w, angular h x v + I_O w
-        f0 = m * vx - (hy * wz - hz * wy)
-        f1 = m * vy - (hz * wx - hx * wz)
-        f2 = m * vz - (hx * wy - hy * wx)
-        f3 = hy * vz - hz * vy + cI[i, 0, 0] * wx + cI[i, 0, 1] * wy + cI[i, 0, 2] * wz
-        f4 = hz * vx - hx * vz + cI[i, 1, 0] * wx + cI[i, 1, 1] * wy + cI[i, 1, 2] * wz
-        f5 = hx * vy - hy * vx + cI[i, 2, 0] * wx + cI[i, 2, 1] * wy + cI[i, 2, 2] * wz
+        f0, f1, f2, f3, f4, f5 = _inertia_times(m, hx, hy, hz, cI[i], vx, vy, vz, wx, wy, wz)  # I^c_i J_i
         j = i
         while j > 0:
             cj = iq[j]
@@ -175,37 +187,15 @@ def nonlinear_effects(oR, op, J, parents, iq, mass, lever, inertia, gvec, V, A, 
     (qdd = 0): f_i = I_i (A_i - a_g) + V_i x* (I_i V_i), accumulated from the leaves, h_i = s_i . F_i."""
     nj = parents.shape[0]
     F = np.zeros((nj, 6))
+    IO = np.empty((3, 3))
     for i in range(1, nj):
         m = mass[i]
-        c = np.empty(3)
-        for r in range(3):
-            c[r] = op[i, r] + oR[i, r, 0] * lever[i, 0] + oR[i, r, 1] * lever[i, 1] + oR[i, r, 2] * lever[i, 2]
-        hx, hy, hz = m * c[0], m * c[1], m * c[2]
-        cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
-        IO = np.empty((3, 3))
-        for r in range(3):
-            for s in range(3):
-                acc = 0.0
-                for a in range(3):
-                    for b in range(3):
-                        acc += oR[i, r, a] * inertia[i, a, b] * oR[i, s, b]
-                IO[r, s] = acc - m * c[r] * c[s] + (m * cc if r == s else 0.0)
+        hx, hy, hz = _body_inertia(oR, op, lever, inertia, m, i, IO)
         # momentum of V and force of the acceleration A - a_g (a_g = [gvec; 0])
         vx, vy, vz, wx, wy, wz = V[i, 0], V[i, 1], V[i, 2], V[i, 3], V[i, 4], V[i, 5]
-        ax, ay, az = A[i, 0] - gvec[0], A[i, 1] - gvec[1], A[i, 2] - gvec[2]
-        bx, by, bz = A[i, 3], A[i, 4], A[i, 5]
-        p0 = m * vx - (hy * wz - hz * wy)
-        p1 = m * vy - (hz * wx - hx * wz)
-        p2 = m * vz - (hx * wy - hy * wx)
-        l0 = hy * vz - hz * vy + IO[0, 0] * wx + IO[0, 1] * wy + IO[0, 2] * wz
-        l1 = hz * vx - hx * vz + IO[1, 0] * wx + IO[1, 1] * wy + IO[1, 2] * wz
-        l2 = hx * vy - hy * vx + IO[2, 0] * wx + IO[2, 1] * wy + IO[2, 2] * wz
-        f0 = m * ax - (hy * bz - hz * by)
-        f1 = m * ay - (hz * bx - hx * bz)
-        f2 = m * az - (hx * by - hy * bx)
-        n0 = hy * az - hz * ay + IO[0, 0] * bx + IO[0, 1] * by + IO[0, 2] * bz
-        n1 = hz * ax - hx * az + IO[1, 0] * bx + IO[1, 1] * by + IO[1, 2] * bz
-        n2 = hx * ay - hy * ax + IO[2, 0] * bx + IO[2, 1] * by + IO[2, 2] * bz
+        p0, p1, p2, l0, l1, l2 = _inertia_times(m, hx, hy, hz, IO, vx, vy, vz, wx, wy, wz)
+        f0, f1, f2, n0, n1, n2 = _inertia_times(m, hx, hy, hz, IO, A[i, 0] - gvec[0], A[i, 1] - gvec[1],
+                                                A[i, 2] - gvec[2], A[i, 3], A[i, 4], A[i, 5])
         # force cross product [v; w] x* [p; l] = [w x p; v x p + w x l]
         F[i, 0] += f0 + wy * p2 - wz * p1
         F[i, 1] += f1 + wz * p0 - wx * p2
