@@ -19,14 +19,6 @@ from .geometry import PARALLEL_EPS, POINT_EPS
 DEGENERATE_DISTANCE = 1e-12
 
 
-@numba.njit(cache=True)
-def expand(x, S_k, S_j, S_v, out):  # pragma: no cover - compiled
-    """out = S x: model coordinates of the independent coordinates x."""
-    out[:] = 0.0
-    for e in range(S_k.shape[0]):
-        out[S_k[e]] += S_v[e] * x[S_j[e]]
-
-
 @numba.njit(cache=True, inline="always")
 def _clamp01(x):
     return min(1.0, max(0.0, x))

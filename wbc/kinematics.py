@@ -20,6 +20,14 @@ import pinocchio as pin
 REVOLUTE = 0
 PRISMATIC = 1
 
+
+@numba.njit(cache=True)
+def expand(x, S_k, S_j, S_v, out):  # pragma: no cover - compiled
+    """out = S x: model coordinates of the independent coordinates x (S as triplets k, j, S[k, j])."""
+    out[:] = 0.0
+    for e in range(S_k.shape[0]):
+        out[S_k[e]] += S_v[e] * x[S_j[e]]
+
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 
 
@@ -150,9 +158,7 @@ def forward(q, parents, R0, p0, axis, kind, iq, oR, op, J):  # pragma: no cover 
 @numba.njit(cache=True)
 def forward_coupled(q, S_k, S_j, S_v, q_model, parents, R0, p0, axis, kind, iq, oR, op, J):  # pragma: no cover
     """q_model = S q, then :func:`forward`."""
-    q_model[:] = 0.0
-    for e in range(S_k.shape[0]):
-        q_model[S_k[e]] += S_v[e] * q[S_j[e]]
+    expand(q, S_k, S_j, S_v, q_model)
     forward(q_model, parents, R0, p0, axis, kind, iq, oR, op, J)
 
 

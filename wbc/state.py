@@ -16,7 +16,7 @@ import numpy as np
 
 from .dynamics import Inertias, cholesky_inverse, cholesky_solve, dynamics, nonlinear_effects
 from .kernels import evaluate_pairs, frame_kinematics
-from .kinematics import forward_coupled, velocity_bias
+from .kinematics import expand, forward_coupled, velocity_bias
 from .pairs import PairEvaluator, PairResult
 from .robot import Robot
 
@@ -152,9 +152,7 @@ def analytic_tick(q, v, S_k, S_j, S_v, q_model, parents, R0, p0, axis, kind, iq,
 def bias_and_h(v, S_k, S_j, S_v, v_model, J, parents, iq, oR, op, mass, lever, inertia, gvec, V, A, hm,
                h):  # pragma: no cover - compiled
     """v_model = S v, body twists V and bias accelerations A, and h = S^T (C v + g)."""
-    v_model[:] = 0.0
-    for e in range(S_k.shape[0]):
-        v_model[S_k[e]] += S_v[e] * v[S_j[e]]
+    expand(v, S_k, S_j, S_v, v_model)
     velocity_bias(J, parents, iq, v_model, V, A)
     nonlinear_effects(oR, op, J, parents, iq, mass, lever, inertia, gvec, V, A, hm)
     h[:] = 0.0
