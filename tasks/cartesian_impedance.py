@@ -62,10 +62,7 @@ class CartesianImpedance(Task):
         self.Kr = nonnegative("rotational_stiffness", kr, 3)
         self._K6 = np.concatenate([self.Kp, self.Kr])
         self.damping_ratio = scalar("damping_ratio", damping_ratio)
-        f = robot.model.frames[self.frame_id]
-        self._frame_consts = (robot.kinematics.support[f.parentJoint], int(f.parentJoint),
-                              np.ascontiguousarray(f.placement.rotation),
-                              np.ascontiguousarray(f.placement.translation), *robot.coupling_triplets)
+        self._frame_consts = robot.frame_constants(self.frame_id)
         self._R, self._p, self._J = np.empty((3, 3)), np.empty(3), np.empty((6, robot.nv))
         if target is None:
             data = robot.model.createData()

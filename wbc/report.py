@@ -18,6 +18,11 @@ def avoidance_torque(log: Log) -> np.ndarray:
     return log.task_torques["skeleton"]
 
 
+def torso_joints(robot: Robot) -> list[int]:
+    """Indices in q of the torso joints (names starting with "torso")."""
+    return [k for k, n in enumerate(robot.joint_names) if n.startswith("torso")]
+
+
 def summary(log: Log, d_start: float) -> str:
     """A table: minimum clearance per pair that came within d_start, peak avoidance torque,
     whether any capsule touched."""
@@ -43,7 +48,7 @@ def torso_share(log: Log, robot: Robot, window: tuple[float, float]) -> float:
     tau = avoidance_torque(log)
     sel = (log.t >= window[0]) & (log.t <= window[1])
     dtau = tau[sel] - tau[0]
-    torso = [k for k, n in enumerate(robot.joint_names) if n.startswith("torso")]
+    torso = torso_joints(robot)
     arms = [k for arm in robot.arms.values() for k in arm.joints]
     return float(np.sqrt(np.mean(dtau[:, torso] ** 2)) / np.sqrt(np.mean(dtau[:, arms] ** 2)))
 
@@ -71,16 +76,12 @@ def fig6(log: Log, robot: Robot, d_start: float, out: str | Path, stem: str) -> 
         ax.set_ylim(0.0, max(0.8, d_start * 1.5))
         ax.legend(fontsize=7, ncol=3, loc="upper right")
         ax.grid(alpha=0.3)
-    axes[0].set_title("(a) distances of the left forearm and hand to the other segments")
-    axes[-1].set_xlabel("t (s)")
-    fig.tight_layout()
-    paths.append(out / f"{stem}_fig6a_distances.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_finish(fig, axes, "(a) distances of the left forearm and hand to the other segments",
+                         out / f"{stem}_fig6a_distances.png"))
 
     tau = avoidance_torque(log)
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
-    groups = [("torso", [k for k, n in enumerate(robot.joint_names) if n.startswith("torso")])]
+    groups = [("torso", torso_joints(robot))]
     groups += [(f"{name} arm", list(arm.joints)) for name, arm in robot.arms.items()]
     for ax, (label, idx) in zip(axes, groups, strict=True):
         for k in idx:
@@ -88,10 +89,17 @@ def fig6(log: Log, robot: Robot, d_start: float, out: str | Path, stem: str) -> 
         ax.set_ylabel(f"{label} (N m)")
         ax.legend(fontsize=7, ncol=4, loc="upper right")
         ax.grid(alpha=0.3)
-    axes[0].set_title("(b) avoidance torques per joint")
+    paths.append(_finish(fig, axes, "(b) avoidance torques per joint", out / f"{stem}_fig6b_torques.png"))
+    return paths
+
+
+def _finish(fig, axes, title: str, path: Path) -> Path:
+    """Title the top panel, label the time axis, write the figure as PNG and close it."""
+    import matplotlib.pyplot as plt
+
+    axes[0].set_title(title)
     axes[-1].set_xlabel("t (s)")
     fig.tight_layout()
-    paths.append(out / f"{stem}_fig6b_torques.png")
-    fig.savefig(paths[-1], dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
-    return paths
+    return path

@@ -108,6 +108,16 @@ class Robot:
             raise ValueError(f"unknown frame {name!r}; frames are {[f.name for f in self.model.frames]}")
         return self.model.getFrameId(name)
 
+    def frame_constants(self, frame: int | str) -> tuple:
+        """The constant arguments of :func:`wbc.kernels.frame_kinematics` for a frame (id or URDF
+        name): its parent joint's support row and index, its placement (R, p) in that joint, and
+        the coupling triplets."""
+        fid = int(frame) if isinstance(frame, int | np.integer) else self.frame_id(frame)
+        f = self.model.frames[fid]
+        return (self.kinematics.support[f.parentJoint], int(f.parentJoint),
+                np.ascontiguousarray(f.placement.rotation), np.ascontiguousarray(f.placement.translation),
+                *self.coupling_triplets)
+
     def full(self, q: np.ndarray) -> np.ndarray:
         """Model configuration S q (model.nq,) of the independent coordinates q (nq,)."""
         return self.coupling @ q

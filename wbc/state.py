@@ -46,9 +46,6 @@ class State:
     def __init__(self, robot: Robot, backend: str = "analytic", jacobian_cutoff: float = np.inf):
         self.robot = robot
         self.model = robot.model
-        self.data = robot.model.createData()
-        self._S = robot.coupling
-        self._St = np.ascontiguousarray(robot.coupling.T)
         self._kin = robot.kinematics
         self.oR, self.op, self.J = self._kin.buffers()
         self._pairs = PairEvaluator(robot, backend, jacobian_cutoff)
@@ -120,11 +117,8 @@ class State:
         fid = int(frame) if isinstance(frame, int | np.integer) else self.robot.frame_id(frame)
         entry = self._frames.get(fid)
         if entry is None:
-            f = self.model.frames[fid]
-            consts = (self._kin.support[f.parentJoint], int(f.parentJoint),
-                      np.ascontiguousarray(f.placement.rotation), np.ascontiguousarray(f.placement.translation),
-                      *self._trip)
-            entry = [-1, FrameState(np.empty((3, 3)), np.empty(3), np.empty((6, self.robot.nv))), consts]
+            entry = [-1, FrameState(np.empty((3, 3)), np.empty(3), np.empty((6, self.robot.nv))),
+                     self.robot.frame_constants(fid)]
             self._frames[fid] = entry
         fs = entry[1]
         if entry[0] != self._tick:
