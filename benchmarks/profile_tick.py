@@ -31,12 +31,9 @@ def run(states=None, mode: str = "sum") -> dict:
 
     for q, v, t in states:
         t0 = clock()
-        ctrl._checked(q, v)
-        t1 = clock()
         st.update(q, v, t)
         t2 = clock()
-        rec("input checks", t1 - t0)
-        rec("State.update (kinematics, pairs, M, g, Cholesky)", t2 - t1)
+        rec("State.update (input checks, kinematics, pairs, M, g, L, frames)", t2 - t0)
         rows = np.empty((len(ctrl.tasks), robot.nv))
         U = np.empty(len(ctrl.tasks))
         for k, task in enumerate(ctrl.tasks):

@@ -11,9 +11,11 @@ class Task:
     """A control task. In "sum" mode, ``compute(state, out)`` writes the task's joint torque (nv,)
     in N m into ``out`` and returns its potential energy (J), the part of the storage function V it
     contributes (paper II-D). Tasks read the :class:`wbc.state.State` of the tick and never
-    recompute kinematics."""
+    recompute kinematics. ``frames``: the URDF frames the task reads through ``state.frame``; a
+    controller has its State compute them within the tick's one compiled call."""
 
     name: str = "task"
+    frames: tuple[str, ...] = ()
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """Write the task's torque (nv,) N m at this state into out; return its potential (J)."""

@@ -10,7 +10,6 @@ import pinocchio as pin
 
 from wbc.checks import nonnegative, scalar
 from wbc.dynamics import inverse_quadratic
-from wbc.kernels import frame_kinematics
 from wbc.robot import Robot
 from wbc.so3 import jlog3, log3
 from wbc.state import State
@@ -49,6 +48,7 @@ class CartesianImpedance(Task):
         self.robot = robot
         self.frame = frame
         self.frame_id = robot.frame_id(frame)
+        self.frames = (frame,)
         self.name = name or f"impedance_{frame}"
         k = nonnegative("stiffness", stiffness)
         if k.shape == (6,):
@@ -62,8 +62,6 @@ class CartesianImpedance(Task):
         self.Kr = nonnegative("rotational_stiffness", kr, 3)
         self._K6 = np.concatenate([self.Kp, self.Kr])
         self.damping_ratio = scalar("damping_ratio", damping_ratio)
-        self._frame_consts = robot.frame_constants(self.frame_id)
-        self._R, self._p, self._J = np.empty((3, 3)), np.empty(3), np.empty((6, robot.nv))
         if target is None:
             data = robot.model.createData()
             pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
@@ -89,25 +87,21 @@ class CartesianImpedance(Task):
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """J^T (f, m) into out (N m); returns the spring potential U (J)."""
-        Rd, pd = self.target_at(state.t)
-        return frame_impedance(state.oR, state.op, state.J, *self._frame_consts, self._R, self._p, self._J,
-                               Rd, pd, self.Kp, self.Kr, self.damping_ratio, state.L, state.v, out)
-
-
-@numba.njit(cache=True)
-def frame_impedance(oR, op, Jw, support_row, joint, Rf, pf, S_k, S_j, S_v, R, p, J,
-                    Rd, pd, Kp, Kr, zeta, L, v, tau):  # pragma: no cover - compiled
-    """The frame's kinematics (into R, p, J) and then :func:`impedance_torque`, in one call."""
-    frame_kinematics(oR, op, Jw, support_row, joint, Rf, pf, S_k, S_j, S_v, R, p, J)
-    return impedance_torque(R, p, J, Rd, pd, Kp, Kr, zeta, L, v, tau)
+        Rd, pd = self.target_at(state.t) if self._target_fn is not None else self._fixed
+        fs = state.frame(self.frame_id)
+        return impedance_torque(fs.R, fs.p, fs.J, Rd, pd, self.Kp, self.Kr, self.damping_ratio, state.L, state.v, out)
 
 
 @numba.njit(cache=True)
 def impedance_torque(R, p, J, Rd, pd, Kp, Kr, zeta, L, v, tau):  # pragma: no cover - compiled
     """tau = J^T (f, m) of :class:`CartesianImpedance` (written into tau); returns U (J)."""
     nv = v.shape[0]
-    ep = p - pd
-    Re = Rd.T @ R
+    ep = np.empty(3)
+    Re = np.empty((3, 3))
+    for i in range(3):
+        ep[i] = p[i] - pd[i]
+        for j in range(3):
+            Re[i, j] = Rd[0, i] * R[0, j] + Rd[1, i] * R[1, j] + Rd[2, i] * R[2, j]
     eo = log3(Re)
     Jl = jlog3(eo)
     w = np.empty(6)
@@ -122,8 +116,9 @@ def impedance_torque(R, p, J, Rd, pd, Kp, Kr, zeta, L, v, tau):  # pragma: no co
             ml[i] -= Jl[j, i] * Kr[j] * eo[j]
     for i in range(3):
         w[3 + i] = R[i, 0] * ml[0] + R[i, 1] * ml[1] + R[i, 2] * ml[2]
+    y = np.empty(nv)
     for i in range(6):
-        inv_mass = inverse_quadratic(L, J[i])
+        inv_mass = inverse_quadratic(L, J[i], y)
         twist = 0.0
         for a in range(nv):
             twist += J[i, a] * v[a]

@@ -69,8 +69,14 @@ def test_h_reduces_to_gravity_at_rest(justin, states):
         assert st.T == 0.0
 
 
-def test_frames_match_pinocchio(justin, states):
-    st = states[0]
+@pytest.mark.parametrize("backend", ["analytic", "coal"])
+@pytest.mark.parametrize("tracked", [False, True])
+def test_frames_match_pinocchio(justin, backend, tracked):
+    """Frames computed on first use and frames tracked by the State's tick, in both backends."""
+    st = wbc.State(justin, backend=backend)
+    if tracked:
+        for name in FRAMES:
+            st.track(name)
     m, d, S = justin.model, justin.model.createData(), justin.coupling
     for q, v, t in samples(justin, 4, 30):
         st.update(q, v, t)
@@ -125,6 +131,63 @@ def test_caches_follow_the_tick(justin, states):
     np.testing.assert_allclose(st.h, h, rtol=0, atol=1e-9)
     pin.framesForwardKinematics(m, d, S @ q2)
     np.testing.assert_allclose(st.frame("left_tcp").p, d.oMf[fid].translation, rtol=0, atol=1e-12)
+
+
+def test_tracked_frame_keeps_its_state_object(justin):
+    st = wbc.State(justin)
+    fs = st.frame("left_tcp")
+    st.track("left_tcp")
+    st.track("right_tcp")
+    q = justin.random_configuration(np.random.default_rng(8))
+    st.update(q, np.zeros(justin.nv))
+    assert st.frame("left_tcp") is fs and st.frame(justin.frame_id("left_tcp")) is fs
+    d = justin.model.createData()
+    pin.framesForwardKinematics(justin.model, d, justin.full(q))
+    np.testing.assert_allclose(fs.p, d.oMf[justin.frame_id("left_tcp")].translation, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["analytic", "coal"])
+@pytest.mark.parametrize("bad", ["q_nan", "v_inf", "q_short", "v_long"])
+def test_update_refuses_bad_input_before_any_work(justin, backend, bad):
+    st = wbc.State(justin, backend=backend)
+    q0, v0 = justin.random_configuration(np.random.default_rng(9)), np.ones(justin.nv)
+    st.update(q0, v0, 1.0)
+    before = (st.q.copy(), st.v.copy(), st.M.copy(), st.pairs.clearance.copy(), st.t)
+    q, v = q0.copy(), v0.copy()
+    if bad == "q_nan":
+        q[3] = np.nan
+    elif bad == "v_inf":
+        v[5] = np.inf
+    elif bad == "q_short":
+        q = q[:-1]
+    else:
+        v = np.append(v, 0.0)
+    name = bad[0]
+    with pytest.raises(ValueError, match=f"^{name} "):
+        st.update(q, v, 2.0)
+    for x, y in zip(before[:4], (st.q, st.v, st.M, st.pairs.clearance), strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert st.t == before[4]
+
+
+def test_update_converts_other_array_likes(justin):
+    """Lists, integer arrays and strided views are converted; the result equals the float64 one."""
+    st = wbc.State(justin)
+    q = justin.random_configuration(np.random.default_rng(10))
+    v = np.arange(justin.nv, dtype=float) / 10
+    st.update(q, v)
+    M = st.M.copy()
+    wide = np.zeros((justin.nv, 2))
+    wide[:, 0] = q
+    for qq, vv in ((list(q), list(v)), (wide[:, 0], v), (q, np.arange(justin.nv) // 10)):
+        st.update(qq, vv)
+        np.testing.assert_array_equal(st.q, q)
+        if isinstance(vv, list):
+            np.testing.assert_array_equal(st.M, M)
+    with pytest.raises(ValueError, match="^q must have shape"):
+        st.update(q[None, :], v)
+    with pytest.raises(ValueError, match="^v must"):
+        st.update(q, ["a"] * justin.nv)
 
 
 def test_pairs_and_closest_pair(justin, states):

@@ -44,7 +44,7 @@ def test_updates_follow_the_clearances(justin):
         pose = ups[f"skeleton/{seg.name}/{level}"].pose
         axis = pose[:3, 1] * seg.length / 2  # the capsule runs along its local Y
         ends = sorted([tuple(np.round(pose[:3, 3] - axis, 9)), tuple(np.round(pose[:3, 3] + axis, 9))])
-        a = scene.pairs._A[k]
+        a = scene.pairs.A[k]
         assert any(np.allclose(e, a, atol=1e-9) for e in ends)
     active = res.clearance < 0.30
     assert active.sum() >= 3

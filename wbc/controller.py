@@ -84,14 +84,6 @@ class Diagnostics:
 
 
 @numba.njit(cache=True)
-def _all_finite(x, y):  # pragma: no cover - compiled
-    for i in range(x.shape[0]):
-        if not (np.isfinite(x[i]) and np.isfinite(y[i])):
-            return False
-    return True
-
-
-@numba.njit(cache=True)
 def _sum_rows(rows, U, out):  # pragma: no cover - compiled
     """out = sum of the rows whose entries and potential U[k] are all finite; a row that is not is
     left out and its U set to 0. Returns True if every row was finite."""
@@ -148,12 +140,14 @@ class Controller:
         self._avoidance = [k for k, t in enumerate(self.tasks) if hasattr(t, "active") and hasattr(t, "d_start")]
         cutoff = max((self.tasks[k].d_start for k in self._avoidance), default=np.inf)
         self.state = State(robot, backend, jacobian_cutoff=cutoff)
+        for task in self.tasks:
+            for frame in getattr(task, "frames", ()):
+                self.state.track(frame)
         self._names = self.state.pairs.names
         self.qp = TorqueQP(robot, 0.0 if cutoff == np.inf else cutoff, qp_solver, qp_settings)
         self._setup_priority()
         self._no_pairs = np.zeros(len(self._names), dtype=bool)
         self._computes = [task.compute for task in self.tasks]
-        self._shape = (robot.nv,)
         self.diagnostics: Diagnostics | None = None
 
     def _setup_priority(self) -> None:
@@ -164,6 +158,8 @@ class Controller:
         if sca is None or (getattr(sca, "master", None) is None and not getattr(sca, "slaves", ())):
             return
         masters = [sca.master] if sca.master else []
+        for arm in masters:
+            self.state.track(self.robot.arms[arm].tcp)
         tcp_of = {self.robot.arms[a].tcp: a for a in self.robot.arms}
         roles = []
         for k, task in enumerate(self.tasks):
@@ -196,22 +192,14 @@ class Controller:
             self._blend_from, self._blend_start = self._mode, None
         self._mode = value
 
-    def _checked(self, q, v) -> tuple[np.ndarray, np.ndarray]:
-        s = self._shape
-        if (type(q) is np.ndarray and type(v) is np.ndarray and q.dtype == np.float64 and v.dtype == np.float64
-                and q.shape == s and v.shape == s and _all_finite(q, v)):
-            return q, v
-        return self.robot.check_configuration(q, "q"), self.robot.check_configuration(v, "v")
-
     def compute(self, q: np.ndarray, v: np.ndarray, t: float = 0.0, tau_ext: np.ndarray | None = None) -> np.ndarray:
         """Joint torque (nv,) N m at positions q (nv,) rad, velocities v (nv,) rad/s, time t (s).
 
         tau_ext: the external joint torque (nv,) N m as the joint torque sensors estimate it; the
         QP mode uses it to predict the acceleration its barrier rows bound (the sum mode ignores it).
         """
-        q, v = self._checked(q, v)
         st = self.state
-        st.update(q, v, t)
+        st.update(q, v, t)  # checks q and v
         rows = np.empty((len(self._computes), self.robot.nv))  # this tick's own: the record keeps it
         U = np.empty(len(self._computes))
         for k, compute in enumerate(self._computes):

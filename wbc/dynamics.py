@@ -42,15 +42,21 @@ def _body_inertia(oR, op, lever, inertia, m, i, IO):  # pragma: no cover - compi
     c0 = op[i, 0] + oR[i, 0, 0] * lever[i, 0] + oR[i, 0, 1] * lever[i, 1] + oR[i, 0, 2] * lever[i, 2]
     c1 = op[i, 1] + oR[i, 1, 0] * lever[i, 0] + oR[i, 1, 1] * lever[i, 1] + oR[i, 1, 2] * lever[i, 2]
     c2 = op[i, 2] + oR[i, 2, 0] * lever[i, 0] + oR[i, 2, 1] * lever[i, 1] + oR[i, 2, 2] * lever[i, 2]
-    c = (c0, c1, c2)
     cc = c0 * c0 + c1 * c1 + c2 * c2
-    for r in range(3):
-        for s in range(3):
-            acc = 0.0
-            for a in range(3):
-                for b in range(3):
-                    acc += oR[i, r, a] * inertia[i, a, b] * oR[i, s, b]
-            IO[r, s] = acc - m * c[r] * c[s] + (m * cc if r == s else 0.0)
+    for r in range(3):  # row r of R I, then row r of (R I) R^T; the upper triangle mirrors it below
+        x0 = oR[i, r, 0] * inertia[i, 0, 0] + oR[i, r, 1] * inertia[i, 1, 0] + oR[i, r, 2] * inertia[i, 2, 0]
+        x1 = oR[i, r, 0] * inertia[i, 0, 1] + oR[i, r, 1] * inertia[i, 1, 1] + oR[i, r, 2] * inertia[i, 2, 1]
+        x2 = oR[i, r, 0] * inertia[i, 0, 2] + oR[i, r, 1] * inertia[i, 1, 2] + oR[i, r, 2] * inertia[i, 2, 2]
+        for s in range(r, 3):
+            IO[r, s] = x0 * oR[i, s, 0] + x1 * oR[i, s, 1] + x2 * oR[i, s, 2]
+    # add m (|c|^2 1 - c c^T) and mirror the upper triangle
+    IO[0, 0] += m * (cc - c0 * c0)
+    IO[1, 1] += m * (cc - c1 * c1)
+    IO[2, 2] += m * (cc - c2 * c2)
+    IO[0, 1] -= m * c0 * c1
+    IO[0, 2] -= m * c0 * c2
+    IO[1, 2] -= m * c1 * c2
+    IO[1, 0], IO[2, 0], IO[2, 1] = IO[0, 1], IO[0, 2], IO[1, 2]
     return m * c0, m * c1, m * c2
 
 
@@ -84,8 +90,10 @@ def dynamics(oR, op, J, parents, iq, mass, lever, inertia, gvec, S_k, S_j, S_v, 
         p = parents[i]
         if p > 0:
             cm[p] += cm[i]
-            ch[p] += ch[i]
-            cI[p] += cI[i]
+            for r in range(3):
+                ch[p, r] += ch[i, r]
+                for s in range(3):
+                    cI[p, r, s] += cI[i, r, s]
     gx, gy, gz = gvec[0], gvec[1], gvec[2]
     for i in range(1, nj):
         ci = iq[i]
@@ -137,10 +145,9 @@ def reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L):  # pragma: no cover - 
 
 
 @numba.njit(cache=True)
-def inverse_quadratic(L, x):  # pragma: no cover - compiled
-    """x^T M^-1 x = |L^-1 x|^2 for M = L L^T."""
+def inverse_quadratic(L, x, y):  # pragma: no cover - compiled
+    """x^T M^-1 x = |L^-1 x|^2 for M = L L^T; y (n,) is scratch (L^-1 x on return)."""
     n = x.shape[0]
-    y = np.empty(n)
     out = 0.0
     for i in range(n):
         s = x[i]

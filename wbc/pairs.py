@@ -87,12 +87,14 @@ class PairEvaluator:
         P, nv, ns = len(sk.pairs), robot.nv, len(sk.segments)
         self._kin = robot.kinematics
         self._support = robot.kinematics.support
-        self._pair_a = np.ascontiguousarray(sk.pair_index[:, 0])
-        self._pair_b = np.ascontiguousarray(sk.pair_index[:, 1])
-        self._r_sum = sk.radius[self._pair_a] + sk.radius[self._pair_b]
+        #: segment indices (P,) of each pair, the pairs' radius sums d0 (P,) m, and the segments'
+        #: world end points A, B (segments, 3) m at the last evaluation
+        self.pair_a = np.ascontiguousarray(sk.pair_index[:, 0])
+        self.pair_b = np.ascontiguousarray(sk.pair_index[:, 1])
+        self.r_sum = sk.radius[self.pair_a] + sk.radius[self.pair_b]
         self._S = robot.coupling_triplets
-        self._A = np.zeros((ns, 3))
-        self._B = np.zeros((ns, 3))
+        self.A = np.zeros((ns, 3))
+        self.B = np.zeros((ns, 3))
         self.result = PairResult(
             names=[(p.a, p.b) for p in sk.pairs],
             pa=np.zeros((P, 3)), pb=np.zeros((P, 3)), sa=np.zeros(P), sb=np.zeros(P), d=np.zeros(P),
@@ -101,8 +103,8 @@ class PairEvaluator:
         r = self.result
         self.min_index = 0  #: index of the pair with the smallest clearance at the last evaluation
         #: the constant and output arrays of :func:`wbc.kernels.evaluate_pairs` after (oR, op, J)
-        self.kernel_args = (self._support, sk.joint, sk.a_joint, sk.b_joint, self._pair_a, self._pair_b,
-                             self._r_sum, *self._S, self.jacobian_cutoff, self._A, self._B, r.pa, r.pb,
+        self.kernel_args = (self._support, sk.joint, sk.a_joint, sk.b_joint, self.pair_a, self.pair_b,
+                             self.r_sum, *self._S, self.jacobian_cutoff, self.A, self.B, r.pa, r.pb,
                              r.sa, r.sb, r.d,
                              r.clearance, r.normal, r.Ja, r.Jb, r.grad)
         if backend == "analytic":
@@ -161,16 +163,16 @@ class PairEvaluator:
         p1 = np.array([row[1] for row in rows])
         p2 = np.array([row[2] for row in rows])
         r.clearance[:] = [row[3] for row in rows]
-        ia, ib = self._pair_a, self._pair_b
+        ia, ib = self.pair_a, self.pair_b
         r.pa[:] = p1 - sk.radius[ia, None] * n12
         r.pb[:] = p2 + sk.radius[ib, None] * n12
-        r.d[:] = r.clearance + self._r_sum
+        r.d[:] = r.clearance + self.r_sum
         oMi = data.oMi
         for k, j in enumerate(sk.joint):
             M = oMi[int(j)]
-            self._A[k] = M.act(sk.a_joint[k])
-            self._B[k] = M.act(sk.b_joint[k])
-        A, B = self._A, self._B
+            self.A[k] = M.act(sk.a_joint[k])
+            self.B[k] = M.act(sk.b_joint[k])
+        A, B = self.A, self.B
         r.sa[:] = _param(A[ia], B[ia], r.pa)
         r.sb[:] = _param(A[ib], B[ib], r.pb)
         r.normal[:] = -n12

@@ -151,6 +151,7 @@ def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, n_segments, v, L,
     U_tot = 0.0
     ja = np.empty(nv)
     jb = np.empty(nv)
+    y = np.empty(nv)
     for p in range(P):
         if not active[p]:
             h_out[p] = 0.0
@@ -177,8 +178,8 @@ def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, n_segments, v, L,
             ca = damping * w
             cb = ca
         else:
-            ma_inv = inverse_quadratic(L, ja)
-            mb_inv = inverse_quadratic(L, jb)
+            ma_inv = inverse_quadratic(L, ja, y)
+            mb_inv = inverse_quadratic(L, jb, y)
             ca = 2.0 * zeta * np.sqrt(kappa / ma_inv) * w if ma_inv > 1e-12 else 0.0
             cb = 2.0 * zeta * np.sqrt(kappa / mb_inv) * w if mb_inv > 1e-12 else 0.0
         ca *= 1.0 + (extra - 1.0) * smoothstep((c - seg_min[pair_a[p]]) / extra_band)

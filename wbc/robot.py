@@ -136,8 +136,11 @@ class Robot:
         return rng.uniform(self.lower, self.upper)
 
     def check_configuration(self, q, name: str = "q") -> np.ndarray:
-        """q as a float array of shape (nq,) with finite entries, or a ValueError naming it."""
-        arr = np.asarray(q, dtype=float)
+        """q as a contiguous float array of shape (nq,) with finite entries, or a ValueError naming it."""
+        try:
+            arr = np.ascontiguousarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be an array of {self.nq} numbers, got {q!r}") from None
         if arr.shape != (self.nq,):
             raise ValueError(f"{name} must have shape ({self.nq},) for robot {self.name!r}, got {arr.shape}")
         if not np.all(np.isfinite(arr)):

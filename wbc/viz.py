@@ -177,7 +177,7 @@ class SceneBuilder:
         seg_min = np.full(len(sk.segments), np.inf)
         np.minimum.at(seg_min, self._pair_index[:, 0], res.clearance)
         np.minimum.at(seg_min, self._pair_index[:, 1], res.clearance)
-        A, B = self.pairs._A, self.pairs._B
+        A, B = self.pairs.A, self.pairs.B
         for k, seg in enumerate(sk.segments):
             a, b = A[k], B[k]
             pose = _pose(_align_y(b - a), 0.5 * (a + b))
