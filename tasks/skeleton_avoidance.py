@@ -53,6 +53,8 @@ class SkeletonAvoidance(Task):
             says otherwise. See :mod:`wbc.priority`.
         slaves: the slave arms: the avoidance is their primary task and their TCP tasks act in its
             null space; with master=None and both arms slaves, a human arm plays the master (pHRI).
+
+    The parameters are read once, at construction: to change them, build a new task.
     """
 
     def __init__(self, robot: Robot, d_start: float = 0.30, shape: str | CustomShape | tuple = "linear",
@@ -104,12 +106,15 @@ class SkeletonAvoidance(Task):
         P = len(sk.pairs)
         self._pair_a = np.ascontiguousarray(sk.pair_index[:, 0])
         self._pair_b = np.ascontiguousarray(sk.pair_index[:, 1])
-        self._n_segments = len(sk.segments)
         self.h = np.zeros(P)            #: last tick: repulsion magnitude per pair (N)
         self.fa = np.zeros((P, 3))      #: last tick: force on the collision point of segment a (N)
         self.fb = np.zeros((P, 3))      #: last tick: force on the collision point of segment b (N)
         self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with clearance < d_start
-        self._zeros = np.zeros(P)
+        self._given = np.zeros((3, P))
+        params = np.array([self.stiffness, self.d_start, self.d1, self.max_force, self._c_sat, self.damping,
+                           self.damping_ratio, self.extra_damping, self.extra_damping_band, self.damping_ramp])
+        self._kernel_tail = (self._code, params, self._given, np.zeros(len(sk.segments)), self.h, self.fa,
+                             self.fb, self.active)
         self._evaluator: PairEvaluator | None = None
 
     def shape_values(self, clearance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -123,15 +128,10 @@ class SkeletonAvoidance(Task):
         """tau_c of eq. (20) into out (N m); returns U_c,tot (J), eq. (14)."""
         pairs = state.pairs
         if self.custom is not None:
-            hg, Ug, kg = self.custom.evaluate(pairs.clearance, self.d_start)
-        else:
-            hg = Ug = kg = self._zeros
-        U = avoidance(pairs.clearance, pairs.normal, pairs.Ja, pairs.Jb, self._pair_a, self._pair_b,
-                      self._n_segments, state.v, state.L, self._code, self.stiffness, self.d_start,
-                      self.d1, self.max_force, self._c_sat, hg, Ug, kg, self.damping, self.damping_ratio,
-                      self.extra_damping, self.extra_damping_band, self.damping_ramp, out, self.h, self.fa, self.fb,
-                      self.active)
-        return U
+            self._given[:] = self.custom.evaluate(pairs.clearance, self.d_start)
+        code, params, given, seg_min, h, fa, fb, active = self._kernel_tail
+        return avoidance(pairs.clearance, pairs.normal, pairs.Ja, pairs.Jb, self._pair_a, self._pair_b, state.v,
+                         state.L, code, params, given, seg_min, out, h, fa, fb, active)
 
     def evaluate(self, q: np.ndarray) -> PairResult:
         """Every pair at configuration q (nv,): names, witness points, d, clearance d - d0, ..."""

@@ -146,7 +146,10 @@ class Controller:
         self._names = self.state.pairs.names
         self.qp = TorqueQP(robot, 0.0 if cutoff == np.inf else cutoff, qp_solver, qp_settings)
         self._setup_priority()
+        #: the avoidance task whose active pairs the diagnostics record, if any
+        self._first_avoidance = self.tasks[self._avoidance[0]] if self._avoidance else None
         self._no_pairs = np.zeros(len(self._names), dtype=bool)
+        self._rows_shape = (len(self.tasks), robot.nv)
         self._computes = [task.compute for task in self.tasks]
         self.diagnostics: Diagnostics | None = None
 
@@ -200,11 +203,11 @@ class Controller:
         """
         st = self.state
         st.update(q, v, t)  # checks q and v
-        rows = np.empty((len(self._computes), self.robot.nv))  # this tick's own: the record keeps it
-        U = np.empty(len(self._computes))
+        rows = np.empty(self._rows_shape)  # this tick's own: the record keeps it
+        U = np.empty(self._rows_shape[0])
         for k, compute in enumerate(self._computes):
             U[k] = compute(st, rows[k])
-        tau = np.empty(self.robot.nv)
+        tau = np.empty(self._rows_shape[1])
         fallback = None
         if not _sum_rows(rows, U, tau):
             bad = [n for n, row in zip(self.task_names, rows, strict=True) if not np.all(np.isfinite(row))]
@@ -241,7 +244,8 @@ class Controller:
                      fallback: str | None) -> Diagnostics:
         st = self.state
         k = st.min_pair
-        active = self.tasks[self._avoidance[0]].active.copy() if self._avoidance else self._no_pairs
+        sca = self._first_avoidance
+        active = self._no_pairs if sca is None else sca.active.copy()
         return Diagnostics(t, self._mode, tau, rows, self.task_names, U, active,
-                           float(st.pairs.clearance[k]), self._names[k], st.T, self._avoidance, self._names,
+                           st.pairs.clearance[k], self._names[k], st.T, self._avoidance, self._names,
                            fallback)

@@ -125,9 +125,8 @@ def smoothstep(x):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, n_segments, v, L,
-              code, k, d_start, d1, max_force, c_sat, h_given, U_given, kappa_given,
-              damping, zeta, extra, extra_band, ramp, tau, h_out, fa, fb, active):  # pragma: no cover - compiled
+def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, v, L, code, params, given, seg_min,
+              tau, h_out, fa, fb, active):  # pragma: no cover - compiled
     """Repulsion and damping forces of every active pair (c < d_start) and their joint torque.
 
     f_a = (h - c_a n^T pdot_a) n, f_b = (-h - c_b n^T pdot_b) n (eq. 12-13, 18-19, with
@@ -137,12 +136,17 @@ def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, n_segments, v, L,
     times up to `extra` on every collision point that is not the closest one of its segment (paper
     II-C): the factor is 1 + (extra - 1) smoothstep((c - c_min) / extra_band), c_min the smallest
     active clearance on that segment, so it too changes continuously when the closest pair changes.
-    Returns the total potential U_c,tot (J); writes tau (nv,), h_out, fa, fb, active.
+    params: the (10,) values k, d_start, d1, max_force, c_sat, damping, zeta, extra,
+    extra_band, ramp; given: (3, P) h, U, kappa of a custom shape (code CUSTOM), seg_min:
+    (segments,) scratch. Returns the total potential U_c,tot (J); writes tau (nv,), h_out, fa, fb,
+    active.
     """
+    k, d_start, d1, max_force, c_sat = params[0], params[1], params[2], params[3], params[4]
+    damping, zeta, extra, extra_band, ramp = params[5], params[6], params[7], params[8], params[9]
     P = clearance.shape[0]
     nv = v.shape[0]
     tau[:] = 0.0
-    seg_min = np.full(n_segments, np.inf)
+    seg_min[:] = np.inf
     for p in range(P):
         active[p] = clearance[p] < d_start
         if active[p]:
@@ -160,7 +164,7 @@ def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, n_segments, v, L,
             continue
         c = clearance[p]
         if code == CUSTOM:
-            h, U, kappa = h_given[p], U_given[p], kappa_given[p]
+            h, U, kappa = given[0, p], given[1, p], given[2, p]
         else:
             h, U, kappa = shape_value(code, c, k, d_start, d1, max_force, c_sat)
         U_tot += U
