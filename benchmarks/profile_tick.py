@@ -1,6 +1,6 @@
 """Where the sum-mode tick spends its time: the tick taken apart into its calls, each timed with
 perf_counter in the loop along the experiment trajectories (medians; their sum is close to the
-whole tick's median). Run: .venv/bin/python benchmarks/profile_tick.py"""
+whole tick's median). Run: .venv/bin/python benchmarks/profile_tick.py [sum|qp] [--unfused]"""
 
 from __future__ import annotations
 
@@ -18,10 +18,12 @@ from wbc.controller import _sum_rows  # noqa: E402
 from wbc.scenarios import justin_stack  # noqa: E402
 
 
-def run(states=None, mode: str = "sum") -> dict:
+def run(states=None, mode: str = "sum", fused: bool = True) -> dict:
     robot = wbc.robots.load("justin")
     states = bench_tick.trajectory(robot, mode) if states is None else states
     ctrl = justin_stack(robot, mode)
+    if not fused:
+        ctrl = wbc.Controller(robot, ctrl.tasks, mode=mode, fused=False)
     st = ctrl.state
     clock = time.perf_counter
     acc: dict[str, list[float]] = {}
@@ -29,14 +31,21 @@ def run(states=None, mode: str = "sum") -> dict:
     def rec(name, dt):
         acc.setdefault(name, []).append(dt)
 
+    ft = ctrl._fused
     for q, v, t in states:
         t0 = clock()
-        st.update(q, v, t)
-        t2 = clock()
-        rec("State.update (input checks, kinematics, pairs, M, g, L, frames)", t2 - t0)
         rows = np.empty((len(ctrl.tasks), robot.nv))
         U = np.empty(len(ctrl.tasks))
-        for k, task in enumerate(ctrl.tasks):
+        if ft is None:
+            st.update(q, v, t)
+            rec("State.update (input checks, kinematics, pairs, M, g, L, frames)", clock() - t0)
+            python_rows = range(len(ctrl.tasks))
+        else:
+            ft.update(st, q, v, t, rows, U)
+            rec("fused tick (State.update and the library's tasks, one compiled call)", clock() - t0)
+            python_rows = ft.python_rows
+        for k in python_rows:
+            task = ctrl.tasks[k]
             a = clock()
             U[k] = task.compute(st, rows[k])
             rec(f"task {task.name}", clock() - a)
@@ -54,18 +63,20 @@ def run(states=None, mode: str = "sum") -> dict:
             rec("QP (assemble, solve)", c - b)
         rec("diagnostics record", d - c)
         rec("total", d - t0)
-    return {"mode": mode} | {k: float(np.median(x) * 1e6) for k, x in acc.items()}
+    return {"mode": mode, "fused": fused} | {k: float(np.median(x) * 1e6) for k, x in acc.items()}
 
 
 def report(res: dict) -> str:
     total = res["total"]
-    lines = [f"{res.get('mode', 'sum')}-mode tick taken apart (median us, share of the total):"]
+    how = "fused" if res.get("fused", True) else "every task through its compute()"
+    lines = [f"{res.get('mode', 'sum')}-mode tick ({how}) taken apart (median us, share of the total):"]
     for k, x in res.items():
-        if k == "mode":
+        if k in ("mode", "fused"):
             continue
         lines.append(f"  {k:<52} {x:6.1f} us  {100 * x / total:5.1f} %")
     return "\n".join(lines)
 
 
 if __name__ == "__main__":
-    print(report(run(mode=sys.argv[1] if len(sys.argv) > 1 else "sum")))
+    mode = sys.argv[1] if len(sys.argv) > 1 else "sum"
+    print(report(run(mode=mode, fused="--unfused" not in sys.argv)))

@@ -48,7 +48,8 @@ def main() -> None:
                      "cores": __import__("os").cpu_count(), "versions": versions()}
     states = {mode: bench_tick.trajectory(robot, mode) for mode in ("sum", "qp")}
     results["tick"] = {mode: bench_tick.run(mode, states=states[mode]) for mode in ("sum", "qp")}
-    for mode in ("sum", "qp"):
+    results["tick"]["sum_unfused"] = bench_tick.run("sum", states=states["sum"], fused=False)
+    for mode in ("sum", "qp", "sum_unfused"):
         print(bench_tick.report(results["tick"][mode]), flush=True)
     try:
         import bench_placo
@@ -58,7 +59,7 @@ def main() -> None:
     else:
         results["placo"] = bench_placo.run(states["sum"])
         print(bench_placo.report(results["placo"]), flush=True)
-        for mode in ("sum", "qp"):
+        for mode in ("sum", "qp", "sum_unfused"):
             results["tick"][mode]["ratio_to_placo"] = (results["tick"][mode]["median_us"]
                                                        / results["placo"]["median_us"])
     results["profile"] = {mode: profile_tick.run(states[mode], mode) for mode in ("sum", "qp")}
@@ -83,7 +84,8 @@ def plot(res: dict, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     names, med, p99, p999 = [], [], [], []
-    for label, r in (("wbc sum", res["tick"]["sum"]), ("wbc qp", res["tick"]["qp"]), ("placo", res.get("placo", {}))):
+    for label, r in (("wbc sum", res["tick"]["sum"]), ("wbc sum\nunfused", res["tick"]["sum_unfused"]),
+                     ("wbc qp", res["tick"]["qp"]), ("placo", res.get("placo", {}))):
         if "median_us" in r:
             names.append(label)
             med.append(r["median_us"])
@@ -112,6 +114,10 @@ def plot(res: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def met(ok: bool) -> str:
+    return "met" if ok else "not met"
+
+
 def markdown(res: dict) -> str:
     t, placo = res["tick"], res.get("placo", {})
     v = res["versions"]
@@ -127,10 +133,12 @@ def markdown(res: dict) -> str:
              "(real configurations with active pairs).", "",
              "| controller | median (us) | p99 (us) | p99.9 (us) | ticks | ours / placo |",
              "|---|---|---|---|---|---|"]
-    for mode in ("sum", "qp"):
+    labels = {"sum": "wbc, sum mode", "qp": "wbc, qp mode",
+              "sum_unfused": "wbc, sum mode, unfused (each task's compute)"}
+    for mode in ("sum", "qp", "sum_unfused"):
         r = t[mode]
         ratio = f"{r['ratio_to_placo']:.2f}" if "ratio_to_placo" in r else "n/a"
-        lines.append(f"| wbc, {mode} mode | {r['median_us']:.1f} | {r['p99_us']:.1f} | {r['p999_us']:.1f} | {r['n']} "
+        lines.append(f"| {labels[mode]} | {r['median_us']:.1f} | {r['p99_us']:.1f} | {r['p999_us']:.1f} | {r['n']} "
                      f"| {ratio} |")
     if "median_us" in placo:
         lines.append(f"| placo DynamicsSolver | {placo['median_us']:.1f} | {placo['p99_us']:.1f} | "
@@ -142,17 +150,24 @@ def markdown(res: dict) -> str:
                   "constraint with trigger 0.30 m (our d_start). One placo tick is writing the state, "
                   "`update_kinematics()` and `solve(True)`. Its QP failed on "
                   f"{placo.get('failures', '?')} of {placo.get('states', '?')} replayed states (they are timed).",
-                  "", "**Targets**: sum-mode tick at most 0.5x placo's: "
-                  f"{t['sum'].get('ratio_to_placo', float('nan')):.2f}x, not met; qp-mode tick at most 1.0x "
-                  f"placo's: {t['qp'].get('ratio_to_placo', float('nan')):.2f}x, not met; p99.9 under 1 ms: "
-                  f"{t['sum']['p999_us']:.0f} us and {t['qp']['p999_us']:.0f} us, met."]
+                  "", "**Targets**: sum-mode tick at most 50 us: "
+                  f"{t['sum']['median_us']:.1f} us, {met(t['sum']['median_us'] <= 50)}; at most 0.5x placo's: "
+                  f"{t['sum'].get('ratio_to_placo', float('nan')):.2f}x, "
+                  f"{met(t['sum'].get('ratio_to_placo', 9) <= 0.5)}; qp-mode tick at most 1.0x placo's: "
+                  f"{t['qp'].get('ratio_to_placo', float('nan')):.2f}x, "
+                  f"{met(t['qp'].get('ratio_to_placo', 9) <= 1.0)}; "
+                  f"p99.9 under 1 ms: {t['sum']['p999_us']:.0f} us and {t['qp']['p999_us']:.0f} us, "
+                  f"{met(max(t['sum']['p999_us'], t['qp']['p999_us']) < 1000)}.",
+                  "", "The unfused row is the same controller with `Controller(..., fused=False)`: every task "
+                  "through its own `compute`, one compiled call each; the fused tick runs the State and the "
+                  "library's tasks in one compiled call (`wbc.tasks.fused`)."]
     else:
         lines += ["", placo.get("error", "")]
     for mode in ("sum", "qp"):
         prof = res["profile"][mode]
         lines += ["", f"### Where the {mode}-mode tick goes", "", "| call | median (us) | share |", "|---|---|---|"]
         for k, x in prof.items():
-            if k != "mode":
+            if k not in ("mode", "fused"):
                 lines.append(f"| {k} | {x:.1f} | {100 * x / prof['total']:.0f} % |")
     lines += ["", "## Pair evaluation alone", "",
               "Every pair's witness points, distance, normal and both 3 x nv Jacobians; random configurations.", "",

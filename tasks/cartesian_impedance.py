@@ -41,7 +41,14 @@ class CartesianImpedance(Task):
         rotational_stiffness: K_r (N m/rad), a number or 3 values (axes of the target frame);
             None means 0.01 m^2 times the translational stiffness.
         damping_ratio: zeta >= 0.
+
+    Kp and Kr are arrays that may be changed in place; damping_ratio may be set; the stiffnesses
+    themselves are not reassignable, so a controller that computes this task in its compiled tick
+    (:mod:`wbc.tasks.fused`) always sees the values the task holds.
     """
+
+    #: the arrays a fused controller stacks (the task then holds views into its stacks)
+    FUSED = ("_Kp", "_Kr", "_zeta", "_Rd", "_pd")
 
     def __init__(self, robot: Robot, frame: str, target: Target | None = None, stiffness=500.0,
                  damping_ratio: float = 0.7, rotational_stiffness=None, name: str | None = None):
@@ -58,20 +65,41 @@ class CartesianImpedance(Task):
         else:
             kp = nonnegative("stiffness", stiffness, 3)
             kr = 0.01 * kp if rotational_stiffness is None else rotational_stiffness
-        self.Kp = nonnegative("stiffness", kp, 3)
-        self.Kr = nonnegative("rotational_stiffness", kr, 3)
-        self._K6 = np.concatenate([self.Kp, self.Kr])
-        self.damping_ratio = scalar("damping_ratio", damping_ratio)
+        self._Kp = nonnegative("stiffness", kp, 3).copy()
+        self._Kr = nonnegative("rotational_stiffness", kr, 3).copy()
+        self._zeta = np.zeros(1)
+        self.damping_ratio = damping_ratio
+        self._Rd, self._pd = np.eye(3), np.zeros(3)
         if target is None:
             data = robot.model.createData()
             pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
             target = data.oMf[self.frame_id].copy()
         self.set_target(target)
 
+    @property
+    def Kp(self) -> np.ndarray:
+        """Translational stiffness (3,) N/m, world axes."""
+        return self._Kp
+
+    @property
+    def Kr(self) -> np.ndarray:
+        """Rotational stiffness (3,) N m/rad, target-frame axes."""
+        return self._Kr
+
+    @property
+    def damping_ratio(self) -> float:
+        """zeta >= 0."""
+        return float(self._zeta[0])
+
+    @damping_ratio.setter
+    def damping_ratio(self, value: float) -> None:
+        self._zeta[0] = scalar("damping_ratio", value)
+
     def set_target(self, target: Target) -> None:
         """A new target: pin.SE3 (world) or a callable t -> pin.SE3."""
         if isinstance(target, pin.SE3):
-            self._fixed = (target.rotation.copy(), target.translation.copy())
+            self._Rd[:] = target.rotation
+            self._pd[:] = target.translation
             self._target_fn = None
         elif callable(target):
             self._target_fn = target
@@ -81,15 +109,15 @@ class CartesianImpedance(Task):
     def target_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(R_d, p_d) at time t."""
         if self._target_fn is None:
-            return self._fixed
+            return self._Rd, self._pd
         M = self._target_fn(t)
         return np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation)
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """J^T (f, m) into out (N m); returns the spring potential U (J)."""
-        Rd, pd = self.target_at(state.t) if self._target_fn is not None else self._fixed
+        Rd, pd = (self._Rd, self._pd) if self._target_fn is None else self.target_at(state.t)
         fs = state.frame(self.frame_id)
-        return impedance_torque(fs.R, fs.p, fs.J, Rd, pd, self.Kp, self.Kr, self.damping_ratio, state.L, state.v, out)
+        return impedance_torque(fs.R, fs.p, fs.J, Rd, pd, self._Kp, self._Kr, self._zeta[0], state.L, state.v, out)
 
 
 @numba.njit(cache=True)

@@ -25,7 +25,14 @@ class JointPosture(Task):
             with respect to the mass matrix diagonal at each tick, D_i = 2 sqrt(K_i M_ii).
         joints: joint names or indices to act on; None means all.
     Potential: 1/2 sum K_i (q_i - q_ref,i)^2.
+
+    q_ref and damping may be set; q_ref, stiffness and damping may be changed in place, so a
+    controller that computes this task in its compiled tick (:mod:`wbc.tasks.fused`) always sees
+    the values the task holds.
     """
+
+    #: the arrays a fused controller stacks (the task then holds views into its stacks)
+    FUSED = ("_q_ref", "_K", "_D", "_critical")
 
     def __init__(self, robot: Robot, q_ref: np.ndarray | None = None, stiffness=10.0, damping=None,
                  joints: Sequence[str | int] | None = None, name: str = "posture"):
@@ -43,17 +50,41 @@ class JointPosture(Task):
             if idx.size == 0 or np.any(idx < 0) or np.any(idx >= robot.nv) or len(set(idx)) != idx.size:
                 raise ValueError(f"joints must be distinct joint names or indices in [0, {robot.nv}), got {joints!r}")
         self.joints = idx.astype(np.int64)
-        q_ref = robot.neutral() if q_ref is None else robot.check_configuration(q_ref, "q_ref")
-        self.q_ref = q_ref.copy()
-        self.stiffness = nonnegative("stiffness", stiffness, idx.size)
-        self.damping = None if damping is None else nonnegative("damping", damping, idx.size)
-        self._no_damping = np.zeros(idx.size)
+        self._q_ref = robot.neutral() if q_ref is None else robot.check_configuration(q_ref, "q_ref").copy()
+        self._K = nonnegative("stiffness", stiffness, idx.size).copy()
+        self._D = np.zeros(idx.size)
+        self._critical = np.ones(1, dtype=np.bool_)
+        self.damping = damping
+
+    @property
+    def q_ref(self) -> np.ndarray:
+        """The reference posture (nv,) rad."""
+        return self._q_ref
+
+    @q_ref.setter
+    def q_ref(self, value: np.ndarray) -> None:
+        self._q_ref[:] = self.robot.check_configuration(value, "q_ref")
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """K (N m/rad), one per chosen joint."""
+        return self._K
+
+    @property
+    def damping(self) -> np.ndarray | None:
+        """D (N m s/rad), one per chosen joint, or None for critical damping."""
+        return None if self._critical[0] else self._D
+
+    @damping.setter
+    def damping(self, value) -> None:
+        if value is not None:
+            self._D[:] = nonnegative("damping", value, self.joints.size)
+        self._critical[0] = value is None
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """K (q_ref - q) - D v into out (N m); returns 1/2 e^T K e (J)."""
-        D = self._no_damping if self.damping is None else self.damping
-        return posture_torque(state.q, state.v, self.q_ref, self.joints, self.stiffness, D,
-                              self.damping is None, state.M, out)
+        return posture_torque(state.q, state.v, self._q_ref, self.joints, self._K, self._D, self._critical[0], state.M,
+                              out)
 
 
 @numba.njit(cache=True)

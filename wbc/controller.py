@@ -117,13 +117,17 @@ class Controller:
         qp_settings: :class:`wbc.qp.QPSettings`.
         blend_time: when ``mode`` changes between ticks, the torque moves from the old mode's to
             the new mode's over this time (s), with a C1 ramp.
+        fused: compute the library's tasks inside the State's compiled tick (analytic backend,
+            :mod:`wbc.tasks.fused`); False calls every task's ``compute``, the reference that the
+            tests compare the fused tick with.
 
     ``compute(q, v, t)`` returns tau (nv,) and keeps the tick's :class:`Diagnostics` in
     ``ctrl.diagnostics``; ``ctrl.state`` is the tick's :class:`wbc.state.State`.
     """
 
     def __init__(self, robot: Robot, tasks: Sequence, mode: str = "sum", backend: str = "analytic",
-                 qp_solver: str = "proxqp", qp_settings: QPSettings | None = None, blend_time: float = 0.2):
+                 qp_solver: str = "proxqp", qp_settings: QPSettings | None = None, blend_time: float = 0.2,
+                 fused: bool = True):
         self.robot = robot
         self.tasks = list(tasks)
         for k, task in enumerate(self.tasks):
@@ -151,6 +155,12 @@ class Controller:
         self._no_pairs = np.zeros(len(self._names), dtype=bool)
         self._rows_shape = (len(self.tasks), robot.nv)
         self._computes = [task.compute for task in self.tasks]
+        self._fused = None
+        if fused and backend == "analytic":
+            from wbc.tasks.fused import FusedTasks
+
+            self._fused = FusedTasks(self.state, self.tasks)
+            self._python_computes = [(k, self._computes[k]) for k in self._fused.python_rows]
         self.diagnostics: Diagnostics | None = None
 
     def _setup_priority(self) -> None:
@@ -202,11 +212,16 @@ class Controller:
         QP mode uses it to predict the acceleration its barrier rows bound (the sum mode ignores it).
         """
         st = self.state
-        st.update(q, v, t)  # checks q and v
         rows = np.empty(self._rows_shape)  # this tick's own: the record keeps it
         U = np.empty(self._rows_shape[0])
-        for k, compute in enumerate(self._computes):
-            U[k] = compute(st, rows[k])
+        if self._fused is None:
+            st.update(q, v, t)  # checks q and v
+            for k, compute in enumerate(self._computes):
+                U[k] = compute(st, rows[k])
+        else:
+            self._fused.update(st, q, v, t, rows, U)
+            for k, compute in self._python_computes:
+                U[k] = compute(st, rows[k])
         tau = np.empty(self._rows_shape[1])
         fallback = None
         if not _sum_rows(rows, U, tau):

@@ -116,31 +116,50 @@ class State:
         (rad/s), ideally contiguous float64 arrays (anything else is converted first); a wrong shape
         or a non-finite entry raises ValueError before anything is computed."""
         if self._analytic:
-            try:
-                k, T = tick(q, v, self._record)
-            except TypeError:  # not contiguous float64 arrays: tick compiles for no other types
-                q, v = self._converted(q, v)
-                k, T = tick(q, v, self._record)
-            if k < 0:
-                self._refuse(q, v)
-            self.min_pair, self.T = k, T
-        else:
+            self.update_with(tick, q, v, t)
+            return
+        q, v = self._converted(q, v)
+        if q.shape != self.q.shape or v.shape != self.v.shape or not (np.all(np.isfinite(q))
+                                                                      and np.all(np.isfinite(v))):
+            self._refuse(q, v)
+        np.copyto(self.q, q)
+        np.copyto(self.v, v)
+        self._kin.compute_coupled(q, *self._trip, self.q_model, self.oR, self.op, self.J)
+        self._pairs.evaluate_model(self.q_model, copy=False)
+        self.min_pair = self._pairs.min_index
+        self.T = dynamics(self.oR, self.op, self.J, *self._dyn_consts, *self._trip, v, *self._dyn_scratch,
+                          self.M, self.g, self.L)
+        tracked_frames(self._record)
+        self._done(t)
+
+    def update_with(self, kernel, q: np.ndarray, v: np.ndarray, t: float, *extra) -> None:
+        """As ``update``, with the analytic backend, through ``kernel(q, v, record, *extra)``: a
+        compiled function that runs :func:`wbc.tick.tick` on the State's record first and returns
+        its result, and may then compute more from the record (:mod:`wbc.tasks.fused`)."""
+        try:
+            k, T = kernel(q, v, self._record, *extra)
+        except TypeError:  # not contiguous float64 arrays: the kernels compile for no other types
             q, v = self._converted(q, v)
-            if q.shape != self.q.shape or v.shape != self.v.shape or not (np.all(np.isfinite(q))
-                                                                          and np.all(np.isfinite(v))):
-                self._refuse(q, v)
-            np.copyto(self.q, q)
-            np.copyto(self.v, v)
-            self._kin.compute_coupled(q, *self._trip, self.q_model, self.oR, self.op, self.J)
-            self._pairs.evaluate_model(self.q_model, copy=False)
-            self.min_pair = self._pairs.min_index
-            self.T = dynamics(self.oR, self.op, self.J, *self._dyn_consts, *self._trip, v, *self._dyn_scratch,
-                              self.M, self.g, self.L)
-            tracked_frames(self._record)
+            k, T = kernel(q, v, self._record, *extra)
+        if k < 0:
+            self._refuse(q, v)
+        self.min_pair, self.T = k, T
+        self._done(t)
+
+    def _done(self, t: float) -> None:
         self.t = t
         self._Minv = None
         self._h = None
         self._tick += 1
+
+    @property
+    def record(self) -> TickData:
+        """The :class:`wbc.tick.TickData` the analytic tick runs on."""
+        return self._record
+
+    def tracked_index(self, frame: int | str) -> int:
+        """The row of a tracked frame in the record's frame arrays (fR, fp, fJ)."""
+        return self._tracked.index(self._frame_index(frame))
 
     def _converted(self, q, v) -> tuple[np.ndarray, np.ndarray]:
         return self.robot.check_configuration(q, "q"), self.robot.check_configuration(v, "v")
