@@ -16,6 +16,7 @@ class Task:
 
     name: str = "task"
     frames: tuple[str, ...] = ()
+    _fused_by = None  # the wbc.tasks.fused.FusedTasks that computes this task, if any
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """Write the task's torque (nv,) N m at this state into out; return its potential (J)."""

@@ -116,7 +116,7 @@ class FusedTasks:
         nv = state.robot.nv
         grav, imps, posts, sk = [], [], [], None
         for k, task in enumerate(tasks):
-            if getattr(task, "_fused_by", None) is not None:
+            if getattr(task, "_fused_by", None) is not None:  # its arrays are another controller's views
                 continue
             kind = type(task)
             if kind is GravityCompensation:
