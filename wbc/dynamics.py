@@ -175,16 +175,23 @@ def cholesky_solve(L, b, out):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def cholesky_inverse(L, out):  # pragma: no cover - compiled
-    """out = M^-1 for M = L L^T."""
+def cholesky_inverse(L, out, W):  # pragma: no cover - compiled
+    """out = M^-1 = L^-T L^-1 for M = L L^T; W (n, n) is scratch (L^-1 in its lower triangle)."""
     n = L.shape[0]
-    e = np.zeros(n)
-    col = np.empty(n)
-    for c in range(n):
-        e[:] = 0.0
-        e[c] = 1.0
-        cholesky_solve(L, e, col)
-        out[:, c] = col
+    for j in range(n):  # column j of L^-1, from the diagonal down
+        W[j, j] = 1.0 / L[j, j]
+        for i in range(j + 1, n):
+            s = 0.0
+            for k in range(j, i):
+                s -= L[i, k] * W[k, j]
+            W[i, j] = s / L[i, i]
+    for i in range(n):  # (L^-T L^-1)[i, j] = sum over k >= max(i, j) of W[k, i] W[k, j]
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(i, n):
+                s += W[k, i] * W[k, j]
+            out[i, j] = s
+            out[j, i] = s
 
 
 @numba.njit(cache=True)

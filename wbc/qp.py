@@ -34,6 +34,7 @@ import qpsolvers
 from .barriers import joint_rows, pair_rows
 from .robot import Robot
 from .state import State
+from .tick import inverse_mass, nonlinear
 
 
 def available_solvers() -> tuple[str, ...]:
@@ -90,11 +91,18 @@ class QPInfo:
 
 
 @numba.njit(cache=True)
-def _assemble(Minv, tau0, h, slack_weight, H, g, Minv_h, clearance, d, normal, pa, pb, grad, joint_a, joint_b,
-              V, A, q, v, k1, k2, margin, d_start, band, a_relax, active, lower, upper, vmax, kq1, kq2, T_v,
-              q_band, a_relax_q, K, C, l, u):  # pragma: no cover - compiled
-    """H, g of the cost, then the pair rows and the K joint rows; returns the joints with a row."""
+def _assemble(td, tau0, tau_ext, slack_weight, H, g, Minv_h, h_eff, joint_a, joint_b, k1, k2, margin, d_start, band,
+              a_relax, active, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, K, C, l, u,
+              tau_max):  # pragma: no cover - compiled
+    """From the State's record td (M^-1 and h computed here if the tick has not yet): H, g of the
+    cost, then the pair rows and the K joint rows, with h - tau_ext in the predicted acceleration.
+    Returns (whether tau0 with zero slacks meets every row and bound, the joints with a row)."""
+    inverse_mass(td)
+    nonlinear(td)
+    Minv, h, v = td.Minv, td.h, td.v
     nv = v.shape[0]
+    for i in range(nv):
+        h_eff[i] = h[i] - tau_ext[i]
     H[:] = 0.0
     g[:] = 0.0
     for i in range(nv):
@@ -103,18 +111,19 @@ def _assemble(Minv, tau0, h, slack_weight, H, g, Minv_h, clearance, d, normal, p
         for j in range(nv):
             H[i, j] = Minv[i, j]
             s += Minv[i, j] * tau0[j]
-            t += Minv[i, j] * h[j]
+            t += Minv[i, j] * h_eff[j]
         g[i] = -s
         Minv_h[i] = t
     H[nv, nv] = slack_weight
     H[nv + 1, nv + 1] = slack_weight
-    P = clearance.shape[0]
-    pair_rows(clearance, d, normal, pa, pb, grad, joint_a, joint_b, V, A, v, Minv, Minv_h, k1, k2, margin, d_start,
-              band, a_relax, C, l, u, nv, active)
-    if K == 0:
-        return np.zeros(0, dtype=np.int64)
-    return joint_rows(q, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, Minv, Minv_h, C, l, u, P, K,
-                      nv + 1)
+    P = td.clearance.shape[0]
+    pair_rows(td.clearance, td.d, td.normal, td.pa, td.pb, td.grad, joint_a, joint_b, td.twists, td.bias, v, Minv,
+              Minv_h, k1, k2, margin, d_start, band, a_relax, C, l, u, nv, active)
+    chosen = np.zeros(0, dtype=np.int64)
+    if K > 0:
+        chosen = joint_rows(td.q, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, Minv, Minv_h, C, l, u, P,
+                            K, nv + 1)
+    return _feasible(tau0, C, l, u, tau_max), chosen
 
 
 @numba.njit(cache=True)
@@ -163,7 +172,8 @@ class TorqueQP:
         self.C, self.l, self.u = np.zeros((n_in, n)), np.zeros(n_in), np.zeros(n_in)
         self.l_box = np.concatenate([-robot.effort_limit, [0.0, 0.0]])
         self.u_box = np.concatenate([robot.effort_limit, [np.inf, np.inf]])
-        self._Minv_h = np.zeros(nv)
+        self._Minv_h, self._h_eff, self._no_ext = np.zeros(nv), np.zeros(nv), np.zeros(nv)
+        self._tau_max = np.ascontiguousarray(robot.effort_limit, dtype=float)
         self._active = np.zeros(P, dtype=np.bool_)
         self._limit_joints = np.zeros(0, dtype=np.int64)
         sk = robot.skeleton
@@ -183,19 +193,18 @@ class TorqueQP:
         qp.settings.primal_infeasibility_solving = True
         return qp
 
-    def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> None:
+    def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> bool:
         """Fill H, g, C, l, u for the state and the nominal torque tau0 (nv,); tau_ext (nv,), the
-        measured external joint torque, enters the predicted acceleration qdd = M^-1 (tau + tau_ext - h)."""
-        s, r, pr = self.settings, self.robot, state.pairs
-        Minv, h = state.Minv, state.h  # h also fills state.V, state.A (twists, bias accelerations)
-        if tau_ext is not None:
-            h = h - tau_ext
-        self._limit_joints = _assemble(
-            Minv, tau0, h, s.slack_weight, self.H, self.g, self._Minv_h,
-            pr.clearance, pr.d, pr.normal, pr.pa, pr.pb, pr.grad, self._joint_a, self._joint_b, state.V, state.A,
-            state.q, state.v, s.k1, s.k2, s.margin, self.d_start, s.band, s.a_relax, self._active,
-            r.lower, r.upper, r.velocity_limit, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q, self.K, self.C, self.l,
-            self.u)
+        measured external joint torque, enters the predicted acceleration qdd = M^-1 (tau + tau_ext - h).
+        Returns whether tau0 itself meets every row and the torque limits (it then solves the QP)."""
+        s, r = self.settings, self.robot
+        ext = self._no_ext if tau_ext is None else np.ascontiguousarray(tau_ext, dtype=float)
+        feasible, self._limit_joints = _assemble(
+            state.record, np.ascontiguousarray(tau0, dtype=float), ext, s.slack_weight, self.H, self.g,
+            self._Minv_h, self._h_eff, self._joint_a, self._joint_b, s.k1, s.k2, s.margin, self.d_start, s.band,
+            s.a_relax, self._active, r.lower, r.upper, r.velocity_limit, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q,
+            self.K, self.C, self.l, self.u, self._tau_max)
+        return feasible
 
     def solve(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None,
               primary: np.ndarray | None = None) -> tuple[np.ndarray, QPInfo]:
@@ -207,9 +216,8 @@ class TorqueQP:
         nearest to what tau0 commands, subject to every row; level 2 minimises the usual cost with
         level 1's primary acceleration as an equality constraint.
         """
-        self.assemble(state, tau0, tau_ext)
         nv = self.nv
-        if _feasible(tau0, self.C, self.l, self.u, self.u_box[:nv]):
+        if self.assemble(state, tau0, tau_ext):
             # the cost's unconstrained minimiser meets every row and bound: it is the QP's solution
             self.x = self._x0.copy()
             self.x[:nv] = tau0

@@ -12,15 +12,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-from .dynamics import Inertias, cholesky_inverse, cholesky_solve, dynamics, nonlinear_effects
+from .dynamics import Inertias, cholesky_solve, dynamics
 from .kernels import frame_kinematics
-from .kinematics import expand, velocity_bias
 from .pairs import PairEvaluator, PairResult
 from .robot import Robot
-from .tick import TickData, tick, tracked_frames
+from .tick import TickData, inverse_mass, nonlinear, tick, tracked_frames
 
 
 @dataclass
@@ -62,7 +60,8 @@ class State:
         self._trip = robot.coupling_triplets
         self.q_model, self.v_model = np.zeros(nm), np.zeros(nm)
         self.M, self.L, self.g = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
-        self._Minv_buf = np.zeros((nv, nv))
+        self._Minv_buf, self._Minv_work = np.zeros((nv, nv)), np.zeros((nv, nv))
+        self._lazy = np.zeros(2, dtype=np.int64)  # M^-1, h computed this tick
         self.V, self.A = np.zeros((robot.model.njoints, 6)), np.zeros((robot.model.njoints, 6))
         self._hm, self._h_buf = np.zeros(nm), np.zeros(nv)
         inertias = Inertias(robot.model)
@@ -93,7 +92,8 @@ class State:
             sk.joint, sk.a_joint, sk.b_joint, ev.pair_a, ev.pair_b, ev.r_sum, ev.jacobian_cutoff,
             ev.A, ev.B, r.pa, r.pb, r.sa, r.sb, r.d, r.clearance, r.normal, r.Ja, r.Jb, r.grad,
             *self._dyn_consts[2:], *self._dyn_scratch, self.M, self.g, self.L,
-            f_joint, f_R, f_p, self._fR, self._fp, self._fJ)
+            f_joint, f_R, f_p, self._fR, self._fp, self._fJ,
+            self._lazy, self._Minv_buf, self._Minv_work, self.v_model, self.V, self.A, self._hm, self._h_buf)
         for k, fid in enumerate(self._tracked):
             fs = self._frames[fid][1]
             fs.R, fs.p, fs.J = self._fR[k], self._fp[k], self._fJ[k]
@@ -130,6 +130,7 @@ class State:
         self.T = dynamics(self.oR, self.op, self.J, *self._dyn_consts, *self._trip, v, *self._dyn_scratch,
                           self.M, self.g, self.L)
         tracked_frames(self._record)
+        self._lazy[:] = 0
         self._done(t)
 
     def update_with(self, kernel, q: np.ndarray, v: np.ndarray, t: float, *extra) -> None:
@@ -148,8 +149,6 @@ class State:
 
     def _done(self, t: float) -> None:
         self.t = t
-        self._Minv = None
-        self._h = None
         self._tick += 1
 
     @property
@@ -172,10 +171,9 @@ class State:
     @property
     def Minv(self) -> np.ndarray:
         """Inverse mass matrix (nv, nv)."""
-        if self._Minv is None:
-            cholesky_inverse(self.L, self._Minv_buf)
-            self._Minv = self._Minv_buf
-        return self._Minv
+        if not self._lazy[0]:
+            inverse_mass(self._record)
+        return self._Minv_buf
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """M^-1 b (nv,)."""
@@ -185,12 +183,10 @@ class State:
 
     @property
     def h(self) -> np.ndarray:
-        """Nonlinear effects S^T (C(q, v) v + g(q)) (nv,), N m; also fills V and A."""
-        if self._h is None:
-            bias_and_h(self.v, *self._trip, self.v_model, self.J, self._kin.parents, self._kin.iq, self.oR, self.op,
-                       *self._dyn_consts[2:], self.V, self.A, self._hm, self._h_buf)
-            self._h = self._h_buf
-        return self._h
+        """Nonlinear effects S^T (C(q, v) v + g(q)) (nv,), N m; also fills v_model, V and A."""
+        if not self._lazy[1]:
+            nonlinear(self._record)
+        return self._h_buf
 
     def _frame_index(self, frame: int | str) -> int:
         return int(frame) if isinstance(frame, int | np.integer) else self.robot.frame_id(frame)
@@ -211,15 +207,3 @@ class State:
             frame_kinematics(self.oR, self.op, self.J, *entry[2], fs.R, fs.p, fs.J)
             entry[0] = self._tick
         return fs
-
-
-@numba.njit(cache=True)
-def bias_and_h(v, S_k, S_j, S_v, v_model, J, parents, iq, oR, op, mass, lever, inertia, gvec, V, A, hm,
-               h):  # pragma: no cover - compiled
-    """v_model = S v, body twists V and bias accelerations A, and h = S^T (C v + g)."""
-    expand(v, S_k, S_j, S_v, v_model)
-    velocity_bias(J, parents, iq, v_model, V, A)
-    nonlinear_effects(oR, op, J, parents, iq, mass, lever, inertia, gvec, V, A, hm)
-    h[:] = 0.0
-    for e in range(S_k.shape[0]):
-        h[S_j[e]] += S_v[e] * hm[S_k[e]]

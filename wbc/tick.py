@@ -8,7 +8,8 @@ machines, which was a tenth of the whole control tick.
 
 :func:`tick` checks the input, then computes the kinematics (:mod:`wbc.kinematics`), every pair
 (:mod:`wbc.kernels`, eq. 1-11), the mass matrix, gravity and Cholesky factor (:mod:`wbc.dynamics`)
-and the placements and Jacobians of the tracked frames.
+and the placements and Jacobians of the tracked frames. :func:`inverse_mass` and :func:`nonlinear`
+compute M^-1 and the nonlinear effects on first use in the tick (the flags in ``lazy``).
 """
 
 from __future__ import annotations
@@ -18,9 +19,9 @@ import numpy as np
 from numba import types
 from numba.experimental import structref
 
-from .dynamics import dynamics
+from .dynamics import cholesky_inverse, dynamics, nonlinear_effects
 from .kernels import evaluate_pairs, frame_kinematics
-from .kinematics import forward_coupled
+from .kinematics import expand, forward_coupled, velocity_bias
 
 #: the fields of :class:`TickData`, in order
 FIELDS = (
@@ -30,6 +31,7 @@ FIELDS = (
     "A", "B", "pa", "pb", "sa", "sb", "d", "clearance", "normal", "Ja", "Jb", "grad",
     "mass", "lever", "inertia", "gvec", "cm", "ch", "cI", "Mm", "gm", "M", "g", "L",
     "f_joint", "f_R", "f_p", "fR", "fp", "fJ",
+    "lazy", "Minv", "Minv_work", "v_model", "twists", "bias", "hm", "h",
 )
 
 #: status codes of :func:`tick` for input it refused (no work done)
@@ -91,4 +93,31 @@ def tick(q, v, td):  # pragma: no cover - compiled
     T = dynamics(td.oR, td.op, td.J, td.parents, td.iq, td.mass, td.lever, td.inertia, td.gvec, td.S_k, td.S_j,
                  td.S_v, td.v, td.cm, td.ch, td.cI, td.Mm, td.gm, td.M, td.g, td.L)
     tracked_frames(td)
+    td.lazy[0] = 0
+    td.lazy[1] = 0
     return k, T
+
+
+@numba.njit(cache=True)
+def inverse_mass(td):  # pragma: no cover - compiled
+    """td.Minv = M^-1 from the Cholesky factor, unless already computed this tick."""
+    if td.lazy[0] == 0:
+        cholesky_inverse(td.L, td.Minv, td.Minv_work)
+        td.lazy[0] = 1
+
+
+@numba.njit(cache=True)
+def nonlinear(td):  # pragma: no cover - compiled
+    """Unless already computed this tick: v_model = S v, the body twists and bias accelerations
+    (State.V and State.A, :func:`wbc.kinematics.velocity_bias`), and h = S^T (C(q, v) v + g(q)) (nv,) N m."""
+    if td.lazy[1] != 0:
+        return
+    S_k, S_j, S_v, hm, h = td.S_k, td.S_j, td.S_v, td.hm, td.h
+    expand(td.v, S_k, S_j, S_v, td.v_model)
+    velocity_bias(td.J, td.parents, td.iq, td.v_model, td.twists, td.bias)
+    nonlinear_effects(td.oR, td.op, td.J, td.parents, td.iq, td.mass, td.lever, td.inertia, td.gvec, td.twists,
+                      td.bias, hm)
+    h[:] = 0.0
+    for e in range(S_k.shape[0]):
+        h[S_j[e]] += S_v[e] * hm[S_k[e]]
+    td.lazy[1] = 1
