@@ -126,8 +126,9 @@ def barrier_prediction(robot, q, v):
     jb = sk.joint[sk.pair_index[:, 1]].copy()
     C, l, u = np.full((P, nv + 1), np.nan), np.full(P, np.nan), np.full(P, np.nan)
     active = np.zeros(P, dtype=np.bool_)
-    pair_rows(pr.clearance, pr.d, pr.normal, pr.pa, pr.pb, pr.grad, ja, jb, st.V, st.A, v, np.eye(nv),
-              np.zeros(nv), 0.0, 0.0, 0.0, D_START, 1e-9, 0.0, C, l, u, nv, active)
+    ev = st._pairs
+    pair_rows(pr.clearance, pr.d, pr.normal, pr.pa, pr.pb, pr.sa, pr.sb, pr.grad, ev.A, ev.B, ev.pair_a, ev.pair_b,
+              ja, jb, st.V, st.A, v, np.eye(nv), np.zeros(nv), 0.0, 0.0, 0.0, D_START, 1e-9, 0.0, C, l, u, nv, active)
     return pr, -l, active, C, u
 
 
@@ -187,64 +188,53 @@ def test_clearance_rate_is_grad_v(justin, close_arms, seed):
     np.testing.assert_allclose(c1[active], rate[active], rtol=0, atol=1e-6)
 
 
-@pytest.mark.parametrize("seed", range(3))
-def test_drift_is_the_second_derivative_for_body_fixed_points(justin, close_arms, seed):
-    """For the material points at the witness positions, d/dt^2 |x_a - x_b| = grad . qdd + drift
-    exactly (drift = n.(a_a - a_b) + |v_t|^2/d). Central differences with H = 1e-4 s: round-off
-    ~4 eps |d| / H^2 ~ 4e-8 and truncation H^2/12 |f''''| ~ 1e-7 m/s^2; tolerance 1e-5 m/s^2, far
-    below the size of each term of drift (checked, so dropping one of them fails the test)."""
-    v, qdd = motion(justin, seed)
-    pr, drift, active, _, _ = barrier_prediction(justin, close_arms, v)
-    f2 = body_fixed_distance_second_derivative(justin, close_arms, v, qdd, pr)
-    pred = pr.grad @ qdd + drift
-    np.testing.assert_allclose(f2[active], pred[active], rtol=0, atol=1e-5)
-    # the turning-normal term |v_t|^2 / d alone, from the witness points' relative velocity
-    rel = np.einsum("pkj,j->pk", pr.Ja - pr.Jb, v)
-    vt = rel - np.einsum("pk,pk->p", rel, pr.normal)[:, None] * pr.normal
-    turning = np.einsum("pk,pk->p", vt, vt) / pr.d
-    assert turning[active].max() > 1e-2
-    assert np.abs(drift - turning)[active].max() > 1e-2
-
-
 def at_segment_ends(pr):
     ends = lambda s: (s == 0.0) | (s == 1.0)  # noqa: E731
     return ends(pr.sa) & ends(pr.sb)
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_clearance_second_derivative(justin, close_arms, seed):
-    """The clearance's own second derivative against the prediction grad . qdd + drift.
+def test_drift_is_the_second_derivative_for_body_fixed_points(justin, close_arms, seed):
+    """Where both witness points sit at segment ends they stay there, and the prediction is the
+    second derivative of |x_a - x_b| for the material points x_a, x_b: grad . qdd + n.(a_a - a_b)
+    + |v_t|^2/d. Central differences with H = 1e-4 s: round-off ~4 eps |d| / H^2 ~ 4e-8 and
+    truncation H^2/12 |f''''| ~ 1e-7 m/s^2; tolerance 1e-5 m/s^2, far below the size of each term
+    (checked, so dropping one of them fails the test)."""
+    v, qdd = motion(justin, seed)
+    pr, drift, active, _, _ = barrier_prediction(justin, close_arms, v)
+    f2 = body_fixed_distance_second_derivative(justin, close_arms, v, qdd, pr)
+    pred = pr.grad @ qdd + drift
+    ends = active & at_segment_ends(pr)
+    assert ends.sum() >= 2
+    np.testing.assert_allclose(f2[ends], pred[ends], rtol=0, atol=1e-5)
+    # the turning-normal term |v_t|^2 / d alone, from the witness points' relative velocity
+    rel = np.einsum("pkj,j->pk", pr.Ja - pr.Jb, v)
+    vt = rel - np.einsum("pk,pk->p", rel, pr.normal)[:, None] * pr.normal
+    turning = np.einsum("pk,pk->p", vt, vt) / pr.d
+    assert turning[ends].max() > 1e-2
+    assert np.abs(drift - turning)[ends].max() > 1e-2
 
-    The prediction differentiates the body-fixed points, the clearance minimises over the sliding
-    witness points: with f(t) the body-fixed distance, c(t) <= f(t) - d0 with equality at t = 0,
-    so c'' <= f'' = grad . qdd + drift. The difference is the witnesses' sliding term
-    -f_ts f_ss^-1 f_st, a quadratic form in v that does not depend on qdd. Hence, checked here:
-    - pairs whose two witness points sit at segment ends (they stay there: body-fixed points) are
-      exact, to the central-difference tolerance 1e-5 m/s^2;
-    - every active pair: c'' <= prediction + 1e-5;
-    - the residual c'' - prediction is the same for another qdd and scales by 1/4 when v is halved
-      (to the same 1e-5 m/s^2).
-    At these speeds (0.5 rad/s per joint) the sliding term is not small, up to ~1 m/s^2, the size of
-    the prediction itself, so no 5 % bound holds; it is small only at low speed (v^2 scaling).
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("speed", [0.5, 0.25])
+def test_clearance_second_derivative(justin, close_arms, seed, speed):
+    """The prediction grad . qdd + drift against the clearance's own second derivative, for every
+    active pair, to the central-difference tolerance 1e-5 m/s^2.
+
+    The clearance minimises over the sliding witness points, so its second derivative is the
+    body-fixed one plus the sliding term -g^T H^-1 g of :func:`wbc.barriers.sliding_correction`.
+    That term is measured here independently, as the clearance's second difference minus the
+    body-fixed points' one: at 0.5 rad/s per joint it reaches ~1 m/s^2, the size of the prediction
+    itself, so a prediction without it fails by far; it is quadratic in v and never positive.
     """
     q = close_arms
-    v, qdd = motion(justin, seed)
-    _, qdd2 = motion(justin, seed + 100)
+    v, qdd = motion(justin, seed, speed=speed)
     pr, drift, active, _, _ = barrier_prediction(justin, q, v)
     _, c2 = clearance_derivatives(justin, q, v, qdd)
     pred = pr.grad @ qdd + drift
-    ends = active & at_segment_ends(pr)
     sliding = active & ~at_segment_ends(pr)
-    assert ends.sum() >= 2 and sliding.sum() >= 4
-    np.testing.assert_allclose(c2[ends], pred[ends], rtol=0, atol=1e-5)
-    residual = c2 - pred
-    assert np.all(residual[active] <= 1e-5)
-    assert residual[sliding].min() < -1e-3  # the sliding term is there (the check above can bind)
-    # independent of qdd
-    _, c2b = clearance_derivatives(justin, q, v, qdd2)
-    np.testing.assert_allclose((c2b - (pr.grad @ qdd2 + drift))[active], residual[active], rtol=0, atol=1e-5)
-    # quadratic in v
-    pr_h, drift_h, _, _, _ = barrier_prediction(justin, q, 0.5 * v)
-    _, c2h = clearance_derivatives(justin, q, 0.5 * v, qdd)
-    residual_h = c2h - (pr_h.grad @ qdd + drift_h)
-    np.testing.assert_allclose(residual_h[active], 0.25 * residual[active], rtol=0, atol=1e-5)
+    assert sliding.sum() >= 4
+    np.testing.assert_allclose(c2[active], pred[active], rtol=0, atol=1e-5)
+    f2 = body_fixed_distance_second_derivative(justin, q, v, qdd, pr)
+    assert (c2 - f2)[sliding].min() < -1e-3 * (speed / 0.5) ** 2  # the sliding term is there
+    assert np.all((c2 - f2)[active] <= 1e-5)  # and never positive: the clearance is a minimum

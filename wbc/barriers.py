@@ -8,7 +8,8 @@ For a pair with clearance c (m) and rate cdot = grad . v, the row asks
 an exponential control barrier function (velocity damper) that keeps c >= margin, written in the
 torque tau with qdd = M^-1 (tau - h): cddot = grad . qdd + drift. The drift is
 n . (a_a - a_b) + |v_t|^2 / d: the bias accelerations (J-dot v) of the two body-fixed collision
-points along the normal, plus the turning of the normal with the tangential relative velocity v_t.
+points along the normal, plus the turning of the normal with the tangential relative velocity v_t,
+plus the sliding of the witness points along the segments (:func:`sliding_correction`).
 w(c) = smoothstep((d_start - c) / band) relaxes the row by a_relax (m/s^2) where it switches on,
 so that it never binds at c = d_start and the torque stays continuous when a pair becomes active.
 
@@ -31,10 +32,52 @@ from .repulsion import smoothstep
 
 
 @numba.njit(cache=True)
-def pair_rows(clearance, d, normal, pa, pb, grad, joint_a, joint_b, V, A, v, Minv, Minv_h,
-              k1, k2, margin, d_start, band, a_relax, C, l, u, slack_col, active):  # pragma: no cover
+def sliding_correction(A, B, ia, ib, sa, sb, d, n0, n1, n2, nd0, nd1, nd2, wa, wb):  # pragma: no cover
+    """The witness points' sliding term of the clearance's second derivative (m/s^2), <= 0.
+
+    With d(s, t, q) the distance between the points at parameters s, t of the two segments and the
+    clearance the minimum over (s, t), the envelope theorem gives cdot = d_q . qdot (body-fixed
+    points), but cddot = (body-fixed second derivative) + g . xi, where xi = (sdot, tdot) follows
+    from keeping the minimum: H xi = -g, H the Hessian of d in (s, t) and g the time derivative of
+    (dd/ds, dd/dt) at fixed (s, t). The parameters strictly inside (0, 1) slide; one at a segment
+    end stays there (dd/ds is nonzero there, except at ties of measure zero). Returns
+    -g_S^T H_SS^-1 g_S over the sliding set S; 0 if nothing slides or H_SS is singular (parallel
+    segments, where the witness points are not unique): the body-fixed prediction is then used.
+    A, B (segments, 3): the segments' world end points (m); ia, ib: the pair's segments; nd: dn/dt
+    (1/s); wa, wb: the segments' angular velocities (rad/s)."""
+    a0, a1, a2 = B[ia, 0] - A[ia, 0], B[ia, 1] - A[ia, 1], B[ia, 2] - A[ia, 2]
+    b0, b1, b2 = B[ib, 0] - A[ib, 0], B[ib, 1] - A[ib, 1], B[ib, 2] - A[ib, 2]
+    na = n0 * a0 + n1 * a1 + n2 * a2
+    nb = n0 * b0 + n1 * b1 + n2 * b2
+    # Hessian of d = |e|, e = (A_a + s a) - (A_b + t b): (I - n n^T) / d in the directions a, -b
+    hss = (a0 * a0 + a1 * a1 + a2 * a2 - na * na) / d
+    htt = (b0 * b0 + b1 * b1 + b2 * b2 - nb * nb) / d
+    hst = -(a0 * b0 + a1 * b1 + a2 * b2 - na * nb) / d
+    # g = d/dt (n . a, -n . b) at fixed s, t, with da/dt = wa x a
+    ra0, ra1, ra2 = wa[1] * a2 - wa[2] * a1, wa[2] * a0 - wa[0] * a2, wa[0] * a1 - wa[1] * a0
+    rb0, rb1, rb2 = wb[1] * b2 - wb[2] * b1, wb[2] * b0 - wb[0] * b2, wb[0] * b1 - wb[1] * b0
+    gs = nd0 * a0 + nd1 * a1 + nd2 * a2 + n0 * ra0 + n1 * ra1 + n2 * ra2
+    gt = -(nd0 * b0 + nd1 * b1 + nd2 * b2 + n0 * rb0 + n1 * rb1 + n2 * rb2)
+    if 0.0 < sa < 1.0 and 0.0 < sb < 1.0:
+        det = hss * htt - hst * hst
+        if not det > 1e-9 * (hss * htt + hst * hst):
+            return 0.0
+        return -(htt * gs * gs - 2.0 * hst * gs * gt + hss * gt * gt) / det
+    if 0.0 < sa < 1.0:
+        return -gs * gs / hss if hss > 1e-12 else 0.0
+    if 0.0 < sb < 1.0:
+        return -gt * gt / htt if htt > 1e-12 else 0.0
+    return 0.0
+
+
+@numba.njit(cache=True)
+def pair_rows(clearance, d, normal, pa, pb, sa, sb, grad, seg_A, seg_B, pair_a, pair_b, joint_a, joint_b, V, A,
+              v, Minv, Minv_h, k1, k2, margin, d_start, band, a_relax, C, l, u, slack_col,
+              active):  # pragma: no cover
     """Fill one row of C (rows, n) and its bounds l, u per pair; inactive pairs get an empty row
-    with l = -inf. The shared slack variable (column slack_col) enters every active row with +1."""
+    with l = -inf. The shared slack variable (column slack_col) enters every active row with +1.
+    seg_A, seg_B (segments, 3): the segments' world end points; sa, sb: the witness parameters;
+    pair_a, pair_b: the pairs' segments (for :func:`sliding_correction`)."""
     nv = v.shape[0]
     for p in range(clearance.shape[0]):
         C[p, :] = 0.0
@@ -54,6 +97,8 @@ def pair_rows(clearance, d, normal, pa, pb, grad, joint_a, joint_b, V, A, v, Min
         drift = n0 * (aa[0] - ab[0]) + n1 * (aa[1] - ab[1]) + n2 * (aa[2] - ab[2])
         if d[p] > 1e-9:
             drift += (t0 * t0 + t1 * t1 + t2 * t2) / d[p]
+            drift += sliding_correction(seg_A, seg_B, pair_a[p], pair_b[p], sa[p], sb[p], d[p], n0, n1, n2,
+                                        t0 / d[p], t1 / d[p], t2 / d[p], V[joint_a[p], 3:], V[joint_b[p], 3:])
         cdot = 0.0
         for j in range(nv):
             cdot += grad[p, j] * v[j]

@@ -117,8 +117,9 @@ def _assemble(td, tau0, tau_ext, slack_weight, H, g, Minv_h, h_eff, joint_a, joi
     H[nv, nv] = slack_weight
     H[nv + 1, nv + 1] = slack_weight
     P = td.clearance.shape[0]
-    pair_rows(td.clearance, td.d, td.normal, td.pa, td.pb, td.grad, joint_a, joint_b, td.twists, td.bias, v, Minv,
-              Minv_h, k1, k2, margin, d_start, band, a_relax, C, l, u, nv, active)
+    pair_rows(td.clearance, td.d, td.normal, td.pa, td.pb, td.sa, td.sb, td.grad, td.A, td.B, td.pair_a, td.pair_b,
+              joint_a, joint_b, td.twists, td.bias, v, Minv, Minv_h, k1, k2, margin, d_start, band, a_relax, C, l, u,
+              nv, active)
     chosen = np.zeros(0, dtype=np.int64)
     if K > 0:
         chosen = joint_rows(td.q, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, Minv, Minv_h, C, l, u, P,
