@@ -106,7 +106,7 @@ class FusedTasks:
     """The fused part of a controller's tasks (see the module docstring).
 
     Args:
-        state: the controller's State (analytic backend); the impedances' frames must be tracked.
+        state: the controller's State (analytic backend); the impedances' frames get tracked.
         tasks: the controller's tasks, in row order.
 
     Attributes: rows, the row indices of the fused tasks; python_rows, those of the others.
@@ -134,6 +134,8 @@ class FusedTasks:
         self.python_rows = [k for k in range(len(tasks)) if k not in self.rows]
         imp_tasks = [tasks[k] for k in imps]
         post_tasks = [tasks[k] for k in posts]
+        for task in imp_tasks:
+            state.track(task.frame_id)
         ints = np.int64
         self._impedances = imp_tasks
         self._imp_Rd, self._imp_pd = _stack(imp_tasks, "_Rd", (3, 3)), _stack(imp_tasks, "_pd", (3,))
