@@ -117,9 +117,10 @@ class Controller:
         qp_settings: :class:`wbc.qp.QPSettings`.
         blend_time: when ``mode`` changes between ticks, the torque moves from the old mode's to
             the new mode's over this time (s), with a C1 ramp.
-        fused: compute the library's tasks inside the State's compiled tick (analytic backend,
-            :mod:`wbc.tasks.fused`); False calls every task's ``compute``, the reference that the
-            tests compare the fused tick with.
+        fused: compute the library's tasks inside the State's compiled tick
+            (:mod:`wbc.tasks.fused`; analytic backend only, the coal backend always calls every
+            task's ``compute``); False calls every task's ``compute``, the reference that the tests
+            compare the fused tick with.
 
     ``compute(q, v, t)`` returns tau (nv,) and keeps the tick's :class:`Diagnostics` in
     ``ctrl.diagnostics``; ``ctrl.state`` is the tick's :class:`wbc.state.State`.
