@@ -47,9 +47,6 @@ class CartesianImpedance(Task):
     (:mod:`wbc.tasks.fused`) always sees the values the task holds.
     """
 
-    #: the arrays a fused controller stacks (the task then holds views into its stacks)
-    FUSED = ("_Kp", "_Kr", "_zeta", "_Rd", "_pd")
-
     def __init__(self, robot: Robot, frame: str, target: Target | None = None, stiffness=500.0,
                  damping_ratio: float = 0.7, rotational_stiffness=None, name: str | None = None):
         self.robot = robot

@@ -9,9 +9,10 @@ writing the same rows and potentials as the tasks' ``compute`` would. This saves
 arithmetic: on these machines each call from Python into compiled code costs about 0.1 us per
 array argument plus the cache misses of switching between calls, which was half the tick.
 
-The tasks keep views into the stacks (their ``FUSED`` attributes), so what a user changes on a
-task (targets, gains changed in place, ``damping_ratio``, ``q_ref``) is what the next tick uses.
-Any other task, or a task already fused by another controller, is computed by its ``compute``.
+The tasks keep views into the stacks (their gain, damping and target arrays), so what a user
+changes on a task (targets, gains changed in place, ``damping_ratio``, ``q_ref``) is what the next
+tick uses. Any other task, or a task already fused by another controller, is computed by its
+``compute``.
 """
 
 from __future__ import annotations

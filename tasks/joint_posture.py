@@ -31,9 +31,6 @@ class JointPosture(Task):
     the values the task holds.
     """
 
-    #: the arrays a fused controller stacks (the task then holds views into its stacks)
-    FUSED = ("_q_ref", "_K", "_D", "_critical")
-
     def __init__(self, robot: Robot, q_ref: np.ndarray | None = None, stiffness=10.0, damping=None,
                  joints: Sequence[str | int] | None = None, name: str = "posture"):
         self.robot = robot
