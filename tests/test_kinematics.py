@@ -7,19 +7,24 @@ import pytest
 from wbc.kinematics import TreeKinematics
 
 
+def assert_matches_pinocchio(kin, m, d, q):
+    """Every joint placement and the world joint Jacobian at the model configuration q, to 1e-12."""
+    oR, op, J = kin.buffers()
+    kin.compute(q, oR, op, J)
+    pin.computeJointJacobians(m, d, q)
+    for i in range(1, m.njoints):
+        np.testing.assert_allclose(oR[i], d.oMi[i].rotation, atol=1e-12)
+        np.testing.assert_allclose(op[i], d.oMi[i].translation, atol=1e-12)
+    np.testing.assert_allclose(J, d.J, atol=1e-12)
+
+
 def test_matches_pinocchio(justin):
     m, d = justin.model, justin.model.createData()
     kin = TreeKinematics(m)
-    oR, op, J = kin.buffers()
     rng = np.random.default_rng(0)
     for _ in range(50):
         q = justin.full(justin.random_configuration(rng))
-        kin.compute(q, oR, op, J)
-        pin.computeJointJacobians(m, d, q)
-        for i in range(1, m.njoints):
-            np.testing.assert_allclose(oR[i], d.oMi[i].rotation, atol=1e-12)
-            np.testing.assert_allclose(op[i], d.oMi[i].translation, atol=1e-12)
-        np.testing.assert_allclose(J, d.J, atol=1e-12)
+        assert_matches_pinocchio(kin, m, d, q)
 
 
 def test_support_is_the_ancestor_columns(justin):
@@ -39,14 +44,8 @@ def test_prismatic_and_unaligned_joints():
     m.addJoint(j2, pin.JointModelRY(), pin.SE3.Identity(), "ry")
     d = m.createData()
     kin = TreeKinematics(m)
-    oR, op, J = kin.buffers()
     q = np.array([0.7, 0.25, -1.1])
-    kin.compute(q, oR, op, J)
-    pin.computeJointJacobians(m, d, q)
-    for i in range(1, m.njoints):
-        np.testing.assert_allclose(op[i], d.oMi[i].translation, atol=1e-12)
-        np.testing.assert_allclose(oR[i], d.oMi[i].rotation, atol=1e-12)
-    np.testing.assert_allclose(J, d.J, atol=1e-12)
+    assert_matches_pinocchio(kin, m, d, q)
 
 
 def test_unsupported_joint_is_named():

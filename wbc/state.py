@@ -164,8 +164,7 @@ class State:
         return self.robot.check_configuration(q, "q"), self.robot.check_configuration(v, "v")
 
     def _refuse(self, q, v) -> None:
-        self.robot.check_configuration(q, "q")
-        self.robot.check_configuration(v, "v")
+        self._converted(q, v)  # raises the error that names q or v
         raise ValueError(f"q and v must be finite arrays of shape ({self.robot.nv},)")
 
     @property
