@@ -15,7 +15,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import interleaved, stats  # noqa: E402
 
 import wbc  # noqa: E402
-from wbc.pairs import PairEvaluator  # noqa: E402
+from wbc.collision.pairs import PairEvaluator  # noqa: E402
 
 
 def synthetic_robot(n_segments: int) -> wbc.Robot:

@@ -76,8 +76,8 @@ import bench_tick  # noqa: E402
 from common import interleaved, sample, stats  # noqa: E402
 
 import wbc  # noqa: E402
-from wbc.pairs import PairEvaluator  # noqa: E402
-from wbc.scenarios import D_START, justin_stack  # noqa: E402
+from wbc.collision.pairs import PairEvaluator  # noqa: E402
+from wbc.sim.scenarios import D_START, justin_stack  # noqa: E402
 
 DT = 1e-3  #: solver dt (s), the experiments' tick
 MARGIN = 0.005  #: self_collisions_margin (m), placo's default

@@ -1,6 +1,6 @@
 """The control tick, ctrl.compute(q, v, t), on Justin with gravity, two TCP impedances, posture and
 skeleton avoidance, replayed along the trajectories of the paper's two experiments (real
-configurations with active pairs). Run: .venv/bin/python benchmarks/bench_tick.py [sum|qp] [--unfused]"""
+configurations with active pairs). Run: .venv/bin/python benchmarks/bench_tick.py [sum|qp]"""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import sample, stats  # noqa: E402
 
 import wbc  # noqa: E402
-from wbc.scenarios import justin_stack  # noqa: E402
+from wbc.sim.scenarios import justin_stack  # noqa: E402
 
 
 def trajectory(robot: wbc.Robot, mode: str) -> list[tuple[np.ndarray, np.ndarray, float]]:
@@ -25,29 +25,26 @@ def trajectory(robot: wbc.Robot, mode: str) -> list[tuple[np.ndarray, np.ndarray
     return out
 
 
-def run(mode: str = "sum", min_ticks: int = 20000, states=None, fused: bool = True) -> dict:
-    """fused=False: every task through its compute() (Controller(fused=False))."""
+def run(mode: str = "sum", min_ticks: int = 20000, states=None) -> dict:
+    """ctrl.compute timed along `states` (default: both experiments simulated in `mode`)."""
     robot = wbc.robots.load("justin")
     states = trajectory(robot, mode) if states is None else states
     ctrl = justin_stack(robot, mode)
-    if not fused:
-        ctrl = wbc.Controller(robot, ctrl.tasks, mode=mode, fused=False)
     repeat = max(1, -(-min_ticks // len(states)))
     s = sample(lambda x: ctrl.compute(*x), states, repeat=repeat)
     active = []
     for x in states[::50]:
         ctrl.compute(*x)
         active.append(len(ctrl.diagnostics.active))
-    return {"mode": mode, "fused": fused, **stats(s), "mean_active_pairs": float(np.mean(active)),
+    return {"mode": mode, **stats(s), "mean_active_pairs": float(np.mean(active)),
             "max_active_pairs": int(max(active))}
 
 
 def report(res: dict) -> str:
-    how = "" if res.get("fused", True) else ", unfused"
-    return (f"ctrl.compute ({res['mode']} mode{how}) along experiments 1+2: median {res['median_us']:.1f} us, "
+    return (f"ctrl.compute ({res['mode']} mode) along experiments 1+2: median {res['median_us']:.1f} us, "
             f"p99 {res['p99_us']:.1f} us, p99.9 {res['p999_us']:.1f} us over {res['n']} ticks "
             f"(active pairs: mean {res['mean_active_pairs']:.1f}, max {res['max_active_pairs']})")
 
 
 if __name__ == "__main__":
-    print(report(run(sys.argv[1] if len(sys.argv) > 1 else "sum", fused="--unfused" not in sys.argv)))
+    print(report(run(sys.argv[1] if len(sys.argv) > 1 else "sum")))

@@ -14,8 +14,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_tick  # noqa: E402
 
 import wbc  # noqa: E402
-from wbc.controller import _sum_rows  # noqa: E402
-from wbc.scenarios import justin_stack  # noqa: E402
+from wbc.control.controller import _sum_rows  # noqa: E402
+from wbc.sim.scenarios import justin_stack  # noqa: E402
 
 
 def run(states=None, mode: str = "sum", fused: bool = True) -> dict:

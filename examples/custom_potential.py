@@ -5,8 +5,8 @@ import numpy as np
 from _common import arguments, viewer
 
 import wbc
-from wbc.repulsion import CustomShape
-from wbc.scenarios import HumanPush, justin_stack
+from wbc.collision.repulsion import CustomShape
+from wbc.sim.scenarios import HumanPush, justin_stack
 
 args = arguments(__doc__.splitlines()[0], duration=3.0)
 D_START = 0.30

@@ -46,7 +46,7 @@ robot = wbc.Robot(model, segments,
                   arms={"left": {"joints": ["l1", "l2", "l3"], "tcp": "l_tcp"},
                         "right": {"joints": ["r1", "r2", "r3"], "tcp": "r_tcp"}},
                   neutral={"l1": 0.3, "l2": -0.2, "l3": 0.6, "r1": 0.3, "r2": 0.2, "r3": 0.6}, name="twoarm")
-res = wbc.pairs.PairEvaluator(robot).evaluate(robot.neutral())
+res = wbc.collision.pairs.PairEvaluator(robot).evaluate(robot.neutral())
 print(robot)
 print(robot.skeleton.table(res.d, res.clearance))
 

@@ -7,7 +7,7 @@ import numpy as np
 from _common import arguments, viewer
 
 import wbc
-from wbc.scenarios import HumanPush, justin_stack
+from wbc.sim.scenarios import HumanPush, justin_stack
 
 args = arguments(__doc__.splitlines()[0], duration=4.0)
 robot = wbc.robots.load("justin")

@@ -12,11 +12,11 @@ class Task:
     in N m into ``out`` and returns its potential energy (J), the part of the storage function V it
     contributes (paper II-D). Tasks read the :class:`wbc.state.State` of the tick and never
     recompute kinematics. ``frames``: the URDF frames the task reads through ``state.frame``; a
-    controller has its State compute them within the tick's one compiled call."""
+    controller has its State compute them within the tick's compiled call. Library tasks and a
+    user's own tasks are called the same way."""
 
     name: str = "task"
     frames: tuple[str, ...] = ()
-    _fused_by = None  # the wbc.tasks.fused.FusedTasks that computes this task, if any
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """Write the task's torque (nv,) N m at this state into out; return its potential (J)."""

@@ -9,10 +9,9 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.checks import nonnegative, scalar
-from wbc.dynamics import inverse_quadratic
-from wbc.robot import Robot
-from wbc.so3 import jlog3, log3
+from wbc.model.robot import Robot
 from wbc.state import State
+from wbc.state.kernels import inverse_quadratic
 
 from .base import Task
 
@@ -42,9 +41,8 @@ class CartesianImpedance(Task):
             None means 0.01 m^2 times the translational stiffness.
         damping_ratio: zeta >= 0.
 
-    Kp and Kr are arrays that may be changed in place; damping_ratio may be set; the stiffnesses
-    themselves are not reassignable, so a controller that computes this task in its compiled tick
-    (:mod:`wbc.tasks.fused`) always sees the values the task holds.
+    Kp, Kr and damping_ratio are attributes that may be set (validated) or changed in place;
+    ``set_target`` changes the target. The error and its Jacobian use pinocchio's log3 and Jlog3.
     """
 
     def __init__(self, robot: Robot, frame: str, target: Target | None = None, stiffness=500.0,
@@ -62,9 +60,8 @@ class CartesianImpedance(Task):
         else:
             kp = nonnegative("stiffness", stiffness, 3)
             kr = 0.01 * kp if rotational_stiffness is None else rotational_stiffness
-        self._Kp = nonnegative("stiffness", kp, 3).copy()
-        self._Kr = nonnegative("rotational_stiffness", kr, 3).copy()
-        self._zeta = np.zeros(1)
+        self.Kp = nonnegative("stiffness", kp, 3)
+        self.Kr = nonnegative("rotational_stiffness", kr, 3)
         self.damping_ratio = damping_ratio
         self._Rd, self._pd = np.eye(3), np.zeros(3)
         if target is None:
@@ -78,19 +75,27 @@ class CartesianImpedance(Task):
         """Translational stiffness (3,) N/m, world axes."""
         return self._Kp
 
+    @Kp.setter
+    def Kp(self, value) -> None:
+        self._Kp = nonnegative("Kp", value, 3).copy()
+
     @property
     def Kr(self) -> np.ndarray:
         """Rotational stiffness (3,) N m/rad, target-frame axes."""
         return self._Kr
 
+    @Kr.setter
+    def Kr(self, value) -> None:
+        self._Kr = nonnegative("Kr", value, 3).copy()
+
     @property
     def damping_ratio(self) -> float:
         """zeta >= 0."""
-        return float(self._zeta[0])
+        return self._zeta
 
     @damping_ratio.setter
     def damping_ratio(self, value: float) -> None:
-        self._zeta[0] = scalar("damping_ratio", value)
+        self._zeta = scalar("damping_ratio", value)
 
     def set_target(self, target: Target) -> None:
         """A new target: pin.SE3 (world) or a callable t -> pin.SE3."""
@@ -114,21 +119,20 @@ class CartesianImpedance(Task):
         """J^T (f, m) into out (N m); returns the spring potential U (J)."""
         Rd, pd = (self._Rd, self._pd) if self._target_fn is None else self.target_at(state.t)
         fs = state.frame(self.frame_id)
-        return impedance_torque(fs.R, fs.p, fs.J, Rd, pd, self._Kp, self._Kr, self._zeta[0], state.L, state.v, out)
+        Re = Rd.T @ fs.R
+        return impedance_torque(fs.R, fs.p, fs.J, pd, pin.log3(Re), pin.Jlog3(Re), self._Kp, self._Kr, self._zeta,
+                                state.L, state.v, out)
 
 
 @numba.njit(cache=True)
-def impedance_torque(R, p, J, Rd, pd, Kp, Kr, zeta, L, v, tau):  # pragma: no cover - compiled
-    """tau = J^T (f, m) of :class:`CartesianImpedance` (written into tau); returns U (J)."""
+def impedance_torque(R, p, J, pd, eo, Jl, Kp, Kr, zeta, L, v, tau):  # pragma: no cover - compiled
+    """tau = J^T (f, m) of :class:`CartesianImpedance` (written into tau) from the frame's pose
+    (R, p), its Jacobian J (6, nv), the target position pd, the orientation error eo = log3(R_d^T R)
+    and Jl = Jlog3(R_d^T R); returns U (J)."""
     nv = v.shape[0]
     ep = np.empty(3)
-    Re = np.empty((3, 3))
     for i in range(3):
         ep[i] = p[i] - pd[i]
-        for j in range(3):
-            Re[i, j] = Rd[0, i] * R[0, j] + Rd[1, i] * R[1, j] + Rd[2, i] * R[2, j]
-    eo = log3(Re)
-    Jl = jlog3(eo)
     w = np.empty(6)
     K6 = np.empty(6)
     for i in range(3):

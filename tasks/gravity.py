@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.robot import Robot
+from wbc.model.robot import Robot
 from wbc.state import State
 
 from .base import Task

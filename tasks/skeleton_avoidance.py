@@ -7,8 +7,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from wbc.checks import nonnegative, positive
-from wbc.pairs import PairEvaluator, PairResult
-from wbc.repulsion import (
+from wbc.collision.pairs import PairEvaluator, PairResult
+from wbc.collision.repulsion import (
     CUSTOM,
     SHAPES,
     CustomShape,
@@ -17,7 +17,7 @@ from wbc.repulsion import (
     saturation_clearance,
     shape_values,
 )
-from wbc.robot import Robot
+from wbc.model.robot import Robot
 from wbc.state import State
 
 from .base import Task
@@ -33,7 +33,7 @@ class SkeletonAvoidance(Task):
     Args:
         robot: the robot; its skeleton gives the pairs.
         d_start: clearance (m) below which a pair repels; the paper uses 0.30 m.
-        shape: "linear", "hyperbolic", "exponential", a :class:`wbc.repulsion.CustomShape`, or a
+        shape: "linear", "hyperbolic", "exponential", a :class:`wbc.collision.repulsion.CustomShape`, or a
             tuple (h, potential) of vectorised callables of the clearance.
         stiffness: k of the built-in shapes: N/m for linear and exponential, N m for hyperbolic.
         damping: c_a = c_b (N s/m) along the normal; None means critical damping, 2 zeta
@@ -50,7 +50,7 @@ class SkeletonAvoidance(Task):
             the torque stays continuous when a pair becomes active; default 0.2 d_start.
         master: the master arm (a name of robot.arms) or None (paper II-D): its TCP task is primary
             and the avoidance acts in its null space; the other arms are slaves unless ``slaves``
-            says otherwise. See :mod:`wbc.priority`.
+            says otherwise. See :mod:`wbc.control.priority`.
         slaves: the slave arms: the avoidance is their primary task and their TCP tasks act in its
             null space; with master=None and both arms slaves, a human arm plays the master (pHRI).
 

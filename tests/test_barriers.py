@@ -1,21 +1,24 @@
-"""The torque QP's ingredients, checked independently: body twists and bias accelerations
-(:func:`wbc.kinematics.velocity_bias`, :func:`wbc.kinematics.point_velocity_bias`) and the nonlinear
-effects (:func:`wbc.dynamics.nonlinear_effects`, ``State.h``) against pinocchio, and the pair
-barrier's prediction of the clearance's first and second time derivatives
-(:func:`wbc.barriers.pair_rows`) against central differences of the clearance along a trajectory."""
+"""The torque QP's ingredients, checked independently: the world twists and bias accelerations read
+from pinocchio's Jacobians and their time variation (``State.J_model``, ``State.dJ_model``), the
+point velocities and bias accelerations built from them
+(:func:`wbc.qp.constraints.pairs.point_velocity_bias`), and the nonlinear effects (``State.nle``)
+against pinocchio, and the pair barrier's prediction of the clearance's first and second time
+derivatives (:func:`wbc.qp.constraints.pairs.pair_rows`, :class:`PairBarriers`, rows over the
+joint accelerations) against central differences of the clearance along a trajectory."""
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import wbc
-from wbc.barriers import pair_rows
-from wbc.dynamics import Inertias, nonlinear_effects
-from wbc.kinematics import point_velocity_bias, velocity_bias
-from wbc.pairs import PairEvaluator
+from wbc.collision.pairs import PairEvaluator
+from wbc.collision.repulsion import smoothstep
+from wbc.qp.constraints.base import QPContext
+from wbc.qp.constraints.pairs import PairBarriers, pair_rows, point_velocity_bias
 
 D_START = 0.30
 H = 1e-4  # central-difference step (s)
+LWA = pin.LOCAL_WORLD_ALIGNED
 
 
 def random_states(robot, n, seed):
@@ -24,39 +27,32 @@ def random_states(robot, n, seed):
     return [(robot.random_configuration(rng), rng.normal(size=robot.nv)) for _ in range(n)]
 
 
-def bias(robot, q, v):
-    """(oR, op, J, V, A) of the model at the independent (q, v), from wbc's kernels."""
-    kin = robot.kinematics
-    oR, op, J = kin.buffers()
-    kin.compute(robot.full(q), oR, op, J)
-    V, A = np.zeros((kin.njoints, 6)), np.zeros((kin.njoints, 6))
-    velocity_bias(J, kin.parents, kin.iq, robot.coupling @ v, V, A)
-    return oR, op, J, V, A
-
-
-def test_body_twists_and_bias_accelerations_match_pinocchio(justin):
-    """V_i = J[:, support_i] v and A_i = dJ[:, support_i] v (WORLD frame, at the origin), for
-    velocity_bias and for State (whose h fills V and A)."""
-    m, d, kin = justin.model, justin.model.createData(), justin.kinematics
+def test_world_twists_and_bias_accelerations_match_pinocchio(justin):
+    """V_i = J[:, support_i] v and A_i = dJ[:, support_i] v (WORLD frame, at the origin) from the
+    State's views of data.J and data.dJ, against pin.getVelocity / getAcceleration (WORLD) after
+    forwardKinematics with qdd = 0: the convention point_velocity_bias relies on."""
+    m, d, S = justin.model, justin.model.createData(), justin.coupling
     st = wbc.State(justin)
     for q, v in random_states(justin, 5, 0):
-        qm, vm = justin.full(q), justin.coupling @ v
-        _, _, J, V, A = bias(justin, q, v)
+        qm, vm = justin.full(q), S @ v
         st.update(q, v)
-        assert st.h.shape == (justin.nv,)  # computing h fills V and A
-        pin.computeJointJacobiansTimeVariation(m, d, qm, vm)
-        assert np.abs(d.J - J).max() < 1e-12
+        J, dJ = st.J_model, st.dJ_model
+        pin.forwardKinematics(m, d, qm, vm, 0 * vm)
+        A = []
         for i in range(1, m.njoints):
-            s = kin.support[i]
-            for VV, AA in ((V, A), (st.V, st.A)):
-                np.testing.assert_allclose(VV[i], d.J[:, s] @ vm[s], rtol=0, atol=1e-11)
-                np.testing.assert_allclose(AA[i], d.dJ[:, s] @ vm[s], rtol=0, atol=1e-11)
-        assert np.abs(A[1:]).max() > 0.1  # the bias accelerations are not trivially zero
+            s = justin.support[i]
+            np.testing.assert_allclose(J[:, s] @ vm[s], pin.getVelocity(m, d, i, pin.WORLD).vector,
+                                       rtol=0, atol=1e-11)
+            np.testing.assert_allclose(dJ[:, s] @ vm[s], pin.getAcceleration(m, d, i, pin.WORLD).vector,
+                                       rtol=0, atol=1e-11)
+            A.append(dJ[:, s] @ vm[s])
+        assert np.abs(A).max() > 0.1  # the bias accelerations are not trivially zero
 
 
 def test_point_velocity_and_classical_acceleration_match_pinocchio(justin):
     """point_velocity_bias at each joint origin (pin.getVelocity / getClassicalAcceleration) and at a
-    random point fixed on each body (an operational frame added to a copy of the model)."""
+    random point fixed on each body (an operational frame added to a copy of the model), with the
+    body's angular velocity; J and dJ are the State's (pinocchio's data.J and data.dJ)."""
     model = pin.Model(justin.model)
     rng = np.random.default_rng(1)
     frames = []
@@ -64,40 +60,74 @@ def test_point_velocity_and_classical_acceleration_match_pinocchio(justin):
         offset = pin.SE3(np.eye(3), rng.uniform(-0.3, 0.3, 3))
         frames.append(model.addFrame(pin.Frame(f"probe_{i}", i, offset, pin.FrameType.OP_FRAME)))
     d = model.createData()
-    lwa = pin.LOCAL_WORLD_ALIGNED
+    st = wbc.State(justin)
     for q, v in random_states(justin, 5, 2):
         qm, vm = justin.full(q), justin.coupling @ v
-        _, op, _, V, A = bias(justin, q, v)
+        st.update(q, v)
+        J, dJ = st.J_model, st.dJ_model
         pin.forwardKinematics(model, d, qm, vm, 0 * vm)
         pin.updateFramePlacements(model, d)
+        acc_max = 0.0
         for i, fid in zip(range(1, model.njoints), frames, strict=True):
-            vel, acc = point_velocity_bias(V, A, i, op[i].copy())
-            np.testing.assert_allclose(vel, pin.getVelocity(model, d, i, lwa).linear, rtol=0, atol=1e-11)
-            np.testing.assert_allclose(acc, pin.getClassicalAcceleration(model, d, i, lwa).linear, rtol=0, atol=1e-11)
+            row = justin.support[i]
+            o = d.oMi[i].translation.copy()
+            vel, acc, w = point_velocity_bias(J, dJ, row, st.v_model, o)
+            np.testing.assert_allclose(vel, pin.getVelocity(model, d, i, LWA).linear, rtol=0, atol=1e-11)
+            np.testing.assert_allclose(w, pin.getVelocity(model, d, i, LWA).angular, rtol=0, atol=1e-11)
+            np.testing.assert_allclose(acc, pin.getClassicalAcceleration(model, d, i, LWA).linear, rtol=0, atol=1e-11)
             x = d.oMf[fid].translation.copy()
-            assert np.linalg.norm(x - op[i]) > 0.01
-            vel, acc = point_velocity_bias(V, A, i, x)
-            np.testing.assert_allclose(vel, pin.getFrameVelocity(model, d, fid, lwa).linear, rtol=0, atol=1e-11)
-            np.testing.assert_allclose(acc, pin.getFrameClassicalAcceleration(model, d, fid, lwa).linear,
+            assert np.linalg.norm(x - o) > 0.01
+            vel, acc, w = point_velocity_bias(J, dJ, row, st.v_model, x)
+            np.testing.assert_allclose(vel, pin.getFrameVelocity(model, d, fid, LWA).linear, rtol=0, atol=1e-11)
+            np.testing.assert_allclose(w, pin.getFrameVelocity(model, d, fid, LWA).angular, rtol=0, atol=1e-11)
+            np.testing.assert_allclose(acc, pin.getFrameClassicalAcceleration(model, d, fid, LWA).linear,
                                        rtol=0, atol=1e-11)
+            acc_max = max(acc_max, np.abs(acc).max())
+        assert acc_max > 0.1
+
+
+def test_point_bias_acceleration_matches_finite_differences(justin):
+    """The same quantities without pinocchio's velocity functions: a point fixed on each body,
+    moved along q(t) = q + v t (qdd = 0), differentiated twice by central differences of its world
+    position (H = 1e-4 s: truncation H^2/6 |x'''| ~ 1e-8 m/s, H^2/12 |x''''| and round-off
+    4 eps |x| / H^2 ~ 1e-7 m/s^2)."""
+    m, d = justin.model, justin.model.createData()
+    st = wbc.State(justin)
+    rng = np.random.default_rng(3)
+    for q, v in random_states(justin, 3, 4):
+        st.update(q, v)
+        J, dJ = st.J_model, st.dJ_model
+        pin.forwardKinematics(m, d, justin.full(q))
+        local = rng.uniform(-0.3, 0.3, (m.njoints, 3))
+        x0 = np.array([d.oMi[i].act(local[i]) for i in range(m.njoints)])
+        xs = {}
+        for t in (-H, 0.0, H):
+            pin.forwardKinematics(m, d, justin.full(q + v * t))
+            xs[t] = np.array([d.oMi[i].act(local[i]) for i in range(m.njoints)])
+        np.testing.assert_array_equal(xs[0.0], x0)
+        for i in range(1, m.njoints):
+            vel, acc, _ = point_velocity_bias(J, dJ, justin.support[i], st.v_model, x0[i])
+            np.testing.assert_allclose(vel, (xs[H][i] - xs[-H][i]) / (2 * H), rtol=0, atol=1e-6)
+            np.testing.assert_allclose(acc, (xs[H][i] - 2 * xs[0.0][i] + xs[-H][i]) / H**2, rtol=0, atol=1e-5)
 
 
 def test_nonlinear_effects_match_pinocchio(justin):
-    """nonlinear_effects = pin.nonLinearEffects in model coordinates; State.h = S^T of it."""
-    m, d, kin, S = justin.model, justin.model.createData(), justin.kinematics, justin.coupling
-    inr = Inertias(m)
+    """State.nle = S^T pin.nonLinearEffects in model coordinates; at v = 0 it is the gravity torque
+    State.g = S^T pin.computeGeneralizedGravity."""
+    m, d, S = justin.model, justin.model.createData(), justin.coupling
     st = wbc.State(justin)
-    out = np.zeros(m.nv)
     for q, v in random_states(justin, 5, 3) + [(justin.neutral(), np.zeros(justin.nv))]:
         qm, vm = justin.full(q), S @ v
-        oR, op, J, V, A = bias(justin, q, v)
-        nonlinear_effects(oR, op, J, kin.parents, kin.iq, inr.mass, inr.lever, inr.inertia, inr.gravity, V, A, out)
         ref = pin.nonLinearEffects(m, d, qm, vm).copy()
-        np.testing.assert_allclose(out, ref, rtol=0, atol=1e-9)
         st.update(q, v)
-        np.testing.assert_allclose(st.h, S.T @ ref, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(st.nle, S.T @ ref, rtol=0, atol=1e-9)
+        gravity = pin.computeGeneralizedGravity(m, d, qm).copy()
+        np.testing.assert_allclose(st.g, S.T @ gravity, rtol=0, atol=1e-9)
         if np.any(v):  # the velocity terms are exercised, not only gravity
-            assert np.abs(ref - pin.computeGeneralizedGravity(m, d, qm)).max() > 1.0
+            assert np.abs(ref - gravity).max() > 1.0
+        st.update(q, np.zeros(justin.nv))
+        np.testing.assert_allclose(st.nle, st.g, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(st.nle, S.T @ gravity, rtol=0, atol=1e-9)
 
 
 # --- the pair barrier's prediction ---------------------------------------------------------
@@ -113,23 +143,23 @@ def close_arms(justin):
 
 
 def barrier_prediction(robot, q, v):
-    """(pairs at q, drift, active, C) from pair_rows with Minv = I, Minv_h = 0, k1 = k2 = 0, margin =
-    0, a_relax = 0 and a tiny band: then the row is grad . qdd + s >= -drift, i.e. C[p, :nv] = grad
-    and l[p] = -drift (the row asks cddot = grad . qdd + drift >= -k1 cdot - k2 (c - margin) - relax,
-    written as C tau + s >= l with l = -drift - ... + grad M^-1 h, see the pair_rows docstring)."""
+    """(pairs at q, drift, active, G, u) from pair_rows with k1 = k2 = 0, margin = 0, a_relax = 0
+    and a tiny band: the row over (qdd, s) asks cddot = grad . qdd + drift >= -k1 cdot - k2 (c -
+    margin) - relax, written as G[p, :nv] qdd + s >= l[p] with G[p, :nv] = grad and l[p] = -drift
+    - k1 cdot - ..., so here l[p] = -drift."""
     st = wbc.State(robot)
     st.update(q, v)
-    assert np.all(np.isfinite(st.h))  # computing h fills V and A
     pr = st.pairs.copy()
     sk, nv, P = robot.skeleton, robot.nv, len(robot.skeleton.pairs)
     ja = sk.joint[sk.pair_index[:, 0]].copy()
     jb = sk.joint[sk.pair_index[:, 1]].copy()
-    C, l, u = np.full((P, nv + 1), np.nan), np.full(P, np.nan), np.full(P, np.nan)
+    G, l, u = np.full((P, nv + 1), np.nan), np.full(P, np.nan), np.full(P, np.nan)
     active = np.zeros(P, dtype=np.bool_)
-    ev = st._pairs
-    pair_rows(pr.clearance, pr.d, pr.normal, pr.pa, pr.pb, pr.sa, pr.sb, pr.grad, ev.A, ev.B, ev.pair_a, ev.pair_b,
-              ja, jb, st.V, st.A, v, np.eye(nv), np.zeros(nv), 0.0, 0.0, 0.0, D_START, 1e-9, 0.0, C, l, u, nv, active)
-    return pr, -l, active, C, u
+    ev = st.evaluator
+    pair_rows(pr.clearance, pr.d, pr.normal, pr.pa, pr.pb, pr.sa, pr.sb, pr.grad, ev.end_a, ev.end_b, ev.pair_a,
+              ev.pair_b, ja, jb, st.J_model, st.dJ_model, robot.support, st.v_model, st.v, 0.0, 0.0, 0.0, D_START,
+              1e-9, 0.0, G, l, u, nv, active)
+    return pr, -l, active, G, u
 
 
 def clearance_derivatives(robot, q, v, qdd):
@@ -139,18 +169,24 @@ def clearance_derivatives(robot, q, v, qdd):
     return (c[H] - c[-H]) / (2 * H), (c[H] - 2 * c[0.0] + c[-H]) / H**2
 
 
+def joint_placements(robot, q):
+    """(R (njoints, 3, 3), p (njoints, 3)) of pinocchio's data.oMi at the independent q."""
+    m, d = robot.model, robot.model.createData()
+    pin.forwardKinematics(m, d, robot.full(q))
+    return (np.array([X.rotation for X in d.oMi]), np.array([X.translation for X in d.oMi]))
+
+
 def body_fixed_distance_second_derivative(robot, q, v, qdd, pr):
     """Second central difference of |x_a(t) - x_b(t)| for the material points x_a, x_b of the two
     bodies that coincide with the witness points at t = 0 (the points pair_rows differentiates)."""
-    sk, kin = robot.skeleton, robot.kinematics
+    sk = robot.skeleton
     ja, jb = sk.joint[sk.pair_index[:, 0]], sk.joint[sk.pair_index[:, 1]]
-    oR, op, J = kin.buffers()
-    kin.compute(robot.full(q), oR, op, J)
+    oR, op = joint_placements(robot, q)
     la = np.einsum("pji,pj->pi", oR[ja], pr.pa - op[ja])  # body-frame coordinates
     lb = np.einsum("pji,pj->pi", oR[jb], pr.pb - op[jb])
     f = {}
     for t in (-H, 0.0, H):
-        kin.compute(robot.full(q + v * t + 0.5 * qdd * t * t), oR, op, J)
+        oR, op = joint_placements(robot, q + v * t + 0.5 * qdd * t * t)
         xa = op[ja] + np.einsum("pij,pj->pi", oR[ja], la)
         xb = op[jb] + np.einsum("pij,pj->pi", oR[jb], lb)
         f[t] = np.linalg.norm(xa - xb, axis=1)
@@ -164,13 +200,13 @@ def motion(robot, seed, speed=0.5, accel=2.0):
 
 
 def test_pair_rows_layout(justin, close_arms):
-    """Active rows: C = [grad, 1], u = inf; inactive rows: empty with l = -inf."""
+    """Active rows: G = [grad, 1], u = inf; inactive rows: empty with l = -inf."""
     v, _ = motion(justin, 0)
-    pr, drift, active, C, u = barrier_prediction(justin, close_arms, v)
+    pr, drift, active, G, u = barrier_prediction(justin, close_arms, v)
     np.testing.assert_array_equal(active, pr.clearance < D_START)
     assert active.sum() >= 5 and (~active).sum() >= 5
-    np.testing.assert_allclose(C[active, :-1], pr.grad[active], rtol=0, atol=1e-12)
-    assert np.all(C[active, -1] == 1.0) and np.all(C[~active] == 0.0)
+    np.testing.assert_allclose(G[active, :-1], pr.grad[active], rtol=0, atol=1e-12)
+    assert np.all(G[active, -1] == 1.0) and np.all(G[~active] == 0.0)
     assert np.all(u == np.inf) and np.all(drift[~active] == np.inf)
     assert np.all(np.isfinite(drift[active]))
 
@@ -222,10 +258,11 @@ def test_clearance_second_derivative(justin, close_arms, seed, speed):
     active pair, to the central-difference tolerance 1e-5 m/s^2.
 
     The clearance minimises over the sliding witness points, so its second derivative is the
-    body-fixed one plus the sliding term -g^T H^-1 g of :func:`wbc.barriers.sliding_correction`.
-    That term is measured here independently, as the clearance's second difference minus the
-    body-fixed points' one: at 0.5 rad/s per joint it reaches ~1 m/s^2, the size of the prediction
-    itself, so a prediction without it fails by far; it is quadratic in v and never positive.
+    body-fixed one plus the sliding term -g^T H^-1 g of
+    :func:`wbc.qp.constraints.pairs.sliding_correction`. That term is measured here independently,
+    as the clearance's second difference minus the body-fixed points' one: at 0.5 rad/s per joint
+    it reaches ~1 m/s^2, the size of the prediction itself, so a prediction without it fails by
+    far; it is quadratic in v and never positive.
     """
     q = close_arms
     v, qdd = motion(justin, seed, speed=speed)
@@ -238,3 +275,32 @@ def test_clearance_second_derivative(justin, close_arms, seed, speed):
     f2 = body_fixed_distance_second_derivative(justin, q, v, qdd, pr)
     assert (c2 - f2)[sliding].min() < -1e-3 * (speed / 0.5) ** 2  # the sliding term is there
     assert np.all((c2 - f2)[active] <= 1e-5)  # and never positive: the clearance is a minimum
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_pair_barriers_fill_is_the_barrier_function(justin, close_arms, seed):
+    """PairBarriers.fill with its own gains: for an acceleration qdd, the active row's G (qdd, 0, 0)
+    - l is the barrier function cddot + k1 cdot + k2 (c - margin) + (1 - w(c)) a_relax, with cddot
+    and cdot the central differences of the clearance along q + v t + qdd t^2/2; the slack column
+    is +1, the joint slack's 0; inactive rows are empty with l = -inf. Tolerance 1e-5 m/s^2 (the
+    central differences' error, cdot's times k1 = 12)."""
+    robot, q, nv = justin, close_arms, justin.nv
+    k1, k2, margin, band, a_relax = 12.0, 36.0, 0.02, 0.10, 20.0
+    v, qdd = motion(robot, seed)
+    st = wbc.State(robot)
+    st.update(q, v)
+    pb = PairBarriers(robot, D_START, k1=k1, k2=k2, margin=margin, band=band, a_relax=a_relax)
+    P = pb.rows
+    G, l, u = np.full((P, nv + 2), np.nan), np.full(P, np.nan), np.full(P, np.nan)
+    pb.fill(st, QPContext(nv, nv, nv + 1), G, l, u)
+    c = st.pairs.clearance.copy()
+    active = c < D_START
+    np.testing.assert_array_equal(pb.active, active)
+    assert active.sum() >= 5 and (~active).sum() >= 1
+    assert np.all(G[~active] == 0.0) and np.all(l[~active] == -np.inf) and np.all(u == np.inf)
+    assert np.all(G[active, nv] == 1.0) and np.all(G[active, nv + 1] == 0.0)
+    c1, c2 = clearance_derivatives(robot, q, v, qdd)
+    w = np.array([smoothstep((D_START - ck) / band) for ck in c])
+    barrier = c2 + k1 * c1 + k2 * (c - margin) + (1.0 - w) * a_relax
+    np.testing.assert_allclose((G[:, :nv] @ qdd - l)[active], barrier[active], rtol=0, atol=1e-5)
+    assert np.any((w > 0) & (w < 1) & active)  # the relaxation band is exercised

@@ -14,7 +14,7 @@ import pytest
 
 import wbc
 from wbc.qp import QPSettings, TorqueQP
-from wbc.scenarios import HumanPush, justin_stack
+from wbc.sim.scenarios import HumanPush, justin_stack
 
 BOUND = 2.0  # N m per tick, derived above
 

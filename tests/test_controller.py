@@ -6,7 +6,7 @@ import pytest
 from wbc.tasks import GravityCompensation, Task
 
 import wbc
-from wbc.scenarios import justin_stack
+from wbc.sim.scenarios import justin_stack
 
 
 def test_tau_is_the_sum_of_task_torques(justin):

@@ -5,11 +5,15 @@ import inspect
 
 import pytest
 
-MODULES = ["wbc.geometry", "wbc.skeleton", "wbc.robot", "wbc.kinematics", "wbc.kernels", "wbc.pairs", "wbc.dynamics",
-           "wbc.state", "wbc.so3", "wbc.repulsion", "wbc.barriers", "wbc.qp", "wbc.priority", "wbc.controller",
-           "wbc.simulator", "wbc.scenarios", "wbc.report", "wbc.viz", "wbc.cli", "wbc.checks", "wbc.robots",
-           "wbc.tasks.base", "wbc.tasks.gravity", "wbc.tasks.cartesian_impedance", "wbc.tasks.joint_posture",
-           "wbc.tasks.skeleton_avoidance"]
+MODULES = ["wbc.collision.geometry", "wbc.collision.kernels", "wbc.collision.pairs", "wbc.collision.repulsion",
+           "wbc.model.skeleton", "wbc.model.robot", "wbc.model.spec", "wbc.model.urdf",
+           "wbc.state.state", "wbc.state.kernels", "wbc.state.views",
+           "wbc.qp.problem", "wbc.qp.constraints.base", "wbc.qp.constraints.pairs", "wbc.qp.constraints.joints",
+           "wbc.qp.constraints.torque", "wbc.qp.solvers", "wbc.qp.solvers.base", "wbc.qp.solvers.proxqp",
+           "wbc.qp.solvers.qpsolvers_backend", "wbc.control.priority", "wbc.control.controller",
+           "wbc.sim.simulator", "wbc.sim.scenarios", "wbc.sim.report", "wbc.viz.viewer", "wbc.cli", "wbc.checks",
+           "wbc.robots", "wbc.tasks.base", "wbc.tasks.gravity", "wbc.tasks.cartesian_impedance",
+           "wbc.tasks.joint_posture", "wbc.tasks.skeleton_avoidance"]
 
 
 def public_members(module):

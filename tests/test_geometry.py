@@ -7,8 +7,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from wbc.geometry import closest_points
-from wbc.kernels import closest_params
+from wbc.collision.geometry import closest_points
+from wbc.collision.kernels import closest_params
 
 
 def reference_distance(a1, a2, b1, b2, iters=200):

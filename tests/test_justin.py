@@ -65,7 +65,7 @@ def test_coupling_keeps_the_chest_upright(justin):
 
 
 def test_neutral_is_collision_free_non_singular_arms_in_front(justin):
-    from wbc.pairs import PairEvaluator
+    from wbc.collision.pairs import PairEvaluator
     q = justin.neutral()
     assert np.all(q >= justin.lower) and np.all(q <= justin.upper)
     res = PairEvaluator(justin).evaluate(q)
@@ -101,8 +101,8 @@ def test_excluded_pairs_cannot_collide(justin):
     """The spec drops (upper arm, own hand): over random configurations their clearance stays well
     above zero, so the exclusion removes no possible contact."""
     import wbc
-    from wbc.pairs import PairEvaluator
-    from wbc.skeleton import build_skeleton
+    from wbc.collision.pairs import PairEvaluator
+    from wbc.model.skeleton import build_skeleton
     sk_all = build_skeleton(justin.model, justin.skeleton.segments)
     full = wbc.Robot(justin.model, justin.skeleton.segments, coupling={"torso_4": {"torso_2": -1.0, "torso_3": -1.0}})
     ev = PairEvaluator(full)

@@ -4,8 +4,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc.geometry import closest_points
-from wbc.pairs import PairEvaluator
+from wbc.collision.geometry import closest_points
+from wbc.collision.pairs import PairEvaluator
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def test_backends_agree_at_random_configurations(justin, evaluators):
 
 
 def test_matches_numpy_reference(justin, evaluators):
-    """World endpoints from pinocchio, closest points from wbc.geometry."""
+    """World endpoints from pinocchio, closest points from wbc.collision.geometry."""
     ea = evaluators[0]
     sk, m, d = justin.skeleton, justin.model, justin.model.createData()
     rng = np.random.default_rng(8)
@@ -110,7 +110,7 @@ def test_result_shapes_and_names(justin, evaluators):
 
 def test_touching_segments_get_the_fallback_normal(justin):
     """Two segments made to intersect: d = 0 and the normal is the unit common normal."""
-    from wbc.kernels import fallback_normal
+    from wbc.collision.kernels import fallback_normal
     n = fallback_normal(np.array([1.0, 0, 0]), np.array([0, 2.0, 0]))
     np.testing.assert_allclose(n, [0, 0, 1])
     n = fallback_normal(np.array([1.0, 0, 0]), np.array([-3.0, 0, 0]))

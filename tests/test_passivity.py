@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import wbc
-from wbc.scenarios import justin_stack
+from wbc.sim.scenarios import justin_stack
 
 
 @pytest.fixture(scope="module")

@@ -5,8 +5,8 @@ import pinocchio as pin
 import pytest
 
 import wbc
-from wbc.priority import projector, segment_arms
-from wbc.scenarios import justin_stack
+from wbc.control.priority import projector, segment_arms
+from wbc.sim.scenarios import justin_stack
 
 
 def close_state(justin):

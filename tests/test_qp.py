@@ -8,9 +8,10 @@ import qpsolvers
 
 import wbc
 import wbc.qp
+from wbc.collision.repulsion import smoothstep
 from wbc.qp import QPSettings, TorqueQP
-from wbc.repulsion import smoothstep
-from wbc.scenarios import D_START, HumanPush, justin_stack
+from wbc.qp.solvers import SolverResult
+from wbc.sim.scenarios import D_START, HumanPush, justin_stack
 
 pytestmark = [pytest.mark.filterwarnings("ignore::qpsolvers.warnings.SparseConversionWarning"),
               pytest.mark.filterwarnings("ignore:The default value of raise_error:PendingDeprecationWarning")]
@@ -43,9 +44,9 @@ def solve_hard(qp, drop_pairs=False, slack=False):
     upper, lower = rows & np.isfinite(qp.u), rows & np.isfinite(qp.l)
     G = np.vstack([qp.C[upper], -qp.C[lower]])
     h = np.concatenate([qp.u[upper], -qp.l[lower]])
-    ub = qp.u_box.copy()
+    ub = qp.ub.copy()
     ub[-2:] = 1e20 if slack else 0.0
-    return qpsolvers.solve_qp(qp.H, qp.g, G, h, lb=qp.l_box, ub=ub, solver="daqp")
+    return qpsolvers.solve_qp(qp.H, qp.g, G, h, lb=qp.lb, ub=ub, solver="daqp")
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +96,7 @@ def test_qp_meets_its_rows_when_it_must_act(justin, closing):
     q, v, tau_sum, tau, d, ctrl = closing
     qp, info, nv, P = ctrl.qp, d.qp, justin.nv, ctrl.qp.P
     assert info.status == "PROXQP_SOLVED" and info.fallback is None and d.fallback is None
-    active = qp._active.copy()
+    active = qp.pairs.active.copy()
     np.testing.assert_array_equal(active, ctrl.state.pairs.clearance < D_START)
     assert active.sum() >= 4
     lhs = qp.C[:P, :nv] @ tau + info.slack
@@ -131,8 +132,10 @@ def test_tau_ext_enters_the_predicted_acceleration(justin, closing):
     ctrl.compute(q, v, 0.0)
     tau0 = ctrl.diagnostics.torques.sum(axis=0)
     qp.assemble(ctrl.state, tau0, None)
+    qp.to_torque(ctrl.state, tau0)
     l0, u0, C = qp.l.copy(), qp.u.copy(), qp.C[:, :nv].copy()
     qp.assemble(ctrl.state, tau0, tau_ext)
+    qp.to_torque(ctrl.state, tau0)
     finite = np.isfinite(l0)
     shift = C[finite] @ tau_ext
     assert np.abs(shift).max() > 1.0
@@ -160,7 +163,7 @@ def test_infeasible_demand_is_relaxed():
     assert d.qp.slack > 1.0
     assert d.qp.slack == pytest.approx(soft[nv], rel=1e-4)
     lhs = qp.C[:P, :nv] @ tau + d.qp.slack
-    act = qp._active
+    act = qp.pairs.active
     assert np.all(lhs[act] >= qp.l[:P][act] - row_tol(qp.l[:P][act]))
     assert d.qp.binding.size >= 1
 
@@ -203,9 +206,10 @@ def test_solver_failure_falls_back_to_the_clipped_sum(justin, closing, monkeypat
     diagnostics.fallback, no exception; the next tick with a working solver is normal again."""
     q, v, tau_sum, tau_ok, _, _ = closing
     ctrl = justin_stack(justin, "qp")
-    nan = (np.full(justin.nv + 2, np.nan), "PROXQP_SOLVED", 3)
-    # TorqueQP._solve(key, H, g, C, l, u) is the one solver call of every backend and level
-    monkeypatch.setattr(ctrl.qp, "_solve", (lambda *a: boom()) if failure == "raises" else (lambda *a: nan))
+    nan = SolverResult(np.full(justin.nv + 2, np.nan), "PROXQP_SOLVED", 3)
+    # Solver.solve(key, H, g, C, l, u, lb, ub) is the one solver call of every backend and level; a
+    # solver that raises breaks the Solver contract, and the QP must still fall back
+    monkeypatch.setattr(ctrl.qp.solver, "solve", (lambda *a: boom()) if failure == "raises" else (lambda *a: nan))
     tau = ctrl.compute(q, v)
     d = ctrl.diagnostics
     np.testing.assert_array_equal(tau, np.clip(tau_sum, -justin.effort_limit, justin.effort_limit))
@@ -222,7 +226,7 @@ def test_qpsolvers_failure_falls_back(justin, closing, monkeypatch):
     """qpsolvers returning None (its way to say "not solved") falls back as well."""
     q, v, tau_sum, _, _, _ = closing
     ctrl = wbc.Controller(justin, justin_stack(justin).tasks, mode="qp", qp_solver="qpsolvers:daqp")
-    monkeypatch.setattr(wbc.qp.qpsolvers, "solve_qp", lambda *a, **k: None)
+    monkeypatch.setattr(wbc.qp.solvers.qpsolvers_backend.qpsolvers, "solve_qp", lambda *a, **k: None)
     tau = ctrl.compute(q, v)
     np.testing.assert_array_equal(tau, np.clip(tau_sum, -justin.effort_limit, justin.effort_limit))
     assert "QP not solved (failed)" in ctrl.diagnostics.fallback
@@ -260,7 +264,7 @@ def test_torque_qp_via_justin_stack(justin, closing):
     ctrl = justin_stack(justin, "qp")
     ctrl.qp = TorqueQP(justin, D_START, solver="qpsolvers:quadprog")
     tau = ctrl.compute(q, v)
-    assert ctrl.qp.solver == "qpsolvers:quadprog" and ctrl.diagnostics.qp.status == "solved"
+    assert ctrl.qp.solver.name == "qpsolvers:quadprog" and ctrl.diagnostics.qp.status == "solved"
     assert np.abs(tau - tau_ref).max() <= 1e-4 * np.abs(tau_ref).max()
 
 
@@ -372,7 +376,7 @@ def test_experiments_in_qp_mode(justin, experiment):
     """No capsule touches, no fallback, no torque beyond the limits (the simulator clips, so the
     saturation flag is what shows the controller's own torque stayed inside), joint speeds within
     1.05 x their limits."""
-    log = getattr(wbc.scenarios, experiment)("qp", robot=justin)
+    log = getattr(wbc.sim.scenarios, experiment)("qp", robot=justin)
     assert log.min_clearance > 0.0
     assert not log.fallback
     assert not log.saturated.any()

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from wbc.tasks import SkeletonAvoidance
 
-from wbc.repulsion import CustomShape, check_custom_shape
+from wbc.collision.repulsion import CustomShape, check_custom_shape
 
 D_START = 0.30
 

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import wbc
-from wbc import report
-from wbc.scenarios import D_START
+from wbc.sim import report
+from wbc.sim.scenarios import D_START
 
 
 def arm_to_arm(log):

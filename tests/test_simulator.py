@@ -6,7 +6,7 @@ import pytest
 from wbc.tasks import GravityCompensation, Task
 
 import wbc
-from wbc.scenarios import HumanPush
+from wbc.sim.scenarios import HumanPush
 
 
 class Zero(Task):

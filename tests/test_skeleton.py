@@ -3,7 +3,7 @@
 import pytest
 import wbc.robots
 
-from wbc.skeleton import Segment, SkeletonError, build_skeleton
+from wbc.model.skeleton import Segment, SkeletonError, build_skeleton
 
 
 def seg(name="s", frame="left_arm_link4", a=(0, 0, 0), b=(0, 0, 0.39), radius=0.07, **kw):

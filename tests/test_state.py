@@ -48,7 +48,7 @@ def test_dynamics_match_pinocchio(justin, states):
         b = rng.normal(0.0, 10.0, justin.nv)
         x = np.linalg.solve(M, b)
         np.testing.assert_allclose(st.solve(b), x, rtol=1e-8, atol=1e-10 * np.abs(x).max())
-        np.testing.assert_allclose(st.h, h, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(st.nle, h, rtol=0, atol=1e-9)
         assert st.T == pytest.approx(0.5 * v @ M @ v, rel=1e-12, abs=1e-12)
 
 
@@ -65,7 +65,7 @@ def test_h_reduces_to_gravity_at_rest(justin, states):
     for q, _, t in samples(justin, 3, 5):
         st.update(q, np.zeros(justin.nv), t)
         _, g, _ = reference(justin, q, np.zeros(justin.nv))
-        np.testing.assert_allclose(st.h, g, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(st.nle, g, rtol=0, atol=1e-9)
         assert st.T == 0.0
 
 
@@ -123,12 +123,12 @@ def test_caches_follow_the_tick(justin, states):
     fid = justin.frame_id("left_tcp")
     (q1, v1, _), (q2, v2, _) = samples(justin, 6, 2)
     st.update(q1, v1)
-    st.Minv, st.h, st.frame("left_tcp")  # fill the caches
+    st.Minv, st.nle, st.frame("left_tcp")  # fill the caches
     st.update(q2, v2)
     M, _, h = reference(justin, q2, v2)
     Minv = np.linalg.inv(M)
     np.testing.assert_allclose(st.Minv, Minv, rtol=1e-8, atol=1e-10 * np.abs(Minv).max())
-    np.testing.assert_allclose(st.h, h, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(st.nle, h, rtol=0, atol=1e-9)
     pin.framesForwardKinematics(m, d, S @ q2)
     np.testing.assert_allclose(st.frame("left_tcp").p, d.oMf[fid].translation, rtol=0, atol=1e-12)
 

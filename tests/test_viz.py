@@ -34,7 +34,7 @@ def test_colour_levels():
 def test_updates_follow_the_clearances(justin):
     scene = viz.SceneBuilder(justin, 0.30)
     q = close_configuration(justin)
-    res = wbc.pairs.PairEvaluator(justin).evaluate(q)
+    res = wbc.collision.pairs.PairEvaluator(justin).evaluate(q)
     ups = {u.path: u for u in scene.updates(q, viz.Overlay(repulsion=np.full(len(res.names), 50.0)))}
     for k, seg in enumerate(justin.skeleton.segments):
         cmin = min(res.clearance[p] for p, ab in enumerate(justin.skeleton.pair_index) if k in ab)
@@ -44,7 +44,7 @@ def test_updates_follow_the_clearances(justin):
         pose = ups[f"skeleton/{seg.name}/{level}"].pose
         axis = pose[:3, 1] * seg.length / 2  # the capsule runs along its local Y
         ends = sorted([tuple(np.round(pose[:3, 3] - axis, 9)), tuple(np.round(pose[:3, 3] + axis, 9))])
-        a = scene.pairs.A[k]
+        a = scene.pairs.end_a[k]
         assert any(np.allclose(e, a, atol=1e-9) for e in ends)
     active = res.clearance < 0.30
     assert active.sum() >= 3

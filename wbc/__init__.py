@@ -1,11 +1,18 @@
 """wbc: whole-body torque control for multi-arm robots with the skeleton algorithm for
-self-collision avoidance (De Santis et al., DLR Justin)."""
+self-collision avoidance (De Santis et al., DLR Justin).
 
-from . import geometry, robots, scenarios, tasks
-from .controller import Controller, Diagnostics
-from .robot import Arm, Robot
-from .simulator import Log, Simulator
-from .skeleton import Pair, Segment, Skeleton, SkeletonError
+Subpackages: :mod:`wbc.model` (robot, skeleton, spec), :mod:`wbc.state` (the tick's State),
+:mod:`wbc.collision` (closest points, pair evaluation, repulsion), :mod:`wbc.control`
+(controller, priorities, diagnostics), :mod:`wbc.qp` (problem, constraints, solvers),
+:mod:`wbc.sim` (simulator, scenarios, reports), :mod:`wbc.viz` (meshcat).
+"""
+
+from . import geometry, robots, tasks
+from .control.controller import Controller, Diagnostics
+from .model.robot import Arm, Robot
+from .model.skeleton import Pair, Segment, Skeleton, SkeletonError
+from .sim import scenarios
+from .sim.simulator import Log, Simulator
 from .state import State
 
 __all__ = ["Arm", "Controller", "Diagnostics", "Log", "Pair", "Robot", "Segment", "Simulator", "Skeleton",

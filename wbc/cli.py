@@ -16,7 +16,7 @@ def _run_scenario(name: str, mode: str, duration: float | None, viewer=None):
     kwargs = {} if duration is None else {"duration": duration}
     if name.startswith("master_slave_"):
         return wbc.scenarios.master_slave(name.rsplit("_", 1)[1], mode, **kwargs)[0]
-    return getattr(wbc.scenarios, name)(mode, **kwargs)
+    return getattr(wbc.sim.scenarios, name)(mode, **kwargs)
 
 
 def cmd_demo(args) -> int:
@@ -30,7 +30,8 @@ def cmd_demo(args) -> int:
 def cmd_sim(args) -> int:
     """``wbc sim``: simulate a scenario, print its summary, write a replay and plots if asked."""
     import wbc
-    from wbc import report, viz
+    from wbc import viz
+    from wbc.sim import report
 
     robot = wbc.robots.load("justin")
     log = _run_scenario(args.scenario, args.mode, args.duration)
@@ -83,11 +84,11 @@ def parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="{demo,sim,view}")
     d = sub.add_parser("demo", help="run the paper's experiments headless, write figures and replays")
     d.add_argument("--out", default="out", help="output folder (default: out)")
-    d.add_argument("--mode", default="sum", choices=wbc.controller.MODES, help="controller mode")
+    d.add_argument("--mode", default="sum", choices=wbc.control.controller.MODES, help="controller mode")
     d.set_defaults(func=cmd_demo)
     s = sub.add_parser("sim", help="simulate a scenario and print its summary")
     s.add_argument("scenario", choices=SCENARIOS, help="scenario to run")
-    s.add_argument("--mode", default="sum", choices=wbc.controller.MODES, help="controller mode (default: sum)")
+    s.add_argument("--mode", default="sum", choices=wbc.control.controller.MODES, help="controller mode (default: sum)")
     s.add_argument("--duration", type=_positive, default=None,
                    help="simulated time (s); the scenario's default if left out")
     s.add_argument("--html", default=None, help="write a self-contained HTML replay here")

@@ -12,15 +12,16 @@ import argparse
 from pathlib import Path
 
 import wbc
-from wbc import report, viz
-from wbc.pairs import PairEvaluator
-from wbc.scenarios import D_START
+from wbc import viz
+from wbc.collision.pairs import PairEvaluator
+from wbc.sim import report
+from wbc.sim.scenarios import D_START
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="wbc demo", description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="out", help="folder for the figures (default: out)")
-    parser.add_argument("--mode", default="sum", choices=wbc.controller.MODES)
+    parser.add_argument("--mode", default="sum", choices=wbc.control.controller.MODES)
     args = parser.parse_args(argv)
     robot = wbc.robots.load("justin")
     print(robot)

@@ -1,0 +1,202 @@
+"""Compiled per-pair work of the skeleton algorithm (paper sec. II-B).
+
+One call evaluates every pair: segment endpoints in the world, closest points (the algorithm of
+:func:`wbc.collision.geometry.closest_points`, which is the reference these kernels are tested against),
+distances, normals and the Jacobians of the collision points (eq. 9). Python never loops over pairs.
+
+The kinematics come from pinocchio: ``X`` (njoints, 12) are the joint placements ``data.oMi`` in
+pinocchio's memory layout (rotation column-major, then translation; see
+:func:`wbc.state.views.placements`), ``J`` (6, model.nv) is ``data.J``, the world joint Jacobians
+(column k: the spatial velocity of joint k's motion at the world origin, linear part first). The
+Jacobian of a point p fixed on joint i is ``J[:3, k] + J[3:, k] x p`` over the columns k that
+support joint i. Jacobians are returned in the robot's independent coordinates: the model column
+k is mapped through the coupling matrix S (v_model = S v), stored as triplets (k, j, S[k, j]).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from wbc.collision.geometry import PARALLEL_EPS, POINT_EPS
+
+#: Distance (m) below which the normal (pa - pb) / d is undefined and the fallback is used.
+DEGENERATE_DISTANCE = 1e-12
+
+
+@numba.njit(cache=True, inline="always")
+def _clamp01(x):
+    return min(1.0, max(0.0, x))
+
+
+@numba.njit(cache=True, inline="always")
+def _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t):
+    ex = rx + s * dax - t * dbx
+    ey = ry + s * day - t * dby
+    ez = rz + s * daz - t * dbz
+    return ex * ex + ey * ey + ez * ez
+
+
+@numba.njit(cache=True)
+def closest_params(a1, a2, b1, b2):  # pragma: no cover - compiled
+    """(sa, sb) of the closest points of segments [a1, a2], [b1, b2] (arrays (3,)); the algorithm
+    of :func:`wbc.collision.geometry.closest_points`, written with scalars so that nothing is allocated."""
+    dax, day, daz = a2[0] - a1[0], a2[1] - a1[1], a2[2] - a1[2]
+    dbx, dby, dbz = b2[0] - b1[0], b2[1] - b1[1], b2[2] - b1[2]
+    rx, ry, rz = a1[0] - b1[0], a1[1] - b1[1], a1[2] - b1[2]
+    aa = dax * dax + day * day + daz * daz
+    bb = dbx * dbx + dby * dby + dbz * dbz
+    ab = dax * dbx + day * dby + daz * dbz
+    ar = dax * rx + day * ry + daz * rz
+    br = dbx * rx + dby * ry + dbz * rz
+    inv_aa = 0.0 if aa <= POINT_EPS else 1.0 / aa
+    inv_bb = 0.0 if bb <= POINT_EPS else 1.0 / bb
+    cx = day * dbz - daz * dby
+    cy = daz * dbx - dax * dbz
+    cz = dax * dby - day * dbx
+    cc = cx * cx + cy * cy + cz * cz
+    best = np.inf
+    bs = 0.0
+    bt = 0.0
+    if cc > PARALLEL_EPS * aa * bb:
+        # w = b1 - a1 = -r; s = ((w x db) . c) / cc, t = ((w x da) . c) / cc
+        wx, wy, wz = -rx, -ry, -rz
+        s = ((wy * dbz - wz * dby) * cx + (wz * dbx - wx * dbz) * cy + (wx * dby - wy * dbx) * cz) / cc
+        t = ((wy * daz - wz * day) * cx + (wz * dax - wx * daz) * cy + (wx * day - wy * dax) * cz) / cc
+        if 0.0 <= s <= 1.0 and 0.0 <= t <= 1.0:
+            best, bs, bt = _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t), s, t
+    elif aa > POINT_EPS and bb > POINT_EPS:
+        s1 = -ar * inv_aa
+        s2 = (ab - ar) * inv_aa
+        lo = max(0.0, min(s1, s2))
+        hi = min(1.0, max(s1, s2))
+        if lo <= hi:
+            s = 0.5 * (lo + hi)
+            t = _clamp01((br + s * ab) * inv_bb)
+            best, bs, bt = _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t), s, t
+    for k in range(4):
+        if k == 0:
+            s, t = 0.0, _clamp01(br * inv_bb)
+        elif k == 1:
+            s, t = 1.0, _clamp01((br + ab) * inv_bb)
+        elif k == 2:
+            s, t = _clamp01(-ar * inv_aa), 0.0
+        else:
+            s, t = _clamp01((ab - ar) * inv_aa), 1.0
+        d2 = _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t)
+        if d2 < best:
+            best, bs, bt = d2, s, t
+    return bs, bt
+
+
+@numba.njit(cache=True)
+def fallback_normal(da, db):  # pragma: no cover - compiled
+    """Unit normal for touching segments (d = 0): the common normal da x db when the segments are
+    not parallel; else the direction perpendicular to the (longer) segment closest to a world axis
+    orthogonal to it; world z when both segments are points."""
+    c = np.cross(da, db)
+    cc = c @ c
+    if cc > PARALLEL_EPS * (da @ da) * (db @ db) and cc > 0.0:
+        return c / np.sqrt(cc)
+    u = da if da @ da >= db @ db else db
+    uu = u @ u
+    if uu <= POINT_EPS:
+        return np.array([0.0, 0.0, 1.0])
+    k = np.argmin(np.abs(u))
+    e = np.zeros(3)
+    e[k] = 1.0
+    c = np.cross(u, e)
+    return c / np.sqrt(c @ c)
+
+
+@numba.njit(cache=True, inline="always")
+def placed(X, j, x, out):  # pragma: no cover - compiled
+    """out (3,) = oMi[j].act(x): the world position of the point x (3,) given in joint j's frame."""
+    for r in range(3):
+        out[r] = X[j, 9 + r] + X[j, r] * x[0] + X[j, 3 + r] * x[1] + X[j, 6 + r] * x[2]
+
+
+@numba.njit(cache=True)
+def segment_endpoints(X, seg_joint, seg_a, seg_b, end_a, end_b):  # pragma: no cover - compiled
+    """World endpoints end_a[s], end_b[s] (m) of every segment from its joint's placement."""
+    for s in range(seg_joint.shape[0]):
+        placed(X, seg_joint[s], seg_a[s], end_a[s])
+        placed(X, seg_joint[s], seg_b[s], end_b[s])
+
+
+@numba.njit(cache=True)
+def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n):  # pragma: no cover
+    """Closest points, distance, clearance d - r_a - r_b and normal (b -> a) of every pair; A, B
+    (segments, 3) the segments' world endpoints."""
+    for p in range(pair_a.shape[0]):
+        i = pair_a[p]
+        j = pair_b[p]
+        s, t = closest_params(A[i], B[i], A[j], B[j])
+        dist2 = 0.0
+        for c in range(3):
+            da = B[i, c] - A[i, c]
+            db = B[j, c] - A[j, c]
+            pa[p, c] = A[i, c] + s * da
+            pb[p, c] = A[j, c] + t * db
+            e = (A[i, c] - A[j, c]) + s * da - t * db
+            n[p, c] = e
+            dist2 += e * e
+        dist = np.sqrt(dist2)
+        sa[p] = s
+        sb[p] = t
+        d[p] = dist
+        clearance[p] = dist - r_sum[p]
+        if dist > DEGENERATE_DISTANCE:
+            for c in range(3):
+                n[p, c] /= dist
+        else:
+            n[p] = fallback_normal(B[i] - A[i], B[j] - A[j])
+
+
+@numba.njit(cache=True)
+def point_jacobian(J, support_row, p, S_k, S_j, S_v, out):  # pragma: no cover - compiled
+    """out (3, nv) = Jacobian of the world point p fixed on a joint with the given support row."""
+    out[:] = 0.0
+    for e in range(S_k.shape[0]):
+        k = S_k[e]
+        if support_row[k]:
+            v = S_v[e]
+            col = S_j[e]
+            wx, wy, wz = J[3, k], J[4, k], J[5, k]
+            out[0, col] += v * (J[0, k] + wy * p[2] - wz * p[1])
+            out[1, col] += v * (J[1, k] + wz * p[0] - wx * p[2])
+            out[2, col] += v * (J[2, k] + wx * p[1] - wy * p[0])
+
+
+@numba.njit(cache=True)
+def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
+                   Ja, Jb, grad):  # pragma: no cover - compiled
+    """Collision-point Jacobians Ja, Jb (pairs, 3, nv) (eq. 9) and grad = n^T (Ja - Jb) (pairs, nv),
+    the gradient of the distance with respect to q, for the pairs with clearance < cutoff; zero for
+    the others."""
+    for p in range(pair_a.shape[0]):
+        if clearance[p] >= cutoff:
+            Ja[p] = 0.0
+            Jb[p] = 0.0
+            grad[p] = 0.0
+            continue
+        point_jacobian(J, support[seg_joint[pair_a[p]]], pa[p], S_k, S_j, S_v, Ja[p])
+        point_jacobian(J, support[seg_joint[pair_b[p]]], pb[p], S_k, S_j, S_v, Jb[p])
+        for c in range(grad.shape[1]):
+            grad[p, c] = (n[p, 0] * (Ja[p, 0, c] - Jb[p, 0, c]) + n[p, 1] * (Ja[p, 1, c] - Jb[p, 1, c])
+                          + n[p, 2] * (Ja[p, 2, c] - Jb[p, 2, c]))
+
+
+@numba.njit(cache=True)
+def evaluate_pairs(X, J, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum,
+                   S_k, S_j, S_v, cutoff, end_a, end_b, pa, pb, sa, sb, d, clearance, n, Ja, Jb,
+                   grad):  # pragma: no cover
+    """Everything of eq. (1)-(9) for all pairs, in one call, from pinocchio's placements X and
+    joint Jacobians J; returns the index of the pair with the smallest clearance."""
+    segment_endpoints(X, seg_joint, seg_a, seg_b, end_a, end_b)
+    closest_all(end_a, end_b, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n)
+    pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
+                   Ja, Jb, grad)
+    if clearance.shape[0] == 0:
+        return -1
+    return np.argmin(clearance)

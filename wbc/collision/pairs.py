@@ -1,0 +1,198 @@
+"""Evaluation of every skeleton pair for a configuration (paper sec. II-B, eq. 1-11).
+
+Two backends behind one interface:
+
+- ``"analytic"``: the closest-point algorithm of :mod:`wbc.collision.geometry` for all pairs in
+  one compiled call (:mod:`wbc.collision.kernels`).
+- ``"coal"``: a pinocchio GeometryModel of capsules and ``computeDistances`` with coal.
+
+Both read pinocchio's kinematics (joint placements and world joint Jacobians) and compute the
+collision-point Jacobians from pinocchio's joint Jacobians.
+
+Both return a :class:`PairResult`. The collision point used for the Jacobians is the body-fixed
+point at the witness position (see docs/theory.md for why this, and not the sliding point of
+eq. 10-11, is what the torque needs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from wbc.collision.kernels import DEGENERATE_DISTANCE, evaluate_pairs, fallback_normal, pair_jacobians
+from wbc.model.robot import Robot
+
+BACKENDS = ("analytic", "coal")
+
+
+@dataclass
+class PairResult:
+    """Every pair of the skeleton at one configuration; arrays indexed by pair (P pairs).
+
+    Attributes:
+        names: (P,) list of (segment a, segment b).
+        pa, pb: (P, 3) witness points on the segments, world frame (m).
+        sa, sb: (P,) their normalised positions along the segments, in [0, 1].
+        d: (P,) distance |pa - pb| between the segments (m), eq. (8).
+        clearance: (P,) d - d0, the gap between the capsule surfaces (m); d0 = r_a + r_b.
+        normal: (P, 3) unit vector from pb to pa; when d < 1e-12 m, the fallback of
+            :func:`wbc.collision.kernels.fallback_normal` (common normal of the two segments).
+        Ja, Jb: (P, 3, nv) world linear Jacobians of the body-fixed points at pa and pb, eq. (9)
+            (zero for pairs beyond the evaluator's jacobian_cutoff).
+        grad: (P, nv) gradient of d with respect to q, n^T (Ja - Jb).
+    """
+
+    names: list[tuple[str, str]]
+    pa: np.ndarray
+    pb: np.ndarray
+    sa: np.ndarray
+    sb: np.ndarray
+    d: np.ndarray
+    clearance: np.ndarray
+    normal: np.ndarray
+    Ja: np.ndarray
+    Jb: np.ndarray
+    grad: np.ndarray
+
+    def copy(self) -> PairResult:
+        """A deep copy (arrays included)."""
+        return PairResult(list(self.names), *(getattr(self, f).copy() for f in
+                          ("pa", "pb", "sa", "sb", "d", "clearance", "normal", "Ja", "Jb", "grad")))
+
+
+class PairEvaluator:
+    """Evaluates every pair of ``robot.skeleton`` with one call per tick.
+
+    ``evaluate`` returns a new :class:`PairResult`; with ``copy=False`` (the control loop's way) it
+    returns the evaluator's own buffers, which the next call overwrites.
+
+    Args:
+        robot: the robot.
+        backend: "analytic" or "coal".
+        jacobian_cutoff: Jacobians (Ja, Jb, grad) are computed for the pairs with clearance below
+            this (m) and are zero for the others; the controller sets it to the largest d_start of
+            its avoidance tasks. Default: every pair.
+    """
+
+    def __init__(self, robot: Robot, backend: str = "analytic", jacobian_cutoff: float = np.inf):
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        if not jacobian_cutoff > 0:
+            raise ValueError(f"jacobian_cutoff must be > 0 m, got {jacobian_cutoff!r}")
+        self.jacobian_cutoff = float(jacobian_cutoff)
+        self.robot = robot
+        self.backend = backend
+        sk = robot.skeleton
+        P, nv, ns = len(sk.pairs), robot.nv, len(sk.segments)
+        #: segment indices (P,) of each pair, the pairs' radius sums d0 (P,) m, and the segments'
+        #: world end points end_a, end_b (segments, 3) m at the last evaluation
+        self.pair_a = np.ascontiguousarray(sk.pair_index[:, 0])
+        self.pair_b = np.ascontiguousarray(sk.pair_index[:, 1])
+        self.r_sum = sk.radius[self.pair_a] + sk.radius[self.pair_b]
+        self.end_a = np.zeros((ns, 3))
+        self.end_b = np.zeros((ns, 3))
+        self.result = PairResult(
+            names=[(p.a, p.b) for p in sk.pairs],
+            pa=np.zeros((P, 3)), pb=np.zeros((P, 3)), sa=np.zeros(P), sb=np.zeros(P), d=np.zeros(P),
+            clearance=np.zeros(P), normal=np.zeros((P, 3)), Ja=np.zeros((P, 3, nv)),
+            Jb=np.zeros((P, 3, nv)), grad=np.zeros((P, nv)))
+        self.min_index = -1  #: index of the pair with the smallest clearance at the last evaluation (-1: none)
+        self._data = None  # the evaluator's own pinocchio Data, for evaluate(q)
+        if backend == "coal":
+            self._build_coal()
+
+    def _build_coal(self) -> None:
+        sk = self.robot.skeleton
+        self._gmodel = pin.GeometryModel()
+        for k, seg in enumerate(sk.segments):
+            a, b = sk.a_joint[k], sk.b_joint[k]
+            axis = b - a
+            length = float(np.linalg.norm(axis))
+            R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), axis / length).matrix() \
+                if length > 0 else np.eye(3)
+            placement = pin.SE3(R, 0.5 * (a + b))
+            geom = pin.GeometryObject(seg.name, int(sk.joint[k]), placement,
+                                      coal.Capsule(seg.radius, length))  # radius, full length
+            self._gmodel.addGeometryObject(geom)
+        for ia, ib in sk.pair_index:
+            self._gmodel.addCollisionPair(pin.CollisionPair(int(ia), int(ib)))
+        self._gdata = pin.GeometryData(self._gmodel)
+
+    def evaluate(self, q: np.ndarray, copy: bool = True) -> PairResult:
+        """All pairs at the configuration q (nq,), with the evaluator's own pinocchio Data."""
+        return self.evaluate_model(self.robot.full(q), copy)
+
+    def evaluate_model(self, q_model: np.ndarray, copy: bool = True) -> PairResult:
+        """All pairs at a model configuration (model.nq,), coupled joints included."""
+        from wbc.state.views import copy_placements, placements  # wbc.state imports this module
+
+        model = self.robot.model
+        if self._data is None:
+            self._data = model.createData()
+            pin.computeJointJacobians(model, self._data, pin.neutral(model))
+            self._X = placements(self._data, model.njoints)
+            self._copy = self._X is None
+            if self._copy:
+                self._X = np.zeros((model.njoints, 12))
+        pin.computeJointJacobians(model, self._data, np.ascontiguousarray(q_model, dtype=float))
+        if self._copy:
+            copy_placements(self._data, self._X)
+        if self.backend == "analytic":
+            self.evaluate_kinematics(self._X, self._data.J)
+        else:
+            self.evaluate_coal(self._data, self._X)
+        return self.result.copy() if copy else self.result
+
+    def evaluate_kinematics(self, X: np.ndarray, J: np.ndarray) -> PairResult:
+        """All pairs from pinocchio's joint placements X (njoints, 12, see
+        :func:`wbc.state.views.placements`) and world joint Jacobians J (6, model.nv), computed
+        this tick; analytic kernel. Returns the evaluator's buffers, overwritten by the next call."""
+        sk, r, S = self.robot.skeleton, self.result, self.robot.coupling_triplets
+        self.min_index = int(evaluate_pairs(X, J, self.robot.support, sk.joint, sk.a_joint, sk.b_joint, self.pair_a,
+                                            self.pair_b, self.r_sum, *S, self.jacobian_cutoff, self.end_a,
+                                            self.end_b, r.pa, r.pb, r.sa, r.sb, r.d, r.clearance, r.normal, r.Ja,
+                                            r.Jb, r.grad))
+        return self.result
+
+    def evaluate_coal(self, data: pin.Data, X: np.ndarray) -> int:
+        """All pairs with coal, from pinocchio's kinematics in data (placements and data.J computed
+        this tick; X their view); returns the index of the closest pair (-1 without pairs)."""
+        model, r = self.robot.model, self.result
+        sk = self.robot.skeleton
+        pin.updateGeometryPlacements(model, data, self._gmodel, self._gdata)
+        pin.computeDistances(self._gmodel, self._gdata)
+        rows = [(res.normal, res.getNearestPoint1(), res.getNearestPoint2(), res.min_distance)
+                for res in self._gdata.distanceResults]
+        ia, ib = self.pair_a, self.pair_b
+        if rows:
+            n12 = np.array([row[0] for row in rows])  # unit, from capsule a to capsule b
+            p1 = np.array([row[1] for row in rows])
+            p2 = np.array([row[2] for row in rows])
+            r.clearance[:] = [row[3] for row in rows]
+            r.pa[:] = p1 - sk.radius[ia, None] * n12
+            r.pb[:] = p2 + sk.radius[ib, None] * n12
+            r.normal[:] = -n12
+        r.d[:] = r.clearance + self.r_sum
+        R = X[:, :9].reshape(-1, 3, 3).transpose(0, 2, 1)[sk.joint]
+        self.end_a[:] = np.einsum("sij,sj->si", R, sk.a_joint) + X[sk.joint, 9:]
+        self.end_b[:] = np.einsum("sij,sj->si", R, sk.b_joint) + X[sk.joint, 9:]
+        A, B = self.end_a, self.end_b
+        r.sa[:] = _param(A[ia], B[ia], r.pa)
+        r.sb[:] = _param(A[ib], B[ib], r.pb)
+        for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
+            r.normal[k] = fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
+        pair_jacobians(data.J, self.robot.support, sk.joint, ia, ib, r.pa, r.pb, r.normal,
+                       *self.robot.coupling_triplets, r.clearance, self.jacobian_cutoff, r.Ja, r.Jb, r.grad)
+        self.min_index = int(np.argmin(r.clearance)) if rows else -1
+        return self.min_index
+
+
+def _param(p1: np.ndarray, p2: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Normalised positions (n,) of the points x (n, 3) along the segments [p1, p2] (n, 3)."""
+    u = p2 - p1
+    uu = np.einsum("ij,ij->i", u, u)
+    t = np.einsum("ij,ij->i", x - p1, u) / np.where(uu > 0, uu, 1.0)
+    return np.clip(np.where(uu > 0, t, 0.0), 0.0, 1.0)

@@ -1,0 +1,208 @@
+"""Repulsion between collision points (paper sec. II-C, eq. 12-19).
+
+A shape h(c) gives the magnitude of the repulsion as a function of the clearance c = d - d0 (the
+gap between the capsule surfaces; the paper writes h(d_min, d0, d_start)); the force is zero for
+c >= d_start. Its potential is U(c) = int_c^inf h (eq. 14 with the sign that makes U >= 0 and
+f = -dU/dp, eq. 15). Built-in shapes, each with its exact potential:
+
+- ``"linear"`` (eq. 16-17): h = k (d_start - c); k in N/m.
+- ``"hyperbolic"``: h = k (1/c - 1/d_start), unbounded as c -> 0; k in N m.
+- ``"exponential"``: linear for d1 <= c < d_start and k L exp((d1 - c)/L) below d1, L = d_start - d1,
+  so that h and its slope are continuous at d1; k in N/m.
+
+Every shape saturates at ``max_force`` (N): below the clearance where h would exceed it, h stays at
+max_force and U grows linearly, so the force is finite for any clearance, penetration included.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from wbc.state.kernels import inverse_quadratic
+
+SHAPES = ("linear", "hyperbolic", "exponential")
+LINEAR, HYPERBOLIC, EXPONENTIAL, CUSTOM = 0, 1, 2, -1
+
+
+@dataclass(frozen=True)
+class CustomShape:
+    """A user-given repulsion shape: vectorised h(c) >= 0 (N) and its potential U(c) = int_c^inf h
+    (J), both zero for c >= d_start, and optionally the stiffness -dh/dc (N/m) used for the default
+    damping; without it, a central difference of h is used."""
+
+    h: Callable[[np.ndarray], np.ndarray]
+    potential: Callable[[np.ndarray], np.ndarray]
+    stiffness: Callable[[np.ndarray], np.ndarray] | None = None
+
+    def evaluate(self, c: np.ndarray, d_start: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(h, U, -dh/dc) at clearances c (m), zero where c >= d_start."""
+        c = np.asarray(c, dtype=float)
+        active = c < d_start
+        cc = np.where(active, c, d_start)
+        h = np.where(active, self.h(cc), 0.0)
+        U = np.where(active, self.potential(cc), 0.0)
+        if self.stiffness is not None:
+            kappa = self.stiffness(cc)
+        else:
+            eps = 1e-6 * max(d_start, 1e-3)
+            kappa = -(self.h(cc + eps) - self.h(cc - eps)) / (2 * eps)
+        kappa = np.where(active, np.maximum(kappa, 0.0), 0.0)
+        return h, U, kappa
+
+
+def check_custom_shape(shape: CustomShape, d_start: float, name: str = "shape") -> None:
+    """Raise ValueError, naming the argument, unless h >= 0, h and U vanish at d_start and
+    -dU/dc matches h on (0, d_start)."""
+    c = np.linspace(0.05, 0.95, 19) * d_start
+    h = np.asarray(shape.h(c), dtype=float)
+    U = np.asarray(shape.potential(c), dtype=float)
+    if h.shape != c.shape or U.shape != c.shape:
+        raise ValueError(f"{name}: h and potential must be vectorised (array in, same-shape array out)")
+    if not (np.all(np.isfinite(h)) and np.all(np.isfinite(U)) and np.all(h >= 0)):
+        raise ValueError(f"{name}: h must be finite and >= 0 on (0, d_start), and potential finite")
+    edge = np.array([d_start])
+    if abs(float(np.asarray(shape.h(edge))[0])) > 1e-9 or abs(float(np.asarray(shape.potential(edge))[0])) > 1e-9:
+        raise ValueError(f"{name}: h and potential must vanish at c = d_start = {d_start}")
+    eps = 1e-6 * d_start
+    dU = (np.asarray(shape.potential(c + eps)) - np.asarray(shape.potential(c - eps))) / (2 * eps)
+    if not np.allclose(-dU, h, rtol=1e-4, atol=1e-6 * max(1.0, float(np.max(h)))):
+        raise ValueError(f"{name}: potential is not the integral of h (-dU/dc differs from h)")
+
+
+@numba.njit(cache=True)
+def _raw(code, c, k, d_start, d1):  # pragma: no cover - compiled
+    """(h, U, -dh/dc) of the unsaturated shape at clearance c < d_start."""
+    if code == LINEAR:
+        x = d_start - c
+        return k * x, 0.5 * k * x * x, k
+    if code == HYPERBOLIC:
+        return k * (1.0 / c - 1.0 / d_start), k * (np.log(d_start / c) - (d_start - c) / d_start), k / (c * c)
+    L = d_start - d1
+    if c >= d1:
+        x = d_start - c
+        return k * x, 0.5 * k * x * x, k
+    e = np.exp((d1 - c) / L)
+    return k * L * e, 0.5 * k * L * L + k * L * L * (e - 1.0), k * e
+
+
+@numba.njit(cache=True)
+def saturation_clearance(code, k, d_start, d1, max_force):  # pragma: no cover - compiled
+    """The clearance below which h would exceed max_force."""
+    if code == LINEAR:
+        return d_start - max_force / k
+    if code == HYPERBOLIC:
+        return 1.0 / (max_force / k + 1.0 / d_start)
+    L = d_start - d1
+    if max_force <= k * L:
+        return d_start - max_force / k
+    return d1 - L * np.log(max_force / (k * L))
+
+
+@numba.njit(cache=True)
+def shape_value(code, c, k, d_start, d1, max_force, c_sat):  # pragma: no cover - compiled
+    """(h, U, kappa) of a built-in shape at clearance c: force magnitude (N), potential (J) and
+    the stiffness -dh/dc (N/m) used for the default damping (taken at c_sat when saturated)."""
+    if c >= d_start:
+        return 0.0, 0.0, 0.0
+    if c >= c_sat:
+        return _raw(code, c, k, d_start, d1)
+    h_s, U_s, kappa_s = _raw(code, c_sat, k, d_start, d1)
+    return max_force, U_s + max_force * (c_sat - c), kappa_s
+
+
+@numba.njit(cache=True)
+def smoothstep(x):  # pragma: no cover - compiled
+    """0 for x <= 0, 1 for x >= 1, C1 in between."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * (3.0 - 2.0 * x)
+
+
+@numba.njit(cache=True)
+def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, v, L, code, params, given, seg_min,
+              tau, h_out, fa, fb, active):  # pragma: no cover - compiled
+    """Repulsion and damping forces of every active pair (c < d_start) and their joint torque.
+
+    f_a = (h - c_a n^T pdot_a) n, f_b = (-h - c_b n^T pdot_b) n (eq. 12-13, 18-19, with
+    D_a = c_a n n^T), tau = sum J_a^T f_a + J_b^T f_b (eq. 20). c_a is `damping` (N s/m) if >= 0,
+    else 2 zeta sqrt(kappa m_a) with m_a = 1 / (n^T J_a M^-1 J_a^T n) the effective mass along the
+    normal (M = L L^T); times smoothstep((d_start - c) / ramp) so that it fades in continuously, and
+    times up to `extra` on every collision point that is not the closest one of its segment (paper
+    II-C): the factor is 1 + (extra - 1) smoothstep((c - c_min) / extra_band), c_min the smallest
+    active clearance on that segment, so it too changes continuously when the closest pair changes.
+    params: the (10,) values k, d_start, d1, max_force, c_sat, damping, zeta, extra,
+    extra_band, ramp; given: (3, P) h, U, kappa of a custom shape (code CUSTOM), seg_min:
+    (segments,) scratch. Returns the total potential U_c,tot (J); writes tau (nv,), h_out, fa, fb,
+    active.
+    """
+    k, d_start, d1, max_force, c_sat = params[0], params[1], params[2], params[3], params[4]
+    damping, zeta, extra, extra_band, ramp = params[5], params[6], params[7], params[8], params[9]
+    P = clearance.shape[0]
+    nv = v.shape[0]
+    tau[:] = 0.0
+    seg_min[:] = np.inf
+    for p in range(P):
+        active[p] = clearance[p] < d_start
+        if active[p]:
+            seg_min[pair_a[p]] = min(seg_min[pair_a[p]], clearance[p])
+            seg_min[pair_b[p]] = min(seg_min[pair_b[p]], clearance[p])
+    U_tot = 0.0
+    ja = np.empty(nv)
+    jb = np.empty(nv)
+    y = np.empty(nv)
+    for p in range(P):
+        if not active[p]:
+            h_out[p] = 0.0
+            fa[p] = 0.0
+            fb[p] = 0.0
+            continue
+        c = clearance[p]
+        if code == CUSTOM:
+            h, U, kappa = given[0, p], given[1, p], given[2, p]
+        else:
+            h, U, kappa = shape_value(code, c, k, d_start, d1, max_force, c_sat)
+        U_tot += U
+        h_out[p] = h
+        n0, n1, n2 = normal[p, 0], normal[p, 1], normal[p, 2]
+        va = 0.0
+        vb = 0.0
+        for j in range(nv):
+            ja[j] = n0 * Ja[p, 0, j] + n1 * Ja[p, 1, j] + n2 * Ja[p, 2, j]
+            jb[j] = n0 * Jb[p, 0, j] + n1 * Jb[p, 1, j] + n2 * Jb[p, 2, j]
+            va += ja[j] * v[j]
+            vb += jb[j] * v[j]
+        w = smoothstep((d_start - c) / ramp)
+        if damping >= 0.0:
+            ca = damping * w
+            cb = ca
+        else:
+            ma_inv = inverse_quadratic(L, ja, y)
+            mb_inv = inverse_quadratic(L, jb, y)
+            ca = 2.0 * zeta * np.sqrt(kappa / ma_inv) * w if ma_inv > 1e-12 else 0.0
+            cb = 2.0 * zeta * np.sqrt(kappa / mb_inv) * w if mb_inv > 1e-12 else 0.0
+        ca *= 1.0 + (extra - 1.0) * smoothstep((c - seg_min[pair_a[p]]) / extra_band)
+        cb *= 1.0 + (extra - 1.0) * smoothstep((c - seg_min[pair_b[p]]) / extra_band)
+        sa_f = h - ca * va
+        sb_f = -h - cb * vb
+        fa[p, 0], fa[p, 1], fa[p, 2] = sa_f * n0, sa_f * n1, sa_f * n2
+        fb[p, 0], fb[p, 1], fb[p, 2] = sb_f * n0, sb_f * n1, sb_f * n2
+        for j in range(nv):
+            tau[j] += ja[j] * sa_f + jb[j] * sb_f
+    return U_tot
+
+
+@numba.njit(cache=True)
+def shape_values(code, c, k, d_start, d1, max_force, c_sat):  # pragma: no cover - compiled
+    """(h, U, kappa) arrays of a built-in shape at the clearances c (array)."""
+    h = np.zeros(c.shape[0])
+    U = np.zeros(c.shape[0])
+    kappa = np.zeros(c.shape[0])
+    for i in range(c.shape[0]):
+        h[i], U[i], kappa[i] = shape_value(code, c[i], k, d_start, d1, max_force, c_sat)
+    return h, U, kappa

@@ -1,0 +1,1 @@
+"""Combining tasks into a torque: the controller, priority levels and diagnostics."""

@@ -1,0 +1,1 @@
+"""The robot model: Robot (pinocchio model, coupling, arms, neutral posture), the skeleton and robot specs."""

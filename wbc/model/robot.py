@@ -1,0 +1,237 @@
+"""The robot: a pinocchio model, its joint coupling, its skeleton and its named arms.
+
+Any joint pinocchio has is allowed: revolute, prismatic, continuous (nq = 2, cos/sin), planar,
+spherical, free-flyer, so a mobile base is a joint like the others. q follows pinocchio's
+convention (``robot.nq`` may differ from ``robot.nv``): integrate with :meth:`Robot.integrate`,
+difference with :meth:`Robot.difference`.
+
+Linear couplings remove joints from the coordinates the controller sees. The model keeps every
+URDF joint (``model.nq``, ``model.nv``); the controller's q and v hold the independent joints only:
+``q_model = S_q q + offset`` and ``v_model = S v`` with constant matrices (``robot.coupling`` is S).
+Justin's passive torso joint follows q4 = -(q2 + q3); URDF ``<mimic>`` joints are read the same
+way (:mod:`wbc.model.urdf`). Jacobians, the mass matrix and generalised forces map as ``J S``,
+``S^T M S`` and ``S^T tau``. A coupled joint and the joints it follows must be 1-DoF
+(revolute or prismatic with limits).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.model.skeleton import Pair, Segment, Skeleton, build_skeleton
+
+
+@dataclass(frozen=True)
+class Arm:
+    """A named arm: its joints' indices in the robot's v and its tool-centre-point frame."""
+
+    name: str
+    joints: tuple[int, ...]
+    tcp: str
+
+
+def _scalar_joint(model: pin.Model, j: int) -> bool:
+    """A joint with one coordinate and one velocity (revolute or prismatic with limits)."""
+    return model.joints[j].nq == 1 and model.joints[j].nv == 1
+
+
+class Robot:
+    """A robot of any pinocchio joints, with skeleton and optional linear joint coupling.
+
+    Args:
+        model: pinocchio model; 1-DoF joints (nq = nv = 1) must have finite limits lower < upper.
+        segments, pairs, exclude: the skeleton spec, see :func:`wbc.model.skeleton.build_skeleton`.
+        coupling: {coupled joint: {independent joint: coefficient}}; q_coupled = sum coeff * q_joint
+            (+ coupling_offset); all of them 1-DoF joints.
+        coupling_offset: {coupled joint: offset (rad or m)}, default 0.
+        arms: {arm name: {"joints": [joint names], "tcp": frame name}}.
+        neutral: {joint name: value (rad or m)} for the home posture of 1-DoF joints; the others
+            and missing joints are at pinocchio's neutral configuration.
+        urdf_path: where the model came from, if from a file.
+        name: the robot's name.
+    """
+
+    def __init__(self, model: pin.Model, segments: Sequence[Segment],
+                 pairs: Iterable[Pair | tuple[str, str]] | None = None,
+                 exclude: Iterable[Pair | tuple[str, str]] = (),
+                 coupling: Mapping[str, Mapping[str, float]] | None = None,
+                 coupling_offset: Mapping[str, float] | None = None,
+                 arms: Mapping[str, Mapping] | None = None,
+                 neutral: Mapping[str, float] | None = None,
+                 urdf_path: str | Path | None = None, name: str = "robot"):
+        self.name = name
+        self.model = model
+        self.data = model.createData()  #: a pinocchio Data for scripts and checks; each State has its own
+        self.urdf_path = None if urdf_path is None else Path(urdf_path)
+        model_joints = list(model.names)[1:]
+        for j, jname in enumerate(model_joints, start=1):
+            if _scalar_joint(model, j):
+                lo, hi = model.lowerPositionLimit[model.idx_qs[j]], model.upperPositionLimit[model.idx_qs[j]]
+                if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                    raise ValueError(f"joint {jname!r}: position limits must be finite with lower < upper, "
+                                     f"got [{lo}, {hi}]")
+        coupling = {k: dict(v) for k, v in (coupling or {}).items()}
+        offset = dict(coupling_offset or {})
+        for cj, terms in coupling.items():
+            if cj not in model_joints:
+                raise ValueError(f"coupling: unknown joint {cj!r}; joints are {model_joints}")
+            if not _scalar_joint(model, model.getJointId(cj)):
+                raise ValueError(f"coupling: joint {cj!r} has nq = {model.joints[model.getJointId(cj)].nq}; "
+                                 "only 1-DoF joints (revolute, prismatic) can be coupled")
+            for j in terms:
+                if j not in model_joints or j in coupling or not _scalar_joint(model, model.getJointId(j)):
+                    raise ValueError(f"coupling of {cj!r}: {j!r} must be an independent 1-DoF joint of the model")
+        for cj in offset:
+            if cj not in coupling:
+                raise ValueError(f"coupling_offset: {cj!r} is not a coupled joint; coupled are {sorted(coupling)}")
+        self.joint_names = [j for j in model_joints if j not in coupling]
+        jid = {j: model.getJointId(j) for j in model_joints}
+        qi, vi = [], []  # model q and v indices of the independent coordinates
+        for j in self.joint_names:
+            jm = model.joints[jid[j]]
+            qi += range(jm.idx_q, jm.idx_q + jm.nq)
+            vi += range(jm.idx_v, jm.idx_v + jm.nv)
+        self.nq, self.nv = len(qi), len(vi)
+        Sq, S = np.zeros((model.nq, self.nq)), np.zeros((model.nv, self.nv))
+        Sq[qi, range(self.nq)] = 1.0
+        S[vi, range(self.nv)] = 1.0
+        self._q_col = {j: qi.index(model.joints[jid[j]].idx_q) for j in self.joint_names}
+        self._v_col = {j: vi.index(model.joints[jid[j]].idx_v) for j in self.joint_names}
+        self.coupling_offset = np.zeros(model.nq)
+        for cj, terms in coupling.items():
+            jm = model.joints[jid[cj]]
+            for j, coeff in terms.items():
+                Sq[jm.idx_q, self._q_col[j]] = float(coeff)
+                S[jm.idx_v, self._v_col[j]] = float(coeff)
+            self.coupling_offset[jm.idx_q] = float(offset.get(cj, 0.0))
+        self.coupling, self.coupling_q = S, Sq
+        self.coupled = bool(coupling)
+        nz = np.nonzero(S)
+        #: S as triplets (model column k, robot column j, S[k, j]) for the compiled kernels
+        self.coupling_triplets = (nz[0].astype(np.int64), nz[1].astype(np.int64), S[nz].astype(float))
+        self._q_index = np.array(qi, dtype=np.int64)
+        self._v_index = np.array(vi, dtype=np.int64)
+        bounded = np.zeros(model.nq, dtype=bool)
+        bounded[[model.idx_qs[j] for j in range(1, model.njoints) if _scalar_joint(model, j)]] = True
+        #: position limits of q (nq,), rad or m; -inf/inf for coordinates without limits
+        self.lower = np.where(bounded[qi], model.lowerPositionLimit[qi], -np.inf)
+        self.upper = np.where(bounded[qi], model.upperPositionLimit[qi], np.inf)
+        #: (nv,) the velocity coordinates of 1-DoF joints, whose position limits are lower/upper at q_index_of_v
+        self.limited = np.zeros(self.nv, dtype=bool)
+        self.q_index_of_v = np.zeros(self.nv, dtype=np.int64)
+        for j in self.joint_names:
+            if _scalar_joint(model, jid[j]):
+                self.limited[self._v_col[j]] = True
+                self.q_index_of_v[self._v_col[j]] = self._q_col[j]
+        #: (njoints, model.nv) bool: the columns of pinocchio's data.J that move joint i
+        self.support = np.zeros((model.njoints, model.nv), dtype=np.bool_)
+        for j in range(1, model.njoints):
+            self.support[j] = self.support[model.parents[j]]
+            self.support[j, model.idx_vs[j]:model.idx_vs[j] + model.nvs[j]] = True
+        self.velocity_limit = model.velocityLimit[vi].copy()
+        self.effort_limit = model.effortLimit[vi].copy()
+        #: q is a vector space (every joint 1-DoF or translational): difference is q1 - q0
+        self.euclidean = all(model.joints[jid[j]].nq == model.joints[jid[j]].nv and
+                             model.joints[jid[j]].shortname() != "JointModelSphericalZYX" for j in model_joints)
+        self.skeleton: Skeleton = build_skeleton(model, segments, pairs, exclude)
+        self.arms: dict[str, Arm] = {}
+        for arm, spec in (arms or {}).items():
+            joints = tuple(self.joint_index(j) for j in spec["joints"])
+            self.frame_id(spec["tcp"])
+            self.arms[arm] = Arm(arm, joints, spec["tcp"])
+        self._neutral = self.reduce(pin.neutral(model))
+        for j, value in (neutral or {}).items():
+            if j not in self._q_col or not _scalar_joint(model, jid[j]):
+                raise ValueError(f"neutral: {j!r} must be an independent 1-DoF joint; they are "
+                                 f"{[n for n in self.joint_names if _scalar_joint(model, jid[n])]}")
+            self._neutral[self._q_col[j]] = float(value)
+
+    def joint_index(self, name: str) -> int:
+        """Index in v of an independent joint's first velocity coordinate (its only one for 1-DoF)."""
+        try:
+            return self._v_col[name]
+        except KeyError:
+            raise ValueError(f"unknown or coupled joint {name!r}; the robot's joints are {self.joint_names}") from None
+
+    def joint_dofs(self, name: str) -> list[int]:
+        """Indices in v of all velocity coordinates of an independent joint."""
+        first = self.joint_index(name)
+        return list(range(first, first + self.model.joints[self.model.getJointId(name)].nv))
+
+    def frame_id(self, name: str) -> int:
+        """pinocchio frame index of a URDF frame name."""
+        if not self.model.existFrame(name):
+            raise ValueError(f"unknown frame {name!r}; frames are {[f.name for f in self.model.frames]}")
+        return self.model.getFrameId(name)
+
+    def full(self, q: np.ndarray) -> np.ndarray:
+        """Model configuration S_q q + offset (model.nq,) of the independent configuration q (nq,)."""
+        return self.coupling_q @ q + self.coupling_offset if self.coupled else np.array(q, dtype=float)
+
+    def full_velocity(self, v: np.ndarray) -> np.ndarray:
+        """Model velocity S v (model.nv,) of the independent velocity v (nv,)."""
+        return self.coupling @ v if self.coupled else np.array(v, dtype=float)
+
+    def reduce(self, q_model: np.ndarray) -> np.ndarray:
+        """The independent coordinates (nq,) of a model configuration (model.nq,)."""
+        return np.asarray(q_model, dtype=float)[self._q_index]
+
+    def reduce_velocity(self, v_model: np.ndarray) -> np.ndarray:
+        """The independent velocity (nv,) of a model velocity (model.nv,)."""
+        return np.asarray(v_model, dtype=float)[self._v_index]
+
+    def integrate(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        """q (+) dv (nq,): the configuration reached from q (nq,) along the velocity dv (nv,) for 1 s
+        (pinocchio's integrate on the model)."""
+        if self.euclidean:
+            return q + dv
+        return self.reduce(pin.integrate(self.model, self.full(q), self.full_velocity(dv)))
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """q1 (-) q0 (nv,): the velocity that integrates q0 to q1 in 1 s (pinocchio's difference)."""
+        if self.euclidean:
+            return np.asarray(q1, dtype=float) - q0
+        return self.reduce_velocity(pin.difference(self.model, self.full(q0), self.full(q1)))
+
+    def neutral(self) -> np.ndarray:
+        """The home posture (nq,)."""
+        return self._neutral.copy()
+
+    def random_configuration(self, rng: np.random.Generator | None = None) -> np.ndarray:
+        """A random configuration (nq,): uniform within the limits for 1-DoF joints; for the others
+        (continuous, planar, spherical, free-flyer) the neutral configuration integrated along a
+        velocity uniform in [-pi, pi] per coordinate (pinocchio's randomConfiguration returns NaN
+        for joints without finite limits)."""
+        rng = np.random.default_rng() if rng is None else rng
+        q = self.integrate(self._neutral, np.where(self.limited, 0.0, rng.uniform(-np.pi, np.pi, self.nv)))
+        bounded = np.isfinite(self.lower)
+        q[bounded] = rng.uniform(self.lower[bounded], self.upper[bounded])
+        return q
+
+    def check_configuration(self, q, name: str = "q") -> np.ndarray:
+        """q as a contiguous float array of shape (nq,) with finite entries, or a ValueError naming it."""
+        return self._check(q, name, self.nq)
+
+    def check_velocity(self, v, name: str = "v") -> np.ndarray:
+        """v as a contiguous float array of shape (nv,) with finite entries, or a ValueError naming it."""
+        return self._check(v, name, self.nv)
+
+    def _check(self, x, name: str, n: int) -> np.ndarray:
+        try:
+            arr = np.ascontiguousarray(x, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be an array of {n} numbers, got {x!r}") from None
+        if arr.shape != (n,):
+            raise ValueError(f"{name} must have shape ({n},) for robot {self.name!r}, got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} must be finite, got {arr}")
+        return arr
+
+    def __repr__(self) -> str:
+        return (f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, model.nq={self.model.nq}, "
+                f"segments={len(self.skeleton.segments)}, pairs={len(self.skeleton.pairs)})")

@@ -1,0 +1,199 @@
+"""The skeleton (paper sec. II-A): segments rigid on the robot's bodies, with radii, and the pairs
+that are checked for collision.
+
+A segment is a capsule: the points within ``radius`` of the segment [a, b], with a and b given in
+the coordinates of one frame of the URDF (so it moves rigidly with one body; the paper's arm
+segments lie on roll axes, which do not move them). Pairs default to every pair of segments minus
+the chain neighbours (segments on the same body, or on a body and its nearest ancestor body that
+carries a segment) minus explicit exclusions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from itertools import combinations
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.collision.geometry import POINT_EPS
+
+
+class SkeletonError(ValueError):
+    """A skeleton spec that does not fit its robot; the message names the offending entry."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A capsule of the skeleton.
+
+    Args:
+        name: unique name.
+        frame: URDF frame (link or joint name) the segment is rigid on.
+        a, b: endpoints in that frame's coordinates (m), shape (3,).
+        radius: capsule radius (m), > 0.
+        allow_point: a == b is allowed (a sphere) only when this is set.
+    """
+
+    name: str
+    frame: str
+    a: tuple[float, float, float]
+    b: tuple[float, float, float]
+    radius: float
+    allow_point: bool = False
+
+    @property
+    def length(self) -> float:
+        """Length |b - a| (m)."""
+        return float(np.linalg.norm(np.subtract(self.b, self.a)))
+
+
+@dataclass(frozen=True)
+class Pair:
+    """Two segments, by name, checked against each other."""
+
+    a: str
+    b: str
+
+
+@dataclass
+class Skeleton:
+    """Validated segments and pairs of one robot, resolved against its pinocchio model.
+
+    Attributes:
+        segments: the segments, in spec order.
+        pairs: the pairs checked, chain neighbours and exclusions removed.
+        joint: (segments,) index of the model joint each segment is rigid on.
+        a_joint, b_joint: (segments, 3) endpoints in that joint's frame (m).
+        radius: (segments,) radii (m).
+        pair_index: (pairs, 2) segment indices of each pair.
+    """
+
+    segments: list[Segment]
+    pairs: list[Pair]
+    joint: np.ndarray = field(repr=False)
+    a_joint: np.ndarray = field(repr=False)
+    b_joint: np.ndarray = field(repr=False)
+    radius: np.ndarray = field(repr=False)
+    pair_index: np.ndarray = field(repr=False)
+
+    @property
+    def names(self) -> list[str]:
+        """The segments' names, in spec order."""
+        return [s.name for s in self.segments]
+
+    def index(self, name: str) -> int:
+        """Index of the segment called name."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise SkeletonError(f"unknown segment {name!r}; segments are {self.names}") from None
+
+    def table(self, d: np.ndarray | None = None, clearance: np.ndarray | None = None) -> str:
+        """The pair table as text, optionally with distances and clearances (m) per pair."""
+        rows = [f"{'#':>3}  {'segment a':<14}{'segment b':<14}{'r_a+r_b':>9}"
+                + (f"{'d':>9}{'clearance':>11}" if d is not None else "")]
+        for k, p in enumerate(self.pairs):
+            ia, ib = self.pair_index[k]
+            line = f"{k:>3}  {p.a:<14}{p.b:<14}{self.radius[ia] + self.radius[ib]:>9.3f}"
+            if d is not None:
+                line += f"{d[k]:>9.3f}{clearance[k]:>11.3f}"
+            rows.append(line)
+        return "\n".join(rows)
+
+
+def _vec3(value, what: str) -> tuple[float, float, float]:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise SkeletonError(f"{what}: expected three finite numbers, got {value!r}")
+    return tuple(float(x) for x in arr)
+
+
+def build_skeleton(model: pin.Model, segments: Sequence[Segment],
+                   pairs: Iterable[Pair | tuple[str, str]] | None = None,
+                   exclude: Iterable[Pair | tuple[str, str]] = ()) -> Skeleton:
+    """Validate a skeleton spec against a model and resolve it to joint coordinates.
+
+    Args:
+        model: the robot's pinocchio model.
+        segments: the segments.
+        pairs: the pairs to check; None means every pair minus chain neighbours.
+        exclude: pairs removed from the list (either order).
+
+    Raises:
+        SkeletonError: naming the entry, for an unknown frame, a radius <= 0, a zero-length segment
+            without allow_point, a duplicate name, or a pair naming an unknown segment or one
+            segment twice.
+    """
+    segments = list(segments)
+    if not segments:
+        raise SkeletonError("skeleton has no segments")
+    frame_names = [f.name for f in model.frames]
+    seen: set[str] = set()
+    joint = np.zeros(len(segments), dtype=np.int64)
+    a_joint = np.zeros((len(segments), 3))
+    b_joint = np.zeros((len(segments), 3))
+    for k, seg in enumerate(segments):
+        where = f"segment {k} ({seg.name!r})"
+        if not isinstance(seg.name, str) or not seg.name:
+            raise SkeletonError(f"segment {k}: name must be a non-empty string, got {seg.name!r}")
+        if seg.name in seen:
+            raise SkeletonError(f"{where}: duplicate segment name")
+        seen.add(seg.name)
+        if seg.frame not in frame_names:
+            raise SkeletonError(f"{where}: unknown frame {seg.frame!r}; the model's frames are {frame_names}")
+        a = np.array(_vec3(seg.a, f"{where} endpoint a"))
+        b = np.array(_vec3(seg.b, f"{where} endpoint b"))
+        if not (np.isfinite(seg.radius) and seg.radius > 0):
+            raise SkeletonError(f"{where}: radius must be > 0 m, got {seg.radius!r}")
+        if np.dot(b - a, b - a) <= POINT_EPS and not seg.allow_point:
+            raise SkeletonError(f"{where}: zero-length segment (a == b); set allow_point=True for a sphere")
+        frame = model.frames[model.getFrameId(seg.frame)]
+        joint[k] = frame.parentJoint
+        a_joint[k] = frame.placement.act(a)
+        b_joint[k] = frame.placement.act(b)
+    names = [s.name for s in segments]
+
+    def resolve(p, what: str) -> tuple[int, int]:
+        pa, pb = (p.a, p.b) if isinstance(p, Pair) else tuple(p)
+        for n in (pa, pb):
+            if n not in names:
+                raise SkeletonError(f"{what} ({pa!r}, {pb!r}): unknown segment {n!r}; segments are {names}")
+        if pa == pb:
+            raise SkeletonError(f"{what} ({pa!r}, {pb!r}): a segment cannot be paired with itself")
+        return names.index(pa), names.index(pb)
+
+    excluded = {frozenset(resolve(p, "excluded pair")) for p in exclude}
+    if pairs is None:
+        neighbours = chain_neighbours(model, joint)
+        candidates = [(i, j) for i, j in combinations(range(len(segments)), 2)
+                      if frozenset((i, j)) not in neighbours]
+    else:
+        candidates = [resolve(p, f"pair {k}") for k, p in enumerate(pairs)]
+        dup = {frozenset(c) for c in candidates}
+        if len(dup) != len(candidates):
+            raise SkeletonError("pairs: the same pair is listed twice")
+    chosen = [c for c in candidates if frozenset(c) not in excluded]
+    return Skeleton(
+        segments=segments,
+        pairs=[Pair(names[i], names[j]) for i, j in chosen],
+        joint=joint, a_joint=a_joint, b_joint=b_joint,
+        radius=np.array([s.radius for s in segments]),
+        pair_index=np.array(chosen, dtype=np.int64).reshape(-1, 2),
+    )
+
+
+def chain_neighbours(model: pin.Model, joint: np.ndarray) -> set[frozenset[int]]:
+    """Pairs of segment indices on the same joint, or on a joint and the nearest ancestor joint
+    that carries a segment."""
+    carriers = set(int(j) for j in joint)
+    out: set[frozenset[int]] = set()
+    for i, ji in enumerate(joint):
+        parent = model.parents[int(ji)]
+        while parent > 0 and parent not in carriers:
+            parent = model.parents[parent]
+        for k, jk in enumerate(joint):
+            if k != i and (jk == ji or (parent > 0 and jk == parent)):
+                out.add(frozenset((i, k)))
+    return out

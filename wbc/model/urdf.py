@@ -1,0 +1,43 @@
+"""Loading a URDF into pinocchio, with its ``<mimic>`` joints read into a linear coupling.
+
+pinocchio 3.8 can build mimic joints into the model (``mimic=True``), but then ``data.J`` has
+nv + 1 columns and ABA and computeMinverse refuse the model. Here the mimic joint stays an
+ordinary joint of the model and becomes a coupled coordinate of :class:`wbc.Robot`:
+q_mimic = multiplier q_joint + offset (URDF semantics), so it is neither dropped nor actuated.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from pathlib import Path
+
+import pinocchio as pin
+
+
+def mimic_coupling(urdf: str | Path) -> tuple[dict[str, dict[str, float]], dict[str, float]]:
+    """The URDF's mimic joints as ({mimic joint: {followed joint: multiplier}}, {mimic joint: offset})."""
+    root = ET.parse(str(urdf)).getroot()
+    coupling: dict[str, dict[str, float]] = {}
+    offset: dict[str, float] = {}
+    for joint in root.iter("joint"):
+        mimic = joint.find("mimic")
+        if mimic is None:
+            continue
+        name, followed = joint.get("name"), mimic.get("joint")
+        if not followed:
+            raise ValueError(f"{urdf}: joint {name!r} has a <mimic> without a joint attribute")
+        coupling[name] = {followed: float(mimic.get("multiplier", 1.0))}
+        offset[name] = float(mimic.get("offset", 0.0))
+    return coupling, offset
+
+
+def load_urdf(urdf: str | Path, package_dirs: Sequence[str | Path] = ()) -> tuple[pin.Model, dict, dict]:
+    """(pinocchio model, mimic coupling, mimic offsets) of a URDF file; ``package://`` URIs are
+    resolved in package_dirs."""
+    urdf = Path(urdf)
+    if not urdf.is_file():
+        raise ValueError(f"urdf: no such file {str(urdf)!r}")
+    model = pin.buildModelFromUrdf(str(urdf))
+    coupling, offset = mimic_coupling(urdf)
+    return model, coupling, offset

@@ -1,0 +1,31 @@
+"""The drives' torque limits as box bounds of the torque QP."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.qp.constraints.base import Constraint
+
+
+class TorqueBounds(Constraint):
+    """|tau_i| <= limit_i (N m) for every joint, hard (box bounds, no rows).
+
+    Args:
+        robot: the robot; its effort limits (the URDF's) unless ``limit`` is given.
+        limit: (nv,) torque limits (N m), > 0.
+    """
+
+    name = "torque_bounds"
+
+    def __init__(self, robot, limit: np.ndarray | None = None):
+        lim = np.asarray(robot.effort_limit if limit is None else limit, dtype=float)
+        if lim.shape != (robot.nv,) or not np.all(lim > 0):
+            raise ValueError(f"limit must be ({robot.nv},) torques > 0 N m, got {limit!r}")
+        self.limit = lim
+
+    def bounds(self, state, lb: np.ndarray, ub: np.ndarray) -> None:
+        """lb[:nv] >= -limit, ub[:nv] <= limit."""
+        nv = self.limit.shape[0]
+        lo, hi = lb[:nv], ub[:nv]
+        np.maximum(lo, np.negative(self.limit), out=lo)
+        np.minimum(hi, self.limit, out=hi)

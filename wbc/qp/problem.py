@@ -1,0 +1,314 @@
+"""The torque QP of mode "qp" (docs/theory.md, "QP mode").
+
+Decision variables x = (tau, s, sigma): the joint torque tau (nv,), one slack s >= 0 shared by the
+barrier rows of the skeleton pairs and one slack sigma >= 0 shared by the joint-limit rows. The cost
+keeps the torque nearest to the summation mode's torque tau0 = sum of the tasks' torques in the
+metric M^-1,
+
+    1/2 (tau - tau0)^T M^-1 (tau - tau0) + w_s/2 (s^2 + sigma^2),
+
+so that with no constraint binding the QP returns tau0, the summation mode's behaviour. Rows come from
+:class:`wbc.qp.constraints.Constraint` objects: the barrier of every pair within d_start
+(:class:`~wbc.qp.constraints.PairBarriers`, relaxed by s), acceleration bounds from the position
+and velocity limits of the K joints nearest their limits (:class:`~wbc.qp.constraints.JointLimits`,
+relaxed by sigma), the torque limits as hard box bounds (:class:`~wbc.qp.constraints.TorqueBounds`),
+and any constraint of the user's. The
+slacks make every problem feasible whatever the torque limits. The penalty is soft: a binding row
+leaves a slack of order (violation it would need) / w_s, about 1e-3 m/s^2 with w_s = 1e4; a slack
+above ``QPSettings.relaxed_above`` means the row was given up, and is reported as ``relaxed``.
+
+The problem has fixed dimensions (inactive rows have l = -inf), so a :class:`wbc.qp.solvers.Solver`
+(ProxQP by default, or any qpsolvers backend) keeps it and warm-starts. When tau0 itself meets
+every row and bound it is the QP's solution (the unconstrained minimiser of the strictly convex
+cost is feasible, so the KKT conditions hold with zero multipliers) and the solver is not called;
+the diagnostics report status "unconstrained". The solvers' work is bounded by iteration caps;
+the QP's wall time is measured and a tick over ``QPSettings.budget`` is reported.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from wbc.model.robot import Robot
+from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, QPContext, TorqueBounds
+from wbc.qp.solvers import Solver, SolverResult, available_solvers, make_solver
+from wbc.state import State
+from wbc.state.kernels import cholesky_solve as state_solve
+
+__all__ = ["QPInfo", "QPSettings", "TorqueQP", "available_solvers"]
+
+
+@dataclass
+class QPSettings:
+    """Parameters of the library's constraints and of the problem.
+
+    k1 (1/s), k2 (1/s^2): barrier gains, cddot + k1 cdot + k2 (c - margin) >= 0;
+    margin (m): the clearance the barrier keeps; band (m), a_relax (m/s^2): the barrier is relaxed by
+    (1 - smoothstep((d_start - c)/band)) a_relax so it switches on continuously
+    (:class:`~wbc.qp.constraints.PairBarriers`); slack_weight: w_s > 0; relaxed_above: slack
+    (m/s^2, rad/s^2) above which a row counts as given up; kq1, kq2, T_v: joint-limit barrier gains
+    (1/s, 1/s^2) and velocity-limit horizon (s); q_band (rad), a_relax_q (rad/s^2): the joint rows'
+    smooth switch-on; joint_rows: K, how many joints get a limit row
+    (:class:`~wbc.qp.constraints.JointLimits`); budget (s): the wall time one tick's QP may take
+    before the diagnostics flag it.
+    """
+
+    k1: float = 12.0
+    k2: float = 36.0
+    margin: float = 0.02
+    band: float = 0.10
+    a_relax: float = 20.0
+    slack_weight: float = 1e4
+    relaxed_above: float = 0.05
+    joint_rows: int = 4
+    kq1: float = 20.0
+    kq2: float = 100.0
+    T_v: float = 0.01
+    q_band: float = 0.3
+    a_relax_q: float = 1000.0
+    budget: float = 1e-3
+
+
+@dataclass
+class QPInfo:
+    """Outcome of one solve: status (the solver's word, or "unconstrained" when tau0 met every row),
+    iterations, the barrier slack s (m/s^2) and the joint-row slack sigma (rad/s^2), relaxed (a slack
+    above QPSettings.relaxed_above: a row was given up for the torque limits), the binding pair rows,
+    the joints with a limit row, fallback (None or why tau0 was used), the QP's wall time (s) and
+    whether it exceeded the budget."""
+
+    status: str
+    iterations: int
+    slack: float
+    joint_slack: float
+    relaxed: bool
+    binding: np.ndarray
+    limit_joints: np.ndarray
+    fallback: str | None = None
+    time: float = 0.0
+    over_budget: bool = False
+
+
+@numba.njit(cache=True)
+def feasible(tau0, qdd0, G, l, u, lb, ub):  # pragma: no cover - compiled
+    """x = (tau0, 0, 0), whose acceleration is qdd0, meets every row l <= G (qdd0, 0, 0) <= u
+    and the box lb <= x <= ub."""
+    nv = tau0.shape[0]
+    for i in range(nv):
+        if tau0[i] < lb[i] or tau0[i] > ub[i]:
+            return False
+    for r in range(G.shape[0]):
+        s = 0.0
+        for j in range(nv):
+            s += G[r, j] * qdd0[j]
+        if s < l[r] or s > u[r]:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut):  # pragma: no cover - compiled
+    """The QP in x = (tau, s, sigma): H[:nv, :nv] = M^-1, g[:nv] = -M^-1 tau0, and with
+    qdd = M^-1 tau - M^-1 h_eff the rows C = [G_q M^-1, G_s], lt = l + G_q M^-1 h_eff (ut alike)."""
+    nv = tau0.shape[0]
+    Mh = np.empty(nv)
+    for i in range(nv):
+        s = 0.0
+        t = 0.0
+        for j in range(nv):
+            H[i, j] = Minv[i, j]
+            s += Minv[i, j] * tau0[j]
+            t += Minv[i, j] * h_eff[j]
+        g[i] = -s
+        Mh[i] = t
+    for r in range(G.shape[0]):
+        shift = 0.0
+        for k in range(nv):
+            shift += G[r, k] * Mh[k]
+        for j in range(nv):
+            s = 0.0
+            for k in range(nv):
+                s += G[r, k] * Minv[k, j]
+            C[r, j] = s
+        for j in range(nv, G.shape[1]):
+            C[r, j] = G[r, j]
+        lt[r] = l[r] + shift
+        ut[r] = u[r] + shift
+
+
+_NONE = np.zeros(0, dtype=np.int64)
+_NONE.flags.writeable = False
+
+#: tolerance (m/s^2) within which level 2 keeps level 1's primary-task acceleration
+PRIORITY_TOL = 1e-4
+
+
+class TorqueQP:
+    """Builds and solves the torque QP of one controller; see the module docstring.
+
+    Args:
+        robot: the robot.
+        d_start: clearance below which a pair gets its barrier row (the avoidance task's d_start).
+        solver: a :class:`wbc.qp.solvers.Solver` or its name (:func:`available_solvers`).
+        settings: :class:`QPSettings`.
+        constraints: further :class:`wbc.qp.constraints.Constraint` objects, after the library's.
+    """
+
+    def __init__(self, robot: Robot, d_start: float, solver: str | Solver = "proxqp",
+                 settings: QPSettings | None = None, constraints: Sequence[Constraint] = ()):
+        self.solver = make_solver(solver)
+        self.robot = robot
+        self.d_start = float(d_start)
+        s = self.settings = settings or QPSettings()
+        if not (np.isfinite(s.slack_weight) and s.slack_weight > 0):
+            raise ValueError(f"QPSettings.slack_weight must be finite and > 0, got {s.slack_weight!r}")
+        if not (np.isfinite(s.budget) and s.budget > 0):
+            raise ValueError(f"QPSettings.budget must be finite and > 0 s, got {s.budget!r}")
+        self.pairs = PairBarriers(robot, d_start, s.k1, s.k2, s.margin, s.band, s.a_relax)
+        self.joints = JointLimits(robot, s.joint_rows, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q)
+        self.torque = TorqueBounds(robot)
+        for k, c in enumerate(constraints):
+            if not (isinstance(c, Constraint) and isinstance(getattr(c, "rows", None), int) and c.rows >= 0):
+                raise ValueError(f"constraints[{k}] must be a wbc.qp.constraints.Constraint with rows >= 0, got {c!r}")
+        self.constraints: list[Constraint] = [self.pairs, self.joints, self.torque, *constraints]
+        names = [c.name for c in self.constraints]
+        if len(set(names)) != len(names):
+            raise ValueError(f"constraints must have distinct names, got {names}")
+        nv = robot.nv
+        self.nv, self.P = nv, self.pairs.rows
+        n, n_in = nv + 2, sum(c.rows for c in self.constraints)
+        self.H, self.g = np.zeros((n, n)), np.zeros(n)
+        self.H[nv, nv] = self.H[nv + 1, nv + 1] = s.slack_weight
+        #: the rows over (qdd, s, sigma) (G, lq, uq) and over x = (tau, s, sigma) (C, l, u)
+        self.G, self.lq, self.uq = np.zeros((n_in, n)), np.zeros(n_in), np.zeros(n_in)
+        self.C, self.l, self.u = np.zeros((n_in, n)), np.zeros(n_in), np.zeros(n_in)
+        self.lb, self.ub = np.zeros(n), np.zeros(n)
+        self._lb0 = np.concatenate([np.full(nv, -np.inf), [0.0, 0.0]])  # before the constraints' bounds
+        self._ub0 = np.full(n, np.inf)
+        #: the row range of each constraint in C, by name
+        self.row_slices: dict[str, slice] = {}
+        r = 0
+        for c in self.constraints:
+            self.row_slices[c.name] = slice(r, r + c.rows)
+            r += c.rows
+        self._h_eff, self._qdd0 = np.zeros(nv), np.zeros(nv)
+        self._ctx = QPContext(nv, nv, nv + 1)
+        self._blocks = [(c, self.G[sl], self.lq[sl], self.uq[sl]) for c in self.constraints
+                        for sl in (self.row_slices[c.name],)]
+        self._x0 = np.zeros(n)
+        self.x = None  #: the last solution (tau, s, sigma), or the torque used on a fallback
+
+    def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> bool:
+        """Fill the rows G, lq, uq over (qdd, s, sigma) and the box lb, ub for the state, and check
+        the nominal torque tau0 (nv,) against them: tau_ext (nv,), the measured external joint
+        torque, enters the predicted acceleration qdd0 = M^-1 (tau0 + tau_ext - h). Returns whether
+        tau0 meets every row and bound (it then solves the QP); :meth:`to_torque` forms the QP."""
+        h = self._h_eff
+        if tau_ext is None:
+            np.copyto(h, state.nle)
+        else:
+            np.subtract(state.nle, tau_ext, out=h)
+        state_solve(state.L, tau0 - h, self._qdd0)
+        np.copyto(self.lb, self._lb0)
+        np.copyto(self.ub, self._ub0)
+        ctx = self._ctx
+        for c, G, l, u in self._blocks:
+            if c.rows:
+                c.fill(state, ctx, G, l, u)
+            c.bounds(state, self.lb, self.ub)
+        return feasible(tau0, self._qdd0, self.G, self.lq, self.uq, self.lb, self.ub)
+
+    def to_torque(self, state: State, tau0: np.ndarray) -> None:
+        """H, g and the rows C, l, u over x = (tau, s, sigma) from the assembled rows (M^-1 from
+        the State)."""
+        to_torque(self.G, self.lq, self.uq, state.Minv, self._h_eff, tau0, self.H, self.g, self.C, self.l, self.u)
+
+    def solve(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None,
+              primary: np.ndarray | None = None) -> tuple[np.ndarray, QPInfo]:
+        """The QP torque (nv,) and what happened; on any solver failure, tau0 clipped to the torque
+        bounds and the reason in info.fallback. Never raises for numerical reasons.
+
+        primary: (m, nv) Jacobian of a primary task (the master TCPs). The QP is then solved in two
+        levels with strict priority: level 1 keeps the primary task's acceleration J M^-1 tau
+        nearest to what tau0 commands, subject to every row; level 2 minimises the usual cost with
+        level 1's primary acceleration as an equality constraint.
+        """
+        start = time.perf_counter()
+        nv = self.nv
+        unconstrained = self.assemble(state, tau0, tau_ext)
+        limits = self.joints.chosen.copy()
+        if unconstrained:
+            self.x = self._x0.copy()
+            self.x[:nv] = tau0
+            return tau0.copy(), QPInfo("unconstrained", 0, 0.0, 0.0, False, _NONE, limits,
+                                       time=time.perf_counter() - start)
+        self.to_torque(state, tau0)
+        if primary is None:
+            res = self._call("single", self.H, self.g, self.C, self.l, self.u)
+            x, status, iters = res.x, res.status, res.iterations
+        else:
+            x, status, iters = self._solve_levels(state.Minv, primary, tau0, start)
+        elapsed = time.perf_counter() - start
+        over = elapsed > self.settings.budget
+        lo, hi = self.lb[:nv], self.ub[:nv]
+        if x is None:
+            tau = np.clip(tau0, lo, hi)
+            self.x = np.concatenate([tau, [0.0, 0.0]])
+            return tau, QPInfo(status, iters, 0.0, 0.0, False, _NONE, limits,
+                               fallback=f"QP not solved ({status}): summation torque used", time=elapsed,
+                               over_budget=over)
+        self.x = x
+        tau = np.clip(x[:nv], lo, hi)
+        P = self.P
+        rows = self.C[:P, :nv] @ tau + x[nv] - self.l[:P]
+        binding = np.flatnonzero(self.pairs.active & (rows < 1e-6 * (1.0 + np.abs(self.l[:P]))))
+        relaxed = bool(max(x[nv], x[nv + 1]) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
+        return tau, QPInfo(status, iters, float(x[nv]), float(x[nv + 1]), relaxed, binding, limits, time=elapsed,
+                           over_budget=over)
+
+    def _call(self, key: str, H, g, C, l, u) -> SolverResult:
+        """The solver on one problem with the box bounds; an exception or a non-finite x is a failure."""
+        try:
+            res = self.solver.solve(key, H, g, C, l, u, self.lb, self.ub)
+        except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
+            return SolverResult(None, f"error: {type(exc).__name__}: {exc}", 0)
+        if res.x is not None and not np.all(np.isfinite(res.x)):
+            return SolverResult(None, res.status, res.iterations)
+        return res
+
+    def _solve_levels(self, Minv: np.ndarray, primary: np.ndarray, tau0: np.ndarray, start: float):
+        """Level 1: min |J M^-1 (tau - tau0)|^2_Lambda + delta |tau - tau0|^2_M^-1 s.t. the rows,
+        Lambda = (J M^-1 J^T)^-1 the task's inertia and delta = 1e-2 a regulariser that keeps the
+        Hessian well conditioned (it only picks among level-1 optima when a row conflicts with the
+        task); level 2: the usual cost s.t. the rows and J M^-1 tau within PRIORITY_TOL (m/s^2) of
+        level 1's. If level 1 fails the single-level QP answers; if level 2 fails, or level 1 used
+        half the budget, level 1's torque is used; all are reported in the status."""
+        nv, solve = self.nv, self._call
+        JM = primary @ Minv
+        Lam = np.linalg.inv(JM @ primary.T + 1e-9 * np.eye(JM.shape[0]))
+        H1 = np.zeros_like(self.H)
+        H1[:nv, :nv] = JM.T @ Lam @ JM + 1e-2 * Minv
+        H1[nv:, nv:] = self.H[nv:, nv:]
+        g1 = np.zeros_like(self.g)
+        g1[:nv] = -H1[:nv, :nv] @ tau0
+        r1 = solve("level1", H1, g1, self.C, self.l, self.u)
+        if r1.x is None:
+            r = solve("single", self.H, self.g, self.C, self.l, self.u)
+            return r.x, f"level 1 {r1.status}: single-level QP {r.status}", r1.iterations + r.iterations
+        if time.perf_counter() - start > 0.5 * self.settings.budget:
+            return r1.x, f"{r1.status}: level 2 skipped (time budget)", r1.iterations
+        a1 = JM @ r1.x[:nv]
+        C2 = np.zeros((self.C.shape[0] + JM.shape[0], nv + 2))
+        C2[: self.C.shape[0]] = self.C
+        C2[self.C.shape[0]:, :nv] = JM
+        l2 = np.concatenate([self.l, a1 - PRIORITY_TOL])
+        u2 = np.concatenate([self.u, a1 + PRIORITY_TOL])
+        r2 = solve("level2", self.H, self.g, C2, l2, u2)
+        if r2.x is None:
+            return r1.x, f"level 2 {r2.status}: level 1 torque used", r1.iterations + r2.iterations
+        return r2.x, r2.status, r1.iterations + r2.iterations

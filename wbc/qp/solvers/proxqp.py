@@ -1,0 +1,64 @@
+"""ProxQP (proxsuite's dense solver), the default: built once per problem, warm-started.
+
+ProxQP's ``max_iter`` bounds its outer (augmented Lagrangian) iterations; each of them may run up
+to ``max_iter_in`` inner iterations, so ``max_iter`` alone does not bound the work (measured: 1.1 s
+and 300,200 iterations in one solve with max_iter = 200 when torque limits bind). Both are set
+here, so one solve takes at most max_iter * max_iter_in inner iterations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import proxsuite
+
+from wbc.qp.solvers.base import Solver, SolverResult
+
+_OK = (proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED,
+       proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE)
+
+
+class ProxQP(Solver):
+    """proxsuite.proxqp.dense, warm-started with the previous result of the same problem.
+
+    Args:
+        eps_abs: absolute tolerance.
+        max_iter: outer iterations; max_iter_in: inner iterations per outer one.
+    """
+
+    name = "proxqp"
+
+    def __init__(self, eps_abs: float = 1e-7, max_iter: int = 50, max_iter_in: int = 20):
+        for arg, val in (("max_iter", max_iter), ("max_iter_in", max_iter_in)):
+            if isinstance(val, bool) or not isinstance(val, int | np.integer) or val < 1:
+                raise ValueError(f"{arg} must be an integer >= 1, got {val!r}")
+        if not (np.isfinite(eps_abs) and eps_abs > 0):
+            raise ValueError(f"eps_abs must be finite and > 0, got {eps_abs!r}")
+        self.eps_abs, self.max_iter, self.max_iter_in = float(eps_abs), int(max_iter), int(max_iter_in)
+        self.max_iterations = self.max_iter * self.max_iter_in
+        self._qps: dict[str, proxsuite.proxqp.dense.QP] = {}
+
+    def _build(self, n: int, n_in: int) -> proxsuite.proxqp.dense.QP:
+        qp = proxsuite.proxqp.dense.QP(n, 0, n_in, True)
+        s = qp.settings
+        s.eps_abs, s.eps_rel = self.eps_abs, 0.0
+        s.max_iter, s.max_iter_in = self.max_iter, self.max_iter_in
+        s.verbose = False
+        s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        return qp
+
+    def solve(self, key, H, g, C, l, u, lb, ub) -> SolverResult:
+        """One solve; x None unless ProxQP reports solved."""
+        qp = self._qps.get(key)
+        try:
+            if qp is None or qp.model.n_in != C.shape[0]:
+                qp = self._qps[key] = self._build(H.shape[0], C.shape[0])
+                qp.init(H, g, None, None, C, l, u, lb, ub)
+            else:
+                qp.update(H, g, None, None, C, l, u, lb, ub)
+            qp.solve()
+        except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
+            self._qps.pop(key, None)
+            return SolverResult(None, f"error: {type(exc).__name__}: {exc}", 0)
+        res = qp.results
+        ok = res.info.status in _OK and np.all(np.isfinite(res.x))
+        return SolverResult(res.x.copy() if ok else None, str(res.info.status).rsplit(".", 1)[-1], int(res.info.iter))

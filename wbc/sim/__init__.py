@@ -1,0 +1,1 @@
+"""Simulation: the simulator, the paper's scenarios and their figures."""

@@ -1,0 +1,105 @@
+"""Figures and tables from simulation logs: the paper's Fig. 6, the per-pair summary, and the
+torso's share of the avoidance (the paper's symmetry remark, sec. III)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from wbc.model.robot import Robot
+from wbc.sim.simulator import Log
+
+
+def avoidance_torque(log: Log) -> np.ndarray:
+    """(N, nv) the skeleton avoidance task's torque (the task named "skeleton")."""
+    if "skeleton" not in log.task_torques:
+        raise ValueError(f"the log has no task named 'skeleton'; tasks are {list(log.task_torques)}")
+    return log.task_torques["skeleton"]
+
+
+def torso_joints(robot: Robot) -> list[int]:
+    """Indices in q of the torso joints (names starting with "torso")."""
+    return [k for k, n in enumerate(robot.joint_names) if n.startswith("torso")]
+
+
+def summary(log: Log, d_start: float) -> str:
+    """A table: minimum clearance per pair that came within d_start, peak avoidance torque,
+    whether any capsule touched."""
+    tau = avoidance_torque(log)
+    cmin = log.clearance.min(axis=0)
+    rows = [f"{'pair':<28}{'min clearance (m)':>18}{'at t (s)':>10}"]
+    for k in np.argsort(cmin):
+        if cmin[k] >= d_start:
+            continue
+        a, b = log.pair_names[k]
+        rows.append(f"{a + ' - ' + b:<28}{cmin[k]:>18.3f}{log.t[np.argmin(log.clearance[:, k])]:>10.2f}")
+    j = np.unravel_index(np.argmax(np.abs(tau)), tau.shape)
+    rows.append(f"peak avoidance torque {np.abs(tau).max():.1f} N m (joint {j[1]}, t = {log.t[j[0]]:.2f} s)")
+    touched = log.min_clearance <= 0.0
+    rows.append(f"capsules touched: {'YES' if touched else 'no'} (smallest clearance {log.min_clearance:.3f} m)")
+    return "\n".join(rows)
+
+
+def torso_share(log: Log, robot: Robot, window: tuple[float, float]) -> float:
+    """RMS of the change of avoidance torque on the torso joints over the RMS on the arm joints,
+    during the time window (s); the change is taken from the first tick, so that the constant
+    repulsion present at rest (upper arms near the abdomen) does not count."""
+    tau = avoidance_torque(log)
+    sel = (log.t >= window[0]) & (log.t <= window[1])
+    dtau = tau[sel] - tau[0]
+    torso = torso_joints(robot)
+    arms = [k for arm in robot.arms.values() for k in arm.joints]
+    return float(np.sqrt(np.mean(dtau[:, torso] ** 2)) / np.sqrt(np.mean(dtau[:, arms] ** 2)))
+
+
+def fig6(log: Log, robot: Robot, d_start: float, out: str | Path, stem: str) -> list[Path]:
+    """The paper's Fig. 6: (a) clearances of the last two left-arm segments (forearm, hand) to the
+    other segments, with the d_start line; (b) the avoidance torques per joint. Writes two PNGs
+    ``<stem>_fig6a_distances.png`` and ``<stem>_fig6b_torques.png`` under ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for ax, seg in zip(axes, ("left_fore", "left_hand"), strict=True):
+        for k, (a, b) in enumerate(log.pair_names):
+            if seg in (a, b):
+                other = b if a == seg else a
+                ax.plot(log.t, log.clearance[:, k], label=other)
+        ax.axhline(d_start, color="k", ls="--", lw=1, label="d_start")
+        ax.set_ylabel(f"{seg} clearance (m)")
+        ax.set_ylim(0.0, max(0.8, d_start * 1.5))
+        ax.legend(fontsize=7, ncol=3, loc="upper right")
+        ax.grid(alpha=0.3)
+    paths.append(_finish(fig, axes, "(a) distances of the left forearm and hand to the other segments",
+                         out / f"{stem}_fig6a_distances.png"))
+
+    tau = avoidance_torque(log)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    groups = [("torso", torso_joints(robot))]
+    groups += [(f"{name} arm", list(arm.joints)) for name, arm in robot.arms.items()]
+    for ax, (label, idx) in zip(axes, groups, strict=True):
+        for k in idx:
+            ax.plot(log.t, tau[:, k], label=robot.joint_names[k])
+        ax.set_ylabel(f"{label} (N m)")
+        ax.legend(fontsize=7, ncol=4, loc="upper right")
+        ax.grid(alpha=0.3)
+    paths.append(_finish(fig, axes, "(b) avoidance torques per joint", out / f"{stem}_fig6b_torques.png"))
+    return paths
+
+
+def _finish(fig, axes, title: str, path: Path) -> Path:
+    """Title the top panel, label the time axis, write the figure as PNG and close it."""
+    import matplotlib.pyplot as plt
+
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("t (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,151 @@
+"""The paper's experiments (sec. III) and the virtual human that drives them.
+
+In the paper a user guides Justin's arms by hand. Here a :class:`HumanPush` stands in for the hand:
+a saturated spring that drags a frame towards a target point during a time window, fading in and
+out over ``ramp`` seconds as a hand would. ``experiment1`` and ``experiment2`` build the task stack
+of :func:`justin_stack` and simulate at 1 kHz.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.checks import choice, nonnegative, positive
+from wbc.control.controller import MODES, Controller
+from wbc.model.robot import Robot
+from wbc.sim.simulator import Log, Simulator
+from wbc.state import State
+
+D_START = 0.30  #: the paper's starting distance (m)
+
+
+class HumanPush:
+    """A virtual hand dragging ``frame`` towards ``target`` (world, m).
+
+    f = K (target - p) - D pdot, its norm clipped to max_force (N), scaled by a smooth window that
+    rises over ``ramp`` s from ``start`` and falls over ``ramp`` s before start + duration. As a
+    disturbance it returns the generalised torque J^T f (nv,); ``last_force`` holds f.
+    """
+
+    def __init__(self, frame: str, target, stiffness: float = 300.0, max_force: float = 40.0,
+                 start: float = 0.5, duration: float = 3.0, damping: float = 0.0, ramp: float = 0.3,
+                 name: str | None = None):
+        self.frame = frame
+        self.target = np.asarray(target, dtype=float)
+        if self.target.shape != (3,) or not np.all(np.isfinite(self.target)):
+            raise ValueError(f"target must be 3 finite numbers (m), got {target!r}")
+        self.stiffness = positive("stiffness", stiffness)
+        self.max_force = positive("max_force", max_force)
+        self.start = float(nonnegative("start", start))
+        self.duration = positive("duration", duration)
+        self.damping = float(nonnegative("damping", damping))
+        self.ramp = float(nonnegative("ramp", ramp))
+        self.name = name or f"push_{frame}"
+        self.last_force = np.zeros(3)
+
+    def window(self, t: float) -> float:
+        """0 outside [start, start + duration], 1 inside, with C1 ramps."""
+        s, e = self.start, self.start + self.duration
+        if t <= s or t >= e:
+            return 0.0
+        if self.ramp == 0.0:
+            return 1.0
+        x = min(1.0, (t - s) / self.ramp, (e - t) / self.ramp)
+        return x * x * (3.0 - 2.0 * x)
+
+    def __call__(self, t: float, state: State) -> np.ndarray:
+        w = self.window(t)
+        if w == 0.0:
+            self.last_force = np.zeros(3)
+            return np.zeros(state.robot.nv)
+        fs = state.frame(self.frame)
+        f = self.stiffness * (self.target - fs.p) - self.damping * (fs.J[:3] @ state.v)
+        norm = np.linalg.norm(f)
+        if norm > self.max_force:
+            f *= self.max_force / norm
+        f *= w
+        self.last_force = f
+        return fs.J[:3].T @ f
+
+
+def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_stiffness=(400.0, 400.0),
+                 avoidance: dict | None = None) -> Controller:
+    """The experiments' controller: gravity, an impedance at each TCP holding its neutral pose
+    (stiffness (left, right) N/m), a weak posture task towards neutral, and skeleton avoidance
+    (linear shape, 200 N/m, critical damping; ``avoidance`` overrides its arguments)."""
+    from wbc.tasks import CartesianImpedance, GravityCompensation, JointPosture, SkeletonAvoidance
+
+    tasks = [GravityCompensation(robot)]
+    for arm, k in zip(("left", "right"), tcp_stiffness, strict=True):
+        tasks.append(CartesianImpedance(robot, robot.arms[arm].tcp, stiffness=k, damping_ratio=0.7))
+    tasks.append(JointPosture(robot, robot.neutral(), stiffness=5.0))
+    tasks.append(SkeletonAvoidance(robot, d_start=d_start, **({"stiffness": 200.0} | (avoidance or {}))))
+    return Controller(robot, tasks, mode=mode)
+
+
+def _robot(robot: Robot | None) -> Robot:
+    import wbc.robots
+
+    return wbc.robots.load("justin") if robot is None else robot
+
+
+def experiment1(mode: str = "sum", duration: float = 5.0, robot: Robot | None = None,
+                progress: bool | None = None) -> Log:
+    """Paper Fig. 5: a user drives the right arm towards the left arm; the left forearm moves away.
+
+    The user's hand pulls the right TCP towards a point beside the left hand. The right arm's
+    impedance is soft (the user guides it), the left arm's holds its pose, so the left arm yields
+    only to the repulsion.
+    """
+    choice("mode", mode, MODES)
+    robot = _robot(robot)
+    ctrl = justin_stack(robot, mode, tcp_stiffness=(400.0, 50.0))
+    duration = positive("duration", duration)
+    push = HumanPush("right_tcp", target=[0.55, 0.35, 1.15], stiffness=400.0, max_force=80.0,
+                     start=min(0.5, 0.1 * duration), duration=max(duration - 1.5, 0.5 * duration), damping=10.0)
+    return Simulator(robot, ctrl).run(duration, disturbance=push, progress=progress)
+
+
+def experiment2(mode: str = "sum", duration: float = 6.0, robot: Robot | None = None,
+                progress: bool | None = None) -> Log:
+    """Paper Fig. 6: both hands are pushed towards each other and held closer than d_start.
+
+    Two virtual hands pull the TCPs towards the mid-plane and past it, then hold; the repulsion
+    between the forearms and hands keeps the capsules apart while the push lasts.
+    """
+    choice("mode", mode, MODES)
+    robot = _robot(robot)
+    ctrl = justin_stack(robot, mode)
+    duration = positive("duration", duration)
+    pushes = [HumanPush(f"{arm}_tcp", target=[0.55, y, 1.12], stiffness=400.0, max_force=100.0,
+                        start=min(0.5, 0.1 * duration), duration=max(duration - 2.0, 0.5 * duration), damping=10.0)
+              for arm, y in (("left", -0.10), ("right", 0.10))]
+    return Simulator(robot, ctrl).run(duration, disturbance=pushes, progress=progress)
+
+
+def master_slave(master: str = "left", mode: str = "sum", duration: float = 9.0, robot: Robot | None = None,
+                 progress: bool | None = None) -> tuple[Log, np.ndarray]:
+    """Paper II-D: the master arm's TCP target lies just past the slave arm's hand; the master
+    reaches it while the slave yields. Returns the log and the master's target position (m).
+
+    master: "left" or "right" (the other arm is the slave).
+    """
+    import pinocchio as pin
+
+    choice("mode", mode, MODES)
+    robot = _robot(robot)
+    choice("master", master, tuple(robot.arms))
+    slave = next(a for a in robot.arms if a != master)
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
+    slave_tcp = data.oMf[robot.frame_id(robot.arms[slave].tcp)].translation
+    master_pose = data.oMf[robot.frame_id(robot.arms[master].tcp)].copy()
+    side = np.sign(slave_tcp[1])
+    target = slave_tcp + np.array([-0.05, -side * 0.10, 0.05])
+    # a stiffer repulsion than the experiments': the slave must clear the master's way on its own
+    ctrl = justin_stack(robot, mode, avoidance={"master": master, "stiffness": 600.0})
+    for task in ctrl.tasks:
+        if getattr(task, "frame", None) == robot.arms[master].tcp:
+            task.set_target(pin.SE3(master_pose.rotation, target))
+    log = Simulator(robot, ctrl).run(duration, progress=progress)
+    return log, target
