@@ -22,6 +22,12 @@ class Task:
         """Write the task's torque (nv,) N m at this state into out; return its potential (J)."""
         raise NotImplementedError
 
+    def jacobian(self, state: State) -> tuple[np.ndarray, np.ndarray] | None:
+        """The task's rows for priority levels (:mod:`wbc.control.priority`): its Jacobian J
+        (m, nv) and the damping R (m,) of each row (1/kg), or None when the task has no task space
+        that lower levels must leave alone."""
+        return None
+
     def torque(self, state: State) -> np.ndarray:
         """The task's torque (nv,) at the state, as a new array (convenience for scripts and tests)."""
         out = np.zeros(state.robot.nv)

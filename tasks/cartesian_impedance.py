@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.checks import nonnegative, scalar
+from wbc.control.priority import EPS
 from wbc.model.robot import Robot
 from wbc.state import State
 from wbc.state.kernels import inverse_quadratic
@@ -16,6 +17,9 @@ from wbc.state.kernels import inverse_quadratic
 from .base import Task
 
 Target = pin.SE3 | Callable[[float], pin.SE3]
+_log3, _Jlog3 = pin.log3, pin.Jlog3
+_EPS6 = np.full(6, EPS)
+_EPS6.flags.writeable = False
 
 
 class CartesianImpedance(Task):
@@ -63,7 +67,7 @@ class CartesianImpedance(Task):
         self.Kp = nonnegative("stiffness", kp, 3)
         self.Kr = nonnegative("rotational_stiffness", kr, 3)
         self.damping_ratio = damping_ratio
-        self._Rd, self._pd = np.eye(3), np.zeros(3)
+        self._Rd, self._pd, self._Re = np.eye(3), np.zeros(3), np.zeros((3, 3))
         if target is None:
             data = robot.model.createData()
             pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
@@ -115,20 +119,24 @@ class CartesianImpedance(Task):
         M = self._target_fn(t)
         return np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation)
 
+    def jacobian(self, state: State) -> tuple[np.ndarray, np.ndarray]:
+        """The frame's Jacobian (6, nv) and the projectors' regularisation EPS per row."""
+        return state.frame(self.frame_id).J, _EPS6
+
     def compute(self, state: State, out: np.ndarray) -> float:
         """J^T (f, m) into out (N m); returns the spring potential U (J)."""
         Rd, pd = (self._Rd, self._pd) if self._target_fn is None else self.target_at(state.t)
         fs = state.frame(self.frame_id)
-        Re = Rd.T @ fs.R
-        return impedance_torque(fs.R, fs.p, fs.J, pd, pin.log3(Re), pin.Jlog3(Re), self._Kp, self._Kr, self._zeta,
-                                state.L, state.v, out)
+        Re = np.dot(Rd.T, fs.R, out=self._Re)
+        return impedance_torque(fs.R, fs.p, fs.J, pd, _log3(Re), _Jlog3(Re), self._Kp, self._Kr, self._zeta,
+                                state.L, state.L_inv_diag, state.v, out)
 
 
 @numba.njit(cache=True)
-def impedance_torque(R, p, J, pd, eo, Jl, Kp, Kr, zeta, L, v, tau):  # pragma: no cover - compiled
+def impedance_torque(R, p, J, pd, eo, Jl, Kp, Kr, zeta, L, Ld, v, tau):  # pragma: no cover - compiled
     """tau = J^T (f, m) of :class:`CartesianImpedance` (written into tau) from the frame's pose
     (R, p), its Jacobian J (6, nv), the target position pd, the orientation error eo = log3(R_d^T R)
-    and Jl = Jlog3(R_d^T R); returns U (J)."""
+    and Jl = Jlog3(R_d^T R), with M = L L^T (Ld = 1 / diag(L)); returns U (J)."""
     nv = v.shape[0]
     ep = np.empty(3)
     for i in range(3):
@@ -147,7 +155,7 @@ def impedance_torque(R, p, J, pd, eo, Jl, Kp, Kr, zeta, L, v, tau):  # pragma: n
         w[3 + i] = R[i, 0] * ml[0] + R[i, 1] * ml[1] + R[i, 2] * ml[2]
     y = np.empty(nv)
     for i in range(6):
-        inv_mass = inverse_quadratic(L, J[i], y)
+        inv_mass = inverse_quadratic(L, Ld, J[i], y)
         twist = 0.0
         for a in range(nv):
             twist += J[i, a] * v[a]

@@ -8,6 +8,7 @@ import numba
 import numpy as np
 
 from wbc.checks import nonnegative
+from wbc.control.priority import EPS
 from wbc.model.robot import Robot
 from wbc.state import State
 
@@ -52,6 +53,8 @@ class JointPosture(Task):
         self.stiffness = stiffness
         self.damping = damping
         self._e = np.zeros(robot.nv)
+        self._rows = np.eye(robot.nv)[self.joints]
+        self._eps = np.full(self.joints.size, EPS)
 
     @property
     def q_ref(self) -> np.ndarray:
@@ -81,6 +84,10 @@ class JointPosture(Task):
         self._critical = value is None
         n = self.joints.size
         self._D = np.zeros(n) if value is None else nonnegative("damping", value, n).copy()
+
+    def jacobian(self, state: State) -> tuple[np.ndarray, np.ndarray]:
+        """The selection rows of the chosen coordinates (joints, nv) and EPS per row."""
+        return self._rows, self._eps
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """-K e - D v into out (N m), e = q (-) q_ref; returns 1/2 e^T K e (J)."""

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from wbc.checks import nonnegative, positive
+from wbc.checks import positive, scalar
 from wbc.collision.pairs import PairEvaluator, PairResult
 from wbc.collision.repulsion import (
     CUSTOM,
@@ -17,6 +17,7 @@ from wbc.collision.repulsion import (
     saturation_clearance,
     shape_values,
 )
+from wbc.control.priority import EPS, MU, segment_arms
 from wbc.model.robot import Robot
 from wbc.state import State
 
@@ -48,13 +49,15 @@ class SkeletonAvoidance(Task):
             as a pair falls behind the segment's closest one, so the torque stays continuous.
         damping_ramp: clearance band (m) below d_start over which the damping fades in (C1), so
             the torque stays continuous when a pair becomes active; default 0.2 d_start.
-        master: the master arm (a name of robot.arms) or None (paper II-D): its TCP task is primary
-            and the avoidance acts in its null space; the other arms are slaves unless ``slaves``
-            says otherwise. See :mod:`wbc.control.priority`.
-        slaves: the slave arms: the avoidance is their primary task and their TCP tasks act in its
-            null space; with master=None and both arms slaves, a human arm plays the master (pHRI).
+        master: the master arm (a name of robot.arms) or None (paper II-D); the other arms are
+            slaves unless ``slaves`` says otherwise.
+        slaves: the slave arms: the pairs that involve their segments are this task's rows when
+            the controller orders its tasks in priority levels (:mod:`wbc.control.priority`); with
+            master=None and both arms slaves, a human arm plays the master (pHRI). The controller's
+            ``levels`` set the order itself.
 
-    The parameters are read once, at construction: to change them, build a new task.
+    The gains (stiffness, max_force, damping, damping_ratio, extra_damping, extra_damping_band,
+    damping_ramp) are attributes that may be set (validated); d_start, d1 and the shape are fixed.
     """
 
     def __init__(self, robot: Robot, d_start: float = 0.30, shape: str | CustomShape | tuple = "linear",
@@ -64,16 +67,7 @@ class SkeletonAvoidance(Task):
                  master: str | None = None, slaves: Sequence[str] | None = None, name: str = "skeleton"):
         self.robot = robot
         self.name = name
-        self.d_start = positive("d_start", d_start)
-        self.stiffness = positive("stiffness", stiffness)
-        self.max_force = positive("max_force", max_force)
-        self.damping = -1.0 if damping is None else float(nonnegative("damping", damping))
-        self.damping_ratio = float(nonnegative("damping_ratio", damping_ratio))
-        self.extra_damping = float(nonnegative("extra_damping", extra_damping))
-        if self.extra_damping < 1.0:
-            raise ValueError(f"extra_damping must be >= 1, got {extra_damping!r}")
-        self.extra_damping_band = positive("extra_damping_band", extra_damping_band)
-        self.damping_ramp = positive("damping_ramp", 0.2 * self.d_start if damping_ramp is None else damping_ramp)
+        self._d_start = positive("d_start", d_start)
         arms = list(robot.arms)
         if master is not None and master not in arms:
             raise ValueError(f"master must be one of {arms} or None, got {master!r}")
@@ -84,54 +78,169 @@ class SkeletonAvoidance(Task):
             if s not in arms or s == master:
                 raise ValueError(f"slaves must be arms of {arms} other than the master, got {slaves!r}")
         self.master, self.slaves = master, tuple(slaves)
-        self.d1 = self.d_start / 3 if d1 is None else positive("d1", d1)
-        if not self.d1 < self.d_start:
-            raise ValueError(f"d1 must be < d_start = {self.d_start}, got {d1!r}")
+        self._d1 = self._d_start / 3 if d1 is None else positive("d1", d1)
+        if not self._d1 < self._d_start:
+            raise ValueError(f"d1 must be < d_start = {self._d_start}, got {d1!r}")
         self.custom: CustomShape | None = None
         if isinstance(shape, str):
             if shape not in SHAPES:
                 raise ValueError(f"shape must be one of {SHAPES} or a CustomShape / (h, potential), got {shape!r}")
-            self.shape = shape
-            self._code = SHAPES.index(shape)
-            self._c_sat = float(saturation_clearance(self._code, self.stiffness, self.d_start, self.d1,
-                                                     self.max_force))
+            self._shape, self._code = shape, SHAPES.index(shape)
         else:
             if isinstance(shape, tuple) and len(shape) == 2 and all(callable(f) for f in shape):
                 shape = CustomShape(*shape)
             if not isinstance(shape, CustomShape):
                 raise ValueError(f"shape must be one of {SHAPES} or a CustomShape / (h, potential), got {shape!r}")
-            check_custom_shape(shape, self.d_start)
-            self.shape, self.custom, self._code, self._c_sat = "custom", shape, CUSTOM, -np.inf
+            check_custom_shape(shape, self._d_start)
+            self._shape, self.custom, self._code = "custom", shape, CUSTOM
         sk = robot.skeleton
         P = len(sk.pairs)
         self._pair_a = np.ascontiguousarray(sk.pair_index[:, 0])
         self._pair_b = np.ascontiguousarray(sk.pair_index[:, 1])
+        seg_arm = segment_arms(robot)
+        #: (pairs,) the pairs whose rows form this task's space for priority levels: those that
+        #: involve a slave arm's segment, or every pair when no arm is a slave
+        self.level_pairs = np.array([not self.slaves or seg_arm[a] in self.slaves or seg_arm[b] in self.slaves
+                                     for a, b in sk.pair_index], dtype=bool).reshape(P)
         self.h = np.zeros(P)            #: last tick: repulsion magnitude per pair (N)
         self.fa = np.zeros((P, 3))      #: last tick: force on the collision point of segment a (N)
         self.fb = np.zeros((P, 3))      #: last tick: force on the collision point of segment b (N)
         self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with clearance < d_start
         self._given = np.zeros((3, P))
-        params = np.array([self.stiffness, self.d_start, self.d1, self.max_force, self._c_sat, self.damping,
-                           self.damping_ratio, self.extra_damping, self.extra_damping_band, self.damping_ramp])
-        self._kernel_tail = (self._code, params, self._given, np.zeros(len(sk.segments)), self.h, self.fa,
+        self._params = np.zeros(10)
+        self._gains = {"stiffness": 0.0, "max_force": 0.0, "damping": -1.0, "damping_ratio": 0.0,
+                       "extra_damping": 1.0, "extra_damping_band": 1.0, "damping_ramp": 1.0}
+        self.stiffness = stiffness
+        self.max_force = max_force
+        self.damping = damping
+        self.damping_ratio = damping_ratio
+        self.extra_damping = extra_damping
+        self.extra_damping_band = extra_damping_band
+        self.damping_ramp = 0.2 * self._d_start if damping_ramp is None else damping_ramp
+        self._kernel_tail = (self._code, self._params, self._given, np.zeros(len(sk.segments)), self.h, self.fa,
                              self.fb, self.active)
         self._evaluator: PairEvaluator | None = None
+        self._bound: State | None = None  # the State whose arrays _head holds
+        self._head: tuple = ()
+
+    @property
+    def d_start(self) -> float:
+        """Clearance (m) below which a pair repels; fixed (the controller sizes its State and QP by it)."""
+        return self._d_start
+
+    @property
+    def d1(self) -> float:
+        """Where the exponential shape turns linear (m); fixed."""
+        return self._d1
+
+    @property
+    def shape(self) -> str:
+        """"linear", "hyperbolic", "exponential" or "custom"; fixed."""
+        return self._shape
+
+    def _set_gain(self, name: str, value: float) -> None:
+        self._gains[name] = value
+        g = self._gains
+        c_sat = -np.inf if self.custom is not None else float(
+            saturation_clearance(self._code, g["stiffness"], self._d_start, self._d1, g["max_force"]))
+        self._params[:] = (g["stiffness"], self._d_start, self._d1, g["max_force"], c_sat, g["damping"],
+                           g["damping_ratio"], g["extra_damping"], g["extra_damping_band"], g["damping_ramp"])
+
+    @property
+    def stiffness(self) -> float:
+        """k of the built-in shapes (N/m for linear and exponential, N m for hyperbolic), > 0."""
+        return self._gains["stiffness"]
+
+    @stiffness.setter
+    def stiffness(self, value: float) -> None:
+        self._set_gain("stiffness", positive("stiffness", value))
+
+    @property
+    def max_force(self) -> float:
+        """Saturation of h (N), > 0."""
+        return self._gains["max_force"]
+
+    @max_force.setter
+    def max_force(self, value: float) -> None:
+        self._set_gain("max_force", positive("max_force", value))
+
+    @property
+    def damping(self) -> float | None:
+        """c_a = c_b (N s/m) along the normal, or None for critical damping."""
+        d = self._gains["damping"]
+        return None if d < 0 else d
+
+    @damping.setter
+    def damping(self, value: float | None) -> None:
+        self._set_gain("damping", -1.0 if value is None else scalar("damping", value))
+
+    @property
+    def damping_ratio(self) -> float:
+        """zeta of the default damping, >= 0."""
+        return self._gains["damping_ratio"]
+
+    @damping_ratio.setter
+    def damping_ratio(self, value: float) -> None:
+        self._set_gain("damping_ratio", scalar("damping_ratio", value))
+
+    @property
+    def extra_damping(self) -> float:
+        """Factor (>= 1) on the damping of collision points that are not their segment's closest."""
+        return self._gains["extra_damping"]
+
+    @extra_damping.setter
+    def extra_damping(self, value: float) -> None:
+        x = scalar("extra_damping", value)
+        if x < 1.0:
+            raise ValueError(f"extra_damping must be >= 1, got {value!r}")
+        self._set_gain("extra_damping", x)
+
+    @property
+    def extra_damping_band(self) -> float:
+        """Clearance band (m) over which extra_damping grows from 1, > 0."""
+        return self._gains["extra_damping_band"]
+
+    @extra_damping_band.setter
+    def extra_damping_band(self, value: float) -> None:
+        self._set_gain("extra_damping_band", positive("extra_damping_band", value))
+
+    @property
+    def damping_ramp(self) -> float:
+        """Clearance band (m) below d_start over which the damping fades in, > 0."""
+        return self._gains["damping_ramp"]
+
+    @damping_ramp.setter
+    def damping_ramp(self, value: float) -> None:
+        self._set_gain("damping_ramp", positive("damping_ramp", value))
+
+    def jacobian(self, state: State) -> tuple[np.ndarray, np.ndarray]:
+        """For priority levels: the gradient rows n^T (J_a - J_b) of the level pairs within d_start
+        (:attr:`level_pairs`), and their damping EPS + MU (1 - w), w = smoothstep((d_start - c) /
+        damping_ramp), so that a pair joins the level continuously (:mod:`wbc.control.priority`)."""
+        c = state.pairs.clearance
+        sel = np.flatnonzero(self.level_pairs & (c < self._d_start))
+        x = np.clip((self._d_start - c[sel]) / self.damping_ramp, 0.0, 1.0)
+        return state.pairs.grad[sel], EPS + MU * (1.0 - x * x * (3.0 - 2.0 * x))
 
     def shape_values(self, clearance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(h, U, kappa) at the clearances (m): force magnitude (N), potential (J), -dh/dc (N/m)."""
         c = np.ascontiguousarray(clearance, dtype=float)
         if self.custom is not None:
             return self.custom.evaluate(c, self.d_start)
-        return shape_values(self._code, c, self.stiffness, self.d_start, self.d1, self.max_force, self._c_sat)
+        p = self._params
+        return shape_values(self._code, c, p[0], p[1], p[2], p[3], p[4])
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """tau_c of eq. (20) into out (N m); returns U_c,tot (J), eq. (14)."""
         pairs = state.pairs
         if self.custom is not None:
-            self._given[:] = self.custom.evaluate(pairs.clearance, self.d_start)
-        code, params, given, seg_min, h, fa, fb, active = self._kernel_tail
-        return avoidance(pairs.clearance, pairs.normal, pairs.Ja, pairs.Jb, self._pair_a, self._pair_b, state.v,
-                         state.L, code, params, given, seg_min, out, h, fa, fb, active)
+            self._given[:] = self.custom.evaluate(pairs.clearance, self._d_start)
+        if self._bound is not state:  # a State's arrays keep their identity: bind them once
+            self._bound = state
+            self._head = (pairs.clearance, pairs.normal, pairs.Ja, pairs.Jb, self._pair_a, self._pair_b, state.v,
+                          state.L, state.L_inv_diag, *self._kernel_tail[:4])
+        tail = self._kernel_tail
+        return avoidance(*self._head, out, tail[4], tail[5], tail[6], tail[7])
 
     def evaluate(self, q: np.ndarray) -> PairResult:
         """Every pair at configuration q (nv,): names, witness points, d, clearance d - d0, ..."""

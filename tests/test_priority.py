@@ -61,8 +61,7 @@ def test_phri_both_slaves_put_the_tcp_tasks_behind_the_avoidance(justin):
     st = close_state(justin)
     ctrl.compute(st.q, st.v)
     st, d = ctrl.state, ctrl.diagnostics
-    roles = ctrl._priority[0]
-    assert list(roles) == ["gravity", "slave", "slave", "other", "avoidance"]
+    assert ctrl.levels == [[0], [4], [1, 2, 3]]  # gravity; avoidance; both TCPs and the posture
     full = st.pairs.clearance < 0.30 - 0.2 * 0.30  # rows at full weight
     assert full.sum() >= 2
     G = st.pairs.grad[full]
@@ -92,3 +91,54 @@ def test_master_reaches_past_the_yielding_slave(justin, master, mode):
     s = list(justin.arms[slave].joints)
     assert np.abs(log.q[-1, s] - log.q[0, s]).max() > 0.3  # the slave yields
     assert not log.fallback
+
+
+def test_levels_are_checked_and_named(justin):
+    tasks = justin_stack(justin).tasks
+    grav, left, right, posture, sca = tasks
+    with pytest.raises(ValueError, match=r"every task must be in a level; missing \['skeleton'\]"):
+        wbc.Controller(justin, tasks, levels=[[grav, left], [right, posture]])
+    with pytest.raises(ValueError, match="'posture' is in more than one level"):
+        wbc.Controller(justin, tasks, levels=[[grav, posture], [sca], [left, right, "posture"]])
+    with pytest.raises(ValueError, match=r"levels\[1\]: 'nobody' is not one of the controller's tasks"):
+        wbc.Controller(justin, tasks, levels=[[grav], ["nobody"]])
+    with pytest.raises(ValueError, match=r"levels\[0\] must be a non-empty list"):
+        wbc.Controller(justin, tasks, levels=[[], tasks])
+    master = wbc.tasks.SkeletonAvoidance(justin, master="left")
+    with pytest.raises(ValueError, match="names a master or slaves: give the controller its priority levels"):
+        wbc.Controller(justin, [grav, left, right, posture, master])
+
+
+def test_one_level_is_the_sum_and_levels_accept_names(justin):
+    """All tasks in one level: no projection, the summation torque; names and objects mix."""
+    st = close_state(justin)
+    flat = justin_stack(justin)
+    one = wbc.Controller(justin, flat.tasks, levels=[["gravity", flat.tasks[1], "impedance_right_tcp", "posture",
+                                                      "skeleton"]])
+    np.testing.assert_allclose(one.compute(st.q, st.v), flat.compute(st.q, st.v), rtol=0, atol=1e-12)
+
+
+def test_a_users_task_with_a_jacobian_protects_its_space(justin):
+    """A user's task in the first level, with its own jacobian(): what the levels below add does
+    not accelerate its task space (here the x and y of the right TCP)."""
+
+    class HoldXY(wbc.tasks.Task):
+        name = "hold_xy"
+
+        def compute(self, state, out):
+            out[:] = 0.0
+            return 0.0
+
+        def jacobian(self, state):
+            return state.frame("right_tcp").J[:2], np.full(2, 1e-6)
+
+    st = close_state(justin)
+    base = justin_stack(justin)
+    hold = HoldXY()
+    ctrl = wbc.Controller(justin, [*base.tasks, hold], levels=[[base.tasks[0], hold], base.tasks[1:]])
+    tau = ctrl.compute(st.q, st.v)
+    st = ctrl.state
+    J = st.frame("right_tcp").J[:2]
+    g = ctrl.diagnostics.task_torques["gravity"]
+    assert np.abs(J @ st.Minv @ (tau - g)).max() < 1e-4 * max(1.0, np.abs(J @ st.Minv @ (base.compute(st.q, st.v)
+                                                                                            - g)).max())

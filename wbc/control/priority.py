@@ -1,27 +1,29 @@
-"""Master/slave prioritisation of the arms (paper sec. II-D) with dynamically consistent null spaces.
+"""Priority levels of a controller (paper sec. II-D) with dynamically consistent null spaces.
 
-The "master" arm has its goal (its TCP task) as the primary task and the collision avoidance in
-its null space; a "slave" arm must keep the avoidance as its main task and follows its own goal in
-the avoidance's null space; with a human arm as the master, both robot arms are slaves (pHRI).
-In summation mode the torque is
+A controller may order its tasks in levels, highest first. In summation mode the torque is
 
-    tau = g + tau_master + N_1^T tau_c + N_12^T (tau_slaves + tau_others),
+    tau = sum_k N_k^T tau_k,
 
-with tau_master the master TCP tasks' torques, tau_c the avoidance torque, tau_slaves the slave TCP
-tasks' torques and tau_others the remaining tasks (posture, ...). N_1^T = I - J_1^T Lambda_1 J_1 M^-1
-is the dynamically consistent null-space projector of the stacked master TCP Jacobians J_1,
-Lambda_1 = (J_1 M^-1 J_1^T)^-1, so nothing below level 1 accelerates the master TCP. N_12 is the
-projector of [J_1; W G], G the rows n^T (J_a - J_b) of the pairs within d_start that involve a
-slave segment and W their activations: the rows enter as the damped projector
-N^T = I - J^T (J M^-1 J^T + R)^-1 J M^-1 with R = diag(r_p), r_p = eps + mu (1 - w_p), so a pair
-that enters d_start joins the avoidance task gradually and the torque stays continuous.
+with tau_k the sum of the torques of the tasks of level k and N_k^T = I - J^T (J M^-1 J^T + R)^-1
+J M^-1 the (damped) dynamically consistent null-space projector of the stacked task Jacobians J
+of all levels above k (N_1 = I), so that nothing below a level accelerates that level's task
+space. A task gives its rows through ``jacobian(state) -> (J (m, nv), R (m,))`` or None (no task
+space, e.g. gravity compensation or a posture at the lowest level); R is the damping of each row
+(1/kg): EPS for an ordinary task, larger for rows that are entering (the skeleton's pairs fade in
+with their activation, so the torque stays continuous).
+
+The paper's master/slave case is three levels: ``[[gravity, master TCP], [avoidance], [slave TCP,
+posture]]``: the master arm's goal is primary, the avoidance acts in its null space, the slave's goal
+in the avoidance's null space. With a human arm as the master (pHRI) both robot arms are slaves:
+``[[gravity], [avoidance], [TCP tasks, posture]]``. In QP mode the levels above the avoidance's
+form the primary task of a two-level QP (:meth:`wbc.qp.TorqueQP.solve`).
 """
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Sequence
 
-from wbc.collision.repulsion import smoothstep
+import numpy as np
 
 #: regularisation of the projectors (m/s^2 per N, i.e. 1/kg)
 EPS = 1e-6
@@ -44,38 +46,72 @@ def projector(J: np.ndarray, Minv: np.ndarray, R: np.ndarray | None = None) -> n
 def segment_arms(robot) -> np.ndarray:
     """(segments,) the arm each skeleton segment belongs to ("" for none, e.g. the torso)."""
     out = np.full(len(robot.skeleton.segments), "", dtype=object)
+    S = robot.coupling
     for k, j in enumerate(robot.skeleton.joint):
-        vidx = robot.model.joints[int(j)].idx_v
+        vs = robot.model.idx_vs[int(j)]
         for name, arm in robot.arms.items():
-            if any(robot.coupling[vidx, a] != 0 for a in arm.joints):
+            if any(S[vs, a] != 0 for a in arm.joints):
                 out[k] = name
     return out
 
 
-def prioritised_torque(state, torques: np.ndarray, roles: np.ndarray, master_jacobians: list[np.ndarray],
-                       pair_is_slave: np.ndarray, d_start: float, band: float) -> np.ndarray:
-    """The summation-mode torque with priorities (module docstring).
+def resolve_levels(tasks: Sequence, levels: Sequence[Sequence]) -> list[list[int]]:
+    """The levels as lists of task indices; each level lists tasks (objects or names), every task
+    in exactly one level."""
+    names = [t.name for t in tasks]
+    out, seen = [], set()
+    for n, level in enumerate(levels):
+        if isinstance(level, str) or not isinstance(level, Sequence) or not level:
+            raise ValueError(f"levels[{n}] must be a non-empty list of tasks or task names, got {level!r}")
+        idx = []
+        for item in level:
+            k = next((i for i, t in enumerate(tasks) if t is item), None) if not isinstance(item, str) else \
+                (names.index(item) if item in names else None)
+            if k is None:
+                raise ValueError(f"levels[{n}]: {item!r} is not one of the controller's tasks {names}")
+            if k in seen:
+                raise ValueError(f"levels: task {names[k]!r} is in more than one level")
+            seen.add(k)
+            idx.append(k)
+        out.append(idx)
+    missing = [names[k] for k in range(len(tasks)) if k not in seen]
+    if missing:
+        raise ValueError(f"levels: every task must be in a level; missing {missing}")
+    return out
+
+
+def prioritised_torque(state, torques: np.ndarray, levels: list[list[int]], tasks: Sequence) -> np.ndarray:
+    """tau = sum_k N_k^T tau_k over the levels (module docstring).
 
     Args:
         state: the tick's State.
         torques: (tasks, nv) each task's torque this tick.
-        roles: (tasks,) per task "gravity", "master", "avoidance", "slave" or "other".
-        master_jacobians: the master TCP Jacobians (6, nv) each.
-        pair_is_slave: (pairs,) the pair involves a segment of a slave arm.
-        d_start, band: activation of a pair row: w = smoothstep((d_start - c) / band).
+        levels: task indices per level, highest first (:func:`resolve_levels`).
+        tasks: the tasks (for their ``jacobian(state)``).
     """
     Minv = state.Minv
+    tau = np.zeros(Minv.shape[0])
+    Js: list[np.ndarray] = []
+    Rs: list[np.ndarray] = []
+    for level in levels:
+        tau_k = torques[level].sum(axis=0)
+        tau += projector(np.vstack(Js), Minv, np.concatenate(Rs)) @ tau_k if Js else tau_k
+        for k in level:
+            rows = tasks[k].jacobian(state)
+            if rows is not None and rows[0].shape[0]:
+                Js.append(rows[0])
+                Rs.append(rows[1])
+    return tau
 
-    def pick(role: str) -> np.ndarray:
-        return torques[roles == role].sum(axis=0)
 
-    J1 = np.vstack(master_jacobians) if master_jacobians else np.zeros((0, Minv.shape[0]))
-    N1T = projector(J1, Minv)
-    pairs = state.pairs
-    sel = np.flatnonzero(pair_is_slave & (pairs.clearance < d_start))
-    w = np.array([smoothstep((d_start - c) / band) for c in pairs.clearance[sel]])
-    G = pairs.grad[sel]
-    J12 = np.vstack([J1, G])
-    R = np.concatenate([np.full(J1.shape[0], EPS), EPS + MU * (1.0 - w)])
-    N12T = projector(J12, Minv, R)
-    return pick("gravity") + pick("master") + N1T @ pick("avoidance") + N12T @ (pick("slave") + pick("other"))
+def primary_jacobian(state, levels: list[list[int]], tasks: Sequence, avoidance: int) -> np.ndarray | None:
+    """The stacked Jacobians of the levels above the one holding task `avoidance`, or None."""
+    Js = []
+    for level in levels:
+        if avoidance in level:
+            break
+        for k in level:
+            rows = tasks[k].jacobian(state)
+            if rows is not None and rows[0].shape[0]:
+                Js.append(rows[0])
+    return np.vstack(Js) if Js else None

@@ -72,15 +72,22 @@ def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_
                  avoidance: dict | None = None) -> Controller:
     """The experiments' controller: gravity, an impedance at each TCP holding its neutral pose
     (stiffness (left, right) N/m), a weak posture task towards neutral, and skeleton avoidance
-    (linear shape, 200 N/m, critical damping; ``avoidance`` overrides its arguments)."""
+    (linear shape, 200 N/m, critical damping; ``avoidance`` overrides its arguments). When the
+    avoidance names a master or slaves, the paper's priority levels (sec. II-D): [gravity, master
+    TCP], [avoidance], [slave TCPs, posture]."""
     from wbc.tasks import CartesianImpedance, GravityCompensation, JointPosture, SkeletonAvoidance
 
-    tasks = [GravityCompensation(robot)]
-    for arm, k in zip(("left", "right"), tcp_stiffness, strict=True):
-        tasks.append(CartesianImpedance(robot, robot.arms[arm].tcp, stiffness=k, damping_ratio=0.7))
-    tasks.append(JointPosture(robot, robot.neutral(), stiffness=5.0))
-    tasks.append(SkeletonAvoidance(robot, d_start=d_start, **({"stiffness": 200.0} | (avoidance or {}))))
-    return Controller(robot, tasks, mode=mode)
+    gravity = GravityCompensation(robot)
+    tcp = {arm: CartesianImpedance(robot, robot.arms[arm].tcp, stiffness=k, damping_ratio=0.7)
+           for arm, k in zip(("left", "right"), tcp_stiffness, strict=True)}
+    posture = JointPosture(robot, robot.neutral(), stiffness=5.0)
+    sca = SkeletonAvoidance(robot, d_start=d_start, **({"stiffness": 200.0} | (avoidance or {})))
+    tasks = [gravity, tcp["left"], tcp["right"], posture, sca]
+    levels = None
+    if sca.master is not None or sca.slaves:
+        masters = [tcp[a] for a in tcp if a not in sca.slaves]
+        levels = [[gravity, *masters], [sca], [*(tcp[a] for a in sca.slaves), posture]]
+    return Controller(robot, tasks, mode=mode, levels=levels)
 
 
 def _robot(robot: Robot | None) -> Robot:
@@ -144,8 +151,6 @@ def master_slave(master: str = "left", mode: str = "sum", duration: float = 9.0,
     target = slave_tcp + np.array([-0.05, -side * 0.10, 0.05])
     # a stiffer repulsion than the experiments': the slave must clear the master's way on its own
     ctrl = justin_stack(robot, mode, avoidance={"master": master, "stiffness": 600.0})
-    for task in ctrl.tasks:
-        if getattr(task, "frame", None) == robot.arms[master].tcp:
-            task.set_target(pin.SE3(master_pose.rotation, target))
+    ctrl.tasks[1 if master == "left" else 2].set_target(pin.SE3(master_pose.rotation, target))
     log = Simulator(robot, ctrl).run(duration, progress=progress)
     return log, target

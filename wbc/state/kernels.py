@@ -47,9 +47,9 @@ def reduce_vector(xm, S_k, S_j, S_v, out):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L):  # pragma: no cover - compiled
-    """M = S^T Mm S, g = S^T gm, L with M = L L^T; returns the kinetic energy 1/2 v^T M v (J).
-    A pivot below 1e-300 (a massless chain) is replaced by 1e-150, so L stays finite."""
+def reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L, Ld):  # pragma: no cover - compiled
+    """M = S^T Mm S, g = S^T gm, L with M = L L^T and Ld = 1 / diag(L); returns the kinetic energy
+    1/2 v^T M v (J). A pivot below 1e-300 (a massless chain) is replaced by 1e-150, so L stays finite."""
     nv = M.shape[0]
     ne = S_k.shape[0]
     M[:] = 0.0
@@ -64,11 +64,12 @@ def reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L):  # pragma: no cover - 
         for k in range(j):
             s -= L[j, k] * L[j, k]
         L[j, j] = np.sqrt(s) if s > 1e-300 else 1e-150
+        Ld[j] = 1.0 / L[j, j]
         for i in range(j + 1, nv):
             s = M[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
-            L[i, j] = s / L[j, j]
+            L[i, j] = s * Ld[j]
     T = 0.0
     for i in range(nv):
         for j in range(nv):
@@ -95,13 +96,13 @@ def frame_kinematics(X, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out, p_o
 
 
 @numba.njit(cache=True)
-def tick(X, J, Mm, gm, v, S_k, S_j, S_v, M, g, L, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum,
+def tick(X, J, Mm, gm, v, S_k, S_j, S_v, M, g, L, Ld, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum,
          cutoff, end_a, end_b, pa, pb, sa, sb, d, clearance, normal, Ja, Jb, grad, f_joint, f_R, f_p, fR, fp,
          fJ):  # pragma: no cover - compiled
     """After pinocchio's crba and gravity: M, g, L (:func:`reduce_and_factor`), every pair
     (:func:`wbc.collision.kernels.evaluate_pairs`) and the tracked frames. Returns (index of the
     closest pair or -1, kinetic energy J)."""
-    T = reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L)
+    T = reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L, Ld)
     k = evaluate_pairs(X, J, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum, S_k, S_j, S_v, cutoff,
                        end_a, end_b, pa, pb, sa, sb, d, clearance, normal, Ja, Jb, grad)
     for f in range(f_joint.shape[0]):
@@ -111,15 +112,15 @@ def tick(X, J, Mm, gm, v, S_k, S_j, S_v, M, g, L, support, seg_joint, seg_a, seg
 
 
 @numba.njit(cache=True)
-def inverse_quadratic(L, x, y):  # pragma: no cover - compiled
-    """x^T M^-1 x = |L^-1 x|^2 for M = L L^T; y (n,) is scratch (L^-1 x on return)."""
+def inverse_quadratic(L, Ld, x, y):  # pragma: no cover - compiled
+    """x^T M^-1 x = |L^-1 x|^2 for M = L L^T, Ld = 1 / diag(L); y (n,) is scratch (L^-1 x on return)."""
     n = x.shape[0]
     out = 0.0
     for i in range(n):
         s = x[i]
         for k in range(i):
             s -= L[i, k] * y[k]
-        y[i] = s / L[i, i]
+        y[i] = s * Ld[i]
         out += y[i] * y[i]
     return out
 

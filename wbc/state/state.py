@@ -23,6 +23,8 @@ from wbc.model.robot import Robot
 from wbc.state import kernels
 from wbc.state.views import copy_placements, placements
 
+_crba, _gravity, _WORLD = pin.crba, pin.computeGeneralizedGravity, pin.Convention.WORLD
+
 
 @dataclass
 class FrameState:
@@ -44,8 +46,8 @@ class State:
         q_model (model.nq,), v_model (model.nv,): the same for the model, coupled joints included.
         data: the pinocchio Data these are computed in.
         J_model: (6, model.nv) world joint Jacobians (a view of ``data.J``).
-        M (nv, nv): mass matrix S^T M S (kg m^2, kg); L its Cholesky factor; g (nv,) gravity
-            torque (N m); T kinetic energy (J).
+        M (nv, nv): mass matrix S^T M S (kg m^2, kg); L its Cholesky factor (M = L L^T) and
+            L_inv_diag (nv,) = 1 / diag(L); g (nv,) gravity torque (N m); T kinetic energy (J).
         pairs: the skeleton's :class:`wbc.collision.pairs.PairResult`; min_pair the index of the
             closest pair (-1 without pairs); evaluator: the :class:`wbc.collision.pairs.PairEvaluator`
             that fills it (its end_a, end_b are the segments' world endpoints).
@@ -68,13 +70,15 @@ class State:
         self.pairs: PairResult = self.evaluator.result
         self._analytic = backend == "analytic"
         nv = robot.nv
-        self.q, self.v, self.t = robot.neutral(), np.zeros(nv), 0.0
+        self.q, self.v, self.t = robot.neutral(), np.zeros(robot.nv), 0.0
         self.q_model, self.v_model = np.zeros(model.nq), np.zeros(model.nv)
         Sq = np.nonzero(robot.coupling_q)
         self._Sq = (Sq[0].astype(np.int64), Sq[1].astype(np.int64), robot.coupling_q[Sq].astype(float),
                     robot.coupling_offset)
         self._S = robot.coupling_triplets
+        self._prepare_args = (self.q, self.v, *self._Sq, *self._S, self.q_model, self.v_model)
         self.M, self.L, self.g = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
+        self.L_inv_diag = np.zeros(nv)
         self.T = 0.0
         self.min_pair = -1
         self._Minv, self._Minv_work, self._nle = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
@@ -107,7 +111,8 @@ class State:
         ev, r = self.evaluator, self.pairs
         sk = self.robot.skeleton
         self._tick_args = (
-            self._X, self.J_model, self._Mm, self._gm, self.v, *self._S, self.M, self.g, self.L, self.robot.support,
+            self._X, self.J_model, self._Mm, self._gm, self.v, *self._S, self.M, self.g, self.L, self.L_inv_diag,
+            self.robot.support,
             sk.joint, sk.a_joint, sk.b_joint, ev.pair_a, ev.pair_b, ev.r_sum,
             ev.jacobian_cutoff if self._analytic else -np.inf, ev.end_a, ev.end_b, r.pa, r.pb, r.sa, r.sb, r.d,
             r.clearance, r.normal, r.Ja, r.Jb, r.grad, self._f_joint, self._f_R, self._f_p, self._fR, self._fp,
@@ -131,17 +136,17 @@ class State:
         (nv,) velocity (rad/s, m/s), t (s); a wrong shape or a non-finite entry raises ValueError
         naming q or v before anything is computed."""
         try:
-            status = kernels.prepare(q, v, self.q, self.v, *self._Sq, *self._S, self.q_model, self.v_model)
+            status = kernels.prepare(q, v, *self._prepare_args)
         except TypeError:  # not contiguous float64 arrays: prepare compiles for no other types
             q, v = self.robot.check_configuration(q, "q"), self.robot.check_velocity(v, "v")
-            status = kernels.prepare(q, v, self.q, self.v, *self._Sq, *self._S, self.q_model, self.v_model)
+            status = kernels.prepare(q, v, *self._prepare_args)
         if status < 0:
             self.robot.check_configuration(q, "q")  # raises the error that names q or v
             self.robot.check_velocity(v, "v")
             raise ValueError(f"q must have shape ({self.robot.nq},) and v ({self.robot.nv},), both finite")
-        model, data = self.model, self.data
-        pin.crba(model, data, self.q_model, pin.Convention.WORLD)
-        pin.computeGeneralizedGravity(model, data, self.q_model)
+        model, data, qm = self.model, self.data, self.q_model
+        _crba(model, data, qm, _WORLD)
+        _gravity(model, data, qm)
         if self.placements_copied:
             copy_placements(data, self._X)
         self.min_pair, self.T = kernels.tick(*self._tick_args)

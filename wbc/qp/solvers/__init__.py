@@ -5,16 +5,18 @@ from __future__ import annotations
 import qpsolvers
 
 from .base import Solver, SolverResult
+from .daqp import DAQP
 from .proxqp import ProxQP
 from .qpsolvers_backend import QPSolversBackend
 
-__all__ = ["ProxQP", "QPSolversBackend", "Solver", "SolverResult", "available_solvers", "make_solver"]
+__all__ = ["DAQP", "ProxQP", "QPSolversBackend", "Solver", "SolverResult", "available_solvers", "make_solver"]
 
 
 def available_solvers() -> tuple[str, ...]:
-    """"proxqp" (proxsuite's dense solver, direct) and "qpsolvers:<name>" for every solver
-    qpsolvers finds installed."""
-    return ("proxqp",) + tuple(f"qpsolvers:{s}" for s in qpsolvers.available_solvers)
+    """"proxqp" (proxsuite's dense solver, the default), "daqp" (DAQP called directly, when
+    installed) and "qpsolvers:<name>" for every solver qpsolvers finds installed."""
+    direct = ("proxqp", "daqp") if "daqp" in qpsolvers.available_solvers else ("proxqp",)
+    return direct + tuple(f"qpsolvers:{s}" for s in qpsolvers.available_solvers)
 
 
 def make_solver(solver: str | Solver) -> Solver:
@@ -24,4 +26,6 @@ def make_solver(solver: str | Solver) -> Solver:
     names = available_solvers()
     if solver not in names:
         raise ValueError(f"solver must be one of {names} or a wbc.qp.solvers.Solver, got {solver!r}")
-    return ProxQP() if solver == "proxqp" else QPSolversBackend(solver.split(":", 1)[1])
+    if solver == "proxqp":
+        return ProxQP()
+    return DAQP() if solver == "daqp" else QPSolversBackend(solver.split(":", 1)[1])

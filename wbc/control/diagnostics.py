@@ -1,0 +1,74 @@
+"""What one control tick did: the :class:`Diagnostics` record."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wbc.qp import QPInfo
+
+
+@dataclass(slots=True)
+class Diagnostics:
+    """What one tick did (its arrays are this record's own).
+
+    Attributes:
+        t: time (s).
+        mode: the mode that produced tau.
+        tau: the commanded torque (nv,), N m.
+        torques: (tasks, nv) each task's torque, rows in the order of task_names.
+        task_names: the tasks' names.
+        potentials: (tasks,) each task's potential (J).
+        active_mask: (pairs,) pairs with clearance < d_start of the avoidance task.
+        min_clearance: smallest clearance over all pairs (m), and min_pair its names.
+        T: kinetic energy (J).
+        avoidance: row indices of the avoidance tasks (the tasks that declare a d_start).
+        pair_names: names of all pairs.
+        qp: the QP's :class:`wbc.qp.QPInfo` when the QP was solved this tick.
+        blend: weight of the current mode while a mode switch is being blended (1 otherwise).
+    Derived: U_c, the total repulsion potential U_c,tot (J); V = T + sum of the potentials, the
+    storage function (paper II-D); task_torques, active, active_names.
+        fallback: None, or why tau is not what the mode computed.
+    """
+
+    t: float
+    mode: str
+    tau: np.ndarray
+    torques: np.ndarray
+    task_names: list[str]
+    potentials: np.ndarray
+    active_mask: np.ndarray
+    min_clearance: float
+    min_pair: tuple[str, str]
+    T: float
+    avoidance: list[int]
+    pair_names: list[tuple[str, str]] = field(repr=False, default_factory=list)
+    fallback: str | None = None
+    qp: QPInfo | None = None
+    blend: float = 1.0
+
+    @property
+    def U_c(self) -> float:
+        """U_c,tot (J)."""
+        return float(sum(self.potentials[k] for k in self.avoidance))
+
+    @property
+    def V(self) -> float:
+        """The storage function V = T + U + U_c,tot (J)."""
+        return self.T + float(self.potentials.sum())
+
+    @property
+    def task_torques(self) -> dict[str, np.ndarray]:
+        """{task name: its torque (nv,)}."""
+        return dict(zip(self.task_names, self.torques, strict=True))
+
+    @property
+    def active(self) -> np.ndarray:
+        """Indices of the active pairs."""
+        return np.flatnonzero(self.active_mask)
+
+    @property
+    def active_names(self) -> list[tuple[str, str]]:
+        """Segment names of the active pairs."""
+        return [self.pair_names[i] for i in self.active]

@@ -1,0 +1,61 @@
+"""DAQP called directly (Arnström et al., a dual active-set solver for small dense QPs): the box
+bounds are its simple bounds, the work is capped by its own iteration and time limits, and each
+solve starts from the previous solution's active set."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.qp.solvers.base import Solver, SolverResult
+
+INF = 1e30  #: DAQP's infinity
+
+_ACTIVE_UPPER, _ACTIVE_LOWER = 1, 3  # DAQP's sense flags: active constraint (bit 0), at its lower bound (bit 1)
+
+
+class DAQP(Solver):
+    """daqp.solve, warm-started with the last active set of the same problem.
+
+    Args:
+        iter_limit: active-set iterations per solve.
+        time_limit: seconds per solve (DAQP stops and reports when exceeded).
+        primal_tol: feasibility tolerance.
+    """
+
+    name = "daqp"
+
+    def __init__(self, iter_limit: int = 200, time_limit: float = 1e-3, primal_tol: float = 1e-7):
+        import daqp  # an optional dependency (the dev extra); imported here so the rest works without it
+
+        if isinstance(iter_limit, bool) or not isinstance(iter_limit, int | np.integer) or iter_limit < 1:
+            raise ValueError(f"iter_limit must be an integer >= 1, got {iter_limit!r}")
+        if not (np.isfinite(time_limit) and time_limit > 0):
+            raise ValueError(f"time_limit must be finite and > 0 s, got {time_limit!r}")
+        self._daqp = daqp
+        self.iter_limit, self.time_limit, self.primal_tol = int(iter_limit), float(time_limit), float(primal_tol)
+        self.max_iterations = self.iter_limit
+        self._sense: dict[str, np.ndarray] = {}
+
+    def solve(self, key, H, g, C, l, u, lb, ub) -> SolverResult:
+        """One solve; x None unless DAQP reports an optimal solution."""
+        bu = np.clip(np.concatenate([ub, u]), -INF, INF)
+        bl = np.clip(np.concatenate([lb, l]), -INF, INF)
+        sense = self._sense.get(key)
+        if sense is None or sense.shape[0] != bu.shape[0]:
+            sense = np.zeros(bu.shape[0], dtype=np.int32)
+        try:
+            x, _, exitflag, info = self._daqp.solve(H, g, C, bu, bl, sense.copy(), iter_limit=self.iter_limit,
+                                                    time_limit=self.time_limit, primal_tol=self.primal_tol)
+        except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
+            self._sense.pop(key, None)
+            return SolverResult(None, f"error: {type(exc).__name__}: {exc}", 0)
+        iters = int(info.get("iterations", 0))
+        if exitflag != 1 or not np.all(np.isfinite(x)):
+            self._sense.pop(key, None)
+            return SolverResult(None, f"exitflag {exitflag}", iters)
+        lam = np.asarray(info["lam"])
+        sense = np.zeros(bu.shape[0], dtype=np.int32)
+        sense[lam > 0] = _ACTIVE_UPPER
+        sense[lam < 0] = _ACTIVE_LOWER
+        self._sense[key] = sense
+        return SolverResult(np.array(x, dtype=float), "solved", iters)
