@@ -132,7 +132,7 @@ class CartesianImpedance(Task):
                                 state.L, state.L_inv_diag, state.v, out)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def impedance_torque(R, p, J, pd, eo, Jl, Kp, Kr, zeta, L, Ld, v, tau):  # pragma: no cover - compiled
     """tau = J^T (f, m) of :class:`CartesianImpedance` (written into tau) from the frame's pose
     (R, p), its Jacobian J (6, nv), the target position pd, the orientation error eo = log3(R_d^T R)

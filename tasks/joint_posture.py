@@ -98,7 +98,7 @@ class JointPosture(Task):
         return posture_torque(e, state.v, self.joints, self._K, self._D, self._critical, state.M, out)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def posture_torque(e, v, joints, K, D, critical, M, out):  # pragma: no cover - compiled
     """out = -K e - D v on the joints (D_i = 2 sqrt(K_i M_ii) if critical), e (nv,) the error;
     returns U."""

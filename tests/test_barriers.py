@@ -6,6 +6,7 @@ against pinocchio, and the pair barrier's prediction of the clearance's first an
 derivatives (:func:`wbc.qp.constraints.pairs.pair_rows`, :class:`PairBarriers`, rows over the
 joint accelerations) against central differences of the clearance along a trajectory."""
 
+import numba
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -13,8 +14,12 @@ import pytest
 import wbc
 from wbc.collision.pairs import PairEvaluator
 from wbc.collision.repulsion import smoothstep
+from wbc.qp.constraints import pairs as pair_constraint
 from wbc.qp.constraints.base import QPContext
-from wbc.qp.constraints.pairs import PairBarriers, pair_rows, point_velocity_bias
+from wbc.qp.constraints.pairs import PairBarriers, pair_rows
+
+# the kernel is compiled for compiled callers only (no CPython wrapper): the same code, callable here
+point_velocity_bias = numba.njit(pair_constraint.point_velocity_bias.py_func)
 
 D_START = 0.30
 H = 1e-4  # central-difference step (s)
@@ -71,13 +76,13 @@ def test_point_velocity_and_classical_acceleration_match_pinocchio(justin):
         for i, fid in zip(range(1, model.njoints), frames, strict=True):
             row = justin.support[i]
             o = d.oMi[i].translation.copy()
-            vel, acc, w = point_velocity_bias(J, dJ, row, st.v_model, o)
+            vel, acc, w = point_velocity_bias(J, dJ, row, st.v_model, o, np.empty((3, 3)))
             np.testing.assert_allclose(vel, pin.getVelocity(model, d, i, LWA).linear, rtol=0, atol=1e-11)
             np.testing.assert_allclose(w, pin.getVelocity(model, d, i, LWA).angular, rtol=0, atol=1e-11)
             np.testing.assert_allclose(acc, pin.getClassicalAcceleration(model, d, i, LWA).linear, rtol=0, atol=1e-11)
             x = d.oMf[fid].translation.copy()
             assert np.linalg.norm(x - o) > 0.01
-            vel, acc, w = point_velocity_bias(J, dJ, row, st.v_model, x)
+            vel, acc, w = point_velocity_bias(J, dJ, row, st.v_model, x, np.empty((3, 3)))
             np.testing.assert_allclose(vel, pin.getFrameVelocity(model, d, fid, LWA).linear, rtol=0, atol=1e-11)
             np.testing.assert_allclose(w, pin.getFrameVelocity(model, d, fid, LWA).angular, rtol=0, atol=1e-11)
             np.testing.assert_allclose(acc, pin.getFrameClassicalAcceleration(model, d, fid, LWA).linear,
@@ -106,7 +111,7 @@ def test_point_bias_acceleration_matches_finite_differences(justin):
             xs[t] = np.array([d.oMi[i].act(local[i]) for i in range(m.njoints)])
         np.testing.assert_array_equal(xs[0.0], x0)
         for i in range(1, m.njoints):
-            vel, acc, _ = point_velocity_bias(J, dJ, justin.support[i], st.v_model, x0[i])
+            vel, acc, _ = point_velocity_bias(J, dJ, justin.support[i], st.v_model, x0[i], np.empty((3, 3)))
             np.testing.assert_allclose(vel, (xs[H][i] - xs[-H][i]) / (2 * H), rtol=0, atol=1e-6)
             np.testing.assert_allclose(acc, (xs[H][i] - 2 * xs[0.0][i] + xs[-H][i]) / H**2, rtol=0, atol=1e-5)
 

@@ -2,13 +2,17 @@
 search, agreement with coal, and the compiled kernel against the numpy reference."""
 
 import coal
+import numba
 import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from wbc.collision import kernels
 from wbc.collision.geometry import closest_points
-from wbc.collision.kernels import closest_params
+
+# the kernel is compiled for compiled callers only (no CPython wrapper): the same code, callable here
+closest_params = numba.njit(kernels.closest_params.py_func)
 
 
 def reference_distance(a1, a2, b1, b2, iters=200):

@@ -110,7 +110,7 @@ def test_result_shapes_and_names(justin, evaluators):
 
 def test_touching_segments_get_the_fallback_normal(justin):
     """Two segments made to intersect: d = 0 and the normal is the unit common normal."""
-    from wbc.collision.kernels import fallback_normal
+    from wbc.collision.pairs import _fallback_normal as fallback_normal  # the kernel, callable from Python
     n = fallback_normal(np.array([1.0, 0, 0]), np.array([0, 2.0, 0]))
     np.testing.assert_allclose(n, [0, 0, 1])
     n = fallback_normal(np.array([1.0, 0, 0]), np.array([-3.0, 0, 0]))

@@ -24,12 +24,12 @@ from wbc.collision.geometry import PARALLEL_EPS, POINT_EPS
 DEGENERATE_DISTANCE = 1e-12
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _clamp01(x):
     return min(1.0, max(0.0, x))
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t):
     ex = rx + s * dax - t * dbx
     ey = ry + s * day - t * dby
@@ -37,7 +37,7 @@ def _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t):
     return ex * ex + ey * ey + ez * ez
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def closest_params(a1, a2, b1, b2):  # pragma: no cover - compiled
     """(sa, sb) of the closest points of segments [a1, a2], [b1, b2] (arrays (3,)); the algorithm
     of :func:`wbc.collision.geometry.closest_points`, written with scalars so that nothing is allocated."""
@@ -89,34 +89,41 @@ def closest_params(a1, a2, b1, b2):  # pragma: no cover - compiled
     return bs, bt
 
 
-@numba.njit(cache=True)
-def fallback_normal(da, db):  # pragma: no cover - compiled
-    """Unit normal for touching segments (d = 0): the common normal da x db when the segments are
-    not parallel; else the direction perpendicular to the (longer) segment closest to a world axis
-    orthogonal to it; world z when both segments are points."""
-    c = np.cross(da, db)
-    cc = c @ c
-    if cc > PARALLEL_EPS * (da @ da) * (db @ db) and cc > 0.0:
-        return c / np.sqrt(cc)
-    u = da if da @ da >= db @ db else db
-    uu = u @ u
-    if uu <= POINT_EPS:
-        return np.array([0.0, 0.0, 1.0])
-    k = np.argmin(np.abs(u))
-    e = np.zeros(3)
-    e[k] = 1.0
-    c = np.cross(u, e)
-    return c / np.sqrt(c @ c)
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def fallback_normal(da0, da1, da2, db0, db1, db2):  # pragma: no cover - compiled
+    """Unit normal (3-tuple) for touching segments (d = 0) with directions da, db: the common
+    normal da x db when the segments are not parallel; else the direction perpendicular to the
+    (longer) segment closest to a world axis orthogonal to it; world z when both are points."""
+    cx = da1 * db2 - da2 * db1
+    cy = da2 * db0 - da0 * db2
+    cz = da0 * db1 - da1 * db0
+    cc = cx * cx + cy * cy + cz * cz
+    aa = da0 * da0 + da1 * da1 + da2 * da2
+    bb = db0 * db0 + db1 * db1 + db2 * db2
+    if not (cc > PARALLEL_EPS * aa * bb and cc > 0.0):
+        if max(aa, bb) <= POINT_EPS:
+            return 0.0, 0.0, 1.0
+        u0, u1, u2 = (da0, da1, da2) if aa >= bb else (db0, db1, db2)
+        a0, a1, a2 = abs(u0), abs(u1), abs(u2)  # u x e_k, e_k the world axis along u's smallest component
+        if a0 <= a1 and a0 <= a2:
+            cx, cy, cz = 0.0, u2, -u1
+        elif a1 <= a2:
+            cx, cy, cz = -u2, 0.0, u0
+        else:
+            cx, cy, cz = u1, -u0, 0.0
+        cc = cx * cx + cy * cy + cz * cz
+    r = 1.0 / np.sqrt(cc)
+    return cx * r, cy * r, cz * r
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def placed(X, j, x, out):  # pragma: no cover - compiled
     """out (3,) = oMi[j].act(x): the world position of the point x (3,) given in joint j's frame."""
     for r in range(3):
         out[r] = X[j, 9 + r] + X[j, r] * x[0] + X[j, 3 + r] * x[1] + X[j, 6 + r] * x[2]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def segment_endpoints(X, seg_joint, seg_a, seg_b, end_a, end_b):  # pragma: no cover - compiled
     """World endpoints end_a[s], end_b[s] (m) of every segment from its joint's placement."""
     for s in range(seg_joint.shape[0]):
@@ -124,7 +131,7 @@ def segment_endpoints(X, seg_joint, seg_a, seg_b, end_a, end_b):  # pragma: no c
         placed(X, seg_joint[s], seg_b[s], end_b[s])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n):  # pragma: no cover
     """Closest points, distance, clearance d - r_a - r_b and normal (b -> a) of every pair; A, B
     (segments, 3) the segments' world endpoints."""
@@ -150,10 +157,11 @@ def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n):  
             for c in range(3):
                 n[p, c] /= dist
         else:
-            n[p] = fallback_normal(B[i] - A[i], B[j] - A[j])
+            n[p, 0], n[p, 1], n[p, 2] = fallback_normal(B[i, 0] - A[i, 0], B[i, 1] - A[i, 1], B[i, 2] - A[i, 2],
+                                                        B[j, 0] - A[j, 0], B[j, 1] - A[j, 1], B[j, 2] - A[j, 2])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def point_jacobian(J, support_row, p, S_k, S_j, S_v, out):  # pragma: no cover - compiled
     """out (3, nv) = Jacobian of the world point p fixed on a joint with the given support row."""
     out[:] = 0.0
@@ -168,7 +176,7 @@ def point_jacobian(J, support_row, p, S_k, S_j, S_v, out):  # pragma: no cover -
             out[2, col] += v * (J[2, k] + wx * p[1] - wy * p[0])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
                    Ja, Jb, grad):  # pragma: no cover - compiled
     """Collision-point Jacobians Ja, Jb (pairs, 3, nv) (eq. 9) and grad = n^T (Ja - Jb) (pairs, nv),
@@ -187,7 +195,7 @@ def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S
                           + n[p, 2] * (Ja[p, 2, c] - Jb[p, 2, c]))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def evaluate_pairs(X, J, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum,
                    S_k, S_j, S_v, cutoff, end_a, end_b, pa, pb, sa, sb, d, clearance, n, Ja, Jb,
                    grad):  # pragma: no cover
@@ -197,6 +205,14 @@ def evaluate_pairs(X, J, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum
     closest_all(end_a, end_b, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n)
     pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
                    Ja, Jb, grad)
-    if clearance.shape[0] == 0:
-        return -1
-    return np.argmin(clearance)
+    return closest_pair(clearance)
+
+
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def closest_pair(clearance):  # pragma: no cover - compiled
+    """Index of the smallest clearance, -1 for no pairs."""
+    k = -1
+    for p in range(clearance.shape[0]):
+        if k < 0 or clearance[p] < clearance[k]:
+            k = p
+    return k

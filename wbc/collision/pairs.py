@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import coal
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -26,6 +27,13 @@ from wbc.collision.kernels import DEGENERATE_DISTANCE, evaluate_pairs, fallback_
 from wbc.model.robot import Robot
 
 BACKENDS = ("analytic", "coal")
+
+_normal_kernel = numba.njit(fallback_normal.py_func)  # the kernel, callable from Python
+
+
+def _fallback_normal(da: np.ndarray, db: np.ndarray) -> np.ndarray:
+    """:func:`wbc.collision.kernels.fallback_normal` of the directions da, db (3,) as an array (3,)."""
+    return np.array(_normal_kernel(*da, *db))
 
 
 @dataclass
@@ -183,7 +191,7 @@ class PairEvaluator:
         r.sa[:] = _param(A[ia], B[ia], r.pa)
         r.sb[:] = _param(A[ib], B[ib], r.pb)
         for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
-            r.normal[k] = fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
+            r.normal[k] = _fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
         pair_jacobians(data.J, self.robot.support, sk.joint, ia, ib, r.pa, r.pb, r.normal,
                        *self.robot.coupling_triplets, r.clearance, self.jacobian_cutoff, r.Ja, r.Jb, r.grad)
         self.min_index = int(np.argmin(r.clearance)) if rows else -1

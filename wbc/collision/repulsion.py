@@ -73,7 +73,7 @@ def check_custom_shape(shape: CustomShape, d_start: float, name: str = "shape") 
         raise ValueError(f"{name}: potential is not the integral of h (-dU/dc differs from h)")
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _raw(code, c, k, d_start, d1):  # pragma: no cover - compiled
     """(h, U, -dh/dc) of the unsaturated shape at clearance c < d_start."""
     if code == LINEAR:
@@ -89,7 +89,7 @@ def _raw(code, c, k, d_start, d1):  # pragma: no cover - compiled
     return k * L * e, 0.5 * k * L * L + k * L * L * (e - 1.0), k * e
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def saturation_clearance(code, k, d_start, d1, max_force):  # pragma: no cover - compiled
     """The clearance below which h would exceed max_force."""
     if code == LINEAR:
@@ -102,7 +102,7 @@ def saturation_clearance(code, k, d_start, d1, max_force):  # pragma: no cover -
     return d1 - L * np.log(max_force / (k * L))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def shape_value(code, c, k, d_start, d1, max_force, c_sat):  # pragma: no cover - compiled
     """(h, U, kappa) of a built-in shape at clearance c: force magnitude (N), potential (J) and
     the stiffness -dh/dc (N/m) used for the default damping (taken at c_sat when saturated)."""
@@ -114,7 +114,7 @@ def shape_value(code, c, k, d_start, d1, max_force, c_sat):  # pragma: no cover 
     return max_force, U_s + max_force * (c_sat - c), kappa_s
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def smoothstep(x):  # pragma: no cover - compiled
     """0 for x <= 0, 1 for x >= 1, C1 in between."""
     if x <= 0.0:
@@ -124,7 +124,7 @@ def smoothstep(x):  # pragma: no cover - compiled
     return x * x * (3.0 - 2.0 * x)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, v, L, Ld, code, params, given, seg_min,
               tau, h_out, fa, fb, active):  # pragma: no cover - compiled
     """Repulsion and damping forces of every active pair (c < d_start) and their joint torque.
@@ -197,7 +197,7 @@ def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, v, L, Ld, code, params,
     return U_tot
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def shape_values(code, c, k, d_start, d1, max_force, c_sat):  # pragma: no cover - compiled
     """(h, U, kappa) arrays of a built-in shape at the clearances c (array)."""
     h = np.zeros(c.shape[0])

@@ -23,7 +23,7 @@ MODES = ("sum", "qp")
 __all__ = ["MODES", "Controller", "Diagnostics"]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _sum_rows(rows, U, out, bad):  # pragma: no cover - compiled
     """out = sum of the rows whose entries and potential U[k] are all finite; a row that is not is
     zeroed, its U set to 0 and bad[k] set. Returns True if every row was finite."""

@@ -94,7 +94,7 @@ class QPInfo:
     over_budget: bool = False
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def feasible(tau0, qdd0, G, l, u, lb, ub):  # pragma: no cover - compiled
     """x = (tau0, 0, 0), whose acceleration is qdd0, meets every row l <= G (qdd0, 0, 0) <= u
     and the box lb <= x <= ub."""
@@ -111,7 +111,7 @@ def feasible(tau0, qdd0, G, l, u, lb, ub):  # pragma: no cover - compiled
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut):  # pragma: no cover - compiled
     """The QP in x = (tau, s, sigma): H[:nv, :nv] = M^-1, g[:nv] = -M^-1 tau0, and with
     qdd = M^-1 tau - M^-1 h_eff the rows C = [G_q M^-1, G_s], lt = l + G_q M^-1 h_eff (ut alike)."""

@@ -10,10 +10,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.collision.kernels import evaluate_pairs, point_jacobian
+from wbc.collision.kernels import closest_all, closest_pair, pair_jacobians, point_jacobian, segment_endpoints
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def prepare(q, v, q_state, v_state, Sq_k, Sq_j, Sq_v, offset, S_k, S_j, S_v, q_model,
             v_model):  # pragma: no cover - compiled
     """Check q, v (shapes and finiteness) and copy them into q_state, v_state; q_model = S_q q +
@@ -27,9 +27,12 @@ def prepare(q, v, q_state, v_state, Sq_k, Sq_j, Sq_v, offset, S_k, S_j, S_v, q_m
     for i in range(v.shape[0]):
         if not np.isfinite(v[i]):
             return -3
-    q_state[:] = q
-    v_state[:] = v
-    q_model[:] = offset
+    for i in range(q.shape[0]):
+        q_state[i] = q[i]
+    for i in range(v.shape[0]):
+        v_state[i] = v[i]
+    for i in range(q_model.shape[0]):
+        q_model[i] = offset[i]
     for e in range(Sq_k.shape[0]):
         q_model[Sq_k[e]] += Sq_v[e] * q[Sq_j[e]]
     v_model[:] = 0.0
@@ -38,7 +41,7 @@ def prepare(q, v, q_state, v_state, Sq_k, Sq_j, Sq_v, offset, S_k, S_j, S_v, q_m
     return 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def reduce_vector(xm, S_k, S_j, S_v, out):  # pragma: no cover - compiled
     """out (nv,) = S^T xm for a model generalised force xm (model.nv,)."""
     out[:] = 0.0
@@ -46,7 +49,7 @@ def reduce_vector(xm, S_k, S_j, S_v, out):  # pragma: no cover - compiled
         out[S_j[e]] += S_v[e] * xm[S_k[e]]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L, Ld):  # pragma: no cover - compiled
     """M = S^T Mm S, g = S^T gm, L with M = L L^T and Ld = 1 / diag(L); returns the kinetic energy
     1/2 v^T M v (J). A pivot below 1e-300 (a massless chain) is replaced by 1e-150, so L stays finite."""
@@ -77,7 +80,7 @@ def reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L, Ld):  # pragma: no cove
     return 0.5 * T
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def frame_kinematics(X, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out, p_out, J_out):  # pragma: no cover
     """World placement (R_out, p_out) of a frame rigid on `joint` with placement (Rf, pf) in it,
     and its 6 x nv Jacobian J_out: linear velocity of the frame origin on top, angular velocity
@@ -95,23 +98,25 @@ def frame_kinematics(X, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out, p_o
                 J_out[3 + r, S_j[e]] += S_v[e] * J[3 + r, k]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def tick(X, J, Mm, gm, v, S_k, S_j, S_v, M, g, L, Ld, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum,
          cutoff, end_a, end_b, pa, pb, sa, sb, d, clearance, normal, Ja, Jb, grad, f_joint, f_R, f_p, fR, fp,
          fJ):  # pragma: no cover - compiled
     """After pinocchio's crba and gravity: M, g, L (:func:`reduce_and_factor`), every pair
-    (:func:`wbc.collision.kernels.evaluate_pairs`) and the tracked frames. Returns (index of the
+    (eq. 1-9, the stages of :func:`wbc.collision.kernels.evaluate_pairs`) and the tracked frames. Returns (index of the
     closest pair or -1, kinetic energy J)."""
     T = reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L, Ld)
-    k = evaluate_pairs(X, J, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum, S_k, S_j, S_v, cutoff,
-                       end_a, end_b, pa, pb, sa, sb, d, clearance, normal, Ja, Jb, grad)
+    segment_endpoints(X, seg_joint, seg_a, seg_b, end_a, end_b)
+    closest_all(end_a, end_b, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, normal)
+    pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, normal, S_k, S_j, S_v, clearance, cutoff, Ja, Jb,
+                   grad)
     for f in range(f_joint.shape[0]):
         j = f_joint[f]
         frame_kinematics(X, J, support[j], j, f_R[f], f_p[f], S_k, S_j, S_v, fR[f], fp[f], fJ[f])
-    return k, T
+    return closest_pair(clearance), T
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def inverse_quadratic(L, Ld, x, y):  # pragma: no cover - compiled
     """x^T M^-1 x = |L^-1 x|^2 for M = L L^T, Ld = 1 / diag(L); y (n,) is scratch (L^-1 x on return)."""
     n = x.shape[0]
@@ -125,7 +130,7 @@ def inverse_quadratic(L, Ld, x, y):  # pragma: no cover - compiled
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def cholesky_solve(L, b, out):  # pragma: no cover - compiled
     """out = M^-1 b for M = L L^T."""
     n = b.shape[0]
@@ -141,7 +146,7 @@ def cholesky_solve(L, b, out):  # pragma: no cover - compiled
         out[i] = s / L[i, i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def cholesky_inverse(L, out, W):  # pragma: no cover - compiled
     """out = M^-1 = L^-T L^-1 for M = L L^T; W (n, n) is scratch (L^-1 in its lower triangle)."""
     n = L.shape[0]

@@ -21,7 +21,7 @@ from wbc.collision.repulsion import smoothstep
 from wbc.qp.constraints.base import Constraint
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def joint_rows(q_config, q_index, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, G, l, u,
                row0, K, sigma_col, chosen):  # pragma: no cover - compiled
     """Rows row0 + 2r (upper: qdd_i - sigma <= hi) and row0 + 2r + 1 (lower: qdd_i + sigma >= lo)
@@ -39,7 +39,14 @@ def joint_rows(q_config, q_index, v, lower, upper, vmax, kq1, kq2, T_v, q_band, 
         if not np.isfinite(gap):  # no position limits: how near the speed limit, as a distance
             gap = max(vmax[i] - abs(v[i]), 0.0)
         urgency[i] = gap / max(abs(v[i]), 0.1)
-    chosen[:] = np.argsort(urgency)[:K]
+    taken = np.zeros(nv, dtype=np.bool_)
+    for r in range(K):  # the K smallest, in order (K is small: a selection, not a sort)
+        best = -1
+        for i in range(nv):
+            if not taken[i] and (best < 0 or urgency[i] < urgency[best]):
+                best = i
+        taken[best] = True
+        chosen[r] = best
     for r in range(K):
         i = chosen[r]
         rv = a_relax_q * (1.0 - smoothstep((abs(v[i]) / vmax[i] - 0.7) / 0.3))

@@ -23,36 +23,41 @@ from wbc.collision.repulsion import smoothstep
 from wbc.qp.constraints.base import Constraint
 
 
-@numba.njit(cache=True)
-def point_velocity_bias(J, dJ, support_row, v, x):  # pragma: no cover - compiled
-    """Velocity v_x (3,), bias acceleration a_x (3,) (the acceleration at qdd = 0) of the world
-    point x fixed on a body, and the body's angular velocity w (3,), from pinocchio's world joint
-    Jacobians J, their time derivative dJ (6, model.nv), the body's support row and the model
-    velocity v: with (v_O, w) = J v and (a_O, alpha) = dJ v over the supporting columns,
-    v_x = v_O + w x x and a_x = a_O + alpha x x + w x v_x."""
-    vo = np.zeros(3)
-    w = np.zeros(3)
-    ao = np.zeros(3)
-    al = np.zeros(3)
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def point_velocity_bias(J, dJ, support_row, v, x, out):  # pragma: no cover - compiled
+    """Velocity v_x = out[0], bias acceleration a_x = out[1] (the acceleration at qdd = 0) of the
+    world point x fixed on a body, and the body's angular velocity w = out[2] (out: (3, 3)), from
+    pinocchio's world joint Jacobians J, their time derivative dJ (6, model.nv), the body's support
+    row and the model velocity v: with (v_O, w) = J v and (a_O, alpha) = dJ v over the supporting
+    columns, v_x = v_O + w x x and a_x = a_O + alpha x x + w x v_x. Returns out."""
+    vo0 = vo1 = vo2 = w0 = w1 = w2 = ao0 = ao1 = ao2 = al0 = al1 = al2 = 0.0
     for k in range(v.shape[0]):
         if support_row[k]:
-            for r in range(3):
-                vo[r] += J[r, k] * v[k]
-                w[r] += J[3 + r, k] * v[k]
-                ao[r] += dJ[r, k] * v[k]
-                al[r] += dJ[3 + r, k] * v[k]
-    vx = np.empty(3)
-    ax = np.empty(3)
-    vx[0] = vo[0] + w[1] * x[2] - w[2] * x[1]
-    vx[1] = vo[1] + w[2] * x[0] - w[0] * x[2]
-    vx[2] = vo[2] + w[0] * x[1] - w[1] * x[0]
-    ax[0] = ao[0] + al[1] * x[2] - al[2] * x[1] + w[1] * vx[2] - w[2] * vx[1]
-    ax[1] = ao[1] + al[2] * x[0] - al[0] * x[2] + w[2] * vx[0] - w[0] * vx[2]
-    ax[2] = ao[2] + al[0] * x[1] - al[1] * x[0] + w[0] * vx[1] - w[1] * vx[0]
-    return vx, ax, w
+            vk = v[k]
+            vo0 += J[0, k] * vk
+            vo1 += J[1, k] * vk
+            vo2 += J[2, k] * vk
+            w0 += J[3, k] * vk
+            w1 += J[4, k] * vk
+            w2 += J[5, k] * vk
+            ao0 += dJ[0, k] * vk
+            ao1 += dJ[1, k] * vk
+            ao2 += dJ[2, k] * vk
+            al0 += dJ[3, k] * vk
+            al1 += dJ[4, k] * vk
+            al2 += dJ[5, k] * vk
+    vx0 = vo0 + w1 * x[2] - w2 * x[1]
+    vx1 = vo1 + w2 * x[0] - w0 * x[2]
+    vx2 = vo2 + w0 * x[1] - w1 * x[0]
+    out[0, 0], out[0, 1], out[0, 2] = vx0, vx1, vx2
+    out[1, 0] = ao0 + al1 * x[2] - al2 * x[1] + w1 * vx2 - w2 * vx1
+    out[1, 1] = ao1 + al2 * x[0] - al0 * x[2] + w2 * vx0 - w0 * vx2
+    out[1, 2] = ao2 + al0 * x[1] - al1 * x[0] + w0 * vx1 - w1 * vx0
+    out[2, 0], out[2, 1], out[2, 2] = w0, w1, w2
+    return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def sliding_correction(A, B, ia, ib, sa, sb, d, n0, n1, n2, nd0, nd1, nd2, wa, wb):  # pragma: no cover
     """The witness points' sliding term of the clearance's second derivative (m/s^2), <= 0.
 
@@ -91,7 +96,7 @@ def sliding_correction(A, B, ia, ib, sa, sb, d, n0, n1, n2, nd0, nd1, nd2, wa, w
     return 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def pair_rows(clearance, d, normal, pa, pb, sa, sb, grad, seg_A, seg_B, pair_a, pair_b, joint_a, joint_b, J, dJ,
               support, v_model, v, k1, k2, margin, d_start, band, a_relax, G, l, u, slack_col,
               active):  # pragma: no cover
@@ -103,6 +108,8 @@ def pair_rows(clearance, d, normal, pa, pb, sa, sb, grad, seg_A, seg_B, pair_a, 
     pairs' joints; J, dJ (6, model.nv), support, v_model: pinocchio's world joint Jacobians, their
     time derivative, the support rows and the model velocity (:func:`point_velocity_bias`)."""
     nv = v.shape[0]
+    kin_a = np.empty((3, 3))
+    kin_b = np.empty((3, 3))
     for p in range(clearance.shape[0]):
         G[p, :] = 0.0
         u[p] = np.inf
@@ -112,8 +119,8 @@ def pair_rows(clearance, d, normal, pa, pb, sa, sb, grad, seg_A, seg_B, pair_a, 
             active[p] = False
             continue
         active[p] = True
-        va, aa, wa = point_velocity_bias(J, dJ, support[joint_a[p]], v_model, pa[p])
-        vb, ab, wb = point_velocity_bias(J, dJ, support[joint_b[p]], v_model, pb[p])
+        va, aa, wa = point_velocity_bias(J, dJ, support[joint_a[p]], v_model, pa[p], kin_a)
+        vb, ab, wb = point_velocity_bias(J, dJ, support[joint_b[p]], v_model, pb[p], kin_b)
         n0, n1, n2 = normal[p, 0], normal[p, 1], normal[p, 2]
         r0, r1, r2 = va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]
         rn = n0 * r0 + n1 * r1 + n2 * r2
