@@ -109,15 +109,20 @@ class Controller:
         self._shape = (len(self.tasks), robot.nv)
         self._bad = np.zeros(len(self.tasks), dtype=np.bool_)
         self.diagnostics: Diagnostics | None = None
+        if self._mode == "qp":
+            self.qp.warm(self.state)
 
     @property
     def mode(self) -> str:
-        """"sum" or "qp"; setting it between ticks blends the torque over blend_time."""
+        """"sum" or "qp"; setting it between ticks blends the torque over blend_time (the first
+    switch to "qp" compiles the QP's kernels, unless numba's cache has them)."""
         return self._mode
 
     @mode.setter
     def mode(self, value: str) -> None:
         value = choice("mode", value, MODES)
+        if value == "qp":
+            self.qp.warm(self.state)  # the first switch compiles the QP's kernels here, not inside a tick
         if value != self._mode:
             self._blend_from, self._blend_start = self._mode, None
         self._mode = value

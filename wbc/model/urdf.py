@@ -41,3 +41,16 @@ def load_urdf(urdf: str | Path, package_dirs: Sequence[str | Path] = ()) -> tupl
     model = pin.buildModelFromUrdf(str(urdf))
     coupling, offset = mimic_coupling(urdf)
     return model, coupling, offset
+
+
+def example_robot_data() -> Path | None:
+    """The ``robots`` folder of an installed example-robot-data (its URDFs and meshes, under
+    share/example-robot-data/robots; the package has no Python loader), or None."""
+    import sys
+
+    for root in (*sys.path, sys.prefix):
+        for share in (Path(root) / "cmeel.prefix" / "share", Path(root) / "share"):
+            candidate = share / "example-robot-data" / "robots"
+            if candidate.is_dir():
+                return candidate
+    return None

@@ -201,7 +201,21 @@ class TorqueQP:
         self._blocks = [(c, self.G[sl], self.lq[sl], self.uq[sl]) for c in self.constraints
                         for sl in (self.row_slices[c.name],)]
         self._x0 = np.zeros(n)
+        self._warm = False
         self.x = None  #: the last solution (tau, s, sigma), or the torque used on a fallback
+
+    def warm(self, state: State) -> None:
+        """Compile (or load) every kernel a QP tick may need, on this state, so that no tick of
+        the control loop compiles: assembly, the torque form and one solve. Leaves the solver's
+        warm start as it was."""
+        if self._warm:
+            return
+        tau0 = np.zeros(self.nv)
+        self.assemble(state, tau0, None)
+        self.to_torque(state, tau0)
+        feasible(tau0, self._qdd0, self.G, self.lq, self.uq, self.lb, self.ub)
+        self._call("warm", self.H, self.g, self.C, self.l, self.u)
+        self._warm = True
 
     def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> bool:
         """Fill the rows G, lq, uq over (qdd, s, sigma) and the box lb, ub for the state, and check
