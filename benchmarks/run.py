@@ -14,6 +14,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
+import bench_cold  # noqa: E402
 import bench_pairs  # noqa: E402
 import bench_sim  # noqa: E402
 import bench_tick  # noqa: E402
@@ -34,7 +35,7 @@ def cpu() -> str:
 
 def versions() -> dict[str, str]:
     out = {"python": platform.python_version()}
-    for dist in ("pin", "coal", "proxsuite", "qpsolvers", "numpy", "numba", "placo", "meshcat"):
+    for dist in ("pin", "coal", "proxsuite", "daqp", "qpsolvers", "numpy", "numba", "placo", "meshcat"):
         try:
             out[dist] = md.version(dist)
         except md.PackageNotFoundError:
@@ -46,22 +47,20 @@ def main() -> None:
     robot = wbc.robots.load("justin")
     results: dict = {"date": datetime.datetime.now().isoformat(timespec="seconds"), "cpu": cpu(),
                      "cores": __import__("os").cpu_count(), "versions": versions()}
+    results["cold_start"] = bench_cold.run()
+    print(bench_cold.report(results["cold_start"]), flush=True)
     states = {mode: bench_tick.trajectory(robot, mode) for mode in ("sum", "qp")}
     results["tick"] = {mode: bench_tick.run(mode, states=states[mode]) for mode in ("sum", "qp")}
-    results["tick"]["sum_unfused"] = bench_tick.run("sum", states=states["sum"], fused=False)
-    for mode in ("sum", "qp", "sum_unfused"):
+    for mode in ("sum", "qp"):
         print(bench_tick.report(results["tick"][mode]), flush=True)
     try:
-        import bench_placo
+        import bench_compare
     except ImportError as exc:  # placo is in the dev extra; without it there is no peer to compare
-        results["placo"] = {"error": f"placo benchmark unavailable: {exc}"}
-        print(results["placo"]["error"])
+        results["compare"] = {"error": f"placo benchmark unavailable: {exc}"}
+        print(results["compare"]["error"])
     else:
-        results["placo"] = bench_placo.run(states["sum"])
-        print(bench_placo.report(results["placo"]), flush=True)
-        for mode in ("sum", "qp", "sum_unfused"):
-            results["tick"][mode]["ratio_to_placo"] = (results["tick"][mode]["median_us"]
-                                                       / results["placo"]["median_us"])
+        results["compare"] = bench_compare.run(states["sum"])
+        print(bench_compare.report(results["compare"]), flush=True)
     results["profile"] = {mode: profile_tick.run(states[mode], mode) for mode in ("sum", "qp")}
     for mode in ("sum", "qp"):
         print(profile_tick.report(results["profile"][mode]), flush=True)
@@ -84,8 +83,10 @@ def plot(res: dict, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
     names, med, p99, p999 = [], [], [], []
-    for label, r in (("wbc sum", res["tick"]["sum"]), ("wbc sum\nunfused", res["tick"]["sum_unfused"]),
-                     ("wbc qp", res["tick"]["qp"]), ("placo", res.get("placo", {}))):
+    ctrls = res.get("compare", {}).get("controllers", {})
+    for label, key in (("wbc sum", "sum"), ("wbc qp\nProxQP", "qp_proxqp"), ("wbc qp\nDAQP", "qp_daqp"),
+                       ("placo", "placo"), ("placo\nactuated torso_4", "placo_free")):
+        r = ctrls.get(key, {})
         if "median_us" in r:
             names.append(label)
             med.append(r["median_us"])
@@ -99,7 +100,7 @@ def plot(res: dict, path: Path) -> None:
     a.set_xticks(list(x), names)
     a.set_yscale("log")
     a.set_ylabel("control tick (us)")
-    a.set_title("tick along the experiments (Justin)")
+    a.set_title("tick along the experiments (Justin), interleaved")
     a.legend(fontsize=8)
     pairs = [r["pairs"] for r in res["pairs"]]
     for backend in ("analytic", "coal"):
@@ -119,55 +120,69 @@ def met(ok: bool) -> str:
 
 
 def markdown(res: dict) -> str:
-    t, placo = res["tick"], res.get("placo", {})
-    v = res["versions"]
+    t, cmp_ = res["tick"], res.get("compare", {})
+    v, cold = res["versions"], res["cold_start"]
     lines = ["# Benchmarks", "",
              f"Measured by `make bench` on {res['date']}: {res['cpu']}, {res['cores']} cores; Python {v['python']}, "
              + ", ".join(f"{k} {val}" for k, val in v.items() if k != "python") + ".",
-             "All figures come from one process run, the peers measured one after the other on the same states. "
-             "These machines are shared and noisy: compare ratios within one run, not across runs.", "",
+             "All figures come from one process run. These machines are shared and noisy: compare ratios within "
+             "one run (the interleaved table), not across runs.", "",
              "![benchmarks](img/benchmarks.png)", "",
-             "## Control tick along the experiment trajectories", "",
+             "## Control tick against placo, interleaved", "",
              "`ctrl.compute(q, v, t)` on Justin with gravity, two TCP impedances, posture and skeleton avoidance "
-             "(and in qp mode torque and joint limits), replayed on every tick of experiments 1 and 2 "
-             "(real configurations with active pairs).", "",
-             "| controller | median (us) | p99 (us) | p99.9 (us) | ticks | ours / placo |",
-             "|---|---|---|---|---|---|"]
-    labels = {"sum": "wbc, sum mode", "qp": "wbc, qp mode",
-              "sum_unfused": "wbc, sum mode, unfused (each task's compute)"}
-    for mode in ("sum", "qp", "sum_unfused"):
-        r = t[mode]
-        ratio = f"{r['ratio_to_placo']:.2f}" if "ratio_to_placo" in r else "n/a"
-        lines.append(f"| {labels[mode]} | {r['median_us']:.1f} | {r['p99_us']:.1f} | {r['p999_us']:.1f} | {r['n']} "
-                     f"| {ratio} |")
-    if "median_us" in placo:
-        lines.append(f"| placo DynamicsSolver | {placo['median_us']:.1f} | {placo['p99_us']:.1f} | "
-                     f"{placo['p999_us']:.1f} | {placo['n']} | 1 |")
-        lines += ["", "placo's problem (`benchmarks/bench_placo.py` gives every setting): the same URDF, the same 8 "
-                  "capsules as coal capsules with the same 19 pairs in its collision model (distances checked "
-                  "equal to ours), two frame tasks on the TCPs, a joint posture task, torque limits, gravity-only "
-                  "dynamics, the passive torso joint coupled by a gear task, and its hard self-collision "
-                  "constraint with trigger 0.30 m (our d_start). One placo tick is writing the state, "
-                  "`update_kinematics()` and `solve(True)`. Its QP failed on "
-                  f"{placo.get('failures', '?')} of {placo.get('states', '?')} replayed states (they are timed).",
-                  "", "**Targets**: sum-mode tick at most 50 us: "
-                  f"{t['sum']['median_us']:.1f} us, {met(t['sum']['median_us'] <= 50)}; at most 0.5x placo's: "
-                  f"{t['sum'].get('ratio_to_placo', float('nan')):.2f}x, "
-                  f"{met(t['sum'].get('ratio_to_placo', 9) <= 0.5)}; qp-mode tick at most 1.0x placo's: "
-                  f"{t['qp'].get('ratio_to_placo', float('nan')):.2f}x, "
-                  f"{met(t['qp'].get('ratio_to_placo', 9) <= 1.0)}; "
-                  f"p99.9 under 1 ms: {t['sum']['p999_us']:.0f} us and {t['qp']['p999_us']:.0f} us, "
-                  f"{met(max(t['sum']['p999_us'], t['qp']['p999_us']) < 1000)}.",
-                  "", "The unfused row is the same controller with `Controller(..., fused=False)`: every task "
-                  "through its own `compute`, one compiled call each; the fused tick runs the State and the "
-                  "library's tasks in one compiled call (`wbc.tasks.fused`)."]
+             "(and in qp mode torque and joint limits), against placo's `DynamicsSolver` on the same problem "
+             "(`benchmarks/bench_placo.py` gives every setting: the same URDF, the same 8 capsules and 19 pairs, "
+             "two frame tasks, a joint posture task, torque limits, hard self-collision with trigger 0.30 m). "
+             "The states are every 5th tick of experiments 1 and 2; the controllers run in alternating rounds "
+             "(`benchmarks/bench_compare.py`).", ""]
+    if "controllers" in cmp_:
+        from bench_compare import LABELS
+
+        lines += [f"Our QP is solved on {100 * cmp_['solved_share']:.0f} % of these states; on the others the "
+                  "summation torque meets every row and the solver is skipped.", "",
+                  "| controller | median (us) | p99 (us) | p99.9 (us) | / placo actuated torso_4 (median, p99) "
+                  "| / placo coupled (median) |", "|---|---|---|---|---|---|"]
+        for name, r in cmp_["controllers"].items():
+            f, c = r["ratio_placo_free"], r["ratio_placo"]
+            lines.append(f"| {LABELS[name].strip()} | {r['median_us']:.1f} | {r['p99_us']:.1f} | {r['p999_us']:.1f} "
+                         f"| {f['median_us']:.2f}, {f['p99_us']:.2f} | {c['median_us']:.2f} |")
+        ctr = cmp_["controllers"]
+        s_ratio = ctr["sum"]["ratio_placo_free"]["median_us"]
+        q_ratio = ctr["qp_proxqp"]["ratio_placo_free"]
+        lines += ["", "**Targets** (against placo with torso_4 actuated, the faster placo): sum-mode median at most "
+                  f"0.75x: {s_ratio:.2f}x, {met(s_ratio <= 0.75)}; qp-mode median and p99 at most 1.0x: "
+                  f"{q_ratio['median_us']:.2f}x and {q_ratio['p99_us']:.2f}x, "
+                  f"{met(q_ratio['median_us'] <= 1.0 and q_ratio['p99_us'] <= 1.0)}; over the solved ticks: "
+                  f"{ctr['qp_proxqp_solved']['ratio_placo_free']['median_us']:.2f}x (ProxQP), "
+                  f"{ctr['qp_daqp_solved']['ratio_placo_free']['median_us']:.2f}x (DAQP)."]
     else:
-        lines += ["", placo.get("error", "")]
+        lines += [cmp_.get("error", "")]
+    lines += ["", "## Control tick along each mode's own trajectories", "",
+              "One after the other, not interleaved; each mode replays the experiments simulated in that mode.", "",
+              "| mode | median (us) | p99 (us) | p99.9 (us) | ticks | active pairs (mean, max) |",
+              "|---|---|---|---|---|---|"]
+    for mode in ("sum", "qp"):
+        r = t[mode]
+        lines.append(f"| {mode} | {r['median_us']:.1f} | {r['p99_us']:.1f} | {r['p999_us']:.1f} | {r['n']} "
+                     f"| {r['mean_active_pairs']:.1f}, {r['max_active_pairs']} |")
+    c, w = cold["cold"], cold["warm"]
+    lines += ["", "## Cold start", "",
+              "A fresh process with an empty numba cache (as on a fresh clone), then the same with the cache that "
+              f"run left; median and max over {cold['repeat']} fresh caches (`benchmarks/bench_cold.py`). The "
+              "first qp controller is built after the sum controller, in the same process.", "",
+              "| | import wbc (s) | first sum-mode controller (s) | first qp-mode controller (s) |",
+              "|---|---|---|---|",
+              f"| empty cache | {c['import_s']['median']:.2f} | {c['sum_s']['median']:.2f} "
+              f"(max {c['sum_s']['max']:.2f}) | {c['qp_s']['median']:.2f} (max {c['qp_s']['max']:.2f}) |",
+              f"| numba's cache | {w['import_s']['median']:.2f} | {w['sum_s']['median']:.2f} "
+              f"| {w['qp_s']['median']:.2f} |",
+              "", "**Target** at most 5 s each on an empty cache: "
+              f"{met(max(c['sum_s']['median'], c['qp_s']['median']) <= 5)}."]
     for mode in ("sum", "qp"):
         prof = res["profile"][mode]
         lines += ["", f"### Where the {mode}-mode tick goes", "", "| call | median (us) | share |", "|---|---|---|"]
         for k, x in prof.items():
-            if k not in ("mode", "fused"):
+            if k != "mode":
                 lines.append(f"| {k} | {x:.1f} | {100 * x / prof['total']:.0f} % |")
     lines += ["", "## Pair evaluation alone", "",
               "Every pair's witness points, distance, normal and both 3 x nv Jacobians; random configurations.", "",

@@ -12,11 +12,13 @@ import pinocchio as pin
 import pytest
 
 import wbc
+from wbc.collision import repulsion
 from wbc.collision.pairs import PairEvaluator
-from wbc.collision.repulsion import smoothstep
 from wbc.qp.constraints import pairs as pair_constraint
 from wbc.qp.constraints.base import QPContext
 from wbc.qp.constraints.pairs import PairBarriers, pair_rows
+
+smoothstep = repulsion.smoothstep.py_func  # the kernel's code, run by Python
 
 # the kernel is compiled for compiled callers only (no CPython wrapper): the same code, callable here
 point_velocity_bias = numba.njit(pair_constraint.point_velocity_bias.py_func)

@@ -9,7 +9,7 @@ from wbc.tasks import CartesianImpedance, GravityCompensation, JointPosture, Ske
 
 import wbc
 from wbc.qp import QPSettings
-from wbc.qp.solvers import DAQP, ProxQP, SolverResult
+from wbc.qp.solvers import DAQP, ProxQP, SolverResult, make_solver
 
 
 def reaching_controller(robot, solver, **kw):
@@ -43,9 +43,10 @@ def weak_baxter():
     return robot
 
 
-@pytest.mark.parametrize("solver", [ProxQP(), DAQP()], ids=["proxqp", "daqp"])
-def test_binding_wrist_limits_take_bounded_iterations(weak_baxter, solver):
+@pytest.mark.parametrize("name", ["proxqp", "daqp"])
+def test_binding_wrist_limits_take_bounded_iterations(weak_baxter, name):
     robot = weak_baxter
+    solver = make_solver(name)
     assert robot.effort_limit[robot.joint_index("left_w0")] == 15.0  # Baxter's own wrist limit
     infos = run(robot, reaching_controller(robot, solver))
     limit = robot.effort_limit

@@ -8,10 +8,12 @@ import qpsolvers
 
 import wbc
 import wbc.qp
-from wbc.collision.repulsion import smoothstep
+from wbc.collision import repulsion
 from wbc.qp import QPSettings, TorqueQP
 from wbc.qp.solvers import SolverResult
 from wbc.sim.scenarios import D_START, HumanPush, justin_stack
+
+smoothstep = repulsion.smoothstep.py_func  # the kernel's code, run by Python
 
 pytestmark = [pytest.mark.filterwarnings("ignore::qpsolvers.warnings.SparseConversionWarning"),
               pytest.mark.filterwarnings("ignore:The default value of raise_error:PendingDeprecationWarning")]

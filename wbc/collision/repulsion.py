@@ -114,9 +114,9 @@ def shape_value(code, c, k, d_start, d1, max_force, c_sat):  # pragma: no cover 
     return max_force, U_s + max_force * (c_sat - c), kappa_s
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def smoothstep(x):  # pragma: no cover - compiled
-    """0 for x <= 0, 1 for x >= 1, C1 in between."""
+    """0 for x <= 0, 1 for x >= 1, C1 in between (compiled callers; ``smoothstep.py_func`` from Python)."""
     if x <= 0.0:
         return 0.0
     if x >= 1.0:

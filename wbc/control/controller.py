@@ -157,7 +157,7 @@ class Controller:
         if self._blend_from is not None:
             if self._blend_start is None:
                 self._blend_start = t
-            blend = smoothstep((t - self._blend_start) / self.blend_time) if self.blend_time > 0 else 1.0
+            blend = smoothstep.py_func((t - self._blend_start) / self.blend_time) if self.blend_time > 0 else 1.0
             if blend >= 1.0:
                 self._blend_from = None
         if self._mode == "qp":

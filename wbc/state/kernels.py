@@ -10,7 +10,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.collision.kernels import closest_all, closest_pair, pair_jacobians, point_jacobian, segment_endpoints
+from wbc.collision.kernels import closest_all, pair_jacobians, point_jacobian, segment_endpoints
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -56,7 +56,9 @@ def reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L, Ld):  # pragma: no cove
     nv = M.shape[0]
     ne = S_k.shape[0]
     M[:] = 0.0
-    reduce_vector(gm, S_k, S_j, S_v, g)
+    g[:] = 0.0
+    for e in range(ne):
+        g[S_j[e]] += S_v[e] * gm[S_k[e]]
     for e in range(ne):
         a = S_j[e]
         ka = S_k[e]
@@ -113,7 +115,11 @@ def tick(X, J, Mm, gm, v, S_k, S_j, S_v, M, g, L, Ld, support, seg_joint, seg_a,
     for f in range(f_joint.shape[0]):
         j = f_joint[f]
         frame_kinematics(X, J, support[j], j, f_R[f], f_p[f], S_k, S_j, S_v, fR[f], fp[f], fJ[f])
-    return closest_pair(clearance), T
+    k = -1  # the closest pair
+    for p in range(clearance.shape[0]):
+        if k < 0 or clearance[p] < clearance[k]:
+            k = p
+    return k, T
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)

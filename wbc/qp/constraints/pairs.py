@@ -169,8 +169,8 @@ class PairBarriers(Constraint):
     def fill(self, state, ctx, G, l, u) -> None:
         """The pair rows at this state (see the module docstring); pinocchio's J-dot is computed
         only when a pair is within d_start."""
-        r = state.pairs
-        if self.rows == 0 or r.clearance.min() >= self.d_start:
+        r, k = state.pairs, state.min_pair
+        if k < 0 or r.clearance[k] >= self.d_start:
             G[:] = 0.0
             l[:] = -np.inf
             u[:] = np.inf

@@ -23,9 +23,22 @@ class TorqueBounds(Constraint):
             raise ValueError(f"limit must be ({robot.nv},) torques > 0 N m, got {limit!r}")
         self.limit = lim
 
+    @property
+    def limit(self) -> np.ndarray:
+        """The torque limits (nv,) N m; may be set (validated) or changed in place."""
+        return self._limit
+
+    @limit.setter
+    def limit(self, value) -> None:
+        lim = np.array(value, dtype=float)
+        if lim.ndim != 1 or not np.all(lim > 0):
+            raise ValueError(f"limit must be torques > 0 N m, one per joint, got {value!r}")
+        self._limit = lim
+
     def bounds(self, state, lb: np.ndarray, ub: np.ndarray) -> None:
         """lb[:nv] >= -limit, ub[:nv] <= limit."""
-        nv = self.limit.shape[0]
+        lim = self._limit
+        nv = lim.shape[0]
         lo, hi = lb[:nv], ub[:nv]
-        np.maximum(lo, np.negative(self.limit), out=lo)
-        np.minimum(hi, self.limit, out=hi)
+        np.maximum(lo, -lim, out=lo)
+        np.minimum(hi, lim, out=hi)
