@@ -10,6 +10,8 @@ nav:
   - Guides:
       - Summation mode: summation.md
       - QP mode and priorities: qp.md
+      - Your robot, any joint: robots.md
+      - Extending a controller: extending.md
       - Watching the robot: visualisation.md
       - "Example: compose a task stack": examples/compose_task_stack.md
       - "Example: switch modes": examples/switch_modes.md
