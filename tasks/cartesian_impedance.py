@@ -68,6 +68,7 @@ class CartesianImpedance(Task):
         self.Kr = nonnegative("rotational_stiffness", kr, 3)
         self.damping_ratio = damping_ratio
         self._Rd, self._pd, self._Re = np.eye(3), np.zeros(3), np.zeros((3, 3))
+        self._RdT = self._Rd.T  # a view: set_target writes _Rd in place
         if target is None:
             data = robot.model.createData()
             pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
@@ -125,9 +126,13 @@ class CartesianImpedance(Task):
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """J^T (f, m) into out (N m); returns the spring potential U (J)."""
-        Rd, pd = (self._Rd, self._pd) if self._target_fn is None else self.target_at(state.t)
+        if self._target_fn is None:
+            RdT, pd = self._RdT, self._pd
+        else:
+            Rd, pd = self.target_at(state.t)
+            RdT = Rd.T
         fs = state.frame(self.frame_id)
-        Re = np.dot(Rd.T, fs.R, out=self._Re)
+        Re = np.dot(RdT, fs.R, out=self._Re)
         return impedance_torque(fs.R, fs.p, fs.J, pd, _log3(Re), _Jlog3(Re), self._Kp, self._Kr, self._zeta,
                                 state.L, state.L_inv_diag, state.v, out)
 

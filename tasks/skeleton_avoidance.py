@@ -24,6 +24,37 @@ from wbc.state import State
 from .base import Task
 
 
+def _damping(name: str, value) -> float:
+    return -1.0 if value is None else scalar(name, value)
+
+
+def _at_least_one(name: str, value) -> float:
+    x = scalar(name, value)
+    if x < 1.0:
+        raise ValueError(f"{name} must be >= 1, got {value!r}")
+    return x
+
+
+class _Gain:
+    """A gain of :class:`SkeletonAvoidance`: validated by ``check(name, value)`` when set, and
+    written into the kernel's parameter vector."""
+
+    def __init__(self, check, doc: str):
+        self.check, self.__doc__ = check, doc
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, task, owner=None):
+        if task is None:
+            return self
+        value = task._gains[self.name]
+        return None if self.name == "damping" and value < 0 else value
+
+    def __set__(self, task, value) -> None:
+        task._set_gain(self.name, self.check(self.name, value))
+
+
 class SkeletonAvoidance(Task):
     """Repulsion between every pair of skeleton capsules closer than d_start (eq. 12-20).
 
@@ -146,72 +177,14 @@ class SkeletonAvoidance(Task):
         self._params[:] = (g["stiffness"], self._d_start, self._d1, g["max_force"], c_sat, g["damping"],
                            g["damping_ratio"], g["extra_damping"], g["extra_damping_band"], g["damping_ramp"])
 
-    @property
-    def stiffness(self) -> float:
-        """k of the built-in shapes (N/m for linear and exponential, N m for hyperbolic), > 0."""
-        return self._gains["stiffness"]
-
-    @stiffness.setter
-    def stiffness(self, value: float) -> None:
-        self._set_gain("stiffness", positive("stiffness", value))
-
-    @property
-    def max_force(self) -> float:
-        """Saturation of h (N), > 0."""
-        return self._gains["max_force"]
-
-    @max_force.setter
-    def max_force(self, value: float) -> None:
-        self._set_gain("max_force", positive("max_force", value))
-
-    @property
-    def damping(self) -> float | None:
-        """c_a = c_b (N s/m) along the normal, or None for critical damping."""
-        d = self._gains["damping"]
-        return None if d < 0 else d
-
-    @damping.setter
-    def damping(self, value: float | None) -> None:
-        self._set_gain("damping", -1.0 if value is None else scalar("damping", value))
-
-    @property
-    def damping_ratio(self) -> float:
-        """zeta of the default damping, >= 0."""
-        return self._gains["damping_ratio"]
-
-    @damping_ratio.setter
-    def damping_ratio(self, value: float) -> None:
-        self._set_gain("damping_ratio", scalar("damping_ratio", value))
-
-    @property
-    def extra_damping(self) -> float:
-        """Factor (>= 1) on the damping of collision points that are not their segment's closest."""
-        return self._gains["extra_damping"]
-
-    @extra_damping.setter
-    def extra_damping(self, value: float) -> None:
-        x = scalar("extra_damping", value)
-        if x < 1.0:
-            raise ValueError(f"extra_damping must be >= 1, got {value!r}")
-        self._set_gain("extra_damping", x)
-
-    @property
-    def extra_damping_band(self) -> float:
-        """Clearance band (m) over which extra_damping grows from 1, > 0."""
-        return self._gains["extra_damping_band"]
-
-    @extra_damping_band.setter
-    def extra_damping_band(self, value: float) -> None:
-        self._set_gain("extra_damping_band", positive("extra_damping_band", value))
-
-    @property
-    def damping_ramp(self) -> float:
-        """Clearance band (m) below d_start over which the damping fades in, > 0."""
-        return self._gains["damping_ramp"]
-
-    @damping_ramp.setter
-    def damping_ramp(self, value: float) -> None:
-        self._set_gain("damping_ramp", positive("damping_ramp", value))
+    stiffness = _Gain(positive, "k of the built-in shapes (N/m for linear and exponential, N m for hyperbolic), > 0.")
+    max_force = _Gain(positive, "Saturation of h (N), > 0.")
+    damping = _Gain(_damping, "c_a = c_b (N s/m) along the normal, or None for critical damping.")
+    damping_ratio = _Gain(scalar, "zeta of the default damping, >= 0.")
+    extra_damping = _Gain(_at_least_one, "Factor (>= 1) on the damping of collision points that are not their "
+                          "segment's closest.")
+    extra_damping_band = _Gain(positive, "Clearance band (m) over which extra_damping grows from 1, > 0.")
+    damping_ramp = _Gain(positive, "Clearance band (m) below d_start over which the damping fades in, > 0.")
 
     def jacobian(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """For priority levels: the gradient rows n^T (J_a - J_b) of the level pairs within d_start

@@ -115,3 +115,25 @@ def test_evaluate_and_potential_by_configuration(justin):
 def test_parameters_are_checked(justin, kwargs, message):
     with pytest.raises(ValueError, match=message):
         SkeletonAvoidance(justin, **({"d_start": 0.3} | kwargs))
+
+
+def test_gains_are_attributes_the_next_tick_uses(justin):
+    """Set a gain on the task: the next tick's torque is the one a task built with that gain gives;
+    bad values are refused, naming the gain; d_start is fixed."""
+    q = justin.neutral()
+    q[justin.joint_index("left_arm_1")] += 0.45
+    q[justin.joint_index("right_arm_1")] -= 0.45
+    v = np.random.default_rng(3).normal(size=justin.nv) * 0.2
+    a = wbc.tasks.SkeletonAvoidance(justin, stiffness=200.0)
+    b = wbc.tasks.SkeletonAvoidance(justin, stiffness=450.0, damping=3.0, extra_damping=2.0)
+    ca, cb = wbc.Controller(justin, [a]), wbc.Controller(justin, [b])
+    ca.compute(q, v)
+    a.stiffness, a.damping, a.extra_damping = 450.0, 3.0, 2.0
+    np.testing.assert_allclose(ca.compute(q, v), cb.compute(q, v), rtol=1e-12, atol=1e-12)
+    assert a.damping == 3.0 and wbc.tasks.SkeletonAvoidance(justin).damping is None
+    for name, bad in (("stiffness", -1.0), ("max_force", 0.0), ("damping_ratio", float("nan")),
+                      ("extra_damping", 0.5), ("damping_ramp", "x")):
+        with pytest.raises(ValueError, match=name):
+            setattr(a, name, bad)
+    with pytest.raises(AttributeError):
+        a.d_start = 0.4

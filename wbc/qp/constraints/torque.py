@@ -2,9 +2,18 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from wbc.qp.constraints.base import Constraint
+
+
+@numba.njit(cache=True, error_model="numpy")
+def tighten(lb, ub, limit):  # pragma: no cover - compiled
+    """lb[i] = max(lb[i], -limit[i]), ub[i] = min(ub[i], limit[i]) for the first limit.shape[0] entries."""
+    for i in range(limit.shape[0]):
+        lb[i] = max(lb[i], -limit[i])
+        ub[i] = min(ub[i], limit[i])
 
 
 class TorqueBounds(Constraint):
@@ -37,8 +46,4 @@ class TorqueBounds(Constraint):
 
     def bounds(self, state, lb: np.ndarray, ub: np.ndarray) -> None:
         """lb[:nv] >= -limit, ub[:nv] <= limit."""
-        lim = self._limit
-        nv = lim.shape[0]
-        lo, hi = lb[:nv], ub[:nv]
-        np.maximum(lo, -lim, out=lo)
-        np.minimum(hi, lim, out=hi)
+        tighten(lb, ub, self._limit)
