@@ -137,7 +137,7 @@ class Controller:
         st = self.state
         st.update(q, v, t)  # checks q and v
         rows = np.empty(self._shape)  # this tick's own: the diagnostics keep it
-        U = np.array([compute(st, out) for compute, out in zip(self._calls, rows)])
+        U = np.array([compute(st, out) for compute, out in zip(self._calls, rows, strict=True)])
         tau = np.empty(self._shape[1])
         fallback = None
         if not _sum_rows(rows, U, tau, self._bad):
