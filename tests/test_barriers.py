@@ -163,9 +163,8 @@ def barrier_prediction(robot, q, v):
     G, l, u = np.full((P, nv + 1), np.nan), np.full(P, np.nan), np.full(P, np.nan)
     active = np.zeros(P, dtype=np.bool_)
     ev = st.evaluator
-    pair_rows(pr.clearance, pr.d, pr.normal, pr.pa, pr.pb, pr.sa, pr.sb, pr.grad, ev.end_a, ev.end_b, ev.pair_a,
-              ev.pair_b, ja, jb, st.J_model, st.dJ_model, robot.support, st.v_model, st.v, 0.0, 0.0, 0.0, D_START,
-              1e-9, 0.0, G, l, u, nv, active)
+    pair_rows(ev.ends, ev.points, ev.scalars, pr.grad, ev.pair_index, ja, jb, st.J_model, st.dJ_model, robot.support,
+              st.v_model, st.v, 0.0, 0.0, 0.0, D_START, 1e-9, 0.0, G, l, u, nv, active)
     return pr, -l, active, G, u
 
 

@@ -121,3 +121,19 @@ def test_touching_segments_get_the_fallback_normal(justin):
 def test_unknown_backend(justin):
     with pytest.raises(ValueError, match=r"backend must be one of \('analytic', 'coal'\), got 'fcl'"):
         PairEvaluator(justin, "fcl")
+
+
+def test_evaluator_arrays_are_views_of_its_groups(justin):
+    """PairResult's arrays are contiguous views of the evaluator's arrays grouped by shape (what the
+    compiled kernels take), so a kernel's writes are the result."""
+    ev = PairEvaluator(justin)
+    r = ev.result
+    groups = {"points": (r.pa, r.pb, r.normal), "scalars": (r.sa, r.sb, r.d, r.clearance), "jacobians": (r.Ja, r.Jb),
+              "ends": (ev.end_a, ev.end_b), "pair_index": (ev.pair_a, ev.pair_b)}
+    for name, views in groups.items():
+        group = getattr(ev, name)
+        for k, view in enumerate(views):
+            assert view.base is group and view.flags.c_contiguous and np.shares_memory(view, group[k])
+    np.testing.assert_array_equal(ev.pair_index.T, justin.skeleton.pair_index)
+    ev.evaluate(justin.neutral(), copy=False)
+    np.testing.assert_allclose(r.d, np.linalg.norm(r.pa - r.pb, axis=1), atol=1e-12)

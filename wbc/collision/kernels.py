@@ -196,16 +196,19 @@ def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S
 
 
 @numba.njit(cache=True, error_model="numpy")
-def evaluate_pairs(X, J, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum,
-                   S_k, S_j, S_v, cutoff, end_a, end_b, pa, pb, sa, sb, d, clearance, n, Ja, Jb,
-                   grad):  # pragma: no cover
+def evaluate_pairs(X, J, support, seg_joint, pair_index, local_ends, r_sum, S_k, S_j, S_v, cutoff, ends, points,
+                   scalars, jacobians, grad):  # pragma: no cover
     """Everything of eq. (1)-(9) for all pairs, in one call, from pinocchio's placements X and
-    joint Jacobians J; returns the index of the pair with the smallest clearance."""
-    segment_endpoints(X, seg_joint, seg_a, seg_b, end_a, end_b)
-    closest_all(end_a, end_b, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n)
-    pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
-                   Ja, Jb, grad)
-    return closest_pair(clearance)
+    joint Jacobians J, into the arrays of a :class:`wbc.collision.pairs.PairEvaluator` (grouped
+    by shape: pair_index = (pair_a, pair_b), local_ends = (seg_a, seg_b), ends = (end_a, end_b),
+    points = (pa, pb, normal), scalars = (sa, sb, d, clearance), jacobians = (Ja, Jb)); returns
+    the index of the pair with the smallest clearance (-1 without pairs)."""
+    segment_endpoints(X, seg_joint, local_ends[0], local_ends[1], ends[0], ends[1])
+    closest_all(ends[0], ends[1], pair_index[0], pair_index[1], r_sum, points[0], points[1], scalars[0], scalars[1],
+                scalars[2], scalars[3], points[2])
+    pair_jacobians(J, support, seg_joint, pair_index[0], pair_index[1], points[0], points[1], points[2], S_k, S_j,
+                   S_v, scalars[3], cutoff, jacobians[0], jacobians[1], grad)
+    return closest_pair(scalars[3])
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)

@@ -95,18 +95,26 @@ class PairEvaluator:
         self.backend = backend
         sk = robot.skeleton
         P, nv, ns = len(sk.pairs), robot.nv, len(sk.segments)
-        #: segment indices (P,) of each pair, the pairs' radius sums d0 (P,) m, and the segments'
-        #: world end points end_a, end_b (segments, 3) m at the last evaluation
-        self.pair_a = np.ascontiguousarray(sk.pair_index[:, 0])
-        self.pair_b = np.ascontiguousarray(sk.pair_index[:, 1])
-        self.r_sum = sk.radius[self.pair_a] + sk.radius[self.pair_b]
-        self.end_a = np.zeros((ns, 3))
-        self.end_b = np.zeros((ns, 3))
-        self.result = PairResult(
-            names=[(p.a, p.b) for p in sk.pairs],
-            pa=np.zeros((P, 3)), pb=np.zeros((P, 3)), sa=np.zeros(P), sb=np.zeros(P), d=np.zeros(P),
-            clearance=np.zeros(P), normal=np.zeros((P, 3)), Ja=np.zeros((P, 3, nv)),
-            Jb=np.zeros((P, 3, nv)), grad=np.zeros((P, nv)))
+        # the arrays are grouped by shape, so that a compiled kernel takes few arguments (numba
+        # unboxes each array argument apart, about 0.07 us apiece here); each name is a view
+        self.seg_joint = np.ascontiguousarray(sk.joint)  #: (segments,) the joint of each segment
+        self.pair_index = np.ascontiguousarray(sk.pair_index.T)  #: (2, P) the segments of each pair
+        self.pair_a, self.pair_b = self.pair_index  #: (P,) segment indices of each pair
+        self.local_ends = np.ascontiguousarray([sk.a_joint, sk.b_joint])  #: (2, segments, 3) a, b in the joints (m)
+        self.r_sum = sk.radius[self.pair_a] + sk.radius[self.pair_b]  #: (P,) d0 = r_a + r_b (m)
+        self.ends = np.zeros((2, ns, 3))  #: (end_a, end_b): the segments' world end points at the last evaluation (m)
+        self.end_a, self.end_b = self.ends
+        self.points = np.zeros((3, P, 3))  #: (pa, pb, normal)
+        self.scalars = np.zeros((4, P))  #: (sa, sb, d, clearance)
+        self.jacobians = np.zeros((2, P, 3, nv))  #: (Ja, Jb)
+        pa, pb, normal = self.points
+        sa, sb, d, clearance = self.scalars
+        self.result = PairResult(names=[(p.a, p.b) for p in sk.pairs], pa=pa, pb=pb, sa=sa, sb=sb, d=d,
+                                 clearance=clearance, normal=normal, Ja=self.jacobians[0], Jb=self.jacobians[1],
+                                 grad=np.zeros((P, nv)))
+        #: the arguments of :func:`wbc.collision.kernels.evaluate_pairs` after X, J, support
+        self.kernel_args = (self.seg_joint, self.pair_index, self.local_ends, self.r_sum)
+        self.kernel_outputs = (self.ends, self.points, self.scalars, self.jacobians, self.result.grad)
         self.min_index = -1  #: index of the pair with the smallest clearance at the last evaluation (-1: none)
         self._data = None  # the evaluator's own pinocchio Data, for evaluate(q)
         if backend == "coal":
@@ -158,11 +166,8 @@ class PairEvaluator:
         """All pairs from pinocchio's joint placements X (njoints, 12, see
         :func:`wbc.state.views.placements`) and world joint Jacobians J (6, model.nv), computed
         this tick; analytic kernel. Returns the evaluator's buffers, overwritten by the next call."""
-        sk, r, S = self.robot.skeleton, self.result, self.robot.coupling_triplets
-        self.min_index = int(evaluate_pairs(X, J, self.robot.support, sk.joint, sk.a_joint, sk.b_joint, self.pair_a,
-                                            self.pair_b, self.r_sum, *S, self.jacobian_cutoff, self.end_a,
-                                            self.end_b, r.pa, r.pb, r.sa, r.sb, r.d, r.clearance, r.normal, r.Ja,
-                                            r.Jb, r.grad))
+        self.min_index = int(evaluate_pairs(X, J, self.robot.support, *self.kernel_args, *self.robot.coupling_triplets,
+                                            self.jacobian_cutoff, *self.kernel_outputs))
         return self.result
 
     def evaluate_coal(self, data: pin.Data, X: np.ndarray) -> int:

@@ -101,17 +101,19 @@ def frame_kinematics(X, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out, p_o
 
 
 @numba.njit(cache=True, error_model="numpy")
-def tick(X, J, Mm, gm, v, S_k, S_j, S_v, M, g, L, Ld, support, seg_joint, seg_a, seg_b, pair_a, pair_b, r_sum,
-         cutoff, end_a, end_b, pa, pb, sa, sb, d, clearance, normal, Ja, Jb, grad, f_joint, f_R, f_p, fR, fp,
-         fJ):  # pragma: no cover - compiled
+def tick(X, J, Mm, gm, v, S_k, S_j, S_v, M, g, L, Ld, support, seg_joint, pair_index, local_ends, r_sum, cutoff,
+         ends, points, scalars, jacobians, grad, f_joint, f_R, f_p, fR, fp, fJ):  # pragma: no cover - compiled
     """After pinocchio's crba and gravity: M, g, L (:func:`reduce_and_factor`), every pair
     (eq. 1-9, the stages of :func:`wbc.collision.kernels.evaluate_pairs`) and the tracked frames. Returns (index of the
     closest pair or -1, kinetic energy J)."""
     T = reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L, Ld)
-    segment_endpoints(X, seg_joint, seg_a, seg_b, end_a, end_b)
-    closest_all(end_a, end_b, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, normal)
-    pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, normal, S_k, S_j, S_v, clearance, cutoff, Ja, Jb,
-                   grad)
+    # the pair arrays grouped by shape, as in wbc.collision.kernels.evaluate_pairs
+    clearance, normal = scalars[3], points[2]
+    segment_endpoints(X, seg_joint, local_ends[0], local_ends[1], ends[0], ends[1])
+    closest_all(ends[0], ends[1], pair_index[0], pair_index[1], r_sum, points[0], points[1], scalars[0], scalars[1],
+                scalars[2], clearance, normal)
+    pair_jacobians(J, support, seg_joint, pair_index[0], pair_index[1], points[0], points[1], normal, S_k, S_j, S_v,
+                   clearance, cutoff, jacobians[0], jacobians[1], grad)
     for f in range(f_joint.shape[0]):
         j = f_joint[f]
         frame_kinematics(X, J, support[j], j, f_R[f], f_p[f], S_k, S_j, S_v, fR[f], fp[f], fJ[f])

@@ -108,15 +108,11 @@ class State:
         for k, fid in enumerate(self._tracked):
             fs = self._frames[fid][1]
             fs.R, fs.p, fs.J = self._fR[k], self._fp[k], self._fJ[k]
-        ev, r = self.evaluator, self.pairs
-        sk = self.robot.skeleton
+        ev = self.evaluator
         self._tick_args = (
             self._X, self.J_model, self._Mm, self._gm, self.v, *self._S, self.M, self.g, self.L, self.L_inv_diag,
-            self.robot.support,
-            sk.joint, sk.a_joint, sk.b_joint, ev.pair_a, ev.pair_b, ev.r_sum,
-            ev.jacobian_cutoff if self._analytic else -np.inf, ev.end_a, ev.end_b, r.pa, r.pb, r.sa, r.sb, r.d,
-            r.clearance, r.normal, r.Ja, r.Jb, r.grad, self._f_joint, self._f_R, self._f_p, self._fR, self._fp,
-            self._fJ)
+            self.robot.support, *ev.kernel_args, ev.jacobian_cutoff if self._analytic else -np.inf,
+            *ev.kernel_outputs, self._f_joint, self._f_R, self._f_p, self._fR, self._fp, self._fJ)
 
     def track(self, frame: int | str) -> None:
         """Compute this frame (pinocchio frame id or URDF name) in every update, within the one

@@ -97,17 +97,22 @@ def sliding_correction(A, B, ia, ib, sa, sb, d, n0, n1, n2, nd0, nd1, nd2, wa, w
 
 
 @numba.njit(cache=True, error_model="numpy")
-def pair_rows(clearance, d, normal, pa, pb, sa, sb, grad, seg_A, seg_B, pair_a, pair_b, joint_a, joint_b, J, dJ,
-              support, v_model, v, k1, k2, margin, d_start, band, a_relax, G, l, u, slack_col,
-              active):  # pragma: no cover
+def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, J, dJ, support, v_model, v, k1, k2, margin,
+              d_start, band, a_relax, G, l, u, slack_col, active):  # pragma: no cover
     """Fill one row of G (rows, n) over (qdd, s, sigma) and its bounds l, u per pair: grad . qdd
     + s >= b; inactive pairs get an empty row with l = -inf. The shared slack variable (column
     slack_col) enters every active row with +1.
-    seg_A, seg_B (segments, 3): the segments' world end points; sa, sb: the witness parameters;
-    pair_a, pair_b: the pairs' segments (for :func:`sliding_correction`); joint_a, joint_b: the
-    pairs' joints; J, dJ (6, model.nv), support, v_model: pinocchio's world joint Jacobians, their
-    time derivative, the support rows and the model velocity (:func:`point_velocity_bias`)."""
+    ends, points, scalars, grad, pair_index: the pair evaluator's arrays grouped by shape
+    (:func:`wbc.collision.kernels.evaluate_pairs`: the segments' world end points and the pairs'
+    segments for :func:`sliding_correction`, the witness points, parameters, distances, normals);
+    joint_a, joint_b: the pairs' joints; J, dJ (6, model.nv), support, v_model: pinocchio's world
+    joint Jacobians, their time derivative, the support rows and the model velocity
+    (:func:`point_velocity_bias`)."""
     nv = v.shape[0]
+    seg_A, seg_B = ends[0], ends[1]
+    pa, pb, normal = points[0], points[1], points[2]
+    sa, sb, d, clearance = scalars[0], scalars[1], scalars[2], scalars[3]
+    pair_a, pair_b = pair_index[0], pair_index[1]
     kin_a = np.empty((3, 3))
     kin_b = np.empty((3, 3))
     for p in range(clearance.shape[0]):
@@ -181,8 +186,7 @@ class PairBarriers(Constraint):
         if len(self._key) != 5 or any(a is not b for a, b in zip(self._key, key, strict=True)):
             self._key = key  # the arrays of one State and one QP keep their identity: bind them once
             ev = state.evaluator
-            self._args = (r.clearance, r.d, r.normal, r.pa, r.pb, r.sa, r.sb, r.grad, ev.end_a, ev.end_b,
-                              ev.pair_a, ev.pair_b, self._joint_a, self._joint_b, state.J_model, dJ,
-                              self.robot.support, state.v_model, state.v, self.k1, self.k2,
-                              self.margin, self.d_start, self.band, self.a_relax, G, l, u, ctx.slack, self.active)
+            self._args = (ev.ends, ev.points, ev.scalars, r.grad, ev.pair_index, self._joint_a, self._joint_b,
+                          state.J_model, dJ, self.robot.support, state.v_model, state.v, self.k1, self.k2,
+                          self.margin, self.d_start, self.band, self.a_relax, G, l, u, ctx.slack, self.active)
         pair_rows(*self._args)
