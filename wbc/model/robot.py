@@ -208,7 +208,9 @@ class Robot:
         velocity uniform in [-pi, pi] per coordinate (pinocchio's randomConfiguration returns NaN
         for joints without finite limits)."""
         rng = np.random.default_rng() if rng is None else rng
-        q = self.integrate(self._neutral, np.where(self.limited, 0.0, rng.uniform(-np.pi, np.pi, self.nv)))
+        q = self._neutral.copy()
+        if not self.limited.all():
+            q = self.integrate(q, np.where(self.limited, 0.0, rng.uniform(-np.pi, np.pi, self.nv)))
         bounded = np.isfinite(self.lower)
         q[bounded] = rng.uniform(self.lower[bounded], self.upper[bounded])
         return q
