@@ -64,6 +64,7 @@ class CartesianImpedance(Task):
         else:
             kp = nonnegative("stiffness", stiffness, 3)
             kr = 0.01 * kp if rotational_stiffness is None else rotational_stiffness
+        self._gains = np.zeros(7)  # Kp (3), Kr (3), zeta: one array for the kernel
         self.Kp = nonnegative("stiffness", kp, 3)
         self.Kr = nonnegative("rotational_stiffness", kr, 3)
         self.damping_ratio = damping_ratio
@@ -77,30 +78,30 @@ class CartesianImpedance(Task):
 
     @property
     def Kp(self) -> np.ndarray:
-        """Translational stiffness (3,) N/m, world axes."""
-        return self._Kp
+        """Translational stiffness (3,) N/m, world axes (a view: may be changed in place)."""
+        return self._gains[0:3]
 
     @Kp.setter
     def Kp(self, value) -> None:
-        self._Kp = nonnegative("Kp", value, 3).copy()
+        self._gains[0:3] = nonnegative("Kp", value, 3)
 
     @property
     def Kr(self) -> np.ndarray:
-        """Rotational stiffness (3,) N m/rad, target-frame axes."""
-        return self._Kr
+        """Rotational stiffness (3,) N m/rad, target-frame axes (a view: may be changed in place)."""
+        return self._gains[3:6]
 
     @Kr.setter
     def Kr(self, value) -> None:
-        self._Kr = nonnegative("Kr", value, 3).copy()
+        self._gains[3:6] = nonnegative("Kr", value, 3)
 
     @property
     def damping_ratio(self) -> float:
         """zeta >= 0."""
-        return self._zeta
+        return float(self._gains[6])
 
     @damping_ratio.setter
     def damping_ratio(self, value: float) -> None:
-        self._zeta = scalar("damping_ratio", value)
+        self._gains[6] = scalar("damping_ratio", value)
 
     def set_target(self, target: Target) -> None:
         """A new target: pin.SE3 (world) or a callable t -> pin.SE3."""
@@ -133,16 +134,18 @@ class CartesianImpedance(Task):
             RdT = Rd.T
         fs = state.frame(self.frame_id)
         Re = np.dot(RdT, fs.R, out=self._Re)
-        return impedance_torque(fs.R, fs.p, fs.J, pd, _log3(Re), _Jlog3(Re), self._Kp, self._Kr, self._zeta,
-                                state.L, state.L_inv_diag, state.v, out)
+        return impedance_torque(fs.R, fs.p, fs.J, pd, _log3(Re), _Jlog3(Re), self._gains, state.L, state.L_inv_diag,
+                                state.v, out)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def impedance_torque(R, p, J, pd, eo, Jl, Kp, Kr, zeta, L, Ld, v, tau):  # pragma: no cover - compiled
+def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, tau):  # pragma: no cover - compiled
     """tau = J^T (f, m) of :class:`CartesianImpedance` (written into tau) from the frame's pose
     (R, p), its Jacobian J (6, nv), the target position pd, the orientation error eo = log3(R_d^T R)
-    and Jl = Jlog3(R_d^T R), with M = L L^T (Ld = 1 / diag(L)); returns U (J)."""
+    and Jl = Jlog3(R_d^T R), the gains (Kp (3), Kr (3), zeta), with M = L L^T (Ld = 1 / diag(L));
+    returns U (J)."""
     nv = v.shape[0]
+    Kp, Kr, zeta = gains[0:3], gains[3:6], gains[6]
     ep = np.empty(3)
     for i in range(3):
         ep[i] = p[i] - pd[i]

@@ -21,5 +21,5 @@ class GravityCompensation(Task):
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """g(q) into out; potential 0 (J)."""
-        out[:] = state.g
+        np.copyto(out, state.g)
         return 0.0

@@ -52,7 +52,7 @@ class JointPosture(Task):
         self._q_ref = robot.neutral() if q_ref is None else robot.check_configuration(q_ref, "q_ref").copy()
         self.stiffness = stiffness
         self.damping = damping
-        self._e = np.zeros(robot.nv)
+        self._zero = np.zeros(robot.nv)
         self._rows = np.eye(robot.nv)[self.joints]
         self._eps = np.full(self.joints.size, EPS)
 
@@ -91,22 +91,22 @@ class JointPosture(Task):
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """-K e - D v into out (N m), e = q (-) q_ref; returns 1/2 e^T K e (J)."""
-        if self.robot.euclidean:
-            e = np.subtract(state.q, self._q_ref, out=self._e)
-        else:
-            e = self.robot.difference(self._q_ref, state.q)
-        return posture_torque(e, state.v, self.joints, self._K, self._D, self._critical, state.M, out)
+        if self.robot.euclidean:  # q (-) q_ref = q - q_ref, formed in the kernel
+            return posture_torque(state.q, self._q_ref, state.v, self.joints, self._K, self._D, self._critical,
+                                  state.M, out)
+        e = self.robot.difference(self._q_ref, state.q)
+        return posture_torque(e, self._zero, state.v, self.joints, self._K, self._D, self._critical, state.M, out)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def posture_torque(e, v, joints, K, D, critical, M, out):  # pragma: no cover - compiled
-    """out = -K e - D v on the joints (D_i = 2 sqrt(K_i M_ii) if critical), e (nv,) the error;
+def posture_torque(q, q_ref, v, joints, K, D, critical, M, out):  # pragma: no cover - compiled
+    """out = -K e - D v on the joints with e = q - q_ref (nv,) (D_i = 2 sqrt(K_i M_ii) if critical);
     returns U."""
     out[:] = 0.0
     U = 0.0
     for n in range(joints.shape[0]):
         i = joints[n]
-        ei = e[i]
+        ei = q[i] - q_ref[i]
         d = 2.0 * np.sqrt(K[n] * M[i, i]) if critical else D[n]
         out[i] = -K[n] * ei - d * v[i]
         U += 0.5 * K[n] * ei * ei

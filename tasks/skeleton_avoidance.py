@@ -126,16 +126,15 @@ class SkeletonAvoidance(Task):
             self._shape, self.custom, self._code = "custom", shape, CUSTOM
         sk = robot.skeleton
         P = len(sk.pairs)
-        self._pair_a = np.ascontiguousarray(sk.pair_index[:, 0])
-        self._pair_b = np.ascontiguousarray(sk.pair_index[:, 1])
         seg_arm = segment_arms(robot)
         #: (pairs,) the pairs whose rows form this task's space for priority levels: those that
         #: involve a slave arm's segment, or every pair when no arm is a slave
         self.level_pairs = np.array([not self.slaves or seg_arm[a] in self.slaves or seg_arm[b] in self.slaves
                                      for a, b in sk.pair_index], dtype=bool).reshape(P)
         self.h = np.zeros(P)            #: last tick: repulsion magnitude per pair (N)
-        self.fa = np.zeros((P, 3))      #: last tick: force on the collision point of segment a (N)
-        self.fb = np.zeros((P, 3))      #: last tick: force on the collision point of segment b (N)
+        self.forces = np.zeros((2, P, 3))  #: last tick: (fa, fb)
+        self.fa = self.forces[0]        #: last tick: force on the collision point of segment a (N)
+        self.fb = self.forces[1]        #: last tick: force on the collision point of segment b (N)
         self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with clearance < d_start
         self._given = np.zeros((3, P))
         self._params = np.zeros(10)
@@ -148,8 +147,8 @@ class SkeletonAvoidance(Task):
         self.extra_damping = extra_damping
         self.extra_damping_band = extra_damping_band
         self.damping_ramp = 0.2 * self._d_start if damping_ramp is None else damping_ramp
-        self._kernel_tail = (self._code, self._params, self._given, np.zeros(len(sk.segments)), self.h, self.fa,
-                             self.fb, self.active)
+        self._constants = (self._code, self._params, self._given, np.zeros(len(sk.segments)))
+        self._outputs = (self.h, self.forces, self.active)
         self._evaluator: PairEvaluator | None = None
         self._bound: State | None = None  # the State whose arrays _head holds
         self._head: tuple = ()
@@ -209,11 +208,10 @@ class SkeletonAvoidance(Task):
         if self.custom is not None:
             self._given[:] = self.custom.evaluate(pairs.clearance, self._d_start)
         if self._bound is not state:  # a State's arrays keep their identity: bind them once
-            self._bound = state
-            self._head = (pairs.clearance, pairs.normal, pairs.Ja, pairs.Jb, self._pair_a, self._pair_b, state.v,
-                          state.L, state.L_inv_diag, *self._kernel_tail[:4])
-        tail = self._kernel_tail
-        return avoidance(*self._head, out, tail[4], tail[5], tail[6], tail[7])
+            self._bound, ev = state, state.evaluator
+            self._head = (ev.scalars, ev.points, ev.jacobians, ev.pair_index, state.v, state.L, state.L_inv_diag,
+                          *self._constants)
+        return avoidance(*self._head, out, *self._outputs)
 
     def evaluate(self, q: np.ndarray) -> PairResult:
         """Every pair at configuration q (nv,): names, witness points, d, clearance d - d0, ..."""

@@ -125,8 +125,8 @@ def smoothstep(x):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, error_model="numpy")
-def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, v, L, Ld, code, params, given, seg_min,
-              tau, h_out, fa, fb, active):  # pragma: no cover - compiled
+def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, code, params, given, seg_min, tau, h_out, forces,
+              active):  # pragma: no cover - compiled
     """Repulsion and damping forces of every active pair (c < d_start) and their joint torque.
 
     f_a = (h - c_a n^T pdot_a) n, f_b = (-h - c_b n^T pdot_b) n (eq. 12-13, 18-19, with
@@ -138,9 +138,13 @@ def avoidance(clearance, normal, Ja, Jb, pair_a, pair_b, v, L, Ld, code, params,
     active clearance on that segment, so it too changes continuously when the closest pair changes.
     params: the (10,) values k, d_start, d1, max_force, c_sat, damping, zeta, extra,
     extra_band, ramp; given: (3, P) h, U, kappa of a custom shape (code CUSTOM), seg_min:
-    (segments,) scratch. Returns the total potential U_c,tot (J); writes tau (nv,), h_out, fa, fb,
-    active.
+    (segments,) scratch. The pairs come as the evaluator's arrays grouped by shape (scalars: sa, sb,
+    d, clearance; points: pa, pb, normal; jacobians: Ja, Jb; pair_index: pair_a, pair_b, see
+    :func:`wbc.collision.kernels.evaluate_pairs`). Returns the total potential U_c,tot (J); writes
+    tau (nv,), h_out (P,), forces (2, P, 3) = (f_a, f_b) and active (P,).
     """
+    clearance, normal, Ja, Jb = scalars[3], points[2], jacobians[0], jacobians[1]
+    pair_a, pair_b, fa, fb = pair_index[0], pair_index[1], forces[0], forces[1]
     k, d_start, d1, max_force, c_sat = params[0], params[1], params[2], params[3], params[4]
     damping, zeta, extra, extra_band, ramp = params[5], params[6], params[7], params[8], params[9]
     P = clearance.shape[0]
