@@ -253,7 +253,8 @@ def test_pairs(robot):
         close(r.Jb, Jb)
         close(r.grad, np.einsum("pk,pkj->pj", n, Ja - Jb))
         assert np.abs(r.grad).max() > 0.1
-        assert st.min_pair == int(np.argmin(dist - sk.radius[ia] - sk.radius[ib]))
+        clearance = dist - sk.radius[ia] - sk.radius[ib]  # the closest pair (ties, e.g. at the symmetric neutral
+        assert clearance[st.min_pair] <= clearance.min() + 1e-12  # posture, may go either way by one rounding)
 
 
 def test_pair_jacobian_through_the_mimic_joint(mobile_arm):

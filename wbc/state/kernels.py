@@ -64,6 +64,9 @@ def reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L, Ld):  # pragma: no cove
         ka = S_k[e]
         for f in range(ne):
             M[a, S_j[f]] += S_v[e] * S_v[f] * Mm[ka, S_k[f]]
+    for i in range(nv):  # exactly symmetric: the sums above run in another order below the diagonal
+        for j in range(i + 1, nv):
+            M[j, i] = M[i, j]
     for j in range(nv):
         s = M[j, j]
         for k in range(j):
