@@ -10,7 +10,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.collision.kernels import closest_all, pair_jacobians, point_jacobian, segment_endpoints
+from wbc.collision.kernels import closest_all, closest_pair, pair_jacobians, point_jacobian, segment_endpoints
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -120,11 +120,7 @@ def tick(X, J, Mm, gm, v, S_k, S_j, S_v, M, g, L, Ld, support, seg_joint, pair_i
     for f in range(f_joint.shape[0]):
         j = f_joint[f]
         frame_kinematics(X, J, support[j], j, f_R[f], f_p[f], S_k, S_j, S_v, fR[f], fp[f], fJ[f])
-    k = -1  # the closest pair
-    for p in range(clearance.shape[0]):
-        if k < 0 or clearance[p] < clearance[k]:
-            k = p
-    return k, T
+    return closest_pair(clearance), T
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
