@@ -38,6 +38,7 @@ from wbc.model.robot import Robot
 from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, QPContext, TorqueBounds
 from wbc.qp.solvers import Solver, SolverResult, available_solvers, make_solver
 from wbc.state import State
+from wbc.state.kernels import cholesky_solve
 
 __all__ = ["QPInfo", "QPSettings", "TorqueQP", "available_solvers"]
 
@@ -94,22 +95,13 @@ class QPInfo:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def predict(L, tau0, nle, tau_ext, h_eff, qdd0, lb, ub, lb0, ub0):  # pragma: no cover - compiled
-    """h_eff = h - tau_ext, qdd0 = M^-1 (tau0 - h_eff) (M = L L^T), and the box bounds reset to
-    lb0, ub0 (before the constraints tighten them)."""
-    n = tau0.shape[0]
-    for i in range(n):
+def predict(L, tau0, nle, tau_ext, h_eff, rhs, qdd0, lb, ub, lb0, ub0):  # pragma: no cover - compiled
+    """h_eff = h - tau_ext, qdd0 = M^-1 (tau0 - h_eff) (M = L L^T; rhs is scratch), and the box
+    bounds reset to lb0, ub0 (before the constraints tighten them)."""
+    for i in range(tau0.shape[0]):
         h_eff[i] = nle[i] - tau_ext[i]
-    for i in range(n):  # L y = tau0 - h_eff, then L^T qdd0 = y
-        s = tau0[i] - h_eff[i]
-        for k in range(i):
-            s -= L[i, k] * qdd0[k]
-        qdd0[i] = s / L[i, i]
-    for i in range(n - 1, -1, -1):
-        s = qdd0[i]
-        for k in range(i + 1, n):
-            s -= L[k, i] * qdd0[k]
-        qdd0[i] = s / L[i, i]
+        rhs[i] = tau0[i] - h_eff[i]
+    cholesky_solve(L, rhs, qdd0)
     for i in range(lb.shape[0]):
         lb[i] = lb0[i]
         ub[i] = ub0[i]
@@ -217,7 +209,7 @@ class TorqueQP:
         for c in self.constraints:
             self.row_slices[c.name] = slice(r, r + c.rows)
             r += c.rows
-        self._h_eff, self._qdd0, self._no_ext = np.zeros(nv), np.zeros(nv), np.zeros(nv)
+        self._h_eff, self._rhs, self._qdd0, self._no_ext = np.zeros(nv), np.zeros(nv), np.zeros(nv), np.zeros(nv)
         self._ctx = QPContext(nv, nv, nv + 1)
         self._blocks = [(c, self.G[sl], self.lq[sl], self.uq[sl]) for c in self.constraints
                         for sl in (self.row_slices[c.name],)]
@@ -243,8 +235,8 @@ class TorqueQP:
         the nominal torque tau0 (nv,) against them: tau_ext (nv,), the measured external joint
         torque, enters the predicted acceleration qdd0 = M^-1 (tau0 + tau_ext - h). Returns whether
         tau0 meets every row and bound (it then solves the QP); :meth:`to_torque` forms the QP."""
-        predict(state.L, tau0, state.nle, self._no_ext if tau_ext is None else tau_ext, self._h_eff, self._qdd0,
-                self.lb, self.ub, self._lb0, self._ub0)
+        predict(state.L, tau0, state.nle, self._no_ext if tau_ext is None else tau_ext, self._h_eff, self._rhs,
+                self._qdd0, self.lb, self.ub, self._lb0, self._ub0)
         ctx = self._ctx
         for c, G, l, u in self._blocks:
             if c.rows:
