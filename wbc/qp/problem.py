@@ -140,6 +140,12 @@ def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut):  # pragma: no cover 
         g[i] = -s
         Mh[i] = t
     for r in range(G.shape[0]):
+        if l[r] == -np.inf and u[r] == np.inf:  # an inactive row: nothing to substitute
+            for j in range(G.shape[1]):
+                C[r, j] = 0.0
+            lt[r] = l[r]
+            ut[r] = u[r]
+            continue
         shift = 0.0
         for k in range(nv):
             shift += G[r, k] * Mh[k]
