@@ -145,29 +145,25 @@ def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, tau):  # pragma: no c
     and Jl = Jlog3(R_d^T R), the gains (Kp (3), Kr (3), zeta), with M = L L^T (Ld = 1 / diag(L));
     returns U (J)."""
     nv = v.shape[0]
-    Kp, Kr, zeta = gains[0:3], gains[3:6], gains[6]
-    ep = np.empty(3)
+    zeta = gains[6]  # Kp = gains[0:3], Kr = gains[3:6]
+    w = np.empty(6)  # the wrench (f, m), world axes, before damping
     for i in range(3):
-        ep[i] = p[i] - pd[i]
-    w = np.empty(6)
-    K6 = np.empty(6)
+        w[i] = -gains[i] * (p[i] - pd[i])
+    m0 = m1 = m2 = 0.0  # -Jlog3^T Kr e, in the frame's axes
+    for j in range(3):
+        kre = gains[3 + j] * eo[j]
+        m0 -= Jl[j, 0] * kre
+        m1 -= Jl[j, 1] * kre
+        m2 -= Jl[j, 2] * kre
     for i in range(3):
-        w[i] = -Kp[i] * ep[i]
-        K6[i] = Kp[i]
-        K6[3 + i] = Kr[i]
-    ml = np.zeros(3)
-    for i in range(3):
-        for j in range(3):
-            ml[i] -= Jl[j, i] * Kr[j] * eo[j]
-    for i in range(3):
-        w[3 + i] = R[i, 0] * ml[0] + R[i, 1] * ml[1] + R[i, 2] * ml[2]
+        w[3 + i] = R[i, 0] * m0 + R[i, 1] * m1 + R[i, 2] * m2
     y = np.empty(nv)
     for i in range(6):
         inv_mass = inverse_quadratic(L, Ld, J[i], y)
         twist = 0.0
         for a in range(nv):
             twist += J[i, a] * v[a]
-        w[i] -= 2.0 * zeta * np.sqrt(K6[i] / max(inv_mass, 1e-12)) * twist
+        w[i] -= 2.0 * zeta * np.sqrt(gains[i] / max(inv_mass, 1e-12)) * twist
     for a in range(nv):
         s = 0.0
         for i in range(6):
@@ -175,5 +171,5 @@ def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, tau):  # pragma: no c
         tau[a] = s
     U = 0.0
     for i in range(3):
-        U += 0.5 * (Kp[i] * ep[i] * ep[i] + Kr[i] * eo[i] * eo[i])
+        U += 0.5 * (gains[i] * (p[i] - pd[i]) ** 2 + gains[3 + i] * eo[i] * eo[i])
     return U

@@ -176,7 +176,7 @@ def point_jacobian(J, support_row, p, S_k, S_j, S_v, out):  # pragma: no cover -
             out[2, col] += v * (J[2, k] + wx * p[1] - wy * p[0])
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
                    Ja, Jb, grad):  # pragma: no cover - compiled
     """Collision-point Jacobians Ja, Jb (pairs, 3, nv) (eq. 9) and grad = n^T (Ja - Jb) (pairs, nv),

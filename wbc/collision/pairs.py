@@ -28,7 +28,9 @@ from wbc.model.robot import Robot
 
 BACKENDS = ("analytic", "coal")
 
-_normal_kernel = numba.njit(fallback_normal.py_func)  # the kernel, callable from Python
+# the kernels, compiled for compiled callers only, callable from Python for the coal backend
+_normal_kernel = numba.njit(fallback_normal.py_func)
+_pair_jacobians = numba.njit(pair_jacobians.py_func)
 
 
 def _fallback_normal(da: np.ndarray, db: np.ndarray) -> np.ndarray:
@@ -197,7 +199,7 @@ class PairEvaluator:
         r.sb[:] = _param(A[ib], B[ib], r.pb)
         for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
             r.normal[k] = _fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
-        pair_jacobians(data.J, self.robot.support, sk.joint, ia, ib, r.pa, r.pb, r.normal,
+        _pair_jacobians(data.J, self.robot.support, sk.joint, ia, ib, r.pa, r.pb, r.normal,
                        *self.robot.coupling_triplets, r.clearance, self.jacobian_cutoff, r.Ja, r.Jb, r.grad)
         self.min_index = int(np.argmin(r.clearance)) if rows else -1
         return self.min_index

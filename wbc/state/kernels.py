@@ -85,7 +85,7 @@ def reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L, Ld):  # pragma: no cove
     return 0.5 * T
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def frame_kinematics(X, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out, p_out, J_out):  # pragma: no cover
     """World placement (R_out, p_out) of a frame rigid on `joint` with placement (Rf, pf) in it,
     and its 6 x nv Jacobian J_out: linear velocity of the frame origin on top, angular velocity
