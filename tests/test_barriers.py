@@ -59,7 +59,8 @@ def test_world_twists_and_bias_accelerations_match_pinocchio(justin):
 def test_point_velocity_and_classical_acceleration_match_pinocchio(justin):
     """point_velocity_bias at each joint origin (pin.getVelocity / getClassicalAcceleration) and at a
     random point fixed on each body (an operational frame added to a copy of the model), with the
-    body's angular velocity; J and dJ are the State's (pinocchio's data.J and data.dJ)."""
+    body's angular velocity; from the State's placements and body motions (pinocchio's data.oMi,
+    data.v and data.a_gf after nonLinearEffects)."""
     model = pin.Model(justin.model)
     rng = np.random.default_rng(1)
     frames = []
@@ -68,23 +69,22 @@ def test_point_velocity_and_classical_acceleration_match_pinocchio(justin):
         frames.append(model.addFrame(pin.Frame(f"probe_{i}", i, offset, pin.FrameType.OP_FRAME)))
     d = model.createData()
     st = wbc.State(justin)
+    gravity = justin.model.gravity.linear.copy()
     for q, v in random_states(justin, 5, 2):
         qm, vm = justin.full(q), justin.coupling @ v
         st.update(q, v)
-        J, dJ = st.J_model, st.dJ_model
         pin.forwardKinematics(model, d, qm, vm, 0 * vm)
         pin.updateFramePlacements(model, d)
         acc_max = 0.0
         for i, fid in zip(range(1, model.njoints), frames, strict=True):
-            row = justin.support[i]
             o = d.oMi[i].translation.copy()
-            vel, acc, w = point_velocity_bias(J, dJ, row, st.v_model, o, np.empty((3, 3)))
+            vel, acc, w = point_velocity_bias(st.placements, *st.body_motions, gravity, i, o, np.empty((3, 3)))
             np.testing.assert_allclose(vel, pin.getVelocity(model, d, i, LWA).linear, rtol=0, atol=1e-11)
             np.testing.assert_allclose(w, pin.getVelocity(model, d, i, LWA).angular, rtol=0, atol=1e-11)
             np.testing.assert_allclose(acc, pin.getClassicalAcceleration(model, d, i, LWA).linear, rtol=0, atol=1e-11)
             x = d.oMf[fid].translation.copy()
             assert np.linalg.norm(x - o) > 0.01
-            vel, acc, w = point_velocity_bias(J, dJ, row, st.v_model, x, np.empty((3, 3)))
+            vel, acc, w = point_velocity_bias(st.placements, *st.body_motions, gravity, i, x, np.empty((3, 3)))
             np.testing.assert_allclose(vel, pin.getFrameVelocity(model, d, fid, LWA).linear, rtol=0, atol=1e-11)
             np.testing.assert_allclose(w, pin.getFrameVelocity(model, d, fid, LWA).angular, rtol=0, atol=1e-11)
             np.testing.assert_allclose(acc, pin.getFrameClassicalAcceleration(model, d, fid, LWA).linear,
@@ -101,9 +101,9 @@ def test_point_bias_acceleration_matches_finite_differences(justin):
     m, d = justin.model, justin.model.createData()
     st = wbc.State(justin)
     rng = np.random.default_rng(3)
+    gravity = justin.model.gravity.linear.copy()
     for q, v in random_states(justin, 3, 4):
         st.update(q, v)
-        J, dJ = st.J_model, st.dJ_model
         pin.forwardKinematics(m, d, justin.full(q))
         local = rng.uniform(-0.3, 0.3, (m.njoints, 3))
         x0 = np.array([d.oMi[i].act(local[i]) for i in range(m.njoints)])
@@ -113,7 +113,7 @@ def test_point_bias_acceleration_matches_finite_differences(justin):
             xs[t] = np.array([d.oMi[i].act(local[i]) for i in range(m.njoints)])
         np.testing.assert_array_equal(xs[0.0], x0)
         for i in range(1, m.njoints):
-            vel, acc, _ = point_velocity_bias(J, dJ, justin.support[i], st.v_model, x0[i], np.empty((3, 3)))
+            vel, acc, _ = point_velocity_bias(st.placements, *st.body_motions, gravity, i, x0[i], np.empty((3, 3)))
             np.testing.assert_allclose(vel, (xs[H][i] - xs[-H][i]) / (2 * H), rtol=0, atol=1e-6)
             np.testing.assert_allclose(acc, (xs[H][i] - 2 * xs[0.0][i] + xs[-H][i]) / H**2, rtol=0, atol=1e-5)
 
@@ -163,8 +163,8 @@ def barrier_prediction(robot, q, v):
     G, l, u = np.full((P, nv + 1), np.nan), np.full(P, np.nan), np.full(P, np.nan)
     active = np.zeros(P, dtype=np.bool_)
     ev = st.evaluator
-    pair_rows(ev.ends, ev.points, ev.scalars, pr.grad, ev.pair_index, ja, jb, st.J_model, st.dJ_model, robot.support,
-              st.v_model, st.v, 0.0, 0.0, 0.0, D_START, 1e-9, 0.0, G, l, u, nv, active)
+    pair_rows(ev.ends, ev.points, ev.scalars, pr.grad, ev.pair_index, ja, jb, st.placements, *st.body_motions,
+              robot.model.gravity.linear.copy(), st.v, 0.0, 0.0, 0.0, D_START, 1e-9, 0.0, G, l, u, nv, active)
     return pr, -l, active, G, u
 
 

@@ -213,3 +213,22 @@ def test_coal_backend_gives_the_same_state(justin, states):
         np.testing.assert_allclose(sc.pairs.clearance, sa.pairs.clearance, rtol=0, atol=1e-9)
         assert sc.min_pair == int(np.argmin(sc.pairs.clearance))
         assert sc.T == pytest.approx(0.5 * v @ M @ v, rel=1e-12, abs=1e-12)
+
+
+def test_body_motions_are_pinocchios(justin):
+    """State.body_motions: views of data.v and data.a_gf after nonLinearEffects, equal to the
+    body velocities of forwardKinematics(q, v, 0) and its bias accelerations minus gravity."""
+    st = wbc.State(justin)
+    assert not st.motions_copied and not st.placements_copied
+    m, d = justin.model, justin.model.createData()
+    rng = np.random.default_rng(5)
+    g = np.concatenate([m.gravity.linear, np.zeros(3)])
+    for _ in range(3):
+        q, v = justin.random_configuration(rng), rng.normal(size=justin.nv)
+        st.update(q, v)
+        V, Agf = st.body_motions
+        pin.forwardKinematics(m, d, justin.full(q), justin.coupling @ v, np.zeros(m.nv))
+        for j in range(1, m.njoints):
+            np.testing.assert_allclose(V[j], d.v[j].vector, rtol=0, atol=1e-12)
+            ag = d.oMi[j].actInv(pin.Motion(g)).vector  # gravity as a motion in joint j's frame
+            np.testing.assert_allclose(Agf[j], d.a[j].vector - ag, rtol=0, atol=1e-11)

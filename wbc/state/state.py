@@ -22,7 +22,7 @@ import pinocchio as pin
 from wbc.collision.pairs import PairEvaluator, PairResult
 from wbc.model.robot import Robot
 from wbc.state import kernels
-from wbc.state.views import copy_placements, placements
+from wbc.state.views import copy_motions, copy_placements, motions, placements
 
 _crba, _gravity, _WORLD = pin.crba, pin.computeGeneralizedGravity, pin.Convention.WORLD
 # the kernel is compiled for the tick (no CPython wrapper); a frame asked for outside the tracked
@@ -56,8 +56,9 @@ class State:
             closest pair (-1 without pairs); evaluator: the :class:`wbc.collision.pairs.PairEvaluator`
             that fills it (its end_a, end_b are the segments' world endpoints).
     On first use in the tick: ``Minv`` (nv, nv); ``nle`` (nv,) nonlinear effects
-    S^T (C(q, v) v + g(q)) (N m); ``dJ_model`` (6, model.nv), the time derivative of J_model
-    (a view of ``data.dJ``). ``frame(name_or_id)``: a frame's placement and Jacobian; frames
+    S^T (C(q, v) v + g(q)) (N m) and with it ``body_motions`` (the bodies' velocities and bias
+    accelerations); ``dJ_model`` (6, model.nv), the time derivative of J_model (a view of
+    ``data.dJ``). ``frame(name_or_id)``: a frame's placement and Jacobian; frames
     registered with ``track`` are computed by every update in the compiled call.
 
     Args:
@@ -88,12 +89,18 @@ class State:
         self._Minv, self._Minv_work, self._nle = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
         self._tick = 0
         self._lazy = {"Minv": -1, "nle": -1, "dJ": -1}
-        pin.crba(model, self.data, self.q_model, pin.Convention.WORLD)
+        pin.crba(model, self.data, pin.neutral(model), pin.Convention.WORLD)
         self._X = placements(self.data, model.njoints)
         #: the placements are copied from data.oMi each tick when no view of them could be taken
         self.placements_copied = self._X is None
         if self._X is None:
             self._X = np.zeros((model.njoints, 12))
+        pin.nonLinearEffects(model, self.data, pin.neutral(model), self.v_model)
+        self._V, self._Agf = motions(self.data.v, model.njoints), motions(self.data.a_gf, model.njoints)
+        #: the body motions are copied from data.v and data.a_gf each tick when no view could be taken
+        self.motions_copied = self._V is None or self._Agf is None
+        if self.motions_copied:
+            self._V, self._Agf = np.zeros((model.njoints, 6)), np.zeros((model.njoints, 6))
         self.J_model = self.data.J
         self._Mm, self._gm, self._nle_m, self._dJ = self.data.M, self.data.g, self.data.nle, self.data.dJ
         # frame id -> [tick computed (None: tracked), FrameState]; names map to the same entries
@@ -175,7 +182,18 @@ class State:
         if self._fresh("nle"):
             pin.nonLinearEffects(self.model, self.data, self.q_model, self.v_model)
             kernels.reduce_vector(self._nle_m, *self._S, self._nle)
+            if self.motions_copied:
+                copy_motions(self.data.v, self._V)
+                copy_motions(self.data.a_gf, self._Agf)
         return self._nle
+
+    @property
+    def body_motions(self) -> tuple[np.ndarray, np.ndarray]:
+        """(V, A_gf), each (njoints, 6) linear over angular, in each joint's own frame: the body
+        velocities (m/s, rad/s) and the body accelerations at qdd = 0 minus gravity (m/s^2,
+        rad/s^2), as pinocchio's nonLinearEffects leaves them in data.v and data.a_gf (views)."""
+        _ = self.nle
+        return self._V, self._Agf
 
     @property
     def dJ_model(self) -> np.ndarray:

@@ -1,11 +1,13 @@
 """Views into pinocchio's Data, taken once so that compiled kernels read what pinocchio wrote.
 
 ``data.J``, ``data.M``, ``data.g``, ``data.nle`` and ``data.dJ`` are Eigen matrices that the
-bindings return as numpy views. The joint placements ``data.oMi`` are a std::vector of SE3, which
-Python reads one placement at a time (about 1.5 us each on these machines, more than the whole
-pair evaluation). Each SE3 is 12 contiguous doubles (rotation column-major, then translation) and
-the vector's elements are equally spaced, so :func:`placements` views all of them as one
-(njoints, 12) array, after checking that layout against the bindings' own per-element views.
+bindings return as numpy views. The joint placements ``data.oMi`` and the body velocities and
+accelerations ``data.v``, ``data.a_gf`` are std::vectors of SE3 or Motion, which Python reads one
+element at a time (about 1.5 us per placement on these machines, more than the whole pair
+evaluation). Each element is contiguous doubles (SE3: rotation column-major, then translation;
+Motion: linear, then angular) and the vector's elements are equally spaced, so :func:`placements`
+and :func:`motions` view all of them as one (njoints, 12) or (njoints, 6) array, after checking
+that layout, and the values, against the bindings' own per-element views.
 """
 
 from __future__ import annotations
@@ -15,31 +17,47 @@ import ctypes
 import numpy as np
 import pinocchio as pin
 
+_ITEM = np.dtype(np.float64).itemsize
+
 
 def _address(a: np.ndarray) -> int:
     return a.__array_interface__["data"][0]
 
 
+def _view(pieces: list[list[np.ndarray]], width: int) -> np.ndarray | None:
+    """A (n, width) float64 view over n equally spaced elements, pieces[j] the bindings' views of
+    element j's consecutive parts (each contiguous, in memory order), or None if the memory is not
+    laid out so."""
+    n = len(pieces)
+    base = _address(pieces[0][0])
+    stride = _address(pieces[1][0]) - base if n > 1 else width * _ITEM
+    if stride < width * _ITEM or stride % _ITEM:
+        return None
+    for j, parts in enumerate(pieces):
+        at = base + j * stride
+        for part in parts:
+            if _address(part) != at or part.flags["OWNDATA"] or not (part.flags["F_CONTIGUOUS"]
+                                                                      or part.flags["C_CONTIGUOUS"]):
+                return None
+            at += part.size * _ITEM
+    buf = (ctypes.c_char * (stride * (n - 1) + width * _ITEM)).from_address(base)
+    view = np.ndarray((n, width), dtype=np.float64, buffer=buf, strides=(stride, _ITEM))
+    for j, parts in enumerate(pieces):
+        if not np.array_equal(view[j], np.concatenate([p.ravel(order="F") for p in parts])):
+            return None
+    return view
+
+
 def placements(data: pin.Data, njoints: int) -> np.ndarray | None:
     """A (njoints, 12) float64 view of data.oMi (row j: R[:, 0], R[:, 1], R[:, 2], p), or None
     when the memory is not laid out that way (the caller then copies the placements)."""
-    rot = [data.oMi[j].rotation for j in range(njoints)]
-    trans = [data.oMi[j].translation for j in range(njoints)]
-    base = _address(rot[0])
-    stride = _address(rot[1]) - base if njoints > 1 else 96
-    item = np.dtype(np.float64).itemsize
-    if stride < 12 * item or stride % item:
-        return None
-    for j in range(njoints):
-        if (_address(rot[j]) != base + j * stride or _address(trans[j]) != base + j * stride + 9 * item
-                or rot[j].flags["OWNDATA"] or not rot[j].flags["F_CONTIGUOUS"]):
-            return None
-    buf = (ctypes.c_char * (stride * (njoints - 1) + 12 * item)).from_address(base)
-    view = np.ndarray((njoints, 12), dtype=np.float64, buffer=buf, strides=(stride, item))
-    for j in range(njoints):
-        if not (np.array_equal(view[j, :9].reshape(3, 3).T, rot[j]) and np.array_equal(view[j, 9:], trans[j])):
-            return None
-    return view
+    return _view([[data.oMi[j].rotation, data.oMi[j].translation] for j in range(njoints)], 12)
+
+
+def motions(vector, njoints: int) -> np.ndarray | None:
+    """A (njoints, 6) float64 view of a std::vector of Motion such as data.v or data.a_gf (row j:
+    linear, angular), or None when the memory is not laid out that way."""
+    return _view([[vector[j].linear, vector[j].angular] for j in range(njoints)], 6)
 
 
 def copy_placements(data: pin.Data, out: np.ndarray) -> None:
@@ -48,3 +66,9 @@ def copy_placements(data: pin.Data, out: np.ndarray) -> None:
         M = data.oMi[j]
         out[j, :9] = M.rotation.T.ravel()
         out[j, 9:] = M.translation
+
+
+def copy_motions(vector, out: np.ndarray) -> None:
+    """out (njoints, 6) = a std::vector of Motion in the layout of :func:`motions`."""
+    for j in range(out.shape[0]):
+        out[j] = vector[j].vector

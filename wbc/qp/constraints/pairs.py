@@ -6,8 +6,8 @@ For a pair with clearance c (m) and rate cdot = grad . v, the row asks
 
 an exponential control barrier function (velocity damper) that keeps c >= margin, written in the
 torque tau with qdd = M^-1 (tau - h): cddot = grad . qdd + drift. The drift is
-n . (a_a - a_b) + |v_t|^2 / d: the bias accelerations (J-dot v, from pinocchio's
-computeJointJacobiansTimeVariation) of the two body-fixed collision points along the normal, plus
+n . (a_a - a_b) + |v_t|^2 / d: the bias accelerations (J-dot v, from the body motions that
+pinocchio's nonLinearEffects computes anyway) of the two body-fixed collision points along the normal, plus
 the turning of the normal with the tangential relative velocity v_t, plus the sliding of the
 witness points along the segments (:func:`sliding_correction`). w(c) = smoothstep((d_start - c) /
 band) relaxes the row by a_relax (m/s^2) where it switches on, so that it never binds at
@@ -24,36 +24,38 @@ from wbc.qp.constraints.base import Constraint
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
-def point_velocity_bias(J, dJ, support_row, v, x, out):  # pragma: no cover - compiled
+def point_velocity_bias(X, V, Agf, gravity, j, x, out):  # pragma: no cover - compiled
     """Velocity v_x = out[0], bias acceleration a_x = out[1] (the acceleration at qdd = 0) of the
-    world point x fixed on a body, and the body's angular velocity w = out[2] (out: (3, 3)), from
-    pinocchio's world joint Jacobians J, their time derivative dJ (6, model.nv), the body's support
-    row and the model velocity v: with (v_O, w) = J v and (a_O, alpha) = dJ v over the supporting
-    columns, v_x = v_O + w x x and a_x = a_O + alpha x x + w x v_x. Returns out."""
-    vo0 = vo1 = vo2 = w0 = w1 = w2 = ao0 = ao1 = ao2 = al0 = al1 = al2 = 0.0
-    for k in range(v.shape[0]):
-        if support_row[k]:
-            vk = v[k]
-            vo0 += J[0, k] * vk
-            vo1 += J[1, k] * vk
-            vo2 += J[2, k] * vk
-            w0 += J[3, k] * vk
-            w1 += J[4, k] * vk
-            w2 += J[5, k] * vk
-            ao0 += dJ[0, k] * vk
-            ao1 += dJ[1, k] * vk
-            ao2 += dJ[2, k] * vk
-            al0 += dJ[3, k] * vk
-            al1 += dJ[4, k] * vk
-            al2 += dJ[5, k] * vk
-    vx0 = vo0 + w1 * x[2] - w2 * x[1]
-    vx1 = vo1 + w2 * x[0] - w0 * x[2]
-    vx2 = vo2 + w0 * x[1] - w1 * x[0]
-    out[0, 0], out[0, 1], out[0, 2] = vx0, vx1, vx2
-    out[1, 0] = ao0 + al1 * x[2] - al2 * x[1] + w1 * vx2 - w2 * vx1
-    out[1, 1] = ao1 + al2 * x[0] - al0 * x[2] + w2 * vx0 - w0 * vx2
-    out[1, 2] = ao2 + al0 * x[1] - al1 * x[0] + w0 * vx1 - w1 * vx0
-    out[2, 0], out[2, 1], out[2, 2] = w0, w1, w2
+    world point x fixed on body j, and the body's angular velocity w = out[2], all in world axes
+    (out: (3, 3)). From pinocchio: the placement X[j] (R column-major, then o), the body's spatial
+    velocity V[j] = (v, w) and acceleration minus gravity Agf[j] (its own frame, as
+    nonLinearEffects leaves them in data.v and data.a_gf), and the gravity vector (m/s^2, world).
+    With r = R^T (x - o), a = Agf[j] + (R^T gravity, 0): v_x = R (v + w x r) and
+    a_x = R (a_lin + alpha x r + w x (v + w x r)). Returns out."""
+    r00, r10, r20, r01, r11, r21, r02, r12, r22 = (X[j, 0], X[j, 1], X[j, 2], X[j, 3], X[j, 4], X[j, 5], X[j, 6],
+                                                   X[j, 7], X[j, 8])
+    d0, d1, d2 = x[0] - X[j, 9], x[1] - X[j, 10], x[2] - X[j, 11]
+    p0 = r00 * d0 + r10 * d1 + r20 * d2  # r = R^T (x - o)
+    p1 = r01 * d0 + r11 * d1 + r21 * d2
+    p2 = r02 * d0 + r12 * d1 + r22 * d2
+    g0, g1, g2 = gravity[0], gravity[1], gravity[2]
+    w0, w1, w2 = V[j, 3], V[j, 4], V[j, 5]
+    u0 = V[j, 0] + w1 * p2 - w2 * p1  # the point's velocity, body axes
+    u1 = V[j, 1] + w2 * p0 - w0 * p2
+    u2 = V[j, 2] + w0 * p1 - w1 * p0
+    al0, al1, al2 = Agf[j, 3], Agf[j, 4], Agf[j, 5]
+    a0 = Agf[j, 0] + r00 * g0 + r10 * g1 + r20 * g2 + al1 * p2 - al2 * p1 + w1 * u2 - w2 * u1
+    a1 = Agf[j, 1] + r01 * g0 + r11 * g1 + r21 * g2 + al2 * p0 - al0 * p2 + w2 * u0 - w0 * u2
+    a2 = Agf[j, 2] + r02 * g0 + r12 * g1 + r22 * g2 + al0 * p1 - al1 * p0 + w0 * u1 - w1 * u0
+    out[0, 0] = r00 * u0 + r01 * u1 + r02 * u2
+    out[0, 1] = r10 * u0 + r11 * u1 + r12 * u2
+    out[0, 2] = r20 * u0 + r21 * u1 + r22 * u2
+    out[1, 0] = r00 * a0 + r01 * a1 + r02 * a2
+    out[1, 1] = r10 * a0 + r11 * a1 + r12 * a2
+    out[1, 2] = r20 * a0 + r21 * a1 + r22 * a2
+    out[2, 0] = r00 * w0 + r01 * w1 + r02 * w2
+    out[2, 1] = r10 * w0 + r11 * w1 + r12 * w2
+    out[2, 2] = r20 * w0 + r21 * w1 + r22 * w2
     return out
 
 
@@ -97,7 +99,7 @@ def sliding_correction(A, B, ia, ib, sa, sb, d, n0, n1, n2, nd0, nd1, nd2, wa, w
 
 
 @numba.njit(cache=True, error_model="numpy")
-def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, J, dJ, support, v_model, v, k1, k2, margin,
+def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, Agf, gravity, v, k1, k2, margin,
               d_start, band, a_relax, G, l, u, slack_col, active):  # pragma: no cover
     """Fill one row of G (rows, n) over (qdd, s, sigma) and its bounds l, u per pair: grad . qdd
     + s >= b; inactive pairs get an empty row with l = -inf. The shared slack variable (column
@@ -105,8 +107,8 @@ def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, J, dJ, 
     ends, points, scalars, grad, pair_index: the pair evaluator's arrays grouped by shape
     (:func:`wbc.collision.kernels.evaluate_pairs`: the segments' world end points and the pairs'
     segments for :func:`sliding_correction`, the witness points, parameters, distances, normals);
-    joint_a, joint_b: the pairs' joints; J, dJ (6, model.nv), support, v_model: pinocchio's world
-    joint Jacobians, their time derivative, the support rows and the model velocity
+    joint_a, joint_b: the pairs' joints; X, V, Agf, gravity: pinocchio's joint placements, body
+    velocities and accelerations minus gravity after nonLinearEffects, and the gravity vector
     (:func:`point_velocity_bias`)."""
     nv = v.shape[0]
     seg_A, seg_B = ends[0], ends[1]
@@ -124,8 +126,8 @@ def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, J, dJ, 
             active[p] = False
             continue
         active[p] = True
-        va, aa, wa = point_velocity_bias(J, dJ, support[joint_a[p]], v_model, pa[p], kin_a)
-        vb, ab, wb = point_velocity_bias(J, dJ, support[joint_b[p]], v_model, pb[p], kin_b)
+        va, aa, wa = point_velocity_bias(X, V, Agf, gravity, joint_a[p], pa[p], kin_a)
+        vb, ab, wb = point_velocity_bias(X, V, Agf, gravity, joint_b[p], pb[p], kin_b)
         n0, n1, n2 = normal[p, 0], normal[p, 1], normal[p, 2]
         r0, r1, r2 = va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]
         rn = n0 * r0 + n1 * r1 + n2 * r2
@@ -168,12 +170,12 @@ class PairBarriers(Constraint):
         self._joint_a = sk.joint[sk.pair_index[:, 0]].copy()
         self._joint_b = sk.joint[sk.pair_index[:, 1]].copy()
         self.active = np.zeros(self.rows, dtype=np.bool_)  #: last tick: pairs with a row
+        self._gravity = np.array(robot.model.gravity.linear, dtype=float)
         self._args: tuple = ()
         self._key: tuple = ()  # (ctx, state, G, l, u) the bound arguments were taken for
 
     def fill(self, state, ctx, G, l, u) -> None:
-        """The pair rows at this state (see the module docstring); pinocchio's J-dot is computed
-        only when a pair is within d_start."""
+        """The pair rows at this state (see the module docstring), when a pair is within d_start."""
         r, k = state.pairs, state.min_pair
         if k < 0 or r.clearance[k] >= self.d_start:
             G[:] = 0.0
@@ -181,12 +183,12 @@ class PairBarriers(Constraint):
             u[:] = np.inf
             self.active[:] = False
             return
-        dJ = state.dJ_model
+        V, Agf = state.body_motions
         key = (ctx, state, G, l, u)
         if len(self._key) != 5 or any(a is not b for a, b in zip(self._key, key, strict=True)):
             self._key = key  # the arrays of one State and one QP keep their identity: bind them once
             ev = state.evaluator
             self._args = (ev.ends, ev.points, ev.scalars, r.grad, ev.pair_index, self._joint_a, self._joint_b,
-                          state.J_model, dJ, self.robot.support, state.v_model, state.v, self.k1, self.k2,
-                          self.margin, self.d_start, self.band, self.a_relax, G, l, u, ctx.slack, self.active)
+                          state.placements, V, Agf, self._gravity, state.v, self.k1, self.k2, self.margin,
+                          self.d_start, self.band, self.a_relax, G, l, u, ctx.slack, self.active)
         pair_rows(*self._args)
