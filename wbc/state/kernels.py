@@ -104,12 +104,14 @@ def frame_kinematics(X, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out, p_o
 
 
 @numba.njit(cache=True, error_model="numpy")
-def tick(X, J, Mm, gm, v, S_k, S_j, S_v, M, g, L, Ld, support, seg_joint, pair_index, local_ends, r_sum, cutoff,
-         ends, points, scalars, jacobians, grad, f_joint, f_R, f_p, fR, fp, fJ):  # pragma: no cover - compiled
-    """After pinocchio's crba and gravity: M, g, L (:func:`reduce_and_factor`), every pair
-    (eq. 1-9, the stages of :func:`wbc.collision.kernels.evaluate_pairs`) and the tracked frames. Returns (index of the
-    closest pair or -1, kinetic energy J)."""
-    T = reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, M, g, L, Ld)
+def tick(X, J, Mm, gm, v, S_k, S_j, S_v, ML, gLd, support, seg_joint, pair_index, local_ends, r_sum, cutoff, ends,
+         points, scalars, jacobians, grad, f_joint, frame_R, frame_p, fJ):  # pragma: no cover - compiled
+    """After pinocchio's crba and gravity: ML = (M, L), gLd = (g, 1/diag(L))
+    (:func:`reduce_and_factor`), every pair (eq. 1-9, the stages of
+    :func:`wbc.collision.kernels.evaluate_pairs`) and the tracked frames: frame_R = (placement in
+    the joint, world rotation), frame_p likewise, fJ their Jacobians. Returns (index of the closest
+    pair or -1, kinetic energy J)."""
+    T = reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, ML[0], gLd[0], ML[1], gLd[1])
     # the pair arrays grouped by shape, as in wbc.collision.kernels.evaluate_pairs
     clearance, normal = scalars[3], points[2]
     segment_endpoints(X, seg_joint, local_ends[0], local_ends[1], ends[0], ends[1])
@@ -119,7 +121,8 @@ def tick(X, J, Mm, gm, v, S_k, S_j, S_v, M, g, L, Ld, support, seg_joint, pair_i
                    clearance, cutoff, jacobians[0], jacobians[1], grad)
     for f in range(f_joint.shape[0]):
         j = f_joint[f]
-        frame_kinematics(X, J, support[j], j, f_R[f], f_p[f], S_k, S_j, S_v, fR[f], fp[f], fJ[f])
+        frame_kinematics(X, J, support[j], j, frame_R[0, f], frame_p[0, f], S_k, S_j, S_v, frame_R[1, f],
+                         frame_p[1, f], fJ[f])
     return closest_pair(clearance), T
 
 

@@ -82,8 +82,8 @@ class State:
                     robot.coupling_offset)
         self._S = robot.coupling_triplets
         self._prepare_args = (self.q, self.v, *self._Sq, *self._S, self.q_model, self.v_model)
-        self.M, self.L, self.g = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
-        self.L_inv_diag = np.zeros(nv)
+        self._ML, self._gLd = np.zeros((2, nv, nv)), np.zeros((2, nv))  # grouped for the compiled tick
+        (self.M, self.L), (self.g, self.L_inv_diag) = self._ML, self._gLd
         self.T = 0.0
         self.min_pair = -1
         self._Minv, self._Minv_work, self._nle = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
@@ -113,17 +113,18 @@ class State:
     def _build_frames(self) -> None:
         model, F, nv = self.model, len(self._tracked), self.robot.nv
         self._f_joint = np.array([model.frames[f].parentJoint for f in self._tracked], dtype=np.int64)
-        self._f_R = np.array([model.frames[f].placement.rotation for f in self._tracked]).reshape(F, 3, 3)
-        self._f_p = np.array([model.frames[f].placement.translation for f in self._tracked]).reshape(F, 3)
-        self._fR, self._fp, self._fJ = np.zeros((F, 3, 3)), np.zeros((F, 3)), np.zeros((F, 6, nv))
+        # (placement in the joint, world) rotations and positions, and the Jacobians, of the tracked frames
+        self._frame_R, self._frame_p, self._fJ = np.zeros((2, F, 3, 3)), np.zeros((2, F, 3)), np.zeros((F, 6, nv))
         for k, fid in enumerate(self._tracked):
+            self._frame_R[0, k] = model.frames[fid].placement.rotation
+            self._frame_p[0, k] = model.frames[fid].placement.translation
             fs = self._frames[fid][1]
-            fs.R, fs.p, fs.J = self._fR[k], self._fp[k], self._fJ[k]
+            fs.R, fs.p, fs.J = self._frame_R[1, k], self._frame_p[1, k], self._fJ[k]
         ev = self.evaluator
         self._tick_args = (
-            self._X, self.J_model, self._Mm, self._gm, self.v, *self._S, self.M, self.g, self.L, self.L_inv_diag,
-            self.robot.support, *ev.kernel_args, ev.jacobian_cutoff if self._analytic else -np.inf,
-            *ev.kernel_outputs, self._f_joint, self._f_R, self._f_p, self._fR, self._fp, self._fJ)
+            self._X, self.J_model, self._Mm, self._gm, self.v, *self._S, self._ML, self._gLd, self.robot.support,
+            *ev.kernel_args, ev.jacobian_cutoff if self._analytic else -np.inf, *ev.kernel_outputs, self._f_joint,
+            self._frame_R, self._frame_p, self._fJ)
 
     def track(self, frame: int | str) -> None:
         """Compute this frame (pinocchio frame id or URDF name) in every update, within the one
