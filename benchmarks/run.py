@@ -169,15 +169,20 @@ def markdown(res: dict) -> str:
     lines += ["", "## Cold start", "",
               "A fresh process with an empty numba cache (as on a fresh clone), then the same with the cache that "
               f"run left; median and max over {cold['repeat']} fresh caches (`benchmarks/bench_cold.py`). The "
-              "first qp controller is built after the sum controller, in the same process.", "",
-              "| | import wbc (s) | first sum-mode controller (s) | first qp-mode controller (s) |",
-              "|---|---|---|---|",
+              "first qp controller is built after the sum controller, in the same process (it shares the "
+              "State's and the tasks' kernels); the last column builds a qp controller alone.", "",
+              "| | import wbc (s) | first sum-mode controller (s) | then the first qp-mode controller (s) "
+              "| a qp-mode controller alone (s) |",
+              "|---|---|---|---|---|",
               f"| empty cache | {c['import_s']['median']:.2f} | {c['sum_s']['median']:.2f} "
-              f"(max {c['sum_s']['max']:.2f}) | {c['qp_s']['median']:.2f} (max {c['qp_s']['max']:.2f}) |",
+              f"(max {c['sum_s']['max']:.2f}) | {c['qp_s']['median']:.2f} (max {c['qp_s']['max']:.2f}) "
+              f"| {c['qp_only_s']['median']:.2f} (max {c['qp_only_s']['max']:.2f}) |",
               f"| numba's cache | {w['import_s']['median']:.2f} | {w['sum_s']['median']:.2f} "
-              f"| {w['qp_s']['median']:.2f} |",
-              "", "**Target** at most 5 s each on an empty cache: "
-              f"{met(max(c['sum_s']['median'], c['qp_s']['median']) <= 5)}."]
+              f"| {w['qp_s']['median']:.2f} | |",
+              "", "**Target** at most 5 s each on an empty cache: the first sum-mode controller "
+              f"{met(c['sum_s']['median'] <= 5)}; the first qp-mode controller after it "
+              f"{met(c['qp_s']['median'] <= 5)}; a qp-mode controller alone in a fresh process "
+              f"{met(c['qp_only_s']['median'] <= 5)}."]
     for mode in ("sum", "qp"):
         prof = res["profile"][mode]
         lines += ["", f"### Where the {mode}-mode tick goes", "", "| call | median (us) | share |", "|---|---|---|"]
