@@ -384,3 +384,18 @@ def test_experiments_in_qp_mode(justin, experiment):
     assert not log.saturated.any()
     assert np.all(np.abs(log.tau) <= justin.effort_limit)
     assert np.all(np.abs(log.v) <= 1.05 * justin.velocity_limit)
+
+
+def test_tau_ext_is_checked_and_a_non_finite_estimate_is_ignored(justin, closing):
+    """A tau_ext of the wrong length is refused, naming it; a list works; a NaN in the estimate is
+    ignored for the tick (the QP predicts without it), and the diagnostics say so."""
+    q, v, _, tau_ok, _, _ = closing
+    ctrl = justin_stack(justin, "qp")
+    with pytest.raises(ValueError, match="tau_ext must be 17 numbers"):
+        ctrl.compute(q, v, 0.0, np.zeros(3))
+    np.testing.assert_allclose(ctrl.compute(q, v, 0.0, [0.0] * justin.nv), tau_ok, rtol=0, atol=1e-6)
+    bad = np.zeros(justin.nv)
+    bad[5] = np.nan
+    tau = ctrl.compute(q, v, 0.0, bad)
+    np.testing.assert_allclose(tau, tau_ok, rtol=0, atol=1e-6)
+    assert "tau_ext not finite" in ctrl.diagnostics.fallback

@@ -232,3 +232,22 @@ def test_body_motions_are_pinocchios(justin):
             np.testing.assert_allclose(V[j], d.v[j].vector, rtol=0, atol=1e-12)
             ag = d.oMi[j].actInv(pin.Motion(g)).vector  # gravity as a motion in joint j's frame
             np.testing.assert_allclose(Agf[j], d.a[j].vector - ag, rtol=0, atol=1e-11)
+
+
+def test_update_takes_any_array_like_input(justin):
+    """Read-only, strided, float32 and list inputs give the same tick as plain float64 arrays."""
+    rng = np.random.default_rng(7)
+    q, v = justin.random_configuration(rng), rng.normal(size=justin.nv)
+    ref = wbc.State(justin)
+    ref.update(q, v)
+    st = wbc.State(justin)
+    ro_q, ro_v = q.copy(), v.copy()
+    ro_q.flags.writeable = ro_v.flags.writeable = False
+    strided = np.zeros((justin.nq, 2))
+    strided[:, 0] = q
+    for qq, vv in ((ro_q, ro_v), (strided[:, 0], v), (list(q), list(v))):
+        st.update(qq, vv)
+        np.testing.assert_array_equal(st.M, ref.M)
+        np.testing.assert_array_equal(st.pairs.clearance, ref.pairs.clearance)
+    st.update(q.astype(np.float32), v.astype(np.float32))
+    np.testing.assert_allclose(st.q, q, rtol=1e-6)

@@ -108,6 +108,7 @@ class Controller:
         self._calls = [task.compute for task in self.tasks]
         self._shape = (len(self.tasks), robot.nv)
         self._bad = np.zeros(len(self.tasks), dtype=np.bool_)
+        self._tau_ext = np.zeros(robot.nv)
         self.diagnostics: Diagnostics | None = None
         if self._mode == "qp":
             self.qp.warm(self.state)
@@ -147,6 +148,16 @@ class Controller:
             tau = prioritised_torque(st, rows, self.levels, self.tasks)
         info = None
         need_qp = self._mode == "qp" or self._blend_from == "qp"
+        if need_qp and tau_ext is not None:
+            ext = self._tau_ext
+            try:
+                np.copyto(ext, tau_ext)
+            except (TypeError, ValueError):
+                raise ValueError(f"tau_ext must be {self._shape[1]} numbers (N m), got {tau_ext!r}") from None
+            if not np.all(np.isfinite(ext)):
+                ext[:] = 0.0
+                fallback = "tau_ext not finite: ignored this tick (the QP predicts with no external torque)"
+            tau_ext = ext
         if need_qp:
             primary = None
             if self.levels is not None and self._avoidance:

@@ -216,16 +216,16 @@ class Robot:
         return q
 
     def check_configuration(self, q, name: str = "q") -> np.ndarray:
-        """q as a contiguous float array of shape (nq,) with finite entries, or a ValueError naming it."""
+        """q as a new contiguous float array of shape (nq,) with finite entries, or a ValueError naming it."""
         return self._check(q, name, self.nq)
 
     def check_velocity(self, v, name: str = "v") -> np.ndarray:
-        """v as a contiguous float array of shape (nv,) with finite entries, or a ValueError naming it."""
+        """v as a new contiguous float array of shape (nv,) with finite entries, or a ValueError naming it."""
         return self._check(v, name, self.nv)
 
     def _check(self, x, name: str, n: int) -> np.ndarray:
         try:
-            arr = np.ascontiguousarray(x, dtype=float)
+            arr = np.array(x, dtype=float, order="C")  # a copy: writable and contiguous, whatever x was
         except (TypeError, ValueError):
             raise ValueError(f"{name} must be an array of {n} numbers, got {x!r}") from None
         if arr.shape != (n,):
