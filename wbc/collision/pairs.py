@@ -151,10 +151,8 @@ class PairEvaluator:
         if self._data is None:
             self._data = model.createData()
             pin.computeJointJacobians(model, self._data, pin.neutral(model))
-            self._X = placements(self._data, model.njoints)
-            self._copy = self._X is None
-            if self._copy:
-                self._X = np.zeros((model.njoints, 12))
+            self._X, viewed = placements(self._data, model.njoints)
+            self._copy = not viewed
         pin.computeJointJacobians(model, self._data, np.ascontiguousarray(q_model, dtype=float))
         if self._copy:
             copy_placements(self._data, self._X)

@@ -90,17 +90,14 @@ class State:
         self._tick = 0
         self._lazy = {"Minv": -1, "nle": -1, "dJ": -1}
         pin.crba(model, self.data, pin.neutral(model), pin.Convention.WORLD)
-        self._X = placements(self.data, model.njoints)
+        self._X, viewed = placements(self.data, model.njoints)
         #: the placements are copied from data.oMi each tick when no view of them could be taken
-        self.placements_copied = self._X is None
-        if self._X is None:
-            self._X = np.zeros((model.njoints, 12))
+        self.placements_copied = not viewed
         pin.nonLinearEffects(model, self.data, pin.neutral(model), self.v_model)
-        self._V, self._Agf = motions(self.data.v, model.njoints), motions(self.data.a_gf, model.njoints)
+        (self._V, v_viewed), (self._Agf, a_viewed) = motions(self.data.v, model.njoints), \
+            motions(self.data.a_gf, model.njoints)
         #: the body motions are copied from data.v and data.a_gf each tick when no view could be taken
-        self.motions_copied = self._V is None or self._Agf is None
-        if self.motions_copied:
-            self._V, self._Agf = np.zeros((model.njoints, 6)), np.zeros((model.njoints, 6))
+        self.motions_copied = not (v_viewed and a_viewed)
         self.J_model = self.data.J
         self._Mm, self._gm, self._nle_m, self._dJ = self.data.M, self.data.g, self.data.nle, self.data.dJ
         # frame id -> [tick computed (None: tracked), FrameState]; names map to the same entries

@@ -48,16 +48,22 @@ def _view(pieces: list[list[np.ndarray]], width: int) -> np.ndarray | None:
     return view
 
 
-def placements(data: pin.Data, njoints: int) -> np.ndarray | None:
-    """A (njoints, 12) float64 view of data.oMi (row j: R[:, 0], R[:, 1], R[:, 2], p), or None
-    when the memory is not laid out that way (the caller then copies the placements)."""
-    return _view([[data.oMi[j].rotation, data.oMi[j].translation] for j in range(njoints)], 12)
+def _view_or_buffer(view: np.ndarray | None, shape: tuple[int, int]) -> tuple[np.ndarray, bool]:
+    return (view, True) if view is not None else (np.zeros(shape), False)
 
 
-def motions(vector, njoints: int) -> np.ndarray | None:
-    """A (njoints, 6) float64 view of a std::vector of Motion such as data.v or data.a_gf (row j:
-    linear, angular), or None when the memory is not laid out that way."""
-    return _view([[vector[j].linear, vector[j].angular] for j in range(njoints)], 6)
+def placements(data: pin.Data, njoints: int) -> tuple[np.ndarray, bool]:
+    """(X, viewed): X (njoints, 12) float64 is a view of data.oMi (row j: R[:, 0], R[:, 1],
+    R[:, 2], p) if viewed, else a buffer for :func:`copy_placements` (the memory is not laid out
+    that way)."""
+    return _view_or_buffer(_view([[data.oMi[j].rotation, data.oMi[j].translation] for j in range(njoints)], 12),
+                           (njoints, 12))
+
+
+def motions(vector, njoints: int) -> tuple[np.ndarray, bool]:
+    """(A, viewed): A (njoints, 6) float64 is a view of a std::vector of Motion such as data.v or
+    data.a_gf (row j: linear, angular) if viewed, else a buffer for :func:`copy_motions`."""
+    return _view_or_buffer(_view([[vector[j].linear, vector[j].angular] for j in range(njoints)], 6), (njoints, 6))
 
 
 def copy_placements(data: pin.Data, out: np.ndarray) -> None:

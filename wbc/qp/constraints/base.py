@@ -35,6 +35,21 @@ class Constraint:
 
     name: str = "constraint"
     rows: int = 0
+    _key: tuple = ()
+    _args: tuple = ()
+
+    def bound_arguments(self, state, ctx: QPContext, G, l, u) -> tuple:
+        """``self.arguments(state, ctx, G, l, u)``, built once per (ctx, state, G, l, u): the arrays
+        of one State and one QP keep their identity, so a compiled kernel's arguments are bound
+        once and reused every tick."""
+        key = (ctx, state, G, l, u)
+        if len(self._key) != 5 or any(a is not b for a, b in zip(self._key, key, strict=True)):
+            self._key, self._args = key, self.arguments(state, ctx, G, l, u)
+        return self._args
+
+    def arguments(self, state, ctx: QPContext, G, l, u) -> tuple:
+        """The arguments of this constraint's kernel (for :meth:`bound_arguments`)."""
+        raise NotImplementedError
 
     def fill(self, state, ctx: QPContext, G, l, u) -> None:
         """Write this block's rows for the tick."""

@@ -92,17 +92,14 @@ class JointLimits(Constraint):
         self._upper = np.where(robot.limited, robot.upper[robot.q_index_of_v], np.inf)
         self._vmax = np.where(robot.velocity_limit > 0, robot.velocity_limit, np.inf)
         self.chosen = np.zeros(self.K, dtype=np.int64)  #: last tick: the coordinates with rows
-        self._args: tuple = ()
-        self._key: tuple = ()  # (ctx, state, G, l, u) the bound arguments were taken for
 
     def fill(self, state, ctx, G, l, u) -> None:
         """The rows of the K coordinates nearest their limits."""
         if self.K == 0:
             return
-        key = (ctx, state, G, l, u)
-        if len(self._key) != 5 or any(a is not b for a, b in zip(self._key, key, strict=True)):
-            self._key = key  # the arrays of one State and one QP keep their identity: bind them once
-            self._args = (state.q, self.robot.q_index_of_v, state.v, self._lower, self._upper, self._vmax, self.kq1,
-                          self.kq2, self.T_v, self.q_band, self.a_relax_q, G, l, u, 0, self.K,
-                          ctx.joint_slack, self.chosen)
-        joint_rows(*self._args)
+        joint_rows(*self.bound_arguments(state, ctx, G, l, u))
+
+    def arguments(self, state, ctx, G, l, u) -> tuple:
+        """The arguments of :func:`joint_rows`."""
+        return (state.q, self.robot.q_index_of_v, state.v, self._lower, self._upper, self._vmax, self.kq1, self.kq2,
+                self.T_v, self.q_band, self.a_relax_q, G, l, u, 0, self.K, ctx.joint_slack, self.chosen)

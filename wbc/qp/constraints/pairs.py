@@ -171,24 +171,22 @@ class PairBarriers(Constraint):
         self._joint_b = sk.joint[sk.pair_index[:, 1]].copy()
         self.active = np.zeros(self.rows, dtype=np.bool_)  #: last tick: pairs with a row
         self._gravity = np.array(robot.model.gravity.linear, dtype=float)
-        self._args: tuple = ()
-        self._key: tuple = ()  # (ctx, state, G, l, u) the bound arguments were taken for
 
     def fill(self, state, ctx, G, l, u) -> None:
         """The pair rows at this state (see the module docstring), when a pair is within d_start."""
-        r, k = state.pairs, state.min_pair
-        if k < 0 or r.clearance[k] >= self.d_start:
+        k = state.min_pair
+        if k < 0 or state.pairs.clearance[k] >= self.d_start:
             G[:] = 0.0
             l[:] = -np.inf
             u[:] = np.inf
             self.active[:] = False
             return
-        V, Agf = state.body_motions
-        key = (ctx, state, G, l, u)
-        if len(self._key) != 5 or any(a is not b for a, b in zip(self._key, key, strict=True)):
-            self._key = key  # the arrays of one State and one QP keep their identity: bind them once
-            ev = state.evaluator
-            self._args = (ev.ends, ev.points, ev.scalars, r.grad, ev.pair_index, self._joint_a, self._joint_b,
-                          state.placements, V, Agf, self._gravity, state.v, self.k1, self.k2, self.margin,
-                          self.d_start, self.band, self.a_relax, G, l, u, ctx.slack, self.active)
-        pair_rows(*self._args)
+        _ = state.body_motions  # computed this tick (with h), into the arrays bound below
+        pair_rows(*self.bound_arguments(state, ctx, G, l, u))
+
+    def arguments(self, state, ctx, G, l, u) -> tuple:
+        """The arguments of :func:`pair_rows`."""
+        ev, (V, Agf) = state.evaluator, state.body_motions
+        return (ev.ends, ev.points, ev.scalars, state.pairs.grad, ev.pair_index, self._joint_a, self._joint_b,
+                state.placements, V, Agf, self._gravity, state.v, self.k1, self.k2, self.margin, self.d_start,
+                self.band, self.a_relax, G, l, u, ctx.slack, self.active)
