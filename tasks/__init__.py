@@ -3,7 +3,8 @@
 from .base import Task
 from .cartesian_impedance import CartesianImpedance
 from .gravity import GravityCompensation
+from .joint_limits import JointLimitAvoidance
 from .joint_posture import JointPosture
 from .skeleton_avoidance import SkeletonAvoidance
 
-__all__ = ["CartesianImpedance", "GravityCompensation", "JointPosture", "SkeletonAvoidance", "Task"]
+__all__ = ["CartesianImpedance", "GravityCompensation", "JointLimitAvoidance", "JointPosture", "SkeletonAvoidance", "Task"]

@@ -17,6 +17,9 @@ class Task:
 
     name: str = "task"
     frames: tuple[str, ...] = ()
+    #: kept whole when the summed torque exceeds the drives' limits (gravity, avoidance, limits);
+    #: the other tasks' torque is scaled down first (:func:`wbc.control.saturation.saturate`)
+    protected: bool = False
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """Write the task's torque (nv,) N m at this state into out; return its potential (J)."""

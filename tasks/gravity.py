@@ -15,6 +15,8 @@ class GravityCompensation(Task):
     weightless robot. Its potential is zero: it cancels the gravity potential of the robot, so the
     closed loop's storage function holds neither (paper II-D, U(q))."""
 
+    protected = True
+
     def __init__(self, robot: Robot, name: str = "gravity"):
         self.robot = robot
         self.name = name

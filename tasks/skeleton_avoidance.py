@@ -91,6 +91,8 @@ class SkeletonAvoidance(Task):
     damping_ramp) are attributes that may be set (validated); d_start, d1 and the shape are fixed.
     """
 
+    protected = True
+
     def __init__(self, robot: Robot, d_start: float = 0.30, shape: str | CustomShape | tuple = "linear",
                  stiffness: float = 200.0, damping: float | None = None, damping_ratio: float = 1.0,
                  d1: float | None = None, max_force: float = 200.0, extra_damping: float = 3.0,

@@ -56,7 +56,7 @@ def test_binding_wrist_limits_take_bounded_iterations(weak_baxter, name):
     assert max(info.iterations for info in solved) <= solver.max_iterations
     for info, tau in infos:
         assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= limit * (1 + 1e-9))
-        assert info.fallback is None or "QP not solved" in info.fallback
+        assert info.fallback is None or "QP not solved" in info.fallback or "QP not converged" in info.fallback
 
 
 def test_proxqp_caps_inner_and_outer_iterations():

@@ -61,13 +61,13 @@ def test_phri_both_slaves_put_the_tcp_tasks_behind_the_avoidance(justin):
     st = close_state(justin)
     ctrl.compute(st.q, st.v)
     st, d = ctrl.state, ctrl.diagnostics
-    assert ctrl.levels == [[0], [4], [1, 2, 3]]  # gravity; avoidance; both TCPs and the posture
+    assert ctrl.levels == [[0], [5, 4], [1, 2, 3]]  # gravity; avoidance, limits; both TCPs and the posture
     full = st.pairs.clearance < 0.30 - 0.2 * 0.30  # rows at full weight
     assert full.sum() >= 2
     G = st.pairs.grad[full]
     tcp = d.task_torques["impedance_left_tcp"] + d.task_torques["impedance_right_tcp"]
     tau = ctrl.compute(st.q.copy(), st.v.copy())
-    others = tau - d.task_torques["gravity"] - d.task_torques["skeleton"]
+    others = tau - d.task_torques["gravity"] - d.task_torques["skeleton"] - d.task_torques["joint_limits"]
     # what the TCP and posture tasks add does not accelerate the active pairs' clearances
     assert np.abs(G @ st.Minv @ others).max() < 1e-3 * np.abs(G @ st.Minv @ tcp).max() + 1e-9
 
@@ -95,11 +95,11 @@ def test_master_reaches_past_the_yielding_slave(justin, master, mode):
 
 def test_levels_are_checked_and_named(justin):
     tasks = justin_stack(justin).tasks
-    grav, left, right, posture, sca = tasks
+    grav, left, right, posture, limits, sca = tasks
     with pytest.raises(ValueError, match=r"every task must be in a level; missing \['skeleton'\]"):
-        wbc.Controller(justin, tasks, levels=[[grav, left], [right, posture]])
+        wbc.Controller(justin, tasks, levels=[[grav, left], [right, posture, limits]])
     with pytest.raises(ValueError, match="'posture' is in more than one level"):
-        wbc.Controller(justin, tasks, levels=[[grav, posture], [sca], [left, right, "posture"]])
+        wbc.Controller(justin, tasks, levels=[[grav, posture], [sca, limits], [left, right, "posture"]])
     with pytest.raises(ValueError, match=r"levels\[1\]: 'nobody' is not one of the controller's tasks"):
         wbc.Controller(justin, tasks, levels=[[grav], ["nobody"]])
     with pytest.raises(ValueError, match=r"levels\[0\] must be a non-empty list"):
@@ -113,7 +113,7 @@ def test_one_level_is_the_sum_and_levels_accept_names(justin):
     """All tasks in one level: no projection, the summation torque; names and objects mix."""
     st = close_state(justin)
     flat = justin_stack(justin)
-    one = wbc.Controller(justin, flat.tasks, levels=[["gravity", flat.tasks[1], "impedance_right_tcp", "posture",
+    one = wbc.Controller(justin, flat.tasks, levels=[["gravity", flat.tasks[1], "impedance_right_tcp", "posture", "joint_limits",
                                                       "skeleton"]])
     np.testing.assert_allclose(one.compute(st.q, st.v), flat.compute(st.q, st.v), rtol=0, atol=1e-12)
 

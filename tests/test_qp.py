@@ -55,7 +55,9 @@ def solve_hard(qp, drop_pairs=False, slack=False):
 def closing(justin):
     """(q, v, sum-mode torque, qp-mode torque, its diagnostics, the controller) at the closing state."""
     q, v = closing_state(justin)
-    tau_sum = justin_stack(justin, "sum").compute(q, v)
+    sum_ctrl = justin_stack(justin, "sum")
+    sum_ctrl.torque_limit = False  # the plain sum, beyond the limits
+    tau_sum = sum_ctrl.compute(q, v)
     ctrl = justin_stack(justin, "qp")
     tau = ctrl.compute(q, v)
     return q, v, tau_sum, tau, ctrl.diagnostics, ctrl
@@ -129,7 +131,9 @@ def test_tau_ext_enters_the_predicted_acceleration(justin, closing):
     ctrl = justin_stack(justin, "qp")  # its own: assemble overwrites the QP's arrays
     rng = np.random.default_rng(4)
     tau_ext = 5.0 * rng.normal(size=justin.nv)
-    np.testing.assert_array_equal(justin_stack(justin, "sum").compute(q, v, 0.0, tau_ext), tau_sum)
+    plain = justin_stack(justin, "sum")
+    plain.torque_limit = False
+    np.testing.assert_array_equal(plain.compute(q, v, 0.0, tau_ext), tau_sum)
     qp, nv = ctrl.qp, justin.nv
     ctrl.compute(q, v, 0.0)
     tau0 = ctrl.diagnostics.torques.sum(axis=0)
@@ -204,8 +208,9 @@ def boom():
 
 @pytest.mark.parametrize("failure", ["raises", "nan"])
 def test_solver_failure_falls_back_to_the_clipped_sum(justin, closing, monkeypatch, failure):
-    """A solver that raises or returns NaN: the summation torque clipped to the limits, the reason in
-    diagnostics.fallback, no exception; the next tick with a working solver is normal again."""
+    """A solver that raises or returns NaN: the sum mode's torque (saturated, safety first), the
+    reason in diagnostics.fallback, no exception; the next tick with a working solver is normal
+    again."""
     q, v, tau_sum, tau_ok, _, _ = closing
     ctrl = justin_stack(justin, "qp")
     nan = SolverResult(np.full(justin.nv + 2, np.nan), "PROXQP_SOLVED", 3)
@@ -214,8 +219,8 @@ def test_solver_failure_falls_back_to_the_clipped_sum(justin, closing, monkeypat
     monkeypatch.setattr(ctrl.qp.solver, "solve", (lambda *a: boom()) if failure == "raises" else (lambda *a: nan))
     tau = ctrl.compute(q, v)
     d = ctrl.diagnostics
-    np.testing.assert_array_equal(tau, np.clip(tau_sum, -justin.effort_limit, justin.effort_limit))
-    assert not np.allclose(tau, tau_sum)  # the clipping did something
+    np.testing.assert_array_equal(tau, justin_stack(justin, "sum").compute(q, v))
+    assert not np.allclose(tau, tau_sum)  # the saturation did something
     assert d.fallback is not None and "QP not solved" in d.fallback and "summation torque" in d.fallback
     assert d.qp.fallback == d.fallback
     assert ("RuntimeError: boom" in d.fallback) if failure == "raises" else ("PROXQP_SOLVED" in d.fallback)
@@ -230,7 +235,7 @@ def test_qpsolvers_failure_falls_back(justin, closing, monkeypatch):
     ctrl = wbc.Controller(justin, justin_stack(justin).tasks, mode="qp", qp_solver="qpsolvers:daqp")
     monkeypatch.setattr(wbc.qp.solvers.qpsolvers_backend.qpsolvers, "solve_qp", lambda *a, **k: None)
     tau = ctrl.compute(q, v)
-    np.testing.assert_array_equal(tau, np.clip(tau_sum, -justin.effort_limit, justin.effort_limit))
+    np.testing.assert_array_equal(tau, justin_stack(justin, "sum").compute(q, v))
     assert "QP not solved (failed)" in ctrl.diagnostics.fallback
 
 

@@ -78,7 +78,7 @@ def test_torque_limits_clip_and_flag(justin):
             out[:] = 1e4
             return 0.0
 
-    log = wbc.Simulator(justin, wbc.Controller(justin, [Huge()])).run(0.01)
+    log = wbc.Simulator(justin, wbc.Controller(justin, [Huge()], torque_limit=False)).run(0.01)
     assert log.saturated.all()
     np.testing.assert_allclose(log.tau[0], justin.effort_limit)
 

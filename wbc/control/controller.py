@@ -12,6 +12,7 @@ from wbc.checks import choice, nonnegative
 from wbc.collision.repulsion import smoothstep
 from wbc.control.diagnostics import Diagnostics
 from wbc.control.priority import primary_jacobian, prioritised_torque, resolve_levels
+from wbc.control.saturation import saturate
 from wbc.model.robot import Robot
 from wbc.qp import QPSettings, TorqueQP
 from wbc.qp.constraints import Constraint
@@ -64,6 +65,10 @@ class Controller:
         constraints: further :class:`wbc.qp.constraints.Constraint` objects for the QP.
         blend_time: when ``mode`` changes between ticks, the torque moves from the old mode's to
             the new mode's over this time (s), with a C1 ramp.
+        torque_limit: the drives' limits (nv,) N m that the sum mode's torque keeps, safety first
+            (:mod:`wbc.control.saturation`: the unprotected tasks are scaled down before the
+            protected ones are touched); None: the robot's effort limits (``robot.torque_limit``);
+            False: no saturation. The QP mode has the torque limits as hard bounds.
 
     ``compute(q, v, t)`` returns tau (nv,) and keeps the tick's :class:`Diagnostics` in
     ``ctrl.diagnostics``; ``ctrl.state`` is the tick's :class:`wbc.state.State`. The tasks that
@@ -73,7 +78,7 @@ class Controller:
 
     def __init__(self, robot: Robot, tasks: Sequence, mode: str = "sum", levels: Sequence[Sequence] | None = None,
                  backend: str = "analytic", qp_solver: str | Solver = "proxqp", qp_settings: QPSettings | None = None,
-                 blend_time: float = 0.2, constraints: Sequence[Constraint] = ()):
+                 blend_time: float = 0.2, constraints: Sequence[Constraint] = (), torque_limit=None):
         self.robot = robot
         self.tasks = list(tasks)
         for k, task in enumerate(self.tasks):
@@ -109,9 +114,31 @@ class Controller:
         self._shape = (len(self.tasks), robot.nv)
         self._bad = np.zeros(len(self.tasks), dtype=np.bool_)
         self._tau_ext = np.zeros(robot.nv)
+        self._protected = np.array([bool(getattr(t, "protected", False)) for t in self.tasks], dtype=np.bool_)
+        self.torque_limit = torque_limit
         self.diagnostics: Diagnostics | None = None
         if self._mode == "qp":
             self.qp.warm(self.state)
+
+    @property
+    def torque_limit(self) -> np.ndarray | None:
+        """The sum mode's torque limits (nv,) N m, or None (no saturation). Set None for the
+        robot's effort limits, False for none, or (nv,) limits > 0 (validated)."""
+        return self._torque_limit
+
+    @torque_limit.setter
+    def torque_limit(self, value) -> None:
+        nv = self.robot.nv
+        if value is False:
+            self._torque_limit = None
+            return
+        try:
+            lim = np.array(self.robot.torque_limit if value is None else value, dtype=float)
+        except (TypeError, ValueError):
+            lim = np.zeros(0)
+        if lim.shape != (nv,) or np.any(np.isnan(lim)) or np.any(lim <= 0):
+            raise ValueError(f"torque_limit must be None, False or ({nv},) limits > 0 N m, got {value!r}")
+        self._torque_limit = lim
 
     @property
     def mode(self) -> str:
@@ -148,6 +175,10 @@ class Controller:
             tau = prioritised_torque(st, rows, self.levels, self.tasks)
         info = None
         need_qp = self._mode == "qp" or self._blend_from == "qp"
+        alpha, clipped, tau_sum = 1.0, False, tau
+        if self._torque_limit is not None:  # the sum mode's torque, and the QP's fallback
+            tau_sum = np.empty_like(tau)
+            alpha, clipped = saturate(tau, rows, self._protected, self._torque_limit, tau_sum)
         if need_qp and tau_ext is not None:
             ext = self._tau_ext
             try:
@@ -162,7 +193,7 @@ class Controller:
             primary = None
             if self.levels is not None and self._avoidance:
                 primary = primary_jacobian(st, self.levels, self.tasks, self._avoidance[0])
-            tau_qp, info = self.qp.solve(st, tau, tau_ext, primary)
+            tau_qp, info = self.qp.solve(st, tau, tau_ext, primary, tau_sum)
             fallback = info.fallback or fallback
         blend = 1.0
         if self._blend_from is not None:
@@ -172,13 +203,15 @@ class Controller:
             if blend >= 1.0:
                 self._blend_from = None
         if self._mode == "qp":
-            tau = tau_qp if blend >= 1.0 else blend * tau_qp + (1.0 - blend) * tau
+            tau = tau_qp if blend >= 1.0 else blend * tau_qp + (1.0 - blend) * tau_sum
         elif need_qp:
-            tau = blend * tau + (1.0 - blend) * tau_qp
+            tau = blend * tau_sum + (1.0 - blend) * tau_qp
+        else:
+            tau = tau_sum
         k = st.min_pair
         sca = self._first_avoidance
         self.diagnostics = Diagnostics(
             t, self._mode, tau, rows, self.task_names, U, self._no_pairs if sca is None else sca.active.copy(),
             st.pairs.clearance[k] if k >= 0 else np.inf, self._names[k] if k >= 0 else ("", ""), st.T,
-            self._avoidance, self._names, fallback, info, blend)
+            self._avoidance, self._names, fallback, info, blend, alpha, clipped)
         return tau

@@ -27,6 +27,9 @@ class Diagnostics:
         pair_names: names of all pairs.
         qp: the QP's :class:`wbc.qp.QPInfo` when the QP was solved this tick.
         blend: weight of the current mode while a mode switch is being blended (1 otherwise).
+        saturation: alpha, the scale of the unprotected tasks' torque that kept the sum mode's
+            torque within the drives' limits (1: not saturated; :mod:`wbc.control.saturation`).
+        clipped: the protected tasks' torque alone exceeded a limit and was clipped.
     Derived: U_c, the total repulsion potential U_c,tot (J); V = T + sum of the potentials, the
     storage function (paper II-D); task_torques, active, active_names.
         fallback: None, or why tau is not what the mode computed.
@@ -47,6 +50,8 @@ class Diagnostics:
     fallback: str | None = None
     qp: QPInfo | None = None
     blend: float = 1.0
+    saturation: float = 1.0
+    clipped: bool = False
 
     @property
     def U_c(self) -> float:

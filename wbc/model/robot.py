@@ -135,6 +135,19 @@ class Robot:
             self.support[j, model.idx_vs[j]:model.idx_vs[j] + model.nvs[j]] = True
         self.velocity_limit = model.velocityLimit[vi].copy()
         self.effort_limit = model.effortLimit[vi].copy()
+        #: (nv,) the name of each velocity coordinate: its joint's, with [k] for joints of several
+        self.v_names = [""] * self.nv
+        for j in self.joint_names:
+            n = model.joints[jid[j]].nv
+            for k in range(n):
+                self.v_names[self._v_col[j] + k] = j if n == 1 else f"{j}[{k}]"
+        #: (nv,) the position limits of each velocity coordinate (rad or m), -inf/inf where it has none
+        self.lower_v = np.where(self.limited, self.lower[self.q_index_of_v], -np.inf)
+        self.upper_v = np.where(self.limited, self.upper[self.q_index_of_v], np.inf)
+        #: (nv,) the torque limit of each velocity coordinate (N m or N), inf where none is given (<= 0)
+        self.torque_limit = np.where(self.effort_limit > 0, self.effort_limit, np.inf)
+        #: (nv,) the speed limit of each velocity coordinate (rad/s or m/s), inf where none is given (<= 0)
+        self.speed_limit = np.where(self.velocity_limit > 0, self.velocity_limit, np.inf)
         #: q is a vector space (every joint 1-DoF or translational): difference is q1 - q0
         self.euclidean = all(model.joints[jid[j]].nq == model.joints[jid[j]].nv and
                              model.joints[jid[j]].shortname() != "JointModelSphericalZYX" for j in model_joints)

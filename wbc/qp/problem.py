@@ -10,7 +10,7 @@ metric M^-1,
 so that with no constraint binding the QP returns tau0, the summation mode's behaviour. Rows come from
 :class:`wbc.qp.constraints.Constraint` objects: the barrier of every pair within d_start
 (:class:`~wbc.qp.constraints.PairBarriers`, relaxed by s), acceleration bounds from the position
-and velocity limits of the K joints nearest their limits (:class:`~wbc.qp.constraints.JointLimits`,
+and velocity limits of every joint that has them (:class:`~wbc.qp.constraints.JointLimits`,
 relaxed by sigma), the torque limits as hard box bounds (:class:`~wbc.qp.constraints.TorqueBounds`),
 and any constraint of the user's. The
 slacks make every problem feasible whatever the torque limits. The penalty is soft: a binding row
@@ -53,8 +53,8 @@ class QPSettings:
     (:class:`~wbc.qp.constraints.PairBarriers`); slack_weight: w_s > 0; relaxed_above: slack
     (m/s^2, rad/s^2) above which a row counts as given up; kq1, kq2, T_v: joint-limit barrier gains
     (1/s, 1/s^2) and velocity-limit horizon (s); q_band (rad), a_relax_q (rad/s^2): the joint rows'
-    smooth switch-on; joint_rows: K, how many joints get a limit row
-    (:class:`~wbc.qp.constraints.JointLimits`); budget (s): the wall time one tick's QP may take
+    smooth switch-on; joint_rows: None (every joint with a limit has its rows) or K, how many
+    joints get them, the nearest their limits (:class:`~wbc.qp.constraints.JointLimits`); budget (s): the wall time one tick's QP may take
     before the diagnostics flag it.
     """
 
@@ -65,7 +65,7 @@ class QPSettings:
     a_relax: float = 20.0
     slack_weight: float = 1e4
     relaxed_above: float = 0.05
-    joint_rows: int = 4
+    joint_rows: int | None = None
     kq1: float = 20.0
     kq2: float = 100.0
     T_v: float = 0.01
@@ -256,9 +256,12 @@ class TorqueQP:
         to_torque(self.G, self.lq, self.uq, state.Minv, self._h_eff, tau0, self.H, self.g, self.C, self.l, self.u)
 
     def solve(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None,
-              primary: np.ndarray | None = None) -> tuple[np.ndarray, QPInfo]:
-        """The QP torque (nv,) and what happened; on any solver failure, tau0 clipped to the torque
-        bounds and the reason in info.fallback. Never raises for numerical reasons.
+              primary: np.ndarray | None = None, fallback: np.ndarray | None = None) -> tuple[np.ndarray, QPInfo]:
+        """The QP torque (nv,) and what happened. When the solver stops at its work cap with a
+        finite iterate (ProxQP's ``MAX_ITER_REACHED``), that iterate is used, clipped to the torque
+        bounds; on any other failure, ``fallback`` (the controller passes the sum mode's torque,
+        saturated safety first) or else tau0, clipped to the torque bounds. Either way the reason
+        is in info.fallback. Never raises for numerical reasons.
 
         primary: (m, nv) Jacobian of a primary task (the master TCPs). The QP is then solved in two
         levels with strict priority: level 1 keeps the primary task's acceleration J M^-1 tau
@@ -277,17 +280,20 @@ class TorqueQP:
         self.to_torque(state, tau0)
         if primary is None:
             res = self._call("single", self.H, self.g, self.C, self.l, self.u)
-            x, status, iters = res.x, res.status, res.iterations
+            x, status, iters, iterate = res.x, res.status, res.iterations, res.iterate
         else:
-            x, status, iters = self._solve_levels(state.Minv, primary, tau0, start)
+            x, status, iters, iterate = self._solve_levels(state.Minv, primary, tau0, start)
         elapsed = time.perf_counter() - start
         over = elapsed > self.settings.budget
         lo, hi = self.lb[:nv], self.ub[:nv]
+        note = None
+        if x is None and iterate is not None:
+            x, note = iterate, f"QP not converged ({status}): its last iterate used"
         if x is None:
-            tau = np.clip(tau0, lo, hi)
+            tau = np.clip(tau0 if fallback is None else fallback, lo, hi)
             self.x = np.concatenate([tau, [0.0, 0.0]])
             return tau, QPInfo(status, iters, 0.0, 0.0, False, _NONE, limits,
-                               fallback=f"QP not solved ({status}): summation torque used", time=elapsed,
+                               fallback=f"QP not solved ({status}): summation torque used (saturated, safety first)", time=elapsed,
                                over_budget=over)
         self.x = x
         tau = np.clip(x[:nv], lo, hi)
@@ -295,8 +301,8 @@ class TorqueQP:
         rows = self.C[:P, :nv] @ tau + x[nv] - self.l[:P]
         binding = np.flatnonzero(self.pairs.active & (rows < 1e-6 * (1.0 + np.abs(self.l[:P]))))
         relaxed = bool(max(x[nv], x[nv + 1]) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
-        return tau, QPInfo(status, iters, float(x[nv]), float(x[nv + 1]), relaxed, binding, limits, time=elapsed,
-                           over_budget=over)
+        return tau, QPInfo(status, iters, float(x[nv]), float(x[nv + 1]), relaxed, binding, limits,
+                           fallback=note, time=elapsed, over_budget=over)
 
     def _call(self, key: str, H, g, C, l, u) -> SolverResult:
         """The solver on one problem with the box bounds; an exception or a non-finite x is a failure."""
@@ -310,25 +316,27 @@ class TorqueQP:
 
     def _solve_levels(self, Minv: np.ndarray, primary: np.ndarray, tau0: np.ndarray, start: float):
         """Level 1: min |J M^-1 (tau - tau0)|^2_Lambda + delta |tau - tau0|^2_M^-1 s.t. the rows,
-        Lambda = (J M^-1 J^T)^-1 the task's inertia and delta = 1e-2 a regulariser that keeps the
+        Lambda = (J M^-1 J^T)^-1 the task's inertia and delta = 0.1 a regulariser that keeps the
         Hessian well conditioned (it only picks among level-1 optima when a row conflicts with the
         task); level 2: the usual cost s.t. the rows and J M^-1 tau within PRIORITY_TOL (m/s^2) of
         level 1's. If level 1 fails the single-level QP answers; if level 2 fails, or level 1 used
-        half the budget, level 1's torque is used; all are reported in the status."""
+        half the budget, level 1's torque is used; all are reported in the status. Returns
+        (x or None, status, iterations, the last iterate of a capped solve or None)."""
         nv, solve = self.nv, self._call
         JM = primary @ Minv
         Lam = np.linalg.inv(JM @ primary.T + 1e-9 * np.eye(JM.shape[0]))
         H1 = np.zeros_like(self.H)
-        H1[:nv, :nv] = JM.T @ Lam @ JM + 1e-2 * Minv
+        H1[:nv, :nv] = JM.T @ Lam @ JM + 1e-1 * Minv
         H1[nv:, nv:] = self.H[nv:, nv:]
         g1 = np.zeros_like(self.g)
         g1[:nv] = -H1[:nv, :nv] @ tau0
         r1 = solve("level1", H1, g1, self.C, self.l, self.u)
         if r1.x is None:
             r = solve("single", self.H, self.g, self.C, self.l, self.u)
-            return r.x, f"level 1 {r1.status}: single-level QP {r.status}", r1.iterations + r.iterations
+            return (r.x, f"level 1 {r1.status}: single-level QP {r.status}", r1.iterations + r.iterations,
+                    r.iterate if r.iterate is not None else r1.iterate)
         if time.perf_counter() - start > 0.5 * self.settings.budget:
-            return r1.x, f"{r1.status}: level 2 skipped (time budget)", r1.iterations
+            return r1.x, f"{r1.status}: level 2 skipped (time budget)", r1.iterations, None
         a1 = JM @ r1.x[:nv]
         C2 = np.zeros((self.C.shape[0] + JM.shape[0], nv + 2))
         C2[: self.C.shape[0]] = self.C
@@ -337,5 +345,5 @@ class TorqueQP:
         u2 = np.concatenate([self.u, a1 + PRIORITY_TOL])
         r2 = solve("level2", self.H, self.g, C2, l2, u2)
         if r2.x is None:
-            return r1.x, f"level 2 {r2.status}: level 1 torque used", r1.iterations + r2.iterations
-        return r2.x, r2.status, r1.iterations + r2.iterations
+            return r1.x, f"level 2 {r2.status}: level 1 torque used", r1.iterations + r2.iterations, None
+        return r2.x, r2.status, r1.iterations + r2.iterations, None

@@ -1,5 +1,6 @@
-"""Figures and tables from simulation logs: the paper's Fig. 6, the per-pair summary, and the
-torso's share of the avoidance (the paper's symmetry remark, sec. III)."""
+"""Figures and tables from simulation logs: the paper's Fig. 6, the per-pair summary, the torso's
+share of the avoidance (the paper's symmetry remark, sec. III) and how near the joints came to
+their limits."""
 
 from __future__ import annotations
 
@@ -21,6 +22,21 @@ def avoidance_torque(log: Log) -> np.ndarray:
 def torso_joints(robot: Robot) -> list[int]:
     """Indices in q of the torso joints (names starting with "torso")."""
     return [k for k, n in enumerate(robot.joint_names) if n.startswith("torso")]
+
+
+def limit_use(log: Log, robot: Robot) -> dict:
+    """How near the run came to the robot's limits: the peak |v_i| / vmax_i ("speed", and its
+    joint "speed_joint"), the peak commanded |tau_i| / effort_i before the drives clipped it
+    ("torque"), and the deepest excursion past a position limit ("beyond", rad or m; 0 if none,
+    and its joint "beyond_joint")."""
+    speed = np.abs(log.v) / robot.speed_limit
+    i, j = np.unravel_index(np.argmax(speed), speed.shape)
+    q = log.q[:, robot.q_index_of_v]
+    past = np.where(robot.limited, np.maximum(q - robot.upper_v, robot.lower_v - q), -np.inf)
+    a, b = np.unravel_index(np.argmax(past), past.shape)
+    return {"speed": float(speed[i, j]), "speed_joint": robot.v_names[j],
+            "torque": float(log.command_ratio.max()) if log.command_ratio.size else 0.0,
+            "beyond": float(max(past[a, b], 0.0)), "beyond_joint": robot.v_names[b]}
 
 
 def summary(log: Log, d_start: float) -> str:

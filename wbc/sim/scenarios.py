@@ -71,22 +71,24 @@ class HumanPush:
 def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_stiffness=(400.0, 400.0),
                  avoidance: dict | None = None) -> Controller:
     """The experiments' controller: gravity, an impedance at each TCP holding its neutral pose
-    (stiffness (left, right) N/m), a weak posture task towards neutral, and skeleton avoidance
-    (linear shape, 200 N/m, critical damping; ``avoidance`` overrides its arguments). When the
-    avoidance names a master or slaves, the paper's priority levels (sec. II-D): [gravity, master
-    TCP], [avoidance], [slave TCPs, posture]."""
-    from wbc.tasks import CartesianImpedance, GravityCompensation, JointPosture, SkeletonAvoidance
+    (stiffness (left, right) N/m), a weak posture task towards neutral, skeleton avoidance
+    (linear shape, 200 N/m, critical damping; ``avoidance`` overrides its arguments) and the joint
+    limits (:class:`wbc.tasks.JointLimitAvoidance`). When the avoidance names a master or slaves,
+    the paper's priority levels (sec. II-D): [gravity, master TCP], [avoidance, limits], [slave
+    TCPs, posture]."""
+    from wbc.tasks import CartesianImpedance, GravityCompensation, JointLimitAvoidance, JointPosture, SkeletonAvoidance
 
     gravity = GravityCompensation(robot)
     tcp = {arm: CartesianImpedance(robot, robot.arms[arm].tcp, stiffness=k, damping_ratio=0.7)
            for arm, k in zip(("left", "right"), tcp_stiffness, strict=True)}
     posture = JointPosture(robot, robot.neutral(), stiffness=5.0)
     sca = SkeletonAvoidance(robot, d_start=d_start, **({"stiffness": 200.0} | (avoidance or {})))
-    tasks = [gravity, tcp["left"], tcp["right"], posture, sca]
+    limits = JointLimitAvoidance(robot)
+    tasks = [gravity, tcp["left"], tcp["right"], posture, limits, sca]
     levels = None
     if sca.master is not None or sca.slaves:
         masters = [tcp[a] for a in tcp if a not in sca.slaves]
-        levels = [[gravity, *masters], [sca], [*(tcp[a] for a in sca.slaves), posture]]
+        levels = [[gravity, *masters], [sca, limits], [*(tcp[a] for a in sca.slaves), posture]]
     return Controller(robot, tasks, mode=mode, levels=levels)
 
 

@@ -37,6 +37,7 @@ class Log:
         task_torques: {task name: (N, nv)}; V, U_c, T (N,): storage function, repulsion potential,
         kinetic energy (J); forces: {disturbance name: (N, 3)} the disturbance forces (N);
         saturated (N,) bool: the controller's torque exceeded a limit and was clipped;
+        command_ratio (N,): max_i |tau_i| / effort_i of the controller's torque, before any clip;
         fallback: {tick index: reason} where the controller reported a fallback;
         repulsion (N, P): the avoidance task's repulsion magnitude h per pair (N), or None;
         targets: {impedance task name: (N, 3)} its target position (m);
@@ -57,6 +58,7 @@ class Log:
     T: np.ndarray
     forces: dict[str, np.ndarray]
     saturated: np.ndarray
+    command_ratio: np.ndarray
     fallback: dict[int, str] = field(default_factory=dict)
     repulsion: np.ndarray | None = None
     targets: dict[str, np.ndarray] = field(default_factory=dict)
@@ -118,7 +120,7 @@ class Simulator:
                   tau_ext=np.zeros((n, nv)), clearance=np.zeros((n, P)), pair_names=list(ctrl.state.pairs.names),
                   task_torques={t.name: np.zeros((n, nv)) for t in ctrl.tasks}, V=np.zeros(n), U_c=np.zeros(n),
                   T=np.zeros(n), forces={_name(d, k): np.zeros((n, 3)) for k, d in enumerate(dists)},
-                  saturated=np.zeros(n, dtype=bool))
+                  saturated=np.zeros(n, dtype=bool), command_ratio=np.zeros(n))
         sca = [t for t in ctrl.tasks if hasattr(t, "d_start") and hasattr(t, "h")]
         imps = [t for t in ctrl.tasks if hasattr(t, "target_at")]
         if sca:
@@ -138,6 +140,7 @@ class Simulator:
             tau = ctrl.compute(q, v, t, tau_ext)
             st = ctrl.state
             diag = ctrl.diagnostics
+            log.command_ratio[i] = np.max(np.abs(tau) / robot.torque_limit)
             if self.torque_limits:
                 clipped = np.clip(tau, lo, hi)
                 log.saturated[i] = not np.array_equal(clipped, tau)

@@ -11,11 +11,13 @@ import numpy as np
 @dataclass
 class SolverResult:
     """x (n,) or None when the solver did not solve the problem; status: the solver's word;
-    iterations: how many it took (0 where the solver does not say)."""
+    iterations: how many it took (0 where the solver does not say); iterate: when the solver
+    stopped at its work cap, its last iterate (finite) if it gives one, else None."""
 
     x: np.ndarray | None
     status: str
     iterations: int
+    iterate: np.ndarray | None = None
 
 
 class Solver:

@@ -60,5 +60,8 @@ class ProxQP(Solver):
             self._qps.pop(key, None)
             return SolverResult(None, f"error: {type(exc).__name__}: {exc}", 0)
         res = qp.results
-        ok = res.info.status in _OK and np.all(np.isfinite(res.x))
-        return SolverResult(res.x.copy() if ok else None, str(res.info.status).rsplit(".", 1)[-1], int(res.info.iter))
+        finite = bool(np.all(np.isfinite(res.x)))
+        ok = res.info.status in _OK and finite
+        capped = res.info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED and finite
+        return SolverResult(res.x.copy() if ok else None, str(res.info.status).rsplit(".", 1)[-1], int(res.info.iter),
+                            res.x.copy() if capped else None)

@@ -1,0 +1,184 @@
+"""Joint position and speed limits in sum mode: a repulsion potential from each position limit
+and damping near the limits (docs/theory.md, "Joint limits in sum mode")."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from wbc.checks import nonnegative, positive, scalar
+from wbc.collision.repulsion import SHAPES, saturation_clearance, shape_value, smoothstep
+from wbc.model.robot import Robot
+from wbc.state import State
+from wbc.state.kernels import inverse_quadratic
+
+from .base import Task
+
+
+class JointLimitAvoidance(Task):
+    """Keeps every joint inside its position limits and below its speed limit, passively.
+
+    For a coordinate i with position limits [lo, hi] the gaps g_u = hi - q_i and g_l = q_i - lo play
+    the role of a pair's clearance in the skeleton's repulsion (eq. 14-17 with d_start = band):
+    tau_i = h(g_l) - h(g_u) with the same shapes, saturated at max_torque, and the potential
+    U = int h over both gaps enters V. Within the band the motion is damped by
+    c = 2 zeta sqrt(kappa m_i) w, kappa = -dh/dg, m_i = 1 / (M^-1)_ii the joint's effective inertia
+    and w a C1 ramp over the band. Near the speed limit a damping -b_i v_i with
+    b_i = gamma m_i smoothstep((|v_i| / vmax_i - v_on) / (1 - v_on)) acts: zero below v_on vmax,
+    the full gamma m_i at the limit. Both damping terms only dissipate (-c v_i^2 <= 0).
+
+    Args:
+        robot: the robot; its position limits (coordinates of 1-DoF joints) and speed limits.
+        band: gap (rad or m) below which a position limit repels.
+        shape: "linear", "hyperbolic" or "exponential" (as :class:`SkeletonAvoidance`).
+        stiffness: k (N m/rad), a number or one per coordinate; None: max_torque / (0.5 band), so
+            the linear shape saturates half-way into the band.
+        max_torque: h's saturation (N m), a number or one per coordinate; None: half the effort limit.
+        damping_ratio: zeta of the damping in the band.
+        speed_on: v_on, the fraction of the speed limit where the speed damping starts, in [0, 1).
+        speed_gain: gamma (1/s), the speed damping at the limit per unit of effective inertia (the
+            inverse of the time constant m_i / b_i); 0 turns it off.
+        name: the task's name.
+
+    The gains may be set (validated); band and shape are fixed.
+    """
+
+    protected = True
+
+    def __init__(self, robot: Robot, band: float = 0.2, shape: str = "linear", stiffness=None, max_torque=None,
+                 damping_ratio: float = 1.0, speed_on: float = 0.8, speed_gain: float = 50.0,
+                 name: str = "joint_limits"):
+        self.robot = robot
+        self.name = name
+        self._band = positive("band", band)
+        if shape not in SHAPES:
+            raise ValueError(f"shape must be one of {SHAPES}, got {shape!r}")
+        self._code = SHAPES.index(shape)
+        self._lower, self._upper, self._vmax = robot.lower_v, robot.upper_v, robot.speed_limit
+        nv = robot.nv
+        if max_torque is None:
+            effort = robot.effort_limit
+            bad = [robot.v_names[i] for i in range(nv) if robot.limited[i] and not (0 < effort[i] < np.inf)]
+            if bad:
+                raise ValueError(f"max_torque: the effort limits of {bad} are not > 0 and finite; give max_torque")
+            max_torque = np.where(robot.limited, 0.5 * np.where(np.isfinite(effort), effort, 0.0), 0.0)
+        self._k = np.zeros(nv)
+        self._tmax = np.zeros(nv)
+        self._csat = np.zeros(nv)
+        self._given_k = stiffness
+        self.max_torque = max_torque
+        self.stiffness = stiffness
+        self.damping_ratio = damping_ratio
+        self.speed_on = speed_on
+        self.speed_gain = speed_gain
+        self.h = np.zeros((2, nv))  #: last tick: repulsion of the (upper, lower) limit per coordinate (N m)
+        self._scratch = np.zeros((2, nv))
+
+    @property
+    def band(self) -> float:
+        """The gap (rad or m) below which a limit repels."""
+        return self._band
+
+    @property
+    def max_torque(self) -> np.ndarray:
+        """h's saturation (nv,) N m."""
+        return self._tmax
+
+    @max_torque.setter
+    def max_torque(self, value) -> None:
+        self._tmax[:] = nonnegative("max_torque", value, self.robot.nv)
+        self._refresh()
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """k (nv,) N m/rad."""
+        return self._k
+
+    @stiffness.setter
+    def stiffness(self, value) -> None:
+        self._given_k = None if value is None else nonnegative("stiffness", value, self.robot.nv).copy()
+        self._refresh()
+
+    def _refresh(self) -> None:
+        if not hasattr(self, "_given_k"):
+            return
+        if self._given_k is None:
+            self._k[:] = self._tmax / (0.5 * self._band)
+        else:
+            self._k[:] = self._given_k
+        d1 = self._band / 3
+        for i in range(self.robot.nv):
+            k, tmax = self._k[i], self._tmax[i]
+            self._csat[i] = saturation_clearance(self._code, k, self._band, d1, tmax) if k > 0 else -np.inf
+
+    @property
+    def damping_ratio(self) -> float:
+        """zeta of the damping in the band."""
+        return self._zeta
+
+    @damping_ratio.setter
+    def damping_ratio(self, value) -> None:
+        self._zeta = scalar("damping_ratio", value)
+
+    @property
+    def speed_on(self) -> float:
+        """v_on in [0, 1)."""
+        return self._von
+
+    @speed_on.setter
+    def speed_on(self, value) -> None:
+        x = scalar("speed_on", value)
+        if not x < 1.0:
+            raise ValueError(f"speed_on must be in [0, 1), got {value!r}")
+        self._von = x
+
+    @property
+    def speed_gain(self) -> float:
+        """gamma (1/s)."""
+        return self._gamma
+
+    @speed_gain.setter
+    def speed_gain(self, value) -> None:
+        self._gamma = scalar("speed_gain", value)
+
+    def compute(self, state: State, out: np.ndarray) -> float:
+        """The limits' torque (nv,) N m into out; returns their potential (J)."""
+        return limit_torque(state.q, self.robot.q_index_of_v, state.v, self._lower, self._upper, self._vmax,
+                            self._code, self._k, self._band, self._tmax, self._csat, self._zeta, self._von,
+                            self._gamma, state.L, state.L_inv_diag, out, self.h, self._scratch)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, csat, zeta, v_on, gamma, L, Ld, out,
+                 h, scratch):  # pragma: no cover - compiled
+    """out = the limits' torque (see :class:`JointLimitAvoidance`); h (2, nv) the (upper, lower)
+    repulsions; scratch (2, nv). Returns the potential (J)."""
+    nv = v.shape[0]
+    e, y = scratch[0], scratch[1]
+    d1 = band / 3.0
+    U = 0.0
+    e[:] = 0.0
+    for i in range(nv):
+        out[i] = 0.0
+        h[0, i] = 0.0
+        h[1, i] = 0.0
+        if not np.isfinite(upper[i] - lower[i]) and not np.isfinite(vmax[i]):
+            continue
+        e[i] = 1.0
+        m_inv = inverse_quadratic(L, Ld, e, y)
+        e[i] = 0.0
+        m = 1.0 / m_inv if m_inv > 1e-12 else 0.0
+        q = q_config[q_index[i]]
+        if np.isfinite(upper[i] - lower[i]) and k[i] > 0.0:
+            for side in range(2):
+                gap = upper[i] - q if side == 0 else q - lower[i]
+                hs, Us, kappa = shape_value(code, gap, k[i], band, d1, tmax[i], csat[i])
+                h[side, i] = hs
+                U += Us
+                w = smoothstep((band - gap) / band)
+                c = 2.0 * zeta * np.sqrt(kappa * m) * w
+                out[i] += (-hs if side == 0 else hs) - c * v[i]
+        if np.isfinite(vmax[i]):
+            w = smoothstep((abs(v[i]) / vmax[i] - v_on) / (1.0 - v_on))
+            out[i] -= w * gamma * m * v[i]
+    return U
