@@ -7,4 +7,5 @@ from .joint_limits import JointLimitAvoidance
 from .joint_posture import JointPosture
 from .skeleton_avoidance import SkeletonAvoidance
 
-__all__ = ["CartesianImpedance", "GravityCompensation", "JointLimitAvoidance", "JointPosture", "SkeletonAvoidance", "Task"]
+__all__ = ["CartesianImpedance", "GravityCompensation", "JointLimitAvoidance", "JointPosture", "SkeletonAvoidance",
+           "Task"]

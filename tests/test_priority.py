@@ -113,8 +113,8 @@ def test_one_level_is_the_sum_and_levels_accept_names(justin):
     """All tasks in one level: no projection, the summation torque; names and objects mix."""
     st = close_state(justin)
     flat = justin_stack(justin)
-    one = wbc.Controller(justin, flat.tasks, levels=[["gravity", flat.tasks[1], "impedance_right_tcp", "posture", "joint_limits",
-                                                      "skeleton"]])
+    one = wbc.Controller(justin, flat.tasks, levels=[["gravity", flat.tasks[1], "impedance_right_tcp", "posture",
+                                                      "joint_limits", "skeleton"]])
     np.testing.assert_allclose(one.compute(st.q, st.v), flat.compute(st.q, st.v), rtol=0, atol=1e-12)
 
 

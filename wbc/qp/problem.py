@@ -54,7 +54,8 @@ class QPSettings:
     (m/s^2, rad/s^2) above which a row counts as given up; kq1, kq2, T_v: joint-limit barrier gains
     (1/s, 1/s^2) and velocity-limit horizon (s); q_band (rad), a_relax_q (rad/s^2): the joint rows'
     smooth switch-on; joint_rows: None (every joint with a limit has its rows) or K, how many
-    joints get them, the nearest their limits (:class:`~wbc.qp.constraints.JointLimits`); budget (s): the wall time one tick's QP may take
+    joints get them, the nearest their limits (:class:`~wbc.qp.constraints.JointLimits`); budget
+    (s): the wall time one tick's QP may take
     before the diagnostics flag it.
     """
 
@@ -293,8 +294,8 @@ class TorqueQP:
             tau = np.clip(tau0 if fallback is None else fallback, lo, hi)
             self.x = np.concatenate([tau, [0.0, 0.0]])
             return tau, QPInfo(status, iters, 0.0, 0.0, False, _NONE, limits,
-                               fallback=f"QP not solved ({status}): summation torque used (saturated, safety first)", time=elapsed,
-                               over_budget=over)
+                               fallback=f"QP not solved ({status}): summation torque used (saturated, safety first)",
+                               time=elapsed, over_budget=over)
         self.x = x
         tau = np.clip(x[:nv], lo, hi)
         P = self.P
