@@ -25,18 +25,14 @@ def torso_joints(robot: Robot) -> list[int]:
 
 
 def limit_use(log: Log, robot: Robot) -> dict:
-    """How near the run came to the robot's limits: the peak |v_i| / vmax_i ("speed", and its
-    joint "speed_joint"), the peak commanded |tau_i| / effort_i before the drives clipped it
-    ("torque"), and the deepest excursion past a position limit ("beyond", rad or m; 0 if none,
-    and its joint "beyond_joint")."""
-    speed = np.abs(log.v) / robot.speed_limit
-    i, j = np.unravel_index(np.argmax(speed), speed.shape)
-    q = log.q[:, robot.q_index_of_v]
-    past = np.where(robot.limited, np.maximum(q - robot.upper_v, robot.lower_v - q), -np.inf)
-    a, b = np.unravel_index(np.argmax(past), past.shape)
-    return {"speed": float(speed[i, j]), "speed_joint": robot.v_names[j],
-            "torque": float(log.command_ratio.max()) if log.command_ratio.size else 0.0,
-            "beyond": float(max(past[a, b], 0.0)), "beyond_joint": robot.v_names[b]}
+    """How near the run came to the robot's limits, over every tick: the peak |v_i| / vmax_i
+    ("speed", and its joint "speed_joint"), the peak commanded |tau_i| / effort_i before the drives
+    clipped it ("torque"), and the deepest excursion past a position limit ("beyond", rad or m; 0
+    if none, and its joint "beyond_joint")."""
+    pk = log.peaks
+    j, b = int(np.argmax(pk.speed)), int(np.argmax(pk.beyond))
+    return {"speed": float(pk.speed[j]), "speed_joint": robot.v_names[j], "torque": float(pk.command.max()),
+            "beyond": float(pk.beyond[b]), "beyond_joint": robot.v_names[b]}
 
 
 def summary(log: Log, d_start: float) -> str:

@@ -21,55 +21,94 @@ from tqdm import tqdm
 from wbc.checks import positive
 from wbc.control.controller import Controller
 from wbc.model.robot import Robot
+from wbc.sim.faults import Faults, Sensors
 from wbc.state import State
 
 Disturbance = Callable[[float, State], np.ndarray]
 
 
+#: the fields a Log may record (``Simulator.run(record=...)``)
+FIELDS = ("q", "v", "tau", "tau_ext", "clearance", "task_torques", "energy", "forces", "saturated", "repulsion",
+          "targets")
+
+
+@dataclass
+class Peaks:
+    """Extremes over every tick of a run, recorded or not (nv joints, P pairs).
+
+    clearance (P,): smallest clearance of each pair (m); speed (nv,): largest |v_i| / vmax_i;
+    command (nv,): largest |tau_i| / effort_i the controller asked for, before the drives clipped;
+    beyond (nv,): deepest excursion past a position limit (rad or m; 0 if none); dtau (nv,):
+    largest per-tick change of the applied torque (N m); saturated, dropped, fallbacks: ticks
+    where the drives clipped, where the command was lost, where the controller reported a fallback.
+    """
+
+    clearance: np.ndarray
+    speed: np.ndarray
+    command: np.ndarray
+    beyond: np.ndarray
+    dtau: np.ndarray
+    saturated: int = 0
+    dropped: int = 0
+    fallbacks: int = 0
+
+
 @dataclass
 class Log:
-    """A simulation run, one row per control tick (N ticks, P pairs, nv joints).
+    """A simulation run, one row per recorded tick (N rows, P pairs, nv joints).
 
     Attributes:
-        t (N,) s; q, v, tau (N, nv): positions (rad), velocities (rad/s), applied torques (N m);
-        tau_ext (N, nv): generalised external torque of the disturbances (N m);
+        t (N,) s; q, v, tau (N, nv): the plant's positions (rad), velocities (rad/s), applied
+        torques (N m); tau_ext (N, nv): generalised external torque of the disturbances (N m);
         clearance (N, P): clearance of every skeleton pair (m); pair_names (P,);
         task_torques: {task name: (N, nv)}; V, U_c, T (N,): storage function, repulsion potential,
-        kinetic energy (J); forces: {disturbance name: (N, 3)} the disturbance forces (N);
-        saturated (N,) bool: the controller's torque exceeded a limit and was clipped;
+        kinetic energy (J) (the "energy" field); forces: {disturbance name: (N, 3)} the disturbance
+        forces (N); saturated (N,) bool: the drives clipped the controller's torque;
         command_ratio (N,): max_i |tau_i| / effort_i of the controller's torque, before any clip;
-        fallback: {tick index: reason} where the controller reported a fallback;
+        fallback: {tick index: reason} of the first 1000 ticks where the controller reported one;
         repulsion (N, P): the avoidance task's repulsion magnitude h per pair (N), or None;
         targets: {impedance task name: (N, 3)} its target position (m);
         force_frames, force_targets: {disturbance name: frame name / target (3,)} of the pushes;
-        d_start: the avoidance task's d_start (m), or None.
+        d_start: the avoidance task's d_start (m), or None; every: one row per this many ticks;
+        peaks: :class:`Peaks` over every tick.
+    A field not recorded is None (an empty dict for task_torques, forces, targets).
     """
 
     t: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    tau: np.ndarray
-    tau_ext: np.ndarray
-    clearance: np.ndarray
+    q: np.ndarray | None
+    v: np.ndarray | None
+    tau: np.ndarray | None
+    tau_ext: np.ndarray | None
+    clearance: np.ndarray | None
     pair_names: list[tuple[str, str]]
     task_torques: dict[str, np.ndarray]
-    V: np.ndarray
-    U_c: np.ndarray
-    T: np.ndarray
+    V: np.ndarray | None
+    U_c: np.ndarray | None
+    T: np.ndarray | None
     forces: dict[str, np.ndarray]
-    saturated: np.ndarray
-    command_ratio: np.ndarray
+    saturated: np.ndarray | None
+    command_ratio: np.ndarray | None
+    peaks: Peaks
     fallback: dict[int, str] = field(default_factory=dict)
     repulsion: np.ndarray | None = None
     targets: dict[str, np.ndarray] = field(default_factory=dict)
     force_frames: dict[str, str] = field(default_factory=dict)
     force_targets: dict[str, np.ndarray] = field(default_factory=dict)
     d_start: float | None = None
+    every: int = 1
 
     @property
     def min_clearance(self) -> float:
-        """Smallest clearance of any pair over the run (m); > 0 means no capsule touched."""
-        return float(self.clearance.min())
+        """Smallest clearance of any pair over the run, every tick (m); > 0 means no capsule touched."""
+        return float(self.peaks.clearance.min()) if self.peaks.clearance.size else np.inf
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the log's arrays (bytes)."""
+        arrays = [self.t, self.q, self.v, self.tau, self.tau_ext, self.clearance, self.V, self.U_c, self.T,
+                  self.saturated, self.command_ratio, self.repulsion,
+                  *self.task_torques.values(), *self.forces.values(), *self.targets.values()]
+        return int(sum(a.nbytes for a in arrays if a is not None))
 
     def pair(self, a: str, b: str) -> int:
         """Column of the pair (a, b) in clearance (either order)."""
@@ -86,28 +125,44 @@ class Simulator:
         robot: the robot (the plant; the controller's model is the same).
         controller: a :class:`wbc.Controller`.
         dt: step (s), the control period.
-        torque_limits: clip the commanded torque to the robot's effort limits (as the drives do)
-            and flag the ticks where that happened.
+        torque_limits: clip the applied torque to the drives' limits (the robot's effort limits,
+            times ``faults.drive_limit``) and flag the ticks where that happened.
+        faults: :class:`wbc.sim.faults.Faults` between the plant and the controller: measurement
+            delay, noise, torque-estimate errors, weak drives, lost commands.
     """
 
-    def __init__(self, robot: Robot, controller: Controller, dt: float = 1e-3, torque_limits: bool = True):
+    def __init__(self, robot: Robot, controller: Controller, dt: float = 1e-3, torque_limits: bool = True,
+                 faults: Faults | None = None):
         self.robot = robot
         self.controller = controller
         self.dt = positive("dt", dt)
         self.torque_limits = bool(torque_limits)
+        if faults is not None and not isinstance(faults, Faults):
+            raise ValueError(f"faults must be a wbc.sim.faults.Faults or None, got {faults!r}")
+        self.faults = faults or Faults()
 
     def run(self, duration: float, q0: np.ndarray | None = None, v0: np.ndarray | None = None,
             disturbance: Disturbance | Sequence[Disturbance] | None = None,
-            progress: bool | None = None, viewer=None) -> Log:
+            progress: bool | None = None, viewer=None, record: Sequence[str] | None = None,
+            every: int = 1) -> Log:
         """Simulate for `duration` s from (q0, v0) (defaults: robot.neutral(), zeros).
 
         disturbance: callables (t, state) -> generalised external torque (nv,), such as
-        :class:`wbc.sim.scenarios.HumanPush`. progress: a tqdm bar; None shows one for runs longer than
-        3 s outside pytest. viewer: a :class:`wbc.viz.LiveViewer` fed every tick (it redraws at its
-        own rate).
+        :class:`wbc.sim.scenarios.HumanPush`; they read the plant's state. progress: a tqdm bar;
+        None shows one for runs longer than 3 s outside pytest. viewer: a
+        :class:`wbc.viz.LiveViewer` fed every recorded tick (it redraws at its own rate).
+        record: the fields to keep (:data:`FIELDS`), None for all; every: keep one tick in this
+        many. ``log.peaks`` holds the extremes over every tick either way, so a long run can keep
+        little: ``record=("q", "clearance"), every=10`` holds 0.3 kB per recorded tick on Justin.
         """
         robot, ctrl, dt = self.robot, self.controller, self.dt
         duration = positive("duration", duration)
+        if isinstance(every, bool) or not isinstance(every, int | np.integer) or every < 1:
+            raise ValueError(f"every must be an integer >= 1, got {every!r}")
+        fields = set(FIELDS if record is None else ([record] if isinstance(record, str) else record))
+        unknown = sorted(str(f) for f in fields - set(FIELDS))
+        if unknown:
+            raise ValueError(f"record: unknown fields {unknown}; they are {FIELDS}")
         q = robot.neutral() if q0 is None else robot.check_configuration(q0, "q0").copy()
         v = np.zeros(robot.nv) if v0 is None else robot.check_velocity(v0, "v0").copy()
         dists = [] if disturbance is None else ([disturbance] if callable(disturbance) else list(disturbance))
@@ -115,59 +170,113 @@ class Simulator:
             if not callable(dist):
                 raise ValueError(f"disturbance[{k}] must be callable (t, state) -> tau_ext, got {dist!r}")
         n = int(round(duration / dt))
+        rows = (n + every - 1) // every
         nv, P = robot.nv, len(robot.skeleton.pairs)
-        log = Log(t=np.arange(n) * dt, q=np.zeros((n, robot.nq)), v=np.zeros((n, nv)), tau=np.zeros((n, nv)),
-                  tau_ext=np.zeros((n, nv)), clearance=np.zeros((n, P)), pair_names=list(ctrl.state.pairs.names),
-                  task_torques={t.name: np.zeros((n, nv)) for t in ctrl.tasks}, V=np.zeros(n), U_c=np.zeros(n),
-                  T=np.zeros(n), forces={_name(d, k): np.zeros((n, 3)) for k, d in enumerate(dists)},
-                  saturated=np.zeros(n, dtype=bool), command_ratio=np.zeros(n))
+
+        def arr(name, *shape, dtype=float):
+            return np.zeros((rows, *shape), dtype=dtype) if name in fields else None
+
         sca = [t for t in ctrl.tasks if hasattr(t, "d_start") and hasattr(t, "h")]
         imps = [t for t in ctrl.tasks if hasattr(t, "target_at")]
+        inf = np.full(P, np.inf)
+        log = Log(t=np.arange(rows) * dt * every, q=arr("q", robot.nq), v=arr("v", nv), tau=arr("tau", nv),
+                  tau_ext=arr("tau_ext", nv), clearance=arr("clearance", P), pair_names=list(ctrl.state.pairs.names),
+                  task_torques={t.name: np.zeros((rows, nv)) for t in ctrl.tasks} if "task_torques" in fields else {},
+                  V=arr("energy"), U_c=arr("energy"), T=arr("energy"),
+                  forces={_name(d, k): np.zeros((rows, 3)) for k, d in enumerate(dists)} if "forces" in fields else {},
+                  saturated=arr("saturated", dtype=bool), command_ratio=arr("saturated"),
+                  peaks=Peaks(inf.copy(), np.zeros(nv), np.zeros(nv), np.zeros(nv), np.zeros(nv)), every=every)
         if sca:
-            log.repulsion, log.d_start = np.zeros((n, P)), sca[0].d_start
-        log.targets = {t.name: np.zeros((n, 3)) for t in imps}
+            log.d_start = sca[0].d_start
+            log.repulsion = arr("repulsion", P)
+        if "targets" in fields:
+            log.targets = {t.name: np.zeros((rows, 3)) for t in imps}
         for k, d in enumerate(dists):
             if hasattr(d, "frame") and hasattr(d, "target"):
                 log.force_frames[_name(d, k)] = d.frame
                 log.force_targets[_name(d, k)] = np.asarray(d.target, dtype=float).copy()
         if progress is None:
             progress = duration > 3.0 and "PYTEST_CURRENT_TEST" not in os.environ
-        lo, hi = -robot.effort_limit, robot.effort_limit
+        faults = self.faults
+        sensors = Sensors(robot, faults, dt)
+        # the plant has its own State when the controller's measurement differs from it
+        plant = ctrl.state if faults.measurement_exact else State(robot)
+        limit = sensors.drive_limit
+        speed_limit, limited = robot.speed_limit, robot.limited
+        lower, upper, qi = robot.lower_v, robot.upper_v, robot.q_index_of_v
+        pk = log.peaks
         tau_ext = np.zeros(nv)
+        tau_prev = None
         for i in tqdm(range(n), disable=not progress, unit="tick", desc="simulating"):
             t = i * dt
             # the controller sees the last tick's external torque, as a joint torque sensor reports it
-            tau = ctrl.compute(q, v, t, tau_ext)
-            st = ctrl.state
-            diag = ctrl.diagnostics
-            log.command_ratio[i] = np.max(np.abs(tau) / robot.torque_limit)
+            tm, qm, vm, ext = sensors.measure(t, q, v, tau_ext)
+            if tau_prev is not None and sensors.dropped():
+                tau = tau_prev
+                pk.dropped += 1
+                diag = None
+            else:
+                tau = ctrl.compute(qm, vm, tm, ext)
+                diag = ctrl.diagnostics
+            if plant is not ctrl.state:
+                plant.update(q, v, t)
+            ratio = np.abs(tau) / robot.torque_limit
+            np.maximum(pk.command, ratio, out=pk.command)
+            sat = False
             if self.torque_limits:
-                clipped = np.clip(tau, lo, hi)
-                log.saturated[i] = not np.array_equal(clipped, tau)
+                clipped = np.clip(tau, -limit, limit)
+                sat = not np.array_equal(clipped, tau)
                 tau = clipped
+            pk.saturated += sat
+            if tau_prev is not None:
+                np.maximum(pk.dtau, np.abs(tau - tau_prev), out=pk.dtau)
+            tau_prev = tau
             tau_ext = np.zeros(nv)
-            for k, dist in enumerate(dists):
-                tau_ext += dist(t, st)
-                f = getattr(dist, "last_force", None)
-                if f is not None:
-                    log.forces[_name(dist, k)][i] = f
-            log.q[i], log.v[i], log.tau[i], log.tau_ext[i] = q, v, tau, tau_ext
-            log.clearance[i] = st.pairs.clearance
-            for k, name in enumerate(diag.task_names):
-                log.task_torques[name][i] = diag.torques[k]
-            log.V[i], log.U_c[i], log.T[i] = diag.V, diag.U_c, diag.T
-            if diag.fallback:
-                log.fallback[i] = diag.fallback
-            if sca:
-                log.repulsion[i] = sca[0].h
-            for task in imps:
-                log.targets[task.name][i] = task.target_at(t)[1]
-            if viewer is not None:
-                viewer.update(q, _overlay(log, i))
-            qdd = st.solve(tau + tau_ext - st.nle)
+            for dist in dists:
+                tau_ext += dist(t, plant)
+            np.minimum(pk.clearance, plant.pairs.clearance, out=pk.clearance)
+            np.maximum(pk.speed, np.abs(v) / speed_limit, out=pk.speed)
+            qv = q[qi]
+            np.maximum(pk.beyond, np.where(limited, np.maximum(qv - upper, lower - qv), 0.0), out=pk.beyond)
+            if diag is not None and diag.fallback:
+                pk.fallbacks += 1
+                if len(log.fallback) < 1000:
+                    log.fallback[i] = diag.fallback
+            if i % every == 0:
+                self._record(log, i // every, q, v, tau, tau_ext, plant, diag, dists, sca, imps, t, sat, ratio)
+                if viewer is not None:
+                    viewer.update(q, _overlay(log, i // every))
+            qdd = plant.solve(tau + tau_ext - plant.nle)
             v = v + dt * qdd
             q = robot.integrate(q, dt * v)
         return log
+
+    @staticmethod
+    def _record(log: Log, r: int, q, v, tau, tau_ext, plant: State, diag, dists, sca, imps, t: float, sat: bool,
+                ratio: np.ndarray) -> None:
+        """Row r of the recorded fields."""
+        for name, value in (("q", q), ("v", v), ("tau", tau), ("tau_ext", tau_ext),
+                            ("clearance", plant.pairs.clearance)):
+            a = getattr(log, name)
+            if a is not None:
+                a[r] = value
+        if log.saturated is not None:
+            log.saturated[r], log.command_ratio[r] = sat, ratio.max()
+        if diag is not None:
+            for k, name in enumerate(diag.task_names):
+                if name in log.task_torques:
+                    log.task_torques[name][r] = diag.torques[k]
+            if log.V is not None:
+                log.V[r], log.U_c[r], log.T[r] = diag.V, diag.U_c, diag.T
+        for k, dist in enumerate(dists):
+            f = getattr(dist, "last_force", None)
+            if f is not None and log.forces:
+                log.forces[_name(dist, k)][r] = f
+        if sca and log.repulsion is not None:
+            log.repulsion[r] = sca[0].h
+        for task in imps:
+            if task.name in log.targets:
+                log.targets[task.name][r] = task.target_at(t)[1]
 
 
 def _overlay(log: Log, i: int):
