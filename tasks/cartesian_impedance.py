@@ -33,6 +33,7 @@ class CartesianImpedance(Task):
     m_i = 1 / (J M^-1 J^T)_ii is the inertia the robot shows along that axis when the others are
     free. This is critical damping of each axis for zeta = 1, always positive, and needs no matrix
     square root; it ignores the coupling between axes in the Cartesian inertia (docs/theory.md).
+    D_i is capped at r m_i, r = ``State.max_damping_rate``, what the delayed loop holds.
 
     Args:
         robot: the robot.
@@ -135,15 +136,15 @@ class CartesianImpedance(Task):
         fs = state.frame(self.frame_id)
         Re = np.dot(RdT, fs.R, out=self._Re)
         return impedance_torque(fs.R, fs.p, fs.J, pd, _log3(Re), _Jlog3(Re), self._gains, state.L, state.L_inv_diag,
-                                state.v, out)
+                                state.v, state._rate, out)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, tau):  # pragma: no cover - compiled
+def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau):  # pragma: no cover - compiled
     """tau = J^T (f, m) of :class:`CartesianImpedance` (written into tau) from the frame's pose
     (R, p), its Jacobian J (6, nv), the target position pd, the orientation error eo = log3(R_d^T R)
     and Jl = Jlog3(R_d^T R), the gains (Kp (3), Kr (3), zeta), with M = L L^T (Ld = 1 / diag(L));
-    returns U (J)."""
+    each axis's damping is at most rate[0] m_i (State.max_damping_rate). Returns U (J)."""
     nv = v.shape[0]
     zeta = gains[6]  # Kp = gains[0:3], Kr = gains[3:6]
     w = np.empty(6)  # the wrench (f, m), world axes, before damping
@@ -163,7 +164,8 @@ def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, tau):  # pragma: no c
         twist = 0.0
         for a in range(nv):
             twist += J[i, a] * v[a]
-        w[i] -= 2.0 * zeta * np.sqrt(gains[i] / max(inv_mass, 1e-12)) * twist
+        inv_mass = max(inv_mass, 1e-12)
+        w[i] -= min(2.0 * zeta * np.sqrt(gains[i] / inv_mass), rate[0] / inv_mass) * twist
     for a in range(nv):
         s = 0.0
         for i in range(6):

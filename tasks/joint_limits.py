@@ -25,7 +25,8 @@ class JointLimitAvoidance(Task):
     c = 2 zeta sqrt(kappa m_i) w, kappa = -dh/dg, m_i = 1 / (M^-1)_ii the joint's effective inertia
     and w a C1 ramp over the band. Near the speed limit a damping -b_i v_i with
     b_i = gamma m_i smoothstep((|v_i| / vmax_i - v_on) / (1 - v_on)) acts: zero below v_on vmax,
-    the full gamma m_i at the limit. Both damping terms only dissipate (-c v_i^2 <= 0).
+    the full gamma m_i at the limit. Both damping terms only dissipate (-c v_i^2 <= 0), and each is
+    capped at r m_i, r = ``State.max_damping_rate``, what the delayed loop holds.
 
     Args:
         robot: the robot; its position limits (coordinates of 1-DoF joints) and speed limits.
@@ -145,14 +146,15 @@ class JointLimitAvoidance(Task):
         """The limits' torque (nv,) N m into out; returns their potential (J)."""
         return limit_torque(state.q, self.robot.q_index_of_v, state.v, self._lower, self._upper, self._vmax,
                             self._code, self._k, self._band, self._tmax, self._csat, self._zeta, self._von,
-                            self._gamma, state.L, state.L_inv_diag, out, self.h, self._scratch)
+                            self._gamma, state.L, state.L_inv_diag, state._rate, out, self.h, self._scratch)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, csat, zeta, v_on, gamma, L, Ld, out,
-                 h, scratch):  # pragma: no cover - compiled
+def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, csat, zeta, v_on, gamma, L, Ld, rate,
+                 out, h, scratch):  # pragma: no cover - compiled
     """out = the limits' torque (see :class:`JointLimitAvoidance`); h (2, nv) the (upper, lower)
-    repulsions; scratch (2, nv). Returns the potential (J)."""
+    repulsions; scratch (2, nv); each damping term capped at rate[0] m_i (State.max_damping_rate).
+    Returns the potential (J)."""
     nv = v.shape[0]
     e, y = scratch[0], scratch[1]
     d1 = band / 3.0
@@ -176,9 +178,9 @@ def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, 
                 h[side, i] = hs
                 U += Us
                 w = smoothstep((band - gap) / band)
-                c = 2.0 * zeta * np.sqrt(kappa * m) * w
+                c = min(2.0 * zeta * np.sqrt(kappa * m), rate[0] * m) * w
                 out[i] += (-hs if side == 0 else hs) - c * v[i]
         if np.isfinite(vmax[i]):
             w = smoothstep((abs(v[i]) / vmax[i] - v_on) / (1.0 - v_on))
-            out[i] -= w * gamma * m * v[i]
+            out[i] -= w * min(gamma, rate[0]) * m * v[i]
     return U

@@ -11,6 +11,7 @@ from wbc.checks import nonnegative
 from wbc.control.priority import EPS
 from wbc.model.robot import Robot
 from wbc.state import State
+from wbc.state.kernels import inverse_quadratic
 
 from .base import Task
 
@@ -24,7 +25,8 @@ class JointPosture(Task):
         q_ref: reference posture, (nq,) in pinocchio's convention; None means robot.neutral().
         stiffness: K (N m/rad), a number or one per chosen joint.
         damping: D (N m s/rad), a number or one per chosen joint; None means critical damping
-            with respect to the mass matrix diagonal at each tick, D_i = 2 sqrt(K_i M_ii).
+            with respect to the mass matrix diagonal at each tick, D_i = 2 sqrt(K_i M_ii). Either is
+            capped at r / (M^-1)_ii, r = ``State.max_damping_rate``, what the delayed loop holds.
         joints: joint names (all velocity coordinates of each) or indices into v to act on;
             None means all.
     Potential: 1/2 sum K_i e_i^2.
@@ -93,21 +95,30 @@ class JointPosture(Task):
         """-K e - D v into out (N m), e = q (-) q_ref; returns 1/2 e^T K e (J)."""
         if self.robot.euclidean:  # q (-) q_ref = q - q_ref, formed in the kernel
             return posture_torque(state.q, self._q_ref, state.v, self.joints, self._K, self._D, self._critical,
-                                  state.M, out)
+                                  state.M, state.L, state.L_inv_diag, state._rate, out)
         e = self.robot.difference(self._q_ref, state.q)
-        return posture_torque(e, self._zero, state.v, self.joints, self._K, self._D, self._critical, state.M, out)
+        return posture_torque(e, self._zero, state.v, self.joints, self._K, self._D, self._critical, state.M,
+                              state.L, state.L_inv_diag, state._rate, out)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def posture_torque(q, q_ref, v, joints, K, D, critical, M, out):  # pragma: no cover - compiled
-    """out = -K e - D v on the joints with e = q - q_ref (nv,) (D_i = 2 sqrt(K_i M_ii) if critical);
+def posture_torque(q, q_ref, v, joints, K, D, critical, M, L, Ld, rate, out):  # pragma: no cover - compiled
+    """out = -K e - D v on the joints with e = q - q_ref (nv,) (D_i = 2 sqrt(K_i M_ii) if critical),
+    D_i capped at rate[0] / (M^-1)_ii (M = L L^T, Ld = 1 / diag(L); State.max_damping_rate);
     returns U."""
     out[:] = 0.0
     U = 0.0
+    nv = v.shape[0]
+    e = np.zeros(nv)
+    y = np.empty(nv)
     for n in range(joints.shape[0]):
         i = joints[n]
         ei = q[i] - q_ref[i]
         d = 2.0 * np.sqrt(K[n] * M[i, i]) if critical else D[n]
+        if rate[0] < np.inf:
+            e[i] = 1.0
+            d = min(d, rate[0] / max(inverse_quadratic(L, Ld, e, y), 1e-12))
+            e[i] = 0.0
         out[i] = -K[n] * ei - d * v[i]
         U += 0.5 * K[n] * ei * ei
     return U

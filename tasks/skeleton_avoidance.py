@@ -212,7 +212,7 @@ class SkeletonAvoidance(Task):
         if self._bound is not state:  # a State's arrays keep their identity: bind them once
             self._bound, ev = state, state.evaluator
             self._head = (ev.scalars, ev.points, ev.jacobians, ev.pair_index, state.v, state.L, state.L_inv_diag,
-                          *self._constants)
+                          state._rate, *self._constants)
         return avoidance(*self._head, out, *self._outputs)
 
     def evaluate(self, q: np.ndarray) -> PairResult:

@@ -125,14 +125,15 @@ def smoothstep(x):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, error_model="numpy")
-def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, code, params, given, seg_min, tau, h_out, forces,
-              active):  # pragma: no cover - compiled
+def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, params, given, seg_min, tau, h_out,
+              forces, active):  # pragma: no cover - compiled
     """Repulsion and damping forces of every active pair (c < d_start) and their joint torque.
 
     f_a = (h - c_a n^T pdot_a) n, f_b = (-h - c_b n^T pdot_b) n (eq. 12-13, 18-19, with
     D_a = c_a n n^T), tau = sum J_a^T f_a + J_b^T f_b (eq. 20). c_a is `damping` (N s/m) if >= 0,
     else 2 zeta sqrt(kappa m_a) with m_a = 1 / (n^T J_a M^-1 J_a^T n) the effective mass along the
-    normal (M = L L^T, Ld = 1 / diag(L)); times smoothstep((d_start - c) / ramp) so that it fades in continuously, and
+    normal (M = L L^T, Ld = 1 / diag(L)), either capped at rate[0] m_a (State.max_damping_rate); times
+    smoothstep((d_start - c) / ramp) so that it fades in continuously, and
     times up to `extra` on every collision point that is not the closest one of its segment (paper
     II-C): the factor is 1 + (extra - 1) smoothstep((c - c_min) / extra_band), c_min the smallest
     active clearance on that segment, so it too changes continuously when the closest pair changes.
@@ -182,14 +183,14 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, code, params, gi
             va += ja[j] * v[j]
             vb += jb[j] * v[j]
         w = smoothstep((d_start - c) / ramp)
-        if damping >= 0.0:
-            ca = damping * w
-            cb = ca
-        else:
-            ma_inv = inverse_quadratic(L, Ld, ja, y)
-            mb_inv = inverse_quadratic(L, Ld, jb, y)
-            ca = 2.0 * zeta * np.sqrt(kappa / ma_inv) * w if ma_inv > 1e-12 else 0.0
-            cb = 2.0 * zeta * np.sqrt(kappa / mb_inv) * w if mb_inv > 1e-12 else 0.0
+        ma_inv = inverse_quadratic(L, Ld, ja, y)
+        mb_inv = inverse_quadratic(L, Ld, jb, y)
+        ca = 0.0  # a point the joints cannot move along n gets no damping
+        cb = 0.0
+        if ma_inv > 1e-12:
+            ca = min(damping if damping >= 0.0 else 2.0 * zeta * np.sqrt(kappa / ma_inv), rate[0] / ma_inv) * w
+        if mb_inv > 1e-12:
+            cb = min(damping if damping >= 0.0 else 2.0 * zeta * np.sqrt(kappa / mb_inv), rate[0] / mb_inv) * w
         ca *= 1.0 + (extra - 1.0) * smoothstep((c - seg_min[pair_a[p]]) / extra_band)
         cb *= 1.0 + (extra - 1.0) * smoothstep((c - seg_min[pair_b[p]]) / extra_band)
         sa_f = h - ca * va

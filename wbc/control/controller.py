@@ -3,12 +3,13 @@ by priority levels (:mod:`wbc.control.priority`) and through the QP filter (:mod
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Sequence
 
 import numba
 import numpy as np
 
-from wbc.checks import choice, nonnegative
+from wbc.checks import choice, nonnegative, positive
 from wbc.collision.repulsion import smoothstep
 from wbc.control.diagnostics import Diagnostics
 from wbc.control.priority import primary_jacobian, prioritised_torque, resolve_levels
@@ -65,6 +66,13 @@ class Controller:
         constraints: further :class:`wbc.qp.constraints.Constraint` objects for the QP.
         blend_time: when ``mode`` changes between ticks, the torque moves from the old mode's to
             the new mode's over this time (s), with a C1 ramp.
+        period: the control period (s).
+        delay: the time (s) from measurement to torque beyond one period, if known (sensor
+            filtering, bus, drive latency). With the period it bounds every task's damping:
+            ``state.max_damping_rate`` = pi / (4 (period + delay)) (docs/theory.md, "Delay").
+        velocity_cutoff: None, or the cut-off frequency (Hz) of a first-order low-pass filter on the
+            measured v (for velocities differentiated from encoders); its lag 1 / (2 pi f_c) counts
+            as delay in the damping bound.
         torque_limit: the drives' limits (nv,) N m that the sum mode's torque keeps, safety first
             (:mod:`wbc.control.saturation`: the unprotected tasks are scaled down before the
             protected ones are touched); None: the robot's effort limits (``robot.torque_limit``);
@@ -78,7 +86,8 @@ class Controller:
 
     def __init__(self, robot: Robot, tasks: Sequence, mode: str = "sum", levels: Sequence[Sequence] | None = None,
                  backend: str = "analytic", qp_solver: str | Solver = "proxqp", qp_settings: QPSettings | None = None,
-                 blend_time: float = 0.2, constraints: Sequence[Constraint] = (), torque_limit=None):
+                 blend_time: float = 0.2, constraints: Sequence[Constraint] = (), period: float = 1e-3,
+                 delay: float = 0.0, velocity_cutoff: float | None = None, torque_limit=None):
         self.robot = robot
         self.tasks = list(tasks)
         for k, task in enumerate(self.tasks):
@@ -102,6 +111,15 @@ class Controller:
         self.levels = None if levels is None else resolve_levels(self.tasks, levels)
         cutoff = max((self.tasks[k].d_start for k in self._avoidance), default=np.inf)
         self.state = State(robot, backend, jacobian_cutoff=cutoff)
+        self.period, self.delay = positive("period", period), float(nonnegative("delay", delay))
+        self.velocity_cutoff = None if velocity_cutoff is None else positive("velocity_cutoff", velocity_cutoff)
+        lag = 0.0 if velocity_cutoff is None else 1.0 / (2.0 * np.pi * self.velocity_cutoff)
+        self.state.max_damping_rate = np.pi / (4.0 * (self.period + self.delay + lag))
+        # the filter's weight per tick, and its state (None until the first tick)
+        self._alpha = 1.0 if velocity_cutoff is None else 1.0 - np.exp(-2.0 * np.pi * self.velocity_cutoff * period)
+        self._v_filtered: np.ndarray | None = None
+        #: the torques of the last delay / period ticks, for the prediction over the delay
+        self._inflight: deque = deque(maxlen=int(round(self.delay / self.period)))
         for task in self.tasks:
             for frame in getattr(task, "frames", ()):
                 self.state.track(frame)
@@ -164,6 +182,16 @@ class Controller:
         """
         st = self.state
         st.update(q, v, t)  # checks q and v
+        if self._alpha < 1.0:
+            vf = self._v_filtered
+            if vf is None:
+                vf = self._v_filtered = st.v.copy()
+            else:
+                vf += self._alpha * (st.v - vf)
+            v = vf.copy()
+            st.update(q, v, t)
+        if self._inflight:
+            self._predict(q, v, t, tau_ext)
         rows = np.empty(self._shape)  # this tick's own: the diagnostics keep it
         U = np.array([compute(st, out) for compute, out in zip(self._calls, rows, strict=True)])
         tau = np.empty(self._shape[1])
@@ -214,4 +242,25 @@ class Controller:
             t, self._mode, tau, rows, self.task_names, U, self._no_pairs if sca is None else sca.active.copy(),
             st.pairs.clearance[k] if k >= 0 else np.inf, self._names[k] if k >= 0 else ("", ""), st.T,
             self._avoidance, self._names, fallback, info, blend, alpha, clipped)
+        if self._inflight.maxlen:
+            lim = self._torque_limit
+            self._inflight.append(tau.copy() if lim is None else np.clip(tau, -lim, lim))
         return tau
+
+    def _predict(self, q: np.ndarray, v: np.ndarray, t: float, tau_ext) -> None:
+        """Move the State from the measurement (q, v) at t to the prediction at t + delay: the
+        torques commanded during the last delay / period ticks, still on their way to (or
+        through) the plant, integrated with the measured state's M and h (semi-implicit Euler,
+        as :class:`wbc.Simulator` steps). Model errors and unmeasured forces stay uncompensated."""
+        st, dt = self.state, self.period
+        ext = 0.0
+        if tau_ext is not None:
+            ext = np.asarray(tau_ext, dtype=float)
+            if ext.shape != (self.robot.nv,) or not np.all(np.isfinite(ext)):
+                ext = 0.0
+        bias = st.nle - ext
+        qh, vh = q, np.array(v, dtype=float)
+        for tau in self._inflight:
+            vh = vh + dt * st.solve(tau - bias)
+            qh = self.robot.integrate(qh, dt * vh)
+        st.update(qh, vh, t + dt * len(self._inflight))

@@ -283,7 +283,7 @@ class TorqueQP:
             res = self._call("single", self.H, self.g, self.C, self.l, self.u)
             x, status, iters, iterate = res.x, res.status, res.iterations, res.iterate
         else:
-            x, status, iters, iterate = self._solve_levels(state.Minv, primary, tau0, start)
+            x, status, iters, iterate = self._solve_levels(state.Minv, primary, tau0)
         elapsed = time.perf_counter() - start
         over = elapsed > self.settings.budget
         lo, hi = self.lb[:nv], self.ub[:nv]
@@ -315,13 +315,14 @@ class TorqueQP:
             return SolverResult(None, res.status, res.iterations)
         return res
 
-    def _solve_levels(self, Minv: np.ndarray, primary: np.ndarray, tau0: np.ndarray, start: float):
+    def _solve_levels(self, Minv: np.ndarray, primary: np.ndarray, tau0: np.ndarray):
         """Level 1: min |J M^-1 (tau - tau0)|^2_Lambda + delta |tau - tau0|^2_M^-1 s.t. the rows,
         Lambda = (J M^-1 J^T)^-1 the task's inertia and delta = 0.1 a regulariser that keeps the
         Hessian well conditioned (it only picks among level-1 optima when a row conflicts with the
         task); level 2: the usual cost s.t. the rows and J M^-1 tau within PRIORITY_TOL (m/s^2) of
         level 1's. If level 1 fails the single-level QP answers; if level 2 fails, or level 1 used
-        half the budget, level 1's torque is used; all are reported in the status. Returns
+        half the solver's iteration cap (a count, so that a run does not depend on the machine's
+        load), level 1's torque is used; all are reported in the status. Returns
         (x or None, status, iterations, the last iterate of a capped solve or None)."""
         nv, solve = self.nv, self._call
         JM = primary @ Minv
@@ -336,8 +337,8 @@ class TorqueQP:
             r = solve("single", self.H, self.g, self.C, self.l, self.u)
             return (r.x, f"level 1 {r1.status}: single-level QP {r.status}", r1.iterations + r.iterations,
                     r.iterate if r.iterate is not None else r1.iterate)
-        if time.perf_counter() - start > 0.5 * self.settings.budget:
-            return r1.x, f"{r1.status}: level 2 skipped (time budget)", r1.iterations, None
+        if r1.iterations > 0.5 * self.solver.max_iterations > 0:
+            return r1.x, f"{r1.status}: level 2 skipped (iteration budget)", r1.iterations, None
         a1 = JM @ r1.x[:nv]
         C2 = np.zeros((self.C.shape[0] + JM.shape[0], nv + 2))
         C2[: self.C.shape[0]] = self.C

@@ -13,6 +13,7 @@ import numpy as np
 from wbc.checks import choice, nonnegative, positive
 from wbc.control.controller import MODES, Controller
 from wbc.model.robot import Robot
+from wbc.sim.faults import Faults
 from wbc.sim.simulator import Log, Simulator
 from wbc.state import State
 
@@ -99,12 +100,12 @@ def _robot(robot: Robot | None) -> Robot:
 
 
 def experiment1(mode: str = "sum", duration: float = 5.0, robot: Robot | None = None,
-                progress: bool | None = None) -> Log:
+                progress: bool | None = None, faults: Faults | None = None) -> Log:
     """Paper Fig. 5: a user drives the right arm towards the left arm; the left forearm moves away.
 
     The user's hand pulls the right TCP towards a point beside the left hand. The right arm's
     impedance is soft (the user guides it), the left arm's holds its pose, so the left arm yields
-    only to the repulsion.
+    only to the repulsion. faults: :class:`wbc.sim.faults.Faults` of the run.
     """
     choice("mode", mode, MODES)
     robot = _robot(robot)
@@ -112,15 +113,16 @@ def experiment1(mode: str = "sum", duration: float = 5.0, robot: Robot | None = 
     duration = positive("duration", duration)
     push = HumanPush("right_tcp", target=[0.55, 0.35, 1.15], stiffness=400.0, max_force=80.0,
                      start=min(0.5, 0.1 * duration), duration=max(duration - 1.5, 0.5 * duration), damping=10.0)
-    return Simulator(robot, ctrl).run(duration, disturbance=push, progress=progress)
+    return Simulator(robot, ctrl, faults=faults).run(duration, disturbance=push, progress=progress)
 
 
 def experiment2(mode: str = "sum", duration: float = 6.0, robot: Robot | None = None,
-                progress: bool | None = None) -> Log:
+                progress: bool | None = None, faults: Faults | None = None) -> Log:
     """Paper Fig. 6: both hands are pushed towards each other and held closer than d_start.
 
     Two virtual hands pull the TCPs towards the mid-plane and past it, then hold; the repulsion
-    between the forearms and hands keeps the capsules apart while the push lasts.
+    between the forearms and hands keeps the capsules apart while the push lasts. faults:
+    :class:`wbc.sim.faults.Faults` of the run.
     """
     choice("mode", mode, MODES)
     robot = _robot(robot)
@@ -129,7 +131,7 @@ def experiment2(mode: str = "sum", duration: float = 6.0, robot: Robot | None = 
     pushes = [HumanPush(f"{arm}_tcp", target=[0.55, y, 1.12], stiffness=400.0, max_force=100.0,
                         start=min(0.5, 0.1 * duration), duration=max(duration - 2.0, 0.5 * duration), damping=10.0)
               for arm, y in (("left", -0.10), ("right", 0.10))]
-    return Simulator(robot, ctrl).run(duration, disturbance=pushes, progress=progress)
+    return Simulator(robot, ctrl, faults=faults).run(duration, disturbance=pushes, progress=progress)
 
 
 def master_slave(master: str = "left", mode: str = "sum", duration: float = 9.0, robot: Robot | None = None,

@@ -86,6 +86,7 @@ class State:
         (self.M, self.L), (self.g, self.L_inv_diag) = self._ML, self._gLd
         self.T = 0.0
         self.min_pair = -1
+        self._rate = np.array([np.inf])  # for the task kernels: bound once, read every tick
         self._Minv, self._Minv_work, self._nle = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
         self._tick = 0
         self._lazy = {"Minv": -1, "nle": -1, "dJ": -1}
@@ -106,6 +107,21 @@ class State:
         self._build_frames()
         self.update(self.q.copy(), self.v.copy(), 0.0)
         kernels.prepare.disable_compile()  # other argument types raise TypeError: update converts them
+
+    @property
+    def max_damping_rate(self) -> float:
+        """The largest rate c / m (1/s) that one damping term of a task may have: c its damping
+        coefficient along a direction, m the robot's inertia along it. The controller sets it to
+        pi / (4 (period + delay)) so that the sampled, delayed loop keeps 45 degrees of phase
+        margin on every term (docs/theory.md, "Delay"); inf means no bound."""
+        return float(self._rate[0])
+
+    @max_damping_rate.setter
+    def max_damping_rate(self, value: float) -> None:
+        x = float(value)
+        if not x > 0:
+            raise ValueError(f"max_damping_rate must be > 0 (1/s) or inf, got {value!r}")
+        self._rate[0] = x
 
     def _build_frames(self) -> None:
         model, F, nv = self.model, len(self._tracked), self.robot.nv
