@@ -66,9 +66,8 @@ class JointLimitAvoidance(Task):
         self._k = np.zeros(nv)
         self._tmax = np.zeros(nv)
         self._csat = np.zeros(nv)
-        self._given_k = stiffness
-        self.max_torque = max_torque
         self.stiffness = stiffness
+        self.max_torque = max_torque
         self.damping_ratio = damping_ratio
         self.speed_on = speed_on
         self.speed_gain = speed_gain

@@ -118,6 +118,7 @@ class Controller:
         # the filter's weight per tick, and its state (None until the first tick)
         self._alpha = 1.0 if velocity_cutoff is None else 1.0 - np.exp(-2.0 * np.pi * self.velocity_cutoff * period)
         self._v_filtered: np.ndarray | None = None
+        self._t_last = -np.inf
         #: the torques of the last delay / period ticks, for the prediction over the delay
         self._inflight: deque = deque(maxlen=int(round(self.delay / self.period)))
         for task in self.tasks:
@@ -180,8 +181,14 @@ class Controller:
         tau_ext: the external joint torque (nv,) N m as the joint torque sensors estimate it; the
         QP mode uses it to predict the acceleration its barrier rows bound (the sum mode ignores it).
         """
+        if not isinstance(t, int | float | np.integer | np.floating) or isinstance(t, bool) or not np.isfinite(t):
+            raise ValueError(f"t must be a finite number (s), got {t!r}")
+        if t < self._t_last:
+            raise ValueError(f"t must not go backwards: got t = {t!r} s after a tick at {self._t_last!r} s; "
+                             "call ctrl.reset() before a new run")
         st = self.state
         st.update(q, v, t)  # checks q and v
+        self._t_last = float(t)
         if self._alpha < 1.0:
             vf = self._v_filtered
             if vf is None:
@@ -246,6 +253,15 @@ class Controller:
             lim = self._torque_limit
             self._inflight.append(tau.copy() if lim is None else np.clip(tau, -lim, lim))
         return tau
+
+    def reset(self) -> None:
+        """Start a new run: time may start again from any value, a mode switch in progress is
+        completed (the current mode applies at once), the velocity filter and the prediction's
+        torques are cleared. :meth:`wbc.Simulator.run` calls it."""
+        self._t_last = -np.inf
+        self._blend_from, self._blend_start = None, None
+        self._v_filtered = None
+        self._inflight.clear()
 
     def _predict(self, q: np.ndarray, v: np.ndarray, t: float, tau_ext) -> None:
         """Move the State from the measurement (q, v) at t to the prediction at t + delay: the

@@ -8,7 +8,8 @@ the rest tau_r = tau - tau_p, and only the rest is scaled:
     tau = tau_p + alpha tau_r,   alpha = the largest value in [0, 1] with |tau| <= limit,
 
 so the lower-priority tasks keep their direction and lose magnitude together. If tau_p alone exceeds
-a limit (alpha = 0 cannot help), that joint is clipped and the diagnostics say so.
+a limit and no alpha in [0, 1] brings it back, that joint is clipped (the diagnostics say so) and
+alpha is set by the other joints.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ import numpy as np
 def saturate(tau, rows, protected, limit, out):  # pragma: no cover - compiled
     """out = tau_p + alpha (tau - tau_p), then clipped to |out| <= limit; tau_p is the sum of the
     rows (tasks, nv) with protected[k]. Returns (alpha, clipped): the scale of the unprotected part
-    (1 when nothing exceeds) and whether the protected part itself had to be clipped."""
+    (1 when nothing exceeds) and whether the protected part alone exceeded a limit (that joint is
+    clipped; rounding at the limit is clipped silently)."""
     nv = tau.shape[0]
     alpha = 1.0
     over = False
@@ -36,25 +38,23 @@ def saturate(tau, rows, protected, limit, out):  # pragma: no cover - compiled
         if protected[k]:
             for j in range(nv):
                 tau_p[j] += rows[k, j]
-    for j in range(nv):
-        if abs(tau[j]) <= limit[j]:
-            continue
-        r = tau[j] - tau_p[j]
-        if r > 0.0:
-            a = (limit[j] - tau_p[j]) / r
-        elif r < 0.0:
-            a = (-limit[j] - tau_p[j]) / r
-        else:
-            a = 0.0
-        alpha = min(alpha, max(a, 0.0))
     clipped = False
     for j in range(nv):
+        if abs(tau[j]) <= limit[j]:  # within at alpha = 1: no bound on the largest alpha
+            continue
+        r = tau[j] - tau_p[j]
+        if r == 0.0:  # the protected part alone is past the limit
+            clipped = True
+            continue
+        hi = (limit[j] - tau_p[j]) / r if r > 0.0 else (-limit[j] - tau_p[j]) / r
+        lo = (-limit[j] - tau_p[j]) / r if r > 0.0 else (limit[j] - tau_p[j]) / r
+        if hi < 0.0 or hi < lo:  # no alpha in [0, 1] brings this joint within: it is clipped
+            clipped = True
+            continue
+        alpha = min(alpha, hi)
+    for j in range(nv):
         x = tau_p[j] + alpha * (tau[j] - tau_p[j])
-        if x > limit[j]:
-            x = limit[j]
+        if abs(x) > limit[j] * (1.0 + 1e-12):  # beyond rounding: the protected part forced it
             clipped = True
-        elif x < -limit[j]:
-            x = -limit[j]
-            clipped = True
-        out[j] = x
+        out[j] = min(max(x, -limit[j]), limit[j])
     return alpha, clipped

@@ -197,6 +197,7 @@ class Simulator:
                 log.force_targets[_name(d, k)] = np.asarray(d.target, dtype=float).copy()
         if progress is None:
             progress = duration > 3.0 and "PYTEST_CURRENT_TEST" not in os.environ
+        ctrl.reset()
         faults = self.faults
         sensors = Sensors(robot, faults, dt)
         # the plant has its own State when the controller's measurement differs from it
