@@ -12,6 +12,7 @@ nav:
       - QP mode and priorities: qp.md
       - Your robot, any joint: robots.md
       - Extending a controller: extending.md
+      - Real hardware, limits, faults: robustness.md
       - Watching the robot: visualisation.md
       - "Example: compose a task stack": examples/compose_task_stack.md
       - "Example: switch modes": examples/switch_modes.md

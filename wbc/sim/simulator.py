@@ -179,7 +179,7 @@ class Simulator:
         sca = [t for t in ctrl.tasks if hasattr(t, "d_start") and hasattr(t, "h")]
         imps = [t for t in ctrl.tasks if hasattr(t, "target_at")]
         inf = np.full(P, np.inf)
-        log = Log(t=np.arange(rows) * dt * every, q=arr("q", robot.nq), v=arr("v", nv), tau=arr("tau", nv),
+        log = Log(t=np.arange(0, n, every) * dt, q=arr("q", robot.nq), v=arr("v", nv), tau=arr("tau", nv),
                   tau_ext=arr("tau_ext", nv), clearance=arr("clearance", P), pair_names=list(ctrl.state.pairs.names),
                   task_torques={t.name: np.zeros((rows, nv)) for t in ctrl.tasks} if "task_torques" in fields else {},
                   V=arr("energy"), U_c=arr("energy"), T=arr("energy"),
