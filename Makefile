@@ -1,6 +1,6 @@
 PY := .venv/bin/python
 
-.PHONY: demo test bench docs lint clean
+.PHONY: demo test test-slow bench docs lint clean
 
 .venv: pyproject.toml
 	python3 -m venv .venv
@@ -13,6 +13,9 @@ demo: .venv
 
 test: .venv
 	$(PY) -m pytest
+
+test-slow: .venv
+	$(PY) -m pytest -m slow -s tests/test_campaign.py
 
 bench: .venv
 	$(PY) benchmarks/run.py

@@ -25,7 +25,7 @@ class JointLimitAvoidance(Task):
     c = 2 zeta sqrt(kappa m_i) w, kappa = -dh/dg, m_i = 1 / (M^-1)_ii the joint's effective inertia
     and w a C1 ramp over the band. Near the speed limit a damping -b_i v_i with
     b_i = gamma m_i smoothstep((|v_i| / vmax_i - v_on) / (1 - v_on)) acts: zero below v_on vmax,
-    the full gamma m_i at the limit. Both damping terms only dissipate (-c v_i^2 <= 0), and each is
+    the full gamma m_i at the limit (by default gamma is the largest rate the loop holds). Both damping terms only dissipate (-c v_i^2 <= 0), and each is
     capped at r m_i, r = ``State.max_damping_rate``, what the delayed loop holds.
 
     Args:
@@ -38,7 +38,8 @@ class JointLimitAvoidance(Task):
         damping_ratio: zeta of the damping in the band.
         speed_on: v_on, the fraction of the speed limit where the speed damping starts, in [0, 1).
         speed_gain: gamma (1/s), the speed damping at the limit per unit of effective inertia (the
-            inverse of the time constant m_i / b_i); 0 turns it off.
+            inverse of the time constant m_i / b_i); None: the largest the loop holds,
+            ``State.max_damping_rate``; 0 turns it off.
         name: the task's name.
 
     The gains may be set (validated); band and shape are fixed.
@@ -47,7 +48,7 @@ class JointLimitAvoidance(Task):
     protected = True
 
     def __init__(self, robot: Robot, band: float = 0.2, shape: str = "linear", stiffness=None, max_torque=None,
-                 damping_ratio: float = 1.0, speed_on: float = 0.8, speed_gain: float = 50.0,
+                 damping_ratio: float = 1.0, speed_on: float = 0.7, speed_gain: float | None = None,
                  name: str = "joint_limits"):
         self.robot = robot
         self.name = name
@@ -133,13 +134,13 @@ class JointLimitAvoidance(Task):
         self._von = x
 
     @property
-    def speed_gain(self) -> float:
-        """gamma (1/s)."""
-        return self._gamma
+    def speed_gain(self) -> float | None:
+        """gamma (1/s), or None for the loop's bound State.max_damping_rate."""
+        return None if self._gamma < 0 else self._gamma
 
     @speed_gain.setter
     def speed_gain(self, value) -> None:
-        self._gamma = scalar("speed_gain", value)
+        self._gamma = -1.0 if value is None else scalar("speed_gain", value)
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """The limits' torque (nv,) N m into out; returns their potential (J)."""
@@ -152,7 +153,8 @@ class JointLimitAvoidance(Task):
 def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, csat, zeta, v_on, gamma, L, Ld, rate,
                  out, h, scratch):  # pragma: no cover - compiled
     """out = the limits' torque (see :class:`JointLimitAvoidance`); h (2, nv) the (upper, lower)
-    repulsions; scratch (2, nv); each damping term capped at rate[0] m_i (State.max_damping_rate).
+    repulsions; scratch (2, nv); each damping term capped at rate[0] m_i (State.max_damping_rate;
+    gamma < 0: gamma = rate[0]).
     Returns the potential (J)."""
     nv = v.shape[0]
     e, y = scratch[0], scratch[1]
@@ -181,5 +183,5 @@ def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, 
                 out[i] += (-hs if side == 0 else hs) - c * v[i]
         if np.isfinite(vmax[i]):
             w = smoothstep((abs(v[i]) / vmax[i] - v_on) / (1.0 - v_on))
-            out[i] -= w * min(gamma, rate[0]) * m * v[i]
+            out[i] -= w * (rate[0] if gamma < 0.0 else min(gamma, rate[0])) * m * v[i]
     return U
