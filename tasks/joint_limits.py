@@ -25,8 +25,9 @@ class JointLimitAvoidance(Task):
     c = 2 zeta sqrt(kappa m_i) w, kappa = -dh/dg, m_i = 1 / (M^-1)_ii the joint's effective inertia
     and w a C1 ramp over the band. Near the speed limit a damping -b_i v_i with
     b_i = gamma m_i smoothstep((|v_i| / vmax_i - v_on) / (1 - v_on)) acts: zero below v_on vmax,
-    the full gamma m_i at the limit (by default gamma is the largest rate the loop holds). Both damping terms only dissipate (-c v_i^2 <= 0), and each is
-    capped at r m_i, r = ``State.max_damping_rate``, what the delayed loop holds.
+    the full gamma m_i at the limit (by default gamma is the largest rate the loop holds). Both
+    damping terms only dissipate (-c v_i^2 <= 0), and each is capped at r m_i,
+    r = ``State.max_damping_rate``, what the delayed loop holds.
 
     Args:
         robot: the robot; its position limits (coordinates of 1-DoF joints) and speed limits.

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from conftest import build_baxter
 
-import wbc
 from wbc.sim.campaign import KINDS, draw_pushes, run_push, summary
 
 FULL = {"justin": 500, "baxter": 100}
