@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
-from wbc.checks import positive
+from wbc.checks import choice, positive
 from wbc.control.controller import Controller
 from wbc.model.robot import Robot
 from wbc.sim.faults import Faults, Sensors
@@ -26,6 +26,9 @@ from wbc.state import State
 
 Disturbance = Callable[[float, State], np.ndarray]
 
+
+#: the plants a Simulator can step
+ENGINES = ("own", "mujoco")
 
 #: the fields a Log may record (``Simulator.run(record=...)``)
 FIELDS = ("q", "v", "tau", "tau_ext", "clearance", "task_torques", "energy", "forces", "saturated", "repulsion",
@@ -129,10 +132,14 @@ class Simulator:
             times ``faults.drive_limit``) and flag the ticks where that happened.
         faults: :class:`wbc.sim.faults.Faults` between the plant and the controller: measurement
             delay, noise, torque-estimate errors, weak drives, lost commands.
+        engine: "own" (the semi-implicit Euler step on the State's M and h, see the module
+            docstring) or "mujoco" (:class:`wbc.sim.mujoco_plant.MujocoPlant`: MuJoCo's own
+            dynamics of the URDF, with joint stops, capsule contacts and the couplings as tendon
+            equalities).
     """
 
     def __init__(self, robot: Robot, controller: Controller, dt: float = 1e-3, torque_limits: bool = True,
-                 faults: Faults | None = None):
+                 faults: Faults | None = None, engine: str = "own"):
         self.robot = robot
         self.controller = controller
         self.dt = positive("dt", dt)
@@ -140,6 +147,12 @@ class Simulator:
         if faults is not None and not isinstance(faults, Faults):
             raise ValueError(f"faults must be a wbc.sim.faults.Faults or None, got {faults!r}")
         self.faults = faults or Faults()
+        self.engine = choice("engine", engine, ENGINES)
+        self._mujoco = None
+        if self.engine == "mujoco":
+            from wbc.sim.mujoco_plant import MujocoPlant
+
+            self._mujoco = MujocoPlant(robot, self.dt)
 
     def run(self, duration: float, q0: np.ndarray | None = None, v0: np.ndarray | None = None,
             disturbance: Disturbance | Sequence[Disturbance] | None = None,
@@ -198,6 +211,9 @@ class Simulator:
         if progress is None:
             progress = duration > 3.0 and "PYTEST_CURRENT_TEST" not in os.environ
         ctrl.reset()
+        mj = self._mujoco
+        if mj is not None:
+            mj.reset(q, v)
         faults = self.faults
         sensors = Sensors(robot, faults, dt)
         # the plant has its own State when the controller's measurement differs from it
@@ -247,9 +263,12 @@ class Simulator:
                 self._record(log, i // every, q, v, tau, tau_ext, plant, diag, dists, sca, imps, t, sat, ratio)
                 if viewer is not None:
                     viewer.update(q, _overlay(log, i // every))
-            qdd = plant.solve(tau + tau_ext - plant.nle)
-            v = v + dt * qdd
-            q = robot.integrate(q, dt * v)
+            if mj is not None:
+                q, v = mj.step(tau, tau_ext)
+            else:
+                qdd = plant.solve(tau + tau_ext - plant.nle)
+                v = v + dt * qdd
+                q = robot.integrate(q, dt * v)
         return log
 
     @staticmethod

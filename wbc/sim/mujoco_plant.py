@@ -1,0 +1,151 @@
+"""MuJoCo as a second, independent plant (``wbc.Simulator(..., engine="mujoco")``).
+
+The robot's URDF is loaded by MuJoCo itself (``MjSpec.from_file``), so the rigid-body dynamics,
+the integrator and the contacts are MuJoCo's, not pinocchio's. On top of the URDF:
+
+- the joint stops of the URDF limits (MuJoCo's soft limit constraints);
+- one capsule geom per skeleton segment on the segment's body, and a contact pair for each
+  skeleton pair: capsules that meet are pushed apart by MuJoCo's contact model (every other
+  contact is off, as the URDF has no collision geometry we would trust);
+- each linear coupling of the robot (``Robot.coupling``, e.g. Justin's torso_4 = f(torso_2,
+  torso_3), or URDF mimic joints) as a fixed tendon sum_j c_j q_j - q_c held at -offset by a
+  tendon equality constraint;
+- the controller's torque on the independent joints as generalised forces (the coupled joints
+  get none, as through the coupling S^T).
+
+Supported: fixed-base robots whose independent joints are 1-DoF revolute or prismatic (MuJoCo's
+hinge and slide). A continuous joint (pinocchio nq = 2) or a floating or planar base raises a
+ValueError naming the joint.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.model.robot import Robot
+
+
+class MujocoPlant:
+    """The robot in MuJoCo, stepped at ``dt``.
+
+    Args:
+        robot: the robot; it needs the URDF it was loaded from (``robot.urdf_path``).
+        dt: the step (s).
+        contacts: capsule contacts of the skeleton pairs.
+    """
+
+    def __init__(self, robot: Robot, dt: float, contacts: bool = True):
+        import mujoco
+
+        if getattr(robot, "urdf_path", None) is None:
+            raise ValueError("engine 'mujoco' needs the robot's URDF: build the Robot with urdf_path=...")
+        self.robot, self.dt = robot, float(dt)
+        model = robot.model
+        for j in range(1, model.njoints):
+            jm = model.joints[j]
+            if jm.nq != 1 or jm.nv != 1:
+                raise ValueError(f"engine 'mujoco': joint {model.names[j]!r} ({jm.shortname()}) is not a 1-DoF "
+                                 "revolute or prismatic joint; only those are mapped to MuJoCo")
+        spec = mujoco.MjSpec.from_file(str(robot.urdf_path))
+        spec.option.timestep = self.dt
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        spec.compiler.fusestatic = False
+        for jnt in spec.joints:
+            jnt.armature, jnt.frictionloss = 0.0, 0.0
+            jnt.damping = np.zeros(3)
+            jnt.solref_limit = [2.0 * self.dt, 1.0]  # stops as stiff as the step allows
+        for geom in spec.geoms:
+            geom.contype, geom.conaffinity = 0, 0
+        if contacts:
+            self._add_capsules(spec, mujoco)
+        self._add_couplings(spec, mujoco)
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self._mj = mujoco
+        m = self.model
+        names = [model.names[j] for j in range(1, model.njoints)]
+        missing = [n for n in names if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) < 0]
+        if missing:
+            raise ValueError(f"engine 'mujoco': MuJoCo's model of the URDF has no joints {missing}")
+        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in names]
+        #: pinocchio model coordinate k <-> MuJoCo qpos / dof index
+        self.qpos = np.array([m.jnt_qposadr[i] for i in ids], dtype=np.int64)
+        self.dof = np.array([m.jnt_dofadr[i] for i in ids], dtype=np.int64)
+        order = np.array([model.idx_qs[j] for j in range(1, model.njoints)], dtype=np.int64)
+        self._q_of = np.empty(model.nq, dtype=np.int64)
+        self._q_of[order] = self.qpos
+        self._v_of = np.empty(model.nv, dtype=np.int64)
+        self._v_of[np.array([model.idx_vs[j] for j in range(1, model.njoints)])] = self.dof
+
+    def _add_capsules(self, spec, mujoco) -> None:
+        """A capsule per segment, in the body of the segment's parent joint, and a pair per skeleton pair."""
+        model = self.robot.model
+        sk = self.robot.skeleton
+        for seg in sk.segments:
+            frame = model.frames[model.getFrameId(seg.frame)]
+            joint = frame.parentJoint
+            if joint == 0:
+                body = spec.worldbody
+            else:
+                body = spec.joint(model.names[joint]).parent
+            X = frame.placement
+            a, b = X.act(np.asarray(seg.a, dtype=float)), X.act(np.asarray(seg.b, dtype=float))
+            if np.linalg.norm(b - a) < 1e-9:
+                body.add_geom(name=f"wbc_{seg.name}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[seg.radius, 0, 0],
+                              pos=a, contype=0, conaffinity=0, mass=0.0, density=0.0)
+            else:
+                body.add_geom(name=f"wbc_{seg.name}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[seg.radius, 0, 0],
+                              fromto=np.concatenate([a, b]), contype=0, conaffinity=0, mass=0.0, density=0.0)
+        for pair in sk.pairs:
+            spec.add_pair(geomname1=f"wbc_{pair.a}", geomname2=f"wbc_{pair.b}", condim=3,
+                          solref=[2.0 * self.dt, 1.0])
+
+    def _add_couplings(self, spec, mujoco) -> None:
+        """q_c = sum_j c_j q_j + offset as the tendon sum_j c_j q_j - q_c = -offset, held."""
+        robot, model = self.robot, self.robot.model
+        Sq = robot.coupling_q
+        independent = set(robot.joint_names)
+        source = {robot._q_col[n]: n for n in robot.joint_names}  # robot q column -> its joint
+        for j in range(1, model.njoints):
+            name = model.names[j]
+            if name in independent:
+                continue
+            k = model.idx_qs[j]
+            tendon = spec.add_tendon(name=f"wbc_coupling_{name}")
+            tendon.wrap_joint(name, -1.0)
+            for col in np.flatnonzero(Sq[k]):
+                tendon.wrap_joint(source[col], float(Sq[k, col]))
+            eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_TENDON, name1=f"wbc_coupling_{name}",
+                                   data=np.r_[-robot.coupling_offset[k], np.zeros(11)])
+            eq.solref = [2.0 * self.dt, 1.0]  # as stiff as the step allows: the coupling is a gear
+
+    def reset(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Set the state: q (nq,), v (nv,) in the robot's coordinates."""
+        d = self.data
+        d.qpos[:] = 0.0
+        d.qvel[:] = 0.0
+        d.qpos[self._q_of] = self.robot.full(q)
+        d.qvel[self._v_of] = self.robot.full_velocity(v)
+        d.qacc_warmstart[:] = 0.0
+        self._mj.mj_forward(self.model, self.data)
+
+    def step(self, tau: np.ndarray, tau_ext: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Apply tau + tau_ext (nv,) N m on the independent joints for one step; the new (q, v)."""
+        d = self.data
+        full = np.zeros(self.robot.model.nv)
+        full[self.robot._v_index] = tau + tau_ext
+        d.qfrc_applied[:] = 0.0
+        d.qfrc_applied[self._v_of] = full
+        self._mj.mj_step(self.model, d)
+        return self.state()
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q, v) in the robot's coordinates."""
+        d = self.data
+        return self.robot.reduce(d.qpos[self._q_of].copy()), self.robot.reduce_velocity(d.qvel[self._v_of].copy())
+
+    def contact_depth(self) -> float:
+        """The deepest penetration among the current capsule contacts (m, >= 0)."""
+        d = self.data
+        return float(max((-d.contact[i].dist for i in range(d.ncon)), default=0.0))
+
