@@ -5,12 +5,12 @@ coupling of its own; the experiments and a 5 ms delay held in MuJoCo too."""
 import numpy as np
 import pinocchio as pin
 import pytest
+from wbc.tasks import CartesianImpedance, GravityCompensation, JointPosture
 
 import wbc
 from wbc.sim.faults import Faults
 from wbc.sim.report import limit_use
 from wbc.sim.scenarios import HumanPush, justin_stack
-from wbc.tasks import CartesianImpedance, GravityCompensation, JointPosture
 
 mujoco = pytest.importorskip("mujoco")
 from wbc.sim.mujoco_plant import MujocoPlant  # noqa: E402
