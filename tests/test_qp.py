@@ -404,3 +404,31 @@ def test_tau_ext_is_checked_and_a_non_finite_estimate_is_ignored(justin, closing
     tau = ctrl.compute(q, v, 0.0, bad)
     np.testing.assert_allclose(tau, tau_ok, rtol=0, atol=1e-6)
     assert "tau_ext not finite" in ctrl.diagnostics.fallback
+
+
+def test_toggling_the_mode_every_tick_does_not_jump(justin):
+    """The mode flipped on every tick for 0.1 s while the hands are held: each switch turns the
+    blend around where it stands, so the torque's per-tick change stays within twice the hold
+    phase's (an outside campaign measured 207 N m jumps before)."""
+    ctrl = wbc.Controller(justin, justin_stack(justin).tasks, mode="sum", qp_settings=QPSettings(margin=0.2))
+    pushes = [HumanPush(f"{arm}_tcp", target=[0.55, y, 1.12], stiffness=1000.0, max_force=200.0, start=0.1,
+                        duration=4.0, damping=10.0, ramp=0.2) for arm, y in (("left", -0.10), ("right", 0.10))]
+    blends, modes = [], []
+
+    def flip(t, state):
+        blends.append(ctrl.diagnostics.blend)
+        modes.append(ctrl.diagnostics.mode)
+        if T_SWITCH - 1e-9 <= t < T_SWITCH + 0.1:
+            ctrl.mode = "qp" if ctrl.mode == "sum" else "sum"
+        return np.zeros(justin.nv)
+
+    log = wbc.Simulator(justin, ctrl, dt=DT).run(T_END, disturbance=[*pushes, flip])
+    change = np.abs(np.diff(log.tau, axis=0)).max(axis=1)
+    k = int(np.argmax(log.t > T_SWITCH + 1e-9))
+    toggling = change[k - 1:k + int(0.1 / DT)].max()
+    rest = change[int(0.55 / DT):k - 1].max()
+    # the weight of "qp" never got far from 0: each switch turned the ramp around at once
+    modes_qp = [b if m == "qp" else 1.0 - b
+                for b, m in zip(blends[k + 1:k + int(0.1 / DT)], modes[k + 1:], strict=False)]
+    assert max(modes_qp) < 0.01
+    assert toggling <= 2.0 * rest, (toggling, rest)

@@ -65,7 +65,8 @@ class Controller:
         qp_settings: :class:`wbc.qp.QPSettings`.
         constraints: further :class:`wbc.qp.constraints.Constraint` objects for the QP.
         blend_time: when ``mode`` changes between ticks, the torque moves from the old mode's to
-            the new mode's over this time (s), with a C1 ramp.
+            the new mode's over this time (s), with a C1 ramp; a switch back during a blend turns
+            the ramp around where it stands.
         period: the control period (s).
         delay: the time (s) from measurement to torque beyond one period, if known (sensor
             filtering, bus, drive latency). With the period it bounds every task's damping:
@@ -100,6 +101,7 @@ class Controller:
         self._mode = choice("mode", mode, MODES)
         self._blend_from: str | None = None
         self._blend_start: float | None = None
+        self._blend_x, self._blend_carry = 1.0, 0.0  # the ramp's argument at the last tick; its start
         self.blend_time = float(nonnegative("blend_time", blend_time))
         self._avoidance = [k for k, t in enumerate(self.tasks) if getattr(t, "d_start", None) is not None]
         for k in self._avoidance:
@@ -171,6 +173,9 @@ class Controller:
         if value == "qp":
             self.qp.warm(self.state)  # the first switch compiles the QP's kernels here, not inside a tick
         if value != self._mode:
+            # switched back during a blend: the new blend starts where the old one stood (the ramp
+            # is symmetric, smoothstep(1 - x) = 1 - smoothstep(x)), so the torque does not jump
+            self._blend_carry = 1.0 - self._blend_x if self._blend_from is not None else 0.0
             self._blend_from, self._blend_start = self._mode, None
         self._mode = value
 
@@ -233,8 +238,9 @@ class Controller:
         blend = 1.0
         if self._blend_from is not None:
             if self._blend_start is None:
-                self._blend_start = t
-            blend = smoothstep.py_func((t - self._blend_start) / self.blend_time) if self.blend_time > 0 else 1.0
+                self._blend_start = t - self._blend_carry * self.blend_time
+            self._blend_x = (t - self._blend_start) / self.blend_time if self.blend_time > 0 else 1.0
+            blend = smoothstep.py_func(self._blend_x)
             if blend >= 1.0:
                 self._blend_from = None
         if self._mode == "qp":
@@ -260,6 +266,7 @@ class Controller:
         torques are cleared. :meth:`wbc.Simulator.run` calls it."""
         self._t_last = -np.inf
         self._blend_from, self._blend_start = None, None
+        self._blend_x, self._blend_carry = 1.0, 0.0
         self._v_filtered = None
         self._inflight.clear()
 
