@@ -432,3 +432,26 @@ def test_toggling_the_mode_every_tick_does_not_jump(justin):
                 for b, m in zip(blends[k + 1:k + int(0.1 / DT)], modes[k + 1:], strict=False)]
     assert max(modes_qp) < 0.01
     assert toggling <= 2.0 * rest, (toggling, rest)
+
+
+def test_a_reused_controller_starts_a_new_run_in_its_mode(justin):
+    """Switched to "qp" on the last tick of one run and reused for another: Simulator.run resets
+    it, so the new run's first tick applies the QP's torque (blend 1), as a fresh qp controller does,
+    and time may start again from 0; without the reset, an earlier t is refused by name."""
+    ctrl = justin_stack(justin, "sum")
+    sim = wbc.Simulator(justin, ctrl)
+
+    def late_switch(t, state):
+        if t >= 0.049:
+            ctrl.mode = "qp"
+        return np.zeros(justin.nv)
+
+    sim.run(0.05, disturbance=late_switch)
+    assert ctrl.mode == "qp" and ctrl._blend_from == "sum"
+    q, v = closing_state(justin)
+    log = sim.run(0.002, q0=q, v0=v)
+    fresh = wbc.Simulator(justin, justin_stack(justin, "qp")).run(0.002, q0=q, v0=v)
+    np.testing.assert_allclose(log.tau[0], fresh.tau[0], rtol=0, atol=1e-9)
+    assert ctrl.diagnostics.blend == 1.0
+    with pytest.raises(ValueError, match="t must not go backwards"):
+        ctrl.compute(q, v, 0.0)
