@@ -8,7 +8,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import nonnegative, scalar
+from wbc.checks import check_robot, check_same_robot, nonnegative, scalar, string
 from wbc.control.priority import EPS
 from wbc.model.robot import Robot
 from wbc.state import State
@@ -46,17 +46,19 @@ class CartesianImpedance(Task):
             None means 0.01 m^2 times the translational stiffness.
         damping_ratio: zeta >= 0.
 
-    Kp, Kr and damping_ratio are attributes that may be set (validated) or changed in place;
+    Kp, Kr and damping_ratio are attributes that may be set (validated; Kp and Kr read back as
+    read-only arrays, so a write into them raises at once instead of bypassing the check);
     ``set_target`` changes the target. The error and its Jacobian use pinocchio's log3 and Jlog3.
+    A target must be finite with an orthonormal rotation; a callable's return is checked each time.
     """
 
     def __init__(self, robot: Robot, frame: str, target: Target | None = None, stiffness=500.0,
                  damping_ratio: float = 0.7, rotational_stiffness=None, name: str | None = None):
-        self.robot = robot
+        self.robot = check_robot(robot)
         self.frame = frame
         self.frame_id = robot.frame_id(frame)
         self.frames = (frame,)
-        self.name = name or f"impedance_{frame}"
+        self.name = f"impedance_{frame}" if name is None else string("name", name)
         k = nonnegative("stiffness", stiffness)
         if k.shape == (6,):
             if rotational_stiffness is not None:
@@ -66,6 +68,8 @@ class CartesianImpedance(Task):
             kp = nonnegative("stiffness", stiffness, 3)
             kr = 0.01 * kp if rotational_stiffness is None else rotational_stiffness
         self._gains = np.zeros(7)  # Kp (3), Kr (3), zeta: one array for the kernel
+        self._Kp_view, self._Kr_view = self._gains[0:3], self._gains[3:6]
+        self._Kp_view.flags.writeable = self._Kr_view.flags.writeable = False
         self.Kp = nonnegative("stiffness", kp, 3)
         self.Kr = nonnegative("rotational_stiffness", kr, 3)
         self.damping_ratio = damping_ratio
@@ -79,8 +83,8 @@ class CartesianImpedance(Task):
 
     @property
     def Kp(self) -> np.ndarray:
-        """Translational stiffness (3,) N/m, world axes (a view: may be changed in place)."""
-        return self._gains[0:3]
+        """Translational stiffness (3,) N/m, world axes (read-only: set the attribute to change it)."""
+        return self._Kp_view
 
     @Kp.setter
     def Kp(self, value) -> None:
@@ -88,8 +92,8 @@ class CartesianImpedance(Task):
 
     @property
     def Kr(self) -> np.ndarray:
-        """Rotational stiffness (3,) N m/rad, target-frame axes (a view: may be changed in place)."""
-        return self._gains[3:6]
+        """Rotational stiffness (3,) N m/rad, target-frame axes (read-only: set the attribute to change it)."""
+        return self._Kr_view
 
     @Kr.setter
     def Kr(self, value) -> None:
@@ -107,6 +111,7 @@ class CartesianImpedance(Task):
     def set_target(self, target: Target) -> None:
         """A new target: pin.SE3 (world) or a callable t -> pin.SE3."""
         if isinstance(target, pin.SE3):
+            _check_pose("target", target)
             self._Rd[:] = target.rotation
             self._pd[:] = target.translation
             self._target_fn = None
@@ -120,6 +125,10 @@ class CartesianImpedance(Task):
         if self._target_fn is None:
             return self._Rd, self._pd
         M = self._target_fn(t)
+        if not isinstance(M, pin.SE3):
+            raise ValueError(f"target of {self.name!r}: the callable returned {type(M).__name__} at t = {t!r}, "
+                             "not a pinocchio.SE3")
+        _check_pose(f"target of {self.name!r} at t = {t!r}", M)
         return np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation)
 
     def jacobian(self, state: State) -> tuple[np.ndarray, np.ndarray]:
@@ -128,6 +137,8 @@ class CartesianImpedance(Task):
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """J^T (f, m) into out (N m); returns the spring potential U (J)."""
+        if state.robot is not self.robot:
+            check_same_robot(self, state)
         if self._target_fn is None:
             RdT, pd = self._RdT, self._pd
         else:
@@ -137,6 +148,14 @@ class CartesianImpedance(Task):
         Re = np.dot(RdT, fs.R, out=self._Re)
         return impedance_torque(fs.R, fs.p, fs.J, pd, _log3(Re), _Jlog3(Re), self._gains, state.L, state.L_inv_diag,
                                 state.v, state._rate, out)
+
+
+def _check_pose(what: str, M: pin.SE3) -> None:
+    R, p = M.rotation, M.translation
+    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(p))):
+        raise ValueError(f"{what} must be finite, got {M!r}")
+    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
+        raise ValueError(f"{what}: the rotation must be orthonormal with determinant 1, got {R.tolist()}")
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from wbc.checks import check_robot, check_same_robot, string
 from wbc.model.robot import Robot
 from wbc.state import State
 
@@ -18,10 +19,12 @@ class GravityCompensation(Task):
     protected = True
 
     def __init__(self, robot: Robot, name: str = "gravity"):
-        self.robot = robot
-        self.name = name
+        self.robot = check_robot(robot)
+        self.name = string("name", name)
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """g(q) into out; potential 0 (J)."""
+        if state.robot is not self.robot:
+            check_same_robot(self, state)
         np.copyto(out, state.g)
         return 0.0

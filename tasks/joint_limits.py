@@ -14,6 +14,9 @@ from wbc.state.kernels import inverse_quadratic
 
 from .base import Task
 
+#: the speed damping's rate (1/s) on a State without a loop bound: a 1 kHz loop, pi / (4 * 1 ms)
+DEFAULT_RATE = np.pi / 4e-3
+
 
 class JointLimitAvoidance(Task):
     """Keeps every joint inside its position limits and below its speed limit, passively.
@@ -40,7 +43,8 @@ class JointLimitAvoidance(Task):
         speed_on: v_on, the fraction of the speed limit where the speed damping starts, in [0, 1).
         speed_gain: gamma (1/s), the speed damping at the limit per unit of effective inertia (the
             inverse of the time constant m_i / b_i); None: the largest the loop holds,
-            ``State.max_damping_rate``; 0 turns it off.
+            ``State.max_damping_rate`` (a 1 kHz loop's, :data:`DEFAULT_RATE`, on a State of its
+            own); 0 turns it off.
         name: the task's name.
 
     The gains may be set (validated); band and shape are fixed.
@@ -155,7 +159,7 @@ def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, 
                  out, h, scratch):  # pragma: no cover - compiled
     """out = the limits' torque (see :class:`JointLimitAvoidance`); h (2, nv) the (upper, lower)
     repulsions; scratch (2, nv); each damping term capped at rate[0] m_i (State.max_damping_rate;
-    gamma < 0: gamma = rate[0]).
+    gamma < 0: gamma = rate[0], or DEFAULT_RATE when the State has no bound).
     Returns the potential (J)."""
     nv = v.shape[0]
     e, y = scratch[0], scratch[1]
@@ -184,5 +188,6 @@ def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, 
                 out[i] += (-hs if side == 0 else hs) - c * v[i]
         if np.isfinite(vmax[i]):
             w = smoothstep((abs(v[i]) / vmax[i] - v_on) / (1.0 - v_on))
-            out[i] -= w * (rate[0] if gamma < 0.0 else min(gamma, rate[0])) * m * v[i]
+            g = min(gamma, rate[0]) if gamma >= 0.0 else (rate[0] if np.isfinite(rate[0]) else DEFAULT_RATE)
+            out[i] -= w * g * m * v[i]
     return U

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from wbc.checks import nonnegative
+from wbc.checks import check_robot, check_same_robot, nonnegative, string
 from wbc.control.priority import EPS
 from wbc.model.robot import Robot
 from wbc.state import State
@@ -31,18 +31,21 @@ class JointPosture(Task):
             None means all.
     Potential: 1/2 sum K_i e_i^2.
 
-    q_ref, stiffness and damping are attributes that may be set (validated) or changed in place.
+    q_ref, stiffness and damping are attributes that may be set (validated); they read back as
+    read-only arrays, so a write into them raises at once instead of bypassing the check.
     """
 
     def __init__(self, robot: Robot, q_ref: np.ndarray | None = None, stiffness=10.0, damping=None,
                  joints: Sequence[str | int] | None = None, name: str = "posture"):
-        self.robot = robot
-        self.name = name
+        self.robot = check_robot(robot)
+        self.name = string("name", name)
         if joints is None:
             idx = np.arange(robot.nv)
         else:
-            if isinstance(joints, str):
+            if isinstance(joints, str | int | np.integer):
                 joints = [joints]
+            if not isinstance(joints, Sequence | np.ndarray):
+                raise ValueError(f"joints must be a list of joint names or integer indices, got {joints!r}")
             bad = [j for j in joints if not isinstance(j, str | int | np.integer) or isinstance(j, bool)]
             if bad:
                 raise ValueError(f"joints must be joint names or integer indices, got {bad!r}")
@@ -52,6 +55,7 @@ class JointPosture(Task):
                 raise ValueError(f"joints must be distinct joint names or indices in [0, {robot.nv}), got {joints!r}")
         self.joints = idx.astype(np.int64)
         self._q_ref = robot.neutral() if q_ref is None else robot.check_configuration(q_ref, "q_ref").copy()
+        self._q_ref_view = _read_only(self._q_ref)
         self.stiffness = stiffness
         self.damping = damping
         self._zero = np.zeros(robot.nv)
@@ -60,8 +64,8 @@ class JointPosture(Task):
 
     @property
     def q_ref(self) -> np.ndarray:
-        """The reference posture (nv,) rad."""
-        return self._q_ref
+        """The reference posture (nq,) (read-only: set the attribute to change it)."""
+        return self._q_ref_view
 
     @q_ref.setter
     def q_ref(self, value: np.ndarray) -> None:
@@ -69,23 +73,26 @@ class JointPosture(Task):
 
     @property
     def stiffness(self) -> np.ndarray:
-        """K (N m/rad), one per chosen coordinate."""
-        return self._K
+        """K (N m/rad), one per chosen coordinate (read-only: set the attribute to change it)."""
+        return self._K_view
 
     @stiffness.setter
     def stiffness(self, value) -> None:
         self._K = nonnegative("stiffness", value, self.joints.size).copy()
+        self._K_view = _read_only(self._K)
 
     @property
     def damping(self) -> np.ndarray | None:
-        """D (N m s/rad), one per chosen coordinate, or None for critical damping."""
-        return None if self._critical else self._D
+        """D (N m s/rad), one per chosen coordinate, or None for critical damping (read-only: set
+        the attribute to change it)."""
+        return None if self._critical else self._D_view
 
     @damping.setter
     def damping(self, value) -> None:
-        self._critical = value is None
         n = self.joints.size
-        self._D = np.zeros(n) if value is None else nonnegative("damping", value, n).copy()
+        D = np.zeros(n) if value is None else nonnegative("damping", value, n).copy()
+        self._critical, self._D = value is None, D
+        self._D_view = _read_only(D)
 
     def jacobian(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """The selection rows of the chosen coordinates (joints, nv) and EPS per row."""
@@ -93,12 +100,21 @@ class JointPosture(Task):
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """-K e - D v into out (N m), e = q (-) q_ref; returns 1/2 e^T K e (J)."""
+        if state.robot is not self.robot:
+            check_same_robot(self, state)
         if self.robot.euclidean:  # q (-) q_ref = q - q_ref, formed in the kernel
             return posture_torque(state.q, self._q_ref, state.v, self.joints, self._K, self._D, self._critical,
                                   state.M, state.L, state.L_inv_diag, state._rate, out)
         e = self.robot.difference(self._q_ref, state.q)
         return posture_torque(e, self._zero, state.v, self.joints, self._K, self._D, self._critical, state.M,
                               state.L, state.L_inv_diag, state._rate, out)
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """A read-only view of a (a itself stays writable for the setters)."""
+    view = a[:]
+    view.flags.writeable = False
+    return view
 
 
 @numba.njit(cache=True, error_model="numpy")

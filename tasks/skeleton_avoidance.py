@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from wbc.checks import positive, scalar
+from wbc.checks import check_robot, check_same_robot, positive, scalar, string
 from wbc.collision.pairs import PairEvaluator, PairResult
 from wbc.collision.repulsion import (
     CUSTOM,
@@ -98,17 +98,21 @@ class SkeletonAvoidance(Task):
                  d1: float | None = None, max_force: float = 200.0, extra_damping: float = 3.0,
                  extra_damping_band: float = 0.02, damping_ramp: float | None = None,
                  master: str | None = None, slaves: Sequence[str] | None = None, name: str = "skeleton"):
-        self.robot = robot
-        self.name = name
+        self.robot = check_robot(robot)
+        self.name = string("name", name)
         self._d_start = positive("d_start", d_start)
         arms = list(robot.arms)
-        if master is not None and master not in arms:
+        if master is not None and (not isinstance(master, str) or master not in arms):
             raise ValueError(f"master must be one of {arms} or None, got {master!r}")
         if slaves is None:
             slaves = [a for a in arms if a != master] if master is not None else []
+        if isinstance(slaves, str) or not isinstance(slaves, Sequence | set | frozenset):
+            raise ValueError(f"slaves must be a list of arms of {arms}, got {slaves!r}")
         slaves = list(slaves)
+        if len(set(map(repr, slaves))) != len(slaves):
+            raise ValueError(f"slaves lists an arm twice: {slaves!r}")
         for s in slaves:
-            if s not in arms or s == master:
+            if not isinstance(s, str) or s not in arms or s == master:
                 raise ValueError(f"slaves must be arms of {arms} other than the master, got {slaves!r}")
         self.master, self.slaves = master, tuple(slaves)
         self._d1 = self._d_start / 3 if d1 is None else positive("d1", d1)
@@ -124,7 +128,14 @@ class SkeletonAvoidance(Task):
                 shape = CustomShape(*shape)
             if not isinstance(shape, CustomShape):
                 raise ValueError(f"shape must be one of {SHAPES} or a CustomShape / (h, potential), got {shape!r}")
-            check_custom_shape(shape, self._d_start)
+            try:
+                check_custom_shape(shape, self._d_start)
+            except ValueError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - a user's callable may raise anything
+                raise ValueError(f"shape: h or potential raised {type(exc).__name__}: {exc} when called with an "
+                                 "array of clearances (they must be vectorised: array in, same-shape array out)") \
+                    from None
             self._shape, self.custom, self._code = "custom", shape, CUSTOM
         sk = robot.skeleton
         P = len(sk.pairs)
@@ -206,6 +217,8 @@ class SkeletonAvoidance(Task):
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """tau_c of eq. (20) into out (N m); returns U_c,tot (J), eq. (14)."""
+        if state.robot is not self.robot:
+            check_same_robot(self, state)
         pairs = state.pairs
         if self.custom is not None:
             self._given[:] = self.custom.evaluate(pairs.clearance, self._d_start)

@@ -48,12 +48,14 @@ def test_binding_wrist_limits_take_bounded_iterations(weak_baxter, name):
     robot = weak_baxter
     solver = make_solver(name)
     assert robot.effort_limit[robot.joint_index("left_w0")] == 15.0  # Baxter's own wrist limit
-    infos = run(robot, reaching_controller(robot, solver))
+    ctrl = reaching_controller(robot, solver)
+    infos = run(robot, ctrl)
     limit = robot.effort_limit
     bound = [np.any(np.abs(tau) >= limit * (1 - 1e-6)) for _, tau in infos]
     solved = [info for info, _ in infos if info.status != "unconstrained"]
     assert sum(bound) > 200 and len(solved) > 200  # the torque limits bind, the QP works on many ticks
-    assert max(info.iterations for info in solved) <= solver.max_iterations
+    # the solver's cap, and the rescue's when the solver stopped at it
+    assert max(info.iterations for info in solved) <= solver.max_iterations + ctrl.qp.rescue.max_iterations
     for info, tau in infos:
         assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= limit * (1 + 1e-9))
         assert info.fallback is None or "QP not solved" in info.fallback or "QP not converged" in info.fallback
@@ -61,7 +63,7 @@ def test_binding_wrist_limits_take_bounded_iterations(weak_baxter, name):
 
 def test_proxqp_caps_inner_and_outer_iterations():
     s = ProxQP(max_iter=7, max_iter_in=3)
-    assert s.max_iterations == 21
+    assert s.max_iterations == 28  # 7 outer iterations of up to 3 inner ones and one more
     with pytest.raises(ValueError, match="max_iter_in must be an integer >= 1"):
         ProxQP(max_iter_in=0)
     with pytest.raises(ValueError, match="max_iter must be an integer >= 1"):
@@ -72,15 +74,30 @@ def test_proxqp_caps_inner_and_outer_iterations():
         DAQP(iter_limit=0)
 
 
+class GivesUp(ProxQP):
+    """A solver that always stops at its cap without an iterate."""
+
+    def solve(self, key, *problem):
+        return SolverResult(None, "PROXQP_MAX_ITER_REACHED", self.max_iterations)
+
+
+def test_a_solver_that_gives_up_is_rescued(weak_baxter):
+    """A solver that stops at its cap: the rescue solver (DAQP) answers the same problem, with no
+    fallback, and takes the next ticks first."""
+    ctrl = reaching_controller(weak_baxter, GivesUp())
+    infos = run(weak_baxter, ctrl, ticks=50)
+    solved = [info for info, _ in infos if info.status != "unconstrained"]
+    assert solved and not any(i.fallback for i in solved)
+    assert solved[0].status == "PROXQP_MAX_ITER_REACHED: daqp solved"
+    assert all(i.status == "daqp solved (after a rescue)" for i in solved[1:])
+
+
 def test_a_solver_that_gives_up_is_a_recorded_fallback(weak_baxter):
-    """A solver that stops at its cap (x None) leaves the tick with the clipped summation torque and
-    the reason in the diagnostics; the next ticks go on."""
-
-    class GivesUp(ProxQP):
-        def solve(self, key, *problem):
-            return SolverResult(None, "PROXQP_MAX_ITER_REACHED", self.max_iterations)
-
-    infos = run(weak_baxter, reaching_controller(weak_baxter, GivesUp()), ticks=50)
+    """Without a rescue solver, a solver that stops at its cap (x None) leaves the tick with the
+    saturated summation torque and the reason in the diagnostics; the next ticks go on."""
+    ctrl = reaching_controller(weak_baxter, GivesUp())
+    ctrl.qp.rescue = None
+    infos = run(weak_baxter, ctrl, ticks=50)
     gave_up = [info for info, _ in infos if info.status != "unconstrained"]
     assert gave_up and all(i.fallback and "PROXQP_MAX_ITER_REACHED" in i.fallback for i in gave_up)
 

@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 from wbc.tasks import GravityCompensation, JointLimitAvoidance, JointPosture
+from wbc.tasks.joint_limits import DEFAULT_RATE
 
 import wbc
 from wbc.model.urdf import mimic_coupling
@@ -152,7 +153,8 @@ def test_torque_is_minus_the_potential_gradient(justin, state, shape, joint, sid
     h = task.h.copy()
     k, tmax = task.stiffness, task.max_torque
     assert tau[joint] != 0.0
-    np.testing.assert_allclose(tau, fd_torque(task, state, q), rtol=0, atol=1e-4)
+    # where h has a kink (the saturation gap) the central difference is off by up to k eps / 2
+    np.testing.assert_allclose(tau, fd_torque(task, state, q), rtol=0, atol=1e-4 + 0.5 * k.max() * FD_EPS)
 
     gu, gl = r.upper_v - q, q - r.lower_v
     hu = np.array([h_ref(shape, gu[i], k[i], BAND, tmax[i]) for i in range(r.nv)])
@@ -165,7 +167,7 @@ def test_torque_is_minus_the_potential_gradient(justin, state, shape, joint, sid
 
 
 @settings(max_examples=50, deadline=None)
-@given(shape=st.sampled_from(SHAPES), seed=st.integers(0, 2**16), speed=st.floats(0.0, 0.79))
+@given(shape=st.sampled_from(SHAPES), seed=st.integers(0, 2**16), speed=st.floats(0.0, 0.69))
 def test_zero_far_from_the_limits_and_below_speed_on(justin, state, shape, seed, speed):
     """Every joint farther than band from its limits and |v| < speed_on vmax: zero torque, zero
     potential, no repulsion (default gains)."""
@@ -173,7 +175,7 @@ def test_zero_far_from_the_limits_and_below_speed_on(justin, state, shape, seed,
     q = inside_configuration(justin, rng)
     v = speed * justin.speed_limit * rng.uniform(-1.0, 1.0, justin.nv)
     task = JointLimitAvoidance(justin, shape=shape)
-    assert task.speed_on == 0.8
+    assert task.speed_on == 0.7
     state.update(q, v, 0.0)
     out = np.full(justin.nv, np.nan)
     assert task.compute(state, out) == 0.0
@@ -417,9 +419,9 @@ def test_continuous_joint_gets_speed_damping_only(mobile_arm):
     v[yaw] = 1.5 * r.speed_limit[yaw]
     st_.update(q, v, 0.0)
     tau = task.torque(st_)
-    rate = getattr(st_, "max_damping_rate", np.inf)
+    assert task.speed_gain is None and st_.max_damping_rate == np.inf  # the default: a 1 kHz loop's rate
     expected = np.zeros(r.nv)
-    expected[yaw] = -min(task.speed_gain, rate) * effective_inertia(st_)[yaw] * v[yaw]
+    expected[yaw] = -DEFAULT_RATE * effective_inertia(st_)[yaw] * v[yaw]
     np.testing.assert_allclose(tau, expected, rtol=1e-10, atol=1e-12)
     rng = np.random.default_rng(5)
     for _ in range(20):
@@ -438,7 +440,7 @@ def test_simulation_on_the_mobile_arm(mobile_arm):
     q_ref[r.q_index_of_v[elbow]] = r.upper_v[elbow] + 0.5
     ctrl = wbc.Controller(r, [GravityCompensation(r), JointPosture(r, q_ref, stiffness=20.0, joints=["elbow"]),
                               JointLimitAvoidance(r)])
-    log = wbc.Simulator(r, ctrl).run(1.0)
+    log = wbc.Simulator(r, ctrl).run(2.0)
     assert np.all(np.isfinite(log.q)) and np.all(np.isfinite(log.tau))
     assert log.q[:, r.q_index_of_v[elbow]].max() > r.upper_v[elbow] - BAND  # it did reach the band
     assert limit_use(log, r)["beyond"] == 0.0

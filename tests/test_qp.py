@@ -96,10 +96,19 @@ def test_qp_meets_its_rows_when_it_must_act(justin, closing):
     """Forearms closing on the abdomen at about 1 m/s with torques beyond the limits: the QP torque
     meets every active barrier row (with the reported slack), the joint rows and the torque limits,
     differs from the sum torque, and reports the barrier rows it binds. The barrier, not only the
-    torque box, shapes the answer: the QP without the pair rows violates the binding rows."""
-    q, v, tau_sum, tau, d, ctrl = closing
+    torque box, shapes the answer: the QP without the pair rows violates the binding rows. The joint
+    limits' task is left out: its torque away from left/right_arm_2's limits leaves every pair row
+    slack at this state."""
+    q, v, _, _, _, _ = closing
+    tasks = [t for t in justin_stack(justin).tasks if t.name != "joint_limits"]
+    plain = wbc.Controller(justin, tasks, torque_limit=False)
+    tau_sum = plain.compute(q, v)
+    ctrl = wbc.Controller(justin, tasks, mode="qp")
+    tau = ctrl.compute(q, v)
+    d = ctrl.diagnostics
     qp, info, nv, P = ctrl.qp, d.qp, justin.nv, ctrl.qp.P
-    assert info.status == "PROXQP_SOLVED" and info.fallback is None and d.fallback is None
+    assert info.status in ("PROXQP_SOLVED", "PROXQP_MAX_ITER_REACHED: daqp solved")
+    assert info.fallback is None and d.fallback is None
     active = qp.pairs.active.copy()
     np.testing.assert_array_equal(active, ctrl.state.pairs.clearance < D_START)
     assert active.sum() >= 4
@@ -165,7 +174,8 @@ def test_infeasible_demand_is_relaxed():
     soft = solve_hard(qp, slack=True)
     assert soft is not None
     assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= 1.0 * (1 + 1e-9))
-    assert d.fallback is None and d.qp.fallback is None and d.qp.status == "PROXQP_SOLVED"
+    assert d.fallback is None and d.qp.fallback is None
+    assert d.qp.status in ("PROXQP_SOLVED", "PROXQP_MAX_ITER_REACHED: daqp solved")  # ProxQP, or DAQP at its cap
     assert d.qp.slack > 1.0
     assert d.qp.slack == pytest.approx(soft[nv], rel=1e-4)
     lhs = qp.C[:P, :nv] @ tau + d.qp.slack
@@ -195,7 +205,7 @@ def test_joint_row_conflict_is_relaxed_not_failed(joint_row_conflict):
     weak, q, v, tau, ctrl = joint_row_conflict
     d = ctrl.diagnostics
     assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= 3.0 * (1 + 1e-9))
-    assert d.fallback is None and d.qp.status == "PROXQP_SOLVED"
+    assert d.fallback is None and d.qp.status in ("PROXQP_SOLVED", "PROXQP_MAX_ITER_REACHED: daqp solved")
     assert d.qp.relaxed and d.qp.joint_slack > 0.05
 
 
@@ -213,6 +223,7 @@ def test_solver_failure_falls_back_to_the_clipped_sum(justin, closing, monkeypat
     again."""
     q, v, tau_sum, tau_ok, _, _ = closing
     ctrl = justin_stack(justin, "qp")
+    rescue, ctrl.qp.rescue = ctrl.qp.rescue, None  # the fallback itself (the rescue solver would answer)
     nan = SolverResult(np.full(justin.nv + 2, np.nan), "PROXQP_SOLVED", 3)
     # Solver.solve(key, H, g, C, l, u, lb, ub) is the one solver call of every backend and level; a
     # solver that raises breaks the Solver contract, and the QP must still fall back
@@ -225,6 +236,7 @@ def test_solver_failure_falls_back_to_the_clipped_sum(justin, closing, monkeypat
     assert d.qp.fallback == d.fallback
     assert ("RuntimeError: boom" in d.fallback) if failure == "raises" else ("PROXQP_SOLVED" in d.fallback)
     monkeypatch.undo()
+    ctrl.qp.rescue = rescue
     np.testing.assert_allclose(ctrl.compute(q, v), tau_ok, rtol=0, atol=1e-6)
     assert ctrl.diagnostics.fallback is None
 
@@ -233,6 +245,7 @@ def test_qpsolvers_failure_falls_back(justin, closing, monkeypatch):
     """qpsolvers returning None (its way to say "not solved") falls back as well."""
     q, v, tau_sum, _, _, _ = closing
     ctrl = wbc.Controller(justin, justin_stack(justin).tasks, mode="qp", qp_solver="qpsolvers:daqp")
+    ctrl.qp.rescue = None
     monkeypatch.setattr(wbc.qp.solvers.qpsolvers_backend.qpsolvers, "solve_qp", lambda *a, **k: None)
     tau = ctrl.compute(q, v)
     np.testing.assert_array_equal(tau, justin_stack(justin, "sum").compute(q, v))
@@ -261,8 +274,8 @@ def test_every_backend_gives_the_same_torque(justin, closing, solver):
     assert d.fallback is None and d.qp.status != "unconstrained"
     rtol = 5e-2 if solver == "qpsolvers:osqp" else 1e-4
     assert np.abs(tau - tau_ref).max() <= rtol * np.abs(tau_ref).max()
-    if solver != "qpsolvers:osqp":
-        assert d.qp.slack == pytest.approx(d_ref.qp.slack, abs=1e-5)
+    if solver != "qpsolvers:osqp":  # Clarabel's interior point leaves a slack of ~2e-4 where it is 0
+        assert d.qp.slack == pytest.approx(d_ref.qp.slack, abs=1e-3 if solver == "qpsolvers:clarabel" else 1e-5)
 
 
 def test_torque_qp_via_justin_stack(justin, closing):

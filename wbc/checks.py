@@ -1,16 +1,30 @@
-"""Argument checks for the API boundary: each raises ValueError naming the argument."""
+"""Argument checks for the API boundary: each raises ValueError naming the argument.
+
+Numbers are ints and floats (Python's or numpy's) and arrays of them; a bool is not a number here
+(``radius = true`` must not become a 1 m capsule), nor is a string that spells one.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
 
+def _numbers(name: str, value, what: str) -> np.ndarray:
+    """value as a float array, or a ValueError naming it for bools, strings and non-numbers."""
+    if isinstance(value, bool | np.bool_ | str | bytes):
+        raise ValueError(f"{name} must be {what}, got {value!r}")
+    try:
+        raw = np.asarray(value)
+        if raw.dtype.kind in "bUSVcMm":
+            raise ValueError
+        return np.asarray(raw, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {what}, got {value!r}") from None
+
+
 def nonnegative(name: str, value, size: int | None = None) -> np.ndarray:
     """value as a float array, broadcast to (size,) if size is given; finite and >= 0."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number or an array of numbers, got {value!r}") from None
+    arr = _numbers(name, value, "a number or an array of numbers")
     if size is not None:
         if arr.ndim == 0:
             arr = np.full(size, float(arr))
@@ -22,11 +36,11 @@ def nonnegative(name: str, value, size: int | None = None) -> np.ndarray:
 
 
 def positive(name: str, value) -> float:
-    """value as a finite float > 0."""
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number > 0, got {value!r}") from None
+    """value as a finite float > 0 (a single number)."""
+    arr = _numbers(name, value, "a number > 0")
+    if arr.ndim != 0:
+        raise ValueError(f"{name} must be a single number > 0, got {value!r}")
+    x = float(arr)
     if not (np.isfinite(x) and x > 0):
         raise ValueError(f"{name} must be finite and > 0, got {value!r}")
     return x
@@ -34,7 +48,11 @@ def positive(name: str, value) -> float:
 
 def choice(name: str, value, allowed) -> str:
     """value if it is one of allowed."""
-    if value not in allowed:
+    try:
+        ok = isinstance(value, str) and value in allowed
+    except TypeError:
+        ok = False
+    if not ok:
         raise ValueError(f"{name} must be one of {tuple(allowed)}, got {value!r}")
     return value
 
@@ -45,3 +63,52 @@ def scalar(name: str, value) -> float:
     if arr.ndim != 0:
         raise ValueError(f"{name} must be a single number, got {value!r}")
     return float(arr)
+
+
+def finite(name: str, value) -> float:
+    """value as a finite float of any sign (a single number)."""
+    arr = _numbers(name, value, "a finite number")
+    if arr.ndim != 0 or not np.isfinite(arr):
+        raise ValueError(f"{name} must be a single finite number, got {value!r}")
+    return float(arr)
+
+
+def integer(name: str, value, minimum: int = 0) -> int:
+    """value as an int >= minimum (Python's or numpy's integers; not a bool, not a float)."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def string(what: str, value) -> str:
+    """value if it is a non-empty string."""
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"{what} must be a non-empty string, got {value!r}")
+    return value
+
+
+def check_robot(robot, what: str = "robot"):
+    """robot if it is a :class:`wbc.Robot`."""
+    from wbc.model.robot import Robot  # here: wbc.model imports nothing of this module's users
+
+    if not isinstance(robot, Robot):
+        raise ValueError(f"{what} must be a wbc.Robot, got {robot!r}")
+    return robot
+
+
+def check_same_robot(task, state) -> None:
+    """Raise ValueError naming the task unless the state is of a robot of the task's sizes (a task
+    built for one robot and used in another's controller would index past the arrays)."""
+    mine, theirs = task.robot, state.robot
+    if (mine.nq, mine.nv, len(mine.skeleton.pairs)) != (theirs.nq, theirs.nv, len(theirs.skeleton.pairs)):
+        raise ValueError(f"task {task.name!r} was built for robot {mine.name!r} (nq = {mine.nq}, nv = {mine.nv}) but "
+                         f"is computed on a state of robot {theirs.name!r} (nq = {theirs.nq}, nv = {theirs.nv}); "
+                         "build the task with the controller's robot")
+
+
+def vector(name: str, value, size: int) -> np.ndarray:
+    """value as a float array of shape (size,) with finite entries of any sign."""
+    arr = _numbers(name, value, f"{size} finite numbers")
+    if arr.shape != (size,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be {size} finite numbers, got {value!r}")
+    return arr

@@ -16,6 +16,7 @@ way (:mod:`wbc.model.urdf`). Jacobians, the mass matrix and generalised forces m
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +24,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from wbc.model.skeleton import Pair, Segment, Skeleton, build_skeleton
+from wbc.collision.geometry import closest_points
+from wbc.model.skeleton import Pair, Segment, Skeleton, SkeletonError, build_skeleton
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,49 @@ class Arm:
     name: str
     joints: tuple[int, ...]
     tcp: str
+
+
+def _mapping(what: str, value) -> dict:
+    """A dict copy of a mapping with string keys (None: empty), or a ValueError naming it."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{what} must be a mapping with joint or arm names as keys, got {value!r}")
+    bad = [k for k in value if not isinstance(k, str)]
+    if bad:
+        raise ValueError(f"{what}: keys must be names (strings), got {bad!r}")
+    return dict(value)
+
+
+def _finite(what: str, value) -> float:
+    """value as a finite float; bools and strings are not numbers."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.integer | np.floating) \
+            or not np.isfinite(value):
+        raise ValueError(f"{what} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _link_of(model: pin.Model, j: int) -> str:
+    """The name of the link that joint j moves (its first body frame), or the joint's name."""
+    for f in model.frames:
+        if f.parentJoint == j and f.type == pin.FrameType.BODY:
+            return f.name
+    return model.names[j]
+
+
+def _check_inertias(model: pin.Model) -> None:
+    """Every moving body (a joint's link, with the fixed links merged into it) needs mass > 0 and a
+    finite, positive semi-definite rotational inertia."""
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        m, I = inertia.mass, np.asarray(inertia.inertia)
+        if not (np.isfinite(m) and m > 0):
+            raise ValueError(f"link {_link_of(model, j)!r} (moved by joint {model.names[j]!r}): mass {m} kg must be "
+                             "> 0: give the link an <inertial> with its mass and inertia in the URDF, or make its "
+                             "joint fixed")
+        if not np.all(np.isfinite(I)) or np.linalg.eigvalsh(0.5 * (I + I.T))[0] < -1e-9 * max(1.0, np.trace(I)):
+            raise ValueError(f"link {_link_of(model, j)!r} (moved by joint {model.names[j]!r}): rotational inertia "
+                             f"{I.tolist()} kg m^2 is not positive semi-definite; fix the link's <inertia> in the URDF")
 
 
 def _scalar_joint(model: pin.Model, j: int) -> bool:
@@ -52,8 +97,19 @@ class Robot:
         arms: {arm name: {"joints": [joint names], "tcp": frame name}}.
         neutral: {joint name: value (rad or m)} for the home posture of 1-DoF joints; the others
             and missing joints are at pinocchio's neutral configuration.
-        urdf_path: where the model came from, if from a file.
+        urdf_path: where the model came from, if from a file (it must exist).
         name: the robot's name.
+
+    Raises ValueError (:class:`wbc.SkeletonError` for the skeleton) naming the entry for anything
+    it cannot work with: a model that is not a pinocchio Model or has no joints; a 1-DoF joint
+    without finite position limits; a velocity or effort limit that is 0, negative or NaN (inf means
+    none); a moving body (a joint's link, fixed links merged) with mass <= 0 or an inertia that is
+    not positive semi-definite, or a mass matrix that is not positive definite at the neutral
+    posture; coupling, arms and neutral entries that name unknown joints or frames or give values
+    that are not finite numbers (bools are not numbers), a neutral value outside its joint's
+    limits; and a skeleton pair whose capsules overlap at the neutral posture (exclude it, or
+    change the radii or the neutral posture). A skeleton without pairs is accepted and works end
+    to end (nothing to avoid).
     """
 
     def __init__(self, model: pin.Model, segments: Sequence[Segment],
@@ -64,19 +120,33 @@ class Robot:
                  arms: Mapping[str, Mapping] | None = None,
                  neutral: Mapping[str, float] | None = None,
                  urdf_path: str | Path | None = None, name: str = "robot"):
+        if not isinstance(model, pin.Model):
+            raise ValueError(f"model must be a pinocchio.Model, got {type(model).__name__}")
+        if model.nv == 0:
+            raise ValueError("model: has no moving joints")
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"name must be a non-empty string, got {name!r}")
+        if urdf_path is not None:
+            if not isinstance(urdf_path, str | os.PathLike) or not Path(urdf_path).is_file():
+                raise ValueError(f"urdf_path: no such file {urdf_path!r}")
         self.name = name
         self.model = model
         self.data = model.createData()  #: a pinocchio Data for scripts and checks; each State has its own
         self.urdf_path = None if urdf_path is None else Path(urdf_path)
         model_joints = list(model.names)[1:]
+        _check_inertias(model)
         for j, jname in enumerate(model_joints, start=1):
             if _scalar_joint(model, j):
                 lo, hi = model.lowerPositionLimit[model.idx_qs[j]], model.upperPositionLimit[model.idx_qs[j]]
                 if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
                     raise ValueError(f"joint {jname!r}: position limits must be finite with lower < upper, "
                                      f"got [{lo}, {hi}]")
-        coupling = {k: dict(v) for k, v in (coupling or {}).items()}
-        offset = dict(coupling_offset or {})
+        coupling = _mapping("coupling", coupling)
+        for cj, terms in coupling.items():
+            coupling[cj] = {j: _finite(f"coupling of {cj!r}: coefficient of {j!r}", c)
+                            for j, c in _mapping(f"coupling of {cj!r}", terms).items()}
+        offset = {cj: _finite(f"coupling_offset of {cj!r}", x)
+                  for cj, x in _mapping("coupling_offset", coupling_offset).items()}
         for cj, terms in coupling.items():
             if cj not in model_joints:
                 raise ValueError(f"coupling: unknown joint {cj!r}; joints are {model_joints}")
@@ -135,6 +205,15 @@ class Robot:
             self.support[j, model.idx_vs[j]:model.idx_vs[j] + model.nvs[j]] = True
         self.velocity_limit = model.velocityLimit[vi].copy()
         self.effort_limit = model.effortLimit[vi].copy()
+        for j in self.joint_names:
+            jm = model.joints[jid[j]]
+            for what, limits, unit in (("velocity", model.velocityLimit, "rad/s or m/s"),
+                                       ("effort", model.effortLimit, "N m or N")):
+                x = limits[jm.idx_v:jm.idx_v + jm.nv]
+                if not np.all(x > 0):  # NaN too
+                    raise ValueError(f"joint {j!r}: {what} limit {x.tolist()} ({unit}) must be > 0: give the joint's "
+                                     f"real limit in the URDF (<limit {what}=...>), or set model.{what}Limit to inf "
+                                     "for none")
         #: (nv,) the name of each velocity coordinate: its joint's, with [k] for joints of several
         self.v_names = [""] * self.nv
         for j in self.joint_names:
@@ -144,31 +223,94 @@ class Robot:
         #: (nv,) the position limits of each velocity coordinate (rad or m), -inf/inf where it has none
         self.lower_v = np.where(self.limited, self.lower[self.q_index_of_v], -np.inf)
         self.upper_v = np.where(self.limited, self.upper[self.q_index_of_v], np.inf)
-        #: (nv,) the torque limit of each velocity coordinate (N m or N), inf where none is given (<= 0)
+        #: (nv,) the torque limit of each velocity coordinate (N m or N); inf (or pinocchio's 1.8e308) for none
         self.torque_limit = np.where(self.effort_limit > 0, self.effort_limit, np.inf)
-        #: (nv,) the speed limit of each velocity coordinate (rad/s or m/s), inf where none is given (<= 0)
+        #: (nv,) the speed limit of each velocity coordinate (rad/s or m/s); inf (or 1.8e308) for none
         self.speed_limit = np.where(self.velocity_limit > 0, self.velocity_limit, np.inf)
         #: q is a vector space (every joint 1-DoF or translational): difference is q1 - q0
         self.euclidean = all(model.joints[jid[j]].nq == model.joints[jid[j]].nv and
                              model.joints[jid[j]].shortname() != "JointModelSphericalZYX" for j in model_joints)
         self.skeleton: Skeleton = build_skeleton(model, segments, pairs, exclude)
         self.arms: dict[str, Arm] = {}
-        for arm, spec in (arms or {}).items():
-            joints = tuple(self.joint_index(j) for j in spec["joints"])
-            self.frame_id(spec["tcp"])
-            self.arms[arm] = Arm(arm, joints, spec["tcp"])
+        for arm, spec in _mapping("arms", arms).items():
+            self.arms[arm] = self._arm(arm, spec)
         self._neutral = self.reduce(pin.neutral(model))
-        for j, value in (neutral or {}).items():
+        for j, value in _mapping("neutral", neutral).items():
             if j not in self._q_col or not _scalar_joint(model, jid[j]):
                 raise ValueError(f"neutral: {j!r} must be an independent 1-DoF joint; they are "
                                  f"{[n for n in self.joint_names if _scalar_joint(model, jid[n])]}")
-            self._neutral[self._q_col[j]] = float(value)
+            x = _finite(f"neutral of {j!r}", value)
+            lo, hi = self.lower[self._q_col[j]], self.upper[self._q_col[j]]
+            if not lo <= x <= hi:
+                raise ValueError(f"neutral of {j!r}: {x} is outside the joint's limits [{lo}, {hi}]")
+            self._neutral[self._q_col[j]] = x
+        self._check_dynamics()
+        self._check_clearance()
+
+    def _arm(self, arm, spec) -> Arm:
+        """The Arm of an arms entry, validated."""
+        where = f"arms[{arm!r}]"
+        if not isinstance(arm, str) or not arm:
+            raise ValueError(f"arms: arm names must be non-empty strings, got {arm!r}")
+        if not isinstance(spec, Mapping):
+            raise ValueError(f"{where} must be a mapping {{'joints': [joint names], 'tcp': frame}}, got {spec!r}")
+        keys = set(spec)
+        if keys != {"joints", "tcp"}:
+            raise ValueError(f"{where}: missing keys {sorted({'joints', 'tcp'} - keys)}, unknown keys "
+                             f"{sorted(str(k) for k in keys - {'joints', 'tcp'})}; an arm has 'joints' and 'tcp'")
+        names = spec["joints"]
+        if isinstance(names, str) or not isinstance(names, Sequence) or not names \
+                or not all(isinstance(j, str) for j in names):
+            raise ValueError(f"{where}: joints must be a non-empty list of joint names, got {names!r}")
+        if len(set(names)) != len(names):
+            raise ValueError(f"{where}: joints lists a joint twice: {list(names)}")
+        joints = []
+        for j in names:
+            if j not in self._v_col:
+                raise ValueError(f"{where}: unknown or coupled joint {j!r}; the robot's joints are {self.joint_names}")
+            joints.append(self._v_col[j])
+        tcp = spec["tcp"]
+        if not isinstance(tcp, str) or not self.model.existFrame(tcp):
+            raise ValueError(f"{where}: tcp must be a frame of the model, got {tcp!r}")
+        return Arm(arm, tuple(joints), tcp)
+
+    def _check_dynamics(self) -> None:
+        """The mass matrix at the neutral posture must be positive definite (else M^-1 and every
+        task's damping blow up), naming the joint along its weakest direction."""
+        M = pin.crba(self.model, self.data, self.full(self._neutral))
+        M = np.triu(M) + np.triu(M, 1).T
+        S = self.coupling
+        M = S.T @ M @ S
+        w, V = np.linalg.eigh(M)
+        if not (np.all(np.isfinite(w)) and w[0] > 1e-12 * max(w[-1], 1.0)):
+            k = int(np.argmax(np.abs(V[:, 0])))
+            raise ValueError(f"the mass matrix at the neutral posture is not positive definite (smallest "
+                             f"eigenvalue {w[0]:.3g}), along joint {self.v_names[k]!r}: the links it moves need "
+                             "mass and inertia in the URDF")
+
+    def _check_clearance(self) -> None:
+        """No pair's capsules may overlap at the neutral posture: they would stay in contact."""
+        sk = self.skeleton
+        if not sk.pairs:
+            return
+        data = self.model.createData()
+        pin.forwardKinematics(self.model, data, self.full(self._neutral))
+        A = np.array([data.oMi[int(j)].act(a) for j, a in zip(sk.joint, sk.a_joint, strict=True)])
+        B = np.array([data.oMi[int(j)].act(b) for j, b in zip(sk.joint, sk.b_joint, strict=True)])
+        i, j = sk.pair_index.T
+        d = closest_points(A[i], B[i], A[j], B[j])[4]
+        clearance = d - sk.radius[i] - sk.radius[j]
+        for k in np.flatnonzero(~(clearance > 0)):
+            p = sk.pairs[k]
+            raise SkeletonError(f"pair ({p.a!r}, {p.b!r}): the capsules overlap at the neutral posture (clearance "
+                                f"{clearance[k]:.3f} m) and would stay in contact; exclude the pair "
+                                f"(exclude=[({p.a!r}, {p.b!r})]) or change the radii or the neutral posture")
 
     def joint_index(self, name: str) -> int:
         """Index in v of an independent joint's first velocity coordinate (its only one for 1-DoF)."""
         try:
             return self._v_col[name]
-        except KeyError:
+        except (KeyError, TypeError):
             raise ValueError(f"unknown or coupled joint {name!r}; the robot's joints are {self.joint_names}") from None
 
     def joint_dofs(self, name: str) -> list[int]:
@@ -178,7 +320,7 @@ class Robot:
 
     def frame_id(self, name: str) -> int:
         """pinocchio frame index of a URDF frame name."""
-        if not self.model.existFrame(name):
+        if not isinstance(name, str) or not self.model.existFrame(name):
             raise ValueError(f"unknown frame {name!r}; frames are {[f.name for f in self.model.frames]}")
         return self.model.getFrameId(name)
 
@@ -220,6 +362,8 @@ class Robot:
         (continuous, planar, spherical, free-flyer) the neutral configuration integrated along a
         velocity uniform in [-pi, pi] per coordinate (pinocchio's randomConfiguration returns NaN
         for joints without finite limits)."""
+        if rng is not None and not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator or None, got {rng!r}")
         rng = np.random.default_rng() if rng is None else rng
         q = self._neutral.copy()
         if not self.limited.all():
@@ -238,6 +382,8 @@ class Robot:
 
     def _check(self, x, name: str, n: int) -> np.ndarray:
         try:
+            if isinstance(x, str | bytes) or np.asarray(x).dtype.kind in "bUSVcMm":
+                raise TypeError  # bools and strings are not numbers
             arr = np.array(x, dtype=float, order="C")  # a copy: writable and contiguous, whatever x was
         except (TypeError, ValueError):
             raise ValueError(f"{name} must be an array of {n} numbers, got {x!r}") from None

@@ -34,6 +34,9 @@ class Segment:
         a, b: endpoints in that frame's coordinates (m), shape (3,).
         radius: capsule radius (m), > 0.
         allow_point: a == b is allowed (a sphere) only when this is set.
+
+    A Segment is a plain record; it is validated, with errors naming its index and name, when a
+    skeleton is built from it (:class:`wbc.Robot`, :func:`build_skeleton`).
     """
 
     name: str
@@ -104,10 +107,37 @@ class Skeleton:
 
 
 def _vec3(value, what: str) -> tuple[float, float, float]:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+    try:
+        raw = np.asarray(value)
+        arr = np.asarray(raw, dtype=float)
+    except (TypeError, ValueError):
+        raw = arr = None
+    if arr is None or raw.dtype.kind not in "iuf" or arr.shape != (3,) or not np.all(np.isfinite(arr)):
         raise SkeletonError(f"{what}: expected three finite numbers, got {value!r}")
     return tuple(float(x) for x in arr)
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, int | float | np.integer | np.floating) and not isinstance(x, bool | np.bool_)
+
+
+def _pair_names(p, what: str) -> tuple[str, str]:
+    """The two segment names of a Pair or a sequence of two names."""
+    if isinstance(p, Pair):
+        names = (p.a, p.b)
+    elif isinstance(p, str | bytes) or not isinstance(p, Sequence | np.ndarray) or len(p) != 2:
+        raise SkeletonError(f"{what}: expected a Pair or two segment names, got {p!r}")
+    else:
+        names = tuple(p)
+    if not all(isinstance(n, str) for n in names):
+        raise SkeletonError(f"{what}: segment names must be strings, got {p!r}")
+    return names
+
+
+def _pair_list(value, what: str) -> list:
+    if isinstance(value, str | bytes | Pair) or not isinstance(value, Iterable):
+        raise SkeletonError(f"{what} must be a list of pairs (two segment names each), got {value!r}")
+    return list(value)
 
 
 def build_skeleton(model: pin.Model, segments: Sequence[Segment],
@@ -118,14 +148,24 @@ def build_skeleton(model: pin.Model, segments: Sequence[Segment],
     Args:
         model: the robot's pinocchio model.
         segments: the segments.
-        pairs: the pairs to check; None means every pair minus chain neighbours.
+        pairs: the pairs to check; None means every pair minus chain neighbours. Listed pairs
+            must not be chain neighbours (segments on one body, or on a body and its nearest
+            ancestor body that carries a segment): their capsules meet at the joint between them.
         exclude: pairs removed from the list (either order).
 
+    A skeleton may end up with no pairs (every pair excluded, or ``pairs=[]``): the robot then
+    works end to end with nothing to avoid (the avoidance task and the QP's barriers are idle).
+
     Raises:
-        SkeletonError: naming the entry, for an unknown frame, a radius <= 0, a zero-length segment
-            without allow_point, a duplicate name, or a pair naming an unknown segment or one
-            segment twice.
+        SkeletonError: naming the entry, for a segment that is not a :class:`Segment`, a name or
+            frame that is not a string, an unknown frame, endpoints that are not three finite
+            numbers, a radius that is not a number > 0 (a bool is not a number), an allow_point
+            that is not a bool, a zero-length segment without allow_point, a duplicate name, or a
+            pair that is not two segment names, names an unknown segment or one segment twice, is
+            listed twice or joins chain neighbours.
     """
+    if isinstance(segments, Segment) or not isinstance(segments, Iterable):
+        raise SkeletonError(f"segments must be a list of wbc.Segment, got {segments!r}")
     segments = list(segments)
     if not segments:
         raise SkeletonError("skeleton has no segments")
@@ -135,18 +175,22 @@ def build_skeleton(model: pin.Model, segments: Sequence[Segment],
     a_joint = np.zeros((len(segments), 3))
     b_joint = np.zeros((len(segments), 3))
     for k, seg in enumerate(segments):
+        if not isinstance(seg, Segment):
+            raise SkeletonError(f"segments[{k}] must be a wbc.Segment, got {seg!r}")
         where = f"segment {k} ({seg.name!r})"
         if not isinstance(seg.name, str) or not seg.name:
             raise SkeletonError(f"segment {k}: name must be a non-empty string, got {seg.name!r}")
         if seg.name in seen:
             raise SkeletonError(f"{where}: duplicate segment name")
         seen.add(seg.name)
-        if seg.frame not in frame_names:
+        if not isinstance(seg.frame, str) or seg.frame not in frame_names:
             raise SkeletonError(f"{where}: unknown frame {seg.frame!r}; the model's frames are {frame_names}")
         a = np.array(_vec3(seg.a, f"{where} endpoint a"))
         b = np.array(_vec3(seg.b, f"{where} endpoint b"))
-        if not (np.isfinite(seg.radius) and seg.radius > 0):
-            raise SkeletonError(f"{where}: radius must be > 0 m, got {seg.radius!r}")
+        if not (_is_number(seg.radius) and np.isfinite(seg.radius) and seg.radius > 0):
+            raise SkeletonError(f"{where}: radius must be > 0 m (a number, not a bool), got {seg.radius!r}")
+        if not isinstance(seg.allow_point, bool | np.bool_):
+            raise SkeletonError(f"{where}: allow_point must be True or False, got {seg.allow_point!r}")
         if np.dot(b - a, b - a) <= POINT_EPS and not seg.allow_point:
             raise SkeletonError(f"{where}: zero-length segment (a == b); set allow_point=True for a sphere")
         frame = model.frames[model.getFrameId(seg.frame)]
@@ -156,7 +200,7 @@ def build_skeleton(model: pin.Model, segments: Sequence[Segment],
     names = [s.name for s in segments]
 
     def resolve(p, what: str) -> tuple[int, int]:
-        pa, pb = (p.a, p.b) if isinstance(p, Pair) else tuple(p)
+        pa, pb = _pair_names(p, what)
         for n in (pa, pb):
             if n not in names:
                 raise SkeletonError(f"{what} ({pa!r}, {pb!r}): unknown segment {n!r}; segments are {names}")
@@ -164,22 +208,27 @@ def build_skeleton(model: pin.Model, segments: Sequence[Segment],
             raise SkeletonError(f"{what} ({pa!r}, {pb!r}): a segment cannot be paired with itself")
         return names.index(pa), names.index(pb)
 
-    excluded = {frozenset(resolve(p, "excluded pair")) for p in exclude}
+    excluded = {frozenset(resolve(p, "excluded pair")) for p in _pair_list(exclude, "exclude")}
+    neighbours = chain_neighbours(model, joint)
     if pairs is None:
-        neighbours = chain_neighbours(model, joint)
         candidates = [(i, j) for i, j in combinations(range(len(segments)), 2)
                       if frozenset((i, j)) not in neighbours]
     else:
-        candidates = [resolve(p, f"pair {k}") for k, p in enumerate(pairs)]
+        candidates = [resolve(p, f"pair {k}") for k, p in enumerate(_pair_list(pairs, "pairs"))]
         dup = {frozenset(c) for c in candidates}
         if len(dup) != len(candidates):
             raise SkeletonError("pairs: the same pair is listed twice")
+        for k, (i, j) in enumerate(candidates):
+            if frozenset((i, j)) in neighbours:
+                how = "on the same body" if joint[i] == joint[j] else "on a body and its parent body"
+                raise SkeletonError(f"pair {k} ({names[i]!r}, {names[j]!r}): chain neighbours ({how}) meet at "
+                                    "their joint and would repel for ever; leave the pair out")
     chosen = [c for c in candidates if frozenset(c) not in excluded]
     return Skeleton(
         segments=segments,
         pairs=[Pair(names[i], names[j]) for i, j in chosen],
         joint=joint, a_joint=a_joint, b_joint=b_joint,
-        radius=np.array([s.radius for s in segments]),
+        radius=np.array([s.radius for s in segments], dtype=float),
         pair_index=np.array(chosen, dtype=np.int64).reshape(-1, 2),
     )
 

@@ -1,13 +1,16 @@
 """Robot specs: a robot.toml (URDF, coupling, arms, neutral posture, skeleton) read into a :class:`wbc.Robot`.
 
-Keys: ``name``; ``urdf`` (path relative to the spec's folder); ``coupling`` ({coupled joint:
-{joint: coefficient}}); ``arms`` ({arm: {joints, tcp}}); ``neutral`` ({joint: value}); ``segments``
-(a list of {name, frame, a, b, radius, allow_point}); ``pairs`` and ``exclude`` (lists of two
-segment names). URDF ``<mimic>`` joints join the coupling (see :func:`wbc.model.urdf.mimic_coupling`).
+Keys: ``name`` (a string); ``urdf`` (a path relative to the spec's folder, required);
+``coupling`` ({coupled joint: {joint: coefficient}}); ``arms`` ({arm: {joints = [joint names],
+tcp = frame}}); ``neutral`` ({joint: value}, within the joint's limits); ``segments`` (a list of
+{name, frame, a = [x, y, z], b = [x, y, z], radius > 0, allow_point = true/false}); ``pairs`` and
+``exclude`` (lists of two segment names). Numbers are TOML integers or floats (``true`` is not a
+number). URDF ``<mimic>`` joints join the coupling (see :func:`wbc.model.urdf.mimic_coupling`).
 """
 
 from __future__ import annotations
 
+import os
 import tomllib
 from pathlib import Path
 
@@ -17,37 +20,120 @@ from wbc.model.urdf import load_urdf
 
 SPEC_KEYS = {"name", "urdf", "coupling", "arms", "neutral", "segments", "pairs", "exclude"}
 SEGMENT_KEYS = {"name", "frame", "a", "b", "radius", "allow_point"}
+ARM_KEYS = {"joints", "tcp"}
+
+
+def _number(x) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool)
 
 
 def load_spec(path: str | Path) -> Robot:
     """Load a robot from a robot.toml spec; the URDF path in it is relative to the spec's folder.
 
     Raises:
-        SkeletonError: naming the entry, for unknown or missing keys.
+        SkeletonError: naming the file and the entry, for a missing file, TOML that does not parse,
+            unknown or missing keys, values of the wrong type, and whatever :class:`wbc.Robot`
+            refuses (unknown joints or frames, a neutral value outside its limits, overlapping
+            capsules, ...).
     """
+    if not isinstance(path, str | os.PathLike):
+        raise SkeletonError(f"path must be a str or a path to a robot.toml, got {path!r}")
     path = Path(path)
-    with path.open("rb") as f:
-        spec = tomllib.load(f)
+    if not path.is_file():
+        raise SkeletonError(f"{path}: no such spec file")
+    try:
+        with path.open("rb") as f:
+            spec = tomllib.load(f)
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SkeletonError(f"{path}: not valid TOML: {exc}") from None
+
+    def fail(msg: str):
+        raise SkeletonError(f"{path}: {msg}")
+
     unknown = set(spec) - SPEC_KEYS
     if unknown:
-        raise SkeletonError(f"{path}: unknown keys {sorted(unknown)}; allowed are {sorted(SPEC_KEYS)}")
+        fail(f"unknown keys {sorted(unknown)}; allowed are {sorted(SPEC_KEYS)}")
     if "urdf" not in spec:
-        raise SkeletonError(f"{path}: missing key 'urdf' (the URDF file, relative to the spec's folder)")
+        fail("missing key 'urdf' (the URDF file, relative to the spec's folder)")
+    name = spec.get("name", path.parent.name)
+    if not isinstance(name, str) or not name:
+        fail(f"name must be a non-empty string, got {name!r}")
+    if not isinstance(spec["urdf"], str) or not spec["urdf"]:
+        fail(f"urdf must be a path (a string), got {spec['urdf']!r}")
     urdf = path.parent / spec["urdf"]
+    if not urdf.is_file():
+        fail(f"urdf {spec['urdf']!r}: no such file {str(urdf)!r}")
+
+    def table(key: str) -> dict:
+        value = spec.get(key, {})
+        if not isinstance(value, dict):
+            fail(f"{key} must be a table, got {value!r}")
+        return value
+
+    coupling = table("coupling")
+    for cj, terms in coupling.items():
+        if not isinstance(terms, dict) or not all(_number(c) for c in terms.values()):
+            fail(f"coupling.{cj} must be a table {{joint = coefficient}} of numbers, got {terms!r}")
+    arms = table("arms")
+    for arm, entry in arms.items():
+        if not isinstance(entry, dict):
+            fail(f"arms.{arm} must be a table with joints and tcp, got {entry!r}")
+        missing, bad = ARM_KEYS - set(entry), set(entry) - ARM_KEYS
+        if missing or bad:
+            fail(f"arms.{arm}: missing keys {sorted(missing)}, unknown keys {sorted(bad)}")
+        joints = entry["joints"]
+        if not isinstance(joints, list) or not joints or not all(isinstance(j, str) for j in joints):
+            fail(f"arms.{arm}.joints must be a non-empty list of joint names, got {joints!r}")
+        if not isinstance(entry["tcp"], str):
+            fail(f"arms.{arm}.tcp must be a frame name (a string), got {entry['tcp']!r}")
+    neutral = table("neutral")
+    for j, value in neutral.items():
+        if not _number(value):
+            fail(f"neutral.{j} must be a number (rad or m), got {value!r}")
     segments = []
-    for k, s in enumerate(spec.get("segments", [])):
+    raw = spec.get("segments", [])
+    if not isinstance(raw, list):
+        fail(f"segments must be an array of tables ([[segments]]), got {raw!r}")
+    for k, s in enumerate(raw):
+        if not isinstance(s, dict):
+            fail(f"segments[{k}] must be a table, got {s!r}")
+        where = f"segments[{k}] ({s.get('name')!r})"
         bad = set(s) - SEGMENT_KEYS
         missing = {"name", "frame", "a", "b", "radius"} - set(s)
         if bad or missing:
-            raise SkeletonError(f"{path}: segments[{k}] ({s.get('name')!r}): unknown keys {sorted(bad)}, "
-                                f"missing keys {sorted(missing)}")
+            fail(f"{where}: unknown keys {sorted(bad)}, missing keys {sorted(missing)}")
+        for key in ("name", "frame"):
+            if not isinstance(s[key], str) or not s[key]:
+                fail(f"{where}: {key} must be a non-empty string, got {s[key]!r}")
+        for key in ("a", "b"):
+            if not (isinstance(s[key], list) and len(s[key]) == 3 and all(_number(x) for x in s[key])):
+                fail(f"{where}: {key} must be three numbers [x, y, z] (m), got {s[key]!r}")
+        if not (_number(s["radius"]) and s["radius"] > 0):
+            fail(f"{where}: radius must be a number > 0 (m), got {s['radius']!r}")
+        if not isinstance(s.get("allow_point", False), bool):
+            fail(f"{where}: allow_point must be true or false, got {s['allow_point']!r}")
         segments.append(Segment(s["name"], s["frame"], tuple(s["a"]), tuple(s["b"]), float(s["radius"]),
-                                bool(s.get("allow_point", False))))
-    pairs = spec.get("pairs")
-    model, mimic, offset = load_urdf(urdf)
-    coupling = mimic | dict(spec.get("coupling", {}))
-    return Robot(model, segments,
-                 pairs=None if pairs is None else [tuple(p) for p in pairs],
-                 exclude=[tuple(p) for p in spec.get("exclude", [])],
-                 coupling=coupling, coupling_offset=offset, arms=spec.get("arms"), neutral=spec.get("neutral"),
-                 urdf_path=urdf, name=spec.get("name", path.parent.name))
+                                s.get("allow_point", False)))
+
+    def pair_list(key: str) -> list[tuple[str, str]] | None:
+        value = spec.get(key)
+        if value is None:
+            return None
+        if not isinstance(value, list):
+            fail(f"{key} must be a list of pairs [name, name], got {value!r}")
+        for k, p in enumerate(value):
+            if not (isinstance(p, list) and len(p) == 2 and all(isinstance(n, str) for n in p)):
+                fail(f"{key}[{k}] must be two segment names [name, name], got {p!r}")
+        return [tuple(p) for p in value]
+
+    pairs, exclude = pair_list("pairs"), pair_list("exclude") or []
+    try:
+        model, mimic, offset = load_urdf(urdf)
+        return Robot(model, segments, pairs=pairs, exclude=exclude, coupling=mimic | coupling, coupling_offset=offset,
+                     arms=arms, neutral=neutral, urdf_path=urdf, name=name)
+    except SkeletonError as exc:
+        if str(exc).startswith(str(path)):
+            raise
+        raise SkeletonError(f"{path}: {exc}") from exc
+    except ValueError as exc:
+        raise SkeletonError(f"{path}: {exc}") from exc

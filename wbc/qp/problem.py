@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from wbc.checks import integer, positive, scalar
 from wbc.model.robot import Robot
 from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, QPContext, TorqueBounds
 from wbc.qp.solvers import Solver, SolverResult, available_solvers, make_solver
@@ -57,6 +58,11 @@ class QPSettings:
     joints get them, the nearest their limits (:class:`~wbc.qp.constraints.JointLimits`); budget
     (s): the wall time one tick's QP may take
     before the diagnostics flag it.
+
+    Every field is validated when set (at construction or later), with a ValueError naming
+    ``QPSettings.<field>``: k1, k2, band, slack_weight, kq1, kq2, T_v, q_band, a_relax_q and budget
+    are finite numbers > 0; margin, a_relax and relaxed_above finite numbers >= 0; joint_rows None
+    or an integer >= 0. A controller reads its settings when it is built.
     """
 
     k1: float = 12.0
@@ -73,6 +79,25 @@ class QPSettings:
     q_band: float = 0.3
     a_relax_q: float = 1000.0
     budget: float = 1e-3
+
+    def __setattr__(self, name: str, value) -> None:
+        """Every field is checked when set, at construction and after it: a ValueError names
+        ``QPSettings.<field>`` (positive fields must be finite numbers > 0, the others finite and
+        >= 0, joint_rows None or an integer >= 0; bools and strings are not numbers)."""
+        rule = _SETTINGS_RULES.get(name)
+        if rule is None:
+            raise ValueError(f"QPSettings has no field {name!r}; the fields are {list(_SETTINGS_RULES)}")
+        object.__setattr__(self, name, rule(f"QPSettings.{name}", value))
+
+
+def _joint_rows(name: str, value) -> int | None:
+    return None if value is None else integer(f"{name} (None or an integer >= 0)", value, 0)
+
+
+#: how each QPSettings field is checked
+_SETTINGS_RULES = {"k1": positive, "k2": positive, "margin": scalar, "band": positive, "a_relax": scalar,
+                   "slack_weight": positive, "relaxed_above": scalar, "joint_rows": _joint_rows, "kq1": positive,
+                   "kq2": positive, "T_v": positive, "q_band": positive, "a_relax_q": positive, "budget": positive}
 
 
 @dataclass
@@ -164,6 +189,9 @@ def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut):  # pragma: no cover 
 _NONE = np.zeros(0, dtype=np.int64)
 _NONE.flags.writeable = False
 
+#: after a rescue, how many ticks of the same problem go to the rescue solver first
+RESCUE_TICKS = 100
+
 #: tolerance (m/s^2) within which level 2 keeps level 1's primary-task acceleration
 PRIORITY_TOL = 1e-4
 
@@ -175,15 +203,25 @@ class TorqueQP:
         robot: the robot.
         d_start: clearance below which a pair gets its barrier row (the avoidance task's d_start).
         solver: a :class:`wbc.qp.solvers.Solver` or its name (:func:`available_solvers`).
+        rescue: the solver (or its name) that gets a problem on which ``solver`` stopped at its
+            iteration cap, or None. ProxQP's augmented Lagrangian needs thousands of iterations on
+            problems whose joint rows need a large slack (measured: 10,000 from a cold start where
+            DAQP's active set takes 4), so ProxQP's cap is small and DAQP finishes those.
         settings: :class:`QPSettings`.
         constraints: further :class:`wbc.qp.constraints.Constraint` objects, after the library's.
     """
 
     def __init__(self, robot: Robot, d_start: float, solver: str | Solver = "proxqp",
-                 settings: QPSettings | None = None, constraints: Sequence[Constraint] = ()):
+                 settings: QPSettings | None = None, constraints: Sequence[Constraint] = (),
+                 rescue: str | Solver | None = "daqp"):
         self.solver = make_solver(solver)
+        self.rescue = None if rescue is None else make_solver(rescue)
+        self._rescue_left: dict[str, int] = {}  # per problem key: ticks left on the rescue solver
         self.robot = robot
         self.d_start = float(d_start)
+        if settings is not None and not isinstance(settings, QPSettings):
+            raise ValueError(f"settings (the controller's qp_settings) must be a wbc.qp.QPSettings or None, "
+                             f"got {settings!r}")
         s = self.settings = settings or QPSettings()
         if not (np.isfinite(s.slack_weight) and s.slack_weight > 0):
             raise ValueError(f"QPSettings.slack_weight must be finite and > 0, got {s.slack_weight!r}")
@@ -306,9 +344,27 @@ class TorqueQP:
                            fallback=note, time=elapsed, over_budget=over)
 
     def _call(self, key: str, H, g, C, l, u) -> SolverResult:
-        """The solver on one problem with the box bounds; an exception or a non-finite x is a failure."""
+        """The solver on one problem with the box bounds; an exception or a non-finite x is a
+        failure. When the solver fails (at its cap, or reporting the always feasible problem
+        infeasible), the rescue solver gets the same problem, and the next RESCUE_TICKS problems
+        of that key go to the rescue solver first (a hard stretch rarely lasts one tick)."""
+        if self.rescue is not None and self._rescue_left.get(key, 0) > 0:
+            self._rescue_left[key] -= 1
+            res = self._try(self.rescue, key, H, g, C, l, u)
+            if res.x is not None:
+                return SolverResult(res.x, f"{self.rescue.name} solved (after a rescue)", res.iterations)
+        res = self._try(self.solver, key, H, g, C, l, u)
+        if res.x is None and self.rescue is not None:
+            again = self._try(self.rescue, key, H, g, C, l, u)
+            if again.x is not None:
+                self._rescue_left[key] = RESCUE_TICKS
+                return SolverResult(again.x, f"{res.status}: {self.rescue.name} solved",
+                                    res.iterations + again.iterations)
+        return res
+
+    def _try(self, solver: Solver, key: str, H, g, C, l, u) -> SolverResult:
         try:
-            res = self.solver.solve(key, H, g, C, l, u, self.lb, self.ub)
+            res = solver.solve(key, H, g, C, l, u, self.lb, self.ub)
         except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
             return SolverResult(None, f"error: {type(exc).__name__}: {exc}", 0)
         if res.x is not None and not np.all(np.isfinite(res.x)):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.checks import choice, nonnegative, positive
+from wbc.checks import check_robot, choice, nonnegative, positive, string, vector
 from wbc.control.controller import MODES, Controller
 from wbc.model.robot import Robot
 from wbc.sim.faults import Faults
@@ -25,24 +25,25 @@ class HumanPush:
 
     f = K (target - p) - D pdot, its norm clipped to max_force (N), scaled by a smooth window that
     rises over ``ramp`` s from ``start`` and falls over ``ramp`` s before start + duration. As a
-    disturbance it returns the generalised torque J^T f (nv,); ``last_force`` holds f.
+    disturbance it returns the generalised torque J^T f (nv,); ``last_force`` holds f. Each argument
+    is checked (a ValueError names it); the frame is checked against the robot on the first call,
+    so an unknown frame fails at the first tick of a run, not when the push starts.
     """
 
     def __init__(self, frame: str, target, stiffness: float = 300.0, max_force: float = 40.0,
                  start: float = 0.5, duration: float = 3.0, damping: float = 0.0, ramp: float = 0.3,
                  name: str | None = None):
-        self.frame = frame
-        self.target = np.asarray(target, dtype=float)
-        if self.target.shape != (3,) or not np.all(np.isfinite(self.target)):
-            raise ValueError(f"target must be 3 finite numbers (m), got {target!r}")
+        self.frame = string("frame", frame)
+        self.target = vector("target (m)", target, 3)
         self.stiffness = positive("stiffness", stiffness)
         self.max_force = positive("max_force", max_force)
         self.start = float(nonnegative("start", start))
         self.duration = positive("duration", duration)
         self.damping = float(nonnegative("damping", damping))
         self.ramp = float(nonnegative("ramp", ramp))
-        self.name = name or f"push_{frame}"
+        self.name = f"push_{frame}" if name is None else string("name", name)
         self.last_force = np.zeros(3)
+        self._checked = None  # the robot whose frames were checked against self.frame
 
     def window(self, t: float) -> float:
         """0 outside [start, start + duration], 1 inside, with C1 ramps."""
@@ -55,6 +56,10 @@ class HumanPush:
         return x * x * (3.0 - 2.0 * x)
 
     def __call__(self, t: float, state: State) -> np.ndarray:
+        if self._checked is not state.robot:
+            if not state.robot.model.existFrame(self.frame):
+                raise ValueError(f"frame {self.frame!r} of {self.name!r} is not a frame of robot {state.robot.name!r}")
+            self._checked = state.robot
         w = self.window(t)
         if w == 0.0:
             self.last_force = np.zeros(3)
@@ -79,6 +84,16 @@ def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_
     TCPs, posture]."""
     from wbc.tasks import CartesianImpedance, GravityCompensation, JointLimitAvoidance, JointPosture, SkeletonAvoidance
 
+    check_robot(robot)
+    missing = [a for a in ("left", "right") if a not in robot.arms]
+    if missing:
+        raise ValueError(f"robot: the experiments need arms 'left' and 'right'; robot {robot.name!r} has "
+                         f"{list(robot.arms)}")
+    choice("mode", mode, MODES)
+    if isinstance(tcp_stiffness, str) or not isinstance(tcp_stiffness, tuple | list) or len(tcp_stiffness) != 2:
+        raise ValueError(f"tcp_stiffness must be two stiffnesses (left, right) N/m, got {tcp_stiffness!r}")
+    if avoidance is not None and not isinstance(avoidance, dict):
+        raise ValueError(f"avoidance must be a dict of SkeletonAvoidance arguments or None, got {avoidance!r}")
     gravity = GravityCompensation(robot)
     tcp = {arm: CartesianImpedance(robot, robot.arms[arm].tcp, stiffness=k, damping_ratio=0.7)
            for arm, k in zip(("left", "right"), tcp_stiffness, strict=True)}
@@ -96,7 +111,13 @@ def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_
 def _robot(robot: Robot | None) -> Robot:
     import wbc.robots
 
-    return wbc.robots.load("justin") if robot is None else robot
+    return wbc.robots.load("justin") if robot is None else check_robot(robot)
+
+
+def _faults(faults: Faults | None) -> Faults | None:
+    if faults is not None and not isinstance(faults, Faults):
+        raise ValueError(f"faults must be a wbc.sim.faults.Faults or None, got {faults!r}")
+    return faults
 
 
 def experiment1(mode: str = "sum", duration: float = 5.0, robot: Robot | None = None,
@@ -108,9 +129,10 @@ def experiment1(mode: str = "sum", duration: float = 5.0, robot: Robot | None = 
     only to the repulsion. faults: :class:`wbc.sim.faults.Faults` of the run.
     """
     choice("mode", mode, MODES)
+    duration = positive("duration", duration)
+    faults = _faults(faults)
     robot = _robot(robot)
     ctrl = justin_stack(robot, mode, tcp_stiffness=(400.0, 50.0))
-    duration = positive("duration", duration)
     push = HumanPush("right_tcp", target=[0.55, 0.35, 1.15], stiffness=400.0, max_force=80.0,
                      start=min(0.5, 0.1 * duration), duration=max(duration - 1.5, 0.5 * duration), damping=10.0)
     return Simulator(robot, ctrl, faults=faults).run(duration, disturbance=push, progress=progress)
@@ -125,9 +147,10 @@ def experiment2(mode: str = "sum", duration: float = 6.0, robot: Robot | None = 
     :class:`wbc.sim.faults.Faults` of the run.
     """
     choice("mode", mode, MODES)
+    duration = positive("duration", duration)
+    faults = _faults(faults)
     robot = _robot(robot)
     ctrl = justin_stack(robot, mode)
-    duration = positive("duration", duration)
     pushes = [HumanPush(f"{arm}_tcp", target=[0.55, y, 1.12], stiffness=400.0, max_force=100.0,
                         start=min(0.5, 0.1 * duration), duration=max(duration - 2.0, 0.5 * duration), damping=10.0)
               for arm, y in (("left", -0.10), ("right", 0.10))]
@@ -144,6 +167,7 @@ def master_slave(master: str = "left", mode: str = "sum", duration: float = 9.0,
     import pinocchio as pin
 
     choice("mode", mode, MODES)
+    duration = positive("duration", duration)
     robot = _robot(robot)
     choice("master", master, tuple(robot.arms))
     slave = next(a for a in robot.arms if a != master)

@@ -86,7 +86,7 @@ class State:
         (self.M, self.L), (self.g, self.L_inv_diag) = self._ML, self._gLd
         self.T = 0.0
         self.min_pair = -1
-        self._rate = np.array([np.pi / 4e-3])  # for the task kernels: bound once, read every tick
+        self._rate = np.array([np.inf])  # for the task kernels: bound once, read every tick
         self._Minv, self._Minv_work, self._nle = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
         self._tick = 0
         self._lazy = {"Minv": -1, "nle": -1, "dJ": -1}
@@ -113,8 +113,7 @@ class State:
         """The largest rate c / m (1/s) that one damping term of a task may have: c its damping
         coefficient along a direction, m the robot's inertia along it. The controller sets it to
         pi / (4 (period + delay)) so that the sampled, delayed loop keeps 45 degrees of phase
-        margin on every term (docs/theory.md, "Delay"); inf means no bound. A State of its own
-        starts with a 1 kHz loop and no delay, pi / 4e-3 = 785 1/s."""
+        margin on every term (docs/theory.md, "Delay"); inf (a State of its own) means no bound."""
         return float(self._rate[0])
 
     @max_damping_rate.setter

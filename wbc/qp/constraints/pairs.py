@@ -18,7 +18,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.checks import positive
+from wbc.checks import positive, scalar
 from wbc.collision.repulsion import smoothstep
 from wbc.qp.constraints.base import Constraint
 
@@ -153,8 +153,9 @@ class PairBarriers(Constraint):
 
     Args:
         robot: the robot.
-        d_start: clearance (m) below which a pair gets its row.
-        k1 (1/s), k2 (1/s^2), margin (m), band (m), a_relax (m/s^2): see the module docstring.
+        d_start: clearance (m) below which a pair gets its row, >= 0.
+        k1 (1/s), k2 (1/s^2), margin (m), band (m), a_relax (m/s^2): see the module docstring; k1, k2
+            and band > 0, margin and a_relax >= 0 (each ValueError names the argument).
     """
 
     name = "pair_barriers"
@@ -162,9 +163,10 @@ class PairBarriers(Constraint):
     def __init__(self, robot, d_start: float, k1: float = 12.0, k2: float = 36.0, margin: float = 0.02,
                  band: float = 0.10, a_relax: float = 20.0):
         self.robot = robot
-        self.d_start = float(d_start)
+        self.d_start = scalar("d_start", d_start)
         self.k1, self.k2 = positive("k1", k1), positive("k2", k2)
-        self.margin, self.band, self.a_relax = float(margin), positive("band", band), float(a_relax)
+        self.margin, self.band = scalar("margin", margin), positive("band", band)
+        self.a_relax = scalar("a_relax", a_relax)
         self.rows = len(robot.skeleton.pairs)
         sk = robot.skeleton
         self._joint_a = sk.joint[sk.pair_index[:, 0]].copy()

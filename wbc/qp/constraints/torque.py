@@ -21,28 +21,33 @@ class TorqueBounds(Constraint):
 
     Args:
         robot: the robot; its effort limits (the URDF's) unless ``limit`` is given.
-        limit: (nv,) torque limits (N m), > 0.
+        limit: (nv,) torque limits (N m), > 0 (inf: none).
     """
 
     name = "torque_bounds"
 
     def __init__(self, robot, limit: np.ndarray | None = None):
-        lim = np.asarray(robot.effort_limit if limit is None else limit, dtype=float)
-        if lim.shape != (robot.nv,) or not np.all(lim > 0):
-            raise ValueError(f"limit must be ({robot.nv},) torques > 0 N m, got {limit!r}")
-        self.limit = lim
+        self._nv = robot.nv
+        self.limit = robot.effort_limit if limit is None else limit
 
     @property
     def limit(self) -> np.ndarray:
-        """The torque limits (nv,) N m; may be set (validated) or changed in place."""
-        return self._limit
+        """The torque limits (nv,) N m, a read-only view: set the attribute (validated) to change them."""
+        return self._view
 
     @limit.setter
     def limit(self, value) -> None:
-        lim = np.array(value, dtype=float)
-        if lim.ndim != 1 or not np.all(lim > 0):
-            raise ValueError(f"limit must be torques > 0 N m, one per joint, got {value!r}")
+        nv = self._nv
+        try:
+            lim = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            lim = None
+        if (lim is None or isinstance(value, bool | str) or lim.shape != (nv,) or np.any(np.isnan(lim))
+                or not np.all(lim > 0)):
+            raise ValueError(f"limit must be ({nv},) torques > 0 N m (inf for none), one per joint, got {value!r}")
         self._limit = lim
+        self._view = lim[:]
+        self._view.flags.writeable = False
 
     def bounds(self, state, lb: np.ndarray, ub: np.ndarray) -> None:
         """lb[:nv] >= -limit, ub[:nv] <= limit."""

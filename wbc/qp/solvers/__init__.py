@@ -24,7 +24,7 @@ def make_solver(solver: str | Solver) -> Solver:
     if isinstance(solver, Solver):
         return solver
     names = available_solvers()
-    if solver not in names:
+    if not isinstance(solver, str) or solver not in names:
         raise ValueError(f"solver must be one of {names} or a wbc.qp.solvers.Solver, got {solver!r}")
     if solver == "proxqp":
         return ProxQP()

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from wbc.checks import integer, positive
 from wbc.qp.solvers.base import Solver, SolverResult
 
 INF = 1e30  #: DAQP's infinity
@@ -19,7 +20,7 @@ class DAQP(Solver):
     Args:
         iter_limit: active-set iterations per solve.
         time_limit: seconds per solve (DAQP stops and reports when exceeded).
-        primal_tol: feasibility tolerance.
+        primal_tol: feasibility tolerance, > 0.
     """
 
     name = "daqp"
@@ -27,12 +28,9 @@ class DAQP(Solver):
     def __init__(self, iter_limit: int = 200, time_limit: float = 1e-3, primal_tol: float = 1e-7):
         import daqp  # an optional dependency (the dev extra); imported here so the rest works without it
 
-        if isinstance(iter_limit, bool) or not isinstance(iter_limit, int | np.integer) or iter_limit < 1:
-            raise ValueError(f"iter_limit must be an integer >= 1, got {iter_limit!r}")
-        if not (np.isfinite(time_limit) and time_limit > 0):
-            raise ValueError(f"time_limit must be finite and > 0 s, got {time_limit!r}")
+        self.iter_limit = integer("iter_limit", iter_limit, 1)
+        self.time_limit, self.primal_tol = positive("time_limit", time_limit), positive("primal_tol", primal_tol)
         self._daqp = daqp
-        self.iter_limit, self.time_limit, self.primal_tol = int(iter_limit), float(time_limit), float(primal_tol)
         self.max_iterations = self.iter_limit
         self._sense: dict[str, np.ndarray] = {}
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import proxsuite
 
+from wbc.checks import integer, positive
 from wbc.qp.solvers.base import Solver, SolverResult
 
 _OK = (proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED,
@@ -27,14 +28,12 @@ class ProxQP(Solver):
 
     name = "proxqp"
 
-    def __init__(self, eps_abs: float = 1e-7, max_iter: int = 50, max_iter_in: int = 20):
-        for arg, val in (("max_iter", max_iter), ("max_iter_in", max_iter_in)):
-            if isinstance(val, bool) or not isinstance(val, int | np.integer) or val < 1:
-                raise ValueError(f"{arg} must be an integer >= 1, got {val!r}")
-        if not (np.isfinite(eps_abs) and eps_abs > 0):
-            raise ValueError(f"eps_abs must be finite and > 0, got {eps_abs!r}")
-        self.eps_abs, self.max_iter, self.max_iter_in = float(eps_abs), int(max_iter), int(max_iter_in)
-        self.max_iterations = self.max_iter * self.max_iter_in
+    def __init__(self, eps_abs: float = 1e-7, max_iter: int = 3, max_iter_in: int = 4):
+        self.max_iter, self.max_iter_in = integer("max_iter", max_iter, 1), integer("max_iter_in", max_iter_in, 1)
+        self.eps_abs = positive("eps_abs", eps_abs)
+        # each outer iteration runs up to max_iter_in inner ones and one more (measured: 1050
+        # iterations with 50 x 20)
+        self.max_iterations = self.max_iter * (self.max_iter_in + 1)
         self._qps: dict[str, proxsuite.proxqp.dense.QP] = {}
 
     def _build(self, n: int, n_in: int) -> proxsuite.proxqp.dense.QP:

@@ -20,7 +20,7 @@ class QPSolversBackend(Solver):
     """
 
     def __init__(self, solver: str):
-        if solver not in qpsolvers.available_solvers:
+        if not isinstance(solver, str) or solver not in qpsolvers.available_solvers:
             raise ValueError(f"solver must be one of {qpsolvers.available_solvers}, got {solver!r}")
         self.name = f"qpsolvers:{solver}"
         self.solver = solver

@@ -1,0 +1,217 @@
+"""The fault-injection harness (wbc.sim.faults) and what the controller does against each fault:
+delay (told to the controller: damping bound and prediction), velocity noise (the filter), a biased
+torque estimate (bounded QP work), weak drives, lost commands; and the Log's decimation."""
+
+import numpy as np
+import pytest
+
+import wbc
+from wbc.sim.faults import Faults, Sensors
+from wbc.sim.report import limit_use
+from wbc.sim.scenarios import HumanPush, justin_stack
+
+
+def pushes():
+    """Experiment 2's pushes (both hands towards the mid-plane, 100 N), 3 s long."""
+    return [HumanPush(f"{arm}_tcp", target=[0.55, y, 1.12], stiffness=400.0, max_force=100.0, start=0.3,
+                      duration=2.5, damping=10.0) for arm, y in (("left", -0.10), ("right", 0.10))]
+
+
+def controller(robot, mode="sum", **kw):
+    """justin_stack's tasks in a controller with the given options (delay, velocity_cutoff, ...)."""
+    return wbc.Controller(robot, justin_stack(robot, mode).tasks, mode=mode, **kw)
+
+
+def run(robot, ctrl, faults, duration=3.0):
+    return wbc.Simulator(robot, ctrl, faults=faults).run(duration, disturbance=pushes(),
+                                                          record=("q", "v", "tau", "clearance"))
+
+
+# --- the harness itself --------------------------------------------------------------------------
+
+
+def test_delay_hands_the_controller_the_old_measurement(justin):
+    """With delay = 3 ticks the controller sees the plant's state of 3 ticks before (the first
+    measurement during the first ticks), t included."""
+    sensors = Sensors(justin, Faults(delay=0.003), 1e-3)
+    assert sensors.ticks == 3
+    qs = [justin.neutral() + 0.01 * k for k in range(6)]
+    seen = [sensors.measure(k * 1e-3, q, np.zeros(justin.nv), np.zeros(justin.nv)) for k, q in enumerate(qs)]
+    for k, (t, q, _, _) in enumerate(seen):
+        j = max(k - 3, 0)
+        assert t == pytest.approx(j * 1e-3)
+        np.testing.assert_array_equal(q, qs[j])
+
+
+def test_noise_and_bias_have_the_stated_statistics(justin):
+    """q, v noise with the stated standard deviations, tau_ext = true + bias + noise; reproducible
+    from the seed."""
+    f = Faults(q_noise=1e-3, v_noise=0.02, tau_ext_bias=10.0, tau_ext_noise=5.0, seed=7)
+    sensors = Sensors(justin, f, 1e-3)
+    q0, v0, e0 = justin.neutral(), np.zeros(justin.nv), np.ones(justin.nv)
+    samples = [sensors.measure(0.0, q0, v0, e0) for _ in range(4000)]
+    dq = np.array([justin.difference(q0, s[1]) for s in samples])
+    dv = np.array([s[2] for s in samples])
+    de = np.array([s[3] for s in samples]) - e0
+    assert np.std(dq) == pytest.approx(1e-3, rel=0.05)
+    assert np.std(dv) == pytest.approx(0.02, rel=0.05)
+    assert np.mean(de) == pytest.approx(10.0, abs=0.1) and np.std(de) == pytest.approx(5.0, rel=0.05)
+    again = Sensors(justin, f, 1e-3).measure(0.0, q0, v0, e0)
+    np.testing.assert_array_equal(again[2], samples[0][2])
+
+
+def test_weak_drives_and_lost_commands(justin):
+    """drive_limit = 0.3: the applied torque never exceeds 0.3 of the effort limits and the ticks
+    where the drives clipped are counted; drop = 0.2: about a fifth of the commands are lost and the
+    drives hold the last torque (the applied torque repeats)."""
+    ctrl = controller(justin)
+    log = wbc.Simulator(justin, ctrl, faults=Faults(drive_limit=0.3, drop=0.2, seed=2)).run(
+        1.0, disturbance=pushes())
+    assert np.all(np.abs(log.tau) <= 0.3 * justin.effort_limit * (1 + 1e-12))
+    assert log.peaks.saturated > 0
+    assert 150 < log.peaks.dropped < 250
+    repeats = np.all(log.tau[1:] == log.tau[:-1], axis=1).sum()
+    assert repeats >= log.peaks.dropped
+    assert log.min_clearance > 0
+
+
+def test_faults_are_checked():
+    for kw, msg in [({"delay": -1e-3}, "Faults.delay"), ({"v_noise": float("nan")}, "Faults.v_noise"),
+                    ({"drive_limit": 0.0}, r"Faults.drive_limit must be in \(0, 1\]"),
+                    ({"drop": 1.0}, r"Faults.drop must be in \[0, 1\)"), ({"seed": -1}, "Faults.seed"),
+                    ({"tau_ext_bias": [[1.0]]}, "Faults.tau_ext_bias")]:
+        with pytest.raises(ValueError, match=msg):
+            Faults(**kw)
+
+
+# --- delay ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("mode", ["sum", "qp"])
+def test_five_ms_delay_is_held_when_the_controller_is_told(justin, mode):
+    """5 ms between measurement and torque: untold, the wrists oscillate far past their speed
+    limits (sum mode); told (Controller(delay=5e-3)), the controller predicts over the delay and
+    bounds its damping, and the run stays within 1.0x the speed limits, contact free. A wrong
+    guess (told 3 ms, 7 ms) is held too."""
+    faults = Faults(delay=0.005)
+    told = run(justin, controller(justin, mode, delay=0.005), faults)
+    use = limit_use(told, justin)
+    assert use["speed"] <= 1.0 and use["beyond"] == 0.0 and told.min_clearance > 0.1
+    for guess in (0.003, 0.007):
+        assert limit_use(run(justin, controller(justin, mode, delay=guess), faults), justin)["speed"] <= 1.0
+    if mode == "sum":
+        untold = run(justin, controller(justin, mode), faults)
+        assert limit_use(untold, justin)["speed"] > 5.0
+
+
+def test_the_damping_bound_follows_period_and_delay(justin):
+    """max_damping_rate = pi / (4 (period + delay + filter lag)), so each damping term keeps 45
+    degrees of phase margin in the delayed loop (docs/theory.md, "Delay")."""
+    tasks = justin_stack(justin).tasks
+    assert wbc.Controller(justin, tasks).state.max_damping_rate == pytest.approx(np.pi / 4e-3)
+    c = wbc.Controller(justin, tasks, period=2e-3, delay=3e-3, velocity_cutoff=50.0)
+    assert c.state.max_damping_rate == pytest.approx(np.pi / (4 * (5e-3 + 1 / (2 * np.pi * 50.0))))
+
+
+def test_the_impedance_damping_is_capped_by_the_rate(justin):
+    """With a rate bound r, no Cartesian axis of an impedance damps faster than r: the joint-space
+    damping matrix B = -d tau / d v (finite differences) has every axis rate (J_i B^... ) at most r,
+    checked as the largest eigenvalue of M^-1 B of one axis alone."""
+    from wbc.tasks import CartesianImpedance
+
+    st = wbc.State(justin)
+    q = justin.neutral()
+    imp = CartesianImpedance(justin, "left_tcp", stiffness=[4000.0, 0.0, 0.0], rotational_stiffness=0.0,
+                             damping_ratio=1.0)
+    st.track("left_tcp")
+
+    def rate(r):
+        st.max_damping_rate = r
+        B = np.zeros((justin.nv, justin.nv))
+        for j in range(justin.nv):
+            v = np.zeros(justin.nv)
+            v[j] = 1e-6
+            st.update(q, v)
+            B[:, j] = -imp.torque(st) / 1e-6
+        st.update(q, np.zeros(justin.nv))
+        return np.linalg.eigvals(np.linalg.solve(st.M, B)).real.max()
+
+    free = rate(np.inf)
+    assert free > 50.0
+    assert rate(0.5 * free) == pytest.approx(0.5 * free, rel=1e-4)
+    assert rate(2.0 * free) == pytest.approx(free, rel=1e-4)
+
+
+# --- noise ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("mode", ["sum", "qp"])
+def test_velocity_noise_with_the_filter_keeps_the_torque_steady(justin, mode):
+    """0.01 rad/s of velocity noise (an encoder differentiated at 1 kHz): unfiltered, the torque
+    jumps by more than 4 N m per tick (p99.9); with the 50 Hz filter, p99.9 <= 5 N m and below
+    half the unfiltered figure, the run contact free."""
+    faults = Faults(v_noise=0.01, seed=3)
+    raw = run(justin, controller(justin, mode), faults)
+    filt = run(justin, controller(justin, mode, velocity_cutoff=50.0), faults)
+    p_raw = np.percentile(np.abs(np.diff(raw.tau, axis=0)), 99.9)
+    p_filt = np.percentile(np.abs(np.diff(filt.tau, axis=0)), 99.9)
+    assert p_raw > 4.0
+    assert p_filt <= 5.0 and p_filt < 0.5 * p_raw
+    assert filt.min_clearance > 0.1 and limit_use(filt, justin)["speed"] <= 1.0
+
+
+def test_the_filter_is_a_first_order_low_pass(justin):
+    """A step in v reaches 1 - exp(-2 pi f_c k T) of its height after k ticks."""
+    ctrl = wbc.Controller(justin, [wbc.tasks.GravityCompensation(justin)], velocity_cutoff=20.0)
+    q, v = justin.neutral(), np.zeros(justin.nv)
+    ctrl.compute(q, v, 0.0)
+    v[3] = 1.0
+    for k in range(1, 6):
+        ctrl.compute(q, v, k * 1e-3)
+        assert ctrl.state.v[3] == pytest.approx(1.0 - np.exp(-2 * np.pi * 20.0 * k * 1e-3), rel=1e-12)
+
+
+# --- the external-torque estimate (qp) -----------------------------------------------------------
+
+
+def test_a_biased_estimate_keeps_the_qp_bounded(justin):
+    """A constant 10 N m bias and 5 N m noise on tau_ext in qp mode, with the hands pushed together
+    (the joint rows then need a large slack, on which ProxQP alone needs thousands of iterations):
+    every solve stays within the iteration caps, none falls back or gives up a barrier, and the run
+    stays contact free."""
+    ctrl = controller(justin, "qp")
+    infos = []
+
+    def probe(t, state):
+        infos.append(ctrl.diagnostics.qp)
+        return np.zeros(justin.nv)
+
+    log = wbc.Simulator(justin, ctrl, faults=Faults(tau_ext_bias=10.0, tau_ext_noise=5.0, seed=5)).run(
+        3.0, disturbance=[*pushes(), probe], record=("clearance",))
+    solved = [i for i in infos if i is not None and i.status != "unconstrained"]
+    assert len(solved) > 100
+    # bounded work: ProxQP's cap, then DAQP's on the problems where ProxQP stopped at it
+    assert max(i.iterations for i in solved) <= ctrl.qp.solver.max_iterations + ctrl.qp.rescue.max_iterations
+    assert not any(i.fallback for i in solved)  # every solve answered: no barrier lost to a fallback
+    assert max(i.slack for i in solved) < 1.0  # measured 0.25 m/s^2: the biased prediction costs a little
+    assert log.min_clearance > 0
+
+
+# --- the log -------------------------------------------------------------------------------------
+
+
+def test_the_log_keeps_chosen_fields_every_kth_tick(justin):
+    """record and every: only the chosen fields are kept, one row in `every` ticks, and the peaks
+    are over every tick (the same as a full log's)."""
+    full = wbc.Simulator(justin, controller(justin)).run(1.0, disturbance=pushes())
+    thin = wbc.Simulator(justin, controller(justin)).run(1.0, disturbance=pushes(), record=("q",), every=10)
+    assert thin.q.shape == (100, justin.nq) and thin.v is None and thin.clearance is None and not thin.task_torques
+    np.testing.assert_array_equal(thin.q, full.q[::10])
+    np.testing.assert_array_equal(thin.t, full.t[::10])
+    assert thin.min_clearance == full.min_clearance == full.clearance.min()
+    np.testing.assert_array_equal(thin.peaks.speed, full.peaks.speed)
+    assert thin.nbytes < 0.05 * full.nbytes
+    with pytest.raises(ValueError, match="record: unknown fields"):
+        wbc.Simulator(justin, controller(justin)).run(0.01, record=("q", "qq"))
+    with pytest.raises(ValueError, match="every must be an integer >= 1"):
+        wbc.Simulator(justin, controller(justin)).run(0.01, every=0)
