@@ -33,7 +33,9 @@ The problem given to placo (placo 0.10.2)
   ours are impedances (tau = J^T (K e - D de)): the gains cannot be matched one to one.
 - ``add_joints_task`` towards robot.full(robot.neutral()) for all 18 URDF joints (torso_4 = 0,
   its coupled value), soft, weight POSTURE_WEIGHT, kp = POSTURE_KP: the weak posture task.
-- ``enable_torque_limits(True)``: hard |tau_j| <= the URDF effort limits on the 18 joints.
+- ``enable_torque_limits(True)``: hard |tau_j| <= the URDF effort limits on the 18 joints;
+  ``enable_joint_limits(True)`` and ``enable_velocity_limits(True)``: placo's joint position and
+  speed limits, as our stack has its JointLimitAvoidance task and every joint's QP rows.
 - ``add_avoid_self_collisions_constraint()`` configured ``"hard"``:
   ``self_collisions_trigger = 0.30`` m — a pair gets a constraint row when its distance (coal's
   min_distance, the clearance between the capsule surfaces, as our d_start) is below it, so the
@@ -133,6 +135,8 @@ def build(robot: wbc.Robot, d_start: float = D_START, coupled: bool = True):
     solver.dt = DT
     solver.gravity_only = True
     solver.enable_torque_limits(True)
+    solver.enable_joint_limits(True)
+    solver.enable_velocity_limits(True)
     for arm in robot.arms.values():
         task = solver.add_frame_task(arm.tcp, placo_robot.get_T_world_frame(arm.tcp))
         task.configure(arm.tcp, "soft", 1.0, 1.0)
