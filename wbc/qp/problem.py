@@ -230,6 +230,11 @@ class TorqueQP:
         self.pairs = PairBarriers(robot, d_start, s.k1, s.k2, s.margin, s.band, s.a_relax)
         self.joints = JointLimits(robot, s.joint_rows, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q)
         self.torque = TorqueBounds(robot)
+        try:
+            constraints = list(constraints)
+        except TypeError:
+            raise ValueError(f"constraints must be a list of wbc.qp.constraints.Constraint objects, "
+                             f"got {constraints!r}") from None
         for k, c in enumerate(constraints):
             if not (isinstance(c, Constraint) and isinstance(getattr(c, "rows", None), int) and c.rows >= 0):
                 raise ValueError(f"constraints[{k}] must be a wbc.qp.constraints.Constraint with rows >= 0, got {c!r}")
@@ -264,15 +269,18 @@ class TorqueQP:
 
     def warm(self, state: State) -> None:
         """Compile (or load) every kernel a QP tick may need, on this state, so that no tick of
-        the control loop compiles: assembly, the torque form and one solve. Leaves the solver's
-        warm start as it was."""
+        the control loop compiles: assembly, the torque form and one solve by the solver and by
+        the rescue solver of the single-level problem, which builds their problems here (the
+        first solve builds ProxQP's, measured 1.3 ms)."""
         if self._warm:
             return
         tau0 = np.zeros(self.nv)
         self.assemble(state, tau0, None)
         self.to_torque(state, tau0)
         feasible(tau0, self._qdd0, self.G, self.lq, self.uq, self.lb, self.ub)
-        self._call("warm", self.H, self.g, self.C, self.l, self.u)
+        self._try(self.solver, "single", self.H, self.g, self.C, self.l, self.u)
+        if self.rescue is not None:
+            self._try(self.rescue, "single", self.H, self.g, self.C, self.l, self.u)
         self._warm = True
 
     def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> bool:
