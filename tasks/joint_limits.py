@@ -72,6 +72,9 @@ class JointLimitAvoidance(Task):
         self._k = np.zeros(nv)
         self._tmax = np.zeros(nv)
         self._csat = np.zeros(nv)
+        # read-only views for the properties (the arrays themselves stay writable for the setters)
+        self._k_view, self._tmax_view = self._k[:], self._tmax[:]
+        self._k_view.flags.writeable = self._tmax_view.flags.writeable = False
         self.stiffness = stiffness
         self.max_torque = max_torque
         self.damping_ratio = damping_ratio
@@ -87,8 +90,8 @@ class JointLimitAvoidance(Task):
 
     @property
     def max_torque(self) -> np.ndarray:
-        """h's saturation (nv,) N m."""
-        return self._tmax
+        """h's saturation (nv,) N m (read-only: set the attribute to change it)."""
+        return self._tmax_view
 
     @max_torque.setter
     def max_torque(self, value) -> None:
@@ -97,8 +100,8 @@ class JointLimitAvoidance(Task):
 
     @property
     def stiffness(self) -> np.ndarray:
-        """k (nv,) N m/rad."""
-        return self._k
+        """k (nv,) N m/rad (read-only: set the attribute to change it)."""
+        return self._k_view
 
     @stiffness.setter
     def stiffness(self, value) -> None:

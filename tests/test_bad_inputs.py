@@ -3,8 +3,7 @@
 Each row is (id, call, expected error, regex): the call, given the module's shared objects, must
 raise a ValueError (or its subclass wbc.SkeletonError) whose message matches the regex, which names
 the offending argument or entry. A row whose expected error is None is a documented conversion or
-acceptance: the call asserts the result itself. Rows marked xfail need a change in a file this
-test's author does not own; the reason says which. Nothing may crash (segfault, hang) or escape as
+acceptance: the call asserts the result itself. Nothing may crash (segfault, hang) or escape as
 a bare KeyError, TypeError, ZeroDivisionError or IndexError: pytest.raises(ValueError) lets those
 through, and they fail the row.
 """
@@ -171,20 +170,14 @@ class Rows(Constraint):
     name = "joint_limits"
 
 
-def xf(reason: str):
-    return pytest.mark.xfail(strict=True, reason=reason)
-
-
 ROWS: dict[str, list] = {}
 
 
 def rows(entry: str, *table):
-    """Register the rows of one entry point: (id, call, error, regex[, xfail reason])."""
+    """Register the rows of one entry point: (id, call, error, regex)."""
     out = ROWS.setdefault(entry, [])
-    for r in table:
-        rid, call, err, match, *why = r
-        marks = [xf(why[0])] if why else []
-        out.append(pytest.param(call, err, match, id=f"{entry}:{rid}", marks=marks))
+    for rid, call, err, match in table:
+        out.append(pytest.param(call, err, match, id=f"{entry}:{rid}"))
 
 
 # ---------------------------------------------------------------- QPSettings
@@ -468,8 +461,7 @@ rows("State",
      ("update v NaN", lambda c: wbc.State(c.two).update(np.zeros(4), np.full(4, NAN)), ValueError, r"v must be finite"),
      ("max_damping_rate 0", lambda c: setattr(wbc.State(c.two), "max_damping_rate", 0.0), ValueError,
       r"max_damping_rate must be > 0"),
-     ("robot None", lambda c: wbc.State(None), ValueError, r"robot",
-      "needs a check that robot is a wbc.Robot in wbc/state/state.py State.__init__ (AttributeError today)"),
+     ("robot None", lambda c: wbc.State(None), ValueError, r"robot"),
      )
 
 
@@ -788,9 +780,9 @@ rows("JointLimitAvoidance",
      ("speed_on 1", lambda c: JointLimitAvoidance(c.two, speed_on=1.0), ValueError, r"speed_on must be in \[0, 1\)"),
      ("speed_gain -1", lambda c: JointLimitAvoidance(c.two, speed_gain=-1.0), ValueError, r"speed_gain must be"),
      ("max_torque[0] = NaN in place", lambda c: in_place(JointLimitAvoidance(c.two), "max_torque"), ValueError,
-      r"read-only", "needs max_torque to return a read-only view in tasks/joint_limits.py"),
+      r"read-only"),
      ("stiffness[0] = NaN in place", lambda c: in_place(JointLimitAvoidance(c.two), "stiffness"), ValueError,
-      r"read-only", "needs stiffness to return a read-only view in tasks/joint_limits.py"),
+      r"read-only"),
      )
 
 
@@ -818,22 +810,17 @@ def _t_backwards(c):
 
 
 rows("Controller",
-     ("robot None", lambda c: wbc.Controller(None, []), ValueError, r"robot must be a wbc\.Robot",
-      "needs a check that robot is a wbc.Robot in wbc/control/controller.py (AttributeError in State today)"),
-     ("tasks one task, not a list", lambda c: wbc.Controller(c.two, GravityCompensation(c.two)), ValueError, r"tasks",
-      "needs a check that tasks is a sequence in wbc/control/controller.py (TypeError from list() today)"),
+     ("robot None", lambda c: wbc.Controller(None, []), ValueError, r"robot must be a wbc\.Robot"),
+     ("tasks one task, not a list", lambda c: wbc.Controller(c.two, GravityCompensation(c.two)), ValueError, r"tasks"),
      ("tasks an object", lambda c: controller(c, [object()]), ValueError, r"tasks\[0\] must be a wbc\.tasks\.Task"),
      ("tasks duplicate names", lambda c: controller(c, [GravityCompensation(c.two), GravityCompensation(c.two)]),
       ValueError, r"tasks must have distinct names"),
      ("task of another robot", lambda c: controller(c, [JointPosture(c.justin)]), ValueError,
-      r"task 'posture' .*robot",
-      "needs a check in wbc/control/controller.py that every task's robot is the controller's (a task of another "
-      "robot is only caught by the tasks' own guard at the first compute)"),
+      r"task 'posture' .*robot"),
      ("mode bogus", lambda c: controller(c, mode="lqr"), ValueError, r"mode must be one of \('sum', 'qp'\)"),
      ("mode None", lambda c: controller(c, mode=None), ValueError, r"mode must be one of"),
      ("mode a list", lambda c: controller(c, mode=["sum"]), ValueError, r"mode must be one of"),
-     ("levels 5", lambda c: controller(c, levels=5), ValueError, r"levels",
-      "needs a check that levels is a sequence of sequences in wbc/control/priority.py resolve_levels (TypeError)"),
+     ("levels 5", lambda c: controller(c, levels=5), ValueError, r"levels"),
      ("levels a string", lambda c: controller(c, levels="gravity"),
       ValueError, r"levels\[0\] must be a non-empty list"),
      ("levels with an empty level", lambda c: controller(c, levels=[["gravity"], []]), ValueError,
@@ -857,8 +844,7 @@ rows("Controller",
      ("blend_time NaN", lambda c: controller(c, blend_time=NAN), ValueError, r"blend_time must be finite"),
      ("blend_time a string", lambda c: controller(c, blend_time="0.2"), ValueError, r"blend_time must be a number"),
      ("blend_time True", lambda c: controller(c, blend_time=True), ValueError, r"blend_time must be a number"),
-     ("blend_time of two", lambda c: controller(c, blend_time=[0.1, 0.2]), ValueError, r"blend_time",
-      "needs scalar() instead of float(nonnegative()) for blend_time in wbc/control/controller.py (TypeError today)"),
+     ("blend_time of two", lambda c: controller(c, blend_time=[0.1, 0.2]), ValueError, r"blend_time"),
      ("period 0", lambda c: controller(c, period=0.0), ValueError, r"period must be finite and > 0"),
      ("period -1e-3", lambda c: controller(c, period=-1e-3), ValueError, r"period must be finite and > 0"),
      ("period NaN", lambda c: controller(c, period=NAN), ValueError, r"period must be finite and > 0"),
@@ -866,8 +852,7 @@ rows("Controller",
      ("period a string", lambda c: controller(c, period="1e-3"), ValueError, r"period must be a number > 0"),
      ("delay -1", lambda c: controller(c, delay=-1.0), ValueError, r"delay must be finite and >= 0"),
      ("delay inf", lambda c: controller(c, delay=INF), ValueError, r"delay must be finite and >= 0"),
-     ("delay of two", lambda c: controller(c, delay=[0.0, 0.1]), ValueError, r"delay",
-      "needs scalar() instead of float(nonnegative()) for delay in wbc/control/controller.py (TypeError today)"),
+     ("delay of two", lambda c: controller(c, delay=[0.0, 0.1]), ValueError, r"delay"),
      ("velocity_cutoff 0", lambda c: controller(c, velocity_cutoff=0.0), ValueError, r"velocity_cutoff must be finite"),
      ("velocity_cutoff -5", lambda c: controller(c, velocity_cutoff=-5.0), ValueError, r"velocity_cutoff must be"),
      ("velocity_cutoff a string", lambda c: controller(c, velocity_cutoff="50"),
@@ -883,14 +868,13 @@ rows("Controller",
       r"constraints\[0\] must be a wbc\.qp\.constraints\.Constraint"),
      ("constraints with a duplicate name", lambda c: controller(c, constraints=[Rows()]), ValueError,
       r"constraints must have distinct names"),
-     ("constraints 5", lambda c: controller(c, constraints=5), ValueError, r"constraints",
-      "needs a check that constraints is a sequence in wbc/qp/problem.py TorqueQP.__init__ (TypeError from enumerate)"),
+     ("constraints 5", lambda c: controller(c, constraints=5), ValueError, r"constraints"),
      ("set mode bogus", lambda c: setattr(c.sum, "mode", "bogus"), ValueError, r"mode must be one of \('sum', 'qp'\)"),
      ("set mode None", lambda c: setattr(c.sum, "mode", None), ValueError, r"mode must be one of"),
      ("set torque_limit -1", lambda c: setattr(controller(c), "torque_limit", -1.0),
       ValueError, r"torque_limit must be"),
      ("torque_limit[0] = NaN in place", lambda c: in_place(controller(c), "torque_limit"), ValueError,
-      r"read-only", "needs the torque_limit property to return a read-only view in wbc/control/controller.py"),
+      r"read-only"),
      )
 
 rows("Controller.compute",
@@ -922,10 +906,8 @@ rows("Controller.compute",
       ValueError, r"tau_ext must be 17 numbers"),
      ("tau_ext 2-D (qp)", lambda c: compute(c.qp, c, tau_ext=np.zeros((17, 2))), ValueError, r"tau_ext must be 17"),
      ("tau_ext NaN (qp): documented fallback", _tau_ext_nan_fallback, None, None),
-     ("tau_ext a number (qp)", lambda c: compute(c.qp, c, tau_ext=5.0), ValueError, r"tau_ext must be 17 numbers",
-      "needs a shape check of tau_ext in wbc/control/controller.py compute (np.copyto broadcasts a scalar silently)"),
-     ("tau_ext short (sum)", lambda c: compute(c.sum, c, tau_ext=np.zeros(3)), ValueError, r"tau_ext must be 17",
-      "needs tau_ext checked in sum mode too in wbc/control/controller.py compute (ignored silently today)"),
+     ("tau_ext a number (qp)", lambda c: compute(c.qp, c, tau_ext=5.0), ValueError, r"tau_ext must be 17 numbers"),
+     ("tau_ext short (sum)", lambda c: compute(c.sum, c, tau_ext=np.zeros(3)), ValueError, r"tau_ext must be 17"),
      ("lists, ints, float32, read-only converted", _converted_inputs, None, None),
      )
 
@@ -944,10 +926,8 @@ rows("Simulator",
      ("dt True", lambda c: sim(c, dt=True), ValueError, r"dt must be a number > 0"),
      ("faults 5", lambda c: sim(c, faults=5), ValueError, r"faults must be a wbc\.sim\.faults\.Faults or None"),
      ("faults a dict", lambda c: sim(c, faults={"delay": 0.01}), ValueError, r"faults must be a wbc\.sim\.faults"),
-     ("controller None", lambda c: wbc.Simulator(c.two, None), ValueError, r"controller",
-      "needs a check that controller is a wbc.Controller in wbc/sim/simulator.py (AttributeError in run today)"),
-     ("controller of another robot", lambda c: wbc.Simulator(c.justin, c.two_ctrl), ValueError, r"robot",
-      "needs a check in wbc/sim/simulator.py that controller.robot is the simulated robot"),
+     ("controller None", lambda c: wbc.Simulator(c.two, None), ValueError, r"controller"),
+     ("controller of another robot", lambda c: wbc.Simulator(c.justin, c.two_ctrl), ValueError, r"robot"),
      )
 
 rows("Simulator.run",
@@ -961,20 +941,16 @@ rows("Simulator.run",
      ("q0 strings", lambda c: run(c, q0=["0"] * 4), ValueError, r"q0 must be an array of 4 numbers"),
      ("v0 long", lambda c: run(c, v0=np.zeros(5)), ValueError, r"v0 must have shape \(4,\)"),
      ("v0 inf", lambda c: run(c, v0=np.full(4, INF)), ValueError, r"v0 must be finite"),
-     ("disturbance 5", lambda c: run(c, disturbance=5), ValueError, r"disturbance",
-      "needs a non-callable, non-sequence disturbance refused in wbc/sim/simulator.py run (TypeError from list())"),
+     ("disturbance 5", lambda c: run(c, disturbance=5), ValueError, r"disturbance"),
      ("disturbance list with a number", lambda c: run(c, disturbance=[lambda t, s: np.zeros(4), 5]), ValueError,
       r"disturbance\[1\] must be callable"),
      ("disturbance returns 3 values", lambda c: run(c, disturbance=lambda t, st: np.zeros(3)), ValueError,
-      r"disturbance", "needs the disturbances' output checked (shape (nv,), finite) in wbc/sim/simulator.py run"),
-     ("disturbance returns NaN", _disturbance_nan, ValueError, r"disturbance",
-      "needs the disturbances' output checked (finite) in wbc/sim/simulator.py run (the plant goes NaN and the "
-      "controller reports q)"),
+      r"disturbance"),
+     ("disturbance returns NaN", _disturbance_nan, ValueError, r"disturbance"),
      ("record unknown field", lambda c: run(c, record=["q", "accel"]),
       ValueError, r"record: unknown fields \['accel'\]"),
      ("record a bogus string", lambda c: run(c, record="everything"), ValueError, r"record: unknown fields"),
-     ("record 5", lambda c: run(c, record=5), ValueError, r"record",
-      "needs a check that record is a str or a sequence of str in wbc/sim/simulator.py run (TypeError from set())"),
+     ("record 5", lambda c: run(c, record=5), ValueError, r"record"),
      ("every 0", lambda c: run(c, every=0), ValueError, r"every must be an integer >= 1"),
      ("every 1.5", lambda c: run(c, every=1.5), ValueError, r"every must be an integer >= 1"),
      ("every True", lambda c: run(c, every=True), ValueError, r"every must be an integer >= 1"),
@@ -1108,18 +1084,12 @@ rows("constraints",
 # ---------------------------------------------------------------- viz
 
 rows("viz",
-     ("clearance_level d_start a string", lambda c: viz.clearance_level(0.1, "0.3"), ValueError, r"d_start",
-      "needs d_start checked (a number > 0) in wbc/viz/viewer.py clearance_level (TypeError today)"),
-     ("SceneBuilder d_start a string", lambda c: viz.SceneBuilder(c.two, d_start="x"), ValueError, r"d_start",
-      "needs d_start checked with wbc.checks.positive in wbc/viz/viewer.py SceneBuilder"),
-     ("replay_html fps 0", lambda c: viz.replay_html(c.log, c.two, fps=0.0), ValueError, r"fps",
-      "needs fps checked (> 0) in wbc/viz/viewer.py replay_html (ZeroDivisionError today)"),
-     ("replay_html fps NaN", lambda c: viz.replay_html(c.log, c.two, fps=NAN), ValueError, r"fps",
-      "needs fps checked (finite) in wbc/viz/viewer.py replay_html"),
-     ("snapshot_html tick out of range", lambda c: viz.snapshot_html(c.log, c.two, 99), ValueError, r"\bi\b",
-      "needs i checked against len(log.t) in wbc/viz/viewer.py snapshot_html (IndexError today)"),
-     ("replay_html robot None", lambda c: viz.replay_html(c.log, None), ValueError, r"robot",
-      "needs robot checked in wbc/viz/viewer.py SceneBuilder (AttributeError today)"),
+     ("clearance_level d_start a string", lambda c: viz.clearance_level(0.1, "0.3"), ValueError, r"d_start"),
+     ("SceneBuilder d_start a string", lambda c: viz.SceneBuilder(c.two, d_start="x"), ValueError, r"d_start"),
+     ("replay_html fps 0", lambda c: viz.replay_html(c.log, c.two, fps=0.0), ValueError, r"fps"),
+     ("replay_html fps NaN", lambda c: viz.replay_html(c.log, c.two, fps=NAN), ValueError, r"fps"),
+     ("snapshot_html tick out of range", lambda c: viz.snapshot_html(c.log, c.two, 99), ValueError, r"\bi\b"),
+     ("replay_html robot None", lambda c: viz.replay_html(c.log, None), ValueError, r"robot"),
      )
 
 

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from wbc.checks import choice, nonnegative, positive
+from wbc.checks import check_robot, choice, positive, scalar
 from wbc.collision.repulsion import smoothstep
 from wbc.control.diagnostics import Diagnostics
 from wbc.control.priority import primary_jacobian, prioritised_torque, resolve_levels
@@ -89,11 +89,15 @@ class Controller:
                  backend: str = "analytic", qp_solver: str | Solver = "proxqp", qp_settings: QPSettings | None = None,
                  blend_time: float = 0.2, constraints: Sequence[Constraint] = (), period: float = 1e-3,
                  delay: float = 0.0, velocity_cutoff: float | None = None, torque_limit=None):
-        self.robot = robot
-        self.tasks = list(tasks)
+        self.robot = robot = check_robot(robot)
+        try:
+            self.tasks = list(tasks)
+        except TypeError:
+            raise ValueError(f"tasks must be a list of wbc.tasks.Task objects, got {tasks!r}") from None
         for k, task in enumerate(self.tasks):
             if not (callable(getattr(task, "compute", None)) and isinstance(getattr(task, "name", None), str)):
                 raise ValueError(f"tasks[{k}] must be a wbc.tasks.Task (a name and compute(state, out)), got {task!r}")
+            _check_task_robot(k, task, robot)
         names = [t.name for t in self.tasks]
         if len(set(names)) != len(names):
             raise ValueError(f"tasks must have distinct names, got {names}")
@@ -102,7 +106,7 @@ class Controller:
         self._blend_from: str | None = None
         self._blend_start: float | None = None
         self._blend_x, self._blend_carry = 1.0, 0.0  # the ramp's argument at the last tick; its start
-        self.blend_time = float(nonnegative("blend_time", blend_time))
+        self.blend_time = scalar("blend_time", blend_time)
         self._avoidance = [k for k, t in enumerate(self.tasks) if getattr(t, "d_start", None) is not None]
         for k in self._avoidance:
             sca = self.tasks[k]
@@ -113,7 +117,7 @@ class Controller:
         self.levels = None if levels is None else resolve_levels(self.tasks, levels)
         cutoff = max((self.tasks[k].d_start for k in self._avoidance), default=np.inf)
         self.state = State(robot, backend, jacobian_cutoff=cutoff)
-        self.period, self.delay = positive("period", period), float(nonnegative("delay", delay))
+        self.period, self.delay = positive("period", period), scalar("delay", delay)
         self.velocity_cutoff = None if velocity_cutoff is None else positive("velocity_cutoff", velocity_cutoff)
         lag = 0.0 if velocity_cutoff is None else 1.0 / (2.0 * np.pi * self.velocity_cutoff)
         self.state.max_damping_rate = np.pi / (4.0 * (self.period + self.delay + lag))
@@ -144,14 +148,15 @@ class Controller:
     @property
     def torque_limit(self) -> np.ndarray | None:
         """The sum mode's torque limits (nv,) N m, or None (no saturation). Set None for the
-        robot's effort limits, False for none, or (nv,) limits > 0 (validated)."""
-        return self._torque_limit
+        robot's effort limits, False for none, or (nv,) limits > 0 (validated). A read-only view:
+        set the attribute to change the limits."""
+        return self._torque_limit_view
 
     @torque_limit.setter
     def torque_limit(self, value) -> None:
         nv = self.robot.nv
         if value is False:
-            self._torque_limit = None
+            self._torque_limit = self._torque_limit_view = None
             return
         try:
             lim = np.array(self.robot.torque_limit if value is None else value, dtype=float)
@@ -160,6 +165,8 @@ class Controller:
         if lim.shape != (nv,) or np.any(np.isnan(lim)) or np.any(lim <= 0):
             raise ValueError(f"torque_limit must be None, False or ({nv},) limits > 0 N m, got {value!r}")
         self._torque_limit = lim
+        self._torque_limit_view = lim[:]  # the kernels read lim; a write into the view raises at once
+        self._torque_limit_view.flags.writeable = False
 
     @property
     def mode(self) -> str:
@@ -184,10 +191,18 @@ class Controller:
         time t (s).
 
         tau_ext: the external joint torque (nv,) N m as the joint torque sensors estimate it; the
-        QP mode uses it to predict the acceleration its barrier rows bound (the sum mode ignores it).
+        QP mode uses it to predict the acceleration its barrier rows bound (the sum mode ignores it,
+        but checks its shape); a tick whose tau_ext is not finite predicts with none (a fallback).
         """
         if not isinstance(t, int | float | np.integer | np.floating) or isinstance(t, bool) or not np.isfinite(t):
             raise ValueError(f"t must be a finite number (s), got {t!r}")
+        if tau_ext is not None:  # np.copyto below would broadcast a number or a (1,) silently
+            try:
+                ok = np.shape(tau_ext) == self._tau_ext.shape
+            except ValueError:  # ragged
+                ok = False
+            if not ok:
+                raise ValueError(f"tau_ext must be {self._shape[1]} numbers (N m), got {tau_ext!r}")
         if t < self._t_last:
             raise ValueError(f"t must not go backwards: got t = {t!r} s after a tick at {self._t_last!r} s; "
                              "call ctrl.reset() before a new run")
@@ -287,3 +302,18 @@ class Controller:
             vh = vh + dt * st.solve(tau - bias)
             qh = self.robot.integrate(qh, dt * vh)
         st.update(qh, vh, t + dt * len(self._inflight))
+
+
+def _check_task_robot(k: int, task, robot: Robot) -> None:
+    """Raise ValueError naming the task unless its robot attribute, if it has one, is the
+    controller's robot or one of its sizes (the criterion of the tasks' own guard at compute)."""
+    mine = getattr(task, "robot", None)
+    if mine is None or mine is robot:
+        return
+    if not isinstance(mine, Robot):
+        raise ValueError(f"task {task.name!r} (tasks[{k}]) has a robot attribute that is not a wbc.Robot: {mine!r}; "
+                         "build the task with the controller's robot")
+    if (mine.nq, mine.nv, len(mine.skeleton.pairs)) != (robot.nq, robot.nv, len(robot.skeleton.pairs)):
+        raise ValueError(f"task {task.name!r} (tasks[{k}]) was built for robot {mine.name!r} (nq = {mine.nq}, "
+                         f"nv = {mine.nv}) but the controller's robot is {robot.name!r} (nq = {robot.nq}, "
+                         f"nv = {robot.nv}); build the task with the controller's robot")

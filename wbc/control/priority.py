@@ -59,6 +59,10 @@ def resolve_levels(tasks: Sequence, levels: Sequence[Sequence]) -> list[list[int
     """The levels as lists of task indices; each level lists tasks (objects or names), every task
     in exactly one level."""
     names = [t.name for t in tasks]
+    try:
+        levels = list(levels)
+    except TypeError:
+        raise ValueError(f"levels must be a list of levels (lists of tasks or task names), got {levels!r}") from None
     out, seen = [], set()
     for n, level in enumerate(levels):
         if isinstance(level, str) or not isinstance(level, Sequence) or not level:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
-from wbc.checks import choice, positive
+from wbc.checks import check_robot, choice, positive
 from wbc.control.controller import Controller
 from wbc.model.robot import Robot
 from wbc.sim.faults import Faults, Sensors
@@ -140,7 +140,15 @@ class Simulator:
 
     def __init__(self, robot: Robot, controller: Controller, dt: float = 1e-3, torque_limits: bool = True,
                  faults: Faults | None = None, engine: str = "own"):
-        self.robot = robot
+        self.robot = robot = check_robot(robot)
+        if not isinstance(controller, Controller):
+            raise ValueError(f"controller must be a wbc.Controller, got {controller!r}")
+        mine = controller.robot
+        if mine is not robot and (mine.nq, mine.nv, len(mine.skeleton.pairs)) != \
+                (robot.nq, robot.nv, len(robot.skeleton.pairs)):
+            raise ValueError(f"controller: its robot {mine.name!r} (nq = {mine.nq}, nv = {mine.nv}) is not the "
+                             f"simulated robot {robot.name!r} (nq = {robot.nq}, nv = {robot.nv}); build the "
+                             "controller with the simulated robot")
         self.controller = controller
         self.dt = positive("dt", dt)
         self.torque_limits = bool(torque_limits)
@@ -172,13 +180,17 @@ class Simulator:
         duration = positive("duration", duration)
         if isinstance(every, bool) or not isinstance(every, int | np.integer) or every < 1:
             raise ValueError(f"every must be an integer >= 1, got {every!r}")
-        fields = set(FIELDS if record is None else ([record] if isinstance(record, str) else record))
+        fields = _fields(record)
         unknown = sorted(str(f) for f in fields - set(FIELDS))
         if unknown:
             raise ValueError(f"record: unknown fields {unknown}; they are {FIELDS}")
         q = robot.neutral() if q0 is None else robot.check_configuration(q0, "q0").copy()
         v = np.zeros(robot.nv) if v0 is None else robot.check_velocity(v0, "v0").copy()
-        dists = [] if disturbance is None else ([disturbance] if callable(disturbance) else list(disturbance))
+        try:
+            dists = [] if disturbance is None else ([disturbance] if callable(disturbance) else list(disturbance))
+        except TypeError:
+            raise ValueError(f"disturbance must be None, a callable (t, state) -> tau_ext or a list of them, "
+                             f"got {disturbance!r}") from None
         for k, dist in enumerate(dists):
             if not callable(dist):
                 raise ValueError(f"disturbance[{k}] must be callable (t, state) -> tau_ext, got {dist!r}")
@@ -224,6 +236,7 @@ class Simulator:
         pk = log.peaks
         tau_ext = np.zeros(nv)
         tau_prev = None
+        shape, outs = (nv,), [None] * len(dists)
         for i in tqdm(range(n), disable=not progress, unit="tick", desc="simulating"):
             t = i * dt
             # the controller sees the last tick's external torque, as a joint torque sensor reports it
@@ -249,8 +262,20 @@ class Simulator:
                 np.maximum(pk.dtau, np.abs(tau - tau_prev), out=pk.dtau)
             tau_prev = tau
             tau_ext = np.zeros(nv)
-            for dist in dists:
-                tau_ext += dist(t, plant)
+            if dists:
+                for k, dist in enumerate(dists):
+                    out = outs[k] = dist(t, plant)
+                    try:
+                        ok = np.shape(out) == shape
+                        if ok:
+                            tau_ext += out
+                    except (TypeError, ValueError):  # ragged, strings, complex
+                        ok = False
+                    if not ok:
+                        raise _bad_disturbance(dists, k, out, t, nv)
+                if not np.isfinite(tau_ext).all():
+                    bad = next((k for k, out in enumerate(outs) if not np.isfinite(out).all()), None)
+                    raise _bad_disturbance(dists, bad, None if bad is None else outs[bad], t, nv)
             np.minimum(pk.clearance, plant.pairs.clearance, out=pk.clearance)
             np.maximum(pk.speed, np.abs(v) / speed_limit, out=pk.speed)
             qv = q[qi]
@@ -307,3 +332,31 @@ def _overlay(log: Log, i: int):
 
 def _name(dist, k: int) -> str:
     return getattr(dist, "name", None) or f"disturbance{k}"
+
+
+def _fields(record) -> set:
+    """The fields to record: record is None (all), a field's name or a sequence of names."""
+    if record is None:
+        return set(FIELDS)
+    if isinstance(record, str):
+        return {record}
+    try:
+        names = list(record)
+    except TypeError:
+        names = None
+    if names is None or not all(isinstance(f, str) for f in names):
+        raise ValueError(f"record must be None, a field name or a list of field names of {FIELDS}, got {record!r}")
+    return set(names)
+
+
+def _bad_disturbance(dists, k: int | None, out, t: float, nv: int) -> ValueError:
+    """The error of a disturbance whose output at t is not (nv,) finite numbers (k None: every
+    output is finite, their sum is not)."""
+    if k is None:
+        return ValueError(f"disturbance: the sum of the disturbances' torques is not finite at t = {t:.6g} s")
+    try:
+        got = f"shape {np.shape(out)}" if np.shape(out) != (nv,) else f"{np.asarray(out)!r}"
+    except ValueError:
+        got = repr(out)
+    return ValueError(f"disturbance[{k}] ({_name(dists[k], k)!r}) must return the external torque as {nv} finite "
+                      f"numbers (N m), got {got} at t = {t:.6g} s")

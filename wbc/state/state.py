@@ -19,6 +19,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
+from wbc.checks import check_robot
 from wbc.collision.pairs import PairEvaluator, PairResult
 from wbc.model.robot import Robot
 from wbc.state import kernels
@@ -68,7 +69,7 @@ class State:
     """
 
     def __init__(self, robot: Robot, backend: str = "analytic", jacobian_cutoff: float = np.inf):
-        self.robot = robot
+        self.robot = robot = check_robot(robot)
         self.model = model = robot.model
         self.data = model.createData()
         self.evaluator = PairEvaluator(robot, backend, jacobian_cutoff)

@@ -34,6 +34,7 @@ from meshcat.animation import Animation
 from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
 from meshcat.path import Path as MPath
 
+from wbc.checks import check_robot, positive
 from wbc.collision.pairs import PairEvaluator
 from wbc.model.robot import Robot
 
@@ -48,7 +49,12 @@ _Y = np.array([0.0, 1.0, 0.0])
 
 
 def clearance_level(c: float, d_start: float) -> int:
-    """0 (c >= d_start), 1 (c >= 2/3 d_start), 2 (c >= 1/3 d_start) or 3."""
+    """0 (c >= d_start), 1 (c >= 2/3 d_start), 2 (c >= 1/3 d_start) or 3; d_start > 0 (m)."""
+    return _level(c, positive("d_start", d_start))
+
+
+def _level(c: float, d_start: float) -> int:
+    """clearance_level without the check of d_start (SceneBuilder's, checked once)."""
     if c >= d_start:
         return 0
     if c >= 2.0 * d_start / 3.0:
@@ -110,8 +116,8 @@ class SceneBuilder:
     """
 
     def __init__(self, robot: Robot, d_start: float = 0.30, targets=(), pushes=()):
-        self.robot = robot
-        self.d_start = float(d_start)
+        self.robot = robot = check_robot(robot)
+        self.d_start = positive("d_start", d_start)
         self.visual = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL) \
             if robot.urdf_path is not None else pin.GeometryModel()
         self.data = robot.model.createData()
@@ -181,7 +187,7 @@ class SceneBuilder:
         for k, seg in enumerate(sk.segments):
             a, b = A[k], B[k]
             pose = _pose(_align_y(b - a), 0.5 * (a + b))
-            level = clearance_level(seg_min[k], self.d_start)
+            level = _level(seg_min[k], self.d_start)
             for lv in range(len(LEVEL_COLOURS)):
                 path = f"skeleton/{seg.name}/{lv}"
                 out.append(Update(path, pose=pose if lv == level else None, visible=lv == level))
@@ -253,6 +259,7 @@ def overlay_from_log(log, i: int) -> Overlay:
 def replay_html(log, robot: Robot, path: str | Path | None = None, fps: float = 30.0) -> str:
     """A self-contained HTML page (meshcat viewer and an animation of the run) for a Log; written to
     path if given. Frames are taken every 1/fps s of simulated time."""
+    fps = positive("fps", fps)
     d_start = log.d_start if log.d_start is not None else 0.30
     scene = SceneBuilder(robot, d_start, targets=list(log.targets), pushes=list(log.forces))
     cmds = scene.objects()
@@ -280,7 +287,11 @@ def replay_html(log, robot: Robot, path: str | Path | None = None, fps: float = 
 
 
 def snapshot_html(log, robot: Robot, i: int, path: str | Path | None = None) -> str:
-    """A self-contained HTML page of tick i of a Log, without animation (for pictures)."""
+    """A self-contained HTML page of tick i of a Log (negative from the end), without animation
+    (for pictures)."""
+    n = len(log.t)
+    if isinstance(i, bool | np.bool_) or not isinstance(i, int | np.integer) or not -n <= i < n:
+        raise ValueError(f"i must be a tick index of the log, an integer in [-{n}, {n}), got {i!r}")
     d_start = log.d_start if log.d_start is not None else 0.30
     scene = SceneBuilder(robot, d_start, targets=list(log.targets), pushes=list(log.forces))
     html = static_html(scene.objects() + _commands(scene.updates(log.q[i], overlay_from_log(log, i))))
