@@ -18,7 +18,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_tick  # noqa: E402
-from common import interleaved, stats  # noqa: E402
+from common import interleaved, stats, ticker  # noqa: E402
 
 import wbc  # noqa: E402
 from wbc.sim.scenarios import justin_stack  # noqa: E402
@@ -39,11 +39,12 @@ def run(states=None, rounds: int = 10, subset: int = 2200) -> dict:
     placos = {"placo": bench_placo.build(robot), "placo_free": bench_placo.build(robot, coupled=False)}
     inputs = [(q, v, t, placos["placo"][2](q, v), placos["placo_free"][2](q, v)) for q, v, t in sub]
     solved = []
+    probe = ticker(ours["qp_proxqp"])
     for q, v, t in sub:  # which states make our QP solve (the same for both solvers: the same rows)
-        ours["qp_proxqp"].compute(q, v, t)
+        probe((q, v, t))
         solved.append(ours["qp_proxqp"].diagnostics.qp.status != "unconstrained")
     solved = np.array(solved)
-    fns = {name: (lambda c: lambda x: c.compute(x[0], x[1], x[2]))(ctrl) for name, ctrl in ours.items()}
+    fns = {name: ticker(ctrl) for name, ctrl in ours.items()}
     ticks = {k: bench_placo.make_tick(*p[:2]) for k, p in placos.items()}
     fns["placo"] = lambda x: ticks["placo"](x[3])
     fns["placo_free"] = lambda x: ticks["placo_free"](x[4])

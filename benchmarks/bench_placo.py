@@ -75,7 +75,7 @@ import placo
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_tick  # noqa: E402
-from common import interleaved, sample, stats  # noqa: E402
+from common import interleaved, sample, stats, ticker  # noqa: E402
 
 import wbc  # noqa: E402
 from wbc.collision.pairs import PairEvaluator  # noqa: E402
@@ -252,9 +252,10 @@ def sanity(robot: wbc.Robot, states) -> None:
           f"{len(robot.skeleton.pairs)}); max |placo distance - our clearance| over {len(qs)} configurations "
           f"{err:.2e} m ({'ok' if err < 1e-6 else 'MISMATCH'} at 1e-6)")
     ctrl = justin_stack(robot, "sum")
+    tick = ticker(ctrl)
     ours = []
-    for q, v, t in states[::10]:
-        ctrl.compute(q, v, t)
+    for x in states[::10]:
+        tick(x)
         ours.append(len(ctrl.diagnostics.active))
     k = int(np.argmax(ours)) * 10
     q, v, t = states[k]
@@ -302,7 +303,7 @@ def main(min_ticks: int = 20000, rounds: int = 10) -> None:
     p_c, p_f = build(robot), build(robot, coupled=False)
     inputs = [(q, v, t, p_c[2](q, v), p_f[2](q, v)) for q, v, t in sub]
     tick_c, tick_f = make_tick(*p_c[:2]), make_tick(*p_f[:2])
-    samples = interleaved({"ours": lambda x: ctrl.compute(x[0], x[1], x[2]), "placo": lambda x: tick_c(x[3]),
+    samples = interleaved({"ours": ticker(ctrl), "placo": lambda x: tick_c(x[3]),
                            "placo_free": lambda x: tick_f(x[4])}, inputs, rounds=rounds)
     st = {k: stats(v) for k, v in samples.items()}
     print(f"interleaved, {rounds} rounds over {len(inputs)} states:")

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import sample, stats  # noqa: E402
+from common import sample, stats, ticker  # noqa: E402
 
 import wbc  # noqa: E402
 from wbc.sim.scenarios import justin_stack  # noqa: E402
@@ -31,10 +31,12 @@ def run(mode: str = "sum", min_ticks: int = 20000, states=None) -> dict:
     states = trajectory(robot, mode) if states is None else states
     ctrl = justin_stack(robot, mode)
     repeat = max(1, -(-min_ticks // len(states)))
-    s = sample(lambda x: ctrl.compute(*x), states, repeat=repeat)
+    tick = ticker(ctrl)
+    s = sample(tick, states, repeat=repeat)
     active = []
+    tick = ticker(ctrl)
     for x in states[::50]:
-        ctrl.compute(*x)
+        tick(x)
         active.append(len(ctrl.diagnostics.active))
     return {"mode": mode, **stats(s), "mean_active_pairs": float(np.mean(active)),
             "max_active_pairs": int(max(active))}

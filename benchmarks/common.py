@@ -23,6 +23,20 @@ def sample(fn: Callable[[object], object], inputs: Sequence, repeat: int = 1, wa
     return out
 
 
+def ticker(ctrl) -> Callable[[Sequence], np.ndarray]:
+    """fn((q, v, t, ...)) = ctrl.compute(q, v, t): a replay of recorded states, which starts a new
+    run (ctrl.reset(), about a microsecond) where the states' time wraps around."""
+    last = [np.inf]
+
+    def tick(x):
+        if x[2] < last[0]:
+            ctrl.reset()
+        last[0] = x[2]
+        return ctrl.compute(x[0], x[1], x[2])
+
+    return tick
+
+
 def stats(samples: np.ndarray) -> dict[str, float]:
     """Median, p99 and p99.9 in microseconds."""
     us = samples * 1e6

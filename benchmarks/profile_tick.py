@@ -16,6 +16,7 @@ import bench_tick  # noqa: E402
 import wbc  # noqa: E402
 from wbc.control.controller import _sum_rows  # noqa: E402
 from wbc.control.diagnostics import Diagnostics  # noqa: E402
+from wbc.control.saturation import saturate  # noqa: E402
 from wbc.sim.scenarios import justin_stack  # noqa: E402
 
 
@@ -45,6 +46,10 @@ def run(states=None, mode: str = "sum") -> dict:
         tau = np.empty(robot.nv)
         _sum_rows(rows, U, tau, bad)
         rec("sum of the rows", clock() - a)
+        a = clock()
+        tau_sat = np.empty(robot.nv)
+        saturate(tau, rows, ctrl._protected, ctrl._torque_limit, tau_sat)
+        rec("saturation (safety first)", clock() - a)
         info = None
         if mode == "qp":
             a = clock()
@@ -55,7 +60,7 @@ def run(states=None, mode: str = "sum") -> dict:
             rec("QP: nonlinear effects (pinocchio)", b - a)
             rec("QP: rows and the check of tau0", c - b)
             if not feasible:
-                tau, info = qp.solve(st, tau)
+                tau, info = qp.solve(st, tau, None, None, tau_sat)
                 rec("QP: form and solve (solved ticks only, share of all)", (clock() - c) * 1.0)
             else:
                 rec("QP: form and solve (solved ticks only, share of all)", 0.0)

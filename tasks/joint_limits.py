@@ -10,7 +10,6 @@ from wbc.checks import nonnegative, positive, scalar
 from wbc.collision.repulsion import SHAPES, saturation_clearance, shape_value, smoothstep
 from wbc.model.robot import Robot
 from wbc.state import State
-from wbc.state.kernels import inverse_quadratic
 
 from .base import Task
 
@@ -81,7 +80,6 @@ class JointLimitAvoidance(Task):
         self.speed_on = speed_on
         self.speed_gain = speed_gain
         self.h = np.zeros((2, nv))  #: last tick: repulsion of the (upper, lower) limit per coordinate (N m)
-        self._scratch = np.zeros((2, nv))
 
     @property
     def band(self) -> float:
@@ -154,30 +152,26 @@ class JointLimitAvoidance(Task):
         """The limits' torque (nv,) N m into out; returns their potential (J)."""
         return limit_torque(state.q, self.robot.q_index_of_v, state.v, self._lower, self._upper, self._vmax,
                             self._code, self._k, self._band, self._tmax, self._csat, self._zeta, self._von,
-                            self._gamma, state.L, state.L_inv_diag, state._rate, out, self.h, self._scratch)
+                            self._gamma, state.Minv_diag, state._rate, out, self.h)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, csat, zeta, v_on, gamma, L, Ld, rate,
-                 out, h, scratch):  # pragma: no cover - compiled
+def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, csat, zeta, v_on, gamma, minv_diag,
+                 rate, out, h):  # pragma: no cover - compiled
     """out = the limits' torque (see :class:`JointLimitAvoidance`); h (2, nv) the (upper, lower)
-    repulsions; scratch (2, nv); each damping term capped at rate[0] m_i (State.max_damping_rate;
-    gamma < 0: gamma = rate[0], or DEFAULT_RATE when the State has no bound).
-    Returns the potential (J)."""
+    repulsions; minv_diag = diag(M^-1), so m_i = 1 / minv_diag[i]; each damping term capped at
+    rate[0] m_i (State.max_damping_rate; gamma < 0: gamma = rate[0], or DEFAULT_RATE when the State
+    has no bound). Returns the potential (J)."""
     nv = v.shape[0]
-    e, y = scratch[0], scratch[1]
     d1 = band / 3.0
     U = 0.0
-    e[:] = 0.0
     for i in range(nv):
         out[i] = 0.0
         h[0, i] = 0.0
         h[1, i] = 0.0
         if not np.isfinite(upper[i] - lower[i]) and not np.isfinite(vmax[i]):
             continue
-        e[i] = 1.0
-        m_inv = inverse_quadratic(L, Ld, e, y)
-        e[i] = 0.0
+        m_inv = minv_diag[i]
         m = 1.0 / m_inv if m_inv > 1e-12 else 0.0
         q = q_config[q_index[i]]
         if np.isfinite(upper[i] - lower[i]) and k[i] > 0.0:

@@ -11,7 +11,6 @@ from wbc.checks import check_robot, check_same_robot, nonnegative, string
 from wbc.control.priority import EPS
 from wbc.model.robot import Robot
 from wbc.state import State
-from wbc.state.kernels import inverse_quadratic
 
 from .base import Task
 
@@ -104,10 +103,10 @@ class JointPosture(Task):
             check_same_robot(self, state)
         if self.robot.euclidean:  # q (-) q_ref = q - q_ref, formed in the kernel
             return posture_torque(state.q, self._q_ref, state.v, self.joints, self._K, self._D, self._critical,
-                                  state.M, state.L, state.L_inv_diag, state._rate, out)
+                                  state.M, state.Minv_diag, state._rate, out)
         e = self.robot.difference(self._q_ref, state.q)
         return posture_torque(e, self._zero, state.v, self.joints, self._K, self._D, self._critical, state.M,
-                              state.L, state.L_inv_diag, state._rate, out)
+                              state.Minv_diag, state._rate, out)
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
@@ -118,23 +117,17 @@ def _read_only(a: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def posture_torque(q, q_ref, v, joints, K, D, critical, M, L, Ld, rate, out):  # pragma: no cover - compiled
+def posture_torque(q, q_ref, v, joints, K, D, critical, M, minv_diag, rate, out):  # pragma: no cover - compiled
     """out = -K e - D v on the joints with e = q - q_ref (nv,) (D_i = 2 sqrt(K_i M_ii) if critical),
-    D_i capped at rate[0] / (M^-1)_ii (M = L L^T, Ld = 1 / diag(L); State.max_damping_rate);
-    returns U."""
+    D_i capped at rate[0] / (M^-1)_ii (minv_diag = diag(M^-1); State.max_damping_rate); returns U."""
     out[:] = 0.0
     U = 0.0
-    nv = v.shape[0]
-    e = np.zeros(nv)
-    y = np.empty(nv)
     for n in range(joints.shape[0]):
         i = joints[n]
         ei = q[i] - q_ref[i]
         d = 2.0 * np.sqrt(K[n] * M[i, i]) if critical else D[n]
         if rate[0] < np.inf:
-            e[i] = 1.0
-            d = min(d, rate[0] / max(inverse_quadratic(L, Ld, e, y), 1e-12))
-            e[i] = 0.0
+            d = min(d, rate[0] / max(minv_diag[i], 1e-12))
         out[i] = -K[n] * ei - d * v[i]
         U += 0.5 * K[n] * ei * ei
     return U

@@ -251,3 +251,13 @@ def test_update_takes_any_array_like_input(justin):
         np.testing.assert_array_equal(st.pairs.clearance, ref.pairs.clearance)
     st.update(q.astype(np.float32), v.astype(np.float32))
     np.testing.assert_allclose(st.q, q, rtol=1e-6)
+
+
+def test_the_inverse_mass_diagonal_is_numpys(justin):
+    """State.Minv_diag = diag(inv(M)) at random configurations (the effective inertias 1/(M^-1)_ii
+    the tasks' damping bounds use)."""
+    st = wbc.State(justin)
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        st.update(justin.random_configuration(rng), np.zeros(justin.nv))
+        np.testing.assert_allclose(st.Minv_diag, np.diag(np.linalg.inv(st.M)), rtol=1e-10)

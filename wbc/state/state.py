@@ -90,7 +90,8 @@ class State:
         self._rate = np.array([np.inf])  # for the task kernels: bound once, read every tick
         self._Minv, self._Minv_work, self._nle = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
         self._tick = 0
-        self._lazy = {"Minv": -1, "nle": -1, "dJ": -1}
+        self._lazy = {"Minv": -1, "Minv_diag": -1, "nle": -1, "dJ": -1}
+        self._Minv_diag = np.zeros(nv)
         pin.crba(model, self.data, pin.neutral(model), pin.Convention.WORLD)
         self._X, viewed = placements(self.data, model.njoints)
         #: the placements are copied from data.oMi each tick when no view of them could be taken
@@ -190,6 +191,14 @@ class State:
         if self._fresh("Minv"):
             kernels.cholesky_inverse(self.L, self._Minv, self._Minv_work)
         return self._Minv
+
+    @property
+    def Minv_diag(self) -> np.ndarray:
+        """diag(M^-1) (nv,), 1/(kg m^2) or 1/kg: 1/(M^-1)_ii is coordinate i's effective inertia
+        with the other coordinates free. From L, once per tick (the tasks' damping bounds read it)."""
+        if self._fresh("Minv_diag"):
+            kernels.inverse_diagonal(self.L, self._Minv_diag, self._Minv_work)
+        return self._Minv_diag
 
     @property
     def nle(self) -> np.ndarray:
