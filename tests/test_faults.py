@@ -215,3 +215,15 @@ def test_the_log_keeps_chosen_fields_every_kth_tick(justin):
         wbc.Simulator(justin, controller(justin)).run(0.01, record=("q", "qq"))
     with pytest.raises(ValueError, match="every must be an integer >= 1"):
         wbc.Simulator(justin, controller(justin)).run(0.01, every=0)
+
+
+def test_a_nan_estimate_in_the_prediction_is_a_recorded_fallback(justin):
+    """With a told delay, a NaN tau_ext is left out of the prediction (taken as zero) and the
+    diagnostics say so; the torque stays finite."""
+    ctrl = controller(justin, delay=0.003)
+    q, v = justin.neutral(), np.zeros(justin.nv)
+    for k in range(4):
+        ctrl.compute(q, v, k * 1e-3, np.zeros(justin.nv))
+    tau = ctrl.compute(q, v, 4e-3, np.full(justin.nv, np.nan))
+    assert np.all(np.isfinite(tau))
+    assert "tau_ext not finite" in ctrl.diagnostics.fallback

@@ -217,12 +217,11 @@ class Controller:
                 vf += self._alpha * (st.v - vf)
             v = vf.copy()
             st.update(q, v, t)
-        if self._inflight:
-            self._predict(q, v, t, tau_ext)
+        ignored = self._predict(q, v, t, tau_ext) if self._inflight else False
         rows = np.empty(self._shape)  # this tick's own: the diagnostics keep it
         U = np.array([compute(st, out) for compute, out in zip(self._calls, rows, strict=True)])
         tau = np.empty(self._shape[1])
-        fallback = None
+        fallback = "tau_ext not finite: the prediction over the delay ignored it this tick" if ignored else None
         if not _sum_rows(rows, U, tau, self._bad):
             bad = [n for n, b in zip(self.task_names, self._bad, strict=True) if b]
             fallback = f"non-finite output from {bad}: dropped this tick"
@@ -289,19 +288,21 @@ class Controller:
         """Move the State from the measurement (q, v) at t to the prediction at t + delay: the
         torques commanded during the last delay / period ticks, still on their way to (or
         through) the plant, integrated with the measured state's M and h (semi-implicit Euler,
-        as :class:`wbc.Simulator` steps). Model errors and unmeasured forces stay uncompensated."""
+        as :class:`wbc.Simulator` steps) and tau_ext. Model errors and unmeasured forces stay
+        uncompensated. Returns whether a non-finite tau_ext was ignored (taken as zero)."""
         st, dt = self.state, self.period
-        ext = 0.0
+        ext, ignored = 0.0, False
         if tau_ext is not None:
             ext = np.asarray(tau_ext, dtype=float)
-            if ext.shape != (self.robot.nv,) or not np.all(np.isfinite(ext)):
-                ext = 0.0
+            if not np.all(np.isfinite(ext)):
+                ext, ignored = 0.0, True
         bias = st.nle - ext
         qh, vh = q, np.array(v, dtype=float)
         for tau in self._inflight:
             vh = vh + dt * st.solve(tau - bias)
             qh = self.robot.integrate(qh, dt * vh)
         st.update(qh, vh, t + dt * len(self._inflight))
+        return ignored
 
 
 def _check_task_robot(k: int, task, robot: Robot) -> None:
