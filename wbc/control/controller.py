@@ -79,7 +79,8 @@ class Controller:
             protected ones are touched); None: the robot's effort limits (``robot.torque_limit``);
             False: no saturation. The QP mode has the torque limits as hard bounds.
 
-    ``compute(q, v, t)`` returns tau (nv,) and keeps the tick's :class:`Diagnostics` in
+    Building the controller calls every task once, on the State at the neutral posture, so that
+    no tick compiles. ``compute(q, v, t)`` returns tau (nv,) and keeps the tick's :class:`Diagnostics` in
     ``ctrl.diagnostics``; ``ctrl.state`` is the tick's :class:`wbc.state.State`. The tasks that
     declare a ``d_start`` (the skeleton's avoidance) set the pairs whose Jacobians the State
     computes and the QP's barrier rows.
@@ -142,8 +143,22 @@ class Controller:
         self._protected = np.array([bool(getattr(t, "protected", False)) for t in self.tasks], dtype=np.bool_)
         self.torque_limit = torque_limit
         self.diagnostics: Diagnostics | None = None
+        self._warm_tick()
         if self._mode == "qp":
             self.qp.warm(self.state)
+
+    def _warm_tick(self) -> None:
+        """Compile (or load from numba's cache) every kernel of the summation path, on the State
+        at the neutral posture: every task once, the sum, the saturation and the priority
+        projection, so that the first tick of the control loop compiles nothing (it took 20 ms
+        with a warm cache, seconds on an empty one)."""
+        st, rows = self.state, np.empty(self._shape)
+        U = np.array([compute(st, out) for compute, out in zip(self._calls, rows, strict=True)])
+        tau = np.empty(self._shape[1])
+        _sum_rows(rows, U, tau, self._bad)
+        if self.levels is not None:
+            tau = prioritised_torque(st, rows, self.levels, self.tasks)
+        saturate(tau, rows, self._protected, self.robot.torque_limit, np.empty_like(tau))
 
     @property
     def torque_limit(self) -> np.ndarray | None:

@@ -28,7 +28,7 @@ class ProxQP(Solver):
 
     name = "proxqp"
 
-    def __init__(self, eps_abs: float = 1e-7, max_iter: int = 3, max_iter_in: int = 4):
+    def __init__(self, eps_abs: float = 1e-7, max_iter: int = 2, max_iter_in: int = 3):
         self.max_iter, self.max_iter_in = integer("max_iter", max_iter, 1), integer("max_iter_in", max_iter_in, 1)
         self.eps_abs = positive("eps_abs", eps_abs)
         # each outer iteration runs up to max_iter_in inner ones and one more (measured: 1050
