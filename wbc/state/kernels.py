@@ -157,16 +157,23 @@ def cholesky_solve(L, b, out):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, error_model="numpy")
-def inverse_diagonal(L, out, W):  # pragma: no cover - compiled
-    """out = diag(M^-1) (n,) for M = L L^T: sum over k >= i of (L^-1)[k, i]^2; W (n, n) is scratch."""
+def lower_inverse(L, W):  # pragma: no cover - compiled
+    """W's lower triangle = L^-1 for a lower-triangular L (n, n)."""
     n = L.shape[0]
-    for j in range(n):
+    for j in range(n):  # column j of L^-1, from the diagonal down
         W[j, j] = 1.0 / L[j, j]
         for i in range(j + 1, n):
             s = 0.0
             for k in range(j, i):
                 s -= L[i, k] * W[k, j]
             W[i, j] = s / L[i, i]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def inverse_diagonal(L, out, W):  # pragma: no cover - compiled
+    """out = diag(M^-1) (n,) for M = L L^T: sum over k >= i of (L^-1)[k, i]^2; W (n, n) is scratch."""
+    n = L.shape[0]
+    lower_inverse(L, W)
     for i in range(n):
         s = 0.0
         for k in range(i, n):
@@ -178,13 +185,7 @@ def inverse_diagonal(L, out, W):  # pragma: no cover - compiled
 def cholesky_inverse(L, out, W):  # pragma: no cover - compiled
     """out = M^-1 = L^-T L^-1 for M = L L^T; W (n, n) is scratch (L^-1 in its lower triangle)."""
     n = L.shape[0]
-    for j in range(n):  # column j of L^-1, from the diagonal down
-        W[j, j] = 1.0 / L[j, j]
-        for i in range(j + 1, n):
-            s = 0.0
-            for k in range(j, i):
-                s -= L[i, k] * W[k, j]
-            W[i, j] = s / L[i, i]
+    lower_inverse(L, W)
     for i in range(n):  # (L^-T L^-1)[i, j] = sum over k >= max(i, j) of W[k, i] W[k, j]
         for j in range(i + 1):
             s = 0.0
