@@ -227,3 +227,21 @@ def test_a_nan_estimate_in_the_prediction_is_a_recorded_fallback(justin):
     tau = ctrl.compute(q, v, 4e-3, np.full(justin.nv, np.nan))
     assert np.all(np.isfinite(tau))
     assert "tau_ext not finite" in ctrl.diagnostics.fallback
+
+
+def test_the_plant_moves_correctly_through_lost_commands(justin):
+    """With lost commands the plant still integrates its own current state: replaying the logged
+    torques through a State of our own gives the logged motion (a stale State on a lost tick would
+    not)."""
+    q0 = justin.neutral()
+    q0[[3, 10]] += 0.4
+    tasks = [wbc.tasks.GravityCompensation(justin), wbc.tasks.JointPosture(justin, stiffness=80.0)]
+    ctrl = wbc.Controller(justin, tasks)
+    log = wbc.Simulator(justin, ctrl, faults=Faults(drop=0.3, seed=4)).run(0.2, q0=q0, record=("q", "v", "tau"))
+    assert log.peaks.dropped > 30
+    st, q, v = wbc.State(justin), q0.copy(), np.zeros(justin.nv)
+    for k in range(len(log.t)):
+        np.testing.assert_allclose(log.q[k], q, rtol=0, atol=1e-12)
+        st.update(q, v)
+        v = v + 1e-3 * st.solve(log.tau[k] - st.nle)
+        q = justin.integrate(q, 1e-3 * v)

@@ -248,7 +248,7 @@ class Simulator:
             else:
                 tau = ctrl.compute(qm, vm, tm, ext)
                 diag = ctrl.diagnostics
-            if plant is not ctrl.state:
+            if plant is not ctrl.state or diag is None:  # a lost command left ctrl.state at the last tick
                 plant.update(q, v, t)
             ratio = np.abs(tau) / robot.torque_limit
             np.maximum(pk.command, ratio, out=pk.command)
