@@ -28,7 +28,7 @@ class JointLimitAvoidance(Task):
     and w a C1 ramp over the band. Near the speed limit a damping -b_i v_i with
     b_i = gamma m_i smoothstep((|v_i| / vmax_i - v_on) / (1 - v_on)) acts: zero below v_on vmax,
     the full gamma m_i at the limit (by default gamma is the largest rate the loop holds). Both
-    damping terms only dissipate (-c v_i^2 <= 0), and each is capped at r m_i,
+    damping terms only dissipate (-c v_i^2 <= 0), and their sum on a joint is capped at r m_i,
     r = ``State.max_damping_rate``, what the delayed loop holds.
 
     Args:
@@ -159,9 +159,9 @@ class JointLimitAvoidance(Task):
 def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, csat, zeta, v_on, gamma, minv_diag,
                  rate, out, h):  # pragma: no cover - compiled
     """out = the limits' torque (see :class:`JointLimitAvoidance`); h (2, nv) the (upper, lower)
-    repulsions; minv_diag = diag(M^-1), so m_i = 1 / minv_diag[i]; each damping term capped at
-    rate[0] m_i (State.max_damping_rate; gamma < 0: gamma = rate[0], or DEFAULT_RATE when the State
-    has no bound). Returns the potential (J)."""
+    repulsions; minv_diag = diag(M^-1), so m_i = 1 / minv_diag[i]; a joint's damping (band and
+    speed terms) capped at rate[0] m_i (State.max_damping_rate; gamma < 0: gamma = rate[0], or
+    DEFAULT_RATE when the State has no bound). Returns the potential (J)."""
     nv = v.shape[0]
     d1 = band / 3.0
     U = 0.0
@@ -174,17 +174,17 @@ def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, 
         m_inv = minv_diag[i]
         m = 1.0 / m_inv if m_inv > 1e-12 else 0.0
         q = q_config[q_index[i]]
+        c = 0.0  # the joint's damping coefficient, band and speed terms together
         if np.isfinite(upper[i] - lower[i]) and k[i] > 0.0:
             for side in range(2):
                 gap = upper[i] - q if side == 0 else q - lower[i]
                 hs, Us, kappa = shape_value(code, gap, k[i], band, d1, tmax[i], csat[i])
                 h[side, i] = hs
                 U += Us
-                w = smoothstep((band - gap) / band)
-                c = min(2.0 * zeta * np.sqrt(kappa * m), rate[0] * m) * w
-                out[i] += (-hs if side == 0 else hs) - c * v[i]
+                c += 2.0 * zeta * np.sqrt(kappa * m) * smoothstep((band - gap) / band)
+                out[i] += -hs if side == 0 else hs
         if np.isfinite(vmax[i]):
             w = smoothstep((abs(v[i]) / vmax[i] - v_on) / (1.0 - v_on))
-            g = min(gamma, rate[0]) if gamma >= 0.0 else (rate[0] if np.isfinite(rate[0]) else DEFAULT_RATE)
-            out[i] -= w * g * m * v[i]
+            c += w * (min(gamma, rate[0]) if gamma >= 0.0 else (rate[0] if np.isfinite(rate[0]) else DEFAULT_RATE)) * m
+        out[i] -= min(c, rate[0] * m) * v[i]
     return U

@@ -184,6 +184,12 @@ class Controller:
         self._torque_limit_view.flags.writeable = False
 
     @property
+    def state_is_measurement(self) -> bool:
+        """Whether ctrl.state holds the measured state as given (no prediction over a delay, no
+        velocity filter): a simulator may then share it as the plant's."""
+        return not self._inflight.maxlen and self._alpha == 1.0
+
+    @property
     def mode(self) -> str:
         """"sum" or "qp"; setting it between ticks blends the torque over blend_time (the first
     switch to "qp" compiles the QP's kernels, unless numba's cache has them)."""
@@ -197,7 +203,11 @@ class Controller:
         if value != self._mode:
             # switched back during a blend: the new blend starts where the old one stood (the ramp
             # is symmetric, smoothstep(1 - x) = 1 - smoothstep(x)), so the torque does not jump
-            self._blend_carry = 1.0 - self._blend_x if self._blend_from is not None else 0.0
+            if self._blend_from is None:
+                self._blend_carry = 0.0
+            else:  # where the pending ramp stands: at its start if no tick has run since the switch
+                x = self._blend_carry if self._blend_start is None else self._blend_x
+                self._blend_carry = 1.0 - min(max(x, 0.0), 1.0)
             self._blend_from, self._blend_start = self._mode, None
         self._mode = value
 
@@ -222,16 +232,16 @@ class Controller:
             raise ValueError(f"t must not go backwards: got t = {t!r} s after a tick at {self._t_last!r} s; "
                              "call ctrl.reset() before a new run")
         st = self.state
-        st.update(q, v, t)  # checks q and v
-        self._t_last = float(t)
-        if self._alpha < 1.0:
+        if self._alpha < 1.0:  # the filtered velocity is the one the State sees
+            v = self.robot.check_velocity(v, "v")
             vf = self._v_filtered
             if vf is None:
-                vf = self._v_filtered = st.v.copy()
+                vf = self._v_filtered = v.copy()
             else:
-                vf += self._alpha * (st.v - vf)
+                vf += self._alpha * (v - vf)
             v = vf.copy()
-            st.update(q, v, t)
+        st.update(q, v, t)  # checks q and v
+        self._t_last = float(t)
         ignored = self._predict(q, v, t, tau_ext) if self._inflight else False
         rows = np.empty(self._shape)  # this tick's own: the diagnostics keep it
         U = np.array([compute(st, out) for compute, out in zip(self._calls, rows, strict=True)])
@@ -291,13 +301,14 @@ class Controller:
 
     def reset(self) -> None:
         """Start a new run: time may start again from any value, a mode switch in progress is
-        completed (the current mode applies at once), the velocity filter and the prediction's
-        torques are cleared. :meth:`wbc.Simulator.run` calls it."""
+        completed (the current mode applies at once), the velocity filter, the prediction's
+        torques and the QP's rescue counters are cleared. :meth:`wbc.Simulator.run` calls it."""
         self._t_last = -np.inf
         self._blend_from, self._blend_start = None, None
         self._blend_x, self._blend_carry = 1.0, 0.0
         self._v_filtered = None
         self._inflight.clear()
+        self.qp._rescue_left.clear()
 
     def _predict(self, q: np.ndarray, v: np.ndarray, t: float, tau_ext) -> None:
         """Move the State from the measurement (q, v) at t to the prediction at t + delay: the

@@ -304,10 +304,11 @@ class TorqueQP:
 
     def solve(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None,
               primary: np.ndarray | None = None, fallback: np.ndarray | None = None) -> tuple[np.ndarray, QPInfo]:
-        """The QP torque (nv,) and what happened. When the solver stops at its work cap with a
-        finite iterate (ProxQP's ``MAX_ITER_REACHED``), that iterate is used, clipped to the torque
-        bounds; on any other failure, ``fallback`` (the controller passes the sum mode's torque,
-        saturated safety first) or else tau0, clipped to the torque bounds. Either way the reason
+        """The QP torque (nv,) and what happened. When the solver (and the rescue) stop at the
+        work cap with a finite iterate (ProxQP's ``MAX_ITER_REACHED``) that meets every row and
+        bound to ``QPSettings.relaxed_above``, that iterate is used, clipped to the torque bounds;
+        on any other failure, ``fallback`` (the controller passes the sum mode's torque, saturated
+        safety first) or else tau0, clipped to the torque bounds. Either way the reason
         is in info.fallback. Never raises for numerical reasons.
 
         primary: (m, nv) Jacobian of a primary task (the master TCPs). The QP is then solved in two
@@ -334,8 +335,8 @@ class TorqueQP:
         over = elapsed > self.settings.budget
         lo, hi = self.lb[:nv], self.ub[:nv]
         note = None
-        if x is None and iterate is not None:
-            x, note = iterate, f"QP not converged ({status}): its last iterate used"
+        if x is None and iterate is not None and self._violation(iterate) <= self.settings.relaxed_above:
+            x, note = iterate, f"QP not converged ({status}): its last iterate used (rows met)"
         if x is None:
             tau = np.clip(tau0 if fallback is None else fallback, lo, hi)
             self.x = np.concatenate([tau, [0.0, 0.0]])
@@ -350,6 +351,14 @@ class TorqueQP:
         relaxed = bool(max(x[nv], x[nv + 1]) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
         return tau, QPInfo(status, iters, float(x[nv]), float(x[nv + 1]), relaxed, binding, limits,
                            fallback=note, time=elapsed, over_budget=over)
+
+    def _violation(self, x: np.ndarray) -> float:
+        """The largest violation of a row or bound of the single-level problem by x."""
+        Cx = self.C @ x
+        lo = np.max(self.l - Cx, initial=0.0)
+        hi = np.max(Cx - self.u, initial=0.0)
+        box = max(np.max(self.lb - x, initial=0.0), np.max(x - self.ub, initial=0.0))
+        return float(max(lo, hi, box))
 
     def _call(self, key: str, H, g, C, l, u) -> SolverResult:
         """The solver on one problem with the box bounds; an exception or a non-finite x is a
@@ -385,8 +394,8 @@ class TorqueQP:
         Hessian well conditioned (it only picks among level-1 optima when a row conflicts with the
         task); level 2: the usual cost s.t. the rows and J M^-1 tau within PRIORITY_TOL (m/s^2) of
         level 1's. If level 1 fails the single-level QP answers; if level 2 fails, or level 1 used
-        half the solver's iteration cap (a count, so that a run does not depend on the machine's
-        load), level 1's torque is used; all are reported in the status. Returns
+        half the iteration cap of the solver and the rescue together (a count, so that a run does
+        not depend on the machine's load), level 1's torque is used; all are reported in the status. Returns
         (x or None, status, iterations, the last iterate of a capped solve or None)."""
         nv, solve = self.nv, self._call
         JM = primary @ Minv
@@ -401,7 +410,8 @@ class TorqueQP:
             r = solve("single", self.H, self.g, self.C, self.l, self.u)
             return (r.x, f"level 1 {r1.status}: single-level QP {r.status}", r1.iterations + r.iterations,
                     r.iterate if r.iterate is not None else r1.iterate)
-        if r1.iterations > 0.5 * self.solver.max_iterations > 0:
+        cap = self.solver.max_iterations + (self.rescue.max_iterations if self.rescue is not None else 0)
+        if r1.iterations > 0.5 * cap > 0:
             return r1.x, f"{r1.status}: level 2 skipped (iteration budget)", r1.iterations, None
         a1 = JM @ r1.x[:nv]
         C2 = np.zeros((self.C.shape[0] + JM.shape[0], nv + 2))

@@ -228,8 +228,9 @@ class Simulator:
             mj.reset(q, v)
         faults = self.faults
         sensors = Sensors(robot, faults, dt)
-        # the plant has its own State when the controller's measurement differs from it
-        plant = ctrl.state if faults.measurement_exact else State(robot)
+        # the plant has its own State when what the controller's State holds differs from it
+        # (measurement faults, or the controller's own prediction or velocity filter)
+        plant = ctrl.state if faults.measurement_exact and ctrl.state_is_measurement else State(robot)
         limit = sensors.drive_limit
         speed_limit, limited = robot.speed_limit, robot.limited
         lower, upper, qi = robot.lower_v, robot.upper_v, robot.q_index_of_v
