@@ -96,11 +96,17 @@ def check_robot(robot, what: str = "robot"):
     return robot
 
 
+def same_sizes(a, b) -> bool:
+    """Whether two robots have the same nq, nv and number of skeleton pairs (the arrays a task,
+    a controller or a simulator built for one index on the other)."""
+    return a is b or (a.nq, a.nv, len(a.skeleton.pairs)) == (b.nq, b.nv, len(b.skeleton.pairs))
+
+
 def check_same_robot(task, state) -> None:
     """Raise ValueError naming the task unless the state is of a robot of the task's sizes (a task
     built for one robot and used in another's controller would index past the arrays)."""
     mine, theirs = task.robot, state.robot
-    if (mine.nq, mine.nv, len(mine.skeleton.pairs)) != (theirs.nq, theirs.nv, len(theirs.skeleton.pairs)):
+    if not same_sizes(mine, theirs):
         raise ValueError(f"task {task.name!r} was built for robot {mine.name!r} (nq = {mine.nq}, nv = {mine.nv}) but "
                          f"is computed on a state of robot {theirs.name!r} (nq = {theirs.nq}, nv = {theirs.nv}); "
                          "build the task with the controller's robot")

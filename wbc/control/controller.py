@@ -9,7 +9,7 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from wbc.checks import check_robot, choice, positive, scalar
+from wbc.checks import check_robot, choice, positive, same_sizes, scalar
 from wbc.collision.repulsion import smoothstep
 from wbc.control.diagnostics import Diagnostics
 from wbc.control.priority import primary_jacobian, prioritised_torque, resolve_levels
@@ -310,7 +310,7 @@ class Controller:
         self._inflight.clear()
         self.qp._rescue_left.clear()
 
-    def _predict(self, q: np.ndarray, v: np.ndarray, t: float, tau_ext) -> None:
+    def _predict(self, q: np.ndarray, v: np.ndarray, t: float, tau_ext) -> bool:
         """Move the State from the measurement (q, v) at t to the prediction at t + delay: the
         torques commanded during the last delay / period ticks, still on their way to (or
         through) the plant, integrated with the measured state's M and h (semi-implicit Euler,
@@ -340,7 +340,7 @@ def _check_task_robot(k: int, task, robot: Robot) -> None:
     if not isinstance(mine, Robot):
         raise ValueError(f"task {task.name!r} (tasks[{k}]) has a robot attribute that is not a wbc.Robot: {mine!r}; "
                          "build the task with the controller's robot")
-    if (mine.nq, mine.nv, len(mine.skeleton.pairs)) != (robot.nq, robot.nv, len(robot.skeleton.pairs)):
+    if not same_sizes(mine, robot):
         raise ValueError(f"task {task.name!r} (tasks[{k}]) was built for robot {mine.name!r} (nq = {mine.nq}, "
                          f"nv = {mine.nv}) but the controller's robot is {robot.name!r} (nq = {robot.nq}, "
                          f"nv = {robot.nv}); build the task with the controller's robot")

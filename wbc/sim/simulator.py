@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
-from wbc.checks import check_robot, choice, positive
+from wbc.checks import check_robot, choice, positive, same_sizes
 from wbc.control.controller import Controller
 from wbc.model.robot import Robot
 from wbc.sim.faults import Faults, Sensors
@@ -144,8 +144,7 @@ class Simulator:
         if not isinstance(controller, Controller):
             raise ValueError(f"controller must be a wbc.Controller, got {controller!r}")
         mine = controller.robot
-        if mine is not robot and (mine.nq, mine.nv, len(mine.skeleton.pairs)) != \
-                (robot.nq, robot.nv, len(robot.skeleton.pairs)):
+        if not same_sizes(mine, robot):
             raise ValueError(f"controller: its robot {mine.name!r} (nq = {mine.nq}, nv = {mine.nv}) is not the "
                              f"simulated robot {robot.name!r} (nq = {robot.nq}, nv = {robot.nv}); build the "
                              "controller with the simulated robot")
