@@ -68,14 +68,10 @@ class MujocoPlant:
         if missing:
             raise ValueError(f"engine 'mujoco': MuJoCo's model of the URDF has no joints {missing}")
         ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in names]
-        #: pinocchio model coordinate k <-> MuJoCo qpos / dof index
-        self.qpos = np.array([m.jnt_qposadr[i] for i in ids], dtype=np.int64)
-        self.dof = np.array([m.jnt_dofadr[i] for i in ids], dtype=np.int64)
-        order = np.array([model.idx_qs[j] for j in range(1, model.njoints)], dtype=np.int64)
-        self._q_of = np.empty(model.nq, dtype=np.int64)
-        self._q_of[order] = self.qpos
-        self._v_of = np.empty(model.nv, dtype=np.int64)
-        self._v_of[np.array([model.idx_vs[j] for j in range(1, model.njoints)])] = self.dof
+        #: (model.nq,), (model.nv,): MuJoCo's qpos / dof index of each pinocchio model coordinate
+        self.qpos, self.dof = np.empty(model.nq, dtype=np.int64), np.empty(model.nv, dtype=np.int64)
+        self.qpos[[model.idx_qs[j] for j in range(1, model.njoints)]] = [m.jnt_qposadr[i] for i in ids]
+        self.dof[[model.idx_vs[j] for j in range(1, model.njoints)]] = [m.jnt_dofadr[i] for i in ids]
 
     def _add_capsules(self, spec, mujoco) -> None:
         """A capsule per segment, in the body of the segment's parent joint, and a pair per skeleton pair."""
@@ -124,8 +120,8 @@ class MujocoPlant:
         d = self.data
         d.qpos[:] = 0.0
         d.qvel[:] = 0.0
-        d.qpos[self._q_of] = self.robot.full(q)
-        d.qvel[self._v_of] = self.robot.full_velocity(v)
+        d.qpos[self.qpos] = self.robot.full(q)
+        d.qvel[self.dof] = self.robot.full_velocity(v)
         d.qacc_warmstart[:] = 0.0
         self._mj.mj_forward(self.model, self.data)
 
@@ -135,14 +131,14 @@ class MujocoPlant:
         full = np.zeros(self.robot.model.nv)
         full[self.robot._v_index] = tau + tau_ext
         d.qfrc_applied[:] = 0.0
-        d.qfrc_applied[self._v_of] = full
+        d.qfrc_applied[self.dof] = full
         self._mj.mj_step(self.model, d)
         return self.state()
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) in the robot's coordinates."""
         d = self.data
-        return self.robot.reduce(d.qpos[self._q_of].copy()), self.robot.reduce_velocity(d.qvel[self._v_of].copy())
+        return self.robot.reduce(d.qpos[self.qpos].copy()), self.robot.reduce_velocity(d.qvel[self.dof].copy())
 
     def contact_depth(self) -> float:
         """The deepest penetration among the current capsule contacts (m, >= 0)."""
