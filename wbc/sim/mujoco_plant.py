@@ -86,12 +86,10 @@ class MujocoPlant:
                 body = spec.joint(model.names[joint]).parent
             X = frame.placement
             a, b = X.act(np.asarray(seg.a, dtype=float)), X.act(np.asarray(seg.b, dtype=float))
-            if np.linalg.norm(b - a) < 1e-9:
-                body.add_geom(name=f"wbc_{seg.name}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[seg.radius, 0, 0],
-                              pos=a, contype=0, conaffinity=0, mass=0.0, density=0.0)
-            else:
-                body.add_geom(name=f"wbc_{seg.name}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[seg.radius, 0, 0],
-                              fromto=np.concatenate([a, b]), contype=0, conaffinity=0, mass=0.0, density=0.0)
+            shape = (dict(type=mujoco.mjtGeom.mjGEOM_SPHERE, pos=a) if np.linalg.norm(b - a) < 1e-9 else
+                     dict(type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=np.concatenate([a, b])))
+            body.add_geom(name=f"wbc_{seg.name}", size=[seg.radius, 0, 0], contype=0, conaffinity=0, mass=0.0,
+                          density=0.0, **shape)
         for pair in sk.pairs:
             spec.add_pair(geomname1=f"wbc_{pair.a}", geomname2=f"wbc_{pair.b}", condim=3,
                           solref=[2.0 * self.dt, 1.0])
@@ -139,9 +137,4 @@ class MujocoPlant:
         """(q, v) in the robot's coordinates."""
         d = self.data
         return self.robot.reduce(d.qpos[self.qpos].copy()), self.robot.reduce_velocity(d.qvel[self.dof].copy())
-
-    def contact_depth(self) -> float:
-        """The deepest penetration among the current capsule contacts (m, >= 0)."""
-        d = self.data
-        return float(max((-d.contact[i].dist for i in range(d.ncon)), default=0.0))
 
