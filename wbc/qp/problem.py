@@ -223,10 +223,6 @@ class TorqueQP:
             raise ValueError(f"settings (the controller's qp_settings) must be a wbc.qp.QPSettings or None, "
                              f"got {settings!r}")
         s = self.settings = settings or QPSettings()
-        if not (np.isfinite(s.slack_weight) and s.slack_weight > 0):
-            raise ValueError(f"QPSettings.slack_weight must be finite and > 0, got {s.slack_weight!r}")
-        if not (np.isfinite(s.budget) and s.budget > 0):
-            raise ValueError(f"QPSettings.budget must be finite and > 0 s, got {s.budget!r}")
         self.pairs = PairBarriers(robot, d_start, s.k1, s.k2, s.margin, s.band, s.a_relax)
         self.joints = JointLimits(robot, s.joint_rows, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q)
         self.torque = TorqueBounds(robot)
