@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbc.checks import scalar
+from wbc.checks import integer, scalar
 from wbc.model.robot import Robot
 
 
@@ -55,8 +55,7 @@ class Faults:
         drop = scalar("Faults.drop", self.drop)
         if not drop < 1.0:
             raise ValueError(f"Faults.drop must be in [0, 1), got {self.drop!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer) or self.seed < 0:
-            raise ValueError(f"Faults.seed must be an integer >= 0, got {self.seed!r}")
+        integer("Faults.seed", self.seed, 0)
 
     @property
     def measurement_exact(self) -> bool:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
-from wbc.checks import check_robot, choice, positive, same_sizes
+from wbc.checks import check_robot, choice, integer, positive, same_sizes
 from wbc.control.controller import Controller
 from wbc.model.robot import Robot
 from wbc.sim.faults import Faults, Sensors
@@ -177,8 +177,7 @@ class Simulator:
         """
         robot, ctrl, dt = self.robot, self.controller, self.dt
         duration = positive("duration", duration)
-        if isinstance(every, bool) or not isinstance(every, int | np.integer) or every < 1:
-            raise ValueError(f"every must be an integer >= 1, got {every!r}")
+        every = integer("every", every, 1)
         fields = _fields(record)
         unknown = sorted(str(f) for f in fields - set(FIELDS))
         if unknown:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.checks import positive
+from wbc.checks import integer, positive
 from wbc.collision.repulsion import smoothstep
 from wbc.qp.constraints.base import Constraint
 
@@ -91,8 +91,7 @@ class JointLimits(Constraint):
 
     def __init__(self, robot, K: int | None = None, kq1: float = 20.0, kq2: float = 100.0, T_v: float = 0.01,
                  q_band: float = 0.3, a_relax_q: float = 1000.0):
-        if K is not None and (isinstance(K, bool) or not isinstance(K, int | np.integer) or K < 0):
-            raise ValueError(f"K (QPSettings.joint_rows) must be None or an integer >= 0, got {K!r}")
+        K = None if K is None else integer("K (QPSettings.joint_rows, or None)", K, 0)
         self.robot = robot
         self._lower, self._upper, self._vmax = robot.lower_v, robot.upper_v, robot.speed_limit
         self._candidates = np.flatnonzero(robot.limited | np.isfinite(self._vmax)).astype(np.int64)
