@@ -91,7 +91,7 @@ class JointLimits(Constraint):
 
     def __init__(self, robot, K: int | None = None, kq1: float = 20.0, kq2: float = 100.0, T_v: float = 0.01,
                  q_band: float = 0.3, a_relax_q: float = 1000.0):
-        K = None if K is None else integer("K (QPSettings.joint_rows, or None)", K, 0)
+        K = None if K is None else integer("K (QPSettings.joint_rows)", K, 0)
         self.robot = robot
         self._lower, self._upper, self._vmax = robot.lower_v, robot.upper_v, robot.speed_limit
         self._candidates = np.flatnonzero(robot.limited | np.isfinite(self._vmax)).astype(np.int64)
