@@ -62,9 +62,9 @@ class Outcome:
     fallbacks: int
 
 
-def _points(robot: Robot) -> tuple[dict[str, np.ndarray], np.ndarray, dict[str, str]]:
+def _points(robot: Robot) -> tuple[dict[str, np.ndarray], np.ndarray, dict[str, str], dict[str, np.ndarray]]:
     """At the neutral posture: the middle of each arm's forearm segment (its last-but-one segment),
-    the torso point, and each arm's elbow frame."""
+    the torso point, each arm's elbow frame and its TCP's position."""
     model = robot.model
     data = model.createData()
     pin.framesForwardKinematics(model, data, robot.full(robot.neutral()))
@@ -76,14 +76,15 @@ def _points(robot: Robot) -> tuple[dict[str, np.ndarray], np.ndarray, dict[str, 
     torso = [mids[k] for k in mids if not seg_arm[k]]
     if not torso:
         raise ValueError("the skeleton has no segment outside the arms: no torso to push into")
-    fore, elbow = {}, {}
+    fore, elbow, tcp = {}, {}, {}
     for arm, spec in robot.arms.items():
+        tcp[arm] = data.oMf[robot.frame_id(spec.tcp)].translation.copy()
         own = [k for k in mids if seg_arm[k] == arm]
         if len(own) < 2:
             raise ValueError(f"arm {arm!r} has fewer than two segments: no forearm to push through")
         fore[arm] = mids[own[-2]]
         elbow[arm] = robot.joint_names[spec.joints[len(spec.joints) // 2]]
-    return fore, np.mean(torso, axis=0), elbow
+    return fore, np.mean(torso, axis=0), elbow, tcp
 
 
 def draw_pushes(robot: Robot, n: int, seed: int = 0, forces: tuple[float, float] = (40.0, 200.0),
@@ -97,7 +98,7 @@ def draw_pushes(robot: Robot, n: int, seed: int = 0, forces: tuple[float, float]
     lo, hi = forces
     if not 0 < lo <= hi:
         raise ValueError(f"forces must be (low, high) with 0 < low <= high N, got {forces!r}")
-    fore, torso, elbow = _points(robot)
+    fore, torso, elbow, tcp = _points(robot)
     arms = list(robot.arms)
     out = []
     for k in range(n):
@@ -106,8 +107,7 @@ def draw_pushes(robot: Robot, n: int, seed: int = 0, forces: tuple[float, float]
         other = arms[1 - arms.index(arm)]
         if kind == "tcp_through_arm":
             frame = robot.arms[arm].tcp
-            start = _frame_position(robot, frame)
-            through = fore[other] - start
+            through = fore[other] - tcp[arm]
             target = fore[other] + 0.1 * through / np.linalg.norm(through)
         elif kind == "hand_into_torso":
             frame, target = robot.arms[arm].tcp, torso
@@ -116,12 +116,6 @@ def draw_pushes(robot: Robot, n: int, seed: int = 0, forces: tuple[float, float]
         target = target + rng.uniform(-spread, spread, 3)
         out.append(Push(kind, frame, tuple(float(x) for x in target), float(rng.uniform(lo, hi)), seed + k))
     return out
-
-
-def _frame_position(robot: Robot, frame: str) -> np.ndarray:
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
-    return data.oMf[robot.frame_id(frame)].translation.copy()
 
 
 class _ContactWatch:
