@@ -8,7 +8,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_robot, check_same_robot, nonnegative, scalar, string
+from wbc.checks import check_robot, check_same_robot, nonnegative, read_only, scalar, string
 from wbc.control.priority import EPS
 from wbc.model.robot import Robot
 from wbc.state import State
@@ -68,8 +68,7 @@ class CartesianImpedance(Task):
             kp = nonnegative("stiffness", stiffness, 3)
             kr = 0.01 * kp if rotational_stiffness is None else rotational_stiffness
         self._gains = np.zeros(7)  # Kp (3), Kr (3), zeta: one array for the kernel
-        self._Kp_view, self._Kr_view = self._gains[0:3], self._gains[3:6]
-        self._Kp_view.flags.writeable = self._Kr_view.flags.writeable = False
+        self._Kp_view, self._Kr_view = read_only(self._gains[0:3]), read_only(self._gains[3:6])
         self.Kp = nonnegative("stiffness", kp, 3)
         self.Kr = nonnegative("rotational_stiffness", kr, 3)
         self.damping_ratio = damping_ratio

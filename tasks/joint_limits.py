@@ -6,7 +6,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.checks import nonnegative, positive, scalar
+from wbc.checks import nonnegative, positive, read_only, scalar
 from wbc.collision.repulsion import SHAPES, saturation_clearance, shape_value, smoothstep
 from wbc.model.robot import Robot
 from wbc.state import State
@@ -71,9 +71,7 @@ class JointLimitAvoidance(Task):
         self._k = np.zeros(nv)
         self._tmax = np.zeros(nv)
         self._csat = np.zeros(nv)
-        # read-only views for the properties (the arrays themselves stay writable for the setters)
-        self._k_view, self._tmax_view = self._k[:], self._tmax[:]
-        self._k_view.flags.writeable = self._tmax_view.flags.writeable = False
+        self._k_view, self._tmax_view = read_only(self._k), read_only(self._tmax)
         self.stiffness = stiffness
         self.max_torque = max_torque
         self.damping_ratio = damping_ratio
@@ -107,8 +105,6 @@ class JointLimitAvoidance(Task):
         self._refresh()
 
     def _refresh(self) -> None:
-        if not hasattr(self, "_given_k"):
-            return
         if self._given_k is None:
             self._k[:] = self._tmax / (0.5 * self._band)
         else:

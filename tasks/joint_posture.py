@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from wbc.checks import check_robot, check_same_robot, nonnegative, string
+from wbc.checks import check_robot, check_same_robot, nonnegative, read_only, string
 from wbc.control.priority import EPS
 from wbc.model.robot import Robot
 from wbc.state import State
@@ -54,7 +54,7 @@ class JointPosture(Task):
                 raise ValueError(f"joints must be distinct joint names or indices in [0, {robot.nv}), got {joints!r}")
         self.joints = idx.astype(np.int64)
         self._q_ref = robot.neutral() if q_ref is None else robot.check_configuration(q_ref, "q_ref").copy()
-        self._q_ref_view = _read_only(self._q_ref)
+        self._q_ref_view = read_only(self._q_ref)
         self.stiffness = stiffness
         self.damping = damping
         self._zero = np.zeros(robot.nv)
@@ -78,7 +78,7 @@ class JointPosture(Task):
     @stiffness.setter
     def stiffness(self, value) -> None:
         self._K = nonnegative("stiffness", value, self.joints.size).copy()
-        self._K_view = _read_only(self._K)
+        self._K_view = read_only(self._K)
 
     @property
     def damping(self) -> np.ndarray | None:
@@ -91,7 +91,7 @@ class JointPosture(Task):
         n = self.joints.size
         D = np.zeros(n) if value is None else nonnegative("damping", value, n).copy()
         self._critical, self._D = value is None, D
-        self._D_view = _read_only(D)
+        self._D_view = read_only(D)
 
     def jacobian(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """The selection rows of the chosen coordinates (joints, nv) and EPS per row."""
@@ -107,13 +107,6 @@ class JointPosture(Task):
         e = self.robot.difference(self._q_ref, state.q)
         return posture_torque(e, self._zero, state.v, self.joints, self._K, self._D, self._critical, state.M,
                               state.Minv_diag, state._rate, out)
-
-
-def _read_only(a: np.ndarray) -> np.ndarray:
-    """A read-only view of a (a itself stays writable for the setters)."""
-    view = a[:]
-    view.flags.writeable = False
-    return view
 
 
 @numba.njit(cache=True, error_model="numpy")

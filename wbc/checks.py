@@ -96,6 +96,14 @@ def check_robot(robot, what: str = "robot"):
     return robot
 
 
+def read_only(a: np.ndarray) -> np.ndarray:
+    """A read-only view of a, for a property (a itself stays writable for its setter): a write
+    into the view raises at once instead of bypassing the setter's checks."""
+    view = a[:]
+    view.flags.writeable = False
+    return view
+
+
 def same_sizes(a, b) -> bool:
     """Whether two robots have the same nq, nv and number of skeleton pairs (the arrays a task,
     a controller or a simulator built for one index on the other)."""

@@ -9,7 +9,7 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from wbc.checks import check_robot, choice, positive, same_sizes, scalar
+from wbc.checks import check_robot, choice, positive, read_only, same_sizes, scalar
 from wbc.collision.repulsion import smoothstep
 from wbc.control.diagnostics import Diagnostics
 from wbc.control.priority import primary_jacobian, prioritised_torque, resolve_levels
@@ -180,8 +180,7 @@ class Controller:
         if lim.shape != (nv,) or np.any(np.isnan(lim)) or np.any(lim <= 0):
             raise ValueError(f"torque_limit must be None, False or ({nv},) limits > 0 N m, got {value!r}")
         self._torque_limit = lim
-        self._torque_limit_view = lim[:]  # the kernels read lim; a write into the view raises at once
-        self._torque_limit_view.flags.writeable = False
+        self._torque_limit_view = read_only(lim)  # the kernels read lim
 
     @property
     def state_is_measurement(self) -> bool:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from wbc.checks import read_only
 from wbc.qp.constraints.base import Constraint
 
 
@@ -46,8 +47,7 @@ class TorqueBounds(Constraint):
                 or not np.all(lim > 0)):
             raise ValueError(f"limit must be ({nv},) torques > 0 N m (inf for none), one per joint, got {value!r}")
         self._limit = lim
-        self._view = lim[:]
-        self._view.flags.writeable = False
+        self._view = read_only(lim)
 
     def bounds(self, state, lb: np.ndarray, ub: np.ndarray) -> None:
         """lb[:nv] >= -limit, ub[:nv] <= limit."""
