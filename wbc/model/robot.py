@@ -26,6 +26,8 @@ import pinocchio as pin
 
 from wbc.collision.geometry import closest_points
 from wbc.model.skeleton import Pair, Segment, Skeleton, SkeletonError, build_skeleton
+from wbc.model.urdf import UrdfSource, default_package_dirs
+from wbc.model.urdf import geometry as urdf_geometry
 
 
 @dataclass(frozen=True)
@@ -99,6 +101,11 @@ class Robot:
             and missing joints are at pinocchio's neutral configuration.
         urdf_path: where the model came from, if from a file (it must exist).
         name: the robot's name.
+        source: how the model was built from its URDF (package folders, locked joints, base), see
+            :class:`wbc.model.urdf.UrdfSource`; it sets urdf_path. Without it, package:// URIs of
+            urdf_path's meshes are looked up in the URDF's ancestor folders.
+        d_start: the avoidance distance (m) the skeleton's pairs were chosen for (pairs that never
+            come within it were excluded); ``robot.d_start``, None when not given.
 
     Raises ValueError (:class:`wbc.SkeletonError` for the skeleton) naming the entry for anything
     it cannot work with: a model that is not a pinocchio Model or has no joints; a 1-DoF joint
@@ -119,20 +126,33 @@ class Robot:
                  coupling_offset: Mapping[str, float] | None = None,
                  arms: Mapping[str, Mapping] | None = None,
                  neutral: Mapping[str, float] | None = None,
-                 urdf_path: str | Path | None = None, name: str = "robot"):
+                 urdf_path: str | Path | None = None, name: str = "robot", source: UrdfSource | None = None,
+                 d_start: float | None = None):
         if not isinstance(model, pin.Model):
             raise ValueError(f"model must be a pinocchio.Model, got {type(model).__name__}")
         if model.nv == 0:
             raise ValueError("model: has no moving joints")
         if not isinstance(name, str) or not name:
             raise ValueError(f"name must be a non-empty string, got {name!r}")
+        if source is not None:
+            if not isinstance(source, UrdfSource):
+                raise ValueError(f"source must be a wbc.model.urdf.UrdfSource or None, got {source!r}")
+            urdf_path = source.path
         if urdf_path is not None:
             if not isinstance(urdf_path, str | os.PathLike) or not Path(urdf_path).is_file():
                 raise ValueError(f"urdf_path: no such file {urdf_path!r}")
         self.name = name
+        #: the avoidance distance (m) the pairs were chosen for, or None
+        self.d_start = None if d_start is None else _finite("d_start", d_start)
+        if self.d_start is not None and self.d_start <= 0:
+            raise ValueError(f"d_start must be > 0 (m) or None, got {d_start!r}")
         self.model = model
         self.data = model.createData()  #: a pinocchio Data for scripts and checks; each State has its own
         self.urdf_path = None if urdf_path is None else Path(urdf_path)
+        if source is None and urdf_path is not None:
+            source = UrdfSource(self.urdf_path, default_package_dirs(self.urdf_path))
+        self.source = source  #: how the model was built from its URDF, or None
+        self._geometry: dict[str, pin.GeometryModel] = {}
         model_joints = list(model.names)[1:]
         _check_inertias(model)
         for j, jname in enumerate(model_joints, start=1):
@@ -305,6 +325,17 @@ class Robot:
             raise SkeletonError(f"pair ({p.a!r}, {p.b!r}): the capsules overlap at the neutral posture (clearance "
                                 f"{clearance[k]:.3f} m) and would stay in contact; exclude the pair "
                                 f"(exclude=[({p.a!r}, {p.b!r})]) or change the radii or the neutral posture")
+
+    def geometry(self, kind: str = "visual") -> pin.GeometryModel:
+        """The URDF's "visual" or "collision" shapes on this robot's model (meshes resolved through
+        the source's package folders); an empty GeometryModel for a robot without a URDF. Built
+        once per kind and shared: copy it before changing it."""
+        if kind not in ("visual", "collision"):
+            raise ValueError(f"kind must be 'visual' or 'collision', got {kind!r}")
+        if kind not in self._geometry:
+            self._geometry[kind] = pin.GeometryModel() if self.source is None else \
+                urdf_geometry(self.model, self.source.path, kind, self.source.package_dirs)
+        return self._geometry[kind]
 
     def joint_index(self, name: str) -> int:
         """Index in v of an independent joint's first velocity coordinate (its only one for 1-DoF)."""

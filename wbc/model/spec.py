@@ -1,11 +1,18 @@
 """Robot specs: a robot.toml (URDF, coupling, arms, neutral posture, skeleton) read into a :class:`wbc.Robot`.
 
-Keys: ``name`` (a string); ``urdf`` (a path relative to the spec's folder, required);
-``coupling`` ({coupled joint: {joint: coefficient}}); ``arms`` ({arm: {joints = [joint names],
-tcp = frame}}); ``neutral`` ({joint: value}, within the joint's limits); ``segments`` (a list of
-{name, frame, a = [x, y, z], b = [x, y, z], radius > 0, allow_point = true/false}); ``pairs`` and
-``exclude`` (lists of two segment names). Numbers are TOML integers or floats (``true`` is not a
-number). URDF ``<mimic>`` joints join the coupling (see :func:`wbc.model.urdf.mimic_coupling`).
+Keys: ``name`` (a string); ``urdf`` (required: a path relative to the spec's folder, or ``{package =
+"example-robot-data", path = "robots/..."}`` for a file of an installed package's share folder);
+``package_dirs`` (folders, given the same two ways, where ``package://`` URIs are resolved; the
+URDF's ancestor folders are always searched); ``lock`` ({joint or glob pattern: value}: joints
+removed from the model at that value, e.g. fingers, legs, wheels); ``base`` ("fixed", default,
+"planar" for a mobile base, or "free"); ``unbounded`` (continuous joints that are controlled as
+unbounded joints; any other continuous joint must be locked); ``d_start`` (the avoidance distance
+(m) the pairs were chosen for); ``coupling`` ({coupled joint: {joint: coefficient}}); ``arms``
+({arm: {joints = [joint names], tcp = frame}}); ``neutral`` ({joint: value}, within the joint's
+limits); ``segments`` (a list of {name, frame, a = [x, y, z], b = [x, y, z], radius > 0, allow_point
+= true/false}); ``pairs`` and ``exclude`` (lists of two segment names). Numbers are TOML integers or
+floats (``true`` is not a number). URDF ``<mimic>`` joints join the coupling (see
+:func:`wbc.model.urdf.mimic_coupling`).
 """
 
 from __future__ import annotations
@@ -16,9 +23,10 @@ from pathlib import Path
 
 from wbc.model.robot import Robot
 from wbc.model.skeleton import Segment, SkeletonError
-from wbc.model.urdf import load_urdf
+from wbc.model.urdf import BASES, build, package_share, source_of
 
-SPEC_KEYS = {"name", "urdf", "coupling", "arms", "neutral", "segments", "pairs", "exclude"}
+SPEC_KEYS = {"name", "urdf", "package_dirs", "lock", "base", "unbounded", "d_start", "coupling", "arms", "neutral",
+             "segments", "pairs", "exclude"}
 SEGMENT_KEYS = {"name", "frame", "a", "b", "radius", "allow_point"}
 ARM_KEYS = {"joints", "tcp"}
 
@@ -58,11 +66,25 @@ def load_spec(path: str | Path) -> Robot:
     name = spec.get("name", path.parent.name)
     if not isinstance(name, str) or not name:
         fail(f"name must be a non-empty string, got {name!r}")
-    if not isinstance(spec["urdf"], str) or not spec["urdf"]:
-        fail(f"urdf must be a path (a string), got {spec['urdf']!r}")
-    urdf = path.parent / spec["urdf"]
+    urdf = _location(spec["urdf"], "urdf", path, fail)
     if not urdf.is_file():
         fail(f"urdf {spec['urdf']!r}: no such file {str(urdf)!r}")
+    raw_dirs = spec.get("package_dirs", [])
+    if not isinstance(raw_dirs, list):
+        fail(f"package_dirs must be a list of folders, got {raw_dirs!r}")
+    package_dirs = [_location(d, f"package_dirs[{k}]", path, fail) for k, d in enumerate(raw_dirs)]
+    for k, d in enumerate(package_dirs):
+        if not d.is_dir():
+            fail(f"package_dirs[{k}]: no such folder {str(d)!r}")
+    base = spec.get("base", "fixed")
+    if base not in BASES:
+        fail(f"base must be one of {list(BASES)} (a mobile base is 'planar'), got {base!r}")
+    unbounded = spec.get("unbounded", [])
+    if not isinstance(unbounded, list) or not all(isinstance(j, str) for j in unbounded):
+        fail(f"unbounded must be a list of continuous joint names, got {unbounded!r}")
+    d_start = spec.get("d_start")
+    if d_start is not None and not (_number(d_start) and d_start > 0):
+        fail(f"d_start must be a number > 0 (m), got {d_start!r}")
 
     def table(key: str) -> dict:
         value = spec.get(key, {})
@@ -70,6 +92,7 @@ def load_spec(path: str | Path) -> Robot:
             fail(f"{key} must be a table, got {value!r}")
         return value
 
+    lock = table("lock")
     coupling = table("coupling")
     for cj, terms in coupling.items():
         if not isinstance(terms, dict) or not all(_number(c) for c in terms.values()):
@@ -128,12 +151,42 @@ def load_spec(path: str | Path) -> Robot:
 
     pairs, exclude = pair_list("pairs"), pair_list("exclude") or []
     try:
-        model, mimic, offset = load_urdf(urdf)
+        source = source_of(urdf, package_dirs, lock, base)
+        model, mimic, offset = build(source)
+        _check_continuous(model, unbounded)
         return Robot(model, segments, pairs=pairs, exclude=exclude, coupling=mimic | coupling, coupling_offset=offset,
-                     arms=arms, neutral=neutral, urdf_path=urdf, name=name)
+                     arms=arms, neutral=neutral, name=name, source=source, d_start=d_start)
     except SkeletonError as exc:
         if str(exc).startswith(str(path)):
             raise
         raise SkeletonError(f"{path}: {exc}") from exc
     except ValueError as exc:
         raise SkeletonError(f"{path}: {exc}") from exc
+
+
+def _location(value, key: str, spec: Path, fail) -> Path:
+    """A spec's file or folder entry: a path relative to the spec's folder, or
+    {package = name, path = relative path} in an installed package's share folder."""
+    if isinstance(value, str) and value:
+        return (spec.parent / value).resolve()
+    if isinstance(value, dict) and set(value) == {"package", "path"} and all(
+            isinstance(v, str) for v in value.values()):
+        share = package_share(value["package"])
+        if share is None:
+            fail(f"{key}: package {value['package']!r} is not installed (no share/{value['package']} folder"
+                 + (": pip install -e '.[robots]'" if value["package"] == "example-robot-data" else "") + ")")
+        return share / value["path"]
+    fail(f"{key} must be a path (a string) or {{package = name, path = path}}, got {value!r}")
+
+
+def _check_continuous(model, unbounded: list[str]) -> None:
+    """Every continuous joint that is left in the model must be listed in unbounded."""
+    continuous = [model.names[j] for j in range(1, model.njoints)
+                  if model.joints[j].nq == 2 and model.joints[j].nv == 1]
+    for j in unbounded:
+        if j not in continuous:
+            raise ValueError(f"unbounded: {j!r} is not a continuous joint of the model; they are {continuous}")
+    for j in continuous:
+        if j not in unbounded:
+            raise ValueError(f"joint {j!r} is continuous: lock it with `lock = {{{j} = 0.0}}`, or list it in "
+                             f"`unbounded = [\"{j}\"]` and it is controlled as an unbounded joint")

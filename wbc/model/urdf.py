@@ -1,28 +1,55 @@
-"""Loading a URDF into pinocchio, with its ``<mimic>`` joints read into a linear coupling.
+"""Loading a URDF into pinocchio: package directories, locked joints, the base, and ``<mimic>``
+joints read into a linear coupling.
 
 pinocchio 3.8 can build mimic joints into the model (``mimic=True``), but then ``data.J`` has
 nv + 1 columns and ABA and computeMinverse refuse the model. Here the mimic joint stays an
 ordinary joint of the model and becomes a coupled coordinate of :class:`wbc.Robot`:
 q_mimic = multiplier q_joint + offset (URDF semantics), so it is neither dropped nor actuated.
+
+Locked joints (fingers, legs, wheels, casters) leave the model through pinocchio's
+``buildReducedModel`` at their given values; a mimic joint that follows a locked joint is locked
+with it, at multiplier x value + offset.
 """
 
 from __future__ import annotations
 
+import fnmatch
 import math
 import os
+import sys
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pinocchio as pin
+
+BASES = ("fixed", "planar", "free")  #: how the URDF's root link is attached to the world
+GEOMETRY_KINDS = ("visual", "collision")
+
+
+@dataclass(frozen=True)
+class UrdfSource:
+    """Where a model comes from and how it is reduced: everything needed to rebuild the same
+    pinocchio model and its geometry models.
+
+    Attributes:
+        path: the URDF file.
+        package_dirs: folders in which ``package://<name>/...`` URIs are resolved (``<dir>/<name>/...``).
+        lock: {joint name: value (rad or m)} of the joints removed from the model.
+        base: "fixed" (the root link is the world's), "planar" (x, y, yaw: a mobile base) or "free".
+    """
+
+    path: Path
+    package_dirs: tuple[Path, ...] = ()
+    lock: Mapping[str, float] = field(default_factory=dict)
+    base: str = "fixed"
 
 
 def mimic_coupling(urdf: str | Path) -> tuple[dict[str, dict[str, float]], dict[str, float]]:
     """The URDF's mimic joints as ({mimic joint: {followed joint: multiplier}}, {mimic joint: offset})."""
-    try:
-        root = ET.parse(str(urdf)).getroot()
-    except (ET.ParseError, OSError) as exc:
-        raise ValueError(f"urdf {str(urdf)!r}: not a readable URDF (XML) file: {exc}") from None
+    root = _parse(urdf)
     coupling: dict[str, dict[str, float]] = {}
     offset: dict[str, float] = {}
     for joint in root.iter("joint"):
@@ -46,30 +73,158 @@ def mimic_coupling(urdf: str | Path) -> tuple[dict[str, dict[str, float]], dict[
     return coupling, offset
 
 
-def load_urdf(urdf: str | Path, package_dirs: Sequence[str | Path] = ()) -> tuple[pin.Model, dict, dict]:
-    """(pinocchio model, mimic coupling, mimic offsets) of a URDF file; ``package://`` URIs are
-    resolved in package_dirs."""
+def _parse(urdf: str | Path) -> ET.Element:
+    try:
+        return ET.parse(str(urdf)).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise ValueError(f"urdf {str(urdf)!r}: not a readable URDF (XML) file: {exc}") from None
+
+
+def default_package_dirs(urdf: str | Path) -> tuple[Path, ...]:
+    """The URDF's ancestor folders: ``package://<name>/`` usually names a
+    folder that holds the URDF, so its parent resolves it."""
+    parents = Path(urdf).resolve().parents
+    return tuple(parents)
+
+
+def expand_lock(model: pin.Model, lock: Mapping[str, float], what: str = "lock") -> dict[str, float]:
+    """{joint: value} from {joint name or glob pattern (``*finger*``): value}; every key must match
+    a joint of the model with one degree of freedom (revolute, prismatic, or continuous)."""
+    names = list(model.names)[1:]
+    out: dict[str, float] = {}
+    for key, value in lock.items():
+        if not isinstance(key, str):
+            raise ValueError(f"{what}: keys must be joint names or patterns, got {key!r}")
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise ValueError(f"{what}.{key} must be a finite number (rad or m), got {value!r}")
+        matched = [n for n in names if fnmatch.fnmatchcase(n, key)]
+        if not matched:
+            raise ValueError(f"{what}: {key!r} matches no joint of the URDF; its joints are {names}")
+        for n in matched:
+            if model.joints[model.getJointId(n)].nv != 1:
+                raise ValueError(f"{what}: joint {n!r} ({model.joints[model.getJointId(n)].shortname()}) has "
+                                 f"{model.joints[model.getJointId(n)].nv} degrees of freedom; only 1-DoF joints "
+                                 "can be locked")
+            out[n] = float(value)
+    return out
+
+
+def _root_joint(base: str):
+    if base not in BASES:
+        raise ValueError(f"base must be one of {list(BASES)}, got {base!r}")
+    return {"fixed": None, "planar": pin.JointModelPlanar, "free": pin.JointModelFreeFlyer}[base]
+
+
+def _full_model(source: UrdfSource) -> pin.Model:
+    root = _root_joint(source.base)
+    try:
+        if root is None:
+            return pin.buildModelFromUrdf(str(source.path))
+        return pin.buildModelFromUrdf(str(source.path), root(), "base")
+    except (RuntimeError, ValueError, TypeError) as exc:
+        raise ValueError(f"urdf {str(source.path)!r}: pinocchio cannot build a model from it: {exc}") from None
+
+
+def _lock_configuration(model: pin.Model, lock: Mapping[str, float]) -> tuple[list[int], np.ndarray]:
+    """The joint ids to lock and the reference configuration holding their values."""
+    q = pin.neutral(model)
+    ids = []
+    for name, value in lock.items():
+        j = model.getJointId(name)
+        jm = model.joints[j]
+        if jm.nq == 2:  # continuous: (cos, sin)
+            q[jm.idx_q:jm.idx_q + 2] = (math.cos(value), math.sin(value))
+        else:
+            lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
+            if not lo - 1e-9 <= value <= hi + 1e-9:
+                raise ValueError(f"lock.{name}: {value} is outside the joint's limits [{lo}, {hi}]")
+            q[jm.idx_q] = value
+        ids.append(j)
+    return sorted(ids), q
+
+
+def _resolve_lock(source: UrdfSource, model: pin.Model, coupling: dict, offset: dict) -> dict[str, float]:
+    """The lock with the mimic joints of locked joints added (at multiplier x value + offset)."""
+    lock = expand_lock(model, source.lock)
+    for mj, terms in coupling.items():
+        (followed, mult), = terms.items()
+        if followed in lock and mj not in lock:
+            lock[mj] = mult * lock[followed] + offset.get(mj, 0.0)
+    return lock
+
+
+def build(source: UrdfSource) -> tuple[pin.Model, dict, dict]:
+    """(model, mimic coupling, mimic offsets) of a source, with its locked joints removed; the mimic
+    entries of locked joints are dropped."""
+    if not source.path.is_file():
+        raise ValueError(f"urdf: no such file {str(source.path)!r}")
+    coupling, offset = mimic_coupling(source.path)  # parses the XML first, for a clear message
+    model = _full_model(source)
+    coupling = {mj: t for mj, t in coupling.items() if model.existJointName(mj)}  # a fixed joint mimics nothing
+    lock = _resolve_lock(source, model, coupling, offset)
+    if lock:
+        ids, q_ref = _lock_configuration(model, lock)
+        model = pin.buildReducedModel(model, ids, q_ref)
+    coupling = {mj: t for mj, t in coupling.items() if mj not in lock}
+    offset = {mj: x for mj, x in offset.items() if mj in coupling}
+    return model, coupling, offset
+
+
+def geometry(model: pin.Model, urdf: str | Path, kind: str = "visual",
+             package_dirs: Sequence[str | Path] = ()) -> pin.GeometryModel:
+    """The URDF's visual or collision shapes attached to model (built from that URDF, reduced or
+    not: shapes follow their links' frames), meshes resolved in package_dirs."""
+    if kind not in GEOMETRY_KINDS:
+        raise ValueError(f"kind must be one of {list(GEOMETRY_KINDS)}, got {kind!r}")
+    gtype = pin.GeometryType.VISUAL if kind == "visual" else pin.GeometryType.COLLISION
+    try:
+        return pin.buildGeomFromUrdf(model, str(urdf), gtype, package_dirs=[str(d) for d in package_dirs])
+    except (RuntimeError, ValueError, OSError) as exc:
+        raise ValueError(f"urdf {str(urdf)!r}: its {kind} shapes cannot be loaded ({exc}); list the folders that "
+                         "hold the packages its package:// URIs name in package_dirs") from None
+
+
+def load_urdf(urdf: str | Path, package_dirs: Sequence[str | Path] = (), lock: Mapping[str, float] | None = None,
+              base: str = "fixed") -> tuple[pin.Model, dict, dict]:
+    """(pinocchio model, mimic coupling, mimic offsets) of a URDF file, with the joints in lock
+    removed at their values and the root link attached as base says (see :class:`UrdfSource`)."""
+    source = source_of(urdf, package_dirs, lock, base)
+    return build(source)
+
+
+def source_of(urdf: str | Path, package_dirs: Sequence[str | Path] = (), lock: Mapping[str, float] | None = None,
+              base: str = "fixed") -> UrdfSource:
+    """A validated :class:`UrdfSource`; package_dirs default to the URDF's ancestor folders."""
     if not isinstance(urdf, str | os.PathLike):
         raise ValueError(f"urdf must be a path to a URDF file, got {urdf!r}")
     urdf = Path(urdf)
     if not urdf.is_file():
         raise ValueError(f"urdf: no such file {str(urdf)!r}")
-    coupling, offset = mimic_coupling(urdf)  # parses the XML first, for a clear message
-    try:
-        model = pin.buildModelFromUrdf(str(urdf))
-    except (RuntimeError, ValueError, TypeError) as exc:
-        raise ValueError(f"urdf {str(urdf)!r}: pinocchio cannot build a model from it: {exc}") from None
-    return model, coupling, offset
+    if isinstance(package_dirs, str | os.PathLike) or not isinstance(package_dirs, Sequence):
+        raise ValueError(f"package_dirs must be a list of folders, got {package_dirs!r}")
+    dirs = []
+    for d in package_dirs:
+        if not isinstance(d, str | os.PathLike) or not Path(d).is_dir():
+            raise ValueError(f"package_dirs: no such folder {d!r}")
+        dirs.append(Path(d).resolve())
+    if lock is not None and not isinstance(lock, Mapping):
+        raise ValueError(f"lock must be a mapping {{joint name or pattern: value}}, got {lock!r}")
+    _root_joint(base)
+    return UrdfSource(urdf.resolve(), tuple(dirs) + default_package_dirs(urdf), dict(lock or {}), base)
 
 
 def example_robot_data() -> Path | None:
     """The ``robots`` folder of an installed example-robot-data (its URDFs and meshes, under
     share/example-robot-data/robots; the package has no Python loader), or None."""
-    import sys
+    share = package_share("example-robot-data")
+    return None if share is None else share / "robots"
 
+
+def package_share(package: str) -> Path | None:
+    """The share/<package> folder of an installed package (cmeel or plain prefix), or None."""
     for root in (*sys.path, sys.prefix):
         for share in (Path(root) / "cmeel.prefix" / "share", Path(root) / "share"):
-            candidate = share / "example-robot-data" / "robots"
+            candidate = share / package
             if candidate.is_dir():
                 return candidate
     return None
