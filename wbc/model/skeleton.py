@@ -235,7 +235,7 @@ def build_skeleton(model: pin.Model, segments: Sequence[Segment],
 
 def chain_neighbours(model: pin.Model, joint: np.ndarray) -> set[frozenset[int]]:
     """Pairs of segment indices on the same joint, or on a joint and the nearest ancestor joint
-    that carries a segment."""
+    that carries a segment (the fixed base, joint 0, included)."""
     carriers = set(int(j) for j in joint)
     out: set[frozenset[int]] = set()
     for i, ji in enumerate(joint):
@@ -243,6 +243,6 @@ def chain_neighbours(model: pin.Model, joint: np.ndarray) -> set[frozenset[int]]
         while parent > 0 and parent not in carriers:
             parent = model.parents[parent]
         for k, jk in enumerate(joint):
-            if k != i and (jk == ji or (parent > 0 and jk == parent)):
+            if k != i and (jk == ji or jk == parent):  # parent 0: the fixed base, when it carries a segment
                 out.add(frozenset((i, k)))
     return out

@@ -18,6 +18,7 @@ from wbc.sim.simulator import Log, Simulator
 from wbc.state import State
 
 D_START = 0.30  #: the paper's starting distance (m)
+CONTACT_FORCE = 60.0  #: the linear repulsion's force at contact (N): 200 N/m over the paper's 0.30 m
 
 
 class HumanPush:
@@ -74,16 +75,48 @@ class HumanPush:
         return fs.J[:3].T @ f
 
 
-def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_stiffness=(400.0, 400.0),
-                 avoidance: dict | None = None) -> Controller:
-    """The experiments' controller: gravity, an impedance at each TCP holding its neutral pose
-    (stiffness (left, right) N/m), a weak posture task towards neutral, skeleton avoidance
-    (linear shape, 200 N/m, critical damping; ``avoidance`` overrides its arguments) and the joint
-    limits (:class:`wbc.tasks.JointLimitAvoidance`). When the avoidance names a master or slaves,
-    the paper's priority levels (sec. II-D): [gravity, master TCP], [avoidance, limits], [slave
-    TCPs, posture]."""
+def arm_stack(robot: Robot, mode: str = "sum", d_start: float | None = None,
+              tcp_stiffness: dict[str, float] | None = None, avoidance: dict | None = None,
+              master_levels: bool = True) -> Controller:
+    """A stack for any robot with arms: gravity, an impedance at each arm's TCP holding its neutral
+    pose (``tcp_stiffness`` {arm: N/m}, default 400), a weak posture task towards neutral, skeleton
+    avoidance (linear shape, CONTACT_FORCE / d_start N/m: 60 N at contact, 200 N/m for the paper's
+    0.30 m; critical damping; d_start defaults to ``robot.d_start``, else
+    the paper's 0.30 m; ``avoidance`` overrides its arguments) and the joint limits
+    (:class:`wbc.tasks.JointLimitAvoidance`). When the avoidance names a master or slaves, the
+    paper's priority levels (sec. II-D): [gravity, master TCPs], [avoidance, limits], [slave TCPs,
+    posture]. The TCP tasks are ``ctrl.tasks[1:1 + len(robot.arms)]``, in ``robot.arms`` order."""
     from wbc.tasks import CartesianImpedance, GravityCompensation, JointLimitAvoidance, JointPosture, SkeletonAvoidance
 
+    check_robot(robot)
+    choice("mode", mode, MODES)
+    if tcp_stiffness is not None and not isinstance(tcp_stiffness, dict):
+        raise ValueError(f"tcp_stiffness must be a dict {{arm: stiffness N/m}} or None, got {tcp_stiffness!r}")
+    unknown = sorted(set(tcp_stiffness or {}) - set(robot.arms))
+    if unknown:
+        raise ValueError(f"tcp_stiffness: unknown arms {unknown}; robot {robot.name!r} has {list(robot.arms)}")
+    if avoidance is not None and not isinstance(avoidance, dict):
+        raise ValueError(f"avoidance must be a dict of SkeletonAvoidance arguments or None, got {avoidance!r}")
+    if d_start is None:
+        d_start = robot.d_start if robot.d_start is not None else D_START
+    gravity = GravityCompensation(robot)
+    tcp = {arm: CartesianImpedance(robot, robot.arms[arm].tcp, stiffness=(tcp_stiffness or {}).get(arm, 400.0),
+                                   damping_ratio=0.7) for arm in robot.arms}
+    posture = JointPosture(robot, robot.neutral(), stiffness=5.0)
+    sca = SkeletonAvoidance(robot, d_start=d_start, **({"stiffness": CONTACT_FORCE / d_start} | (avoidance or {})))
+    limits = JointLimitAvoidance(robot)
+    tasks = [gravity, *tcp.values(), posture, limits, sca]
+    levels = None
+    if master_levels and (sca.master is not None or sca.slaves):
+        masters = [tcp[a] for a in tcp if a not in sca.slaves]
+        levels = [[gravity, *masters], [sca, limits], [*(tcp[a] for a in sca.slaves), posture]]
+    return Controller(robot, tasks, mode=mode, levels=levels)
+
+
+def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_stiffness=(400.0, 400.0),
+                 avoidance: dict | None = None) -> Controller:
+    """The experiments' controller: :func:`arm_stack` for a robot with arms "left" and "right",
+    tcp_stiffness (left, right) N/m, d_start the paper's 0.30 m."""
     check_robot(robot)
     missing = [a for a in ("left", "right") if a not in robot.arms]
     if missing:
@@ -92,20 +125,7 @@ def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_
     choice("mode", mode, MODES)
     if isinstance(tcp_stiffness, str) or not isinstance(tcp_stiffness, tuple | list) or len(tcp_stiffness) != 2:
         raise ValueError(f"tcp_stiffness must be two stiffnesses (left, right) N/m, got {tcp_stiffness!r}")
-    if avoidance is not None and not isinstance(avoidance, dict):
-        raise ValueError(f"avoidance must be a dict of SkeletonAvoidance arguments or None, got {avoidance!r}")
-    gravity = GravityCompensation(robot)
-    tcp = {arm: CartesianImpedance(robot, robot.arms[arm].tcp, stiffness=k, damping_ratio=0.7)
-           for arm, k in zip(("left", "right"), tcp_stiffness, strict=True)}
-    posture = JointPosture(robot, robot.neutral(), stiffness=5.0)
-    sca = SkeletonAvoidance(robot, d_start=d_start, **({"stiffness": 200.0} | (avoidance or {})))
-    limits = JointLimitAvoidance(robot)
-    tasks = [gravity, tcp["left"], tcp["right"], posture, limits, sca]
-    levels = None
-    if sca.master is not None or sca.slaves:
-        masters = [tcp[a] for a in tcp if a not in sca.slaves]
-        levels = [[gravity, *masters], [sca, limits], [*(tcp[a] for a in sca.slaves), posture]]
-    return Controller(robot, tasks, mode=mode, levels=levels)
+    return arm_stack(robot, mode, d_start, dict(zip(("left", "right"), tcp_stiffness, strict=True)), avoidance)
 
 
 def _robot(robot: Robot | None) -> Robot:
@@ -182,3 +202,64 @@ def master_slave(master: str = "left", mode: str = "sum", duration: float = 9.0,
     ctrl.tasks[1 if master == "left" else 2].set_target(pin.SE3(master_pose.rotation, target))
     log = Simulator(robot, ctrl).run(duration, progress=progress)
     return log, target
+
+
+def _segment_on_trunk(robot: Robot, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The centre (world, m) of the segment nearest p among those that no arm joint moves (the torso,
+    the base), at configuration q."""
+    import pinocchio as pin
+
+    model, sk = robot.model, robot.skeleton
+    arm_v = {k for arm in robot.arms.values() for k in arm.joints}
+    data = model.createData()
+    pin.forwardKinematics(model, data, robot.full(q))
+    best, centre = np.inf, None
+    for k in range(len(sk.segments)):
+        moved = robot.support[int(sk.joint[k])] @ robot.coupling  # which robot coordinates move the segment
+        if any(moved[v] != 0 for v in arm_v):
+            continue
+        M = data.oMi[int(sk.joint[k])]
+        c = M.act(0.5 * (sk.a_joint[k] + sk.b_joint[k]))
+        if np.linalg.norm(c - p) < best:
+            best, centre = np.linalg.norm(c - p), c
+    if centre is None:
+        raise ValueError(f"robot {robot.name!r}: every segment moves with an arm; the torso push needs a trunk segment")
+    return centre
+
+
+def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: float = 50.0,
+             progress: bool | None = None, faults: Faults | None = None) -> Log:
+    """Experiment 1 for any robot with arms: a virtual hand drags one TCP (arm "right", else the
+    first arm) through the other arm (to 0.25 m past the other TCP) from 0.5 s, then from
+    0.55 duration drags it into the torso (the centre of the nearest segment no arm moves); the
+    pushed arm's impedance is soft (50 N/m), the others hold their poses (400 N/m); the stack is
+    :func:`arm_stack` at robot.d_start. One-armed robots get the torso push only."""
+    import pinocchio as pin
+
+    check_robot(robot)
+    choice("mode", mode, MODES)
+    duration = positive("duration", duration)
+    max_force = positive("max_force", max_force)
+    faults = _faults(faults)
+    if not robot.arms:
+        raise ValueError(f"robot {robot.name!r} has no arms; arm_push drags an arm's TCP")
+    names = list(robot.arms)
+    pushed = "right" if "right" in names else names[0]
+    other = next((a for a in names if a != pushed), None)
+    q0 = robot.neutral()
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.full(q0))
+    tcp = {a: data.oMf[robot.frame_id(robot.arms[a].tcp)].translation.copy() for a in names}
+    ctrl = arm_stack(robot, mode, tcp_stiffness={pushed: 50.0})
+    half = 0.55 * duration
+    pushes = []
+    frame = robot.arms[pushed].tcp
+    if other is not None:
+        through = tcp[other] - tcp[pushed]
+        target = tcp[other] + 0.25 * through / max(np.linalg.norm(through), 1e-9)
+        pushes.append(HumanPush(frame, target, stiffness=400.0, max_force=max_force, start=0.5,
+                                duration=half - 0.7, damping=10.0, name="through_arm"))
+    pushes.append(HumanPush(frame, _segment_on_trunk(robot, tcp[pushed], q0), stiffness=400.0,
+                            max_force=max_force, start=half, duration=duration - half - 0.5, damping=10.0,
+                            name="into_torso"))
+    return Simulator(robot, ctrl, faults=faults).run(duration, disturbance=pushes, progress=progress)

@@ -1,0 +1,161 @@
+"""The self-collision matrix by sampling, as MoveIt's setup assistant builds it: which skeleton pairs
+need no checking, each with its reason and the evidence.
+
+A pair is excluded when it is
+
+- ``adjacent``: chain neighbours (segments on one body, or on a body and the nearest ancestor body
+  that carries a segment); their capsules meet at the joint between them;
+- ``neutral``: in contact at the neutral posture (MoveIt's "default" collisions);
+- ``always``: in contact in at least ``always`` (default 95 %) of the random configurations;
+- ``never``: never closer than d_start (clearance d - r_a - r_b >= d_start) in any of the random
+  configurations, so the avoidance would never act on it.
+
+The random configurations are uniform within the joint limits (:meth:`wbc.Robot.random_configuration`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.checks import check_robot, integer, positive
+from wbc.collision.geometry import closest_points
+from wbc.model.skeleton import Segment, build_skeleton, chain_neighbours
+
+REASONS = ("adjacent", "neutral", "always", "never")
+
+
+@dataclass(frozen=True)
+class Exclusion:
+    """A pair left out of the skeleton, and why.
+
+    Attributes:
+        a, b: segment names.
+        reason: one of REASONS.
+        contacts: in how many of the samples the capsules were in contact.
+        samples: how many random configurations were drawn.
+        min_clearance: the smallest clearance d - r_a - r_b over the samples (m).
+    """
+
+    a: str
+    b: str
+    reason: str
+    contacts: int
+    samples: int
+    min_clearance: float
+
+    def why(self, d_start: float) -> str:
+        """One line that states the reason with its evidence."""
+        if self.reason == "adjacent":
+            return "adjacent: chain neighbours, their capsules meet at the joint between them"
+        if self.reason == "neutral":
+            return f"neutral: in contact at the neutral posture and in {self.contacts} of {self.samples} samples"
+        if self.reason == "always":
+            return f"always: in contact in {self.contacts} of {self.samples} samples"
+        return (f"never: clearance >= {self.min_clearance:.3f} m > d_start {d_start:.3f} m in all "
+                f"{self.samples} samples")
+
+
+@dataclass(frozen=True)
+class PairSamples:
+    """Clearances of every non-adjacent pair of segments over random configurations.
+
+    Attributes:
+        names: (pairs, 2) segment names.
+        clearance: (samples, pairs) d - r_a - r_b (m).
+        adjacent: the chain-neighbour pairs (segment names).
+    """
+
+    names: list[tuple[str, str]]
+    clearance: np.ndarray
+    adjacent: list[tuple[str, str]]
+
+
+def endpoints(robot, skeleton, q: np.ndarray, data: pin.Data | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """World endpoints A, B (segments, 3) of a skeleton's segments at configuration q (nq,) (m)."""
+    data = robot.model.createData() if data is None else data
+    pin.forwardKinematics(robot.model, data, robot.full(q))
+    joints = np.unique(skeleton.joint)
+    R = {int(j): data.oMi[int(j)].rotation for j in joints}
+    p = {int(j): data.oMi[int(j)].translation for j in joints}
+    A = np.array([R[int(j)] @ a + p[int(j)] for j, a in zip(skeleton.joint, skeleton.a_joint, strict=True)])
+    B = np.array([R[int(j)] @ b + p[int(j)] for j, b in zip(skeleton.joint, skeleton.b_joint, strict=True)])
+    return A, B
+
+
+def pair_clearance(robot, segments: Sequence[Segment], names: Sequence[tuple[str, str]], q: np.ndarray,
+                   data: pin.Data | None = None) -> np.ndarray:
+    """(pairs,) clearance d - r_a - r_b (m) of the named pairs of segments at configuration q (nq,)."""
+    sk = build_skeleton(robot.model, segments, pairs=[])
+    index = {s.name: k for k, s in enumerate(sk.segments)}
+    i = np.array([index[a] for a, _ in names], dtype=np.int64)
+    j = np.array([index[b] for _, b in names], dtype=np.int64)
+    A, B = endpoints(robot, sk, q, data)
+    return closest_points(A[i], B[i], A[j], B[j])[4] - sk.radius[i] - sk.radius[j]
+
+
+def sample_pairs(robot, segments: Sequence[Segment], samples: int = 2000, seed: int = 0) -> PairSamples:
+    """Clearances of every pair of segments that are not chain neighbours at ``samples`` random
+    configurations within the limits.
+
+    Args:
+        robot: a :class:`wbc.Robot` whose model the segments are rigid on (its own pairs are not used).
+        segments: the candidate segments.
+        samples: number of random configurations (>= 1).
+        seed: seed of the random generator (the matrix is reproducible).
+    """
+    check_robot(robot)
+    samples = integer("samples", samples, minimum=1)
+    seed = integer("seed", seed)
+    sk = build_skeleton(robot.model, segments)
+    names = [(p.a, p.b) for p in sk.pairs]
+    neighbours = chain_neighbours(robot.model, sk.joint)
+    adjacent = sorted((sk.segments[i].name, sk.segments[k].name) for i, k in (sorted(n) for n in neighbours))
+    i, j = sk.pair_index.T
+    r = sk.radius[i] + sk.radius[j]
+    data = robot.model.createData()
+    rng = np.random.default_rng(seed)
+    out = np.empty((samples, len(names)))
+    for k in range(samples):
+        A, B = endpoints(robot, sk, robot.random_configuration(rng), data)
+        out[k] = closest_points(A[i], B[i], A[j], B[j])[4] - r
+    return PairSamples(names, out, adjacent)
+
+
+def collision_matrix(sampled: PairSamples, neutral: np.ndarray, d_start: float,
+                     always: float = 0.95) -> tuple[list[tuple[str, str]], list[Exclusion]]:
+    """(pairs kept, exclusions) from sampled clearances: adjacent, neutral, always and never pairs
+    are excluded (module docstring); every other pair is kept.
+
+    Args:
+        sampled: :func:`sample_pairs` output.
+        neutral: (pairs,) the clearances at the neutral posture (m), :func:`pair_clearance`.
+        d_start: the avoidance's activation clearance (m) for the "never" rule.
+        always: the fraction of samples in contact above which a pair is "always" in contact.
+    """
+    d_start = positive("d_start", d_start)
+    always = positive("always", always)
+    if always > 1.0:
+        raise ValueError(f"always must be a fraction in (0, 1], got {always!r}")
+    neutral = np.asarray(neutral, dtype=float)
+    if neutral.shape != (len(sampled.names),):
+        raise ValueError(f"neutral must be one clearance per sampled pair ({len(sampled.names)},), got {neutral.shape}")
+    n = sampled.clearance.shape[0]
+    contacts = (sampled.clearance <= 0.0).sum(axis=0)
+    lowest = sampled.clearance.min(axis=0) if n else np.full(len(sampled.names), np.inf)
+    kept: list[tuple[str, str]] = []
+    out = [Exclusion(a, b, "adjacent", 0, n, float("nan")) for a, b in sampled.adjacent]
+    for k, (a, b) in enumerate(sampled.names):
+        low = float(min(lowest[k], neutral[k]))
+        if neutral[k] <= 0.0:
+            out.append(Exclusion(a, b, "neutral", int(contacts[k]), n, low))
+        elif contacts[k] >= always * n:
+            out.append(Exclusion(a, b, "always", int(contacts[k]), n, low))
+        elif low >= d_start:
+            out.append(Exclusion(a, b, "never", 0, n, low))
+        else:
+            kept.append((a, b))
+    return kept, out

@@ -1,0 +1,149 @@
+"""A neutral posture: inside the joint limits, collision free, optionally with the TCPs at requested
+positions, found by damped least squares on pinocchio's Jacobians.
+
+Start at the joints' midpoints (an unbounded joint at pinocchio's neutral value); each step solves
+min |W (J dq - e)|^2 + lambda^2 |dq|^2 over the rows of
+
+- every requested TCP position (e = target - p, world, m);
+- every pair whose clearance is below ``margin``: dc/dq dq = margin - c, where dc/dq =
+  n^T (J_a - J_b) at the pair's witness points (the collision points of eq. 9-11), weighted 10;
+- a weak pull towards the midpoints (weight 0.05), so the posture stays in the middle of the range;
+
+then clips q into the limits shrunk by ``limit_margin`` of each joint's range.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.checks import check_robot, integer, nonnegative, vector
+from wbc.collision.geometry import closest_points
+from wbc.model.matrix import endpoints
+from wbc.model.skeleton import Segment, build_skeleton
+
+COLLISION_WEIGHT = 10.0
+MIDPOINT_WEIGHT = 0.05
+
+
+@dataclass(frozen=True)
+class Neutral:
+    """A posture found by :func:`find_neutral`.
+
+    Attributes:
+        q: (nq,) the configuration.
+        values: {joint name: value (rad or m)} of the independent 1-DoF joints (a spec's [neutral]).
+        min_clearance: the smallest clearance of the pairs at q (m), inf without pairs.
+        tcp_error: {frame: distance to its requested position (m)}.
+        iterations: the steps taken.
+    """
+
+    q: np.ndarray
+    values: dict[str, float]
+    min_clearance: float
+    tcp_error: dict[str, float]
+    iterations: int
+
+    def toml(self) -> str:
+        """The posture as a robot.toml [neutral] table."""
+        return "[neutral]\n" + "".join(f"{j} = {v:.4f}\n" for j, v in self.values.items())
+
+
+def _point_jacobian(robot, data: pin.Data, joint: int, p: np.ndarray) -> np.ndarray:
+    """(3, nv) Jacobian of the world point p (m) fixed on joint's body, in the robot's coordinates."""
+    J = pin.getJointJacobian(robot.model, data, joint, pin.LOCAL_WORLD_ALIGNED)
+    r = p - data.oMi[joint].translation
+    Jp = J[:3] - np.cross(r, J[3:].T).T  # v_p = v_o + w x r = v_o - r x w
+    return Jp @ robot.coupling
+
+
+def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[str, str]] = (),
+                 targets: Mapping[str, Sequence[float]] | None = None, margin: float = 0.02,
+                 limit_margin: float = 0.05, iterations: int = 300, damping: float = 0.05) -> Neutral:
+    """A collision-free posture within the limits (module docstring).
+
+    Args:
+        robot: the :class:`wbc.Robot` (its model, limits and coupling; its own pairs are not used).
+        segments, pairs: the capsules and the pairs (segment names) to keep apart.
+        targets: {frame: world position (3,) m} for TCPs, or None for the midpoints alone.
+        margin: the clearance (m) every pair must reach.
+        limit_margin: the fraction of each joint's range kept free at either end.
+        iterations: the most steps taken.
+        damping: lambda of the damped least squares.
+    """
+    check_robot(robot)
+    margin = float(nonnegative("margin", margin))
+    limit_margin = float(nonnegative("limit_margin", limit_margin))
+    if limit_margin >= 0.5:
+        raise ValueError(f"limit_margin must be a fraction of the range in [0, 0.5), got {limit_margin!r}")
+    iterations = integer("iterations", iterations)
+    damping = float(nonnegative("damping", damping))
+    targets = dict(targets or {})
+    goal = {f: vector(f"targets[{f!r}] (m)", p, 3) for f, p in targets.items()}
+    fids = {f: robot.frame_id(f) for f in goal}
+    sk = build_skeleton(robot.model, segments, pairs) if segments else None
+    idx = sk.pair_index if sk is not None else np.zeros((0, 2), dtype=np.int64)
+    lo_q, hi_q = robot.lower, robot.upper
+    width = hi_q - lo_q
+    qlo = np.where(np.isfinite(width), lo_q + limit_margin * width, -np.inf)
+    qhi = np.where(np.isfinite(width), hi_q - limit_margin * width, np.inf)
+    q = robot.neutral()
+    bounded = np.isfinite(lo_q)
+    mid = q.copy()
+    mid[bounded] = 0.5 * (lo_q[bounded] + hi_q[bounded])
+    q = mid.copy()
+    data = robot.model.createData()
+
+    def evaluate(q):
+        if sk is None or not len(idx):
+            return None, np.zeros(0)
+        A, B = endpoints(robot, sk, q, data)
+        i, j = idx.T
+        pa, pb, _, _, d = closest_points(A[i], B[i], A[j], B[j])
+        return (pa, pb, d), d - sk.radius[i] - sk.radius[j]
+
+    steps = 0
+    while steps < iterations:
+        witness, c = evaluate(q)
+        pin.computeJointJacobians(robot.model, data, robot.full(q))
+        pin.updateFramePlacements(robot.model, data)
+        rows, rhs = [], []
+        err = {}
+        for f, p in goal.items():
+            e = p - data.oMf[fids[f]].translation
+            err[f] = float(np.linalg.norm(e))
+            J = pin.getFrameJacobian(robot.model, data, fids[f], pin.LOCAL_WORLD_ALIGNED)[:3] @ robot.coupling
+            rows.append(J)
+            rhs.append(np.clip(e, -0.1, 0.1))
+        low = np.flatnonzero(c < margin)
+        for k in low:
+            pa, pb, d = witness[0][k], witness[1][k], witness[2][k]
+            n = (pa - pb) / d if d > 1e-9 else np.array([0.0, 0.0, 1.0])
+            ia, ib = idx[k]
+            g = n @ (_point_jacobian(robot, data, int(sk.joint[ia]), pa)
+                     - _point_jacobian(robot, data, int(sk.joint[ib]), pb))
+            rows.append(COLLISION_WEIGHT * g[None])
+            rhs.append(COLLISION_WEIGHT * np.array([min(margin - c[k], 0.05)]))
+        if not low.size and all(e < 1e-3 for e in err.values()):
+            break
+        steps += 1
+        pull = robot.difference(q, mid)
+        rows.append(MIDPOINT_WEIGHT * np.eye(robot.nv))
+        rhs.append(MIDPOINT_WEIGHT * pull)
+        J, e = np.vstack(rows), np.concatenate(rhs)
+        dq = np.linalg.solve(J.T @ J + damping ** 2 * np.eye(robot.nv), J.T @ e)
+        q = robot.integrate(q, dq)
+        q = np.clip(q, qlo, qhi)  # coordinates without limits have infinite bounds
+    witness, c = evaluate(q)
+    pin.framesForwardKinematics(robot.model, data, robot.full(q))
+    err = {f: float(np.linalg.norm(p - data.oMf[fids[f]].translation)) for f, p in goal.items()}
+    values = {}
+    for jname in robot.joint_names:
+        jid = robot.model.getJointId(jname)
+        if robot.model.joints[jid].nq == 1 and robot.model.joints[jid].nv == 1:
+            k = robot.joint_index(jname)
+            values[jname] = float(q[robot.q_index_of_v[k]])
+    return Neutral(q, values, float(c.min()) if c.size else float("inf"), err, steps)
