@@ -1,4 +1,5 @@
-"""The ``wbc`` command line: ``wbc demo``, ``wbc sim <scenario>``, ``wbc view <robot>``."""
+"""The ``wbc`` command line: ``wbc demo``, ``wbc sim <scenario>``, ``wbc view <robot>``,
+``wbc skeleton <URDF>``. A robot is a shipped name (``wbc.robots.available()``) or a robot.toml path."""
 
 from __future__ import annotations
 
@@ -7,16 +8,29 @@ import sys
 import time
 from pathlib import Path
 
-SCENARIOS = ("experiment1", "experiment2", "master_slave_left", "master_slave_right")
+SCENARIOS = ("experiment1", "experiment2", "master_slave_left", "master_slave_right", "arm_push")
 
 
-def _run_scenario(name: str, mode: str, duration: float | None, viewer=None):
+def _run_scenario(name: str, mode: str, duration: float | None, robot):
     import wbc
 
     kwargs = {} if duration is None else {"duration": duration}
+    if name == "arm_push":
+        return wbc.scenarios.arm_push(robot, mode, **kwargs)
     if name.startswith("master_slave_"):
-        return wbc.scenarios.master_slave(name.rsplit("_", 1)[1], mode, **kwargs)[0]
-    return getattr(wbc.sim.scenarios, name)(mode, **kwargs)
+        return wbc.scenarios.master_slave(name.rsplit("_", 1)[1], mode, robot=robot, **kwargs)[0]
+    return getattr(wbc.sim.scenarios, name)(mode, robot=robot, **kwargs)
+
+
+def _robot(name: str):
+    """A shipped robot by name, or the robot of a robot.toml path."""
+    import wbc
+
+    if name in wbc.robots.available():
+        return wbc.robots.load(name)
+    if Path(name).is_file():
+        return wbc.robots.load_spec(name)
+    raise SystemExit(f"wbc: robot {name!r} is neither a shipped robot {wbc.robots.available()} nor a robot.toml file")
 
 
 def cmd_demo(args) -> int:
@@ -29,12 +43,11 @@ def cmd_demo(args) -> int:
 
 def cmd_sim(args) -> int:
     """``wbc sim``: simulate a scenario, print its summary, write a replay and plots if asked."""
-    import wbc
     from wbc import viz
     from wbc.sim import report
 
-    robot = wbc.robots.load("justin")
-    log = _run_scenario(args.scenario, args.mode, args.duration)
+    robot = _robot(args.robot)
+    log = _run_scenario(args.scenario, args.mode, args.duration, robot)
     d_start = log.d_start or 0.30
     print(f"{args.scenario} ({args.mode} mode, {len(log.t) * (log.t[1] - log.t[0]):.1f} s):")
     print(report.summary(log, d_start))
@@ -50,10 +63,9 @@ def cmd_sim(args) -> int:
 
 def cmd_view(args) -> int:
     """``wbc view``: the robot and its skeleton in the live viewer, until Ctrl-C or --seconds."""
-    import wbc
     from wbc import viz
 
-    robot = wbc.robots.load(args.robot)
+    robot = _robot(args.robot)
     with viz.LiveViewer(robot) as viewer:
         print(f"meshcat viewer: {viewer.url}", flush=True)
         viewer.update(robot.neutral())
@@ -63,6 +75,54 @@ def cmd_view(args) -> int:
                 time.sleep(0.1)
         except KeyboardInterrupt:
             pass
+    return 0
+
+
+def cmd_skeleton(args) -> int:
+    """``wbc skeleton``: fit a skeleton to a URDF and write its spec, or report on a robot's skeleton."""
+    from wbc.model import generate
+
+    if not args.robot.lower().endswith(".urdf"):
+        robot = _robot(args.robot)
+        print(generate.enclosure_text(robot))
+        if args.html:
+            generate.preview(robot, args.html)
+            print(f"wrote {args.html}")
+        return 0
+    lock = {}
+    for item in args.lock:
+        joint, _, value = item.partition("=")
+        try:
+            lock[joint] = float(value)
+        except ValueError:
+            raise SystemExit(f"wbc skeleton: --lock must be JOINT=VALUE (a glob pattern may name joints), "
+                             f"got {item!r}") from None
+    arms = None
+    if args.arm:
+        from wbc.model.urdf import build, source_of
+
+        model = build(source_of(args.robot, args.package_dir, lock, args.base))[0]
+        arms = {}
+        for item in args.arm:
+            arm, _, tcp = item.partition("=")
+            if not arm or not model.existFrame(tcp):
+                raise SystemExit(f"wbc skeleton: --arm must be NAME=TCP_FRAME with a frame of the URDF, got {item!r}")
+            arms[arm] = {"joints": generate.arm_chain(model, tcp), "tcp": tcp}
+    try:
+        gen = generate.skeleton_from_urdf(args.robot, package_dirs=args.package_dir, lock=lock, base=args.base,
+                                          arms=arms, d_start=args.d_start, samples=args.samples, seed=args.seed)
+    except ValueError as exc:
+        raise SystemExit(f"wbc skeleton: {exc}") from None
+    print(gen.report())
+    text = gen.toml(args.output)
+    if args.output:
+        Path(args.output).write_text(text)
+        print(f"wrote {args.output}")
+    else:
+        print(text)
+    if args.html:
+        gen.preview_html(args.html)
+        print(f"wrote {args.html}")
     return 0
 
 
@@ -81,13 +141,14 @@ def parser() -> argparse.ArgumentParser:
     import wbc
 
     p = argparse.ArgumentParser(prog="wbc", description="Whole-body control with the skeleton algorithm.")
-    sub = p.add_subparsers(dest="command", required=True, metavar="{demo,sim,view}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{demo,sim,view,skeleton}")
     d = sub.add_parser("demo", help="run the paper's experiments headless, write figures and replays")
     d.add_argument("--out", default="out", help="output folder (default: out)")
     d.add_argument("--mode", default="sum", choices=wbc.control.controller.MODES, help="controller mode")
     d.set_defaults(func=cmd_demo)
     s = sub.add_parser("sim", help="simulate a scenario and print its summary")
     s.add_argument("scenario", choices=SCENARIOS, help="scenario to run")
+    s.add_argument("--robot", default="justin", help="a shipped robot or a robot.toml (default: justin)")
     s.add_argument("--mode", default="sum", choices=wbc.control.controller.MODES, help="controller mode (default: sum)")
     s.add_argument("--duration", type=_positive, default=None,
                    help="simulated time (s); the scenario's default if left out")
@@ -95,9 +156,23 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--plot", default=None, help="write the Fig. 6 plots next to this path (<stem>_fig6a/b)")
     s.set_defaults(func=cmd_sim)
     v = sub.add_parser("view", help="show a robot and its skeleton in the live meshcat viewer")
-    v.add_argument("robot", choices=wbc.robots.available(), help="robot to show")
+    v.add_argument("robot", help=f"a shipped robot ({', '.join(wbc.robots.available())}) or a robot.toml")
     v.add_argument("--seconds", type=_positive, default=None, help="close after this long (default: until Ctrl-C)")
     v.set_defaults(func=cmd_view)
+    k = sub.add_parser("skeleton", help="fit a skeleton to a URDF and write its spec (or report on a robot's)")
+    k.add_argument("robot", help="a URDF file; or a shipped robot or robot.toml to report on")
+    k.add_argument("-o", "--output", default=None, help="write the robot.toml here (default: print it)")
+    k.add_argument("--html", default=None, help="write a self-contained HTML preview of the capsules here")
+    k.add_argument("--lock", action="append", default=[], metavar="JOINT=VALUE",
+                   help="lock joints (glob patterns allowed), e.g. --lock 'finger_*=0'")
+    k.add_argument("--base", default="fixed", choices=("fixed", "planar", "free"), help="the root link's joint")
+    k.add_argument("--arm", action="append", default=[], metavar="NAME=TCP",
+                   help="an arm and its TCP frame (default: guessed from the tree's leaf chains)")
+    k.add_argument("--package-dir", action="append", default=[], help="a folder holding package:// packages")
+    k.add_argument("--d-start", type=_positive, default=0.10, help="avoidance distance (m) for the pairs")
+    k.add_argument("--samples", type=int, default=2000, help="random configurations for the collision matrix")
+    k.add_argument("--seed", type=int, default=0, help="their random seed")
+    k.set_defaults(func=cmd_skeleton)
     return p
 
 

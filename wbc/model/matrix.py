@@ -150,10 +150,10 @@ def collision_matrix(sampled: PairSamples, neutral: np.ndarray, d_start: float,
     out = [Exclusion(a, b, "adjacent", 0, n, float("nan")) for a, b in sampled.adjacent]
     for k, (a, b) in enumerate(sampled.names):
         low = float(min(lowest[k], neutral[k]))
-        if neutral[k] <= 0.0:
-            out.append(Exclusion(a, b, "neutral", int(contacts[k]), n, low))
-        elif contacts[k] >= always * n:
+        if contacts[k] >= always * n:
             out.append(Exclusion(a, b, "always", int(contacts[k]), n, low))
+        elif neutral[k] <= 0.0:
+            out.append(Exclusion(a, b, "neutral", int(contacts[k]), n, low))
         elif low >= d_start:
             out.append(Exclusion(a, b, "never", 0, n, low))
         else:

@@ -1,0 +1,281 @@
+"""A skeleton spec from a URDF: capsules fitted to the links' shapes, pairs by sampling, a neutral
+posture; written as an editable robot.toml with a report (``wbc skeleton URDF``).
+
+The steps (docs/bring_your_robot.md):
+
+1. the model: pinocchio's, with the locked joints removed (:mod:`wbc.model.urdf`);
+2. the capsules: one per body, fitted to its links' collision shapes (visual ones where a link has
+   none), tiny bodies merged into their parent, bulky ones split (:func:`wbc.model.fit.fit_capsules`);
+3. the pairs: every pair that is not adjacent, never within d_start over the random samples,
+   nearly always in contact, or in contact at neutral (:mod:`wbc.model.matrix`);
+4. the neutral posture: from the joints' midpoints or requested TCP positions, inside the limits
+   and clear of the remaining pairs (:func:`wbc.model.neutral.find_neutral`).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.checks import integer, positive
+from wbc.model.fit import CapsuleFit, fit_capsules
+from wbc.model.matrix import Exclusion, collision_matrix, pair_clearance, sample_pairs
+from wbc.model.neutral import Neutral, find_neutral
+from wbc.model.robot import Robot
+from wbc.model.skeleton import Segment
+from wbc.model.urdf import UrdfSource, build, geometry, package_share, source_of
+
+MIN_ARM_JOINTS = 3  #: a leaf chain of at least this many joints is taken for an arm
+
+
+@dataclass
+class GeneratedSkeleton:
+    """What :func:`skeleton_from_urdf` produced.
+
+    Attributes:
+        robot: the robot loaded with the generated skeleton, arms and neutral posture.
+        source: the model's source (URDF, package folders, locks, base).
+        fits: one :class:`wbc.model.fit.CapsuleFit` per segment.
+        pairs: the pairs kept (segment names).
+        exclusions: the pairs left out, with reasons.
+        neutral: the neutral posture found.
+        arms: {arm: {"joints": [...], "tcp": frame}}.
+        unbounded: continuous joints left in the model.
+        d_start: the avoidance distance (m) the pairs were chosen for.
+        samples: the number of random configurations drawn.
+    """
+
+    robot: Robot
+    source: UrdfSource
+    fits: list[CapsuleFit]
+    pairs: list[tuple[str, str]]
+    exclusions: list[Exclusion]
+    neutral: Neutral
+    arms: dict[str, dict]
+    unbounded: list[str]
+    d_start: float
+    samples: int
+
+    def toml(self, spec_path: str | Path | None = None, name: str | None = None) -> str:
+        """The spec as robot.toml text; the URDF is written as an installed package's file when it is
+        one, else relative to spec_path's folder (absolute without spec_path)."""
+        return spec_text(self, spec_path, name)
+
+    def report(self) -> str:
+        """Per capsule: links, points, enclosure and volume ratio; then the pair counts by reason."""
+        return report_text(self)
+
+    def preview_html(self, path: str | Path | None = None) -> str:
+        """A self-contained HTML page of the capsules over the robot's meshes at the neutral posture."""
+        from wbc.viz.viewer import preview_html
+
+        return preview_html(self.robot, self.robot.neutral(), path)
+
+
+def _continuous(model: pin.Model) -> list[str]:
+    return [model.names[j] for j in range(1, model.njoints) if model.joints[j].nq == 2 and model.joints[j].nv == 1]
+
+
+def arm_chain(model: pin.Model, frame: str) -> list[str]:
+    """The 1-DoF joints from the frame's body up to (not including) the first joint with another
+    moving child: the arm that carries the frame."""
+    children: dict[int, list[int]] = {}
+    for j in range(1, model.njoints):
+        children.setdefault(model.parents[j], []).append(j)
+    j = model.frames[model.getFrameId(frame)].parentJoint
+    chain = []
+    while j > 0:
+        chain.append(j)
+        parent = model.parents[j]
+        if len(children.get(parent, [])) > 1:
+            break
+        j = parent
+    return [model.names[j] for j in reversed(chain) if model.joints[j].nv == 1]
+
+
+def detect_arms(model: pin.Model) -> dict[str, dict]:
+    """Arms guessed from the tree: every leaf chain of >= MIN_ARM_JOINTS 1-DoF joints, its TCP the
+    deepest frame on its last body; named "left"/"right" when the TCP's name says so."""
+    has_child = {model.parents[j] for j in range(1, model.njoints)}
+    arms: dict[str, dict] = {}
+    for leaf in (j for j in range(1, model.njoints) if j not in has_child):
+        frames = [f for f in model.frames if f.parentJoint == leaf]
+        tcp = frames[-1].name
+        joints = arm_chain(model, tcp)
+        if len(joints) < MIN_ARM_JOINTS:
+            continue
+        side = next((s for s in ("left", "right") if re.search(rf"(^|_){s[0]}(_|$)|{s}", tcp.lower())), None)
+        name = side if side and side not in arms else f"arm{len(arms)}"
+        arms[name] = {"joints": joints, "tcp": tcp}
+    return arms
+
+
+def _segments(fits: Sequence[CapsuleFit]) -> list[Segment]:
+    return [Segment(f.name, f.frame, tuple(float(x) for x in f.capsule.a), tuple(float(x) for x in f.capsule.b),
+                    float(f.capsule.radius), allow_point=bool(np.allclose(f.capsule.a, f.capsule.b)))
+            for f in fits]
+
+
+def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] = (),
+                       lock: Mapping[str, float] | None = None, base: str = "fixed",
+                       arms: Mapping[str, Mapping] | None = None,
+                       targets: Mapping[str, Sequence[float]] | None = None, d_start: float = 0.10,
+                       samples: int = 2000, seed: int = 0, margin: float = 0.02, name: str | None = None,
+                       merge_below: float = 0.03, split_above: float = 2.5) -> GeneratedSkeleton:
+    """Build a skeleton spec for a URDF (module docstring).
+
+    Args:
+        urdf: the URDF file.
+        package_dirs: folders where its package:// URIs are resolved (its ancestor folders are tried too).
+        lock: {joint or glob pattern: value} joints removed from the model (fingers, legs, wheels).
+        base: "fixed", "planar" (a mobile base) or "free".
+        arms: {arm: {"joints": [...], "tcp": frame}}; None guesses them (:func:`detect_arms`).
+        targets: {TCP frame: world position (m)} for the neutral posture; None: the joints' midpoints.
+        d_start: the avoidance distance (m): pairs never closer than it are excluded.
+        samples: random configurations for the collision matrix.
+        seed: their random seed.
+        margin: the clearance (m) the neutral posture keeps between the pairs it can move apart.
+        name: the robot's name (default: the URDF file's stem).
+        merge_below, split_above: see :func:`wbc.model.fit.fit_capsules`.
+    """
+    d_start = positive("d_start", d_start)
+    samples = integer("samples", samples, minimum=1)
+    source = source_of(urdf, package_dirs, lock, base)
+    name = source.path.stem if name is None else name
+    model, mimic, offset = build(source)
+    collision = geometry(model, source.path, "collision", source.package_dirs)
+    visual = geometry(model, source.path, "visual", source.package_dirs)
+    fits = fit_capsules(model, collision, visual, merge_below=merge_below, split_above=split_above)
+    if not fits:
+        raise ValueError(f"urdf {str(source.path)!r}: no link has a collision or visual shape to fit capsules to")
+    segments = _segments(fits)
+    arms = detect_arms(model) if arms is None else {k: dict(v) for k, v in arms.items()}
+    unbounded = _continuous(model)
+    bare = Robot(model, segments, pairs=[], coupling=mimic, coupling_offset=offset, arms=arms, name=name,
+                 source=source)
+    sampled = sample_pairs(bare, segments, samples, seed)
+    candidates, _ = collision_matrix(sampled, np.ones(len(sampled.names)), d_start)
+    neutral = find_neutral(bare, segments, candidates, targets=targets, margin=margin)
+    at_neutral = pair_clearance(bare, segments, sampled.names, neutral.q)
+    pairs, exclusions = collision_matrix(sampled, at_neutral, d_start)
+    excluded = [(e.a, e.b) for e in exclusions if e.reason != "adjacent"]
+    robot = Robot(model, segments, exclude=excluded, coupling=mimic, coupling_offset=offset, arms=arms,
+                  neutral=neutral.values, name=name, source=source, d_start=d_start)
+    return GeneratedSkeleton(robot, source, list(fits), pairs, exclusions, neutral, arms, unbounded, d_start, samples)
+
+
+def _toml_str(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _toml_key(s: str) -> str:
+    return s if re.fullmatch(r"[A-Za-z0-9_-]+", s) else _toml_str(s)
+
+
+def _location(path: Path, spec_path: Path | None) -> str:
+    """A file as a spec entry: {package, path} inside example-robot-data's share folder, else a path."""
+    share = package_share("example-robot-data")
+    if share is not None and path.is_relative_to(share.resolve()):
+        return f'{{ package = "example-robot-data", path = {_toml_str(str(path.relative_to(share.resolve())))} }}'
+    if spec_path is not None:
+        return _toml_str(os.path.relpath(path, Path(spec_path).resolve().parent))
+    return _toml_str(str(path))
+
+
+DIGITS = 4  #: decimals of the lengths written to a spec (0.1 mm)
+
+
+def _num(v: float) -> str:
+    return f"{round(float(v), DIGITS) + 0.0:.{DIGITS}f}"  # + 0.0: no "-0.0000"
+
+
+def _vec(x) -> str:
+    return "[" + ", ".join(_num(v) for v in x) + "]"
+
+
+def _radius(r: float) -> str:
+    """The radius rounded up by the endpoints' rounding error, so a written capsule still encloses."""
+    step = 10.0 ** -DIGITS
+    return _num(np.ceil((float(r) + 0.5 * np.sqrt(3.0) * step) / step) * step)
+
+
+def spec_text(gen: GeneratedSkeleton, spec_path: str | Path | None = None, name: str | None = None) -> str:
+    """The robot.toml of a generated skeleton (see :meth:`GeneratedSkeleton.toml`)."""
+    src, robot = gen.source, gen.robot
+    spec_path = None if spec_path is None else Path(spec_path)
+    lines = [f"# Generated by `wbc skeleton` from {src.path.name}: {len(gen.fits)} segments, {len(gen.pairs)} pairs "
+             f"({gen.samples} random samples, d_start {gen.d_start:.2f} m). Review it, then edit freely.",
+             f"name = {_toml_str(name or robot.name)}",
+             f"urdf = {_location(src.path, spec_path)}"]
+    extra_dirs = [d for d in src.package_dirs if d not in src.path.parents]
+    if extra_dirs:
+        lines.append("package_dirs = [" + ", ".join(_location(d, spec_path) for d in extra_dirs) + "]")
+    lines.append(f"base = {_toml_str(src.base)}")
+    lines.append(f"d_start = {gen.d_start:.3f}")
+    if gen.unbounded:
+        lines.append("# continuous joints, controlled as unbounded joints (lock wheels and casters instead)")
+        lines.append("unbounded = [" + ", ".join(_toml_str(j) for j in gen.unbounded) + "]")
+    excl = gen.exclusions
+    width = max([len(_toml_str(e.a)) + len(_toml_str(e.b)) for e in excl], default=0) + 5
+    lines.append("# Pairs left out, each with its reason (MoveIt's collision-matrix rules, wbc.model.matrix).")
+    lines.append("exclude = [")
+    for e in excl:
+        entry = f"[{_toml_str(e.a)}, {_toml_str(e.b)}],"
+        lines.append(f"  {entry:<{width}} # {e.why(gen.d_start)}")
+    lines.append("]")
+    if src.lock:
+        lines.append("")
+        lines.append("[lock]")
+        lines += [f"{_toml_key(j)} = {_num(v)}" for j, v in src.lock.items()]
+    for arm, spec in gen.arms.items():
+        lines.append("")
+        lines.append(f"[arms.{_toml_key(arm)}]")
+        lines.append("joints = [" + ", ".join(_toml_str(j) for j in spec["joints"]) + "]")
+        lines.append(f"tcp = {_toml_str(spec['tcp'])}")
+    lines.append("")
+    lines.append(f"# Found by wbc.model.neutral.find_neutral in {gen.neutral.iterations} steps; smallest clearance "
+                 f"{gen.neutral.min_clearance:.3f} m" + "".join(f"; {f} {e * 1000:.1f} mm from its target"
+                                                            for f, e in gen.neutral.tcp_error.items()) + ".")
+    lines.append("[neutral]")
+    lines += [f"{_toml_key(j)} = {_num(v)}" for j, v in gen.neutral.values.items()]
+    for fit in gen.fits:
+        c = fit.capsule
+        lines.append("")
+        lines.append(f"# {', '.join(fit.links)} ({fit.source}): encloses {100 * fit.enclosed:.2f} % of "
+                     f"{fit.points} points, volume {fit.volume_ratio:.2f}x the convex hull"
+                     + (f"; {fit.note}" if fit.note else ""))
+        lines.append("[[segments]]")
+        lines.append(f"name = {_toml_str(fit.name)}")
+        lines.append(f"frame = {_toml_str(fit.frame)}")
+        lines.append(f"a = {_vec(c.a)}")
+        lines.append(f"b = {_vec(c.b)}")
+        lines.append(f"radius = {_radius(c.radius)}")
+        if np.allclose(c.a, c.b):
+            lines.append("allow_point = true")
+    return "\n".join(lines) + "\n"
+
+
+def report_text(gen: GeneratedSkeleton) -> str:
+    """The fit and pair report of a generated skeleton (see :meth:`GeneratedSkeleton.report`)."""
+    w = max([len(f.name) for f in gen.fits] + [7]) + 2
+    rows = [f"{'segment':<{w}}{'frame':<{w}}{'points':>8}{'enclosed':>10}{'volume':>8}  links / note"]
+    for f in gen.fits:
+        rows.append(f"{f.name:<{w}}{f.frame[:w - 1]:<{w}}{f.points:>8}{100 * f.enclosed:>9.2f}%"
+                    f"{f.volume_ratio:>7.2f}x  {', '.join(f.links)}" + (f" ({f.note})" if f.note else ""))
+    worst = min(f.enclosed for f in gen.fits)
+    ratios = [f.volume_ratio for f in gen.fits if np.isfinite(f.volume_ratio)]
+    counts = {r: sum(e.reason == r for e in gen.exclusions) for r in ("adjacent", "neutral", "always", "never")}
+    rows.append("")
+    rows.append(f"{len(gen.fits)} segments; worst enclosure {100 * worst:.2f} %; volume ratio median "
+                f"{np.median(ratios):.2f}x, max {max(ratios):.2f}x")
+    rows.append(f"{len(gen.pairs)} pairs kept; excluded: " + ", ".join(f"{n} {r}" for r, n in counts.items())
+                + f" (of {gen.samples} samples, d_start {gen.d_start:.2f} m)")
+    rows.append(f"neutral: smallest clearance {gen.neutral.min_clearance:.3f} m after {gen.neutral.iterations} steps")
+    return "\n".join(rows)
+
