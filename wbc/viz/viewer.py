@@ -3,7 +3,9 @@ self-contained HTML replay of a simulation :class:`wbc.Log`.
 
 What is drawn (docs/visualisation.md):
 
-- the robot's visual shapes from its URDF (pinocchio's VISUAL geometry model);
+- the robot's visual shapes from its URDF (``robot.geometry("visual")``): boxes, spheres, cylinders,
+  capsules, cones, ellipsoids and meshes (STL, DAE, OBJ: whatever pinocchio loaded), in the URDF's
+  material colour, else a neutral grey;
 - the skeleton capsules, coloured by their smallest clearance c to any other segment: blue-grey for
   c >= d_start, yellow for c < d_start, orange below 2/3 d_start, red below 1/3 d_start;
 - the two collision points of every pair within d_start (small dark spheres);
@@ -11,28 +13,51 @@ What is drawn (docs/visualisation.md):
 - the TCP targets of the impedance tasks (green spheres) and the human-push points: the pushed
   frame's target (magenta sphere) and the push force (magenta arrow) while it acts.
 
+Meshes are sent as triangle lists (meshcat's ``TriangularMeshGeometry``) taken from the
+triangles pinocchio loaded (the coal BVH of each GeometryObject, its meshScale already applied),
+not as the mesh files: one path for every format, mirrored scales drawn right side out, and a
+bounded size. A mesh of more than MESH_TRIANGLES triangles is decimated by vertex clustering to at
+most that many, and all meshes of a scene together to at most SCENE_TRIANGLES (shared in proportion
+to their sizes): about 24 bytes per triangle in the HTML (float32 vertices, uint32 indices, base64),
+so the meshes of a scene take at most about 6 MB (Baxter's replay is about 7 MB, Talos's about
+5 MB). The viewer computes the normals (smooth, per vertex).
+
+The camera looks at the centre of the robot's bounding box at its neutral posture (the capsules
+and the visual shapes), from the front (+x) and the right (-y), a little above, at the distance
+where the box's circumscribed sphere fills meshcat's vertical field of view (CAMERA_FOV, meshcat's
+default camera).
+
 One :class:`SceneBuilder` produces the meshcat objects and, for a configuration and its overlays,
-the per-frame updates; :class:`LiveViewer` sends them to a meshcat server on 127.0.0.1 from a
-thread of its own at a display rate decoupled from the control loop, and :func:`replay_html`
-turns them into a meshcat animation inside one HTML file that needs no server.
+the per-frame updates; :class:`LiveViewer` sends them to a meshcat server of its own, a subprocess
+whose web (HTTP and WebSocket) and ZeroMQ ports listen on 127.0.0.1 only, from a thread of its own
+at a display rate decoupled from the control loop; :func:`replay_html` turns them into a meshcat
+animation inside one HTML file that needs no server.
 """
 
 from __future__ import annotations
 
+import atexit
 import base64
+import os
+import select
+import subprocess
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import coal
 import meshcat
 import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 import umsgpack
+import zmq
 from meshcat.animation import Animation
 from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
 from meshcat.path import Path as MPath
+from meshcat.visualizer import ViewerWindow
 
 from wbc.checks import check_robot, positive
 from wbc.collision.pairs import PairEvaluator
@@ -44,6 +69,13 @@ TARGET_COLOUR = 0x2BB673
 PUSH_COLOUR = 0xD63CC8
 POINT_COLOUR = 0x222222
 FORCE_COLOUR = 0xE0301E
+NEUTRAL_GREY = 0xA8A8A8  #: colour of a visual shape whose URDF gives no material
+MESH_TRIANGLES = 20_000  #: most triangles drawn for one mesh (larger ones are decimated)
+SCENE_TRIANGLES = 250_000  #: most triangles drawn for all meshes of a scene together
+CAMERA_FOV = 75.0  #: vertical field of view of meshcat's default camera (deg)
+CAMERA_DIRECTION = (0.82, -0.44, 0.37)  #: from the box centre towards the camera (front, right, above)
+SCENE_GROUPS = ("Grid", "Axes", "robot", "skeleton", "points", "forces", "targets", "pushes")  #: shifted
+HOST = "127.0.0.1"  #: the only address the LiveViewer's meshcat server listens on
 
 _Y = np.array([0.0, 1.0, 0.0])
 
@@ -83,6 +115,199 @@ def _material(colour: int, opacity: float = 1.0) -> mg.MeshLambertMaterial:
     return mg.MeshLambertMaterial(color=colour, opacity=opacity, transparent=opacity < 1.0)
 
 
+def _colour(rgb) -> int:
+    return int(np.dot((np.clip(np.asarray(rgb[:3], dtype=float), 0, 1) * 255).round().astype(int), [65536, 256, 1]))
+
+
+def decimate_mesh(vertices: np.ndarray, faces: np.ndarray, max_triangles: int) -> tuple[np.ndarray, np.ndarray]:
+    """A mesh of at most max_triangles triangles like vertices (n, 3) and faces (m, 3): unchanged if
+    it is small enough, else vertex clustering on the finest cubic grid (found by bisection on the
+    number of cells along the longest side) that leaves at most max_triangles; every cell's vertices
+    become their mean, collapsed and repeated triangles are dropped, and the winding is kept."""
+    V = np.asarray(vertices, dtype=float).reshape(-1, 3)
+    F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    max_triangles = int(max_triangles)
+    if len(F) <= max_triangles:
+        return V, F
+    lo, extent = V.min(axis=0), float(np.ptp(V, axis=0).max())
+    if not extent > 0.0 or max_triangles < 1:
+        return V[:0], F[:0]
+    best, low, high = None, 2, 4096
+    while low <= high:
+        cells = (low + high) // 2
+        mesh = _cluster(V, F, lo, extent / cells)
+        if len(mesh[1]) <= max_triangles:
+            best, low = mesh, cells + 1
+        else:
+            high = cells - 1
+    return best if best is not None else (V[:0], F[:0])
+
+
+def _cluster(V: np.ndarray, F: np.ndarray, origin: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    key = np.floor((V - origin) / cell).astype(np.int64)
+    side = int(key.max()) + 1
+    _, inverse = np.unique((key[:, 0] * side + key[:, 1]) * side + key[:, 2], return_inverse=True)
+    inverse = inverse.reshape(-1)
+    counts = np.bincount(inverse)
+    centre = np.zeros((len(counts), 3))
+    np.add.at(centre, inverse, V)
+    centre /= counts[:, None]
+    G = inverse[F]
+    G = G[(G[:, 0] != G[:, 1]) & (G[:, 1] != G[:, 2]) & (G[:, 0] != G[:, 2])]
+    G = np.take_along_axis(G, (np.argmin(G, axis=1)[:, None] + np.arange(3)) % 3, axis=1)  # same winding
+    n = len(counts)
+    if n < 2_000_000:  # one int64 per triangle
+        _, first = np.unique((G[:, 0] * n + G[:, 1]) * n + G[:, 2], return_index=True)
+    else:
+        _, first = np.unique(G, axis=0, return_index=True)
+    G = G[np.sort(first)]
+    used, G = np.unique(G, return_inverse=True)
+    return centre[used], G.reshape(-1, 3)
+
+
+def _capsule_mesh(radius: float, half_length: float, n: int = 24) -> tuple[np.ndarray, np.ndarray]:
+    """A capsule along z (coal's): n segments around, n // 4 rings per hemisphere; outward winding."""
+    m = max(2, n // 4)
+    rings = [(half_length + radius * np.cos(t), radius * np.sin(t)) for t in np.linspace(0, np.pi / 2, m + 1)[1:]]
+    rings += [(-z, r) for z, r in reversed(rings)]
+    phi = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    V = [[0.0, 0.0, half_length + radius]]
+    for z, r in rings:
+        V += [[r * np.cos(a), r * np.sin(a), z] for a in phi]
+    V.append([0.0, 0.0, -half_length - radius])
+    F, k = [], np.arange(n)
+    F += [[0, 1 + i, 1 + j] for i, j in zip(k, np.roll(k, -1), strict=True)]
+    for ring in range(len(rings) - 1):
+        a, b = 1 + ring * n, 1 + (ring + 1) * n
+        for i, j in zip(k, np.roll(k, -1), strict=True):
+            F += [[a + i, b + i, b + j], [a + i, b + j, a + j]]
+    last, bottom = 1 + (len(rings) - 1) * n, len(V) - 1
+    F += [[last + i, bottom, last + j] for i, j in zip(k, np.roll(k, -1), strict=True)]
+    return np.array(V), np.array(F)
+
+
+_TRIANGLES: dict = {}  # (mesh path, scale, vertices, triangles) -> (V, F) as loaded
+_DRAWN: dict = {}  # (that key, max triangles) -> (V float32, F uint32) as drawn
+
+
+def _mesh_key(go) -> tuple:
+    geom = go.geometry
+    return (str(go.meshPath), tuple(np.asarray(go.meshScale, dtype=float)), int(geom.num_vertices),
+            int(geom.num_tris))
+
+
+def _bvh_arrays(go) -> tuple[np.ndarray, np.ndarray]:
+    """The triangles pinocchio loaded for a mesh GeometryObject (its coal BVH), in the object's
+    frame with its meshScale applied; wound outwards again if the scale mirrors. Kept per mesh
+    file and scale for the next scene."""
+    key = _mesh_key(go)
+    if key not in _TRIANGLES:
+        geom = go.geometry
+        V = np.array(geom.vertices(), dtype=float).reshape(-1, 3)
+        F = np.array([[t[0], t[1], t[2]] for t in map(geom.tri_indices, range(geom.num_tris))],
+                     dtype=np.int64).reshape(-1, 3)
+        if len(V) == 0 or len(F) == 0:
+            raise ValueError("the mesh has no triangles")
+        if F.min() < 0 or F.max() >= len(V):
+            raise ValueError("the mesh's triangles index missing vertices")
+        if not np.isfinite(V).all():
+            raise ValueError("the mesh has vertices that are not finite")
+        if np.prod(np.asarray(go.meshScale, dtype=float)) < 0:
+            F = F[:, ::-1].copy()
+        if len(_TRIANGLES) > 256:
+            _TRIANGLES.clear()
+        _TRIANGLES[key] = V, F
+    return _TRIANGLES[key]
+
+
+def _drawn_mesh(go, max_triangles: int) -> tuple[np.ndarray, np.ndarray]:
+    key = (_mesh_key(go), int(max_triangles))
+    if key not in _DRAWN:
+        V, F = decimate_mesh(*_bvh_arrays(go), max_triangles)
+        if len(F) == 0:
+            raise ValueError("the mesh has no triangles left after decimation")
+        if len(_DRAWN) > 256:
+            _DRAWN.clear()
+        _DRAWN[key] = V.astype(np.float32), F.astype(np.uint32)
+    return _DRAWN[key]
+
+
+def _is_mesh(go) -> bool:
+    return isinstance(go.geometry, coal.BVHModelBase)
+
+
+def _local_box(go, mesh_vertices: np.ndarray | None) -> np.ndarray:
+    """The 8 corners (8, 3) of a shape's box in its own frame."""
+    geom, kind = go.geometry, type(go.geometry).__name__
+    if mesh_vertices is not None:
+        lo, hi = mesh_vertices.min(axis=0), mesh_vertices.max(axis=0)
+    elif kind == "Box":
+        hi = np.asarray(geom.halfSide, dtype=float)
+        lo = -hi
+    elif kind == "Sphere":
+        lo, hi = -np.full(3, geom.radius), np.full(3, geom.radius)
+    elif kind in ("Cylinder", "Cone", "Capsule"):
+        h = geom.halfLength + (geom.radius if kind == "Capsule" else 0.0)
+        hi = np.array([geom.radius, geom.radius, h])
+        lo = -hi
+    elif kind == "Ellipsoid":
+        hi = np.asarray(geom.radii, dtype=float)
+        lo = -hi
+    else:
+        return np.zeros((0, 3))
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
+def _primitive(geom) -> tuple[object, np.ndarray]:
+    """(meshcat geometry, rotation (3, 3) from it to the coal shape's frame) of a primitive shape
+    (coal's round shapes run along z, meshcat's along y)."""
+    kind = type(geom).__name__
+    to_z = pin.utils.rotate("x", np.pi / 2)
+    if kind == "Box":
+        return mg.Box(list(2 * np.asarray(geom.halfSide, dtype=float))), np.eye(3)
+    if kind == "Sphere":
+        return mg.Sphere(geom.radius), np.eye(3)
+    if kind == "Cylinder":
+        return mg.Cylinder(2 * geom.halfLength, geom.radius), to_z
+    if kind == "Cone":
+        return mg.Cylinder(2 * geom.halfLength, radiusTop=0.0, radiusBottom=geom.radius), to_z
+    if kind == "Ellipsoid":
+        return mg.Ellipsoid(list(np.asarray(geom.radii, dtype=float))), np.eye(3)
+    if kind == "Capsule":
+        return mg.TriangularMeshGeometry(*_capsule_mesh(geom.radius, geom.halfLength)), np.eye(3)
+    raise ValueError(f"meshcat cannot draw a {kind}")
+
+
+def _mesh_budget(sizes: dict[int, int]) -> dict[int, int]:
+    """The most triangles to draw per mesh: MESH_TRIANGLES each, and SCENE_TRIANGLES together,
+    shared in proportion to the meshes' (capped) sizes."""
+    capped = {i: min(n, MESH_TRIANGLES) for i, n in sizes.items()}
+    total = sum(capped.values())
+    if total <= SCENE_TRIANGLES:
+        return capped
+    return {i: max(12, n * SCENE_TRIANGLES // total) for i, n in capped.items()}
+
+
+def _fit_camera(lo: np.ndarray, hi: np.ndarray, margin: float = 1.08) -> tuple[np.ndarray, np.ndarray]:
+    """(target, position) of a camera that sees the box [lo, hi] whole: the target at the box's
+    centre, the camera along CAMERA_DIRECTION (up +z) at the least distance where every corner is
+    within CAMERA_FOV both up-down and left-right (the vertical field of view, the narrower one
+    on a screen wider than tall), with margin on the angles' tangents."""
+    centre = 0.5 * (lo + hi)
+    half = np.maximum(0.5 * (hi - lo), 0.025)
+    back = np.asarray(CAMERA_DIRECTION, dtype=float)
+    back /= np.linalg.norm(back)
+    right = np.cross(-back, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, -back)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half
+    tan = np.tan(np.radians(CAMERA_FOV) / 2) / margin
+    # a corner u (from the centre) is seen at depth D - u.back, off-axis by u.right and u.up
+    need = np.maximum(np.abs(corners @ right), np.abs(corners @ up)) / tan + corners @ back
+    distance = float(need.max())
+    return centre, centre + distance * back
+
+
 @dataclass
 class Update:
     """A change to one scene path: its pose (4, 4), visibility and scale (3,), each None if unchanged."""
@@ -113,42 +338,113 @@ class SceneBuilder:
         robot: the robot.
         d_start: the avoidance's starting clearance (m), for the colours and the collision points.
         targets, pushes: names of the TCP targets and human pushes that will be drawn.
+        visual: the shapes to draw under the capsules, default ``robot.geometry("visual")`` (the
+            URDF's visual shapes on robot.model; none for a robot without URDF).
+
+    Attributes:
+        skipped: [(geometry object name, reason)] of the visual shapes that are not drawn (a mesh
+            that could not be read or has no triangles, a shape meshcat cannot draw such as a plane);
+            ("visual geometry", reason) if the robot's visual geometry could not be built at all.
+        drawn: names of the visual shapes that are drawn, each at ``robot/<name>/shape``.
+        bounds: (lo (3,), hi (3,)) of the robot's bounding box at its neutral posture (m).
+        camera_target, camera_position: where the camera looks and where it is (world, m).
+        world_shift: the transform (4, 4) of the scene's top-level groups, see :meth:`objects`.
     """
 
-    def __init__(self, robot: Robot, d_start: float = 0.30, targets=(), pushes=()):
+    def __init__(self, robot: Robot, d_start: float = 0.30, targets=(), pushes=(), visual=None):
         self.robot = robot = check_robot(robot)
         self.d_start = positive("d_start", d_start)
-        self.visual = pin.buildGeomFromUrdf(robot.model, str(robot.urdf_path), pin.GeometryType.VISUAL) \
-            if robot.urdf_path is not None else pin.GeometryModel()
+        self.skipped: list[tuple[str, str]] = []
+        if visual is None:
+            try:
+                visual = robot.geometry("visual")
+            except Exception as exc:  # a URDF whose meshes cannot be read: draw the skeleton alone
+                self.skipped.append(("visual geometry", f"{type(exc).__name__}: {exc}"))
+                visual = pin.GeometryModel()
+        elif not isinstance(visual, pin.GeometryModel):
+            raise ValueError(f"visual must be a pinocchio GeometryModel, got {visual!r}")
+        self.visual = visual
         self.data = robot.model.createData()
         self.gdata = pin.GeometryData(self.visual)
         self.pairs = PairEvaluator(robot)
         self.target_names = list(targets)
         self.push_names = list(pushes)
-        sk = robot.skeleton
-        self._pair_index = sk.pair_index
+        self._pair_index = robot.skeleton.pair_index
+        self._shapes = self._build_shapes()
+        self.drawn = [self.visual.geometryObjects[i].name for i, *_ in self._shapes]
+        self.bounds = self._neutral_bounds()
+        self.camera_target, self.camera_position = _fit_camera(*self.bounds)
+        self.world_shift = _pose(np.eye(3), -self.camera_target)  #: see objects()
+
+    def _build_shapes(self) -> list[tuple[int, object, np.ndarray, object, np.ndarray | None]]:
+        """[(geometry index, meshcat geometry, fixed rotation (3, 3), material, mesh vertices or
+        None)] of the visual shapes that can be drawn; the others go to skipped."""
+        objs = self.visual.geometryObjects
+        meshes = {}
+        for i, go in enumerate(objs):
+            if _is_mesh(go):
+                try:
+                    meshes[i] = len(_bvh_arrays(go)[1])
+                except Exception as exc:
+                    self.skipped.append((go.name, f"{type(exc).__name__}: {exc}"))
+        budget = _mesh_budget(meshes)
+        shapes = []
+        for i, go in enumerate(objs):
+            if _is_mesh(go) and i not in meshes:
+                continue
+            try:
+                if i in meshes:
+                    V, F = _drawn_mesh(go, budget[i])
+                    shape, fix, local = mg.TriangularMeshGeometry(V, F), np.eye(3), _bvh_arrays(go)[0]
+                else:
+                    shape, fix = _primitive(go.geometry)
+                    local = None
+                rgba = np.asarray(go.meshColor, dtype=float) if go.overrideMaterial else None
+                if rgba is not None and not np.isfinite(rgba).all():
+                    rgba = None
+                colour = NEUTRAL_GREY if rgba is None else _colour(rgba)
+                opacity = 1.0 if rgba is None else float(np.clip(rgba[3], 0.05, 1.0))
+                shapes.append((i, shape, fix, _material(colour, opacity), local))
+            except Exception as exc:
+                self.skipped.append((go.name, f"{type(exc).__name__}: {exc}"))
+        return shapes
+
+    def _neutral_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        robot = self.robot
+        qm = robot.full(robot.neutral())
+        self.pairs.evaluate_model(qm, copy=False)
+        r = np.array([seg.radius for seg in robot.skeleton.segments])[:, None]
+        points = [self.pairs.end_a - r, self.pairs.end_a + r, self.pairs.end_b - r, self.pairs.end_b + r]
+        pin.forwardKinematics(robot.model, self.data, qm)
+        pin.updateGeometryPlacements(robot.model, self.data, self.visual, self.gdata)
+        for i, _, _, _, local in self._shapes:
+            corners = _local_box(self.visual.geometryObjects[i], local)
+            M = self.gdata.oMg[i]
+            points.append(corners @ M.rotation.T + M.translation)
+        P = np.vstack(points)
+        P = P[np.isfinite(P).all(axis=1)]
+        if len(P) == 0:
+            return np.full(3, -0.5), np.full(3, 0.5)
+        return P.min(axis=0), P.max(axis=0)
 
     def objects(self) -> list:
-        """meshcat commands that create every object (robot, capsules, markers) and aim the camera."""
-        cmds = [SetTransform(_pose(np.eye(3), np.array([0.0, 0.0, 1.1])), MPath(("Cameras", "default"))),
-                SetProperty("position", [2.4, 0.5, 1.3], MPath(("Cameras", "default", "rotated", "<object>")))]
-        for go in self.visual.geometryObjects:
-            geom, shape = go.geometry, None
-            kind = type(geom).__name__
-            if kind == "Cylinder":
-                shape, fix = mg.Cylinder(2 * geom.halfLength, geom.radius), pin.utils.rotate("x", np.pi / 2)
-            elif kind == "Box":
-                shape, fix = mg.Box(list(2 * np.asarray(geom.halfSide))), np.eye(3)
-            elif kind == "Sphere":
-                shape, fix = mg.Sphere(geom.radius), np.eye(3)
-            elif kind == "Capsule":
-                shape, fix = mg.Cylinder(2 * geom.halfLength, geom.radius), pin.utils.rotate("x", np.pi / 2)
-            if shape is None:
-                continue  # meshes are not drawn: the reference robots use primitives
-            colour = int(np.dot((np.clip(go.meshColor[:3], 0, 1) * 255).astype(int), [65536, 256, 1]))
-            path = MPath(("robot", go.name, "shape"))
-            cmds.append(SetObject(shape, _material(colour), path))
-            cmds.append(SetTransform(_pose(fix, np.zeros(3)), path))
+        """meshcat commands that aim the camera (the first two), shift the scene so that the
+        camera's target is meshcat's origin, and create every object (robot, capsules, markers).
+
+        meshcat's orbit controls turn about the origin of /Cameras/default but look at the world
+        origin, so the camera stays at the origin and the scene moves instead: every top-level group
+        of ours and meshcat's grid and axes get the transform ``world_shift`` (a translation by
+        -camera_target); the paths' own poses stay in the robot's world coordinates."""
+        d = self.camera_position - self.camera_target  # the camera sits in meshcat's Y-up "rotated" frame
+        cmds = [SetTransform(np.eye(4), MPath(("Cameras", "default"))),
+                SetProperty("position", [float(d[0]), float(d[2]), float(-d[1])],
+                            MPath(("Cameras", "default", "rotated", "<object>")))]
+        cmds += [SetTransform(self.world_shift, MPath((group,))) for group in SCENE_GROUPS]
+        for i, shape, fix, material, _ in self._shapes:
+            path = MPath(("robot", self.visual.geometryObjects[i].name, "shape"))
+            cmds.append(SetObject(shape, material, path))
+            if not np.array_equal(fix, np.eye(3)):
+                cmds.append(SetTransform(_pose(fix, np.zeros(3)), path))
         for seg in self.robot.skeleton.segments:
             length = seg.length
             for level, colour in enumerate(LEVEL_COLOURS):
@@ -176,8 +472,9 @@ class SceneBuilder:
         qm = robot.full(q)
         pin.forwardKinematics(robot.model, self.data, qm)
         pin.updateGeometryPlacements(robot.model, self.data, self.visual, self.gdata)
-        for go, M in zip(self.visual.geometryObjects, self.gdata.oMg, strict=True):
-            out.append(Update(f"robot/{go.name}", pose=M.homogeneous))
+        objs = self.visual.geometryObjects
+        for i, *_ in self._shapes:
+            out.append(Update(f"robot/{objs[i].name}", pose=self.gdata.oMg[i].homogeneous))
         res = self.pairs.evaluate_model(qm, copy=False)
         sk = robot.skeleton
         seg_min = np.full(len(sk.segments), np.inf)
@@ -335,12 +632,91 @@ for (var i = 0; i < commands.length; i++) {{
 """
 
 
+_SERVER = """
+import os, sys
+from meshcat.servers import zmqserver
+
+host = sys.argv[1]
+
+
+class Bridge(zmqserver.ZMQWebSocketBridge):
+    # meshcat's bridge binds its ZeroMQ socket to host but lets tornado listen on every address
+    def make_app(self):
+        app = super().make_app()
+        listen = app.listen
+        app.listen = lambda port, **kw: listen(port, address=host, **kw)
+        return app
+
+
+bridge = Bridge(host=host)
+print("zmq_url=" + bridge.zmq_url, flush=True)
+print("web_url=" + bridge.web_url, flush=True)
+null = os.open(os.devnull, os.O_WRONLY)
+os.dup2(null, 1)  # nothing more for the parent to read
+try:
+    bridge.run()
+except KeyboardInterrupt:
+    pass
+"""
+
+
+def start_server(host: str = HOST, timeout: float = 60.0) -> tuple[subprocess.Popen, str, str]:
+    """Start a meshcat server (meshcat's ZMQWebSocketBridge) in a subprocess whose ZeroMQ port
+    (6000 or the next free one) and web port (HTTP and WebSocket, 7000 or the next free one) both
+    listen on host only; (process, zmq_url, web_url). Stop it with :func:`stop_server`."""
+    timeout = positive("timeout", timeout)
+    err = open(os.devnull, "wb")
+    proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER, host], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=err, start_new_session=True)
+    err.close()
+    out, deadline = b"", time.monotonic() + timeout
+    fd = proc.stdout.fileno()
+    while out.count(b"\n") < 2:
+        left = deadline - time.monotonic()
+        ready = select.select([fd], [], [], max(0.0, left))[0] if left > 0 else []
+        chunk = os.read(fd, 4096) if ready else b""
+        if not chunk:
+            stop_server(proc)
+            raise RuntimeError(f"the meshcat server did not start (exit code {proc.returncode}); "
+                               f"it wrote {out.decode(errors='replace')!r}")
+        out += chunk
+    proc.stdout.close()
+    urls = dict(line.split("=", 1) for line in out.decode().split() if "=" in line)
+    _SERVERS.add(proc)
+    return proc, urls["zmq_url"], urls["web_url"]
+
+
+def stop_server(proc: subprocess.Popen) -> None:
+    """Stop a server process started by :func:`start_server` and wait for it to exit."""
+    if proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    if proc.stdout is not None and not proc.stdout.closed:
+        proc.stdout.close()
+    _SERVERS.discard(proc)
+
+
+_SERVERS: set[subprocess.Popen] = set()  # started and not stopped yet: stopped when Python exits
+
+
+@atexit.register
+def _stop_servers() -> None:
+    for proc in list(_SERVERS):
+        stop_server(proc)
+
+
 class LiveViewer:
     """A live meshcat view, fed by a control loop at any rate and redrawn at ``rate`` Hz.
 
     ``update(q, overlay)`` only stores a copy of the latest state; a thread of the viewer's own
-    sends it to the meshcat server, which binds to 127.0.0.1, so viewing never slows control.
-    ``close()`` (or leaving a ``with`` block) stops the thread and the server.
+    sends it to the meshcat server, so viewing never slows control. Unless zmq_url names a server
+    to use, the viewer starts its own (:func:`start_server`): a subprocess whose web and ZeroMQ
+    ports listen on 127.0.0.1 only (``server_proc``, ``zmq_url``, ``url``). ``close()`` (or
+    leaving a ``with`` block) stops the thread and that server.
 
     Args:
         robot: the robot.
@@ -352,15 +728,29 @@ class LiveViewer:
 
     def __init__(self, robot: Robot, d_start: float = 0.30, rate: float = 30.0, targets=(), pushes=(),
                  zmq_url: str | None = None):
+        self.period = 1.0 / positive("rate", rate)
         self.scene = SceneBuilder(robot, d_start, targets, pushes)
-        self.vis = meshcat.Visualizer(zmq_url=zmq_url)
-        self.url = self.vis.url()
-        self.period = 1.0 / float(rate)
-        self._send(self.scene.objects())
+        self.server_proc = None
+        if zmq_url is None:
+            self.server_proc, zmq_url, _ = start_server()
+        self.zmq_url = zmq_url
+        self._closed = False
+        try:
+            window = ViewerWindow(zmq_url, start_server=False, server_args=[])
+            window.server_proc = self.server_proc
+            window.zmq_socket.setsockopt(zmq.RCVTIMEO, 30_000)  # a dead server fails the send, not hangs it
+            self.vis = meshcat.Visualizer(window=window)
+            self.url = self.vis.url()
+            self._send(self.scene.objects())
+        except BaseException:
+            if self.server_proc is not None:
+                stop_server(self.server_proc)
+            raise
         self._latest: tuple[np.ndarray, Overlay | None] | None = None
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self.frames_drawn = 0
+        self.error: BaseException | None = None  #: what stopped the redraw thread, if anything did
         self.update(robot.neutral())
         self._thread = threading.Thread(target=self._run, name="wbc-viewer", daemon=True)
         self._thread.start()
@@ -380,18 +770,24 @@ class LiveViewer:
             with self._lock:
                 latest, self._latest = self._latest, None
             if latest is not None:
-                self._send(_commands(self.scene.updates(*latest)))
+                try:
+                    self._send(_commands(self.scene.updates(*latest)))
+                except Exception as exc:  # the server is gone or the state is bad: stop drawing
+                    self.error = exc
+                    return
                 self.frames_drawn += 1
             self._stop.wait(max(0.0, self.period - (time.perf_counter() - t0)))
 
     def close(self) -> None:
-        """Stop the redraw thread and the meshcat server this viewer started."""
+        """Stop the redraw thread and the meshcat server this viewer started (again: nothing)."""
+        if self._closed:
+            return
+        self._closed = True
         self._stop.set()
-        self._thread.join(timeout=2.0)
-        proc = getattr(self.vis.window, "server_proc", None)
-        if proc is not None:
-            proc.kill()
-            proc.wait(timeout=5)
+        self._thread.join(timeout=5.0)
+        self.vis.window.zmq_socket.close(linger=0)
+        if self.server_proc is not None:
+            stop_server(self.server_proc)
 
     def __enter__(self) -> LiveViewer:
         return self
