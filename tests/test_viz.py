@@ -111,13 +111,13 @@ def test_cli_sim_writes_replay_and_plots(tmp_path, capsys):
 @pytest.mark.parametrize("argv, message", [
     (["sim", "experiment3"], "invalid choice: 'experiment3' (choose from 'experiment1', 'experiment2'"),
     (["sim", "experiment1", "--mode", "lqr"], "invalid choice: 'lqr' (choose from 'sum', 'qp')"),
-    (["view", "nao"], "invalid choice: 'nao' (choose from 'justin')"),
+    (["view", "nao"], "robot 'nao' is neither a shipped robot"),
     (["sim", "experiment1", "--duration", "-2"], "must be > 0"),
 ])
 def test_cli_errors_list_the_valid_values(argv, message, capsys):
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as exit_:
         cli.main(argv)
-    assert message in capsys.readouterr().err
+    assert message in capsys.readouterr().err + str(exit_.value.code)
 
 
 def test_cli_view_prints_its_url():
