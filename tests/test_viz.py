@@ -2,10 +2,15 @@
 pairs), the HTML replay, the live viewer on 127.0.0.1, and the command line."""
 
 import base64
+import os
 import re
+import socket
 import subprocess
 import sys
 import time
+import urllib.request
+from pathlib import Path
+from urllib.parse import urlparse
 
 import numpy as np
 import pytest
@@ -72,16 +77,61 @@ def test_replay_html_is_self_contained(justin, short_log, tmp_path):
     assert any(p.startswith("/targets/impedance_left_tcp") for p in paths)
 
 
-def test_live_viewer_binds_to_localhost_and_stops(justin):
+def tcp_listeners() -> dict[int, tuple[str, int]]:
+    """{socket inode: (address, port)} of every TCP socket in LISTEN state, IPv4 and IPv6, read
+    from /proc/net/tcp and /proc/net/tcp6 (addresses are 32-bit words in host byte order)."""
+    out = {}
+    for name, family in (("tcp", socket.AF_INET), ("tcp6", socket.AF_INET6)):
+        table = Path("/proc/net") / name
+        if not table.exists():
+            continue
+        for line in table.read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[3] != "0A":  # TCP_LISTEN
+                continue
+            address, port = fields[1].split(":")
+            raw = bytes.fromhex(address)
+            raw = b"".join(raw[i:i + 4][::-1] for i in range(0, len(raw), 4))
+            out[int(fields[9])] = (socket.inet_ntop(family, raw), int(port, 16))
+    return out
+
+
+def socket_inodes(pid: int) -> set[int]:
+    """Inodes of the sockets a process holds open (its threads share them)."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(int(target[8:-1]))
+    return inodes
+
+
+@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="reads the listening sockets from Linux's /proc")
+def test_live_viewer_server_listens_on_127_0_0_1_only_and_stops(justin):
     with viz.LiveViewer(justin, rate=50.0) as viewer:
-        assert viewer.url.startswith("http://127.0.0.1:")
-        proc = viewer.vis.window.server_proc
+        proc = viewer.server_proc
+        assert proc is not None and proc.poll() is None
+        assert viewer.url.startswith("http://127.0.0.1:") and viewer.zmq_url.startswith("tcp://127.0.0.1:")
+        web, zmq_port = urlparse(viewer.url).port, int(viewer.zmq_url.rsplit(":", 1)[1])
+        listeners = tcp_listeners()
+        own = [listeners[i] for i in socket_inodes(proc.pid) if i in listeners]
+        assert sorted(port for _, port in own) == sorted([web, zmq_port])  # the web and zmq ports, nothing else
+        assert {address for address, _ in own} == {"127.0.0.1"}  # no 0.0.0.0, no ::
+        assert {address for address, port in listeners.values() if port in (web, zmq_port)} == {"127.0.0.1"}
+        with urllib.request.urlopen(viewer.url, timeout=30) as page:  # and it serves the viewer there
+            assert page.status == 200 and b"meshcat" in page.read().lower()
         q = close_configuration(justin)
-        for _ in range(3):
+        deadline = time.monotonic() + 30.0
+        while viewer.frames_drawn < 2 and time.monotonic() < deadline and viewer.error is None:
             viewer.update(q)
-            time.sleep(0.1)
-        assert viewer.frames_drawn >= 1
-    assert proc.poll() is not None  # the server is gone
+            time.sleep(0.05)
+        assert viewer.error is None and viewer.frames_drawn >= 2
+    assert proc.poll() is not None and not Path(f"/proc/{proc.pid}").exists()  # the server is gone
+    assert not [a for a in tcp_listeners().values() if a[1] in (web, zmq_port)]  # and its ports are free
+    viewer.close()  # closing again does nothing
 
 
 def test_simulator_feeds_a_viewer_without_waiting_for_it(justin):
