@@ -15,5 +15,14 @@ from .sim import scenarios
 from .sim.simulator import Log, Simulator
 from .state import State
 
+
+def __getattr__(name: str):
+    if name == "skeleton_from_urdf":  # imported on first use: it pulls in scipy and the fitting code
+        from .model.generate import skeleton_from_urdf
+
+        return skeleton_from_urdf
+    raise AttributeError(f"module 'wbc' has no attribute {name!r}")
+
+
 __all__ = ["Arm", "Controller", "Diagnostics", "Log", "Pair", "Robot", "Segment", "Simulator", "Skeleton",
-           "SkeletonError", "State", "geometry", "robots", "scenarios", "tasks"]
+           "SkeletonError", "State", "geometry", "robots", "scenarios", "skeleton_from_urdf", "tasks"]

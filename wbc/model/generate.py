@@ -29,7 +29,7 @@ from wbc.model.matrix import Exclusion, collision_matrix, pair_clearance, sample
 from wbc.model.neutral import Neutral, find_neutral
 from wbc.model.robot import Robot
 from wbc.model.skeleton import Segment
-from wbc.model.urdf import UrdfSource, build, geometry, package_share, source_of
+from wbc.model.urdf import UrdfSource, build, default_package_dirs, geometry, package_share, source_of
 
 MIN_ARM_JOINTS = 3  #: a leaf chain of at least this many joints is taken for an arm
 
@@ -213,7 +213,7 @@ def spec_text(gen: GeneratedSkeleton, spec_path: str | Path | None = None, name:
              f"({gen.samples} random samples, d_start {gen.d_start:.2f} m). Review it, then edit freely.",
              f"name = {_toml_str(name or robot.name)}",
              f"urdf = {_location(src.path, spec_path)}"]
-    extra_dirs = [d for d in src.package_dirs if d not in src.path.parents]
+    extra_dirs = [d for d in src.package_dirs if d not in default_package_dirs(src.path)]
     if extra_dirs:
         lines.append("package_dirs = [" + ", ".join(_location(d, spec_path) for d in extra_dirs) + "]")
     lines.append(f"base = {_toml_str(src.base)}")

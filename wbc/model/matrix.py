@@ -6,7 +6,8 @@ A pair is excluded when it is
 - ``adjacent``: chain neighbours (segments on one body, or on a body and the nearest ancestor body
   that carries a segment); their capsules meet at the joint between them;
 - ``neutral``: in contact at the neutral posture (MoveIt's "default" collisions);
-- ``always``: in contact in at least ``always`` (default 95 %) of the random configurations;
+- ``always``: in contact, or within TOUCH (1 cm) of it, in at least ``always`` (default 95 %) of the
+  random configurations (capsules that meet at a joint between them hover around zero clearance);
 - ``never``: never closer than d_start (clearance d - r_a - r_b >= d_start) in any of the random
   configurations, so the avoidance would never act on it.
 
@@ -26,6 +27,7 @@ from wbc.collision.geometry import closest_points
 from wbc.model.skeleton import Segment, build_skeleton, chain_neighbours
 
 REASONS = ("adjacent", "neutral", "always", "never")
+TOUCH = 0.01  #: clearance (m) counted as touching for the "always" rule
 
 
 @dataclass(frozen=True)
@@ -35,7 +37,7 @@ class Exclusion:
     Attributes:
         a, b: segment names.
         reason: one of REASONS.
-        contacts: in how many of the samples the capsules were in contact.
+        contacts: in how many of the samples the capsules were in contact (within TOUCH for "always").
         samples: how many random configurations were drawn.
         min_clearance: the smallest clearance d - r_a - r_b over the samples (m).
     """
@@ -54,7 +56,7 @@ class Exclusion:
         if self.reason == "neutral":
             return f"neutral: in contact at the neutral posture and in {self.contacts} of {self.samples} samples"
         if self.reason == "always":
-            return f"always: in contact in {self.contacts} of {self.samples} samples"
+            return f"always: in contact or within {TOUCH:.2f} m in {self.contacts} of {self.samples} samples"
         return (f"never: clearance >= {self.min_clearance:.3f} m > d_start {d_start:.3f} m in all "
                 f"{self.samples} samples")
 
@@ -145,13 +147,14 @@ def collision_matrix(sampled: PairSamples, neutral: np.ndarray, d_start: float,
         raise ValueError(f"neutral must be one clearance per sampled pair ({len(sampled.names)},), got {neutral.shape}")
     n = sampled.clearance.shape[0]
     contacts = (sampled.clearance <= 0.0).sum(axis=0)
+    touching = (sampled.clearance <= TOUCH).sum(axis=0)
     lowest = sampled.clearance.min(axis=0) if n else np.full(len(sampled.names), np.inf)
     kept: list[tuple[str, str]] = []
     out = [Exclusion(a, b, "adjacent", 0, n, float("nan")) for a, b in sampled.adjacent]
     for k, (a, b) in enumerate(sampled.names):
         low = float(min(lowest[k], neutral[k]))
-        if contacts[k] >= always * n:
-            out.append(Exclusion(a, b, "always", int(contacts[k]), n, low))
+        if touching[k] >= always * n:
+            out.append(Exclusion(a, b, "always", int(touching[k]), n, low))
         elif neutral[k] <= 0.0:
             out.append(Exclusion(a, b, "neutral", int(contacts[k]), n, low))
         elif low >= d_start:

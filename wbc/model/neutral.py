@@ -87,11 +87,11 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
     sk = build_skeleton(robot.model, segments, pairs) if segments else None
     idx = sk.pair_index if sk is not None else np.zeros((0, 2), dtype=np.int64)
     lo_q, hi_q = robot.lower, robot.upper
-    width = hi_q - lo_q
-    qlo = np.where(np.isfinite(width), lo_q + limit_margin * width, -np.inf)
-    qhi = np.where(np.isfinite(width), hi_q - limit_margin * width, np.inf)
+    bounded = np.isfinite(lo_q) & np.isfinite(hi_q)
+    width = np.where(bounded, hi_q - lo_q, 0.0)
+    qlo = np.where(bounded, lo_q + limit_margin * width, -np.inf)
+    qhi = np.where(bounded, hi_q - limit_margin * width, np.inf)
     q = robot.neutral()
-    bounded = np.isfinite(lo_q)
     mid = q.copy()
     mid[bounded] = 0.5 * (lo_q[bounded] + hi_q[bounded])
     q = mid.copy()

@@ -7,12 +7,13 @@ URDF's ancestor folders are always searched); ``lock`` ({joint or glob pattern: 
 removed from the model at that value, e.g. fingers, legs, wheels); ``base`` ("fixed", default,
 "planar" for a mobile base, or "free"); ``unbounded`` (continuous joints that are controlled as
 unbounded joints; any other continuous joint must be locked); ``d_start`` (the avoidance distance
-(m) the pairs were chosen for); ``coupling`` ({coupled joint: {joint: coefficient}}); ``arms``
-({arm: {joints = [joint names], tcp = frame}}); ``neutral`` ({joint: value}, within the joint's
-limits); ``segments`` (a list of {name, frame, a = [x, y, z], b = [x, y, z], radius > 0, allow_point
-= true/false}); ``pairs`` and ``exclude`` (lists of two segment names). Numbers are TOML integers or
-floats (``true`` is not a number). URDF ``<mimic>`` joints join the coupling (see
-:func:`wbc.model.urdf.mimic_coupling`).
+(m) the pairs were chosen for); ``effort`` ({joint: limit (N m or N)} replacing the URDF's effort
+limits, e.g. where a spring the URDF leaves out carries an arm); ``coupling`` ({coupled joint:
+{joint: coefficient}}); ``arms`` ({arm: {joints = [joint names], tcp = frame}}); ``neutral``
+({joint: value}, within the joint's limits); ``segments`` (a list of {name, frame, a = [x, y, z], b
+= [x, y, z], radius > 0, allow_point = true/false}); ``pairs`` and ``exclude`` (lists of two segment
+names). Numbers are TOML integers or floats (``true`` is not a number). URDF ``<mimic>`` joints join
+the coupling (see :func:`wbc.model.urdf.mimic_coupling`).
 """
 
 from __future__ import annotations
@@ -25,8 +26,8 @@ from wbc.model.robot import Robot
 from wbc.model.skeleton import Segment, SkeletonError
 from wbc.model.urdf import BASES, build, package_share, source_of
 
-SPEC_KEYS = {"name", "urdf", "package_dirs", "lock", "base", "unbounded", "d_start", "coupling", "arms", "neutral",
-             "segments", "pairs", "exclude"}
+SPEC_KEYS = {"name", "urdf", "package_dirs", "lock", "base", "unbounded", "d_start", "effort", "coupling", "arms",
+             "neutral", "segments", "pairs", "exclude"}
 SEGMENT_KEYS = {"name", "frame", "a", "b", "radius", "allow_point"}
 ARM_KEYS = {"joints", "tcp"}
 
@@ -93,6 +94,10 @@ def load_spec(path: str | Path) -> Robot:
         return value
 
     lock = table("lock")
+    effort = table("effort")
+    for j, value in effort.items():
+        if not (_number(value) and value > 0):
+            fail(f"effort.{j} must be a torque or force limit > 0 (N m or N), got {value!r}")
     coupling = table("coupling")
     for cj, terms in coupling.items():
         if not isinstance(terms, dict) or not all(_number(c) for c in terms.values()):
@@ -154,6 +159,10 @@ def load_spec(path: str | Path) -> Robot:
         source = source_of(urdf, package_dirs, lock, base)
         model, mimic, offset = build(source)
         _check_continuous(model, unbounded)
+        for j, value in effort.items():
+            if not model.existJointName(j) or model.joints[model.getJointId(j)].nv != 1:
+                fail(f"effort: {j!r} is not a 1-DoF joint of the model")
+            model.effortLimit[model.joints[model.getJointId(j)].idx_v] = float(value)
         return Robot(model, segments, pairs=pairs, exclude=exclude, coupling=mimic | coupling, coupling_offset=offset,
                      arms=arms, neutral=neutral, name=name, source=source, d_start=d_start)
     except SkeletonError as exc:

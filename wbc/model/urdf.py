@@ -81,10 +81,20 @@ def _parse(urdf: str | Path) -> ET.Element:
 
 
 def default_package_dirs(urdf: str | Path) -> tuple[Path, ...]:
-    """The URDF's ancestor folders: ``package://<name>/`` usually names a
-    folder that holds the URDF, so its parent resolves it."""
-    parents = Path(urdf).resolve().parents
-    return tuple(parents)
+    """The URDF's ancestor folders (``package://<name>/`` usually names a folder that holds the
+    URDF, so its parent resolves it), then the share folders of the installed packages (as ROS
+    finds packages: example-robot-data's meshes are ``package://example-robot-data/...``)."""
+    return tuple(Path(urdf).resolve().parents) + share_dirs()
+
+
+def share_dirs() -> tuple[Path, ...]:
+    """The share folders of this Python environment (plain and cmeel prefixes) that exist."""
+    out = []
+    for root in (*sys.path, sys.prefix):
+        for share in (Path(root) / "cmeel.prefix" / "share", Path(root) / "share"):
+            if share.is_dir() and share.resolve() not in out:
+                out.append(share.resolve())
+    return tuple(out)
 
 
 def expand_lock(model: pin.Model, lock: Mapping[str, float], what: str = "lock") -> dict[str, float]:
@@ -222,9 +232,4 @@ def example_robot_data() -> Path | None:
 
 def package_share(package: str) -> Path | None:
     """The share/<package> folder of an installed package (cmeel or plain prefix), or None."""
-    for root in (*sys.path, sys.prefix):
-        for share in (Path(root) / "cmeel.prefix" / "share", Path(root) / "share"):
-            candidate = share / package
-            if candidate.is_dir():
-                return candidate
-    return None
+    return next((share / package for share in share_dirs() if (share / package).is_dir()), None)

@@ -204,42 +204,55 @@ def master_slave(master: str = "left", mode: str = "sum", duration: float = 9.0,
     return log, target
 
 
-def _segment_on_trunk(robot: Robot, p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """The centre (world, m) of the segment nearest p among those that no arm joint moves (the torso,
-    the base), at configuration q."""
+def _trunk_centre(robot: Robot, arm: str, p: np.ndarray, data) -> np.ndarray:
+    """The centre (world, m) of the torso segment the arm hangs from: of the segments on the
+    nearest body above the arm's first joint that carries any, the one nearest p. data holds the
+    forward kinematics of the configuration."""
+    model, sk = robot.model, robot.skeleton
+    joint = model.getJointId(robot.v_names[min(robot.arms[arm].joints)].split("[")[0])
+    carriers = set(int(j) for j in sk.joint)
+    body = model.parents[joint]
+    while body > 0 and body not in carriers:
+        body = model.parents[body]
+    centres = [data.oMi[body].act(0.5 * (sk.a_joint[k] + sk.b_joint[k])) for k in range(len(sk.segments))
+               if sk.joint[k] == body]
+    if not centres:
+        raise ValueError(f"robot {robot.name!r}: no segment on the body arm {arm!r} hangs from; the torso push "
+                         "needs one")
+    return min(centres, key=lambda c: np.linalg.norm(c - p))
+
+
+def resistible_force(robot: Robot, arm: str, q: np.ndarray, share: float = 0.5, cap: float = 50.0) -> float:
+    """The largest TCP force (N) whose torque J^T f stays within share of every arm joint's torque
+    limit whatever its direction, at configuration q; at most cap. A hand pushing harder would
+    overpower the drives (Talos's wrists hold 3 N m), which no controller can resist."""
     import pinocchio as pin
 
-    model, sk = robot.model, robot.skeleton
-    arm_v = {k for arm in robot.arms.values() for k in arm.joints}
-    data = model.createData()
-    pin.forwardKinematics(model, data, robot.full(q))
-    best, centre = np.inf, None
-    for k in range(len(sk.segments)):
-        moved = robot.support[int(sk.joint[k])] @ robot.coupling  # which robot coordinates move the segment
-        if any(moved[v] != 0 for v in arm_v):
-            continue
-        M = data.oMi[int(sk.joint[k])]
-        c = M.act(0.5 * (sk.a_joint[k] + sk.b_joint[k]))
-        if np.linalg.norm(c - p) < best:
-            best, centre = np.linalg.norm(c - p), c
-    if centre is None:
-        raise ValueError(f"robot {robot.name!r}: every segment moves with an arm; the torso push needs a trunk segment")
-    return centre
+    fid = robot.frame_id(robot.arms[arm].tcp)
+    data = robot.model.createData()
+    pin.computeJointJacobians(robot.model, data, robot.full(q))
+    J = pin.getFrameJacobian(robot.model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3] @ robot.coupling
+    cols = list(robot.arms[arm].joints)
+    lever = np.linalg.norm(J[:, cols], axis=0)
+    limit = robot.torque_limit[cols]
+    with np.errstate(divide="ignore"):
+        f = np.where(lever > 1e-9, share * limit / lever, np.inf)
+    return float(min(cap, f.min()))
 
 
-def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: float = 50.0,
+def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: float | None = None,
              progress: bool | None = None, faults: Faults | None = None) -> Log:
     """Experiment 1 for any robot with arms: a virtual hand drags one TCP (arm "right", else the
     first arm) through the other arm (to 0.25 m past the other TCP) from 0.5 s, then from
-    0.55 duration drags it into the torso (the centre of the nearest segment no arm moves); the
-    pushed arm's impedance is soft (50 N/m), the others hold their poses (400 N/m); the stack is
-    :func:`arm_stack` at robot.d_start. One-armed robots get the torso push only."""
+    0.55 duration drags it into the torso (the centre of the segment on the body the arm hangs
+    from); the pushed arm's impedance is soft (50 N/m), the others hold their poses (400 N/m); the
+    stack is :func:`arm_stack` at robot.d_start. The hand pulls with at most max_force (N),
+    default :func:`resistible_force` at neutral. One-armed robots get the torso push only."""
     import pinocchio as pin
 
     check_robot(robot)
     choice("mode", mode, MODES)
     duration = positive("duration", duration)
-    max_force = positive("max_force", max_force)
     faults = _faults(faults)
     if not robot.arms:
         raise ValueError(f"robot {robot.name!r} has no arms; arm_push drags an arm's TCP")
@@ -250,6 +263,7 @@ def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: 
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.full(q0))
     tcp = {a: data.oMf[robot.frame_id(robot.arms[a].tcp)].translation.copy() for a in names}
+    max_force = resistible_force(robot, pushed, q0) if max_force is None else positive("max_force", max_force)
     ctrl = arm_stack(robot, mode, tcp_stiffness={pushed: 50.0})
     half = 0.55 * duration
     pushes = []
@@ -259,7 +273,7 @@ def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: 
         target = tcp[other] + 0.25 * through / max(np.linalg.norm(through), 1e-9)
         pushes.append(HumanPush(frame, target, stiffness=400.0, max_force=max_force, start=0.5,
                                 duration=half - 0.7, damping=10.0, name="through_arm"))
-    pushes.append(HumanPush(frame, _segment_on_trunk(robot, tcp[pushed], q0), stiffness=400.0,
+    pushes.append(HumanPush(frame, _trunk_centre(robot, pushed, tcp[pushed], data), stiffness=400.0,
                             max_force=max_force, start=half, duration=duration - half - 0.5, damping=10.0,
                             name="into_torso"))
     return Simulator(robot, ctrl, faults=faults).run(duration, disturbance=pushes, progress=progress)
