@@ -15,12 +15,15 @@ What is drawn (docs/visualisation.md):
 
 Meshes are sent as triangle lists (meshcat's ``TriangularMeshGeometry``) taken from the
 triangles pinocchio loaded (the coal BVH of each GeometryObject, its meshScale already applied),
-not as the mesh files: one path for every format, mirrored scales drawn right side out, and a
-bounded size. A mesh of more than MESH_TRIANGLES triangles is decimated by vertex clustering to at
-most that many, and all meshes of a scene together to at most SCENE_TRIANGLES (shared in proportion
-to their sizes): about 24 bytes per triangle in the HTML (float32 vertices, uint32 indices, base64),
-so the meshes of a scene take at most about 6 MB (Baxter's replay is about 7 MB, Talos's about
-5 MB). The viewer computes the normals (smooth, per vertex).
+not as the mesh files: one path for every format (STL, DAE, OBJ), mirrored scales drawn right side
+out, and a bounded size (Baxter's DAE files are 26 MB of XML). A mesh of more than MESH_TRIANGLES
+triangles is decimated by vertex clustering to at most that many; if all meshes of a scene together
+still have more than SCENE_TRIANGLES, the largest ones are decimated further to one common cap that
+keeps the sum within it. A triangle costs about 24 bytes of HTML (float32 vertices, uint32 indices,
+base64), so the meshes of one scene take at most about 6 MB: a snapshot of Baxter (409 k triangles
+loaded, 250 k drawn) is 6.9 MB, one of Talos (159 k loaded, 155 k drawn) 4.8 MB; a replay adds its
+frames (a 5 s replay at 30 fps: 7.7 MB and 5.8 MB).
+The viewer computes smooth per-vertex normals.
 
 The camera looks at the centre of the robot's bounding box at its neutral posture (the capsules
 and the visual shapes), from the front (+x) and the right (-y), a little above, at the distance
@@ -279,13 +282,17 @@ def _primitive(geom) -> tuple[object, np.ndarray]:
 
 
 def _mesh_budget(sizes: dict[int, int]) -> dict[int, int]:
-    """The most triangles to draw per mesh: MESH_TRIANGLES each, and SCENE_TRIANGLES together,
-    shared in proportion to the meshes' (capped) sizes."""
-    capped = {i: min(n, MESH_TRIANGLES) for i, n in sizes.items()}
-    total = sum(capped.values())
-    if total <= SCENE_TRIANGLES:
-        return capped
-    return {i: max(12, n * SCENE_TRIANGLES // total) for i, n in capped.items()}
+    """The most triangles to draw per mesh: at most MESH_TRIANGLES each, and the largest cap
+    common to all meshes that keeps their sum within SCENE_TRIANGLES (the small meshes stay whole,
+    the large ones give up triangles)."""
+    cap = MESH_TRIANGLES
+    if sum(min(n, cap) for n in sizes.values()) > SCENE_TRIANGLES:
+        low, high = 12, cap
+        while low < high:
+            mid = (low + high + 1) // 2
+            low, high = (mid, high) if sum(min(n, mid) for n in sizes.values()) <= SCENE_TRIANGLES else (low, mid - 1)
+        cap = low
+    return {i: min(n, cap) for i, n in sizes.items()}
 
 
 def _fit_camera(lo: np.ndarray, hi: np.ndarray, margin: float = 1.08) -> tuple[np.ndarray, np.ndarray]:
