@@ -134,6 +134,12 @@ def test_live_viewer_server_listens_on_127_0_0_1_only_and_stops(justin):
     viewer.close()  # closing again does nothing
 
 
+def test_a_server_that_cannot_start_says_why():
+    # 192.0.2.1 (TEST-NET-1) is no address of this host: meshcat's bridge finds no port to bind
+    with pytest.raises(RuntimeError, match=r"did not start: it exited with code 1.*Could not find an available port"):
+        viz.start_server(host="192.0.2.1")
+
+
 def test_simulator_feeds_a_viewer_without_waiting_for_it(justin):
     class Recorder:
         def __init__(self):

@@ -1,4 +1,5 @@
-"""Meshcat visualisation: the scene of a robot and its skeleton, live viewing and HTML replays."""
+"""Meshcat visualisation: the scene of a robot and its skeleton (its URDF's shapes and meshes
+under the capsules), live viewing on 127.0.0.1 and HTML replays."""
 
 from .viewer import (
     FORCE_SCALE,
@@ -7,11 +8,14 @@ from .viewer import (
     SceneBuilder,
     Update,
     clearance_level,
+    decimate_mesh,
     overlay_from_log,
     replay_html,
     snapshot_html,
+    start_server,
     static_html,
+    stop_server,
 )
 
-__all__ = ["FORCE_SCALE", "LiveViewer", "Overlay", "SceneBuilder", "Update", "clearance_level", "overlay_from_log",
-           "replay_html", "snapshot_html", "static_html"]
+__all__ = ["FORCE_SCALE", "LiveViewer", "Overlay", "SceneBuilder", "Update", "clearance_level", "decimate_mesh",
+           "overlay_from_log", "replay_html", "snapshot_html", "start_server", "static_html", "stop_server"]

@@ -45,6 +45,7 @@ import os
 import select
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -672,21 +673,24 @@ def start_server(host: str = HOST, timeout: float = 60.0) -> tuple[subprocess.Po
     (6000 or the next free one) and web port (HTTP and WebSocket, 7000 or the next free one) both
     listen on host only; (process, zmq_url, web_url). Stop it with :func:`stop_server`."""
     timeout = positive("timeout", timeout)
-    err = open(os.devnull, "wb")
-    proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER, host], stdin=subprocess.DEVNULL,
-                            stdout=subprocess.PIPE, stderr=err, start_new_session=True)
-    err.close()
-    out, deadline = b"", time.monotonic() + timeout
-    fd = proc.stdout.fileno()
-    while out.count(b"\n") < 2:
-        left = deadline - time.monotonic()
-        ready = select.select([fd], [], [], max(0.0, left))[0] if left > 0 else []
-        chunk = os.read(fd, 4096) if ready else b""
-        if not chunk:
-            stop_server(proc)
-            raise RuntimeError(f"the meshcat server did not start (exit code {proc.returncode}); "
-                               f"it wrote {out.decode(errors='replace')!r}")
-        out += chunk
+    with tempfile.TemporaryFile() as err:  # the server's stderr, read if it does not start
+        proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER, host], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.PIPE, stderr=err, start_new_session=True)
+        out, deadline = b"", time.monotonic() + timeout
+        fd = proc.stdout.fileno()
+        while out.count(b"\n") < 2:
+            left = deadline - time.monotonic()
+            ready = select.select([fd], [], [], left)[0] if left > 0 else []
+            chunk = os.read(fd, 4096) if ready else b""
+            if not chunk:
+                exited = proc.poll()
+                stop_server(proc)
+                err.seek(0)
+                why = err.read().decode(errors="replace").strip().splitlines()[-3:]
+                how = f"exited with code {exited}" if exited is not None else f"gave no URLs within {timeout:g} s"
+                raise RuntimeError(f"the meshcat server did not start: it {how}; it printed "
+                                   f"{out.decode(errors='replace')!r}, its stderr ends {why!r}")
+            out += chunk
     proc.stdout.close()
     urls = dict(line.split("=", 1) for line in out.decode().split() if "=" in line)
     _SERVERS.add(proc)
