@@ -73,9 +73,7 @@ class GeneratedSkeleton:
 
     def preview_html(self, path: str | Path | None = None) -> str:
         """A self-contained HTML page of the capsules over the robot's meshes at the neutral posture."""
-        from wbc.viz.viewer import preview_html
-
-        return preview_html(self.robot, self.robot.neutral(), path)
+        return preview(self.robot, path)
 
 
 def _continuous(model: pin.Model) -> list[str]:
@@ -279,3 +277,91 @@ def report_text(gen: GeneratedSkeleton) -> str:
     rows.append(f"neutral: smallest clearance {gen.neutral.min_clearance:.3f} m after {gen.neutral.iterations} steps")
     return "\n".join(rows)
 
+
+
+@dataclass(frozen=True)
+class LinkEnclosure:
+    """How much of one link's shape a robot's capsules enclose.
+
+    Attributes:
+        link: the URDF link.
+        source: "collision" or "visual" (the link's collision shapes, else its visual ones).
+        points: the number of points checked (mesh vertices, primitive polyhedra vertices).
+        enclosed: the smallest fraction of them inside some capsule, over the configurations.
+        gap: the largest distance (m) of a point outside every capsule, 0 when all are enclosed.
+    """
+
+    link: str
+    source: str
+    points: int
+    enclosed: float
+    gap: float
+
+
+def _segment_gap(P: np.ndarray, A: np.ndarray, B: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """(n,) min over capsules of (distance of each point of P (n, 3) to [A, B]) - r (m)."""
+    AB = B - A
+    L2 = np.einsum("ij,ij->i", AB, AB)
+    t = np.einsum("nij,ij->ni", P[:, None, :] - A[None], AB) / np.where(L2 > 0, L2, 1.0)
+    t = np.clip(np.where(L2 > 0, t, 0.0), 0.0, 1.0)
+    closest = A[None] + t[..., None] * AB[None]
+    return (np.linalg.norm(P[:, None, :] - closest, axis=2) - r[None]).min(axis=1)
+
+
+def enclosure(robot: Robot, configurations: int = 4, seed: int = 0, tol: float = 1e-6) -> list[LinkEnclosure]:
+    """Per link with shapes, the fraction of its points inside the robot's capsules (the union of
+    all of them), worst over the neutral posture and ``configurations`` random ones; a link uses
+    its collision shapes, its visual ones when it has none (as :func:`wbc.model.fit.fit_capsules`)."""
+    from wbc.model.fit import shape_points
+    from wbc.model.matrix import endpoints
+
+    configurations = integer("configurations", configurations)
+    model, sk = robot.model, robot.skeleton
+    collision, visual = robot.geometry("collision"), robot.geometry("visual")
+    with_collision = {model.frames[go.parentFrame].name for go in collision.geometryObjects}
+    chosen = [(go, "collision", collision) for go in collision.geometryObjects]
+    chosen += [(go, "visual", visual) for go in visual.geometryObjects
+               if model.frames[go.parentFrame].name not in with_collision]
+    local = [shape_points(go.geometry) for go, _, _ in chosen]
+    rng = np.random.default_rng(seed)
+    qs = [robot.neutral()] + [robot.random_configuration(rng) for _ in range(configurations)]
+    data = model.createData()
+    worst: dict[str, list] = {}
+    for q in qs:
+        A, B = endpoints(robot, sk, q, data)
+        for (go, source, _), pts in zip(chosen, local, strict=True):
+            M = data.oMi[go.parentJoint] * go.placement
+            world = pts @ M.rotation.T + M.translation
+            chunks = np.array_split(world, 1 + len(world) // 4096)
+            gap = np.concatenate([_segment_gap(c, A, B, sk.radius) for c in chunks])
+            link = model.frames[go.parentFrame].name
+            entry = worst.setdefault(link, [source, 0, 1.0, 0.0, {}])
+            seen = entry[4].setdefault(go.name, [len(pts), 0])
+            seen[1] = max(seen[1], int((gap > tol).sum()))
+            entry[3] = max(entry[3], float(gap.max()), 0.0)
+    out = []
+    for link, (source, _, _, gap, per_object) in worst.items():
+        n = sum(v[0] for v in per_object.values())
+        bad = sum(v[1] for v in per_object.values())
+        out.append(LinkEnclosure(link, source, n, 1.0 - bad / n if n else 1.0, gap if bad else 0.0))
+    return out
+
+
+def enclosure_text(robot: Robot, configurations: int = 4) -> str:
+    """The pair table and the enclosure of each link by the robot's capsules, as text."""
+    rows = enclosure(robot, configurations)
+    w = max([len(r.link) for r in rows] + [4]) + 2
+    lines = [f"{robot!r}", robot.skeleton.table(), "",
+             f"{'link':<{w}}{'shape':<11}{'points':>8}{'enclosed':>10}{'gap (m)':>9}"]
+    lines += [f"{r.link:<{w}}{r.source:<11}{r.points:>8}{100 * r.enclosed:>9.2f}%{r.gap:>9.4f}" for r in rows]
+    if rows:
+        lines.append(f"worst enclosure {100 * min(r.enclosed for r in rows):.2f} % over the neutral posture and "
+                     f"{configurations} random configurations")
+    return "\n".join(lines)
+
+
+def preview(robot: Robot, path: str | Path | None = None) -> str:
+    """A self-contained HTML preview of a robot's capsules over its meshes at its neutral posture."""
+    from wbc.viz.viewer import preview_html
+
+    return preview_html(robot, robot.neutral(), path)

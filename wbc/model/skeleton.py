@@ -94,12 +94,16 @@ class Skeleton:
             raise SkeletonError(f"unknown segment {name!r}; segments are {self.names}") from None
 
     def table(self, d: np.ndarray | None = None, clearance: np.ndarray | None = None) -> str:
-        """The pair table as text, optionally with distances and clearances (m) per pair."""
-        rows = [f"{'#':>3}  {'segment a':<14}{'segment b':<14}{'r_a+r_b':>9}"
+        """The pair table as text, optionally with distances and clearances (m) per pair; the name
+        columns are as wide as the longest name, so long URDF link names stay aligned."""
+        wa = max([len(p.a) for p in self.pairs] + [len("segment a")]) + 2
+        wb = max([len(p.b) for p in self.pairs] + [len("segment b")]) + 2
+        wk = max(3, len(str(len(self.pairs) - 1)))
+        rows = [f"{'#':>{wk}}  {'segment a':<{wa}}{'segment b':<{wb}}{'r_a+r_b':>9}"
                 + (f"{'d':>9}{'clearance':>11}" if d is not None else "")]
         for k, p in enumerate(self.pairs):
             ia, ib = self.pair_index[k]
-            line = f"{k:>3}  {p.a:<14}{p.b:<14}{self.radius[ia] + self.radius[ib]:>9.3f}"
+            line = f"{k:>{wk}}  {p.a:<{wa}}{p.b:<{wb}}{self.radius[ia] + self.radius[ib]:>9.3f}"
             if d is not None:
                 line += f"{d[k]:>9.3f}{clearance[k]:>11.3f}"
             rows.append(line)

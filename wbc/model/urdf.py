@@ -38,7 +38,8 @@ class UrdfSource:
         path: the URDF file.
         package_dirs: folders in which ``package://<name>/...`` URIs are resolved (``<dir>/<name>/...``).
         lock: {joint name: value (rad or m)} of the joints removed from the model.
-        base: "fixed" (the root link is the world's), "planar" (x, y, yaw: a mobile base) or "free".
+        base: "fixed" (the root link is the world's), "planar" (x, y, yaw: a mobile base) or "free"; the
+            base joint is called "root_joint".
     """
 
     path: Path
@@ -130,7 +131,7 @@ def _full_model(source: UrdfSource) -> pin.Model:
     try:
         if root is None:
             return pin.buildModelFromUrdf(str(source.path))
-        return pin.buildModelFromUrdf(str(source.path), root(), "base")
+        return pin.buildModelFromUrdf(str(source.path), root(), "root_joint")
     except (RuntimeError, ValueError, TypeError) as exc:
         raise ValueError(f"urdf {str(source.path)!r}: pinocchio cannot build a model from it: {exc}") from None
 
