@@ -7,9 +7,9 @@ min |W (J dq - e)|^2 + lambda^2 |dq|^2 over the rows of
 - every requested TCP position (e = target - p, world, m);
 - every pair whose clearance is below ``margin``: dc/dq dq = margin - c, where dc/dq =
   n^T (J_a - J_b) at the pair's witness points (the collision points of eq. 9-11), weighted 10;
-- a weak pull towards the midpoints (weight 0.05), so the posture stays in the middle of the range;
-
-then clips q into the limits shrunk by ``limit_margin`` of each joint's range.
+then adds a pull towards the midpoints (0.05 of the way per step) in the null space of those rows,
+so the posture stays in the middle of the ranges without biasing the TCPs; then clips q into the
+limits shrunk by ``limit_margin`` of each joint's range.
 """
 
 from __future__ import annotations
@@ -130,11 +130,13 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
         if not low.size and all(e < 1e-3 for e in err.values()):
             break
         steps += 1
-        pull = robot.difference(q, mid)
-        rows.append(MIDPOINT_WEIGHT * np.eye(robot.nv))
-        rhs.append(MIDPOINT_WEIGHT * pull)
-        J, e = np.vstack(rows), np.concatenate(rhs)
-        dq = np.linalg.solve(J.T @ J + damping ** 2 * np.eye(robot.nv), J.T @ e)
+        pull = MIDPOINT_WEIGHT * robot.difference(q, mid)
+        if rows:
+            J, e = np.vstack(rows), np.concatenate(rhs)
+            dq = np.linalg.solve(J.T @ J + damping ** 2 * np.eye(robot.nv), J.T @ e)
+            dq += pull - np.linalg.pinv(J, rcond=1e-6) @ (J @ pull)  # the pull in the tasks' null space
+        else:
+            dq = pull
         q = robot.integrate(q, dq)
         q = np.clip(q, qlo, qhi)  # coordinates without limits have infinite bounds
     witness, c = evaluate(q)
