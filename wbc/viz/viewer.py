@@ -682,12 +682,16 @@ def start_server(host: str = HOST, timeout: float = 60.0) -> tuple[subprocess.Po
             left = deadline - time.monotonic()
             ready = select.select([fd], [], [], left)[0] if left > 0 else []
             chunk = os.read(fd, 4096) if ready else b""
-            if not chunk:
-                exited = proc.poll()
+            if not chunk:  # not ready: the time is up; ready but empty: its stdout closed, it is exiting
+                try:
+                    exited = proc.wait(timeout=5) if ready else None
+                except subprocess.TimeoutExpired:
+                    exited = None
                 stop_server(proc)
                 err.seek(0)
                 why = err.read().decode(errors="replace").strip().splitlines()[-3:]
-                how = f"exited with code {exited}" if exited is not None else f"gave no URLs within {timeout:g} s"
+                how = f"exited with code {exited}" if exited is not None else \
+                    f"gave no URLs within {timeout:g} s" if not ready else "closed its output and did not exit"
                 raise RuntimeError(f"the meshcat server did not start: it {how}; it printed "
                                    f"{out.decode(errors='replace')!r}, its stderr ends {why!r}")
             out += chunk
