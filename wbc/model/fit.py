@@ -39,6 +39,7 @@ _REFINE_BEST = 3  # distinct best axes of the coarse search refined
 _SEARCH_GRIDS = (17, 9)  # radius grids of an axis in the search (relative resolution ~1.5e-2 of the range)
 _FINAL_GRIDS = (17, 9, 9, 9)  # and of the axis found (~1.5e-3)
 _SEARCH_POINTS = 400  # hull vertices beyond which the axis search runs on extreme points only
+_UNBOUNDED = 1e6  # rad or m: a joint limit beyond this is taken as none (pinocchio's default is +-max float)
 _PAIRS_EDGES = 60  # hulls of up to this many points are clipped with all point pairs as edges
 
 
@@ -544,14 +545,14 @@ def _sweep(model: pin.Model, data: pin.Data, joint: int, parent_frame: int, fram
     coordinate sampled from lower to upper limit), and for a revolute joint (axis point (3,), axis (3,),
     sample step, rad) to push the samples out radially; None if the joint has no finite range."""
     jm = model.joints[joint]
-    lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
+    lo, hi = float(model.lowerPositionLimit[jm.idx_q]), float(model.upperPositionLimit[jm.idx_q])
     q = pin.neutral(model)
     pin.computeJointJacobians(model, data, q)
     twist = pin.getJointJacobian(model, data, joint, pin.LOCAL)[:, jm.idx_v]
     revolute = np.allclose(twist[:3], 0.0) and np.isclose(np.linalg.norm(twist[3:]), 1.0)
     if revolute and not hi - lo < 2.0 * math.pi:
         lo, hi = -math.pi, math.pi
-    if not (abs(lo) < 1e6 and abs(hi) < 1e6 and lo <= hi):
+    if not (abs(lo) < _UNBOUNDED and abs(hi) < _UNBOUNDED and lo <= hi):
         return None
     n = max(9, math.ceil((hi - lo) / SWEEP_STEP) + 1) if revolute else 9
     to_parent = model.frames[parent_frame].placement.inverse()
@@ -693,15 +694,16 @@ def _source(units) -> str:
     return "+".join(s for s in ("collision", "visual") if s in sources)
 
 
-def _fits(name: str, frame: str, whole: _Part, parts: list[_Part], notes: list[str], taken: set[str]
-          ) -> list[CapsuleFit]:
-    """The CapsuleFits of a body's parts (named name, or name_1, name_2... if split; names added to taken)."""
+def _fits(frame: str, whole: _Part, parts: list[_Part], notes: list[str], taken: set[str]) -> list[CapsuleFit]:
+    """The CapsuleFits of the parts of the body of frame (named frame, or frame_1, frame_2... if split, with
+    "_" appended while a name is in taken; the names are added to taken)."""
     if len(parts) > 1:
-        after = sum(p.capsule.volume for p in parts) / whole.hull_volume if whole.hull_volume > 0 else math.inf
+        hulls = sum(p.hull_volume for p in parts)
+        after = sum(p.capsule.volume for p in parts) / hulls if hulls > 0 else math.inf
         notes = [f"split in {len(parts)} (volume ratio {whole.ratio:.1f} -> {after:.1f})", *notes]
     fits = []
     for i, part in enumerate(parts):
-        label = name if len(parts) == 1 else f"{name}_{i + 1}"
+        label = frame if len(parts) == 1 else f"{frame}_{i + 1}"
         while label in taken:
             label += "_"
         taken.add(label)
@@ -746,6 +748,6 @@ def fit_capsules(model: pin.Model, collision: pin.GeometryModel, visual: pin.Geo
         frame = model.frames[_body_frame(model, j)].name
         taken.discard(frame)
         whole = _fit_part(tuple(units[j]), directions, True)
-        parts = _split(whole, split_above, max_split, directions) if max_split > 1 else [whole]
-        fits += _fits(frame, frame, whole, parts, notes.get(j, []), taken)
+        parts = _split(whole, split_above, max_split, directions)
+        fits += _fits(frame, whole, parts, notes.get(j, []), taken)
     return fits
