@@ -62,24 +62,24 @@ ROBOTS = {
 }
 
 
-def generate(name: str, samples: int = 2000) -> str:
-    """Regenerate robots/<name>/robot.toml; returns the report."""
+def generate(name: str, samples: int = 2000) -> tuple[str, str]:
+    """(robot.toml text, report) of robots/<name>, generated afresh."""
     cfg = ROBOTS[name]
     urdf = cfg["urdf"]()
     model = build(source_of(urdf, lock=cfg["lock"]))[0]
     arms = {arm: {"joints": arm_chain(model, tcp), "tcp": tcp} for arm, tcp in cfg["arms"].items()}
     t0 = time.perf_counter()
     gen = skeleton_from_urdf(urdf, lock=cfg["lock"], arms=arms, targets=cfg["targets"], samples=samples, name=name)
-    spec = HERE / name / "robot.toml"
-    spec.parent.mkdir(exist_ok=True)
-    text = gen.toml(spec)
+    text = gen.toml(HERE / name / "robot.toml")
     if cfg.get("effort"):
         text += "\n# effort limits (N m) replacing the URDF's; see robots/generate_specs.py\n[effort]\n"
         text += "".join(f"{j} = {v}\n" for j, v in cfg["effort"].items())
-    spec.write_text(text)
-    return f"== {name} ({time.perf_counter() - t0:.1f} s)\n{gen.report()}"
+    return text, f"== {name} ({time.perf_counter() - t0:.1f} s)\n{gen.report()}"
 
 
 if __name__ == "__main__":
     for name in sys.argv[1:] or ROBOTS:
-        print(generate(name), flush=True)
+        text, report = generate(name)
+        (HERE / name).mkdir(exist_ok=True)
+        (HERE / name / "robot.toml").write_text(text)
+        print(report, flush=True)

@@ -5,9 +5,9 @@ import tomllib
 
 import numpy as np
 import pytest
-import wbc
-
 from primitive_robot import primitive_urdf
+
+import wbc
 from wbc import cli
 from wbc.model.generate import detect_arms, enclosure, skeleton_from_urdf
 from wbc.model.matrix import REASONS

@@ -10,6 +10,7 @@ from .viewer import (
     clearance_level,
     decimate_mesh,
     overlay_from_log,
+    preview_html,
     replay_html,
     snapshot_html,
     start_server,
@@ -18,4 +19,5 @@ from .viewer import (
 )
 
 __all__ = ["FORCE_SCALE", "LiveViewer", "Overlay", "SceneBuilder", "Update", "clearance_level", "decimate_mesh",
-           "overlay_from_log", "replay_html", "snapshot_html", "start_server", "static_html", "stop_server"]
+           "overlay_from_log", "preview_html", "replay_html", "snapshot_html", "start_server", "static_html",
+           "stop_server"]

@@ -605,6 +605,21 @@ def snapshot_html(log, robot: Robot, i: int, path: str | Path | None = None) -> 
     return html
 
 
+def preview_html(robot: Robot, q: np.ndarray | None = None, path: str | Path | None = None,
+                 d_start: float | None = None) -> str:
+    """A self-contained HTML page of the robot's capsules over its meshes at configuration q (nq,)
+    (default: the neutral posture), coloured by clearance against d_start (default robot.d_start,
+    else 0.30 m); the page ``wbc skeleton --html`` writes."""
+    check_robot(robot)
+    q = robot.neutral() if q is None else robot.check_configuration(q)
+    d_start = (robot.d_start or 0.30) if d_start is None else d_start
+    scene = SceneBuilder(robot, d_start)
+    html = static_html(scene.objects() + _commands(scene.updates(q)))
+    if path is not None:
+        Path(path).write_text(html)
+    return html
+
+
 class _Root:
     path = MPath(())
 
