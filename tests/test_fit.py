@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 import time
 
 import coal
@@ -26,7 +27,7 @@ from wbc.model.fit import (
 )
 from wbc.model.urdf import example_robot_data
 
-SETTINGS = settings(max_examples=30, deadline=None)
+SETTINGS = settings(max_examples=50, deadline=None)
 ROBOTS = {"baxter": "baxter_description/urdf/baxter.urdf", "talos": "talos_data/robots/talos_reduced.urdf",
           "panda": "panda_description/urdf/panda.urdf"}
 
@@ -433,7 +434,8 @@ def test_fit_capsules_merges_splits_and_falls_back_to_visual(small_robot):
     assert arm.links == ("arm", "slider", "tiny") or arm.links == ("arm", "tiny", "slider")
     assert "'tiny' swept over joint 'tiny_joint'" in arm.note and "'slider' swept over joint 'slide'" in arm.note
     assert all(f.frame not in ("tiny", "slider", "empty") for f in fits)
-    assert "split in 2" in by_name["ell_1"].note
+    split = re.search(r"split in 2 \(volume ratio ([\d.]+) -> ([\d.]+)\)", by_name["ell_1"].note)
+    assert split and float(split[2]) <= 0.75 * float(split[1])
     assert {by_name["ell_1"].links, by_name["ell_2"].links} == {("ell",)}
     ell = np.vstack([geometry_points(go.geometry) @ go.placement.rotation.T + go.placement.translation
                      for go in collision.geometryObjects if go.name.startswith("ell")])

@@ -88,7 +88,9 @@ class CapsuleFit:
             within the capsule (1e-6 m tolerance).
         volume_ratio: capsule volume / volume of the convex hull of its points (>= 1; inf if the
             hull is flat).
-        note: "" or what was done: a split, the tiny bodies it encloses swept over their joints.
+        note: "" or what was done: a split ("split in 2 (volume ratio 4.1 -> 1.9)": the body's total
+            capsule volume over the volume of its convex hull, one capsule -> the split ones; below 1
+            for a non-convex body), the tiny bodies it encloses swept over their joints.
     """
 
     name: str
@@ -698,8 +700,7 @@ def _fits(frame: str, whole: _Part, parts: list[_Part], notes: list[str], taken:
     """The CapsuleFits of the parts of the body of frame (named frame, or frame_1, frame_2... if split, with
     "_" appended while a name is in taken; the names are added to taken)."""
     if len(parts) > 1:
-        hulls = sum(p.hull_volume for p in parts)
-        after = sum(p.capsule.volume for p in parts) / hulls if hulls > 0 else math.inf
+        after = sum(p.capsule.volume for p in parts) / whole.hull_volume if whole.hull_volume > 0 else math.inf
         notes = [f"split in {len(parts)} (volume ratio {whole.ratio:.1f} -> {after:.1f})", *notes]
     fits = []
     for i, part in enumerate(parts):
