@@ -16,6 +16,7 @@ sys.path.insert(0, str(HERE))
 
 import bench_cold  # noqa: E402
 import bench_pairs  # noqa: E402
+import bench_robots  # noqa: E402
 import bench_sim  # noqa: E402
 import bench_tick  # noqa: E402
 import profile_tick  # noqa: E402
@@ -43,7 +44,16 @@ def versions() -> dict[str, str]:
     return out
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    """All benchmarks; ``--only robots`` reruns the real robots' section alone into the last results."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:2] == ["--only", "robots"]:
+        results = json.loads((HERE / "results.json").read_text())
+        results["robots"] = bench_robots.run()
+        results["robots_date"] = datetime.datetime.now().isoformat(timespec="seconds")
+        print(bench_robots.report(results["robots"]), flush=True)
+        write(results)
+        return
     robot = wbc.robots.load("justin")
     results: dict = {"date": datetime.datetime.now().isoformat(timespec="seconds"), "cpu": cpu(),
                      "cores": __import__("os").cpu_count(), "versions": versions()}
@@ -68,6 +78,13 @@ def main() -> None:
     print(bench_pairs.report(results["pairs"]), flush=True)
     results["simulator"] = bench_sim.run()
     print(bench_sim.report(results["simulator"]), flush=True)
+    results["robots"] = bench_robots.run()
+    print(bench_robots.report(results["robots"]), flush=True)
+    write(results)
+
+
+def write(results: dict) -> None:
+    """results.json, the figure and docs/benchmarks.md from the results."""
     (HERE / "results.json").write_text(json.dumps(results, indent=2))
     plot(results, ROOT / "docs" / "img" / "benchmarks.png")
     (ROOT / "docs" / "benchmarks.md").write_text(markdown(results))
@@ -201,6 +218,23 @@ def markdown(res: dict) -> str:
               "| mode | experiment 1 | experiment 2 |", "|---|---|---|"]
     for mode, exps in res["simulator"].items():
         lines.append(f"| {mode} | {exps['experiment1']['rtf']:.2f} | {exps['experiment2']['rtf']:.2f} |")
+    if "robots" in res:
+        lines += ["", "## The shipped robots", "",
+                  f"Measured {res.get('robots_date', res['date'])} (`benchmarks/bench_robots.py`). Per robot: the "
+                  "skeleton `wbc skeleton` generated (Justin's is the paper's, by hand), the smallest share of its "
+                  "mesh vertices inside the capsules (neutral and two random configurations), and the push "
+                  "scenario `wbc.scenarios.arm_push` (a hand drags the right TCP through the left arm, then into "
+                  "the torso): its smallest clearance over all pairs and the control tick replayed along it, each "
+                  "mode along its own run, one after the other.", "",
+                  "| robot | nv | segments | pairs | enclosed | min clearance sum / qp (m) | sum median, p99 (us) "
+                  "| qp median, p99 (us) | pairs within d_start (mean, qp run) |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for r in res["robots"]:
+            enc = f"{100 * r['worst_enclosure']:.2f} %" if "worst_enclosure" in r else "by hand"
+            lines.append(f"| {r['robot']} | {r['nv']} | {r['segments']} | {r['pairs']} | {enc} "
+                         f"| {r['sum']['min_clearance']:.3f} / {r['qp']['min_clearance']:.3f} "
+                         f"| {r['sum']['median_us']:.1f}, {r['sum']['p99_us']:.1f} "
+                         f"| {r['qp']['median_us']:.1f}, {r['qp']['p99_us']:.1f} | {r['qp']['active_pairs']:.1f} |")
     lines += ["", "Raw numbers: `benchmarks/results.json`.", ""]
     return "\n".join(lines)
 
