@@ -10,6 +10,7 @@ nav:
   - Guides:
       - Summation mode: summation.md
       - QP mode and priorities: qp.md
+      - "Bring your robot: URDF to controller": bring_your_robot.md
       - Your robot, any joint: robots.md
       - Extending a controller: extending.md
       - Real hardware, limits, faults: robustness.md

@@ -410,9 +410,10 @@ def _circle(radius: float, z: float) -> np.ndarray:
     return np.stack([rr * np.cos(phi), rr * np.sin(phi), np.full(CIRCLE_SIDES, z)], axis=1)
 
 
-def _shape_points(geom) -> np.ndarray:
-    """Points (n, 3) in geom's frame whose convex hull contains the geometry: the vertices of a mesh, the
-    corners of a box, the vertices of a polyhedron circumscribing any other primitive."""
+def shape_points(geom) -> np.ndarray:
+    """Points (n, 3) in geom's frame (m) whose convex hull contains the geometry: all the vertices of a
+    mesh (not only the hull's: the enclosure reports count them), the corners of a box, the vertices of
+    a polyhedron circumscribing any other primitive."""
     if isinstance(geom, coal.BVHModelBase):
         if geom.num_vertices == 0:
             raise ValueError("geom: a mesh without vertices")
@@ -455,7 +456,7 @@ def geometry_points(geom, mesh_scale=(1.0, 1.0, 1.0)) -> np.ndarray:
     scale = _vector("mesh_scale", mesh_scale)
     if np.any(scale <= 0):
         raise ValueError(f"mesh_scale must be 3 finite numbers > 0, got {mesh_scale!r}")
-    return _hull_vertices(_shape_points(geom) * scale)
+    return _hull_vertices(shape_points(geom) * scale)
 
 
 # ---------------------------------------------------------------- fitting a robot
@@ -513,7 +514,7 @@ def _geometry_units(model: pin.Model, geometry: pin.GeometryModel, what: str, li
         if links is not None and frame.name not in links:
             continue
         try:
-            raw = _shape_points(go.geometry)
+            raw = shape_points(go.geometry)
         except ValueError as exc:
             raise ValueError(f"{what}: geometry object {go.name!r}: {exc}") from None
         to_body = model.frames[_body_frame(model, go.parentJoint)].placement.inverse() * go.placement

@@ -312,7 +312,7 @@ def enclosure(robot: Robot, configurations: int = 4, seed: int = 0, tol: float =
     """Per link with shapes, the fraction of its points inside the robot's capsules (the union of
     all of them), worst over the neutral posture and ``configurations`` random ones; a link uses
     its collision shapes, its visual ones when it has none (as :func:`wbc.model.fit.fit_capsules`)."""
-    from wbc.model.fit import _shape_points as shape_points
+    from wbc.model.fit import shape_points
     from wbc.model.matrix import endpoints
 
     configurations = integer("configurations", configurations)
