@@ -8,6 +8,7 @@ import pytest
 from conftest import build_baxter
 
 from wbc.sim.campaign import KINDS, draw_pushes, run_push, summary
+from wbc.sim.scenarios import D_START
 
 FULL = {"justin": 500, "baxter": 100}
 FORCES = {"justin": (40.0, 200.0), "baxter": (10.0, 50.0)}
@@ -63,7 +64,7 @@ def test_a_campaign_subset(justin, baxter, name, n, mode):
     robot = robots(justin, baxter)[name]
     outcomes = [run_push(robot, p, mode) for p in draw_pushes(robot, n, seed=1000, forces=FORCES[name])]
     check(outcomes, name, mode)
-    assert min(o.min_clearance for o in outcomes) < 0.25  # the pushes do bring capsules close
+    assert min(o.min_clearance for o in outcomes) < D_START  # the pushes bring capsules within reach of the avoidance
 
 
 @pytest.mark.slow

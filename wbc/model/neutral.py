@@ -8,8 +8,10 @@ min |W (J dq - e)|^2 + lambda^2 |dq|^2 over the rows of
 - every pair whose clearance is below ``margin``: dc/dq dq = margin - c, where dc/dq =
   n^T (J_a - J_b) at the pair's witness points (the collision points of eq. 9-11), weighted 10;
 then adds a pull towards the midpoints (0.05 of the way per step) in the null space of those rows,
-so the posture stays in the middle of the ranges without biasing the TCPs; then clips q into the
-limits shrunk by ``limit_margin`` of each joint's range.
+so the posture stays in the middle of the ranges without biasing the TCPs; then scales the step to
+at most MAX_STEP per joint and clips q into the limits shrunk by ``limit_margin`` of each joint's
+range. The posture returned is the best one met: the largest clearance up to ``margin`` first, then
+the smallest total TCP error, so a margin out of reach never ends deeper in contact than the start.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from wbc.model.skeleton import Segment, build_skeleton
 
 COLLISION_WEIGHT = 10.0
 MIDPOINT_WEIGHT = 0.05
+MAX_STEP = 0.1  #: the largest joint step per iteration (rad or m)
 
 
 @dataclass(frozen=True)
@@ -38,7 +41,7 @@ class Neutral:
         values: {joint name: value (rad or m)} of the independent 1-DoF joints (a spec's [neutral]).
         min_clearance: the smallest clearance of the pairs at q (m), inf without pairs.
         tcp_error: {frame: distance to its requested position (m)}.
-        iterations: the steps taken.
+        iterations: the steps taken (the posture is the best one met along them).
     """
 
     q: np.ndarray
@@ -105,16 +108,20 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
         pa, pb, _, _, d = closest_points(A[i], B[i], A[j], B[j])
         return (pa, pb, d), d - sk.radius[i] - sk.radius[j]
 
-    steps = 0
-    while steps < iterations:
+    steps, best, best_q = 0, None, q
+    while True:
         witness, c = evaluate(q)
         pin.computeJointJacobians(robot.model, data, robot.full(q))
         pin.updateFramePlacements(robot.model, data)
         rows, rhs = [], []
-        err = {}
+        err = {f: float(np.linalg.norm(p - data.oMf[fids[f]].translation)) for f, p in goal.items()}
+        score = (min(float(c.min()), margin) if c.size else margin, -sum(err.values()))
+        if best is None or score > best:
+            best, best_q = score, q
+        if steps >= iterations:
+            break
         for f, p in goal.items():
             e = p - data.oMf[fids[f]].translation
-            err[f] = float(np.linalg.norm(e))
             J = pin.getFrameJacobian(robot.model, data, fids[f], pin.LOCAL_WORLD_ALIGNED)[:3] @ robot.coupling
             rows.append(J)
             rhs.append(np.clip(e, -0.1, 0.1))
@@ -137,8 +144,10 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
             dq += pull - np.linalg.pinv(J, rcond=1e-6) @ (J @ pull)  # the pull in the tasks' null space
         else:
             dq = pull
+        dq *= min(1.0, MAX_STEP / max(float(np.abs(dq).max()), 1e-12))
         q = robot.integrate(q, dq)
         q = np.clip(q, qlo, qhi)  # coordinates without limits have infinite bounds
+    q = best_q
     witness, c = evaluate(q)
     pin.framesForwardKinematics(robot.model, data, robot.full(q))
     err = {f: float(np.linalg.norm(p - data.oMf[fids[f]].translation)) for f, p in goal.items()}
