@@ -10,7 +10,7 @@ min |W (J dq - e)|^2 + lambda^2 |dq|^2 over the rows of
 then adds a pull towards the midpoints (0.05 of the way per step) in the null space of those rows,
 so the posture stays in the middle of the ranges without biasing the TCPs; then scales the step to
 at most MAX_STEP per joint and clips q into the limits shrunk by ``limit_margin`` of each joint's
-range. The posture returned is the best one met: the largest clearance up to ``margin`` first, then
+range. The posture returned is the best one met: the largest clearance up to half the margin first, then
 the smallest total TCP error, so a margin out of reach never ends deeper in contact than the start.
 """
 
@@ -115,7 +115,8 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
         pin.updateFramePlacements(robot.model, data)
         rows, rhs = [], []
         err = {f: float(np.linalg.norm(p - data.oMf[fids[f]].translation)) for f, p in goal.items()}
-        score = (min(float(c.min()), margin) if c.size else margin, -sum(err.values()))
+        # a pair held just under the margin by its own row counts as clear: half the margin is enough
+        score = (min(float(c.min()), 0.5 * margin) if c.size else margin, -sum(err.values()))
         if best is None or score > best:
             best, best_q = score, q
         if steps >= iterations:
