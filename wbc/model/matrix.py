@@ -8,8 +8,10 @@ A pair is excluded when it is
 - ``neutral``: in contact at the neutral posture (MoveIt's "default" collisions);
 - ``always``: in contact, or within TOUCH (1 cm) of it, in at least ``always`` (default 95 %) of the
   random configurations (capsules that meet at a joint between them hover around zero clearance);
-- ``never``: never closer than d_start (clearance d - r_a - r_b >= d_start) in any of the random
-  configurations, so the avoidance would never act on it.
+- ``never``: never closer than NEVER_MARGIN d_start (clearance d - r_a - r_b >= 1.25 d_start) in
+  any of the random configurations, so the avoidance would never act on it; the 25 % margin covers
+  the configurations the samples miss (a fresh 2000 samples found "never" pairs of an earlier rule,
+  without the margin, up to 4.5 cm inside d_start).
 
 The random configurations are uniform within the joint limits (:meth:`wbc.Robot.random_configuration`).
 """
@@ -28,6 +30,7 @@ from wbc.model.skeleton import Segment, build_skeleton, chain_neighbours
 
 REASONS = ("adjacent", "neutral", "always", "never")
 TOUCH = 0.01  #: clearance (m) counted as touching for the "always" rule
+NEVER_MARGIN = 1.25  #: a "never" pair stays beyond this times d_start in every sample
 
 
 @dataclass(frozen=True)
@@ -57,8 +60,8 @@ class Exclusion:
             return f"neutral: in contact at the neutral posture and in {self.contacts} of {self.samples} samples"
         if self.reason == "always":
             return f"always: in contact or within {TOUCH:.2f} m in {self.contacts} of {self.samples} samples"
-        return (f"never: clearance >= {self.min_clearance:.3f} m > d_start {d_start:.3f} m in all "
-                f"{self.samples} samples")
+        return (f"never: clearance >= {self.min_clearance:.3f} m >= {NEVER_MARGIN} d_start ({d_start:.3f} m) in "
+                f"all {self.samples} samples")
 
 
 @dataclass(frozen=True)
@@ -146,18 +149,20 @@ def collision_matrix(sampled: PairSamples, neutral: np.ndarray, d_start: float,
     if neutral.shape != (len(sampled.names),):
         raise ValueError(f"neutral must be one clearance per sampled pair ({len(sampled.names)},), got {neutral.shape}")
     n = sampled.clearance.shape[0]
+    if n == 0:
+        raise ValueError("sampled: holds no samples; draw at least one configuration (sample_pairs(samples >= 1))")
     contacts = (sampled.clearance <= 0.0).sum(axis=0)
     touching = (sampled.clearance <= TOUCH).sum(axis=0)
-    lowest = sampled.clearance.min(axis=0) if n else np.full(len(sampled.names), np.inf)
+    lowest = sampled.clearance.min(axis=0)
     kept: list[tuple[str, str]] = []
     out = [Exclusion(a, b, "adjacent", 0, n, float("nan")) for a, b in sampled.adjacent]
     for k, (a, b) in enumerate(sampled.names):
         low = float(min(lowest[k], neutral[k]))
-        if touching[k] >= always * n:
+        if touching[k] >= always * n - 1e-9 * n:  # 0.07 * 100 is 7.000000000000001
             out.append(Exclusion(a, b, "always", int(touching[k]), n, low))
         elif neutral[k] <= 0.0:
             out.append(Exclusion(a, b, "neutral", int(contacts[k]), n, low))
-        elif low >= d_start:
+        elif low >= NEVER_MARGIN * d_start:
             out.append(Exclusion(a, b, "never", 0, n, low))
         else:
             kept.append((a, b))

@@ -9,9 +9,10 @@ min |W (J dq - e)|^2 + lambda^2 |dq|^2 over the rows of
   n^T (J_a - J_b) at the pair's witness points (the collision points of eq. 9-11), weighted 10;
 then adds a pull towards the midpoints (0.05 of the way per step) in the null space of those rows,
 so the posture stays in the middle of the ranges without biasing the TCPs; then scales the step to
-at most MAX_STEP per joint and clips q into the limits shrunk by ``limit_margin`` of each joint's
-range. The posture returned is the best one met: the largest clearance up to half the margin first, then
-the smallest total TCP error, so a margin out of reach never ends deeper in contact than the start.
+at most MAX_STEP per joint (a joint held at a bound leaves the solve, so the others take over) and
+clips q into the limits shrunk by ``limit_margin`` of each joint's range. The posture returned is
+the best one met: the largest clearance up to half the margin first, then the smallest total TCP
+error, so a margin out of reach never ends deeper in contact than the start.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from wbc.checks import check_robot, integer, nonnegative, vector
 from wbc.collision.geometry import closest_points
 from wbc.model.matrix import endpoints
 from wbc.model.skeleton import Segment, build_skeleton
+from wbc.model.spec import toml_key, toml_number
 
 COLLISION_WEIGHT = 10.0
 MIDPOINT_WEIGHT = 0.05
@@ -52,7 +54,7 @@ class Neutral:
 
     def toml(self) -> str:
         """The posture as a robot.toml [neutral] table."""
-        return "[neutral]\n" + "".join(f"{j} = {v:.4f}\n" for j, v in self.values.items())
+        return "[neutral]\n" + "".join(f"{toml_key(j)} = {toml_number(v)}\n" for j, v in self.values.items())
 
 
 def _point_jacobian(robot, data: pin.Data, joint: int, p: np.ndarray) -> np.ndarray:
@@ -61,6 +63,20 @@ def _point_jacobian(robot, data: pin.Data, joint: int, p: np.ndarray) -> np.ndar
     r = p - data.oMi[joint].translation
     Jp = J[:3] - np.cross(r, J[3:].T).T  # v_p = v_o + w x r = v_o - r x w
     return Jp @ robot.coupling
+
+
+def _solve(J: np.ndarray, e: np.ndarray, pull: np.ndarray, damping: float) -> np.ndarray:
+    """Damped least squares for J dq = e, plus the pull in J's null space."""
+    dq = np.linalg.solve(J.T @ J + damping ** 2 * np.eye(J.shape[1]), J.T @ e)
+    return dq + pull - np.linalg.pinv(J, rcond=1e-6) @ (J @ pull)
+
+
+def _blocked(robot, q: np.ndarray, dq: np.ndarray, qlo: np.ndarray, qhi: np.ndarray) -> np.ndarray:
+    """(nv,) the 1-DoF joints at a bound that dq would push beyond it."""
+    k = robot.q_index_of_v
+    at_low = robot.limited & (q[k] <= qlo[k] + 1e-12) & (dq < 0.0)
+    at_high = robot.limited & (q[k] >= qhi[k] - 1e-12) & (dq > 0.0)
+    return at_low | at_high
 
 
 def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[str, str]] = (),
@@ -86,6 +102,10 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
     damping = float(nonnegative("damping", damping))
     targets = dict(targets or {})
     goal = {f: vector(f"targets[{f!r}] (m)", p, 3) for f, p in targets.items()}
+    frames = [f.name for f in robot.model.frames]
+    unknown = [f for f in goal if f not in frames]
+    if unknown:
+        raise ValueError(f"targets: unknown frames {unknown}; frames are {frames}")
     fids = {f: robot.frame_id(f) for f in goal}
     sk = build_skeleton(robot.model, segments, pairs) if segments else None
     idx = sk.pair_index if sk is not None else np.zeros((0, 2), dtype=np.int64)
@@ -141,8 +161,12 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
         pull = MIDPOINT_WEIGHT * robot.difference(q, mid)
         if rows:
             J, e = np.vstack(rows), np.concatenate(rhs)
-            dq = np.linalg.solve(J.T @ J + damping ** 2 * np.eye(robot.nv), J.T @ e)
-            dq += pull - np.linalg.pinv(J, rcond=1e-6) @ (J @ pull)  # the pull in the tasks' null space
+            dq = _solve(J, e, pull, damping)
+            blocked = _blocked(robot, q, dq, qlo, qhi)
+            if blocked.any():  # a joint held at its bound: the others take over its share
+                J[:, blocked] = 0.0
+                pull = np.where(blocked, 0.0, pull)
+                dq = _solve(J, e, pull, damping)
         else:
             dq = pull
         dq *= min(1.0, MAX_STEP / max(float(np.abs(dq).max()), 1e-12))

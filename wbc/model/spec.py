@@ -19,6 +19,7 @@ the coupling (see :func:`wbc.model.urdf.mimic_coupling`).
 from __future__ import annotations
 
 import os
+import re
 import tomllib
 from pathlib import Path
 
@@ -30,6 +31,24 @@ SPEC_KEYS = {"name", "urdf", "package_dirs", "lock", "base", "unbounded", "d_sta
              "neutral", "segments", "pairs", "exclude"}
 SEGMENT_KEYS = {"name", "frame", "a", "b", "radius", "allow_point"}
 ARM_KEYS = {"joints", "tcp"}
+
+
+DIGITS = 4  #: decimals of the numbers a generated spec writes (0.1 mm, 0.1 mrad)
+
+
+def toml_str(s: str) -> str:
+    """s as a TOML basic string."""
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def toml_key(s: str) -> str:
+    """s as a TOML key: bare when it may be, quoted otherwise (a dot or a space in a joint name)."""
+    return s if re.fullmatch(r"[A-Za-z0-9_-]+", s) else toml_str(s)
+
+
+def toml_number(v: float) -> str:
+    """v with DIGITS decimals, never "-0.0000"."""
+    return f"{round(float(v), DIGITS) + 0.0:.{DIGITS}f}"
 
 
 def _number(x) -> bool:

@@ -164,15 +164,26 @@ def _resolve_lock(source: UrdfSource, model: pin.Model, coupling: dict, offset: 
     return lock
 
 
-def build(source: UrdfSource) -> tuple[pin.Model, dict, dict]:
-    """(model, mimic coupling, mimic offsets) of a source, with its locked joints removed; the mimic
-    entries of locked joints are dropped."""
+def _full(source: UrdfSource) -> tuple[pin.Model, dict, dict, dict[str, float]]:
+    """(full model, its mimic coupling, offsets, the locked joints with their values)."""
     if not source.path.is_file():
         raise ValueError(f"urdf: no such file {str(source.path)!r}")
     coupling, offset = mimic_coupling(source.path)  # parses the XML first, for a clear message
     model = _full_model(source)
     coupling = {mj: t for mj, t in coupling.items() if model.existJointName(mj)}  # a fixed joint mimics nothing
-    lock = _resolve_lock(source, model, coupling, offset)
+    return model, coupling, offset, _resolve_lock(source, model, coupling, offset)
+
+
+def locked_joints(source: UrdfSource) -> dict[str, float]:
+    """{joint: value (rad or m)} of every joint the source locks, its patterns expanded and the
+    mimic followers of locked joints added."""
+    return _full(source)[3]
+
+
+def build(source: UrdfSource) -> tuple[pin.Model, dict, dict]:
+    """(model, mimic coupling, mimic offsets) of a source, with its locked joints removed; the mimic
+    entries of locked joints are dropped."""
+    model, coupling, offset, lock = _full(source)
     if lock:
         ids, q_ref = _lock_configuration(model, lock)
         model = pin.buildReducedModel(model, ids, q_ref)

@@ -1,28 +1,70 @@
 """MuJoCo as a second, independent plant (``wbc.Simulator(..., engine="mujoco")``).
 
 The robot's URDF is loaded by MuJoCo itself (``MjSpec.from_file``), so the rigid-body dynamics,
-the integrator and the contacts are MuJoCo's, not pinocchio's. On top of the URDF:
+the integrator and the contacts are MuJoCo's, not pinocchio's. The URDF is given to MuJoCo without
+its visual and collision shapes (MuJoCo does not resolve ``package://`` meshes, and no contact but
+the capsules' is used); a link inertia MuJoCo refuses (not positive definite, or breaking the
+triangle inequality: TIAGo's antennas, iCub's ankles) gets the nearest one it accepts, principal
+moments raised to 1e-6 of the largest (listed in ``MujocoPlant.inertia_fixed``). On top of the URDF:
 
 - the joint stops of the URDF limits (MuJoCo's soft limit constraints);
 - one capsule geom per skeleton segment on the segment's body, and a contact pair for each
   skeleton pair: capsules that meet are pushed apart by MuJoCo's contact model (every other
-  contact is off, as the URDF has no collision geometry we would trust);
+  contact is off);
 - each linear coupling of the robot (``Robot.coupling``, e.g. Justin's torso_4 = f(torso_2,
   torso_3), or URDF mimic joints) as a fixed tendon sum_j c_j q_j - q_c held at -offset by a
   tendon equality constraint;
-- the controller's torque on the independent joints as generalised forces (the coupled joints
-  get none, as through the coupling S^T).
+- each locked joint of the robot's spec (``robot.source``: fingers, legs, heads, wheels) held at its
+  value by a joint equality constraint, as stiff as the step allows;
+- the controller's torque on the independent joints as generalised forces (the coupled and locked
+  joints get none).
 
-Supported: fixed-base robots whose independent joints are 1-DoF revolute or prismatic (MuJoCo's
-hinge and slide). A continuous joint (pinocchio nq = 2) or a floating or planar base raises a
+Supported: fixed-base robots whose joints are revolute, prismatic or continuous (MuJoCo's hinge
+and slide; a continuous joint's (cos, sin) is MuJoCo's angle). A planar or floating base raises a
 ValueError naming the joint.
 """
 
 from __future__ import annotations
 
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
 import numpy as np
 
 from wbc.model.robot import Robot
+from wbc.model.urdf import locked_joints
+
+INERTIA = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+_INDEX = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+def bare_urdf(path: str | Path) -> tuple[str, list[str]]:
+    """The URDF's text without visual and collision shapes, and with every inertia MuJoCo would refuse
+    replaced by the nearest accepted one; and the names of the links whose inertia was changed."""
+    root = ET.parse(str(path)).getroot()
+    fixed = []
+    for link in root.iter("link"):
+        for tag in ("visual", "collision"):
+            for el in link.findall(tag):
+                link.remove(el)
+        inertia = link.find("inertial/inertia")
+        if inertia is None:
+            continue
+        I = np.zeros((3, 3))
+        for attr, (i, j) in zip(INERTIA, _INDEX, strict=True):
+            I[i, j] = I[j, i] = float(inertia.get(attr, 0.0))
+        w, V = np.linalg.eigh(I)
+        floor = max(1e-9, 1e-6 * w[-1])
+        if w[0] >= floor and w[0] + w[1] >= w[2] * (1.0 + 1e-6):
+            continue
+        w = np.maximum(w, floor)
+        w[2] = min(w[2], (w[0] + w[1]) * (1.0 - 1e-6))
+        I = V @ np.diag(w) @ V.T
+        for attr, (i, j) in zip(INERTIA, _INDEX, strict=True):
+            inertia.set(attr, repr(float(I[i, j])))
+        fixed.append(link.get("name"))
+    return ET.tostring(root, encoding="unicode"), fixed
 
 
 class MujocoPlant:
@@ -43,10 +85,17 @@ class MujocoPlant:
         model = robot.model
         for j in range(1, model.njoints):
             jm = model.joints[j]
-            if jm.nq != 1 or jm.nv != 1:
+            if jm.nv != 1 or jm.nq not in (1, 2):
                 raise ValueError(f"engine 'mujoco': joint {model.names[j]!r} ({jm.shortname()}) is not a 1-DoF "
-                                 "revolute or prismatic joint; only those are mapped to MuJoCo")
-        spec = mujoco.MjSpec.from_file(str(robot.urdf_path))
+                                 "revolute, prismatic or continuous joint; only those are mapped to MuJoCo")
+        #: {joint: value} of the joints the spec locks, held by equality constraints
+        self.locked = locked_joints(robot.source) if robot.source is not None else {}
+        text, self.inertia_fixed = bare_urdf(robot.urdf_path)
+        with tempfile.TemporaryDirectory() as tmp:
+            bare = Path(tmp) / Path(robot.urdf_path).name
+            bare.write_text(text)
+            spec = mujoco.MjSpec.from_file(str(bare))
+        spec.compiler.balanceinertia = True
         spec.option.timestep = self.dt
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
         spec.compiler.fusestatic = False
@@ -59,6 +108,9 @@ class MujocoPlant:
         if contacts:
             self._add_capsules(spec, mujoco)
         self._add_couplings(spec, mujoco)
+        for name, value in self.locked.items():
+            eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=name, data=np.r_[value, np.zeros(11)])
+            eq.solref = [2.0 * self.dt, 1.0]
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         self._mj = mujoco
@@ -68,10 +120,19 @@ class MujocoPlant:
         if missing:
             raise ValueError(f"engine 'mujoco': MuJoCo's model of the URDF has no joints {missing}")
         ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in names]
-        #: (model.nq,), (model.nv,): MuJoCo's qpos / dof index of each pinocchio model coordinate
-        self.qpos, self.dof = np.empty(model.nq, dtype=np.int64), np.empty(model.nv, dtype=np.int64)
-        self.qpos[[model.idx_qs[j] for j in range(1, model.njoints)]] = [m.jnt_qposadr[i] for i in ids]
+        scalar = [k for k, j in enumerate(range(1, model.njoints)) if model.joints[j].nq == 1]
+        angle = [k for k, j in enumerate(range(1, model.njoints)) if model.joints[j].nq == 2]
+        #: pinocchio model q index -> MuJoCo qpos index, for 1-coordinate joints and for continuous
+        #: joints (their (cos, sin) at q index, q index + 1, MuJoCo's angle at qpos index)
+        self.qpos = np.array([model.idx_qs[k + 1] for k in scalar], dtype=np.int64), \
+            np.array([m.jnt_qposadr[ids[k]] for k in scalar], dtype=np.int64)
+        self.angle = np.array([model.idx_qs[k + 1] for k in angle], dtype=np.int64), \
+            np.array([m.jnt_qposadr[ids[k]] for k in angle], dtype=np.int64)
+        #: (model.nv,): MuJoCo's dof index of each pinocchio model velocity coordinate
+        self.dof = np.empty(model.nv, dtype=np.int64)
         self.dof[[model.idx_vs[j] for j in range(1, model.njoints)]] = [m.jnt_dofadr[i] for i in ids]
+        self._locked_qpos = [(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)], v)
+                             for n, v in self.locked.items()]
 
     def _add_capsules(self, spec, mujoco) -> None:
         """A capsule per segment, in the body of the segment's parent joint, and a pair per skeleton pair."""
@@ -118,7 +179,11 @@ class MujocoPlant:
         d = self.data
         d.qpos[:] = 0.0
         d.qvel[:] = 0.0
-        d.qpos[self.qpos] = self.robot.full(q)
+        qm = self.robot.full(q)
+        d.qpos[self.qpos[1]] = qm[self.qpos[0]]
+        d.qpos[self.angle[1]] = np.arctan2(qm[self.angle[0] + 1], qm[self.angle[0]])
+        for adr, value in self._locked_qpos:
+            d.qpos[adr] = value
         d.qvel[self.dof] = self.robot.full_velocity(v)
         d.qacc_warmstart[:] = 0.0
         self._mj.mj_forward(self.model, self.data)
@@ -136,5 +201,9 @@ class MujocoPlant:
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) in the robot's coordinates."""
         d = self.data
-        return self.robot.reduce(d.qpos[self.qpos].copy()), self.robot.reduce_velocity(d.qvel[self.dof].copy())
+        qm = np.empty(self.robot.model.nq)
+        qm[self.qpos[0]] = d.qpos[self.qpos[1]]
+        theta = d.qpos[self.angle[1]]
+        qm[self.angle[0]], qm[self.angle[0] + 1] = np.cos(theta), np.sin(theta)
+        return self.robot.reduce(qm), self.robot.reduce_velocity(d.qvel[self.dof].copy())
 

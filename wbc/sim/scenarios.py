@@ -241,13 +241,14 @@ def resistible_force(robot: Robot, arm: str, q: np.ndarray, share: float = 0.5, 
 
 
 def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: float | None = None,
-             progress: bool | None = None, faults: Faults | None = None) -> Log:
+             progress: bool | None = None, faults: Faults | None = None, engine: str = "own") -> Log:
     """Experiment 1 for any robot with arms: a virtual hand drags one TCP (arm "right", else the
     first arm) through the other arm (to 0.25 m past the other TCP) from 0.5 s, then from
     0.55 duration drags it into the torso (the centre of the segment on the body the arm hangs
     from); the pushed arm's impedance is soft (50 N/m), the others hold their poses (400 N/m); the
     stack is :func:`arm_stack` at robot.d_start. The hand pulls with at most max_force (N),
-    default :func:`resistible_force` at neutral. One-armed robots get the torso push only."""
+    default :func:`resistible_force` at neutral. One-armed robots get the torso push only. engine:
+    the plant, "own" or "mujoco" (:class:`wbc.Simulator`)."""
     import pinocchio as pin
 
     check_robot(robot)
@@ -276,4 +277,4 @@ def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: 
     pushes.append(HumanPush(frame, _trunk_centre(robot, pushed, tcp[pushed], data), stiffness=400.0,
                             max_force=max_force, start=half, duration=duration - half - 0.5, damping=10.0,
                             name="into_torso"))
-    return Simulator(robot, ctrl, faults=faults).run(duration, disturbance=pushes, progress=progress)
+    return Simulator(robot, ctrl, faults=faults, engine=engine).run(duration, disturbance=pushes, progress=progress)
