@@ -20,7 +20,16 @@ from hypothesis import strategies as st
 from scipy.optimize import minimize
 
 import wbc
-from wbc.model.matrix import TOUCH, Exclusion, PairSamples, collision_matrix, endpoints, pair_clearance, sample_pairs
+from wbc.model.matrix import (
+    NEVER_MARGIN,
+    TOUCH,
+    Exclusion,
+    PairSamples,
+    collision_matrix,
+    endpoints,
+    pair_clearance,
+    sample_pairs,
+)
 from wbc.model.skeleton import build_skeleton
 from wbc.model.urdf import example_robot_data
 
@@ -217,14 +226,16 @@ def test_the_rules_on_hand_made_clearances():
         ("beyond", "touch"): [np.nextafter(TOUCH, 1.0)] * 20,  # just above TOUCH: not touching
         ("neutral", "contact"): [0.05] * 20,
         ("neutral", "zero"): [0.05] * 20,
-        ("never", "exact"): [d_start] * 20,                  # exactly d_start: never
-        ("never", "far"): [0.3] * 19 + [0.11],
-        ("kept", "below"): [0.3] * 19 + [np.nextafter(d_start, 0.0)],
+        ("never", "exact"): [NEVER_MARGIN * d_start] * 20,   # exactly the never threshold: never
+        ("never", "far"): [0.3] * 19 + [0.13],
+        ("kept", "below"): [0.3] * 19 + [np.nextafter(NEVER_MARGIN * d_start, 0.0)],
+        ("kept", "d_start"): [d_start] * 20,                 # beyond d_start but inside the margin: kept
         ("kept", "neutral"): [0.3] * 20,                     # the neutral clearance is below d_start
         ("kept", "some contact"): [-0.05] * 5 + [0.2] * 15,
     }
     neutral = {("neutral", "contact"): -0.01, ("neutral", "zero"): 0.0, ("kept", "neutral"): 0.05,
-               ("kept", "some contact"): 0.2, ("never", "exact"): d_start, ("never", "far"): 0.2,
+               ("kept", "some contact"): 0.2, ("never", "exact"): NEVER_MARGIN * d_start, ("never", "far"): 0.2,
+               ("kept", "d_start"): 0.2,
                ("kept", "below"): 0.2, ("beyond", "touch"): 0.2, ("almost", "always"): 0.2,
                ("contact", "always"): -0.3, ("touch", "always"): 0.2, ("touch", "mixed"): 0.2}
     adjacent = [("x", "y"), ("y", "z")]
@@ -236,17 +247,17 @@ def test_the_rules_on_hand_made_clearances():
                    ("neutral", "contact"): "neutral", ("neutral", "zero"): "neutral",
                    ("never", "exact"): "never", ("never", "far"): "never"}
     assert sorted(kept) == sorted([("almost", "always"), ("beyond", "touch"), ("kept", "below"),
-                                   ("kept", "neutral"), ("kept", "some contact")])
+                                   ("kept", "neutral"), ("kept", "some contact"), ("kept", "d_start")])
     by = {(e.a, e.b): e for e in excluded}
     assert by[("contact", "always")].contacts == 19 and by[("contact", "always")].samples == n
     assert by[("contact", "always")].min_clearance == pytest.approx(-0.3)  # the neutral's, below the samples'
     assert by[("touch", "mixed")].contacts == 19
-    assert by[("never", "far")].min_clearance == pytest.approx(0.11)
-    assert by[("never", "exact")].min_clearance == pytest.approx(d_start)
+    assert by[("never", "far")].min_clearance == pytest.approx(0.13)
+    assert by[("never", "exact")].min_clearance == pytest.approx(NEVER_MARGIN * d_start)
     assert by[("neutral", "contact")].contacts == 0 and by[("neutral", "contact")].min_clearance == pytest.approx(-0.01)
     assert all(by[p].samples == n for p in by)
     assert "19 of 20" in by[("contact", "always")].why(d_start)
-    assert "0.110" in by[("never", "far")].why(d_start) and "0.100" in by[("never", "far")].why(d_start)
+    assert "0.130" in by[("never", "far")].why(d_start) and "0.100" in by[("never", "far")].why(d_start)
     assert by[("x", "y")].why(d_start).startswith("adjacent")
     assert by[("neutral", "zero")].why(d_start).startswith("neutral")
 
@@ -264,18 +275,12 @@ def test_the_always_fraction_at_its_threshold(n, contacts, always, expected):
         assert kept == [] and [(e.reason, e.contacts) for e in excluded] == [(expected, contacts)]
 
 
-@pytest.mark.xfail(strict=True, reason="always * n is compared in floating point: with always=0.07 and 100 samples "
-                   "0.07 * 100 = 7.000000000000001, so a pair touching in exactly 7 of 100 samples (= 7 %, 'at "
-                   "least always') is kept instead of excluded as 'always'")
 def test_always_at_an_exact_percentage_that_floats_round_up():
     sampled = make({("a", "b"): [0.0] * 7 + [0.2] * 93})
     kept, excluded = collision_matrix(sampled, np.array([0.2]), 0.1, always=0.07)
     assert [e.reason for e in excluded] == ["always"]
 
 
-@pytest.mark.xfail(strict=True, reason="with zero samples (clearance of shape (0, pairs)) touching = 0 >= always * 0, "
-                   "so every pair is excluded as 'always: in contact ... in 0 of 0 samples'; expected a ValueError or "
-                   "no 'always' verdict without evidence")
 def test_no_samples_is_no_evidence_of_contact():
     sampled = PairSamples([("a", "b")], np.zeros((0, 1)), [])
     try:
@@ -341,12 +346,12 @@ def test_every_pair_is_kept_or_excluded_once_by_the_rules(case):
             expected = "always"
         elif neutral[k] <= 0.0:
             expected = "neutral"
-        elif low >= d_start:
+        elif low >= NEVER_MARGIN * d_start:
             expected = "never"
         else:
             expected = None
         if pair in kept:
-            assert not is_always and neutral[k] > 0.0 and low < d_start
+            assert not is_always and neutral[k] > 0.0 and low < NEVER_MARGIN * d_start
         assert (by[pair].reason if pair in by else None) == expected, pair
         if expected is not None:
             e = by[pair]
@@ -394,7 +399,7 @@ def test_never_pairs_stay_beyond_d_start_in_a_fresh_sample(name):
     assert d_start is not None and d_start > 0
     never = {p: low for p, (why, low) in commented_exclusions(name).items() if why == "never"}
     assert never, f"{name}: no 'never' exclusions"
-    assert all(low is not None and low >= d_start for low in never.values())
+    assert all(low is not None and low >= NEVER_MARGIN * d_start for low in never.values())
     pairs = list(never)
     rng = np.random.default_rng(20240607)
     samples = 2000

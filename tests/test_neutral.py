@@ -183,11 +183,6 @@ def test_targets_behind_the_torso_do_not_trade_away_the_clearance(justin):
     assert max(err.values()) < 1e-2, err
 
 
-@pytest.mark.xfail(strict=True, reason="targets = FK of STALLED_Q0 (left_tcp [1.0318, 0.3931, 1.3743], right_tcp "
-                   "[-0.753, 0.0272, 1.3572]), reached exactly by STALLED_Q0 inside the shrunk limits: torso_2 is "
-                   "clipped at its shrunk lower limit -0.3965 every step and the TCPs stall 6.8 mm from the targets "
-                   "(300 steps, the same after 3000), above the solver's own 1 mm stopping tolerance; with "
-                   "limit_margin=0 it converges (13 steps at 0e5fd90, 39 with the half-margin score)")
 def test_a_joint_at_its_shrunk_limit_does_not_stall_the_tcps(justin):
     segs, pairs = justin_pairs(justin)
     targets = tcp_positions(justin, np.array(STALLED_Q0), TCPS)
@@ -302,11 +297,8 @@ def test_toml_holds_every_independent_one_dof_joint(name):
 
 
 @pytest.mark.parametrize("renamed", [
-    pytest.param("torso.yaw", marks=pytest.mark.xfail(strict=True, reason="Neutral.toml() writes joint names as "
-                 "bare keys: 'torso.yaw = 0.0000' parses as the dotted key {'torso': {'yaw': 0.0}}, so the joint "
-                 "'torso.yaw' is missing (generate.py quotes such keys with _toml_key)")),
-    pytest.param("left elbow", marks=pytest.mark.xfail(strict=True, reason="Neutral.toml() writes joint names as bare "
-                 "keys: 'left elbow = -1.1500' is not TOML (tomllib: Expected '=' after a key)"))])
+    "torso.yaw",
+    "left elbow"])
 def test_toml_of_joint_names_that_are_not_bare_keys(tmp_path, renamed):
     urdf = primitive_urdf(tmp_path / "prim.urdf")
     old = {"torso.yaw": "torso_yaw", "left elbow": "left_elbow"}[renamed]
@@ -333,8 +325,6 @@ def test_bad_inputs_raise_naming_the_argument(justin, kwargs, argument):
         find_neutral(justin, segs, pairs, **kwargs)
 
 
-@pytest.mark.xfail(strict=True, reason="an unknown target frame raises robot.frame_id's \"unknown frame "
-                   "'no_such_frame'; frames are [...]\", which names the frame but not the argument 'targets'")
 def test_an_unknown_target_frame_names_the_targets_argument(justin):
     with pytest.raises(ValueError, match="targets"):
         find_neutral(justin, targets={"no_such_frame": [0.5, 0.2, 1.0]})
