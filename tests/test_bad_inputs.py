@@ -15,21 +15,38 @@ import re
 from pathlib import Path
 from types import SimpleNamespace
 
+import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+from primitive_robot import primitive_urdf
 from wbc.tasks import CartesianImpedance, GravityCompensation, JointLimitAvoidance, JointPosture, SkeletonAvoidance
 
 import wbc
 from wbc import viz
 from wbc.collision.repulsion import CustomShape
+from wbc.model.fit import Capsule, enclosed_fraction, enclosing_capsule, fit_capsules, geometry_points, hull_volume
+from wbc.model.generate import arm_chain, detect_arms, enclosure, preview, skeleton_from_urdf
+from wbc.model.matrix import collision_matrix, pair_clearance, sample_pairs
+from wbc.model.neutral import find_neutral
 from wbc.model.skeleton import Pair, Segment, SkeletonError, build_skeleton
-from wbc.model.urdf import load_urdf
+from wbc.model.spec import load_spec
+from wbc.model.urdf import UrdfSource, example_robot_data, expand_lock, load_urdf, source_of
+from wbc.model.urdf import geometry as urdf_geometry
 from wbc.qp import QPSettings
 from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, TorqueBounds
 from wbc.qp.solvers import DAQP, ProxQP, QPSolversBackend, make_solver
 from wbc.sim.faults import Faults
-from wbc.sim.scenarios import HumanPush, experiment1, experiment2, justin_stack, master_slave
+from wbc.sim.scenarios import (
+    HumanPush,
+    arm_push,
+    arm_stack,
+    experiment1,
+    experiment2,
+    justin_stack,
+    master_slave,
+    resistible_force,
+)
 
 DATA = Path(__file__).parent / "data" / "two_arm"
 URDF_TEXT = (DATA / "two_arm.urdf").read_text()
@@ -51,6 +68,18 @@ def c(justin, tmp_path_factory):
     n.two_ctrl = wbc.Controller(two, [GravityCompensation(two), JointPosture(two), SkeletonAvoidance(two, 0.2)])
     n.log = wbc.Simulator(two, n.two_ctrl).run(0.004)
     n.q, n.v = justin.neutral(), np.zeros(justin.nv)
+    # the bring-your-robot API: the primitive URDF (its wheel locked), a tiny one-arm URDF for the
+    # generator (fitting it takes ~0.1 s), and a collision matrix sampled 20 times
+    n.prim_urdf = primitive_urdf(n.tmp / "prim.urdf")
+    n.tiny_urdf = n.tmp / "tiny.urdf"
+    n.tiny_urdf.write_text(TINY_URDF)
+    n.prim = load_spec(write(n, "robot.toml", PRIM_SPEC))
+    n.prim_full = load_urdf(n.prim_urdf)[0]  # the wheel still in it
+    n.prim_collision = n.prim.geometry("collision")
+    n.sampled = sample_pairs(two, n.segs, 20)
+    n.at_neutral = pair_clearance(two, n.segs, n.sampled.names, two.neutral())
+    n.capsule = Capsule((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), 0.1)
+    n.points = np.random.default_rng(0).normal(size=(30, 3))
     return n
 
 
@@ -171,12 +200,20 @@ class Rows(Constraint):
 
 
 ROWS: dict[str, list] = {}
+PARAM = type(pytest.param(None))
 
 
 def rows(entry: str, *table):
-    """Register the rows of one entry point: (id, call, error, regex)."""
+    """Register the rows of one entry point: (id, call, error, regex), or a pytest.param(call, error,
+    regex, id="<entry>:<id>", marks=pytest.mark.xfail(strict=True, reason=...)) for a bad input that is
+    accepted or refused without naming it (the reason says what happens instead)."""
     out = ROWS.setdefault(entry, [])
-    for rid, call, err, match in table:
+    for row in table:
+        if isinstance(row, PARAM):
+            assert row.id.startswith(f"{entry}:") and row.marks, row
+            out.append(row)
+            continue
+        rid, call, err, match = row
         out.append(pytest.param(call, err, match, id=f"{entry}:{rid}"))
 
 
@@ -1093,16 +1130,1154 @@ rows("viz",
      )
 
 
+# ---------------------------------------------------------------- bring your robot: URDF loading
+
+TINY_URDF = """<?xml version="1.0"?>
+<robot name="tiny">
+  <link name="base"><inertial><mass value="5"/><inertia ixx="0.05" iyy="0.05" izz="0.05" ixy="0" ixz="0" iyz="0"/>
+    </inertial><collision><origin xyz="0 0 0.2"/><geometry><cylinder radius="0.05" length="0.4"/></geometry>
+    </collision></link>
+  <link name="upper"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="upper"/><origin xyz="0 0 0.3"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="50" velocity="2"/></joint>
+  <link name="fore"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="elbow" type="revolute"><parent link="upper"/><child link="fore"/><origin xyz="0.3 0 0"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="50" velocity="2"/></joint>
+  <link name="hand"><inertial><origin xyz="0.1 0 0"/><mass value="0.5"/>
+    <inertia ixx="0.005" iyy="0.005" izz="0.005" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="0.1 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.03" length="0.2"/></geometry>
+    </collision></link>
+  <joint name="wrist" type="revolute"><parent link="fore"/><child link="hand"/><origin xyz="0.25 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="50" velocity="2"/></joint>
+  <link name="tcp"/>
+  <joint name="tcp_joint" type="fixed"><parent link="hand"/><child link="tcp"/><origin xyz="0.28 0 0"/></joint>
+</robot>
+"""
+TINY_ARM = {"joints": ["shoulder", "elbow", "wrist"], "tcp": "tcp"}
+LOCK = {"wheel_joint": 0.0}
+PRIM_URDF_LINE = 'urdf = "prim.urdf"'
+PRIM_LOCK = "[lock]\nwheel_joint = 0.0\n"
+PRIM_SPEC = f"""name = "prim"
+{PRIM_URDF_LINE}
+
+{PRIM_LOCK}
+[[segments]]
+name = "torso"
+frame = "torso"
+a = [0.0, 0.0, 0.0]
+b = [0.0, 0.0, 0.5]
+radius = 0.1
+"""
+
+
+def tiago(c):
+    """Tiago from example-robot-data (its meshes are package:// URIs), loaded on first use."""
+    if example_robot_data() is None:
+        pytest.skip("example-robot-data is not installed (pip install -e '.[robots]')")
+    if not hasattr(c, "tiago"):
+        c.tiago = wbc.robots.load("tiago")
+    return c.tiago
+
+
+def prim_spec(c, old: str | None = None, new: str = "", top: str = ""):
+    """load_spec of a spec of the primitive URDF (its wheel locked, one segment) with old replaced by
+    new and top inserted after the urdf line (a top-level key, or a table that ends at [lock])."""
+    body = PRIM_SPEC
+    if old is not None:
+        assert old in body, old
+        body = body.replace(old, new, 1)
+    if top:
+        body = body.replace(PRIM_URDF_LINE, PRIM_URDF_LINE + "\n" + top, 1)
+    return load_spec(write(c, "robot.toml", body))
+
+
+def _source_of_converts(c):
+    src = source_of(str(c.prim_urdf), [str(c.tmp)], LOCK, "planar")
+    assert src.path == c.prim_urdf.resolve() and src.package_dirs[0] == c.tmp.resolve() and src.base == "planar"
+    assert src.lock == LOCK and src.lock is not LOCK
+
+
+def _expand_lock_globs(c):
+    out = expand_lock(c.prim_full, {"left_*": 0.1, "wheel_joint": 1})
+    assert len(out) == 6 and out["left_elbow"] == 0.1 and out["wheel_joint"] == 1.0
+
+
+rows("source_of",
+     ("urdf 5", lambda c: source_of(5), ValueError, r"urdf must be a path to a URDF file, got 5"),
+     ("urdf None", lambda c: source_of(None), ValueError, r"urdf must be a path to a URDF file, got None"),
+     ("urdf missing", lambda c: source_of(c.tmp / "none.urdf"), ValueError, r"urdf: no such file '.*none\.urdf'"),
+     ("urdf a folder", lambda c: source_of(c.tmp), ValueError, r"urdf: no such file"),
+     ("package_dirs a string", lambda c: source_of(c.prim_urdf, str(c.tmp)), ValueError,
+      r"package_dirs must be a list of folders, got '"),
+     ("package_dirs a Path", lambda c: source_of(c.prim_urdf, c.tmp), ValueError,
+      r"package_dirs must be a list of folders, got \w*Path\("),
+     ("package_dirs 5", lambda c: source_of(c.prim_urdf, 5), ValueError, r"package_dirs must be a list of folders"),
+     ("package_dirs a set", lambda c: source_of(c.prim_urdf, {str(c.tmp)}), ValueError,
+      r"package_dirs must be a list of folders"),
+     ("package_dirs a missing folder", lambda c: source_of(c.prim_urdf, [c.tmp / "nowhere"]), ValueError,
+      r"package_dirs: no such folder .*nowhere"),
+     ("package_dirs [5]", lambda c: source_of(c.prim_urdf, [5]), ValueError, r"package_dirs: no such folder 5"),
+     ("package_dirs a file", lambda c: source_of(c.prim_urdf, [c.prim_urdf]), ValueError,
+      r"package_dirs: no such folder .*prim\.urdf"),
+     ("lock a list", lambda c: source_of(c.prim_urdf, lock=["wheel_joint"]), ValueError,
+      r"lock must be a mapping \{joint name or pattern: value\}, got \['wheel_joint'\]"),
+     ("lock a string", lambda c: source_of(c.prim_urdf, lock="wheel_joint"), ValueError, r"lock must be a mapping"),
+     pytest.param(lambda c: source_of(c.prim_urdf, lock={"wheel_joint": NAN}), ValueError,
+                  r"lock\.wheel_joint must be a finite number", id="source_of:lock value NaN",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: source_of, documented to return a "
+                                          "validated UrdfSource, checks only that lock is a mapping; the NaN is "
+                                          "refused later, by build / load_urdf")),
+     ("base bogus", lambda c: source_of(c.prim_urdf, base="floating"), ValueError,
+      r"base must be one of \['fixed', 'planar', 'free'\], got 'floating'"),
+     ("base None", lambda c: source_of(c.prim_urdf, base=None), ValueError, r"base must be one of .*, got None"),
+     ("base True", lambda c: source_of(c.prim_urdf, base=True), ValueError, r"base must be one of .*, got True"),
+     ("base a list", lambda c: source_of(c.prim_urdf, base=["fixed"]), ValueError, r"base must be one of"),
+     ("strings, lists and a lock converted", _source_of_converts, None, None),
+     )
+
+rows("load_urdf",
+     ("urdf 5", lambda c: load_urdf(5), ValueError, r"urdf must be a path to a URDF file, got 5"),
+     ("urdf missing", lambda c: load_urdf(c.tmp / "none.urdf"), ValueError, r"urdf: no such file"),
+     ("urdf not XML", lambda c: load_urdf(write(c, "bad.urdf", "<robot name='x'><link")), ValueError,
+      r"urdf '.*bad\.urdf': not a readable URDF \(XML\) file"),
+     ("urdf XML but not a robot", lambda c: load_urdf(write(c, "bad.urdf", "<robot name='x'><foo/></robot>")),
+      ValueError, r"urdf '.*bad\.urdf': pinocchio cannot build a model from it"),
+     ("package_dirs a string", lambda c: load_urdf(c.prim_urdf, str(c.tmp), LOCK), ValueError,
+      r"package_dirs must be a list of folders"),
+     ("package_dirs a missing folder", lambda c: load_urdf(c.prim_urdf, [c.tmp / "nowhere"], LOCK), ValueError,
+      r"package_dirs: no such folder"),
+     ("lock a list", lambda c: load_urdf(c.prim_urdf, lock=[("wheel_joint", 0.0)]), ValueError,
+      r"lock must be a mapping"),
+     ("lock unknown joint", lambda c: load_urdf(c.prim_urdf, lock={"knee": 0.0}), ValueError,
+      r"lock: 'knee' matches no joint of the URDF; its joints are \['torso_yaw', "),
+     ("lock pattern matching nothing", lambda c: load_urdf(c.prim_urdf, lock={"*knee*": 0.0}), ValueError,
+      r"lock: '\*knee\*' matches no joint of the URDF"),
+     ("lock a fixed joint", lambda c: load_urdf(c.prim_urdf, lock={"left_tcp_joint": 0.0}), ValueError,
+      r"lock: 'left_tcp_joint' matches no joint of the URDF"),
+     ("lock key 5", lambda c: load_urdf(c.prim_urdf, lock={5: 0.0}), ValueError,
+      r"lock: keys must be joint names or patterns, got 5"),
+     ("lock NaN", lambda c: load_urdf(c.prim_urdf, lock={"wheel_joint": NAN}), ValueError,
+      r"lock\.wheel_joint must be a finite number \(rad or m\), got nan"),
+     ("lock inf", lambda c: load_urdf(c.prim_urdf, lock={"wheel_joint": INF}), ValueError,
+      r"lock\.wheel_joint must be a finite number"),
+     ("lock a string", lambda c: load_urdf(c.prim_urdf, lock={"wheel_joint": "0"}), ValueError,
+      r"lock\.wheel_joint must be a finite number .*got '0'"),
+     ("lock True", lambda c: load_urdf(c.prim_urdf, lock={"wheel_joint": True}), ValueError,
+      r"lock\.wheel_joint must be a finite number .*got True"),
+     ("lock None", lambda c: load_urdf(c.prim_urdf, lock={"wheel_joint": None}), ValueError,
+      r"lock\.wheel_joint must be a finite number"),
+     ("lock a list value", lambda c: load_urdf(c.prim_urdf, lock={"wheel_joint": [0.0]}), ValueError,
+      r"lock\.wheel_joint must be a finite number"),
+     ("lock outside the limits", lambda c: load_urdf(c.prim_urdf, lock={"wheel_joint": 0.0, "torso_yaw": 2.0}),
+      ValueError, r"lock\.torso_yaw: 2\.0 is outside the joint's limits \[-1\.5, 1\.5\]"),
+     ("lock the planar base", lambda c: load_urdf(c.prim_urdf, lock={"root_joint": 0.0}, base="planar"), ValueError,
+      r"lock: joint 'root_joint' \(JointModelPlanar\) has 3 degrees of freedom; only 1-DoF joints can be locked"),
+     ("base bogus", lambda c: load_urdf(c.prim_urdf, base="floating"), ValueError, r"base must be one of"),
+     ("base True", lambda c: load_urdf(c.prim_urdf, base=True), ValueError, r"base must be one of"),
+     )
+
+rows("expand_lock",
+     pytest.param(lambda c: expand_lock(None, LOCK), ValueError, r"model must be a pinocchio\.Model",
+                  id="expand_lock:model None",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'NoneType' object has no attribute "
+                                          "'names'")),
+     pytest.param(lambda c: expand_lock(c.prim, LOCK), ValueError, r"model must be a pinocchio\.Model",
+                  id="expand_lock:model a wbc.Robot",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'Robot' object has no attribute "
+                                          "'names'")),
+     pytest.param(lambda c: expand_lock(c.prim_full, ["wheel_joint"]), ValueError, r"lock must be a mapping",
+                  id="expand_lock:lock a list",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'list' object has no attribute "
+                                          "'items'")),
+     pytest.param(lambda c: expand_lock(c.prim_full, None), ValueError, r"lock must be a mapping",
+                  id="expand_lock:lock None",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'NoneType' object has no attribute "
+                                          "'items' (load_urdf and source_of take None for no lock)")),
+     ("unknown joint", lambda c: expand_lock(c.prim_full, {"knee": 0.0}), ValueError,
+      r"lock: 'knee' matches no joint of the URDF"),
+     ("key 5", lambda c: expand_lock(c.prim_full, {5: 0.0}), ValueError, r"lock: keys must be joint names"),
+     ("NaN", lambda c: expand_lock(c.prim_full, {"wheel_joint": NAN}), ValueError,
+      r"lock\.wheel_joint must be a finite number"),
+     ("-inf", lambda c: expand_lock(c.prim_full, {"wheel_joint": -INF}), ValueError,
+      r"lock\.wheel_joint must be a finite number"),
+     ("a string", lambda c: expand_lock(c.prim_full, {"wheel_joint": "0"}), ValueError,
+      r"lock\.wheel_joint must be a finite number"),
+     ("True", lambda c: expand_lock(c.prim_full, {"wheel_joint": True}), ValueError,
+      r"lock\.wheel_joint must be a finite number"),
+     ("what names the entry", lambda c: expand_lock(c.prim_full, {"knee": 0.0}, "spec lock"), ValueError,
+      r"spec lock: 'knee' matches no joint"),
+     ("globs expanded, ints converted", _expand_lock_globs, None, None),
+     pytest.param(lambda c: expand_lock(c.prim_full, {"wheel_joint": np.float32(0.5), "torso_yaw": np.int64(1)}),
+                  None, None, id="expand_lock:numpy numbers accepted",
+                  marks=pytest.mark.xfail(strict=True, reason="refused: 'lock.wheel_joint must be a finite number "
+                                          "(rad or m), got np.float32(0.5)' (np.float64 passes, being a float; "
+                                          "wbc.Robot's neutral takes numpy numbers)")),
+     )
+
+rows("urdf.geometry",
+     pytest.param(lambda c: urdf_geometry(None, c.prim_urdf), ValueError, r"model must be a pinocchio\.Model",
+                  id="urdf.geometry:model None",
+                  marks=pytest.mark.xfail(strict=True, reason="Boost.Python.ArgumentError (a TypeError) from "
+                                          "pinocchio.buildGeomFromUrdf")),
+     pytest.param(lambda c: urdf_geometry(c.two.model, c.prim_urdf), ValueError,
+                  r"model .*(not built from|does not match)", id="urdf.geometry:model of another URDF",
+                  marks=pytest.mark.xfail(strict=True, reason="ValueError \"urdf ...prim.urdf: its visual shapes "
+                                          "cannot be loaded (No link base in model); list the folders that hold the "
+                                          "packages ... in package_dirs\": blames package_dirs, not the model")),
+     ("urdf 5", lambda c: urdf_geometry(c.prim.model, 5), ValueError, r"urdf '5': its visual shapes cannot be loaded"),
+     ("urdf missing", lambda c: urdf_geometry(c.prim.model, c.tmp / "none.urdf"), ValueError,
+      r"urdf '.*none\.urdf': its visual shapes cannot be loaded"),
+     ("kind bogus", lambda c: urdf_geometry(c.prim.model, c.prim_urdf, "inertial"), ValueError,
+      r"kind must be one of \['visual', 'collision'\], got 'inertial'"),
+     ("kind None", lambda c: urdf_geometry(c.prim.model, c.prim_urdf, None), ValueError, r"kind must be one of"),
+     ("kind a list", lambda c: urdf_geometry(c.prim.model, c.prim_urdf, ["visual"]), ValueError,
+      r"kind must be one of"),
+     ("meshes not found without package_dirs",
+      lambda c: urdf_geometry(tiago(c).model, tiago(c).source.path, "visual", []), ValueError,
+      r"its visual shapes cannot be loaded \(Mesh package://example-robot-data/.* could not be found.*package_dirs"),
+     pytest.param(lambda c: urdf_geometry(c.prim.model, c.prim_urdf, "visual", str(c.tmp)), ValueError,
+                  r"package_dirs must be a list of folders", id="urdf.geometry:package_dirs a string",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: the string is iterated character by "
+                                          "character into folders '/', 't', ... (source_of refuses it)")),
+     pytest.param(lambda c: urdf_geometry(c.prim.model, c.prim_urdf, "visual", 5), ValueError,
+                  r"package_dirs must be a list of folders", id="urdf.geometry:package_dirs 5",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: 'int' object is not iterable")),
+     pytest.param(lambda c: urdf_geometry(c.prim.model, c.prim_urdf, "visual", [c.tmp / "nowhere"]), ValueError,
+                  r"package_dirs: no such folder", id="urdf.geometry:package_dirs a missing folder",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted silently (source_of refuses it)")),
+     )
+
+
+# ---------------------------------------------------------------- wbc.Robot(source, d_start), robot.geometry
+
+rows("Robot",
+     ("source a string", lambda c: robot(c, source="two_arm.urdf"), ValueError,
+      r"source must be a wbc\.model\.urdf\.UrdfSource or None, got 'two_arm\.urdf'"),
+     ("source a Path", lambda c: robot(c, source=DATA / "two_arm.urdf"), ValueError,
+      r"source must be a wbc\.model\.urdf\.UrdfSource or None"),
+     ("source a dict", lambda c: robot(c, source={"path": DATA / "two_arm.urdf"}), ValueError,
+      r"source must be a wbc\.model\.urdf\.UrdfSource"),
+     pytest.param(lambda c: robot(c, source=UrdfSource(c.tmp / "none.urdf")), ValueError,
+                  r"source(\.path)?: no such file", id="Robot:source.path missing",
+                  marks=pytest.mark.xfail(strict=True, reason="ValueError \"urdf_path: no such file ...none.urdf\": "
+                                          "names urdf_path, which the caller did not give, not source(.path)")),
+     pytest.param(lambda c: robot(c, source=UrdfSource(DATA / "two_arm.urdf", base="floating")), ValueError,
+                  r"source\.base must be one of", id="Robot:source.base bogus",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: Robot checks only that source is a "
+                                          "UrdfSource; a hand-built one is not validated")),
+     pytest.param(lambda c: robot(c, source=source_of(c.prim_urdf, lock=LOCK)), ValueError, r"source",
+                  id="Robot:source of another URDF than the model's",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted; robot.geometry() later raises \"its visual "
+                                          "shapes cannot be loaded (No link base in model); list the folders ... in "
+                                          "package_dirs\"")),
+     pytest.param(lambda c: robot(c, source=source_of(DATA / "two_arm.urdf"), urdf_path=c.prim_urdf), ValueError,
+                  r"urdf_path", id="Robot:source and a different urdf_path",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: urdf_path is silently replaced by "
+                                          "source.path")),
+     ("d_start 0", lambda c: robot(c, d_start=0.0), ValueError, r"d_start must be > 0 \(m\) or None, got 0\.0"),
+     ("d_start -0.1", lambda c: robot(c, d_start=-0.1), ValueError, r"d_start must be > 0 \(m\) or None"),
+     ("d_start NaN", lambda c: robot(c, d_start=NAN), ValueError, r"d_start must be a finite number, got nan"),
+     ("d_start inf", lambda c: robot(c, d_start=INF), ValueError, r"d_start must be a finite number, got inf"),
+     ("d_start a string", lambda c: robot(c, d_start="0.1"), ValueError, r"d_start must be a finite number"),
+     ("d_start True", lambda c: robot(c, d_start=True), ValueError, r"d_start must be a finite number, got True"),
+     ("d_start a list", lambda c: robot(c, d_start=[0.1]), ValueError, r"d_start must be a finite number"),
+     )
+
+rows("Robot.geometry",
+     ("kind bogus", lambda c: c.prim.geometry("inertial"), ValueError,
+      r"kind must be 'visual' or 'collision', got 'inertial'"),
+     ("kind None", lambda c: c.prim.geometry(None), ValueError, r"kind must be 'visual' or 'collision', got None"),
+     ("kind 5", lambda c: c.prim.geometry(5), ValueError, r"kind must be 'visual' or 'collision', got 5"),
+     ("kind a list", lambda c: c.prim.geometry(["visual"]), ValueError, r"kind must be 'visual' or 'collision'"),
+     ("kind 'Visual'", lambda c: c.prim.geometry("Visual"), ValueError, r"kind must be 'visual' or 'collision'"),
+     )
+
+
+# ---------------------------------------------------------------- load_spec: urdf tables, package_dirs, lock, base,
+# unbounded, effort, d_start (a spec of the primitive URDF)
+
+def _prim_spec_loads(c):
+    r = prim_spec(c, top='base = "planar"\nd_start = 0.12\n[effort]\ntorso_yaw = 30')
+    assert r.name == "prim" and r.d_start == 0.12 and r.source.base == "planar" and r.source.lock == LOCK
+    assert r.effort_limit[r.joint_index("torso_yaw")] == 30.0
+    assert prim_spec(c, PRIM_LOCK, "", top='unbounded = ["wheel_joint"]').nq == 13  # the wheel as (cos, sin)
+
+
+U = PRIM_URDF_LINE
+rows("load_spec",
+     ("primitive spec loads with the new keys", _prim_spec_loads, None, None),
+     ("urdf package not installed", lambda c: prim_spec(c, U, 'urdf = { package = "no-such-pkg", path = "x.urdf" }'),
+      SE, r"robot\.toml: urdf: package 'no-such-pkg' is not installed \(no share/no-such-pkg folder\)"),
+     ("urdf package without path", lambda c: prim_spec(c, U, 'urdf = { package = "example-robot-data" }'), SE,
+      r"robot\.toml: urdf must be a path \(a string\) or \{package = name, path = path\}, got \{'package'"),
+     ("urdf package 5", lambda c: prim_spec(c, U, 'urdf = { package = 5, path = "x.urdf" }'), SE,
+      r"robot\.toml: urdf must be a path \(a string\) or \{package = name, path = path\}"),
+     ("urdf package with an unknown key",
+      lambda c: prim_spec(c, U, 'urdf = { package = "example-robot-data", path = "x.urdf", rev = 1 }'), SE,
+      r"robot\.toml: urdf must be a path \(a string\) or \{package = name, path = path\}"),
+     ("urdf package file missing",
+      lambda c: prim_spec(c, U, 'urdf = { package = "example-robot-data", path = "robots/none.urdf" }'), SE,
+      r"robot\.toml: urdf.*(robots/none\.urdf.*: no such file|is not installed)"),
+     ("urdf empty", lambda c: prim_spec(c, U, 'urdf = ""'), SE, r"robot\.toml: urdf must be a path .*got ''"),
+     ("urdf a list", lambda c: prim_spec(c, U, 'urdf = ["prim.urdf"]'), SE, r"robot\.toml: urdf must be a path"),
+     ("urdf a folder", lambda c: prim_spec(c, U, 'urdf = "."'), SE, r"robot\.toml: urdf '\.': no such file"),
+     ("package_dirs a string", lambda c: prim_spec(c, top='package_dirs = "."'), SE,
+      r"robot\.toml: package_dirs must be a list of folders, got '\.'"),
+     ("package_dirs a table", lambda c: prim_spec(c, top='package_dirs = { a = "." }'), SE,
+      r"robot\.toml: package_dirs must be a list of folders"),
+     ("package_dirs missing folder", lambda c: prim_spec(c, top='package_dirs = ["nowhere"]'), SE,
+      r"robot\.toml: package_dirs\[0\]: no such folder '.*nowhere'"),
+     ("package_dirs a file", lambda c: prim_spec(c, top='package_dirs = ["prim.urdf"]'), SE,
+      r"robot\.toml: package_dirs\[0\]: no such folder"),
+     ("package_dirs [5]", lambda c: prim_spec(c, top="package_dirs = [5]"), SE,
+      r"robot\.toml: package_dirs\[0\] must be a path \(a string\) or \{package = name, path = path\}, got 5"),
+     ("package_dirs [true]", lambda c: prim_spec(c, top='package_dirs = [".", true]'), SE,
+      r"robot\.toml: package_dirs\[1\] must be a path"),
+     ("package_dirs package not installed",
+      lambda c: prim_spec(c, top='package_dirs = [{ package = "no-such-pkg", path = "" }]'), SE,
+      r"robot\.toml: package_dirs\[0\]: package 'no-such-pkg' is not installed"),
+     ("lock 5", lambda c: prim_spec(c, PRIM_LOCK, "", top="lock = 5"), SE, r"robot\.toml: lock must be a table, got 5"),
+     ("lock a list", lambda c: prim_spec(c, PRIM_LOCK, "", top='lock = ["wheel_joint"]'), SE,
+      r"robot\.toml: lock must be a table"),
+     ("lock a string value", lambda c: prim_spec(c, "wheel_joint = 0.0", 'wheel_joint = "0"'), SE,
+      r"robot\.toml: lock\.wheel_joint must be a finite number \(rad or m\), got '0'"),
+     ("lock true", lambda c: prim_spec(c, "wheel_joint = 0.0", "wheel_joint = true"), SE,
+      r"robot\.toml: lock\.wheel_joint must be a finite number .*got True"),
+     ("lock nan", lambda c: prim_spec(c, "wheel_joint = 0.0", "wheel_joint = nan"), SE,
+      r"robot\.toml: lock\.wheel_joint must be a finite number .*got nan"),
+     ("lock inf", lambda c: prim_spec(c, "wheel_joint = 0.0", "wheel_joint = inf"), SE,
+      r"robot\.toml: lock\.wheel_joint must be a finite number"),
+     ("lock an array value", lambda c: prim_spec(c, "wheel_joint = 0.0", "wheel_joint = [0.0]"), SE,
+      r"robot\.toml: lock\.wheel_joint must be a finite number"),
+     ("lock unknown joint", lambda c: prim_spec(c, "wheel_joint = 0.0", "knee = 0.0"), SE,
+      r"robot\.toml: lock: 'knee' matches no joint of the URDF; its joints are"),
+     ("lock pattern matching nothing", lambda c: prim_spec(c, "wheel_joint = 0.0", '"*knee*" = 0.0'), SE,
+      r"robot\.toml: lock: '\*knee\*' matches no joint"),
+     ("lock outside the limits", lambda c: prim_spec(c, "wheel_joint = 0.0", "wheel_joint = 0.0\ntorso_yaw = 2.0"),
+      SE, r"robot\.toml: lock\.torso_yaw: 2\.0 is outside the joint's limits"),
+     ("lock the planar base", lambda c: prim_spec(c, "wheel_joint = 0.0", "wheel_joint = 0.0\nroot_joint = 0.0",
+                                                 top='base = "planar"'), SE,
+      r"robot\.toml: lock: joint 'root_joint' \(JointModelPlanar\) has 3 degrees of freedom"),
+     ("continuous joint neither locked nor unbounded", lambda c: prim_spec(c, PRIM_LOCK, ""), SE,
+      r"robot\.toml: joint 'wheel_joint' is continuous: lock it with `lock = \{wheel_joint = 0\.0\}`, or list it in "
+      r"`unbounded"),
+     ("base bogus", lambda c: prim_spec(c, top='base = "floating"'), SE,
+      r"robot\.toml: base must be one of \['fixed', 'planar', 'free'\] \(a mobile base is 'planar'\), got 'floating'"),
+     ("base 5", lambda c: prim_spec(c, top="base = 5"), SE, r"robot\.toml: base must be one of .*got 5"),
+     ("base true", lambda c: prim_spec(c, top="base = true"), SE, r"robot\.toml: base must be one of .*got True"),
+     ("base an array", lambda c: prim_spec(c, top='base = ["fixed"]'), SE, r"robot\.toml: base must be one of"),
+     ("unbounded a string", lambda c: prim_spec(c, PRIM_LOCK, "", top='unbounded = "wheel_joint"'), SE,
+      r"robot\.toml: unbounded must be a list of continuous joint names, got 'wheel_joint'"),
+     ("unbounded [5]", lambda c: prim_spec(c, PRIM_LOCK, "", top="unbounded = [5]"), SE,
+      r"robot\.toml: unbounded must be a list of continuous joint names, got \[5\]"),
+     ("unbounded a table", lambda c: prim_spec(c, PRIM_LOCK, "", top="unbounded = { wheel_joint = true }"), SE,
+      r"robot\.toml: unbounded must be a list"),
+     ("unbounded a revolute joint", lambda c: prim_spec(c, top='unbounded = ["torso_yaw"]'), SE,
+      r"robot\.toml: unbounded: 'torso_yaw' is not a continuous joint of the model; they are \[\]"),
+     ("unbounded unknown joint", lambda c: prim_spec(c, PRIM_LOCK, "", top='unbounded = ["wheel_joint", "knee"]'), SE,
+      r"robot\.toml: unbounded: 'knee' is not a continuous joint of the model; they are \['wheel_joint'\]"),
+     ("unbounded a locked joint", lambda c: prim_spec(c, top='unbounded = ["wheel_joint"]'), SE,
+      r"robot\.toml: unbounded: 'wheel_joint' is not a continuous joint of the model"),
+     ("effort 5", lambda c: prim_spec(c, top="effort = 5"), SE, r"robot\.toml: effort must be a table, got 5"),
+     ("effort 0", lambda c: prim_spec(c, top="[effort]\ntorso_yaw = 0"), SE,
+      r"robot\.toml: effort\.torso_yaw must be a torque or force limit > 0 \(N m or N\), got 0"),
+     ("effort -1", lambda c: prim_spec(c, top="[effort]\ntorso_yaw = -1.0"), SE,
+      r"robot\.toml: effort\.torso_yaw must be a torque or force limit > 0"),
+     ("effort nan", lambda c: prim_spec(c, top="[effort]\ntorso_yaw = nan"), SE,
+      r"robot\.toml: effort\.torso_yaw must be a torque or force limit > 0 .*got nan"),
+     ("effort a string", lambda c: prim_spec(c, top='[effort]\ntorso_yaw = "10"'), SE,
+      r"robot\.toml: effort\.torso_yaw must be a torque or force limit > 0 .*got '10'"),
+     ("effort true", lambda c: prim_spec(c, top="[effort]\ntorso_yaw = true"), SE,
+      r"robot\.toml: effort\.torso_yaw must be a torque or force limit > 0 .*got True"),
+     ("effort a table", lambda c: prim_spec(c, top="[effort]\ntorso_yaw = { max = 1 }"), SE,
+      r"robot\.toml: effort\.torso_yaw must be a torque or force limit"),
+     ("effort unknown joint", lambda c: prim_spec(c, top="[effort]\nknee = 10.0"), SE,
+      r"robot\.toml: effort: 'knee' is not a 1-DoF joint of the model"),
+     ("effort a locked joint", lambda c: prim_spec(c, top="[effort]\nwheel_joint = 10.0"), SE,
+      r"robot\.toml: effort: 'wheel_joint' is not a 1-DoF joint of the model"),
+     ("effort a fixed joint", lambda c: prim_spec(c, top="[effort]\nleft_tcp_joint = 10.0"), SE,
+      r"robot\.toml: effort: 'left_tcp_joint' is not a 1-DoF joint"),
+     ("effort a pattern", lambda c: prim_spec(c, top='[effort]\n"left_*" = 10.0'), SE,
+      r"robot\.toml: effort: 'left_\*' is not a 1-DoF joint"),
+     ("d_start 0", lambda c: prim_spec(c, top="d_start = 0"), SE, r"robot\.toml: d_start must be a number > 0 \(m\)"),
+     ("d_start -0.1", lambda c: prim_spec(c, top="d_start = -0.1"), SE, r"robot\.toml: d_start must be a number > 0"),
+     ("d_start a string", lambda c: prim_spec(c, top='d_start = "0.1"'), SE,
+      r"robot\.toml: d_start must be a number > 0 \(m\), got '0\.1'"),
+     ("d_start true", lambda c: prim_spec(c, top="d_start = true"), SE,
+      r"robot\.toml: d_start must be a number > 0 .*got True"),
+     ("d_start nan", lambda c: prim_spec(c, top="d_start = nan"), SE, r"robot\.toml: d_start must be a number > 0"),
+     ("d_start inf", lambda c: prim_spec(c, top="d_start = inf"), SE, r"robot\.toml: d_start must be a finite number"),
+     ("d_start an array", lambda c: prim_spec(c, top="d_start = [0.1]"), SE,
+      r"robot\.toml: d_start must be a number > 0"),
+     )
+
+
+# ---------------------------------------------------------------- wbc.model.matrix and wbc.model.neutral
+
+def sampled_with(c, clearance):
+    """The sampled pairs of the two-arm robot with other clearances."""
+    return type(c.sampled)(c.sampled.names, clearance, c.sampled.adjacent)
+
+
+rows("sample_pairs",
+     ("robot None", lambda c: sample_pairs(None, c.segs, 20), ValueError, r"robot must be a wbc\.Robot, got None"),
+     ("robot a pinocchio Model", lambda c: sample_pairs(c.two.model, c.segs, 20), ValueError,
+      r"robot must be a wbc\.Robot"),
+     ("segments empty", lambda c: sample_pairs(c.two, [], 20), SE, r"skeleton has no segments"),
+     ("segments 5", lambda c: sample_pairs(c.two, 5, 20), SE, r"segments must be a list of wbc\.Segment"),
+     ("segments one Segment", lambda c: sample_pairs(c.two, c.segs[0], 20), SE,
+      r"segments must be a list of wbc\.Segment"),
+     ("segments of tuples", lambda c: sample_pairs(c.two, [("body", "body", (0, 0, 0), (0, 0, 0.5), 0.1)], 20), SE,
+      r"segments\[0\] must be a wbc\.Segment"),
+     ("segment frame unknown", lambda c: sample_pairs(c.two, [*c.segs, seg(4, name="x", frame="hand")], 20), SE,
+      r"segment 5 \('x'\): unknown frame 'hand'"),
+     ("segments of another robot", lambda c: sample_pairs(c.two, list(c.justin.skeleton.segments), 20), SE,
+      r"segment 0 \('abdomen'\): unknown frame 'torso_3_link'"),
+     ("samples 0", lambda c: sample_pairs(c.two, c.segs, 0), ValueError, r"samples must be an integer >= 1, got 0"),
+     ("samples -1", lambda c: sample_pairs(c.two, c.segs, -1), ValueError, r"samples must be an integer >= 1"),
+     ("samples 1.5", lambda c: sample_pairs(c.two, c.segs, 1.5), ValueError, r"samples must be an integer >= 1"),
+     ("samples '20'", lambda c: sample_pairs(c.two, c.segs, "20"), ValueError, r"samples must be an integer >= 1"),
+     ("samples True", lambda c: sample_pairs(c.two, c.segs, True), ValueError, r"samples must be an integer >= 1"),
+     ("samples NaN", lambda c: sample_pairs(c.two, c.segs, NAN), ValueError, r"samples must be an integer >= 1"),
+     ("samples inf", lambda c: sample_pairs(c.two, c.segs, INF), ValueError, r"samples must be an integer >= 1"),
+     ("seed -1", lambda c: sample_pairs(c.two, c.segs, 20, -1), ValueError, r"seed must be an integer >= 0, got -1"),
+     ("seed 1.5", lambda c: sample_pairs(c.two, c.segs, 20, 1.5), ValueError, r"seed must be an integer >= 0"),
+     ("seed '0'", lambda c: sample_pairs(c.two, c.segs, 20, "0"), ValueError, r"seed must be an integer >= 0"),
+     ("seed True", lambda c: sample_pairs(c.two, c.segs, 20, True), ValueError, r"seed must be an integer >= 0"),
+     ("seed None", lambda c: sample_pairs(c.two, c.segs, 20, None), ValueError, r"seed must be an integer >= 0"),
+     ("seed a Generator", lambda c: sample_pairs(c.two, c.segs, 20, np.random.default_rng(0)), ValueError,
+      r"seed must be an integer >= 0"),
+     )
+
+rows("pair_clearance",
+     pytest.param(lambda c: pair_clearance(None, c.segs, c.sampled.names, c.two.neutral()), ValueError,
+                  r"robot must be a wbc\.Robot", id="pair_clearance:robot None",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'NoneType' object has no attribute "
+                                          "'model'")),
+     ("segments empty", lambda c: pair_clearance(c.two, [], c.sampled.names, c.two.neutral()), SE,
+      r"skeleton has no segments"),
+     ("segments 5", lambda c: pair_clearance(c.two, 5, c.sampled.names, c.two.neutral()), SE,
+      r"segments must be a list of wbc\.Segment"),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, [("body", "ghost")], c.two.neutral()), ValueError,
+                  r"unknown segment 'ghost'", id="pair_clearance:names unknown segment",
+                  marks=pytest.mark.xfail(strict=True, reason="KeyError: 'ghost'")),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, [(1, 2)], c.two.neutral()), ValueError,
+                  r"names.*segment names", id="pair_clearance:names of numbers",
+                  marks=pytest.mark.xfail(strict=True, reason="KeyError: 1")),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, [("body", "l_fore", "r_fore")], c.two.neutral()),
+                  ValueError, r"names\[0\].*two segment names", id="pair_clearance:names of three",
+                  marks=pytest.mark.xfail(strict=True, reason="ValueError 'too many values to unpack (expected 2)': "
+                                          "does not name names")),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, "body", c.two.neutral()), ValueError,
+                  r"names must be a list of pairs", id="pair_clearance:names a string",
+                  marks=pytest.mark.xfail(strict=True, reason="ValueError 'not enough values to unpack (expected 2, "
+                                          "got 1)': does not name names")),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, 5, c.two.neutral()), ValueError,
+                  r"names must be a list of pairs", id="pair_clearance:names 5",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: 'int' object is not iterable")),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, [("body", "body")], c.two.neutral()), ValueError,
+                  r"itself", id="pair_clearance:names a segment with itself",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: returns -2 r (-0.2 m) for ('body', "
+                                          "'body')")),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, c.sampled.names, np.zeros(3)), ValueError,
+                  r"q must have shape \(4,\)", id="pair_clearance:q short",
+                  marks=pytest.mark.xfail(strict=True, reason="pinocchio's ValueError 'wrong argument size: "
+                                          "expected 4, got 3 ... not equal to model.nq': does not name q")),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, c.sampled.names, np.full(4, NAN)), ValueError,
+                  r"q must be finite", id="pair_clearance:q NaN",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: returns NaN clearances")),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, c.sampled.names, np.full(4, INF)), ValueError,
+                  r"q must be finite", id="pair_clearance:q inf",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: returns NaN clearances")),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, c.sampled.names, ["0"] * 4), ValueError,
+                  r"q must be an array of 4 numbers", id="pair_clearance:q strings",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: the strings are converted to floats")),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, c.sampled.names, None), ValueError,
+                  r"q must have shape \(4,\)", id="pair_clearance:q None",
+                  marks=pytest.mark.xfail(strict=True, reason="Boost.Python.ArgumentError (a TypeError) from "
+                                          "pinocchio.forwardKinematics")),
+     pytest.param(lambda c: pair_clearance(c.two, c.segs, c.sampled.names, np.zeros((1, 4))), ValueError,
+                  r"q must have shape \(4,\)", id="pair_clearance:q 2-D",
+                  marks=pytest.mark.xfail(strict=True, reason="Boost.Python.ArgumentError (a TypeError) from "
+                                          "pinocchio.forwardKinematics")),
+     )
+
+rows("collision_matrix",
+     pytest.param(lambda c: collision_matrix(None, c.at_neutral, 0.1), ValueError, r"sampled must be",
+                  id="collision_matrix:sampled None",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'NoneType' object has no attribute "
+                                          "'names'")),
+     pytest.param(lambda c: collision_matrix(c.sampled.clearance, c.at_neutral, 0.1), ValueError, r"sampled must be",
+                  id="collision_matrix:sampled the clearance array",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'numpy.ndarray' object has no "
+                                          "attribute 'names'")),
+     ("neutral short", lambda c: collision_matrix(c.sampled, c.at_neutral[:2], 0.1), ValueError,
+      r"neutral must be one clearance per sampled pair \(6,\), got \(2,\)"),
+     ("neutral 2-D", lambda c: collision_matrix(c.sampled, c.at_neutral[None], 0.1), ValueError,
+      r"neutral must be one clearance per sampled pair \(6,\), got \(1, 6\)"),
+     ("neutral a number", lambda c: collision_matrix(c.sampled, 0.1, 0.1), ValueError,
+      r"neutral must be one clearance per sampled pair \(6,\), got \(\)"),
+     ("neutral None", lambda c: collision_matrix(c.sampled, None, 0.1), ValueError,
+      r"neutral must be one clearance per sampled pair"),
+     pytest.param(lambda c: collision_matrix(c.sampled, np.full(6, NAN), 0.1), ValueError, r"neutral must be finite",
+                  id="collision_matrix:neutral NaN",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: NaN clearances at neutral count as no "
+                                          "contact")),
+     pytest.param(lambda c: collision_matrix(c.sampled, ["a"] * 6, 0.1), ValueError, r"neutral must be",
+                  id="collision_matrix:neutral strings",
+                  marks=pytest.mark.xfail(strict=True, reason="numpy's ValueError \"could not convert string to "
+                                          "float: 'a'\": does not name neutral")),
+     pytest.param(lambda c: collision_matrix(c.sampled, np.ones(6, dtype=bool), 0.1), ValueError,
+                  r"neutral must be", id="collision_matrix:neutral bools",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: True becomes a 1 m clearance")),
+     pytest.param(lambda c: collision_matrix(sampled_with(c, np.full_like(c.sampled.clearance, NAN)), c.at_neutral,
+                                             0.1), ValueError, r"sampled\.clearance must be finite",
+                  id="collision_matrix:sampled clearance NaN",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: every pair is kept")),
+     ("d_start 0", lambda c: collision_matrix(c.sampled, c.at_neutral, 0.0), ValueError,
+      r"d_start must be finite and > 0, got 0\.0"),
+     ("d_start -1", lambda c: collision_matrix(c.sampled, c.at_neutral, -1.0), ValueError,
+      r"d_start must be finite and > 0"),
+     ("d_start NaN", lambda c: collision_matrix(c.sampled, c.at_neutral, NAN), ValueError,
+      r"d_start must be finite and > 0"),
+     ("d_start inf", lambda c: collision_matrix(c.sampled, c.at_neutral, INF), ValueError,
+      r"d_start must be finite and > 0"),
+     ("d_start a string", lambda c: collision_matrix(c.sampled, c.at_neutral, "0.1"), ValueError,
+      r"d_start must be a number > 0"),
+     ("d_start True", lambda c: collision_matrix(c.sampled, c.at_neutral, True), ValueError,
+      r"d_start must be a number > 0"),
+     ("d_start None", lambda c: collision_matrix(c.sampled, c.at_neutral, None), ValueError,
+      r"d_start must be finite and > 0"),
+     ("always 0", lambda c: collision_matrix(c.sampled, c.at_neutral, 0.1, 0.0), ValueError,
+      r"always must be finite and > 0"),
+     ("always 1.5", lambda c: collision_matrix(c.sampled, c.at_neutral, 0.1, 1.5), ValueError,
+      r"always must be a fraction in \(0, 1\], got 1\.5"),
+     ("always 95 (a percentage)", lambda c: collision_matrix(c.sampled, c.at_neutral, 0.1, 95), ValueError,
+      r"always must be a fraction in \(0, 1\]"),
+     ("always NaN", lambda c: collision_matrix(c.sampled, c.at_neutral, 0.1, NAN), ValueError,
+      r"always must be finite and > 0"),
+     ("always a string", lambda c: collision_matrix(c.sampled, c.at_neutral, 0.1, "0.95"), ValueError,
+      r"always must be a number > 0"),
+     ("always True", lambda c: collision_matrix(c.sampled, c.at_neutral, 0.1, True), ValueError,
+      r"always must be a number > 0"),
+     )
+
+
+def neutral_of(c, **kw):
+    """find_neutral on the two-arm robot, its segments, the pair of forearms, 5 steps, with arguments changed."""
+    return find_neutral(c.two, **({"segments": c.segs, "pairs": [("l_fore", "r_fore")], "iterations": 5} | kw))
+
+
+rows("find_neutral",
+     ("robot None", lambda c: find_neutral(None), ValueError, r"robot must be a wbc\.Robot, got None"),
+     ("robot a pinocchio Model", lambda c: find_neutral(c.two.model), ValueError, r"robot must be a wbc\.Robot"),
+     ("segments 5", lambda c: neutral_of(c, segments=5), SE, r"segments must be a list of wbc\.Segment"),
+     ("segments one Segment", lambda c: neutral_of(c, segments=c.segs[0]), SE,
+      r"segments must be a list of wbc\.Segment"),
+     ("segment frame unknown", lambda c: neutral_of(c, segments=[seg(0, frame="hand")], pairs=[]), SE,
+      r"segment 0 \('body'\): unknown frame 'hand'"),
+     pytest.param(lambda c: neutral_of(c, segments=[]), ValueError, r"pairs", id="find_neutral:pairs without segments",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: the pairs are silently ignored when "
+                                          "segments is empty")),
+     ("pairs unknown segment", lambda c: neutral_of(c, pairs=[("l_fore", "ghost")]), SE,
+      r"pair 0 \('l_fore', 'ghost'\): unknown segment 'ghost'"),
+     ("pairs chain neighbours", lambda c: neutral_of(c, pairs=[("l_fore", "l_upper")]), SE,
+      r"pair 0 \('l_fore', 'l_upper'\): chain neighbours"),
+     ("pairs a string", lambda c: neutral_of(c, pairs="l_fore"), SE, r"pairs must be a list of pairs"),
+     ("pairs 5", lambda c: neutral_of(c, pairs=5), SE, r"pairs must be a list of pairs"),
+     ("pairs of three", lambda c: neutral_of(c, pairs=[("l_fore", "r_fore", "body")]), SE,
+      r"pair 0: expected a Pair or two segment names"),
+     pytest.param(lambda c: neutral_of(c, targets=[0.3, 0.0, 1.0]), ValueError, r"targets must be a mapping",
+                  id="find_neutral:targets a list",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: cannot convert dictionary update sequence "
+                                          "element #0 to a sequence")),
+     pytest.param(lambda c: neutral_of(c, targets="l_tcp"), ValueError, r"targets must be a mapping",
+                  id="find_neutral:targets a string",
+                  marks=pytest.mark.xfail(strict=True, reason="ValueError 'dictionary update sequence element #0 "
+                                          "has length 1; 2 is required': does not name targets")),
+     ("targets unknown frame", lambda c: neutral_of(c, targets={"hand": (0.3, 0.0, 1.0)}), ValueError,
+      r"targets: unknown frames \['hand'\]; frames are \['universe', 'body', "),
+     ("targets frame 5", lambda c: neutral_of(c, targets={5: (0.3, 0.0, 1.0)}), ValueError,
+      r"targets: unknown frames \[5\]"),
+     ("targets of two", lambda c: neutral_of(c, targets={"l_tcp": (0.3, 0.0)}), ValueError,
+      r"targets\['l_tcp'\] \(m\) must be 3 finite numbers, got \(0\.3, 0\.0\)"),
+     ("targets NaN", lambda c: neutral_of(c, targets={"l_tcp": (NAN, 0.0, 1.0)}), ValueError,
+      r"targets\['l_tcp'\] \(m\) must be 3 finite numbers"),
+     ("targets inf", lambda c: neutral_of(c, targets={"l_tcp": (0.3, INF, 1.0)}), ValueError,
+      r"targets\['l_tcp'\] \(m\) must be 3 finite numbers"),
+     ("targets strings", lambda c: neutral_of(c, targets={"l_tcp": ("0", "0", "1")}), ValueError,
+      r"targets\['l_tcp'\] \(m\) must be 3 finite numbers"),
+     ("targets bools", lambda c: neutral_of(c, targets={"l_tcp": (True, False, True)}), ValueError,
+      r"targets\['l_tcp'\] \(m\) must be 3 finite numbers"),
+     ("targets a number", lambda c: neutral_of(c, targets={"l_tcp": 1.0}), ValueError,
+      r"targets\['l_tcp'\] \(m\) must be 3 finite numbers"),
+     ("targets 2-D", lambda c: neutral_of(c, targets={"l_tcp": [[0.3, 0.0, 1.0]]}), ValueError,
+      r"targets\['l_tcp'\] \(m\) must be 3 finite numbers"),
+     ("margin -0.01", lambda c: neutral_of(c, margin=-0.01), ValueError, r"margin must be finite and >= 0"),
+     ("margin NaN", lambda c: neutral_of(c, margin=NAN), ValueError, r"margin must be finite and >= 0"),
+     ("margin inf", lambda c: neutral_of(c, margin=INF), ValueError, r"margin must be finite and >= 0"),
+     ("margin a string", lambda c: neutral_of(c, margin="0.02"), ValueError, r"margin must be a number"),
+     ("margin True", lambda c: neutral_of(c, margin=True), ValueError, r"margin must be a number"),
+     pytest.param(lambda c: neutral_of(c, margin=[0.02, 0.03]), ValueError, r"margin must be a single number",
+                  id="find_neutral:margin of two",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: only length-1 arrays can be converted to "
+                                          "Python scalars")),
+     ("limit_margin 0.5", lambda c: neutral_of(c, limit_margin=0.5), ValueError,
+      r"limit_margin must be a fraction of the range in \[0, 0\.5\), got 0\.5"),
+     ("limit_margin 1.5", lambda c: neutral_of(c, limit_margin=1.5), ValueError,
+      r"limit_margin must be a fraction of the range in \[0, 0\.5\)"),
+     ("limit_margin -0.1", lambda c: neutral_of(c, limit_margin=-0.1), ValueError,
+      r"limit_margin must be finite and >= 0"),
+     ("limit_margin NaN", lambda c: neutral_of(c, limit_margin=NAN), ValueError, r"limit_margin must be finite"),
+     ("limit_margin a string", lambda c: neutral_of(c, limit_margin="0.05"), ValueError,
+      r"limit_margin must be a number"),
+     ("limit_margin True", lambda c: neutral_of(c, limit_margin=True), ValueError, r"limit_margin must be a number"),
+     ("iterations -1", lambda c: neutral_of(c, iterations=-1), ValueError, r"iterations must be an integer >= 0"),
+     ("iterations 1.5", lambda c: neutral_of(c, iterations=1.5), ValueError, r"iterations must be an integer >= 0"),
+     ("iterations '5'", lambda c: neutral_of(c, iterations="5"), ValueError, r"iterations must be an integer >= 0"),
+     ("iterations True", lambda c: neutral_of(c, iterations=True), ValueError, r"iterations must be an integer"),
+     ("iterations NaN", lambda c: neutral_of(c, iterations=NAN), ValueError, r"iterations must be an integer"),
+     ("iterations inf", lambda c: neutral_of(c, iterations=INF), ValueError, r"iterations must be an integer"),
+     ("damping -1", lambda c: neutral_of(c, damping=-1.0), ValueError, r"damping must be finite and >= 0"),
+     ("damping NaN", lambda c: neutral_of(c, damping=NAN), ValueError, r"damping must be finite and >= 0"),
+     ("damping inf", lambda c: neutral_of(c, damping=INF), ValueError, r"damping must be finite and >= 0"),
+     ("damping a string", lambda c: neutral_of(c, damping="0.05"), ValueError, r"damping must be a number"),
+     ("damping True", lambda c: neutral_of(c, damping=True), ValueError, r"damping must be a number"),
+     pytest.param(lambda c: neutral_of(c, damping=[0.05]), ValueError, r"damping must be a single number",
+                  id="find_neutral:damping a list of one",
+                  marks=[pytest.mark.xfail(strict=True, reason="accepted: float() of a one-element array (numpy "
+                                           "deprecates it); the other single numbers refuse lists"),
+                         pytest.mark.filterwarnings("ignore:Conversion of an array with ndim > 0")]),
+     pytest.param(lambda c: neutral_of(c, damping=0.0, pairs=[], targets={"l_tcp": (0.3, 0.0, 1.0)}), ValueError,
+                  r"damping", id="find_neutral:damping 0 with fewer task rows than joints",
+                  marks=pytest.mark.xfail(strict=True, reason="numpy.linalg.LinAlgError 'Singular matrix': damping "
+                                          "0 is allowed (>= 0) but J^T J of 3 rows and 4 joints is singular")),
+     )
+
+
+# ---------------------------------------------------------------- wbc.model.fit
+
+rows("Capsule",
+     ("a of two", lambda c: Capsule((0, 0), (0, 0, 1), 0.1), ValueError,
+      r"Capsule a must be 3 finite numbers, got \(0, 0\)"),
+     ("a NaN", lambda c: Capsule((NAN, 0, 0), (0, 0, 1), 0.1), ValueError, r"Capsule a must be 3 finite numbers"),
+     ("a inf", lambda c: Capsule((0, INF, 0), (0, 0, 1), 0.1), ValueError, r"Capsule a must be 3 finite numbers"),
+     ("a a string", lambda c: Capsule("abc", (0, 0, 1), 0.1), ValueError, r"Capsule a must be 3 finite numbers"),
+     ("a None", lambda c: Capsule(None, (0, 0, 1), 0.1), ValueError, r"Capsule a must be 3 finite numbers"),
+     pytest.param(lambda c: Capsule(("0", "0", "0"), (0, 0, 1), 0.1), ValueError,
+                  r"Capsule a must be 3 finite numbers", id="Capsule:a strings",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: the strings are converted to floats")),
+     pytest.param(lambda c: Capsule((True, False, False), (0, 0, 1), 0.1), ValueError,
+                  r"Capsule a must be 3 finite numbers", id="Capsule:a bools",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: a = (1, 0, 0)")),
+     ("b 2-D", lambda c: Capsule((0, 0, 0), [[0, 0, 1]], 0.1), ValueError, r"Capsule b must be 3 finite numbers"),
+     ("b of four", lambda c: Capsule((0, 0, 0), (0, 0, 1, 0), 0.1), ValueError, r"Capsule b must be 3 finite"),
+     ("radius -0.1", lambda c: Capsule((0, 0, 0), (0, 0, 1), -0.1), ValueError,
+      r"Capsule radius must be finite and >= 0"),
+     ("radius NaN", lambda c: Capsule((0, 0, 0), (0, 0, 1), NAN), ValueError, r"Capsule radius must be finite"),
+     ("radius inf", lambda c: Capsule((0, 0, 0), (0, 0, 1), INF), ValueError, r"Capsule radius must be finite"),
+     ("radius a string", lambda c: Capsule((0, 0, 0), (0, 0, 1), "0.1"), ValueError, r"Capsule radius must be a"),
+     ("radius True", lambda c: Capsule((0, 0, 0), (0, 0, 1), True), ValueError, r"Capsule radius must be a"),
+     ("radius a list", lambda c: Capsule((0, 0, 0), (0, 0, 1), [0.1]), ValueError,
+      r"Capsule radius must be a single number"),
+     ("radius None", lambda c: Capsule((0, 0, 0), (0, 0, 1), None), ValueError, r"Capsule radius must be"),
+     )
+
+POINTS_MSG = r"points must be a finite array of shape \(n, 3\), n >= 1"
+for fn_name, fn in (("enclosing_capsule", lambda p: enclosing_capsule(p, 20)), ("hull_volume", hull_volume),
+                    ("enclosed_fraction", lambda p: enclosed_fraction(p, Capsule((0, 0, 0), (0, 0, 1), 0.1)))):
+    rows(fn_name,
+         ("points empty", lambda c, f=fn: f(np.zeros((0, 3))), ValueError, POINTS_MSG + r", got shape \(0, 3\)"),
+         ("points (n, 2)", lambda c, f=fn: f(np.zeros((5, 2))), ValueError, POINTS_MSG + r", got shape \(5, 2\)"),
+         ("points one point (3,)", lambda c, f=fn: f([0.0, 0.0, 0.0]), ValueError, POINTS_MSG),
+         ("points 3-D", lambda c, f=fn: f(np.zeros((2, 5, 3))), ValueError, POINTS_MSG),
+         ("points NaN", lambda c, f=fn: f(np.full((5, 3), NAN)), ValueError, POINTS_MSG),
+         ("points inf", lambda c, f=fn: f(np.array([[INF, 0.0, 0.0], [0.0, 0.0, 0.0]])), ValueError, POINTS_MSG),
+         ("points a string", lambda c, f=fn: f("abc"), ValueError, POINTS_MSG),
+         ("points None", lambda c, f=fn: f(None), ValueError, POINTS_MSG),
+         ("points ragged", lambda c, f=fn: f([[0, 0, 0], [1, 1]]), ValueError, POINTS_MSG),
+         ("points a dict", lambda c, f=fn: f({"a": 1}), ValueError, POINTS_MSG),
+         pytest.param(lambda c, f=fn: f(np.ones((5, 3), dtype=bool)), ValueError, POINTS_MSG,
+                      id=f"{fn_name}:points bools",
+                      marks=pytest.mark.xfail(strict=True, reason="accepted: bools are taken for 0/1 m coordinates")),
+         pytest.param(lambda c, f=fn: f([["0", "0", "0"], ["1", "0", "0"]]), ValueError, POINTS_MSG,
+                      id=f"{fn_name}:points numeric strings",
+                      marks=pytest.mark.xfail(strict=True, reason="accepted: the strings are converted to floats")),
+         )
+
+rows("enclosing_capsule",
+     ("directions 0", lambda c: enclosing_capsule(c.points, 0), ValueError, r"directions must be an integer >= 1"),
+     ("directions -1", lambda c: enclosing_capsule(c.points, -1), ValueError, r"directions must be an integer >= 1"),
+     ("directions 1.5", lambda c: enclosing_capsule(c.points, 1.5), ValueError, r"directions must be an integer"),
+     ("directions '200'", lambda c: enclosing_capsule(c.points, "200"), ValueError, r"directions must be an integer"),
+     ("directions True", lambda c: enclosing_capsule(c.points, True), ValueError, r"directions must be an integer"),
+     ("directions NaN", lambda c: enclosing_capsule(c.points, NAN), ValueError, r"directions must be an integer"),
+     )
+
+rows("enclosed_fraction",
+     ("capsule a tuple", lambda c: enclosed_fraction(c.points, ((0, 0, 0), (0, 0, 1), 0.1)), ValueError,
+      r"capsule must be a wbc\.model\.fit\.Capsule, got \(\(0, 0, 0\)"),
+     ("capsule None", lambda c: enclosed_fraction(c.points, None), ValueError, r"capsule must be a wbc\.model\.fit"),
+     ("capsule a coal Capsule", lambda c: enclosed_fraction(c.points, coal.Capsule(0.1, 1.0)), ValueError,
+      r"capsule must be a wbc\.model\.fit\.Capsule"),
+     ("tol -1e-6", lambda c: enclosed_fraction(c.points, c.capsule, -1e-6), ValueError, r"tol must be finite and >= 0"),
+     ("tol NaN", lambda c: enclosed_fraction(c.points, c.capsule, NAN), ValueError, r"tol must be finite and >= 0"),
+     ("tol inf", lambda c: enclosed_fraction(c.points, c.capsule, INF), ValueError, r"tol must be finite and >= 0"),
+     ("tol a string", lambda c: enclosed_fraction(c.points, c.capsule, "1e-6"), ValueError, r"tol must be a number"),
+     ("tol True", lambda c: enclosed_fraction(c.points, c.capsule, True), ValueError, r"tol must be a number"),
+     ("tol a list", lambda c: enclosed_fraction(c.points, c.capsule, [1e-6]), ValueError,
+      r"tol must be a single number"),
+     )
+
+GEOM_MSG = r"geom must be a coal mesh \(BVHModel\*, Convex\) or a Box, Sphere, Ellipsoid, Capsule, Cylinder or Cone"
+BOX = coal.Box(0.1, 0.2, 0.3)
+rows("geometry_points",
+     ("geom None", lambda c: geometry_points(None), ValueError, GEOM_MSG + r", got NoneType"),
+     ("geom a string", lambda c: geometry_points("box"), ValueError, GEOM_MSG + r", got str"),
+     ("geom an array of points", lambda c: geometry_points(c.points), ValueError, GEOM_MSG + r", got ndarray"),
+     ("geom a GeometryObject (not its .geometry)",
+      lambda c: geometry_points(c.prim_collision.geometryObjects[0]), ValueError, GEOM_MSG + r", got GeometryObject"),
+     ("geom a Plane", lambda c: geometry_points(coal.Plane(np.array([0.0, 0.0, 1.0]), 0.0)), ValueError,
+      GEOM_MSG + r", got Plane"),
+     ("geom a mesh without vertices", lambda c: geometry_points(coal.BVHModelOBBRSS()), ValueError,
+      r"geom: a mesh without vertices"),
+     ("mesh_scale 0", lambda c: geometry_points(BOX, (0, 1, 1)), ValueError,
+      r"mesh_scale must be 3 finite numbers > 0, got \(0, 1, 1\)"),
+     ("mesh_scale -1", lambda c: geometry_points(BOX, (-1, 1, 1)), ValueError,
+      r"mesh_scale must be 3 finite numbers > 0"),
+     ("mesh_scale NaN", lambda c: geometry_points(BOX, (NAN, 1, 1)), ValueError, r"mesh_scale must be 3 finite"),
+     ("mesh_scale inf", lambda c: geometry_points(BOX, (1, INF, 1)), ValueError, r"mesh_scale must be 3 finite"),
+     ("mesh_scale of two", lambda c: geometry_points(BOX, (1, 1)), ValueError, r"mesh_scale must be 3 finite numbers"),
+     ("mesh_scale a number", lambda c: geometry_points(BOX, 2.0), ValueError, r"mesh_scale must be 3 finite numbers"),
+     ("mesh_scale a string", lambda c: geometry_points(BOX, "111"), ValueError, r"mesh_scale must be 3 finite"),
+     ("mesh_scale None", lambda c: geometry_points(BOX, None), ValueError, r"mesh_scale must be 3 finite numbers"),
+     pytest.param(lambda c: geometry_points(BOX, ("1", "1", "1")), ValueError, r"mesh_scale must be 3 finite numbers",
+                  id="geometry_points:mesh_scale strings",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: the strings are converted to floats")),
+     pytest.param(lambda c: geometry_points(BOX, (True, True, True)), ValueError, r"mesh_scale must be 3 finite",
+                  id="geometry_points:mesh_scale bools",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: True is taken for a scale of 1")),
+     )
+
+
+def fit(c, **kw):
+    """fit_capsules of the primitive robot's collision shapes with arguments changed."""
+    return fit_capsules(kw.pop("model", c.prim.model), kw.pop("collision", c.prim_collision), **kw)
+
+
+rows("fit_capsules",
+     ("model None", lambda c: fit(c, model=None), ValueError, r"model must be a pinocchio\.Model, got None"),
+     ("model a wbc.Robot", lambda c: fit(c, model=c.prim), ValueError, r"model must be a pinocchio\.Model"),
+     ("collision None", lambda c: fit(c, collision=None), ValueError,
+      r"collision must be a pinocchio\.GeometryModel, got None"),
+     ("collision a list", lambda c: fit(c, collision=[]), ValueError, r"collision must be a pinocchio\.GeometryModel"),
+     ("collision a string", lambda c: fit(c, collision="collision"), ValueError, r"collision must be a pinocchio"),
+     ("visual a string", lambda c: fit(c, visual="visual"), ValueError,
+      r"visual must be a pinocchio\.GeometryModel or None, got 'visual'"),
+     ("visual a list", lambda c: fit(c, visual=[]), ValueError, r"visual must be a pinocchio\.GeometryModel or None"),
+     ("collision of another model", lambda c: fit(c, model=c.two.model), ValueError,
+      r"collision: geometry object '.*': its parentFrame '.*' is on joint '.*', its parentJoint is"),
+     ("merge_below -0.01", lambda c: fit(c, merge_below=-0.01), ValueError, r"merge_below must be finite and >= 0"),
+     ("merge_below NaN", lambda c: fit(c, merge_below=NAN), ValueError, r"merge_below must be finite and >= 0"),
+     ("merge_below inf", lambda c: fit(c, merge_below=INF), ValueError, r"merge_below must be finite and >= 0"),
+     ("merge_below a string", lambda c: fit(c, merge_below="0.03"), ValueError, r"merge_below must be a number"),
+     ("merge_below True", lambda c: fit(c, merge_below=True), ValueError, r"merge_below must be a number"),
+     ("merge_below a list", lambda c: fit(c, merge_below=[0.03]), ValueError, r"merge_below must be a single number"),
+     ("split_above 0", lambda c: fit(c, split_above=0.0), ValueError, r"split_above must be finite and > 0"),
+     ("split_above -1", lambda c: fit(c, split_above=-1.0), ValueError, r"split_above must be finite and > 0"),
+     ("split_above NaN", lambda c: fit(c, split_above=NAN), ValueError, r"split_above must be finite and > 0"),
+     ("split_above -inf", lambda c: fit(c, split_above=-INF), ValueError, r"split_above must be finite and > 0"),
+     ("split_above a string", lambda c: fit(c, split_above="2.5"), ValueError, r"split_above must be a number > 0"),
+     ("split_above True", lambda c: fit(c, split_above=True), ValueError, r"split_above must be a number > 0"),
+     ("max_split 0", lambda c: fit(c, max_split=0), ValueError, r"max_split must be an integer >= 1, got 0"),
+     ("max_split 1.5", lambda c: fit(c, max_split=1.5), ValueError, r"max_split must be an integer >= 1"),
+     ("max_split '3'", lambda c: fit(c, max_split="3"), ValueError, r"max_split must be an integer >= 1"),
+     ("max_split True", lambda c: fit(c, max_split=True), ValueError, r"max_split must be an integer >= 1"),
+     ("max_split NaN", lambda c: fit(c, max_split=NAN), ValueError, r"max_split must be an integer >= 1"),
+     ("directions 0", lambda c: fit(c, directions=0), ValueError, r"directions must be an integer >= 1, got 0"),
+     ("directions -5", lambda c: fit(c, directions=-5), ValueError, r"directions must be an integer >= 1"),
+     ("directions 1.5", lambda c: fit(c, directions=1.5), ValueError, r"directions must be an integer >= 1"),
+     ("directions '200'", lambda c: fit(c, directions="200"), ValueError, r"directions must be an integer >= 1"),
+     ("directions True", lambda c: fit(c, directions=True), ValueError, r"directions must be an integer >= 1"),
+     )
+
+
+# ---------------------------------------------------------------- wbc.model.generate
+
+def skel(c, **kw):
+    """skeleton_from_urdf of the tiny one-arm URDF, 20 samples, with arguments changed."""
+    return skeleton_from_urdf(kw.pop("urdf", c.tiny_urdf), **({"samples": 20} | kw))
+
+
+rows("skeleton_from_urdf",
+     ("urdf 5", lambda c: skel(c, urdf=5), ValueError, r"urdf must be a path to a URDF file, got 5"),
+     ("urdf 5 (wbc.skeleton_from_urdf)", lambda c: wbc.skeleton_from_urdf(5), ValueError,
+      r"urdf must be a path to a URDF file, got 5"),
+     ("urdf None", lambda c: skel(c, urdf=None), ValueError, r"urdf must be a path to a URDF file, got None"),
+     ("urdf missing", lambda c: skel(c, urdf=c.tmp / "none.urdf"), ValueError, r"urdf: no such file"),
+     ("urdf not XML", lambda c: skel(c, urdf=write(c, "bad.urdf", "<robot name='x'><link")), ValueError,
+      r"urdf '.*bad\.urdf': not a readable URDF \(XML\) file"),
+     ("urdf without shapes", lambda c: skel(c, urdf=DATA / "two_arm.urdf"), ValueError,
+      r"urdf '.*two_arm\.urdf': no link has a collision or visual shape to fit capsules to"),
+     ("package_dirs a string", lambda c: skel(c, package_dirs=str(c.tmp)), ValueError,
+      r"package_dirs must be a list of folders"),
+     ("package_dirs a missing folder", lambda c: skel(c, package_dirs=[c.tmp / "nowhere"]), ValueError,
+      r"package_dirs: no such folder"),
+     ("lock a list", lambda c: skel(c, lock=["wrist"]), ValueError, r"lock must be a mapping"),
+     ("lock unknown joint", lambda c: skel(c, lock={"knee": 0.0}), ValueError,
+      r"lock: 'knee' matches no joint of the URDF; its joints are \['shoulder', 'elbow', 'wrist'\]"),
+     ("lock NaN", lambda c: skel(c, lock={"wrist": NAN}), ValueError, r"lock\.wrist must be a finite number"),
+     ("lock a string", lambda c: skel(c, lock={"wrist": "0"}), ValueError, r"lock\.wrist must be a finite number"),
+     ("lock outside the limits", lambda c: skel(c, lock={"wrist": 3.0}), ValueError,
+      r"lock\.wrist: 3\.0 is outside the joint's limits \[-2\.0, 2\.0\]"),
+     ("base bogus", lambda c: skel(c, base="floating"), ValueError,
+      r"base must be one of \['fixed', 'planar', 'free'\]"),
+     ("base None", lambda c: skel(c, base=None), ValueError, r"base must be one of"),
+     ("d_start 0", lambda c: skel(c, d_start=0.0), ValueError, r"d_start must be finite and > 0"),
+     ("d_start -0.1", lambda c: skel(c, d_start=-0.1), ValueError, r"d_start must be finite and > 0"),
+     ("d_start NaN", lambda c: skel(c, d_start=NAN), ValueError, r"d_start must be finite and > 0"),
+     ("d_start a string", lambda c: skel(c, d_start="0.1"), ValueError, r"d_start must be a number > 0"),
+     ("d_start True", lambda c: skel(c, d_start=True), ValueError, r"d_start must be a number > 0"),
+     ("samples 0", lambda c: skel(c, samples=0), ValueError, r"samples must be an integer >= 1, got 0"),
+     ("samples 1.5", lambda c: skel(c, samples=1.5), ValueError, r"samples must be an integer >= 1"),
+     ("samples '20'", lambda c: skel(c, samples="20"), ValueError, r"samples must be an integer >= 1"),
+     ("samples True", lambda c: skel(c, samples=True), ValueError, r"samples must be an integer >= 1"),
+     ("merge_below -1", lambda c: skel(c, merge_below=-1.0), ValueError, r"merge_below must be finite and >= 0"),
+     ("merge_below NaN", lambda c: skel(c, merge_below=NAN), ValueError, r"merge_below must be finite and >= 0"),
+     ("merge_below a string", lambda c: skel(c, merge_below="0.03"), ValueError, r"merge_below must be a number"),
+     ("split_above 0", lambda c: skel(c, split_above=0.0), ValueError, r"split_above must be finite and > 0"),
+     ("split_above a string", lambda c: skel(c, split_above="2.5"), ValueError, r"split_above must be a number > 0"),
+     ("split_above True", lambda c: skel(c, split_above=True), ValueError, r"split_above must be a number > 0"),
+     # checked after the fitting (~0.1 s each on the tiny URDF)
+     ("seed -1", lambda c: skel(c, seed=-1), ValueError, r"seed must be an integer >= 0, got -1"),
+     ("seed a string", lambda c: skel(c, seed="0"), ValueError, r"seed must be an integer >= 0"),
+     pytest.param(lambda c: skel(c, arms=["arm"]), ValueError, r"arms must be a mapping",
+                  id="skeleton_from_urdf:arms a list",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'list' object has no attribute "
+                                          "'items' (wbc.Robot says 'arms must be a mapping')")),
+     pytest.param(lambda c: skel(c, arms={"arm": ["shoulder", "elbow"]}), ValueError,
+                  r"arms\['arm'\] must be a mapping", id="skeleton_from_urdf:arms entry a list",
+                  marks=pytest.mark.xfail(strict=True, reason="ValueError 'dictionary update sequence element #0 has "
+                                          "length 8; 2 is required': does not name arms")),
+     ("arms unknown joint", lambda c: skel(c, arms={"arm": TINY_ARM | {"joints": ["shoulder", "knee"]}}), ValueError,
+      r"arms\['arm'\]: unknown or coupled joint 'knee'"),
+     ("arms unknown tcp", lambda c: skel(c, arms={"arm": TINY_ARM | {"tcp": "hand_tip"}}), ValueError,
+      r"arms\['arm'\]: tcp must be a frame of the model, got 'hand_tip'"),
+     ("arms name 5", lambda c: skel(c, arms={5: TINY_ARM}), ValueError, r"arms: keys must be names"),
+     pytest.param(lambda c: skel(c, targets=[0.3, 0.0, 1.0]), ValueError, r"targets must be a mapping",
+                  id="skeleton_from_urdf:targets a list",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: cannot convert dictionary update sequence "
+                                          "element #0 to a sequence (from find_neutral)")),
+     ("targets unknown frame", lambda c: skel(c, targets={"hand_tip": (0.3, 0.0, 0.5)}), ValueError,
+      r"targets: unknown frames \['hand_tip'\]"),
+     ("targets NaN", lambda c: skel(c, targets={"tcp": (NAN, 0.0, 0.5)}), ValueError,
+      r"targets\['tcp'\] \(m\) must be 3 finite numbers"),
+     ("targets of two", lambda c: skel(c, targets={"tcp": (0.3, 0.0)}), ValueError,
+      r"targets\['tcp'\] \(m\) must be 3 finite numbers"),
+     ("margin -0.01", lambda c: skel(c, margin=-0.01), ValueError, r"margin must be finite and >= 0"),
+     ("margin a string", lambda c: skel(c, margin="0.02"), ValueError, r"margin must be a number"),
+     ("name 5", lambda c: skel(c, name=5), ValueError, r"name must be a non-empty string, got 5"),
+     ("name empty", lambda c: skel(c, name=""), ValueError, r"name must be a non-empty string, got ''"),
+     )
+
+rows("detect_arms",
+     pytest.param(lambda c: detect_arms(None), ValueError, r"model must be a pinocchio\.Model",
+                  id="detect_arms:model None",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'NoneType' object has no attribute "
+                                          "'njoints'")),
+     pytest.param(lambda c: detect_arms(c.prim), ValueError, r"model must be a pinocchio\.Model",
+                  id="detect_arms:model a wbc.Robot",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'Robot' object has no attribute "
+                                          "'njoints'")),
+     )
+
+rows("arm_chain",
+     pytest.param(lambda c: arm_chain(None, "left_tcp"), ValueError, r"model must be a pinocchio\.Model",
+                  id="arm_chain:model None",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'NoneType' object has no attribute "
+                                          "'njoints'")),
+     pytest.param(lambda c: arm_chain(c.prim.model, "hand_tip"), ValueError, r"unknown frame 'hand_tip'",
+                  id="arm_chain:frame unknown",
+                  marks=pytest.mark.xfail(strict=True, reason="IndexError: Index out of range (getFrameId returns "
+                                          "nframes)")),
+     pytest.param(lambda c: arm_chain(c.prim.model, 5), ValueError, r"unknown frame 5", id="arm_chain:frame 5",
+                  marks=pytest.mark.xfail(strict=True, reason="Boost.Python.ArgumentError (a TypeError) from "
+                                          "Model.getFrameId")),
+     )
+
+rows("enclosure",
+     pytest.param(lambda c: enclosure(None), ValueError, r"robot must be a wbc\.Robot", id="enclosure:robot None",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'NoneType' object has no attribute "
+                                          "'model'")),
+     ("configurations -1", lambda c: enclosure(c.prim, -1), ValueError, r"configurations must be an integer >= 0"),
+     ("configurations 1.5", lambda c: enclosure(c.prim, 1.5), ValueError, r"configurations must be an integer >= 0"),
+     ("configurations '4'", lambda c: enclosure(c.prim, "4"), ValueError, r"configurations must be an integer >= 0"),
+     ("configurations True", lambda c: enclosure(c.prim, True), ValueError, r"configurations must be an integer"),
+     pytest.param(lambda c: enclosure(c.prim, 1, -1), ValueError, r"seed must be an integer >= 0",
+                  id="enclosure:seed -1",
+                  marks=pytest.mark.xfail(strict=True, reason="numpy's ValueError 'expected non-negative integer': "
+                                          "does not name seed")),
+     pytest.param(lambda c: enclosure(c.prim, 1, 1.5), ValueError, r"seed must be an integer >= 0",
+                  id="enclosure:seed 1.5",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: SeedSequence expects int or sequence of "
+                                          "ints for entropy not 1.5")),
+     pytest.param(lambda c: enclosure(c.prim, 1, "0"), ValueError, r"seed must be an integer >= 0",
+                  id="enclosure:seed a string",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: SeedSequence expects int or sequence of "
+                                          "ints for entropy not 0")),
+     pytest.param(lambda c: enclosure(c.prim, 1, True), ValueError, r"seed must be an integer >= 0",
+                  id="enclosure:seed True",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted as seed 1 (sample_pairs refuses it)")),
+     pytest.param(lambda c: enclosure(c.prim, 1, 0, -1.0), ValueError, r"tol must be finite and >= 0",
+                  id="enclosure:tol -1",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: every link reported 0 % enclosed")),
+     pytest.param(lambda c: enclosure(c.prim, 1, 0, NAN), ValueError, r"tol must be finite and >= 0",
+                  id="enclosure:tol NaN",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: every link reported 100 % enclosed (gap > "
+                                          "nan is False)")),
+     pytest.param(lambda c: enclosure(c.prim, 1, 0, INF), ValueError, r"tol must be finite and >= 0",
+                  id="enclosure:tol inf",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: every link reported 100 % enclosed "
+                                          "(enclosed_fraction refuses tol inf)")),
+     pytest.param(lambda c: enclosure(c.prim, 1, 0, "1e-6"), ValueError, r"tol must be a number",
+                  id="enclosure:tol a string",
+                  marks=pytest.mark.xfail(strict=True, reason="numpy UFuncTypeError (a TypeError): ufunc 'greater' "
+                                          "did not contain a loop with signature matching types")),
+     pytest.param(lambda c: enclosure(c.prim, 1, 0, True), ValueError, r"tol must be a number",
+                  id="enclosure:tol True",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted as a 1 m tolerance: every link 100 % "
+                                          "enclosed")),
+     )
+
+rows("preview",
+     pytest.param(lambda c: preview(None), ValueError, r"robot must be a wbc\.Robot", id="preview:robot None",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'NoneType' object has no attribute "
+                                          "'neutral' (preview calls robot.neutral() before preview_html checks "
+                                          "robot)")),
+     pytest.param(lambda c: preview(c.two, c.tmp), ValueError, r"path", id="preview:path a folder",
+                  marks=pytest.mark.xfail(strict=True, reason="IsADirectoryError (an OSError) from "
+                                          "Path.write_text")),
+     pytest.param(lambda c: preview(c.two, 5), ValueError, r"path must be", id="preview:path 5",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: expected str, bytes or os.PathLike object, "
+                                          "not int (after the page is built)")),
+     )
+
+
+# ---------------------------------------------------------------- arm_stack, arm_push, resistible_force, preview_html
+
+rows("arm_stack",
+     ("robot None", lambda c: arm_stack(None), ValueError, r"robot must be a wbc\.Robot, got None"),
+     ("mode bogus", lambda c: arm_stack(c.two, "lqr"), ValueError, r"mode must be one of \('sum', 'qp'\), got 'lqr'"),
+     ("mode None", lambda c: arm_stack(c.two, None), ValueError, r"mode must be one of"),
+     pytest.param(lambda c: arm_stack(c.two, d_start=0.0), ValueError, r"d_start must be finite and > 0",
+                  id="arm_stack:d_start 0",
+                  marks=pytest.mark.xfail(strict=True, reason="ZeroDivisionError: float division by zero "
+                                          "(CONTACT_FORCE / d_start before SkeletonAvoidance checks it)")),
+     ("d_start -1", lambda c: arm_stack(c.two, d_start=-1.0), ValueError, r"d_start must be finite and > 0"),
+     ("d_start NaN", lambda c: arm_stack(c.two, d_start=NAN), ValueError, r"d_start must be finite and > 0"),
+     pytest.param(lambda c: arm_stack(c.two, d_start="0.3"), ValueError, r"d_start must be a number > 0",
+                  id="arm_stack:d_start a string",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: unsupported operand type(s) for /: 'float' "
+                                          "and 'str'")),
+     ("d_start True", lambda c: arm_stack(c.two, d_start=True), ValueError, r"d_start must be a number > 0"),
+     ("tcp_stiffness a list", lambda c: arm_stack(c.two, tcp_stiffness=[400.0, 400.0]), ValueError,
+      r"tcp_stiffness must be a dict \{arm: stiffness N/m\} or None, got \[400\.0, 400\.0\]"),
+     ("tcp_stiffness a number", lambda c: arm_stack(c.two, tcp_stiffness=400.0), ValueError,
+      r"tcp_stiffness must be a dict"),
+     ("tcp_stiffness unknown arm", lambda c: arm_stack(c.two, tcp_stiffness={"middle": 400.0}), ValueError,
+      r"tcp_stiffness: unknown arms \['middle'\]; robot 'two_arm' has \['left', 'right'\]"),
+     pytest.param(lambda c: arm_stack(c.two, tcp_stiffness={"left": -1.0}), ValueError, r"tcp_stiffness",
+                  id="arm_stack:tcp_stiffness -1",
+                  marks=pytest.mark.xfail(strict=True, reason="ValueError 'stiffness must be finite and >= 0, got "
+                                          "-1.0' (CartesianImpedance's): names neither tcp_stiffness nor the arm")),
+     pytest.param(lambda c: arm_stack(c.two, tcp_stiffness={"left": NAN}), ValueError, r"tcp_stiffness",
+                  id="arm_stack:tcp_stiffness NaN",
+                  marks=pytest.mark.xfail(strict=True, reason="ValueError 'stiffness must be finite and >= 0, got "
+                                          "nan': names neither tcp_stiffness nor the arm")),
+     pytest.param(lambda c: arm_stack(c.two, tcp_stiffness={"left": "400"}), ValueError, r"tcp_stiffness",
+                  id="arm_stack:tcp_stiffness a string",
+                  marks=pytest.mark.xfail(strict=True, reason="ValueError 'stiffness must be a number or an array of "
+                                          "numbers, got '400'': names neither tcp_stiffness nor the arm")),
+     ("avoidance a list", lambda c: arm_stack(c.two, avoidance=[("stiffness", 1.0)]), ValueError,
+      r"avoidance must be a dict of SkeletonAvoidance arguments or None"),
+     ("avoidance stiffness -1", lambda c: arm_stack(c.two, avoidance={"stiffness": -1.0}), ValueError,
+      r"stiffness must be finite and > 0"),
+     ("avoidance master unknown", lambda c: arm_stack(c.two, avoidance={"master": "middle"}), ValueError,
+      r"master must be one of \['left', 'right'\]"),
+     pytest.param(lambda c: arm_stack(c.two, avoidance={"stifness": 100.0}), ValueError, r"avoidance.*'stifness'",
+                  id="arm_stack:avoidance unknown argument",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: SkeletonAvoidance.__init__() got an "
+                                          "unexpected keyword argument 'stifness'")),
+     pytest.param(lambda c: arm_stack(c.two, avoidance={"d_start": 0.2}), ValueError, r"avoidance.*d_start",
+                  id="arm_stack:avoidance d_start",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: SkeletonAvoidance() got multiple values for "
+                                          "keyword argument 'd_start'")),
+     pytest.param(lambda c: arm_stack(c.two, master_levels="no"), ValueError, r"master_levels must be True or False",
+                  id="arm_stack:master_levels a string",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: 'no' is truthy")),
+     )
+
+
+def _arm_push_progress(c):
+    arm_push(c.two, duration=1.3, progress="no")
+
+
+rows("arm_push",
+     ("robot None", lambda c: arm_push(None), ValueError, r"robot must be a wbc\.Robot, got None"),
+     ("robot without arms", lambda c: arm_push(robot(c, arms={}), duration=2.0), ValueError,
+      r"robot 'two_arm' has no arms; arm_push drags an arm's TCP"),
+     ("mode bogus", lambda c: arm_push(c.two, "lqr"), ValueError, r"mode must be one of \('sum', 'qp'\)"),
+     ("duration 0", lambda c: arm_push(c.two, duration=0.0), ValueError, r"duration must be finite and > 0, got 0\.0"),
+     ("duration -1", lambda c: arm_push(c.two, duration=-1.0), ValueError, r"duration must be finite and > 0"),
+     ("duration NaN", lambda c: arm_push(c.two, duration=NAN), ValueError, r"duration must be finite and > 0"),
+     ("duration inf", lambda c: arm_push(c.two, duration=INF), ValueError, r"duration must be finite and > 0"),
+     ("duration a string", lambda c: arm_push(c.two, duration="7"), ValueError, r"duration must be a number > 0"),
+     ("duration True", lambda c: arm_push(c.two, duration=True), ValueError, r"duration must be a number > 0"),
+     pytest.param(lambda c: arm_push(c.two, duration=1.0), ValueError, r"duration .*got 1\.0\b",
+                  id="arm_push:duration 1.0 (too short for the two pushes)",
+                  marks=pytest.mark.xfail(strict=True, reason="ValueError 'duration must be finite and > 0, got "
+                                          "-0.15': the through-arm push's duration 0.55 d - 0.7, not the caller's "
+                                          "1.0; any duration below ~1.28 s fails so")),
+     ("max_force 0", lambda c: arm_push(c.two, duration=2.0, max_force=0.0), ValueError,
+      r"max_force must be finite and > 0"),
+     ("max_force -1", lambda c: arm_push(c.two, duration=2.0, max_force=-1.0), ValueError,
+      r"max_force must be finite and > 0"),
+     ("max_force NaN", lambda c: arm_push(c.two, duration=2.0, max_force=NAN), ValueError,
+      r"max_force must be finite and > 0"),
+     ("max_force inf", lambda c: arm_push(c.two, duration=2.0, max_force=INF), ValueError,
+      r"max_force must be finite and > 0"),
+     ("max_force a string", lambda c: arm_push(c.two, duration=2.0, max_force="40"), ValueError,
+      r"max_force must be a number > 0"),
+     ("max_force True", lambda c: arm_push(c.two, duration=2.0, max_force=True), ValueError,
+      r"max_force must be a number > 0"),
+     ("faults 5", lambda c: arm_push(c.two, duration=2.0, faults=5), ValueError,
+      r"faults must be a wbc\.sim\.faults\.Faults or None, got 5"),
+     ("faults a dict", lambda c: arm_push(c.two, duration=2.0, faults={"delay": 0.01}), ValueError,
+      r"faults must be a wbc\.sim\.faults\.Faults"),
+     ("engine bogus", lambda c: arm_push(c.two, duration=2.0, engine="bullet"), ValueError,
+      r"engine must be one of \('own', 'mujoco'\), got 'bullet'"),
+     ("engine None", lambda c: arm_push(c.two, duration=2.0, engine=None), ValueError, r"engine must be one of"),
+     ("engine 5", lambda c: arm_push(c.two, duration=2.0, engine=5), ValueError, r"engine must be one of"),
+     pytest.param(_arm_push_progress, ValueError, r"progress must be", id="arm_push:progress a string",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: 'no' is truthy and shows the bar (the "
+                                          "1.3 s run takes ~0.25 s)")),
+     )
+
+rows("resistible_force",
+     pytest.param(lambda c: resistible_force(None, "left", c.two.neutral()), ValueError, r"robot must be a wbc\.Robot",
+                  id="resistible_force:robot None",
+                  marks=pytest.mark.xfail(strict=True, reason="AttributeError: 'NoneType' object has no attribute "
+                                          "'frame_id'")),
+     pytest.param(lambda c: resistible_force(c.two, "middle", c.two.neutral()), ValueError,
+                  r"arm must be one of .*'left', 'right'", id="resistible_force:arm unknown",
+                  marks=pytest.mark.xfail(strict=True, reason="KeyError: 'middle'")),
+     pytest.param(lambda c: resistible_force(c.two, 5, c.two.neutral()), ValueError, r"arm must be one of",
+                  id="resistible_force:arm 5", marks=pytest.mark.xfail(strict=True, reason="KeyError: 5")),
+     pytest.param(lambda c: resistible_force(c.two, "left", np.zeros(3)), ValueError, r"q must have shape \(4,\)",
+                  id="resistible_force:q short",
+                  marks=pytest.mark.xfail(strict=True, reason="pinocchio's ValueError 'wrong argument size: "
+                                          "expected 4, got 3': does not name q")),
+     pytest.param(lambda c: resistible_force(c.two, "left", np.full(4, NAN)), ValueError, r"q must be finite",
+                  id="resistible_force:q NaN",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: returns cap (50.0), the NaN levers "
+                                          "skipped")),
+     pytest.param(lambda c: resistible_force(c.two, "left", ["0"] * 4), ValueError, r"q must be an array of 4",
+                  id="resistible_force:q strings",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: the strings are converted to floats")),
+     pytest.param(lambda c: resistible_force(c.two, "left", None), ValueError, r"q must have shape \(4,\)",
+                  id="resistible_force:q None",
+                  marks=pytest.mark.xfail(strict=True, reason="Boost.Python.ArgumentError (a TypeError) from "
+                                          "pinocchio.computeJointJacobians")),
+     pytest.param(lambda c: resistible_force(c.two, "left", c.two.neutral(), 0.0), ValueError,
+                  r"share must be in \(0, 1\]", id="resistible_force:share 0",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: returns 0.0 N")),
+     pytest.param(lambda c: resistible_force(c.two, "left", c.two.neutral(), -0.5), ValueError,
+                  r"share must be in \(0, 1\]", id="resistible_force:share -0.5",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: returns a negative force (-113 N)")),
+     pytest.param(lambda c: resistible_force(c.two, "left", c.two.neutral(), 1.5), ValueError,
+                  r"share must be in \(0, 1\]", id="resistible_force:share 1.5 (over the torque limit)",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: a force whose torque exceeds the limits")),
+     pytest.param(lambda c: resistible_force(c.two, "left", c.two.neutral(), NAN), ValueError, r"share must be",
+                  id="resistible_force:share NaN",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: returns cap (50.0), min() skips the NaN")),
+     pytest.param(lambda c: resistible_force(c.two, "left", c.two.neutral(), "0.5"), ValueError, r"share must be",
+                  id="resistible_force:share a string",
+                  marks=pytest.mark.xfail(strict=True, reason="numpy UFuncTypeError (a TypeError): ufunc 'multiply' "
+                                          "did not contain a loop")),
+     pytest.param(lambda c: resistible_force(c.two, "left", c.two.neutral(), True), ValueError, r"share must be",
+                  id="resistible_force:share True",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted as share 1")),
+     pytest.param(lambda c: resistible_force(c.two, "left", c.two.neutral(), 0.5, 0.0), ValueError,
+                  r"cap must be finite and > 0", id="resistible_force:cap 0",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: returns 0.0 N")),
+     pytest.param(lambda c: resistible_force(c.two, "left", c.two.neutral(), 0.5, -1.0), ValueError,
+                  r"cap must be finite and > 0", id="resistible_force:cap -1",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: returns -1.0 N")),
+     pytest.param(lambda c: resistible_force(c.two, "left", c.two.neutral(), 0.5, NAN), ValueError,
+                  r"cap must be finite and > 0", id="resistible_force:cap NaN",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted: returns nan N")),
+     pytest.param(lambda c: resistible_force(c.two, "left", c.two.neutral(), 0.5, "50"), ValueError,
+                  r"cap must be a number", id="resistible_force:cap a string",
+                  marks=pytest.mark.xfail(strict=True, reason="numpy UFuncTypeError (a TypeError): ufunc 'less' did "
+                                          "not contain a loop")),
+     pytest.param(lambda c: resistible_force(c.two, "left", c.two.neutral(), 0.5, True), ValueError,
+                  r"cap must be a number", id="resistible_force:cap True",
+                  marks=pytest.mark.xfail(strict=True, reason="accepted as a 1 N cap")),
+     )
+
+rows("preview_html",
+     ("robot None", lambda c: viz.preview_html(None), ValueError, r"robot must be a wbc\.Robot, got None"),
+     ("robot a pinocchio Model", lambda c: viz.preview_html(c.two.model), ValueError, r"robot must be a wbc\.Robot"),
+     ("q short", lambda c: viz.preview_html(c.two, np.zeros(3)), ValueError,
+      r"q must have shape \(4,\) for robot 'two_arm', got \(3,\)"),
+     ("q NaN", lambda c: viz.preview_html(c.two, np.full(4, NAN)), ValueError, r"q must be finite"),
+     ("q inf", lambda c: viz.preview_html(c.two, np.full(4, INF)), ValueError, r"q must be finite"),
+     ("q strings", lambda c: viz.preview_html(c.two, ["0"] * 4), ValueError, r"q must be an array of 4 numbers"),
+     ("q bools", lambda c: viz.preview_html(c.two, [True] * 4), ValueError, r"q must be an array of 4 numbers"),
+     ("q 2-D", lambda c: viz.preview_html(c.two, np.zeros((1, 4))), ValueError, r"q must have shape \(4,\)"),
+     ("d_start 0", lambda c: viz.preview_html(c.two, None, None, 0.0), ValueError, r"d_start must be finite and > 0"),
+     ("d_start -1", lambda c: viz.preview_html(c.two, None, None, -1.0), ValueError, r"d_start must be finite and > 0"),
+     ("d_start NaN", lambda c: viz.preview_html(c.two, None, None, NAN), ValueError, r"d_start must be finite and > 0"),
+     ("d_start inf", lambda c: viz.preview_html(c.two, None, None, INF), ValueError, r"d_start must be finite and > 0"),
+     ("d_start a string", lambda c: viz.preview_html(c.two, None, None, "0.3"), ValueError,
+      r"d_start must be a number > 0"),
+     ("d_start True", lambda c: viz.preview_html(c.two, None, None, True), ValueError, r"d_start must be a number > 0"),
+     pytest.param(lambda c: viz.preview_html(c.two, None, c.tmp), ValueError, r"path", id="preview_html:path a folder",
+                  marks=pytest.mark.xfail(strict=True, reason="IsADirectoryError (an OSError) from "
+                                          "Path.write_text")),
+     pytest.param(lambda c: viz.preview_html(c.two, None, c.tmp / "nowhere" / "page.html"), ValueError, r"path",
+                  id="preview_html:path in a missing folder",
+                  marks=pytest.mark.xfail(strict=True, reason="FileNotFoundError (an OSError) from Path.write_text")),
+     pytest.param(lambda c: viz.preview_html(c.two, None, 5), ValueError, r"path must be", id="preview_html:path 5",
+                  marks=pytest.mark.xfail(strict=True, reason="TypeError: expected str, bytes or os.PathLike object, "
+                                          "not int")),
+     )
+
+
 ALL = [p for table in ROWS.values() for p in table]
 
 
-@pytest.mark.parametrize("call, error, match", ALL)
-def test_bad_input(c, call, error, match):
+def _check_row(c, call, error, match):
     if error is None:
         call(c)  # a documented conversion: the call asserts its result
         return
     with pytest.raises(error, match=match):
         call(c)
+
+
+@pytest.mark.parametrize("call, error, match", ALL)
+def test_bad_input(request, c, call, error, match):
+    if request.node.get_closest_marker("xfail") is None:
+        _check_row(c, call, error, match)
+        return
+    try:
+        _check_row(c, call, error, match)
+    except (Exception, pytest.fail.Exception) as exc:
+        # a known gap, its reason in the row: fail with one line, not the traceback pytest would
+        # otherwise format from this long module for each of these rows (~70 ms each)
+        pytest.fail(" ".join(f"{type(exc).__name__}: {exc}".split())[:1000], pytrace=False)
 
 
 def test_the_table_is_large_and_ids_are_distinct():
