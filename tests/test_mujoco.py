@@ -119,3 +119,53 @@ def test_unsupported_joints_are_named():
     robot = build_mobile_arm()
     with pytest.raises(ValueError, match="engine 'mujoco': joint .* is not a 1-DoF"):
         MujocoPlant(robot, 1e-3)
+
+
+REAL = ["baxter", "talos", "g1", "tiago", "pr2", "icub", "dual_panda"]
+
+
+@pytest.mark.parametrize("name", ["talos", "tiago", "pr2"])
+def test_real_robots_locked_joints_and_continuous_joints_map_to_mujoco(name):
+    """Talos and TIAGo with their legs, grippers, hands, wheels and casters locked (joint
+    equalities in MuJoCo), PR2 with continuous forearm and wrist rolls (MuJoCo hinges): MuJoCo's M
+    and bias forces on the independent joints equal pinocchio's on the reduced model, and a state
+    set in MuJoCo reads back unchanged."""
+    from wbc.model.urdf import example_robot_data
+
+    if example_robot_data() is None:
+        pytest.skip("example-robot-data is not installed")
+    robot = wbc.robots.load(name)
+    plant = MujocoPlant(robot, 1e-3)
+    assert plant.locked or name == "pr2"
+    rng = np.random.default_rng(1)
+    data = robot.model.createData()
+    for _ in range(3):
+        q = robot.random_configuration(rng)
+        v = rng.uniform(-0.5, 0.5, robot.nv)
+        plant.reset(q, v)
+        q1, v1 = plant.state()
+        np.testing.assert_allclose(robot.full(q1), robot.full(q), atol=1e-12)
+        np.testing.assert_allclose(v1, v, atol=1e-12)
+        plant.reset(q, np.zeros(robot.nv))
+        M = np.zeros((plant.model.nv, plant.model.nv))
+        mujoco.mj_fullM(plant.model, plant.data, M)
+        qm = robot.full(q)
+        Mp = pin.crba(robot.model, data, qm)
+        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        fixed = set(plant.inertia_fixed)
+        tol = 1e-6 if fixed else 1e-9  # the links whose inertia MuJoCo refused carry 1e-6 of the largest moment
+        np.testing.assert_allclose(M[np.ix_(plant.dof, plant.dof)], Mp, atol=tol * max(1.0, np.abs(Mp).max()))
+        g = pin.computeGeneralizedGravity(robot.model, data, qm)
+        np.testing.assert_allclose(plant.data.qfrc_bias[plant.dof], g, atol=1e-6 * max(1.0, np.abs(g).max()))
+
+
+@pytest.mark.parametrize("mode", ["sum", "qp"])
+@pytest.mark.parametrize("name", REAL)
+def test_real_robots_push_is_contact_free_in_mujoco(name, mode):
+    from wbc.model.urdf import example_robot_data
+
+    if example_robot_data() is None:
+        pytest.skip("example-robot-data is not installed")
+    robot = wbc.robots.load(name)
+    log = wbc.scenarios.arm_push(robot, mode, progress=False, engine="mujoco")
+    assert np.all(np.isfinite(log.tau)) and log.clearance.min() > 0.0
