@@ -52,3 +52,13 @@ def test_a_spec_is_what_the_generator_writes():
 
     committed = (wbc.robots.HERE / "tiago" / "robot.toml").read_text()
     assert generate_specs.generate("tiago")[0] == committed
+
+
+def test_the_guide_quotes_the_current_talos_report():
+    """docs/bring_your_robot.md quotes Talos's report: its summary lines are what the generator says now."""
+    from wbc.robots import generate_specs
+
+    guide = (wbc.robots.HERE.parent / "docs" / "bring_your_robot.md").read_text()
+    report = generate_specs.generate("talos")[1].splitlines()
+    summary = [line for line in report if "segments; worst enclosure" in line or "pairs kept; excluded" in line]
+    assert len(summary) == 2 and all(line in guide for line in summary), summary
