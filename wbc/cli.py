@@ -116,6 +116,7 @@ def cmd_skeleton(args) -> int:
     print(gen.report())
     text = gen.toml(args.output)
     if args.output:
+        Path(args.output).parent.mkdir(parents=True, exist_ok=True)
         Path(args.output).write_text(text)
         print(f"wrote {args.output}")
     else:
