@@ -93,6 +93,7 @@ def test_arms_are_found_on_the_tree(tmp_path):
     (["skeleton", "x.urdf", "--lock", "wheel"], "--lock must be JOINT=VALUE"),
     (["skeleton", "nowhere.urdf"], "urdf: no such file"),
     (["skeleton", "nao"], "robot 'nao' is neither a shipped robot"),
+    (["skeleton", "x.urdf", "--target", "tcp=1,2"], "--target must be FRAME=X,Y,Z"),
 ])
 def test_cli_errors_name_the_fix(argv, message, capsys):
     with pytest.raises(SystemExit) as exc:
@@ -104,3 +105,16 @@ def test_cli_reports_on_a_shipped_robot(capsys):
     assert cli.main(["skeleton", "dual_panda"]) == 0
     out = capsys.readouterr().out
     assert "worst enclosure 100.00 %" in out and "left_panda_link5" in out
+
+
+def test_cli_targets_place_the_neutral(tmp_path, capsys):
+    urdf = primitive_urdf(tmp_path / "prim.urdf")
+    spec = tmp_path / "out" / "robot.toml"
+    assert cli.main(["skeleton", str(urdf), "--lock", "wheel_joint=0", "--samples", "100", "--target",
+                     "left_tcp=0.35,0.35,0.55", "-o", str(spec)]) == 0
+    assert "left_tcp" in spec.read_text().split("[neutral]")[0].rsplit("\n", 2)[-2]  # the neutral comment
+    robot = load_spec(spec)
+    import pinocchio as pin
+
+    pin.framesForwardKinematics(robot.model, robot.data, robot.full(robot.neutral()))
+    assert np.linalg.norm(robot.data.oMf[robot.frame_id("left_tcp")].translation - [0.35, 0.35, 0.55]) < 0.01

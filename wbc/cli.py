@@ -108,9 +108,19 @@ def cmd_skeleton(args) -> int:
             if not arm or not model.existFrame(tcp):
                 raise SystemExit(f"wbc skeleton: --arm must be NAME=TCP_FRAME with a frame of the URDF, got {item!r}")
             arms[arm] = {"joints": generate.arm_chain(model, tcp), "tcp": tcp}
+    targets = {}
+    for item in args.target:
+        frame, _, xyz = item.partition("=")
+        try:
+            targets[frame] = [float(x) for x in xyz.split(",")]
+        except ValueError:
+            targets[frame] = []
+        if not frame or len(targets[frame]) != 3:
+            raise SystemExit(f"wbc skeleton: --target must be FRAME=X,Y,Z (world, m), got {item!r}")
     try:
         gen = generate.skeleton_from_urdf(args.robot, package_dirs=args.package_dir, lock=lock, base=args.base,
-                                          arms=arms, d_start=args.d_start, samples=args.samples, seed=args.seed)
+                                          arms=arms, targets=targets or None, d_start=args.d_start,
+                                          samples=args.samples, seed=args.seed)
     except ValueError as exc:
         raise SystemExit(f"wbc skeleton: {exc}") from None
     print(gen.report())
@@ -169,6 +179,8 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--base", default="fixed", choices=("fixed", "planar", "free"), help="the root link's joint")
     k.add_argument("--arm", action="append", default=[], metavar="NAME=TCP",
                    help="an arm and its TCP frame (default: guessed from the tree's leaf chains)")
+    k.add_argument("--target", action="append", default=[], metavar="FRAME=X,Y,Z",
+                   help="a TCP position (world, m) for the neutral posture (default: the joints' midpoints)")
     k.add_argument("--package-dir", action="append", default=[], help="a folder holding package:// packages")
     k.add_argument("--d-start", type=_positive, default=0.10, help="avoidance distance (m) for the pairs")
     k.add_argument("--samples", type=int, default=2000, help="random configurations for the collision matrix")
