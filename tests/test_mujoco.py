@@ -25,18 +25,23 @@ def test_mass_matrix_and_gravity_are_pinocchios(justin, plant):
     """At random configurations MuJoCo's M and bias forces (at v = 0) on the model's joints equal
     pinocchio's crba and gravity (1e-9): the same URDF, read by two engines."""
     rng = np.random.default_rng(0)
-    data = justin.model.createData()
     for _ in range(5):
-        q = justin.random_configuration(rng)
-        plant.reset(q, np.zeros(justin.nv))
-        M = np.zeros((plant.model.nv, plant.model.nv))
-        mujoco.mj_fullM(plant.model, plant.data, M)
-        qm = justin.full(q)
-        Mp = pin.crba(justin.model, data, qm)
-        Mp = np.triu(Mp) + np.triu(Mp, 1).T
-        np.testing.assert_allclose(M[np.ix_(plant.dof, plant.dof)], Mp, atol=1e-9)
-        g = pin.computeGeneralizedGravity(justin.model, data, qm)
-        np.testing.assert_allclose(plant.data.qfrc_bias[plant.dof], g, atol=1e-9)
+        assert_dynamics_match(justin, plant, justin.random_configuration(rng), 1e-9)
+
+
+def assert_dynamics_match(robot, plant, q, tol):
+    """MuJoCo's M and bias forces at (q, v = 0) on the model's joints equal pinocchio's crba and
+    gravity, to tol relative to their largest entry (absolute below 1)."""
+    data = robot.model.createData()
+    plant.reset(q, np.zeros(robot.nv))
+    M = np.zeros((plant.model.nv, plant.model.nv))
+    mujoco.mj_fullM(plant.model, plant.data, M)
+    qm = robot.full(q)
+    Mp = pin.crba(robot.model, data, qm)
+    Mp = np.triu(Mp) + np.triu(Mp, 1).T
+    np.testing.assert_allclose(M[np.ix_(plant.dof, plant.dof)], Mp, atol=tol * max(1.0, np.abs(Mp).max()))
+    g = pin.computeGeneralizedGravity(robot.model, data, qm)
+    np.testing.assert_allclose(plant.data.qfrc_bias[plant.dof], g, atol=tol * max(1.0, np.abs(g).max()))
 
 
 def test_free_motion_matches_the_own_engine(justin):
@@ -138,7 +143,7 @@ def test_real_robots_locked_joints_and_continuous_joints_map_to_mujoco(name):
     plant = MujocoPlant(robot, 1e-3)
     assert plant.locked or name == "pr2"
     rng = np.random.default_rng(1)
-    data = robot.model.createData()
+    tol = 1e-6 if plant.inertia_fixed else 1e-9  # the links whose inertia MuJoCo refused: 1e-6 of the largest
     for _ in range(3):
         q = robot.random_configuration(rng)
         v = rng.uniform(-0.5, 0.5, robot.nv)
@@ -146,17 +151,7 @@ def test_real_robots_locked_joints_and_continuous_joints_map_to_mujoco(name):
         q1, v1 = plant.state()
         np.testing.assert_allclose(robot.full(q1), robot.full(q), atol=1e-12)
         np.testing.assert_allclose(v1, v, atol=1e-12)
-        plant.reset(q, np.zeros(robot.nv))
-        M = np.zeros((plant.model.nv, plant.model.nv))
-        mujoco.mj_fullM(plant.model, plant.data, M)
-        qm = robot.full(q)
-        Mp = pin.crba(robot.model, data, qm)
-        Mp = np.triu(Mp) + np.triu(Mp, 1).T
-        fixed = set(plant.inertia_fixed)
-        tol = 1e-6 if fixed else 1e-9  # the links whose inertia MuJoCo refused carry 1e-6 of the largest moment
-        np.testing.assert_allclose(M[np.ix_(plant.dof, plant.dof)], Mp, atol=tol * max(1.0, np.abs(Mp).max()))
-        g = pin.computeGeneralizedGravity(robot.model, data, qm)
-        np.testing.assert_allclose(plant.data.qfrc_bias[plant.dof], g, atol=1e-6 * max(1.0, np.abs(g).max()))
+        assert_dynamics_match(robot, plant, q, tol)
 
 
 @pytest.mark.parametrize("mode", ["sum", "qp"])

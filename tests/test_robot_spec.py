@@ -65,12 +65,7 @@ def test_lock_patterns_values_and_errors(tmp_path, urdf):
     pin.framesForwardKinematics(robot.model, robot.data, robot.full(robot.neutral()))
     tcp = robot.model.getFrameId("left_tcp")
     assert np.allclose(robot.data.oMf[tcp].translation, df.oMf[full.getFrameId("left_tcp")].translation)
-    with pytest.raises(wbc.SkeletonError, match=r"lock: 'elbow_\*' matches no joint of the URDF"):
-        spec(tmp_path, urdf, '[lock]\nwheel_joint = 0.0\n"elbow_*" = 0.0')
-    with pytest.raises(wbc.SkeletonError, match=r"lock.left_elbow: 3.0 is outside the joint's limits"):
-        spec(tmp_path, urdf, "[lock]\nwheel_joint = 0.0\nleft_elbow = 3.0")
-    with pytest.raises(wbc.SkeletonError, match=r"lock.left_elbow must be a finite number"):
-        spec(tmp_path, urdf, '[lock]\nwheel_joint = 0.0\nleft_elbow = "x"')
+    # bad lock entries: tests/test_bad_inputs.py
 
 
 def test_planar_base_and_effort_override(tmp_path, urdf):
@@ -79,13 +74,7 @@ def test_planar_base_and_effort_override(tmp_path, urdf):
     assert robot.torque_limit[robot.joint_index("left_elbow")] == 7.5
     ctrl = wbc.scenarios.arm_stack(robot)
     tau = ctrl.compute(robot.neutral(), np.zeros(robot.nv), 0.0)
-    assert tau.shape == (robot.nv,) and np.all(np.isfinite(tau))
-    with pytest.raises(wbc.SkeletonError, match=r"base must be one of \['fixed', 'planar', 'free'\]"):
-        spec(tmp_path, urdf, 'base = "wheeled"')
-    with pytest.raises(wbc.SkeletonError, match=r"effort.left_elbow must be a torque or force limit > 0"):
-        spec(tmp_path, urdf, "[lock]\nwheel_joint = 0.0\n[effort]\nleft_elbow = 0")
-    with pytest.raises(wbc.SkeletonError, match=r"effort: 'nothing' is not a 1-DoF joint"):
-        spec(tmp_path, urdf, "[lock]\nwheel_joint = 0.0\n[effort]\nnothing = 1.0")
+    assert tau.shape == (robot.nv,) and np.all(np.isfinite(tau))  # bad base and effort entries: test_bad_inputs
 
 
 def test_package_locations(tmp_path, urdf):

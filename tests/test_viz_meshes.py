@@ -4,11 +4,7 @@ cannot be drawn skipped and named, the camera fitted to the robot, and HTML of b
 browser draws."""
 
 import base64
-import os
 import re
-import shutil
-import signal
-import subprocess
 from pathlib import Path
 
 import coal
@@ -17,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import umsgpack
+from test_browser import CHROMIUM, screenshot  # the one Chromium screenshot helper
 from wbc.tasks import GravityCompensation, JointPosture
 
 import wbc
@@ -24,7 +21,6 @@ from wbc import viz
 from wbc.model.urdf import example_robot_data, load_urdf, source_of
 
 HTML_CAP = 30_000_000  # bytes: a replay or snapshot of a mesh robot stays below this
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
 
 
 def robots_folder() -> Path:
@@ -301,30 +297,6 @@ def test_replay_and_snapshot_html_carry_the_meshes_within_the_cap(baxter_meshes,
     anim = next(c for c in html_commands(replay) if c["type"] == "set_animation")
     paths = {a["path"] for a in anim["animations"]}
     assert {f"/robot/{name}" for name in meshes} <= paths
-
-
-def screenshot(html: Path, png: Path, profile: Path, budget_ms: int, attempts: int = 3) -> np.ndarray:
-    """Chromium's headless screenshot of a page; a run that hangs is killed (with its children) and
-    tried again with a new profile."""
-    from matplotlib.image import imread
-
-    for attempt in range(attempts):
-        user_dir = profile.with_name(f"{profile.name}_{attempt}")
-        user_dir.mkdir()
-        cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-               "--use-angle=swiftshader", "--no-first-run", "--disable-background-networking",
-               "--disable-component-update", "--disable-sync", "--disable-dev-shm-usage",
-               f"--user-data-dir={user_dir}", f"--virtual-time-budget={budget_ms}", "--window-size=1000,700",
-               f"--screenshot={png}", html.as_uri()]
-        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-        try:
-            proc.wait(timeout=120)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        if png.exists():
-            return imread(png)[..., :3]
-    raise AssertionError(f"Chromium wrote no screenshot of {html.name} in {attempts} attempts")
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed")
