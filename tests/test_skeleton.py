@@ -1,5 +1,6 @@
 """Skeleton spec validation (every error names its entry) and pair filtering."""
 
+import numpy as np
 import pytest
 import wbc.robots
 
@@ -102,3 +103,19 @@ def test_pair_table_lists_every_pair(justin):
     text = justin.skeleton.table()
     assert len(text.splitlines()) == 1 + len(justin.skeleton.pairs)
     assert "left_hand" in text and "right_fore" in text
+
+
+def test_pair_table_keeps_long_names_in_columns():
+    """G1's link names run to 26 characters: every column starts at the same offset on every row."""
+    from wbc.model.urdf import example_robot_data
+
+    if example_robot_data() is None:
+        pytest.skip("example-robot-data is not installed")
+    sk = wbc.robots.load("g1").skeleton
+    assert max(len(p.a) for p in sk.pairs) > 14
+    d = np.linspace(0.1, 1.0, len(sk.pairs))
+    rows = sk.table(d, d - 0.05).splitlines()
+    second = rows[0].index("segment b")
+    for row, p in zip(rows[1:], sk.pairs, strict=True):
+        assert row[second - 2:second] == "  " and row[second:].startswith(p.b)
+        assert len(row) == len(rows[1])  # the numbers end in one column
