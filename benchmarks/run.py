@@ -224,15 +224,18 @@ def markdown(res: dict) -> str:
                   "skeleton `wbc skeleton` generated (Justin's is the paper's, by hand), the smallest share of its "
                   "mesh vertices inside the capsules (neutral and two random configurations), and the push "
                   "scenario `wbc.scenarios.arm_push` (a hand drags the right TCP through the left arm, then into "
-                  "the torso): its smallest clearance over all pairs and the control tick replayed along it, each "
-                  "mode along its own run, one after the other.", "",
-                  "| robot | nv | segments | pairs | enclosed | min clearance sum / qp (m) | sum median, p99 (us) "
+                  "the torso): its smallest clearance over all pairs, the smallest between the pushed arm and the "
+                  "rest of the robot, and the control tick replayed along it, each mode along its own run, one "
+                  "after the other.", "",
+                  "| robot | nv | segments | pairs | enclosed | min clearance sum / qp (m) "
+                  "| pushed arm to the rest, sum / qp (m) | sum median, p99 (us) "
                   "| qp median, p99 (us) | pairs within d_start (mean, qp run) |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for r in res["robots"]:
             enc = f"{100 * r['worst_enclosure']:.2f} %" if "worst_enclosure" in r else "by hand"
             lines.append(f"| {r['robot']} | {r['nv']} | {r['segments']} | {r['pairs']} | {enc} "
                          f"| {r['sum']['min_clearance']:.3f} / {r['qp']['min_clearance']:.3f} "
+                         f"| {r['sum']['pushed_arm_clearance']:.3f} / {r['qp']['pushed_arm_clearance']:.3f} "
                          f"| {r['sum']['median_us']:.1f}, {r['sum']['p99_us']:.1f} "
                          f"| {r['qp']['median_us']:.1f}, {r['qp']['p99_us']:.1f} | {r['qp']['active_pairs']:.1f} |")
     lines += ["", "Raw numbers: `benchmarks/results.json`.", ""]
