@@ -6,11 +6,16 @@ Numbers are ints and floats (Python's or numpy's) and arrays of them; a bool is 
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
+import pinocchio as pin
 
 
-def _numbers(name: str, value, what: str) -> np.ndarray:
-    """value as a float array, or a ValueError naming it for bools, strings and non-numbers."""
+def numbers(name: str, value, what: str) -> np.ndarray:
+    """value as a float array of any shape, or a ValueError "<name> must be <what>, got ..." for
+    bools, strings and non-numbers (the caller checks the shape and the range)."""
     if isinstance(value, bool | np.bool_ | str | bytes):
         raise ValueError(f"{name} must be {what}, got {value!r}")
     try:
@@ -24,7 +29,7 @@ def _numbers(name: str, value, what: str) -> np.ndarray:
 
 def nonnegative(name: str, value, size: int | None = None) -> np.ndarray:
     """value as a float array, broadcast to (size,) if size is given; finite and >= 0."""
-    arr = _numbers(name, value, "a number or an array of numbers")
+    arr = numbers(name, value, "a number or an array of numbers")
     if size is not None:
         if arr.ndim == 0:
             arr = np.full(size, float(arr))
@@ -37,7 +42,7 @@ def nonnegative(name: str, value, size: int | None = None) -> np.ndarray:
 
 def positive(name: str, value) -> float:
     """value as a finite float > 0 (a single number)."""
-    arr = _numbers(name, value, "a number > 0")
+    arr = numbers(name, value, "a number > 0")
     if arr.ndim != 0:
         raise ValueError(f"{name} must be a single number > 0, got {value!r}")
     x = float(arr)
@@ -65,12 +70,23 @@ def scalar(name: str, value) -> float:
     return float(arr)
 
 
-def finite(name: str, value) -> float:
-    """value as a finite float of any sign (a single number)."""
-    arr = _numbers(name, value, "a finite number")
+def finite(name: str, value, unit: str | None = None) -> float:
+    """value as a finite float of any sign (a single number; Python's or numpy's, not a bool);
+    unit, if given, is named in the message: "<name> must be a finite number (<unit>), got ..."."""
+    what = "a finite number" if unit is None else f"a finite number ({unit})"
+    arr = numbers(name, value, what)
     if arr.ndim != 0 or not np.isfinite(arr):
-        raise ValueError(f"{name} must be a single finite number, got {value!r}")
+        raise ValueError(f"{name} must be {what}, got {value!r}")
     return float(arr)
+
+
+def flag(name: str, value, none: bool = False) -> bool | None:
+    """value as a bool (Python's or numpy's; not 0, 1 or a string such as "no"); None too if none."""
+    if none and value is None:
+        return None
+    if not isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be True or False{' or None' if none else ''}, got {value!r}")
+    return bool(value)
 
 
 def integer(name: str, value, minimum: int = 0) -> int:
@@ -85,6 +101,25 @@ def string(what: str, value) -> str:
     if not isinstance(value, str) or not value:
         raise ValueError(f"{what} must be a non-empty string, got {value!r}")
     return value
+
+
+def check_model(model, what: str = "model") -> pin.Model:
+    """model if it is a pinocchio.Model (not a wbc.Robot: pass its .model)."""
+    if not isinstance(model, pin.Model):
+        raise ValueError(f"{what} must be a pinocchio.Model, got {model!r}")
+    return model
+
+
+def output_file(name: str, value) -> Path:
+    """value as the Path of a file to write: a str or os.PathLike, not a folder, in a folder that exists."""
+    if not isinstance(value, str | os.PathLike) or not str(value):
+        raise ValueError(f"{name} must be a file path (a str or os.PathLike), got {value!r}")
+    path = Path(value)
+    if path.is_dir():
+        raise ValueError(f"{name} must be a file path, got the folder {str(path)!r}")
+    if not path.parent.is_dir():
+        raise ValueError(f"{name}: no such folder {str(path.parent)!r} to write {path.name!r} in")
+    return path
 
 
 def check_robot(robot, what: str = "robot"):
@@ -122,7 +157,7 @@ def check_same_robot(task, state) -> None:
 
 def vector(name: str, value, size: int) -> np.ndarray:
     """value as a float array of shape (size,) with finite entries of any sign."""
-    arr = _numbers(name, value, f"{size} finite numbers")
+    arr = numbers(name, value, f"{size} finite numbers")
     if arr.shape != (size,) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be {size} finite numbers, got {value!r}")
     return arr

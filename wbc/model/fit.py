@@ -23,7 +23,7 @@ import pinocchio as pin
 from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.distance import pdist
 
-from wbc.checks import integer, positive, scalar
+from wbc.checks import check_model, integer, numbers, positive, scalar, vector
 
 RADIUS_FLOOR = 1e-4  # m, smallest radius of a fitted capsule (a single point or points on a line)
 INFLATE = 1e-6  # relative growth of a fitted radius, so that rounding leaves no input point outside
@@ -108,23 +108,15 @@ class CapsuleFit:
 
 
 def _vector(name: str, value) -> np.ndarray:
-    """value as a finite float array of shape (3,), read-only."""
-    try:
-        v = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be 3 finite numbers, got {value!r}") from None
-    if v.shape != (3,) or not np.all(np.isfinite(v)):
-        raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
+    """value as a new finite float array of shape (3,), read-only (numbers, not bools or strings)."""
+    v = vector(name, value, 3).copy()
     v.flags.writeable = False
     return v
 
 
 def _points(name: str, value) -> np.ndarray:
-    """value as a finite float array of shape (n, 3), n >= 1."""
-    try:
-        p = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite array of shape (n, 3), n >= 1, got {value!r}") from None
+    """value as a finite float array of shape (n, 3), n >= 1 (numbers, not bools or strings)."""
+    p = numbers(name, value, "a finite array of shape (n, 3), n >= 1")
     if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0 or not np.all(np.isfinite(p)):
         raise ValueError(f"{name} must be a finite array of shape (n, 3), n >= 1, got shape {p.shape}")
     return p
@@ -731,8 +723,7 @@ def fit_capsules(model: pin.Model, collision: pin.GeometryModel, visual: pin.Geo
     across the capsule axis or by groups of its geometries, in up to max_split capsules, if that lowers
     its total capsule volume by >= 25 %. directions: see :func:`enclosing_capsule`.
     """
-    if not isinstance(model, pin.Model):
-        raise ValueError(f"model must be a pinocchio.Model, got {model!r}")
+    check_model(model)
     for name, geometry in (("collision", collision), ("visual", visual)):
         if not (isinstance(geometry, pin.GeometryModel) or (name == "visual" and geometry is None)):
             raise ValueError(f"{name} must be a pinocchio.GeometryModel{' or None' * (name == 'visual')}, "

@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import integer, positive
+from wbc.checks import check_model, check_robot, integer, positive, scalar, string
 from wbc.model.fit import CapsuleFit, fit_capsules
 from wbc.model.matrix import Exclusion, collision_matrix, pair_clearance, sample_pairs
-from wbc.model.neutral import Neutral, find_neutral
-from wbc.model.robot import Robot
+from wbc.model.neutral import Neutral, check_targets, find_neutral
+from wbc.model.robot import Robot, arm_specs
 from wbc.model.skeleton import Segment
 from wbc.model.spec import DIGITS, toml_key, toml_number, toml_str
 from wbc.model.urdf import UrdfSource, build, default_package_dirs, geometry, package_share, source_of
@@ -84,6 +84,9 @@ def _continuous(model: pin.Model) -> list[str]:
 def arm_chain(model: pin.Model, frame: str) -> list[str]:
     """The 1-DoF joints from the frame's body up to (not including) the first joint with another
     moving child: the arm that carries the frame."""
+    check_model(model)
+    if not isinstance(frame, str) or not model.existFrame(frame):
+        raise ValueError(f"frame: unknown frame {frame!r}; the model's frames are {[f.name for f in model.frames]}")
     children: dict[int, list[int]] = {}
     for j in range(1, model.njoints):
         children.setdefault(model.parents[j], []).append(j)
@@ -101,6 +104,7 @@ def arm_chain(model: pin.Model, frame: str) -> list[str]:
 def detect_arms(model: pin.Model) -> dict[str, dict]:
     """Arms guessed from the tree: every leaf chain of >= MIN_ARM_JOINTS 1-DoF joints, its TCP the
     deepest frame on its last body; named "left"/"right" when the TCP's name says so."""
+    check_model(model)
     has_child = {model.parents[j] for j in range(1, model.njoints)}
     arms: dict[str, dict] = {}
     for leaf in (j for j in range(1, model.njoints) if j not in has_child):
@@ -145,6 +149,12 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     """
     d_start = positive("d_start", d_start)
     samples = integer("samples", samples, minimum=1)
+    seed = integer("seed", seed)
+    margin = scalar("margin", margin)
+    arms = None if arms is None else arm_specs(arms)
+    check_targets(targets)
+    if name is not None:
+        string("name", name)
     source = source_of(urdf, package_dirs, lock, base)
     name = source.path.stem if name is None else name
     model, mimic, offset = build(source)
@@ -154,7 +164,7 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     if not fits:
         raise ValueError(f"urdf {str(source.path)!r}: no link has a collision or visual shape to fit capsules to")
     segments = _segments(fits)
-    arms = detect_arms(model) if arms is None else {k: dict(v) for k, v in arms.items()}
+    arms = detect_arms(model) if arms is None else arms
     unbounded = _continuous(model)
     bare = Robot(model, segments, pairs=[], coupling=mimic, coupling_offset=offset, arms=arms, name=name,
                  source=source)
@@ -300,7 +310,10 @@ def enclosure(robot: Robot, configurations: int = 4, seed: int = 0, tol: float =
     from wbc.model.fit import shape_points
     from wbc.model.matrix import endpoints
 
+    check_robot(robot)
     configurations = integer("configurations", configurations)
+    seed = integer("seed", seed)
+    tol = scalar("tol", tol)
     model, sk = robot.model, robot.skeleton
     collision, visual = robot.geometry("collision"), robot.geometry("visual")
     with_collision = {model.frames[go.parentFrame].name for go in collision.geometryObjects}
@@ -346,7 +359,8 @@ def enclosure_text(robot: Robot, configurations: int = 4) -> str:
 
 
 def preview(robot: Robot, path: str | Path | None = None) -> str:
-    """A self-contained HTML preview of a robot's capsules over its meshes at its neutral posture."""
+    """A self-contained HTML preview of a robot's capsules over its meshes at its neutral posture,
+    written to path (a file in an existing folder) if given."""
     from wbc.viz.viewer import preview_html
 
-    return preview_html(robot, robot.neutral(), path)
+    return preview_html(check_robot(robot), robot.neutral(), path)

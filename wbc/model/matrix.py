@@ -24,9 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_robot, integer, positive
+from wbc.checks import check_robot, integer, numbers, positive
 from wbc.collision.geometry import closest_points
-from wbc.model.skeleton import Segment, build_skeleton, chain_neighbours
+from wbc.model.skeleton import Segment, _pair_list, _pair_names, build_skeleton, chain_neighbours
 
 REASONS = ("adjacent", "neutral", "always", "never")
 TOUCH = 0.01  #: clearance (m) counted as touching for the "always" rule
@@ -93,11 +93,24 @@ def endpoints(robot, skeleton, q: np.ndarray, data: pin.Data | None = None) -> t
 
 def pair_clearance(robot, segments: Sequence[Segment], names: Sequence[tuple[str, str]], q: np.ndarray,
                    data: pin.Data | None = None) -> np.ndarray:
-    """(pairs,) clearance d - r_a - r_b (m) of the named pairs of segments at configuration q (nq,)."""
+    """(pairs,) clearance d - r_a - r_b (m) of the named pairs of segments at configuration q (nq,).
+
+    names: pairs of two distinct segment names (either order; chain neighbours too)."""
+    check_robot(robot)
+    q = robot.check_configuration(q)
     sk = build_skeleton(robot.model, segments, pairs=[])
     index = {s.name: k for k, s in enumerate(sk.segments)}
-    i = np.array([index[a] for a, _ in names], dtype=np.int64)
-    j = np.array([index[b] for _, b in names], dtype=np.int64)
+    i, j = [], []
+    for k, p in enumerate(_pair_list(names, "names")):
+        a, b = _pair_names(p, f"names[{k}]")
+        for n in (a, b):
+            if n not in index:
+                raise ValueError(f"names[{k}] ({a!r}, {b!r}): unknown segment {n!r}; segments are {list(index)}")
+        if a == b:
+            raise ValueError(f"names[{k}] ({a!r}, {b!r}): a segment cannot be paired with itself")
+        i.append(index[a])
+        j.append(index[b])
+    i, j = np.array(i, dtype=np.int64), np.array(j, dtype=np.int64)
     A, B = endpoints(robot, sk, q, data)
     return closest_points(A[i], B[i], A[j], B[j])[4] - sk.radius[i] - sk.radius[j]
 
@@ -141,19 +154,31 @@ def collision_matrix(sampled: PairSamples, neutral: np.ndarray, d_start: float,
         d_start: the avoidance's activation clearance (m) for the "never" rule.
         always: the fraction of samples in contact above which a pair is "always" in contact.
     """
+    if not isinstance(sampled, PairSamples):
+        raise ValueError(f"sampled must be a wbc.model.matrix.PairSamples (sample_pairs' output), got "
+                         f"{type(sampled).__name__}")
     d_start = positive("d_start", d_start)
     always = positive("always", always)
     if always > 1.0:
         raise ValueError(f"always must be a fraction in (0, 1], got {always!r}")
-    neutral = np.asarray(neutral, dtype=float)
-    if neutral.shape != (len(sampled.names),):
-        raise ValueError(f"neutral must be one clearance per sampled pair ({len(sampled.names)},), got {neutral.shape}")
-    n = sampled.clearance.shape[0]
+    pairs = len(sampled.names)
+    neutral = numbers("neutral", neutral, f"one clearance per sampled pair ({pairs},) (m)")
+    if neutral.shape != (pairs,):
+        raise ValueError(f"neutral must be one clearance per sampled pair ({pairs},), got {neutral.shape}")
+    if not np.all(np.isfinite(neutral)):
+        raise ValueError(f"neutral must be finite clearances (m), got {neutral}")
+    clearance = numbers("sampled.clearance", sampled.clearance, f"clearances of shape (samples, {pairs}) (m)")
+    if clearance.ndim != 2 or clearance.shape[1] != pairs:
+        raise ValueError(f"sampled.clearance must have shape (samples, {pairs}), got {clearance.shape}")
+    n = clearance.shape[0]
     if n == 0:
         raise ValueError("sampled: holds no samples; draw at least one configuration (sample_pairs(samples >= 1))")
-    contacts = (sampled.clearance <= 0.0).sum(axis=0)
-    touching = (sampled.clearance <= TOUCH).sum(axis=0)
-    lowest = sampled.clearance.min(axis=0)
+    if not np.all(np.isfinite(clearance)):
+        raise ValueError(f"sampled.clearance must be finite (m), got {int((~np.isfinite(clearance)).sum())} NaN or "
+                         "inf entries")
+    contacts = (clearance <= 0.0).sum(axis=0)
+    touching = (clearance <= TOUCH).sum(axis=0)
+    lowest = clearance.min(axis=0)
     kept: list[tuple[str, str]] = []
     out = [Exclusion(a, b, "adjacent", 0, n, float("nan")) for a, b in sampled.adjacent]
     for k, (a, b) in enumerate(sampled.names):

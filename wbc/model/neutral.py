@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_robot, integer, nonnegative, vector
+from wbc.checks import check_robot, integer, scalar, vector
 from wbc.collision.geometry import closest_points
 from wbc.model.matrix import endpoints
 from wbc.model.skeleton import Segment, build_skeleton
@@ -67,7 +67,11 @@ def _point_jacobian(robot, data: pin.Data, joint: int, p: np.ndarray) -> np.ndar
 
 def _solve(J: np.ndarray, e: np.ndarray, pull: np.ndarray, damping: float) -> np.ndarray:
     """Damped least squares for J dq = e, plus the pull in J's null space."""
-    dq = np.linalg.solve(J.T @ J + damping ** 2 * np.eye(J.shape[1]), J.T @ e)
+    try:
+        dq = np.linalg.solve(J.T @ J + damping ** 2 * np.eye(J.shape[1]), J.T @ e)
+    except np.linalg.LinAlgError:  # damping 0 only
+        raise ValueError(f"damping must be > 0 here: J^T J of the {J.shape[0]} rows of a step (targets, pairs "
+                         f"below the margin; joints held at a bound leave it) is singular, got {damping!r}") from None
     return dq + pull - np.linalg.pinv(J, rcond=1e-6) @ (J @ pull)
 
 
@@ -77,6 +81,16 @@ def _blocked(robot, q: np.ndarray, dq: np.ndarray, qlo: np.ndarray, qhi: np.ndar
     at_low = robot.limited & (q[k] <= qlo[k] + 1e-12) & (dq < 0.0)
     at_high = robot.limited & (q[k] >= qhi[k] - 1e-12) & (dq > 0.0)
     return at_low | at_high
+
+
+def check_targets(targets) -> dict[str, np.ndarray]:
+    """{frame: position (3,) m} of a targets mapping (None: no targets), or a ValueError naming it;
+    whether the frames exist is the robot's check."""
+    if targets is None:
+        return {}
+    if not isinstance(targets, Mapping):
+        raise ValueError(f"targets must be a mapping {{frame: world position (3,) m}} or None, got {targets!r}")
+    return {f: vector(f"targets[{f!r}] (m)", p, 3) for f, p in targets.items()}
 
 
 def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[str, str]] = (),
@@ -91,24 +105,32 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
         margin: the clearance (m) every pair must reach.
         limit_margin: the fraction of each joint's range kept free at either end.
         iterations: the most steps taken.
-        damping: lambda of the damped least squares.
+        damping: lambda of the damped least squares; 0 (plain least squares) needs at least as many
+            rows (3 per target, 1 per pair) as the robot has velocity coordinates.
     """
     check_robot(robot)
-    margin = float(nonnegative("margin", margin))
-    limit_margin = float(nonnegative("limit_margin", limit_margin))
+    margin = scalar("margin", margin)
+    limit_margin = scalar("limit_margin", limit_margin)
     if limit_margin >= 0.5:
         raise ValueError(f"limit_margin must be a fraction of the range in [0, 0.5), got {limit_margin!r}")
     iterations = integer("iterations", iterations)
-    damping = float(nonnegative("damping", damping))
-    targets = dict(targets or {})
-    goal = {f: vector(f"targets[{f!r}] (m)", p, 3) for f, p in targets.items()}
+    damping = scalar("damping", damping)
+    goal = check_targets(targets)
     frames = [f.name for f in robot.model.frames]
     unknown = [f for f in goal if f not in frames]
     if unknown:
         raise ValueError(f"targets: unknown frames {unknown}; frames are {frames}")
     fids = {f: robot.frame_id(f) for f in goal}
+    if not segments and pairs is not None and not (isinstance(pairs, Sequence) and not isinstance(pairs, str)
+                                                   and len(pairs) == 0):
+        raise ValueError(f"pairs must be empty without segments (pairs name segments), got {pairs!r}; pass the "
+                         "segments too")
     sk = build_skeleton(robot.model, segments, pairs) if segments else None
     idx = sk.pair_index if sk is not None else np.zeros((0, 2), dtype=np.int64)
+    rows = 3 * len(goal) + len(idx)
+    if damping == 0.0 and 0 < rows < robot.nv:
+        raise ValueError(f"damping must be > 0 with fewer task rows ({rows}: 3 per target, 1 per pair) than the "
+                         f"robot's {robot.nv} velocity coordinates (J^T J is singular), got {damping!r}")
     lo_q, hi_q = robot.lower, robot.upper
     bounded = np.isfinite(lo_q) & np.isfinite(hi_q)
     width = np.where(bounded, hi_q - lo_q, 0.0)

@@ -24,9 +24,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from wbc.checks import check_model, finite
 from wbc.collision.geometry import closest_points
 from wbc.model.skeleton import Pair, Segment, Skeleton, SkeletonError, build_skeleton
-from wbc.model.urdf import UrdfSource, default_package_dirs
+from wbc.model.urdf import UrdfSource, check_source, default_package_dirs
 from wbc.model.urdf import geometry as urdf_geometry
 
 
@@ -51,12 +52,29 @@ def _mapping(what: str, value) -> dict:
     return dict(value)
 
 
-def _finite(what: str, value) -> float:
-    """value as a finite float; bools and strings are not numbers."""
-    if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.integer | np.floating) \
-            or not np.isfinite(value):
-        raise ValueError(f"{what} must be a finite number, got {value!r}")
-    return float(value)
+def arm_specs(arms: Mapping[str, Mapping] | None) -> dict[str, dict]:
+    """{arm: {"joints": [...], "tcp": frame}} copied from an arms mapping (None: no arms), each entry
+    checked for its form (a mapping of a non-empty list of distinct joint names and a tcp); whether
+    the joints and frames exist is :class:`Robot`'s check."""
+    out = {}
+    for arm, spec in _mapping("arms", arms).items():
+        where = f"arms[{arm!r}]"
+        if not arm:
+            raise ValueError(f"arms: arm names must be non-empty strings, got {arm!r}")
+        if not isinstance(spec, Mapping):
+            raise ValueError(f"{where} must be a mapping {{'joints': [joint names], 'tcp': frame}}, got {spec!r}")
+        keys = set(spec)
+        if keys != {"joints", "tcp"}:
+            raise ValueError(f"{where}: missing keys {sorted({'joints', 'tcp'} - keys)}, unknown keys "
+                             f"{sorted(str(k) for k in keys - {'joints', 'tcp'})}; an arm has 'joints' and 'tcp'")
+        names = spec["joints"]
+        if isinstance(names, str) or not isinstance(names, Sequence) or not names \
+                or not all(isinstance(j, str) for j in names):
+            raise ValueError(f"{where}: joints must be a non-empty list of joint names, got {names!r}")
+        if len(set(names)) != len(names):
+            raise ValueError(f"{where}: joints lists a joint twice: {list(names)}")
+        out[arm] = dict(spec)
+    return out
 
 
 def _link_of(model: pin.Model, j: int) -> str:
@@ -102,8 +120,9 @@ class Robot:
         urdf_path: where the model came from, if from a file (it must exist).
         name: the robot's name.
         source: how the model was built from its URDF (package folders, locked joints, base), see
-            :class:`wbc.model.urdf.UrdfSource`; it sets urdf_path. Without it, package:// URIs of
-            urdf_path's meshes are looked up in the URDF's ancestor folders.
+            :class:`wbc.model.urdf.UrdfSource`; it sets urdf_path (give one of the two), and building
+            it must give the model's joints. Without it, package:// URIs of urdf_path's meshes are
+            looked up in the URDF's ancestor folders.
         d_start: the avoidance distance (m) the skeleton's pairs were chosen for (pairs that never
             come within it were excluded); ``robot.d_start``, None when not given.
 
@@ -114,9 +133,10 @@ class Robot:
     not positive semi-definite, or a mass matrix that is not positive definite at the neutral
     posture; coupling, arms and neutral entries that name unknown joints or frames or give values
     that are not finite numbers (bools are not numbers), a neutral value outside its joint's
-    limits; and a skeleton pair whose capsules overlap at the neutral posture (exclude it, or
-    change the radii or the neutral posture). A skeleton without pairs is accepted and works end
-    to end (nothing to avoid).
+    limits; a source that is not valid (:func:`wbc.model.urdf.check_source`) or not the model's;
+    and a skeleton pair whose capsules overlap at the neutral posture (exclude it, or change the
+    radii or the neutral posture). A skeleton without pairs is accepted and works end to end
+    (nothing to avoid).
     """
 
     def __init__(self, model: pin.Model, segments: Sequence[Segment],
@@ -128,22 +148,23 @@ class Robot:
                  neutral: Mapping[str, float] | None = None,
                  urdf_path: str | Path | None = None, name: str = "robot", source: UrdfSource | None = None,
                  d_start: float | None = None):
-        if not isinstance(model, pin.Model):
-            raise ValueError(f"model must be a pinocchio.Model, got {type(model).__name__}")
+        check_model(model)
         if model.nv == 0:
             raise ValueError("model: has no moving joints")
         if not isinstance(name, str) or not name:
             raise ValueError(f"name must be a non-empty string, got {name!r}")
         if source is not None:
-            if not isinstance(source, UrdfSource):
-                raise ValueError(f"source must be a wbc.model.urdf.UrdfSource or None, got {source!r}")
+            if urdf_path is not None:
+                raise ValueError(f"urdf_path and source conflict: give one (source sets urdf_path to source.path), "
+                                 f"got urdf_path={urdf_path!r} and a source")
+            check_source(source, model)
             urdf_path = source.path
         if urdf_path is not None:
             if not isinstance(urdf_path, str | os.PathLike) or not Path(urdf_path).is_file():
                 raise ValueError(f"urdf_path: no such file {urdf_path!r}")
         self.name = name
         #: the avoidance distance (m) the pairs were chosen for, or None
-        self.d_start = None if d_start is None else _finite("d_start", d_start)
+        self.d_start = None if d_start is None else finite("d_start", d_start)
         if self.d_start is not None and self.d_start <= 0:
             raise ValueError(f"d_start must be > 0 (m) or None, got {d_start!r}")
         self.model = model
@@ -163,9 +184,9 @@ class Robot:
                                      f"got [{lo}, {hi}]")
         coupling = _mapping("coupling", coupling)
         for cj, terms in coupling.items():
-            coupling[cj] = {j: _finite(f"coupling of {cj!r}: coefficient of {j!r}", c)
+            coupling[cj] = {j: finite(f"coupling of {cj!r}: coefficient of {j!r}", c)
                             for j, c in _mapping(f"coupling of {cj!r}", terms).items()}
-        offset = {cj: _finite(f"coupling_offset of {cj!r}", x)
+        offset = {cj: finite(f"coupling_offset of {cj!r}", x)
                   for cj, x in _mapping("coupling_offset", coupling_offset).items()}
         for cj, terms in coupling.items():
             if cj not in model_joints:
@@ -252,14 +273,14 @@ class Robot:
                              model.joints[jid[j]].shortname() != "JointModelSphericalZYX" for j in model_joints)
         self.skeleton: Skeleton = build_skeleton(model, segments, pairs, exclude)
         self.arms: dict[str, Arm] = {}
-        for arm, spec in _mapping("arms", arms).items():
+        for arm, spec in arm_specs(arms).items():
             self.arms[arm] = self._arm(arm, spec)
         self._neutral = self.reduce(pin.neutral(model))
         for j, value in _mapping("neutral", neutral).items():
             if j not in self._q_col or not _scalar_joint(model, jid[j]):
                 raise ValueError(f"neutral: {j!r} must be an independent 1-DoF joint; they are "
                                  f"{[n for n in self.joint_names if _scalar_joint(model, jid[n])]}")
-            x = _finite(f"neutral of {j!r}", value)
+            x = finite(f"neutral of {j!r}", value)
             lo, hi = self.lower[self._q_col[j]], self.upper[self._q_col[j]]
             if not lo <= x <= hi:
                 raise ValueError(f"neutral of {j!r}: {x} is outside the joint's limits [{lo}, {hi}]")
@@ -267,25 +288,11 @@ class Robot:
         self._check_dynamics()
         self._check_clearance()
 
-    def _arm(self, arm, spec) -> Arm:
-        """The Arm of an arms entry, validated."""
+    def _arm(self, arm: str, spec: dict) -> Arm:
+        """The Arm of an arms entry checked by :func:`arm_specs`: its joints and tcp on this robot."""
         where = f"arms[{arm!r}]"
-        if not isinstance(arm, str) or not arm:
-            raise ValueError(f"arms: arm names must be non-empty strings, got {arm!r}")
-        if not isinstance(spec, Mapping):
-            raise ValueError(f"{where} must be a mapping {{'joints': [joint names], 'tcp': frame}}, got {spec!r}")
-        keys = set(spec)
-        if keys != {"joints", "tcp"}:
-            raise ValueError(f"{where}: missing keys {sorted({'joints', 'tcp'} - keys)}, unknown keys "
-                             f"{sorted(str(k) for k in keys - {'joints', 'tcp'})}; an arm has 'joints' and 'tcp'")
-        names = spec["joints"]
-        if isinstance(names, str) or not isinstance(names, Sequence) or not names \
-                or not all(isinstance(j, str) for j in names):
-            raise ValueError(f"{where}: joints must be a non-empty list of joint names, got {names!r}")
-        if len(set(names)) != len(names):
-            raise ValueError(f"{where}: joints lists a joint twice: {list(names)}")
         joints = []
-        for j in names:
+        for j in spec["joints"]:
             if j not in self._v_col:
                 raise ValueError(f"{where}: unknown or coupled joint {j!r}; the robot's joints are {self.joint_names}")
             joints.append(self._v_col[j])

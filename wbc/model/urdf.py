@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from wbc.checks import check_model, finite
+
 BASES = ("fixed", "planar", "free")  #: how the URDF's root link is attached to the world
 GEOMETRY_KINDS = ("visual", "collision")
 
@@ -100,14 +102,13 @@ def share_dirs() -> tuple[Path, ...]:
 
 def expand_lock(model: pin.Model, lock: Mapping[str, float], what: str = "lock") -> dict[str, float]:
     """{joint: value} from {joint name or glob pattern (``*finger*``): value}; every key must match
-    a joint of the model with one degree of freedom (revolute, prismatic, or continuous)."""
+    a joint of the model with one degree of freedom (revolute, prismatic, or continuous). Values
+    are numbers (Python's or numpy's; not bools)."""
+    check_model(model)
+    values = _lock_values(what, lock)
     names = list(model.names)[1:]
     out: dict[str, float] = {}
-    for key, value in lock.items():
-        if not isinstance(key, str):
-            raise ValueError(f"{what}: keys must be joint names or patterns, got {key!r}")
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            raise ValueError(f"{what}.{key} must be a finite number (rad or m), got {value!r}")
+    for key, value in values.items():
         matched = [n for n in names if fnmatch.fnmatchcase(n, key)]
         if not matched:
             raise ValueError(f"{what}: {key!r} matches no joint of the URDF; its joints are {names}")
@@ -116,13 +117,47 @@ def expand_lock(model: pin.Model, lock: Mapping[str, float], what: str = "lock")
                 raise ValueError(f"{what}: joint {n!r} ({model.joints[model.getJointId(n)].shortname()}) has "
                                  f"{model.joints[model.getJointId(n)].nv} degrees of freedom; only 1-DoF joints "
                                  "can be locked")
-            out[n] = float(value)
+            out[n] = value
     return out
 
 
-def _root_joint(base: str):
-    if base not in BASES:
-        raise ValueError(f"base must be one of {list(BASES)}, got {base!r}")
+def _lock_values(what: str, lock) -> dict[str, float]:
+    """{key: value as a float} of a lock mapping, its keys strings and its values finite numbers."""
+    if not isinstance(lock, Mapping):
+        raise ValueError(f"{what} must be a mapping {{joint name or pattern: value}}, got {lock!r}")
+    out = {}
+    for key, value in lock.items():
+        if not isinstance(key, str):
+            raise ValueError(f"{what}: keys must be joint names or patterns, got {key!r}")
+        out[key] = finite(f"{what}.{key}", value, "rad or m")
+    return out
+
+
+def _urdf_file(what: str, value) -> Path:
+    """value as the Path of an existing file."""
+    if not isinstance(value, str | os.PathLike):
+        raise ValueError(f"{what} must be a path to a URDF file, got {value!r}")
+    path = Path(value)
+    if not path.is_file():
+        raise ValueError(f"{what}: no such file {str(path)!r}")
+    return path
+
+
+def _folders(what: str, value) -> tuple[Path, ...]:
+    """value, a list of existing folders (not a single str or Path), as resolved Paths."""
+    if isinstance(value, str | os.PathLike) or not isinstance(value, Sequence):
+        raise ValueError(f"{what} must be a list of folders, got {value!r}")
+    dirs = []
+    for d in value:
+        if not isinstance(d, str | os.PathLike) or not Path(d).is_dir():
+            raise ValueError(f"{what}: no such folder {d!r}")
+        dirs.append(Path(d).resolve())
+    return tuple(dirs)
+
+
+def _root_joint(base: str, what: str = "base"):
+    if not isinstance(base, str) or base not in BASES:
+        raise ValueError(f"{what} must be one of {list(BASES)}, got {base!r}")
     return {"fixed": None, "planar": pin.JointModelPlanar, "free": pin.JointModelFreeFlyer}[base]
 
 
@@ -195,15 +230,32 @@ def build(source: UrdfSource) -> tuple[pin.Model, dict, dict]:
 def geometry(model: pin.Model, urdf: str | Path, kind: str = "visual",
              package_dirs: Sequence[str | Path] = ()) -> pin.GeometryModel:
     """The URDF's visual or collision shapes attached to model (built from that URDF, reduced or
-    not: shapes follow their links' frames), meshes resolved in package_dirs."""
+    not: shapes follow their links' frames), meshes resolved in package_dirs (a list of folders)."""
+    check_model(model)
     if kind not in GEOMETRY_KINDS:
         raise ValueError(f"kind must be one of {list(GEOMETRY_KINDS)}, got {kind!r}")
+    dirs = _folders("package_dirs", package_dirs)
+    _check_links(model, urdf, kind)
     gtype = pin.GeometryType.VISUAL if kind == "visual" else pin.GeometryType.COLLISION
     try:
-        return pin.buildGeomFromUrdf(model, str(urdf), gtype, package_dirs=[str(d) for d in package_dirs])
+        return pin.buildGeomFromUrdf(model, str(urdf), gtype, package_dirs=[str(d) for d in dirs])
     except (RuntimeError, ValueError, OSError) as exc:
         raise ValueError(f"urdf {str(urdf)!r}: its {kind} shapes cannot be loaded ({exc}); list the folders that "
                          "hold the packages its package:// URIs name in package_dirs") from None
+
+
+def _check_links(model: pin.Model, urdf, kind: str) -> None:
+    """Every link of the URDF with shapes of the kind must be a frame of the model (a model built
+    from another URDF has other links); a URDF that does not parse is left to pinocchio."""
+    try:
+        root = ET.parse(str(urdf)).getroot()
+    except (ET.ParseError, OSError):
+        return
+    missing = [link.get("name") for link in root.iter("link")
+               if link.find(kind) is not None and not model.existFrame(str(link.get("name")))]
+    if missing:
+        raise ValueError(f"model does not match urdf {str(urdf)!r}: its links {missing} with {kind} shapes are not "
+                         "frames of the model; pass the model built from this URDF (load_urdf)")
 
 
 def load_urdf(urdf: str | Path, package_dirs: Sequence[str | Path] = (), lock: Mapping[str, float] | None = None,
@@ -217,22 +269,34 @@ def load_urdf(urdf: str | Path, package_dirs: Sequence[str | Path] = (), lock: M
 def source_of(urdf: str | Path, package_dirs: Sequence[str | Path] = (), lock: Mapping[str, float] | None = None,
               base: str = "fixed") -> UrdfSource:
     """A validated :class:`UrdfSource`; package_dirs default to the URDF's ancestor folders."""
-    if not isinstance(urdf, str | os.PathLike):
-        raise ValueError(f"urdf must be a path to a URDF file, got {urdf!r}")
-    urdf = Path(urdf)
-    if not urdf.is_file():
-        raise ValueError(f"urdf: no such file {str(urdf)!r}")
-    if isinstance(package_dirs, str | os.PathLike) or not isinstance(package_dirs, Sequence):
-        raise ValueError(f"package_dirs must be a list of folders, got {package_dirs!r}")
-    dirs = []
-    for d in package_dirs:
-        if not isinstance(d, str | os.PathLike) or not Path(d).is_dir():
-            raise ValueError(f"package_dirs: no such folder {d!r}")
-        dirs.append(Path(d).resolve())
-    if lock is not None and not isinstance(lock, Mapping):
-        raise ValueError(f"lock must be a mapping {{joint name or pattern: value}}, got {lock!r}")
+    urdf = _urdf_file("urdf", urdf)
+    dirs = _folders("package_dirs", package_dirs)
+    if lock is not None:
+        _lock_values("lock", lock)
     _root_joint(base)
-    return UrdfSource(urdf.resolve(), tuple(dirs) + default_package_dirs(urdf), dict(lock or {}), base)
+    return UrdfSource(urdf.resolve(), dirs + default_package_dirs(urdf), dict(lock or {}), base)
+
+
+def check_source(source, model: pin.Model | None = None, what: str = "source") -> UrdfSource:
+    """source if it is a valid :class:`UrdfSource` (a hand-built one too: its path a file, its
+    package_dirs folders, its lock a mapping of numbers, its base one of BASES) and, given a model,
+    the source of that model (building the source gives the model's joints)."""
+    if not isinstance(source, UrdfSource):
+        raise ValueError(f"{what} must be a wbc.model.urdf.UrdfSource or None, got {source!r}")
+    _urdf_file(f"{what}.path", source.path)
+    _folders(f"{what}.package_dirs", source.package_dirs)
+    _lock_values(f"{what}.lock", source.lock)
+    _root_joint(source.base, f"{what}.base")
+    if model is not None:
+        try:
+            built = build(source)[0]
+        except ValueError as exc:
+            raise ValueError(f"{what}: {exc}") from None
+        if list(built.names) != list(model.names):
+            raise ValueError(f"{what} does not match the model: {str(source.path)!r} (base {source.base!r}, lock "
+                             f"{dict(source.lock)}) builds the joints {list(built.names)[1:]}, the model has "
+                             f"{list(model.names)[1:]}; pass the source the model was built from")
+    return source
 
 
 def example_robot_data() -> Path | None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.checks import check_robot, choice, nonnegative, positive, string, vector
+from wbc.checks import check_robot, choice, finite, flag, nonnegative, positive, string, vector
 from wbc.control.controller import MODES, Controller
 from wbc.model.robot import Robot
 from wbc.sim.faults import Faults
@@ -92,16 +92,23 @@ def arm_stack(robot: Robot, mode: str = "sum", d_start: float | None = None,
     choice("mode", mode, MODES)
     if tcp_stiffness is not None and not isinstance(tcp_stiffness, dict):
         raise ValueError(f"tcp_stiffness must be a dict {{arm: stiffness N/m}} or None, got {tcp_stiffness!r}")
-    unknown = sorted(set(tcp_stiffness or {}) - set(robot.arms))
+    unknown = sorted(set(tcp_stiffness or {}) - set(robot.arms), key=repr)
     if unknown:
         raise ValueError(f"tcp_stiffness: unknown arms {unknown}; robot {robot.name!r} has {list(robot.arms)}")
+    stiffness = {arm: 400.0 for arm in robot.arms} | (tcp_stiffness or {})
+    for arm, k in (tcp_stiffness or {}).items():
+        if nonnegative(f"tcp_stiffness[{arm!r}] (N/m)", k).shape not in ((), (3,), (6,)):
+            raise ValueError(f"tcp_stiffness[{arm!r}] must be a number, 3 or 6 values (N/m, N m/rad), got {k!r}")
     if avoidance is not None and not isinstance(avoidance, dict):
         raise ValueError(f"avoidance must be a dict of SkeletonAvoidance arguments or None, got {avoidance!r}")
+    _avoidance_arguments(avoidance or {}, SkeletonAvoidance)
+    master_levels = flag("master_levels", master_levels)
     if d_start is None:
         d_start = robot.d_start if robot.d_start is not None else D_START
+    d_start = positive("d_start", d_start)
     gravity = GravityCompensation(robot)
-    tcp = {arm: CartesianImpedance(robot, robot.arms[arm].tcp, stiffness=(tcp_stiffness or {}).get(arm, 400.0),
-                                   damping_ratio=0.7) for arm in robot.arms}
+    tcp = {arm: CartesianImpedance(robot, robot.arms[arm].tcp, stiffness=stiffness[arm], damping_ratio=0.7)
+           for arm in robot.arms}
     posture = JointPosture(robot, robot.neutral(), stiffness=5.0)
     sca = SkeletonAvoidance(robot, d_start=d_start, **({"stiffness": CONTACT_FORCE / d_start} | (avoidance or {})))
     limits = JointLimitAvoidance(robot)
@@ -111,6 +118,20 @@ def arm_stack(robot: Robot, mode: str = "sum", d_start: float | None = None,
         masters = [tcp[a] for a in tcp if a not in sca.slaves]
         levels = [[gravity, *masters], [sca, limits], [*(tcp[a] for a in sca.slaves), posture]]
     return Controller(robot, tasks, mode=mode, levels=levels)
+
+
+def _avoidance_arguments(avoidance: dict, task) -> None:
+    """The keys of arm_stack's avoidance must be arguments of the avoidance task other than robot and
+    d_start (arm_stack's own argument)."""
+    import inspect
+
+    allowed = [p for p in inspect.signature(task).parameters if p not in ("robot", "d_start")]
+    if "d_start" in avoidance:
+        raise ValueError("avoidance: 'd_start' is arm_stack's own argument; pass arm_stack(..., d_start=...) "
+                         "instead")
+    unknown = sorted((k for k in avoidance if k not in allowed), key=repr)
+    if unknown:
+        raise ValueError(f"avoidance: unknown SkeletonAvoidance arguments {unknown}; they are {allowed}")
 
 
 def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_stiffness=(400.0, 400.0),
@@ -225,9 +246,17 @@ def _trunk_centre(robot: Robot, arm: str, p: np.ndarray, data) -> np.ndarray:
 def resistible_force(robot: Robot, arm: str, q: np.ndarray, share: float = 0.5, cap: float = 50.0) -> float:
     """The largest TCP force (N) whose torque J^T f stays within share of every arm joint's torque
     limit whatever its direction, at configuration q; at most cap. A hand pushing harder would
-    overpower the drives (Talos's wrists hold 3 N m), which no controller can resist."""
+    overpower the drives (Talos's wrists hold 3 N m), which no controller can resist. share is a
+    fraction in (0, 1], cap a finite force > 0 (N)."""
     import pinocchio as pin
 
+    check_robot(robot)
+    choice("arm", arm, tuple(robot.arms))
+    q = robot.check_configuration(q)
+    share = finite("share", share)
+    if not 0.0 < share <= 1.0:
+        raise ValueError(f"share must be in (0, 1] (of the torque limits), got {share!r}")
+    cap = positive("cap", cap)
     fid = robot.frame_id(robot.arms[arm].tcp)
     data = robot.model.createData()
     pin.computeJointJacobians(robot.model, data, robot.full(q))
@@ -247,26 +276,32 @@ def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: 
     0.55 duration drags it into the torso (the centre of the segment on the body the arm hangs
     from); the pushed arm's impedance is soft (50 N/m), the others hold their poses (400 N/m); the
     stack is :func:`arm_stack` at robot.d_start. The hand pulls with at most max_force (N),
-    default :func:`resistible_force` at neutral. One-armed robots get the torso push only. engine:
-    the plant, "own" or "mujoco" (:class:`wbc.Simulator`)."""
+    default :func:`resistible_force` at neutral. One-armed robots get the torso push only. duration
+    must leave both pushes a time: > 0.7 / 0.55 s (1.273 s) with two arms, > 0.5 / 0.45 s with one.
+    engine: the plant, "own" or "mujoco" (:class:`wbc.Simulator`)."""
     import pinocchio as pin
 
     check_robot(robot)
     choice("mode", mode, MODES)
     duration = positive("duration", duration)
     faults = _faults(faults)
+    progress = flag("progress", progress, none=True)
     if not robot.arms:
         raise ValueError(f"robot {robot.name!r} has no arms; arm_push drags an arm's TCP")
     names = list(robot.arms)
     pushed = "right" if "right" in names else names[0]
     other = next((a for a in names if a != pushed), None)
+    half = 0.55 * duration
+    if (other is not None and half - 0.7 <= 0.0) or duration - half - 0.5 <= 0.0:
+        shortest = max(0.7 / 0.55 if other is not None else 0.0, 0.5 / 0.45)
+        raise ValueError(f"duration must be > {shortest:.3f} s for arm_push's pushes (through the other arm for "
+                         f"0.55 duration - 0.7 s, into the torso for 0.45 duration - 0.5 s), got {duration!r}")
     q0 = robot.neutral()
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.full(q0))
     tcp = {a: data.oMf[robot.frame_id(robot.arms[a].tcp)].translation.copy() for a in names}
     max_force = resistible_force(robot, pushed, q0) if max_force is None else positive("max_force", max_force)
     ctrl = arm_stack(robot, mode, tcp_stiffness={pushed: 50.0})
-    half = 0.55 * duration
     pushes = []
     frame = robot.arms[pushed].tcp
     if other is not None:

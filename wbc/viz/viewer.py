@@ -63,7 +63,7 @@ from meshcat.commands import SetAnimation, SetObject, SetProperty, SetTransform
 from meshcat.path import Path as MPath
 from meshcat.visualizer import ViewerWindow
 
-from wbc.checks import check_robot, positive
+from wbc.checks import check_robot, output_file, positive
 from wbc.collision.pairs import PairEvaluator
 from wbc.model.robot import Robot
 
@@ -609,14 +609,16 @@ def preview_html(robot: Robot, q: np.ndarray | None = None, path: str | Path | N
                  d_start: float | None = None) -> str:
     """A self-contained HTML page of the robot's capsules over its meshes at configuration q (nq,)
     (default: the neutral posture), coloured by clearance against d_start (default robot.d_start,
-    else 0.30 m); the page ``wbc skeleton --html`` writes."""
+    else 0.30 m); the page ``wbc skeleton --html`` writes, to path (a file in an existing folder)
+    if given."""
     check_robot(robot)
     q = robot.neutral() if q is None else robot.check_configuration(q)
     d_start = (robot.d_start or 0.30) if d_start is None else d_start
+    path = None if path is None else output_file("path", path)
     scene = SceneBuilder(robot, d_start)
     html = static_html(scene.objects() + _commands(scene.updates(q)))
     if path is not None:
-        Path(path).write_text(html)
+        path.write_text(html)
     return html
 
 
