@@ -10,10 +10,12 @@ from wbc.checks import check_robot, check_same_robot, positive, scalar, string
 from wbc.collision.pairs import PairEvaluator, PairResult
 from wbc.collision.repulsion import (
     CUSTOM,
+    HYPERBOLIC,
     SHAPES,
     CustomShape,
     avoidance,
     check_custom_shape,
+    pair_values,
     saturation_clearance,
     shape_values,
 )
@@ -148,9 +150,11 @@ class SkeletonAvoidance(Task):
         self.forces = np.zeros((2, P, 3))  #: last tick: (fa, fb)
         self.fa = self.forces[0]        #: last tick: force on the collision point of segment a (N)
         self.fb = self.forces[1]        #: last tick: force on the collision point of segment b (N)
-        self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with clearance < d_start
+        self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with clearance < their d_start
+        self._pair_shapes(sk)
         self._given = np.zeros((3, P))
         self._params = np.zeros(10)
+        self._pair_params = np.zeros((P, 10))
         self._gains = {"stiffness": 0.0, "max_force": 0.0, "damping": -1.0, "damping_ratio": 0.0,
                        "extra_damping": 1.0, "extra_damping_band": 1.0, "damping_ramp": 1.0}
         self.stiffness = stiffness
@@ -160,15 +164,45 @@ class SkeletonAvoidance(Task):
         self.extra_damping = extra_damping
         self.extra_damping_band = extra_damping_band
         self.damping_ramp = 0.2 * self._d_start if damping_ramp is None else damping_ramp
-        self._constants = (self._code, self._params, self._given, np.zeros(len(sk.segments)))
+        self._constants = (self._pair_code, self._pair_params, self._given, np.zeros(len(sk.segments)), sk.velocity)
         self._outputs = (self.h, self.forces, self.active)
         self._evaluator: PairEvaluator | None = None
         self._bound: State | None = None  # the State whose arrays _head holds
         self._head: tuple = ()
 
+    def _pair_shapes(self, sk) -> None:
+        """Each pair's shape code, d_start, d1 and stiffness override: the task's, or for a pair
+        with an external capsule the values the :class:`wbc.External` sets."""
+        P = len(sk.pairs)
+        self._pair_code = np.full(P, self._code, dtype=np.int64)
+        #: (pairs,) the clearance (m) below which each pair repels: d_start, or its external's
+        self.pair_d_start = np.full(P, self._d_start)
+        self._pair_d1 = np.full(P, self._d1)
+        self._pair_k = np.full(P, np.nan)  # NaN: the task's stiffness
+        first = len(sk.segments) - len(sk.externals)
+        for p in np.flatnonzero(sk.external_pairs):
+            ext = sk.externals[int(sk.pair_index[p, 1]) - first]
+            where = f"external {ext.name!r}"
+            if ext.shape is not None:
+                self._pair_code[p] = SHAPES.index(ext.shape)
+            elif self.custom is not None and ext.d_start is not None and ext.d_start != self._d_start:
+                raise ValueError(f"{where} sets d_start = {ext.d_start} but the avoidance's shape is custom (made for "
+                                 f"d_start = {self._d_start}): give the external a built-in shape too")
+            if ext.d_start is not None:
+                self.pair_d_start[p] = ext.d_start
+                self._pair_d1[p] = ext.d_start / 3
+            own_units = self._code == HYPERBOLIC
+            if ext.stiffness is not None:
+                self._pair_k[p] = ext.stiffness
+            elif self._pair_code[p] != self._code and (self._pair_code[p] == HYPERBOLIC) != own_units:
+                raise ValueError(f"{where}: its shape {ext.shape!r} takes its stiffness in other units than the "
+                                 f"avoidance's {self._shape!r} (N m for hyperbolic, N/m otherwise): give "
+                                 "External(..., stiffness=...)")
+
     @property
     def d_start(self) -> float:
-        """Clearance (m) below which a pair repels; fixed (the controller sizes its State and QP by it)."""
+        """Clearance (m) below which a pair of the robot's own repels; fixed (the controller sizes
+        its State and QP by it); pairs with an external capsule may have their own (pair_d_start)."""
         return self._d_start
 
     @property
@@ -188,6 +222,15 @@ class SkeletonAvoidance(Task):
             saturation_clearance(self._code, g["stiffness"], self._d_start, self._d1, g["max_force"]))
         self._params[:] = (g["stiffness"], self._d_start, self._d1, g["max_force"], c_sat, g["damping"],
                            g["damping_ratio"], g["extra_damping"], g["extra_damping_band"], g["damping_ramp"])
+        rows = self._pair_params
+        rows[:] = self._params
+        rows[:, 0] = np.where(np.isnan(self._pair_k), g["stiffness"], self._pair_k)
+        rows[:, 1], rows[:, 2] = self.pair_d_start, self._pair_d1
+        for p in np.flatnonzero((self._pair_code != self._code) | (rows[:, 0] != g["stiffness"])
+                                | (rows[:, 1] != self._d_start)):
+            if self._pair_code[p] != CUSTOM:
+                rows[p, 4] = saturation_clearance(self._pair_code[p], rows[p, 0], rows[p, 1], rows[p, 2],
+                                                  g["max_force"])
 
     stiffness = _Gain(positive, "k of the built-in shapes (N/m for linear and exponential, N m for hyperbolic), > 0.")
     max_force = _Gain(positive, "Saturation of h (N), > 0.")
@@ -199,12 +242,12 @@ class SkeletonAvoidance(Task):
     damping_ramp = _Gain(positive, "Clearance band (m) below d_start over which the damping fades in, > 0.")
 
     def jacobian(self, state: State) -> tuple[np.ndarray, np.ndarray]:
-        """For priority levels: the gradient rows n^T (J_a - J_b) of the level pairs within d_start
+        """For priority levels: the gradient rows n^T (J_a - J_b) of the level pairs within their d_start
         (:attr:`level_pairs`), and their damping EPS + MU (1 - w), w = smoothstep((d_start - c) /
         damping_ramp), so that a pair joins the level continuously (:mod:`wbc.control.priority`)."""
         c = state.pairs.clearance
-        sel = np.flatnonzero(self.level_pairs & (c < self._d_start))
-        x = np.clip((self._d_start - c[sel]) / self.damping_ramp, 0.0, 1.0)
+        sel = np.flatnonzero(self.level_pairs & (c < self.pair_d_start))
+        x = np.clip((self.pair_d_start[sel] - c[sel]) / self.damping_ramp, 0.0, 1.0)
         return state.pairs.grad[sel], EPS + MU * (1.0 - x * x * (3.0 - 2.0 * x))
 
     def shape_values(self, clearance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -214,6 +257,12 @@ class SkeletonAvoidance(Task):
             return self.custom.evaluate(c, self.d_start)
         p = self._params
         return shape_values(self._code, c, p[0], p[1], p[2], p[3], p[4])
+
+    def pair_values(self, clearance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(h, U, kappa) (pairs,) of each pair's own shape at its clearance (pairs,) (m)."""
+        c = np.ascontiguousarray(clearance, dtype=float)
+        given = self.custom.evaluate(c, self._d_start) if self.custom is not None else self._given
+        return pair_values(self._pair_code, c, self._pair_params, np.ascontiguousarray(given))
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """tau_c of eq. (20) into out (N m); returns U_c,tot (J), eq. (14)."""
@@ -236,6 +285,6 @@ class SkeletonAvoidance(Task):
 
     def potential(self, q: np.ndarray) -> float:
         """U_c,tot at configuration q (J), eq. (14) summed over the pairs."""
-        return float(np.sum(self.shape_values(self.evaluate(q).clearance)[1]))
+        return float(np.sum(self.pair_values(self.evaluate(q).clearance)[1]))
 
 

@@ -164,7 +164,8 @@ def barrier_prediction(robot, q, v):
     active = np.zeros(P, dtype=np.bool_)
     ev = st.evaluator
     pair_rows(ev.ends, ev.points, ev.scalars, pr.grad, ev.pair_index, ja, jb, st.placements, *st.body_motions,
-              robot.model.gravity.linear.copy(), st.v, 0.0, 0.0, 0.0, D_START, 1e-9, 0.0, G, l, u, nv, active)
+              robot.model.gravity.linear.copy(), st.v, sk.velocity, np.zeros(P), 0.0, 0.0, 0.0, np.full(P, D_START),
+              1e-9, 0.0, G, l, u, nv, active)
     return pr, -l, active, G, u
 
 

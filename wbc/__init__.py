@@ -8,6 +8,7 @@ Subpackages: :mod:`wbc.model` (robot, skeleton, spec), :mod:`wbc.state` (the tic
 """
 
 from . import geometry, robots, tasks
+from .collision.externals import External
 from .control.controller import Controller, Diagnostics
 from .model.robot import Arm, Robot
 from .model.skeleton import Pair, Segment, Skeleton, SkeletonError
@@ -24,5 +25,5 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'wbc' has no attribute {name!r}")
 
 
-__all__ = ["Arm", "Controller", "Diagnostics", "Log", "Pair", "Robot", "Segment", "Simulator", "Skeleton",
+__all__ = ["Arm", "Controller", "Diagnostics", "External", "Log", "Pair", "Robot", "Segment", "Simulator", "Skeleton",
            "SkeletonError", "State", "geometry", "robots", "scenarios", "skeleton_from_urdf", "tasks"]

@@ -178,16 +178,21 @@ def point_jacobian(J, support_row, p, S_k, S_j, S_v, out):  # pragma: no cover -
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
-                   Ja, Jb, grad):  # pragma: no cover - compiled
+                   Ja, Jb, grad, filled):  # pragma: no cover - compiled
     """Collision-point Jacobians Ja, Jb (pairs, 3, nv) (eq. 9) and grad = n^T (Ja - Jb) (pairs, nv),
-    the gradient of the distance with respect to q, for the pairs with clearance < cutoff; zero for
-    the others."""
+    the gradient of the distance with respect to q, for the pairs with clearance < cutoff (pairs,);
+    zero for the others. filled (pairs,) records which pairs hold Jacobians, so that a pair beyond
+    its cut-off is zeroed once when it leaves, not every tick: the work grows with the pairs
+    within their cut-off, not with all pairs."""
     for p in range(pair_a.shape[0]):
-        if clearance[p] >= cutoff:
-            Ja[p] = 0.0
-            Jb[p] = 0.0
-            grad[p] = 0.0
+        if clearance[p] >= cutoff[p]:
+            if filled[p]:
+                Ja[p] = 0.0
+                Jb[p] = 0.0
+                grad[p] = 0.0
+                filled[p] = False
             continue
+        filled[p] = True
         point_jacobian(J, support[seg_joint[pair_a[p]]], pa[p], S_k, S_j, S_v, Ja[p])
         point_jacobian(J, support[seg_joint[pair_b[p]]], pb[p], S_k, S_j, S_v, Jb[p])
         for c in range(grad.shape[1]):
@@ -197,17 +202,18 @@ def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S
 
 @numba.njit(cache=True, error_model="numpy")
 def evaluate_pairs(X, J, support, seg_joint, pair_index, local_ends, r_sum, S_k, S_j, S_v, cutoff, ends, points,
-                   scalars, jacobians, grad):  # pragma: no cover
+                   scalars, jacobians, grad, filled):  # pragma: no cover
     """Everything of eq. (1)-(9) for all pairs, in one call, from pinocchio's placements X and
     joint Jacobians J, into the arrays of a :class:`wbc.collision.pairs.PairEvaluator` (grouped
     by shape: pair_index = (pair_a, pair_b), local_ends = (seg_a, seg_b), ends = (end_a, end_b),
-    points = (pa, pb, normal), scalars = (sa, sb, d, clearance), jacobians = (Ja, Jb)); returns
+    points = (pa, pb, normal), scalars = (sa, sb, d, clearance), jacobians = (Ja, Jb); cutoff and
+    filled (pairs,): see :func:`pair_jacobians`); returns
     the index of the pair with the smallest clearance (-1 without pairs)."""
     segment_endpoints(X, seg_joint, local_ends[0], local_ends[1], ends[0], ends[1])
     closest_all(ends[0], ends[1], pair_index[0], pair_index[1], r_sum, points[0], points[1], scalars[0], scalars[1],
                 scalars[2], scalars[3], points[2])
     pair_jacobians(J, support, seg_joint, pair_index[0], pair_index[1], points[0], points[1], points[2], S_k, S_j,
-                   S_v, scalars[3], cutoff, jacobians[0], jacobians[1], grad)
+                   S_v, scalars[3], cutoff, jacobians[0], jacobians[1], grad, filled)
     return closest_pair(scalars[3])
 
 

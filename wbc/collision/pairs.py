@@ -83,26 +83,33 @@ class PairEvaluator:
         robot: the robot.
         backend: "analytic" or "coal".
         jacobian_cutoff: Jacobians (Ja, Jb, grad) are computed for the pairs with clearance below
-            this (m) and are zero for the others; the controller sets it to the largest d_start of
-            its avoidance tasks. Default: every pair.
+            this (m), one number or one per pair, and are zero for the others; the controller sets
+            it per pair to the largest d_start its avoidance tasks give the pair. Default: every pair.
     """
 
     def __init__(self, robot: Robot, backend: str = "analytic", jacobian_cutoff: float = np.inf):
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-        if not jacobian_cutoff > 0:
-            raise ValueError(f"jacobian_cutoff must be > 0 m, got {jacobian_cutoff!r}")
-        self.jacobian_cutoff = float(jacobian_cutoff)
+        P = len(robot.skeleton.pairs)
+        cut = np.asarray(jacobian_cutoff, dtype=float)
+        if cut.shape not in ((), (P,)) or not np.all(cut > 0):
+            raise ValueError(f"jacobian_cutoff must be > 0 m, one number or one per pair ({P},), "
+                             f"got {jacobian_cutoff!r}")
+        #: (pairs,) the clearance (m) below which each pair's Jacobians are computed
+        self.cutoff = np.ascontiguousarray(np.broadcast_to(cut, (P,)), dtype=float).copy()
+        self.filled = np.zeros(P, dtype=np.bool_)  #: (pairs,) the pairs whose Jacobians are computed (nonzero)
         self.robot = robot
         self.backend = backend
-        sk = robot.skeleton
-        P, nv, ns = len(sk.pairs), robot.nv, len(sk.segments)
+        robot._in_use = True
+        sk = self.skeleton = robot.skeleton
+        nv, ns = robot.nv, len(sk.segments)
         # the arrays are grouped by shape, so that a compiled kernel takes few arguments (numba
         # unboxes each array argument apart, about 0.07 us apiece here); each name is a view
         self.seg_joint = np.ascontiguousarray(sk.joint)  #: (segments,) the joint of each segment
         self.pair_index = np.ascontiguousarray(sk.pair_index.T)  #: (2, P) the segments of each pair
         self.pair_a, self.pair_b = self.pair_index  #: (P,) segment indices of each pair
-        self.local_ends = np.ascontiguousarray([sk.a_joint, sk.b_joint])  #: (2, segments, 3) a, b in the joints (m)
+        #: (2, segments, 3) a, b in the joints (m): the skeleton's own array, which External.set writes
+        self.local_ends = sk.local_ends
         self.r_sum = sk.radius[self.pair_a] + sk.radius[self.pair_b]  #: (P,) d0 = r_a + r_b (m)
         self.ends = np.zeros((2, ns, 3))  #: (end_a, end_b): the segments' world end points at the last evaluation (m)
         self.end_a, self.end_b = self.ends
@@ -116,7 +123,7 @@ class PairEvaluator:
                                  grad=np.zeros((P, nv)))
         #: the arguments of :func:`wbc.collision.kernels.evaluate_pairs` after X, J, support
         self.kernel_args = (self.seg_joint, self.pair_index, self.local_ends, self.r_sum)
-        self.kernel_outputs = (self.ends, self.points, self.scalars, self.jacobians, self.result.grad)
+        self.kernel_outputs = (self.ends, self.points, self.scalars, self.jacobians, self.result.grad, self.filled)
         self.min_index = -1  #: index of the pair with the smallest clearance at the last evaluation (-1: none)
         self._data = None  # the evaluator's own pinocchio Data, for evaluate(q)
         if backend == "coal":
@@ -126,18 +133,23 @@ class PairEvaluator:
         sk = self.robot.skeleton
         self._gmodel = pin.GeometryModel()
         for k, seg in enumerate(sk.segments):
-            a, b = sk.a_joint[k], sk.b_joint[k]
-            axis = b - a
-            length = float(np.linalg.norm(axis))
-            R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), axis / length).matrix() \
-                if length > 0 else np.eye(3)
-            placement = pin.SE3(R, 0.5 * (a + b))
+            placement, length = _capsule_placement(sk.a_joint[k], sk.b_joint[k])
             geom = pin.GeometryObject(seg.name, int(sk.joint[k]), placement,
                                       coal.Capsule(seg.radius, length))  # radius, full length
             self._gmodel.addGeometryObject(geom)
         for ia, ib in sk.pair_index:
             self._gmodel.addCollisionPair(pin.CollisionPair(int(ia), int(ib)))
         self._gdata = pin.GeometryData(self._gmodel)
+        self._external = np.flatnonzero(sk.external)
+
+    def _place_externals(self) -> None:
+        """The external capsules' placements and lengths from their end points (after
+        updateGeometryPlacements: they are on the universe, whose placement is the identity)."""
+        sk = self.robot.skeleton
+        for k in self._external:
+            placement, length = _capsule_placement(sk.a_joint[k], sk.b_joint[k])
+            self._gdata.oMg[int(k)] = placement
+            self._gmodel.geometryObjects[int(k)].geometry.halfLength = 0.5 * length
 
     def evaluate(self, q: np.ndarray, copy: bool = True) -> PairResult:
         """All pairs at the configuration q (nq,), with the evaluator's own pinocchio Data."""
@@ -167,7 +179,7 @@ class PairEvaluator:
         :func:`wbc.state.views.placements`) and world joint Jacobians J (6, model.nv), computed
         this tick; analytic kernel. Returns the evaluator's buffers, overwritten by the next call."""
         self.min_index = int(evaluate_pairs(X, J, self.robot.support, *self.kernel_args, *self.robot.coupling_triplets,
-                                            self.jacobian_cutoff, *self.kernel_outputs))
+                                            self.cutoff, *self.kernel_outputs))
         return self.result
 
     def evaluate_coal(self, data: pin.Data, X: np.ndarray) -> int:
@@ -176,6 +188,8 @@ class PairEvaluator:
         model, r = self.robot.model, self.result
         sk = self.robot.skeleton
         pin.updateGeometryPlacements(model, data, self._gmodel, self._gdata)
+        if len(self._external):
+            self._place_externals()
         pin.computeDistances(self._gmodel, self._gdata)
         rows = [(res.normal, res.getNearestPoint1(), res.getNearestPoint2(), res.min_distance)
                 for res in self._gdata.distanceResults]
@@ -198,9 +212,18 @@ class PairEvaluator:
         for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
             r.normal[k] = _fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
         _pair_jacobians(data.J, self.robot.support, sk.joint, ia, ib, r.pa, r.pb, r.normal,
-                       *self.robot.coupling_triplets, r.clearance, self.jacobian_cutoff, r.Ja, r.Jb, r.grad)
+                       *self.robot.coupling_triplets, r.clearance, self.cutoff, r.Ja, r.Jb, r.grad, self.filled)
         self.min_index = int(np.argmin(r.clearance)) if rows else -1
         return self.min_index
+
+
+def _capsule_placement(a: np.ndarray, b: np.ndarray) -> tuple[pin.SE3, float]:
+    """The placement (its z axis along b - a, origin at the middle) and full length (m) of coal's
+    capsule around the segment [a, b]."""
+    axis = b - a
+    length = float(np.linalg.norm(axis))
+    R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), axis / length).matrix() if length > 0 else np.eye(3)
+    return pin.SE3(R, 0.5 * (a + b)), length
 
 
 def _param(p1: np.ndarray, p2: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -124,36 +124,48 @@ def smoothstep(x):  # pragma: no cover - compiled
     return x * x * (3.0 - 2.0 * x)
 
 
-@numba.njit(cache=True, error_model="numpy")
-def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, params, given, seg_min, tau, h_out,
-              forces, active):  # pragma: no cover - compiled
-    """Repulsion and damping forces of every active pair (c < d_start) and their joint torque.
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def witness_velocity(seg_vel, s, t, out):  # pragma: no cover - compiled
+    """out (3,) = the world velocity (m/s) of the point at parameter t of segment s from its end
+    points' velocities seg_vel (2, segments, 3) (external segments; zero for the robot's own)."""
+    for c in range(3):
+        out[c] = (1.0 - t) * seg_vel[0, s, c] + t * seg_vel[1, s, c]
+    return out
 
-    f_a = (h - c_a n^T pdot_a) n, f_b = (-h - c_b n^T pdot_b) n (eq. 12-13, 18-19, with
-    D_a = c_a n n^T), tau = sum J_a^T f_a + J_b^T f_b (eq. 20). c_a is `damping` (N s/m) if >= 0,
-    else 2 zeta sqrt(kappa m_a) with m_a = 1 / (n^T J_a M^-1 J_a^T n) the effective mass along the
-    normal (M = L L^T, Ld = 1 / diag(L)), either capped at rate[0] m_a (State.max_damping_rate); times
-    smoothstep((d_start - c) / ramp) so that it fades in continuously, and
-    times up to `extra` on every collision point that is not the closest one of its segment (paper
-    II-C): the factor is 1 + (extra - 1) smoothstep((c - c_min) / extra_band), c_min the smallest
-    active clearance on that segment, so it too changes continuously when the closest pair changes.
-    params: the (10,) values k, d_start, d1, max_force, c_sat, damping, zeta, extra,
-    extra_band, ramp; given: (3, P) h, U, kappa of a custom shape (code CUSTOM), seg_min:
-    (segments,) scratch. The pairs come as the evaluator's arrays grouped by shape (scalars: sa, sb,
-    d, clearance; points: pa, pb, normal; jacobians: Ja, Jb; pair_index: pair_a, pair_b, see
+
+@numba.njit(cache=True, error_model="numpy")
+def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, params, given, seg_min, seg_vel, tau,
+              h_out, forces, active):  # pragma: no cover - compiled
+    """Repulsion and damping forces of every active pair (c < its d_start) and their joint torque.
+
+    f_a = (h - c_a n^T (pdot_a - w_b)) n, f_b = (-h - c_b n^T (pdot_b - w_a)) n (eq. 12-13,
+    18-19, with D_a = c_a n n^T), tau = sum J_a^T f_a + J_b^T f_b (eq. 20); w_a, w_b are the
+    velocities of the witness points of external segments (:func:`witness_velocity`; zero for the
+    robot's own segments, so that a robot pair damps each point's own velocity as in the paper,
+    and a robot point facing a moving obstacle is damped on their relative velocity). c_a is
+    `damping` (N s/m) if >= 0, else 2 zeta sqrt(kappa m_a) with m_a = 1 / (n^T J_a M^-1 J_a^T n)
+    the effective mass along the normal (M = L L^T, Ld = 1 / diag(L)), either capped at rate[0]
+    m_a (State.max_damping_rate); times smoothstep((d_start - c) / ramp) so that it fades in
+    continuously, and times up to `extra` on every collision point that is not the closest one of
+    its segment (paper II-C): the factor is 1 + (extra - 1) smoothstep((c - c_min) / extra_band),
+    c_min the smallest active clearance on that segment, so it too changes continuously when the
+    closest pair changes.
+    code (P,): each pair's shape (LINEAR, HYPERBOLIC, EXPONENTIAL or CUSTOM); params (P, 10): each
+    pair's k, d_start, d1, max_force, c_sat, damping, zeta, extra, extra_band, ramp; given: (3, P)
+    h, U, kappa of a custom shape (code CUSTOM), seg_min: (segments,) scratch. The pairs come as
+    the evaluator's arrays grouped by shape (scalars: sa, sb, d, clearance; points: pa, pb, normal;
+    jacobians: Ja, Jb; pair_index: pair_a, pair_b, see
     :func:`wbc.collision.kernels.evaluate_pairs`). Returns the total potential U_c,tot (J); writes
     tau (nv,), h_out (P,), forces (2, P, 3) = (f_a, f_b) and active (P,).
     """
-    clearance, normal, Ja, Jb = scalars[3], points[2], jacobians[0], jacobians[1]
+    sa_, sb_, clearance, normal, Ja, Jb = scalars[0], scalars[1], scalars[3], points[2], jacobians[0], jacobians[1]
     pair_a, pair_b, fa, fb = pair_index[0], pair_index[1], forces[0], forces[1]
-    k, d_start, d1, max_force, c_sat = params[0], params[1], params[2], params[3], params[4]
-    damping, zeta, extra, extra_band, ramp = params[5], params[6], params[7], params[8], params[9]
     P = clearance.shape[0]
     nv = v.shape[0]
     tau[:] = 0.0
     seg_min[:] = np.inf
     for p in range(P):
-        active[p] = clearance[p] < d_start
+        active[p] = clearance[p] < params[p, 1]
         if active[p]:
             seg_min[pair_a[p]] = min(seg_min[pair_a[p]], clearance[p])
             seg_min[pair_b[p]] = min(seg_min[pair_b[p]], clearance[p])
@@ -161,22 +173,28 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
     ja = np.empty(nv)
     jb = np.empty(nv)
     y = np.empty(nv)
+    wa = np.empty(3)
+    wb = np.empty(3)
     for p in range(P):
         if not active[p]:
             h_out[p] = 0.0
             fa[p] = 0.0
             fb[p] = 0.0
             continue
+        k, d_start, d1, max_force, c_sat = params[p, 0], params[p, 1], params[p, 2], params[p, 3], params[p, 4]
+        damping, zeta, extra, extra_band, ramp = params[p, 5], params[p, 6], params[p, 7], params[p, 8], params[p, 9]
         c = clearance[p]
-        if code == CUSTOM:
+        if code[p] == CUSTOM:
             h, U, kappa = given[0, p], given[1, p], given[2, p]
         else:
-            h, U, kappa = shape_value(code, c, k, d_start, d1, max_force, c_sat)
+            h, U, kappa = shape_value(code[p], c, k, d_start, d1, max_force, c_sat)
         U_tot += U
         h_out[p] = h
         n0, n1, n2 = normal[p, 0], normal[p, 1], normal[p, 2]
-        va = 0.0
-        vb = 0.0
+        witness_velocity(seg_vel, pair_a[p], sa_[p], wa)
+        witness_velocity(seg_vel, pair_b[p], sb_[p], wb)
+        va = -(n0 * wb[0] + n1 * wb[1] + n2 * wb[2])
+        vb = -(n0 * wa[0] + n1 * wa[1] + n2 * wa[2])
         for j in range(nv):
             ja[j] = n0 * Ja[p, 0, j] + n1 * Ja[p, 1, j] + n2 * Ja[p, 2, j]
             jb[j] = n0 * Jb[p, 0, j] + n1 * Jb[p, 1, j] + n2 * Jb[p, 2, j]
@@ -185,7 +203,7 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
         w = smoothstep((d_start - c) / ramp)
         ma_inv = inverse_quadratic(L, Ld, ja, y)
         mb_inv = inverse_quadratic(L, Ld, jb, y)
-        ca = 0.0  # a point the joints cannot move along n gets no damping
+        ca = 0.0  # a point the joints cannot move along n (an external's) gets no damping
         cb = 0.0
         if ma_inv > 1e-12:
             ca = min(damping if damping >= 0.0 else 2.0 * zeta * np.sqrt(kappa / ma_inv), rate[0] / ma_inv) * w
@@ -200,6 +218,23 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
         for j in range(nv):
             tau[j] += ja[j] * sa_f + jb[j] * sb_f
     return U_tot
+
+
+@numba.njit(cache=True, error_model="numpy")
+def pair_values(code, c, params, given):  # pragma: no cover - compiled
+    """(h, U, kappa) arrays (P,) of every pair's shape (code (P,), params (P, 10) as in
+    :func:`avoidance`; given (3, P) for custom-shaped pairs) at its clearance c (P,)."""
+    P = c.shape[0]
+    h = np.zeros(P)
+    U = np.zeros(P)
+    kappa = np.zeros(P)
+    for p in range(P):
+        if code[p] == CUSTOM:
+            h[p], U[p], kappa[p] = given[0, p], given[1, p], given[2, p]
+        else:
+            h[p], U[p], kappa[p] = shape_value(code[p], c[p], params[p, 0], params[p, 1], params[p, 2],
+                                               params[p, 3], params[p, 4])
+    return h, U, kappa
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -116,8 +116,13 @@ class Controller:
                                  "levels, e.g. levels=[[gravity, master_tcp], [avoidance], [slave_tcp, posture]]")
         #: priority levels as task indices, highest first, or None (all tasks summed)
         self.levels = None if levels is None else resolve_levels(self.tasks, levels)
-        cutoff = max((self.tasks[k].d_start for k in self._avoidance), default=np.inf)
-        self.state = State(robot, backend, jacobian_cutoff=cutoff)
+        P = len(robot.skeleton.pairs)
+        # per pair, the largest clearance at which an avoidance task acts on it (pairs with an
+        # external capsule may have their own d_start); inf without avoidance
+        cutoff = np.full(P, -np.inf if self._avoidance else np.inf)
+        for k in self._avoidance:
+            cutoff = np.maximum(cutoff, getattr(self.tasks[k], "pair_d_start", self.tasks[k].d_start))
+        self.state = State(robot, backend, jacobian_cutoff=cutoff if P else np.inf)
         self.period, self.delay = positive("period", period), scalar("delay", delay)
         self.velocity_cutoff = None if velocity_cutoff is None else positive("velocity_cutoff", velocity_cutoff)
         lag = 0.0 if velocity_cutoff is None else 1.0 / (2.0 * np.pi * self.velocity_cutoff)
@@ -132,7 +137,7 @@ class Controller:
             for frame in getattr(task, "frames", ()):
                 self.state.track(frame)
         self._names = self.state.pairs.names
-        self.qp = TorqueQP(robot, 0.0 if cutoff == np.inf else cutoff, qp_solver, qp_settings, constraints)
+        self.qp = TorqueQP(robot, np.where(np.isinf(cutoff), 0.0, cutoff), qp_solver, qp_settings, constraints)
         #: the avoidance task whose active pairs the diagnostics record, if any
         self._first_avoidance = self.tasks[self._avoidance[0]] if self._avoidance else None
         self._no_pairs = np.zeros(len(self._names), dtype=bool)

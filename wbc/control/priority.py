@@ -47,10 +47,11 @@ def segment_arms(robot) -> np.ndarray:
     """(segments,) the arm each skeleton segment belongs to ("" for none, e.g. the torso)."""
     out = np.full(len(robot.skeleton.segments), "", dtype=object)
     S = robot.coupling
+    model = robot.model
     for k, j in enumerate(robot.skeleton.joint):
-        vs = robot.model.idx_vs[int(j)]
+        cols = slice(model.idx_vs[int(j)], model.idx_vs[int(j)] + model.nvs[int(j)])  # empty for the universe
         for name, arm in robot.arms.items():
-            if any(S[vs, a] != 0 for a in arm.joints):
+            if np.any(S[cols][:, list(arm.joints)] != 0):
                 out[k] = name
     return out
 

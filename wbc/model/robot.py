@@ -26,7 +26,7 @@ import pinocchio as pin
 
 from wbc.checks import check_model, finite
 from wbc.collision.geometry import closest_points
-from wbc.model.skeleton import Pair, Segment, Skeleton, SkeletonError, build_skeleton
+from wbc.model.skeleton import Pair, Segment, Skeleton, SkeletonError, build_skeleton, with_external
 from wbc.model.urdf import UrdfSource, check_source, default_package_dirs
 from wbc.model.urdf import geometry as urdf_geometry
 
@@ -272,6 +272,7 @@ class Robot:
         self.euclidean = all(model.joints[jid[j]].nq == model.joints[jid[j]].nv and
                              model.joints[jid[j]].shortname() != "JointModelSphericalZYX" for j in model_joints)
         self.skeleton: Skeleton = build_skeleton(model, segments, pairs, exclude)
+        self._in_use = False  # set when a pair evaluator is built on the skeleton (add_external refuses then)
         self.arms: dict[str, Arm] = {}
         for arm, spec in arm_specs(arms).items():
             self.arms[arm] = self._arm(arm, spec)
@@ -287,6 +288,41 @@ class Robot:
             self._neutral[self._q_col[j]] = x
         self._check_dynamics()
         self._check_clearance()
+
+    @property
+    def externals(self) -> list:
+        """The external capsules added with :meth:`add_external`, in order."""
+        return list(self.skeleton.externals)
+
+    def add_external(self, external, pairs: Sequence[str] | None = None) -> None:
+        """Add an external capsule (:class:`wbc.External`: a person, an object, the environment) to
+        the skeleton, paired with the robot segments named in pairs (default: every segment of the
+        robot; never another external). Call it before building States and controllers for this
+        robot: they size their arrays by the skeleton."""
+        from wbc.collision.externals import External  # here: wbc.collision imports this module
+
+        if not isinstance(external, External):
+            raise ValueError(f"external must be a wbc.External, got {external!r}")
+        if external.robot is not None:
+            raise ValueError(f"external {external.name!r} was already added to robot {external.robot.name!r}")
+        if self._in_use:
+            raise ValueError(f"robot {self.name!r}: add externals before building States or controllers for it "
+                             "(they size their arrays by the skeleton)")
+        sk = self.skeleton
+        if external.name in sk.names:
+            raise ValueError(f"external: the name {external.name!r} is taken; segments are {sk.names}")
+        own = [s.name for s in sk.segments[:len(sk.segments) - len(sk.externals)]]
+        if pairs is None:
+            pairs = own
+        if isinstance(pairs, str) or not isinstance(pairs, Sequence) or not all(isinstance(n, str) for n in pairs):
+            raise ValueError(f"pairs must be a list of the robot's segment names or None, got {pairs!r}")
+        unknown = [n for n in pairs if n not in own]
+        if unknown:
+            raise ValueError(f"pairs: {unknown} are not segments of the robot; they are {own}")
+        if len(set(pairs)) != len(pairs):
+            raise ValueError(f"pairs lists a segment twice: {list(pairs)}")
+        self.skeleton = with_external(sk, self.model, external, list(pairs))
+        external.robot = self
 
     def _arm(self, arm: str, spec: dict) -> Arm:
         """The Arm of an arms entry checked by :func:`arm_specs`: its joints and tcp on this robot."""

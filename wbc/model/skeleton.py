@@ -71,6 +71,11 @@ class Skeleton:
         a_joint, b_joint: (segments, 3) endpoints in that joint's frame (m).
         radius: (segments,) radii (m).
         pair_index: (pairs, 2) segment indices of each pair.
+        local_ends: (2, segments, 3) = (a_joint, b_joint), one array (the pair kernels read it).
+        velocity: (2, segments, 3) world velocities (m/s) of the end points of external segments
+            (zero for the robot's own, whose motion the Jacobians give).
+        externals: the :class:`wbc.collision.externals.External` capsules, the last segments, on
+            the "universe" frame; their pairs come after the robot's own (robot segment first).
     """
 
     segments: list[Segment]
@@ -80,6 +85,28 @@ class Skeleton:
     b_joint: np.ndarray = field(repr=False)
     radius: np.ndarray = field(repr=False)
     pair_index: np.ndarray = field(repr=False)
+    local_ends: np.ndarray = field(repr=False, default=None)
+    velocity: np.ndarray = field(repr=False, default=None)
+    externals: list = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if self.local_ends is None:
+            self.local_ends = np.ascontiguousarray([self.a_joint, self.b_joint]).reshape(2, -1, 3)
+            self.a_joint, self.b_joint = self.local_ends
+        if self.velocity is None:
+            self.velocity = np.zeros_like(self.local_ends)
+
+    @property
+    def external(self) -> np.ndarray:
+        """(segments,) True for the segments of external capsules."""
+        out = np.zeros(len(self.segments), dtype=bool)
+        out[len(self.segments) - len(self.externals):] = True
+        return out
+
+    @property
+    def external_pairs(self) -> np.ndarray:
+        """(pairs,) True for the pairs of a robot segment and an external capsule."""
+        return self.external[self.pair_index[:, 1]] if len(self.pairs) else np.zeros(0, dtype=bool)
 
     @property
     def names(self) -> list[str]:
@@ -249,4 +276,31 @@ def chain_neighbours(model: pin.Model, joint: np.ndarray) -> set[frozenset[int]]
         for k, jk in enumerate(joint):
             if k != i and (jk == ji or jk == parent):  # parent 0: the fixed base, when it carries a segment
                 out.add(frozenset((i, k)))
+    return out
+
+
+
+def with_external(skeleton: Skeleton, model: pin.Model, external, pair_with: Sequence[str]) -> Skeleton:
+    """A new skeleton: skeleton plus the external capsule (on the "universe" frame, as the last
+    segment) and its pairs with the robot segments named in pair_with (robot segment first, after
+    the existing pairs). Every external's end points and velocities move into the new skeleton's
+    arrays (:meth:`wbc.collision.externals.External.bind`)."""
+    ns = len(skeleton.segments)
+    names = skeleton.names
+    local_ends, velocity = np.zeros((2, ns + 1, 3)), np.zeros((2, ns + 1, 3))
+    local_ends[:, :ns], velocity[:, :ns] = skeleton.local_ends, skeleton.velocity
+    segment = Segment(external.name, "universe", tuple(external.a), tuple(external.b), external.radius,
+                      allow_point=True)
+    out = Skeleton(
+        segments=[*skeleton.segments, segment],
+        pairs=[*skeleton.pairs, *(Pair(n, external.name) for n in pair_with)],
+        joint=np.append(skeleton.joint, model.frames[model.getFrameId("universe")].parentJoint).astype(np.int64),
+        a_joint=local_ends[0], b_joint=local_ends[1],
+        radius=np.append(skeleton.radius, external.radius),
+        pair_index=np.vstack([skeleton.pair_index,
+                              np.array([(names.index(n), ns) for n in pair_with], dtype=np.int64).reshape(-1, 2)]),
+        local_ends=local_ends, velocity=velocity, externals=[*skeleton.externals, external])
+    first = ns + 1 - len(out.externals)
+    for k, e in enumerate(out.externals):
+        e.bind(local_ends[:, first + k], velocity[:, first + k])
     return out

@@ -201,7 +201,8 @@ class TorqueQP:
 
     Args:
         robot: the robot.
-        d_start: clearance below which a pair gets its barrier row (the avoidance task's d_start).
+        d_start: clearance (m) below which a pair gets its barrier row (the avoidance task's
+            d_start), one number or one per pair.
         solver: a :class:`wbc.qp.solvers.Solver` or its name (:func:`available_solvers`).
         rescue: the solver (or its name) that gets a problem on which ``solver`` stopped at its
             iteration cap, or None. ProxQP's augmented Lagrangian needs thousands of iterations on
@@ -218,7 +219,7 @@ class TorqueQP:
         self.rescue = None if rescue is None else make_solver(rescue)
         self._rescue_left: dict[str, int] = {}  # per problem key: ticks left on the rescue solver
         self.robot = robot
-        self.d_start = float(d_start)
+        self.d_start = d_start  #: the pairs' barrier distance (m): one number, or one per pair
         if settings is not None and not isinstance(settings, QPSettings):
             raise ValueError(f"settings (the controller's qp_settings) must be a wbc.qp.QPSettings or None, "
                              f"got {settings!r}")

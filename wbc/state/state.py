@@ -65,7 +65,8 @@ class State:
     Args:
         robot: the robot.
         backend: pair evaluation, "analytic" (the compiled kernel) or "coal" (coal's distances).
-        jacobian_cutoff: collision-point Jacobians only for pairs with clearance below this (m).
+        jacobian_cutoff: collision-point Jacobians only for pairs with clearance below this (m), one
+            number or one per pair.
     """
 
     def __init__(self, robot: Robot, backend: str = "analytic", jacobian_cutoff: float = np.inf):
@@ -138,7 +139,8 @@ class State:
         ev = self.evaluator
         self._tick_args = (
             self._X, self.J_model, self._Mm, self._gm, self.v, *self._S, self._ML, self._gLd, self.robot.support,
-            *ev.kernel_args, ev.jacobian_cutoff if self._analytic else -np.inf, *ev.kernel_outputs, self._f_joint,
+            *ev.kernel_args, ev.cutoff if self._analytic else np.full_like(ev.cutoff, -np.inf), *ev.kernel_outputs,
+            self._f_joint,
             self._frame_R, self._frame_p, self._fJ)
 
     def track(self, frame: int | str) -> None:

@@ -19,7 +19,7 @@ import numba
 import numpy as np
 
 from wbc.checks import positive, scalar
-from wbc.collision.repulsion import smoothstep
+from wbc.collision.repulsion import smoothstep, witness_velocity
 from wbc.qp.constraints.base import Constraint
 
 
@@ -60,7 +60,7 @@ def point_velocity_bias(X, V, Agf, gravity, j, x, out):  # pragma: no cover - co
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
-def sliding_correction(A, B, ia, ib, sa, sb, d, n0, n1, n2, nd0, nd1, nd2, wa, wb):  # pragma: no cover
+def sliding_correction(A, B, ia, ib, sa, sb, d, n0, n1, n2, nd0, nd1, nd2, ra, rb):  # pragma: no cover
     """The witness points' sliding term of the clearance's second derivative (m/s^2), <= 0.
 
     With d(s, t, q) the distance between the points at parameters s, t of the two segments and the
@@ -72,7 +72,8 @@ def sliding_correction(A, B, ia, ib, sa, sb, d, n0, n1, n2, nd0, nd1, nd2, wa, w
     -g_S^T H_SS^-1 g_S over the sliding set S; 0 if nothing slides or H_SS is singular (parallel
     segments, where the witness points are not unique): the body-fixed prediction is then used.
     A, B (segments, 3): the segments' world end points (m); ia, ib: the pair's segments; nd: dn/dt
-    (1/s); wa, wb: the segments' angular velocities (rad/s)."""
+    (1/s); ra, rb (3,): the time derivatives of the segments' direction vectors B - A (m/s), w x (B -
+    A) for a robot segment turning at w, the end points' velocity difference for an external one."""
     a0, a1, a2 = B[ia, 0] - A[ia, 0], B[ia, 1] - A[ia, 1], B[ia, 2] - A[ia, 2]
     b0, b1, b2 = B[ib, 0] - A[ib, 0], B[ib, 1] - A[ib, 1], B[ib, 2] - A[ib, 2]
     na = n0 * a0 + n1 * a1 + n2 * a2
@@ -81,9 +82,9 @@ def sliding_correction(A, B, ia, ib, sa, sb, d, n0, n1, n2, nd0, nd1, nd2, wa, w
     hss = (a0 * a0 + a1 * a1 + a2 * a2 - na * na) / d
     htt = (b0 * b0 + b1 * b1 + b2 * b2 - nb * nb) / d
     hst = -(a0 * b0 + a1 * b1 + a2 * b2 - na * nb) / d
-    # g = d/dt (n . a, -n . b) at fixed s, t, with da/dt = wa x a
-    ra0, ra1, ra2 = wa[1] * a2 - wa[2] * a1, wa[2] * a0 - wa[0] * a2, wa[0] * a1 - wa[1] * a0
-    rb0, rb1, rb2 = wb[1] * b2 - wb[2] * b1, wb[2] * b0 - wb[0] * b2, wb[0] * b1 - wb[1] * b0
+    # g = d/dt (n . a, -n . b) at fixed s, t
+    ra0, ra1, ra2 = ra[0], ra[1], ra[2]
+    rb0, rb1, rb2 = rb[0], rb[1], rb[2]
     gs = nd0 * a0 + nd1 * a1 + nd2 * a2 + n0 * ra0 + n1 * ra1 + n2 * ra2
     gt = -(nd0 * b0 + nd1 * b1 + nd2 * b2 + n0 * rb0 + n1 * rb1 + n2 * rb2)
     if 0.0 < sa < 1.0 and 0.0 < sb < 1.0:
@@ -98,18 +99,33 @@ def sliding_correction(A, B, ia, ib, sa, sb, d, n0, n1, n2, nd0, nd1, nd2, wa, w
     return 0.0
 
 
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def _direction_rate(A, B, s, w, seg_vel, out):  # pragma: no cover - compiled
+    """out (3,) = d/dt (B[s] - A[s]): w x (B - A) for the body's angular velocity w, plus the end
+    points' velocity difference (external segments; zero for the robot's own)."""
+    e0, e1, e2 = B[s, 0] - A[s, 0], B[s, 1] - A[s, 1], B[s, 2] - A[s, 2]
+    out[0] = w[1] * e2 - w[2] * e1 + seg_vel[1, s, 0] - seg_vel[0, s, 0]
+    out[1] = w[2] * e0 - w[0] * e2 + seg_vel[1, s, 1] - seg_vel[0, s, 1]
+    out[2] = w[0] * e1 - w[1] * e0 + seg_vel[1, s, 2] - seg_vel[0, s, 2]
+    return out
+
+
 @numba.njit(cache=True, error_model="numpy")
-def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, Agf, gravity, v, k1, k2, margin,
-              d_start, band, a_relax, G, l, u, slack_col, active):  # pragma: no cover
+def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, Agf, gravity, v, seg_vel, a_obstacle,
+              k1, k2, margin, d_start, band, a_relax, G, l, u, slack_col, active):  # pragma: no cover
     """Fill one row of G (rows, n) over (qdd, s, sigma) and its bounds l, u per pair: grad . qdd
-    + s >= b; inactive pairs get an empty row with l = -inf. The shared slack variable (column
-    slack_col) enters every active row with +1.
+    + s >= b; pairs beyond their d_start (P,) get an empty row with l = -inf. The shared slack
+    variable (column slack_col) enters every active row with +1.
     ends, points, scalars, grad, pair_index: the pair evaluator's arrays grouped by shape
     (:func:`wbc.collision.kernels.evaluate_pairs`: the segments' world end points and the pairs'
     segments for :func:`sliding_correction`, the witness points, parameters, distances, normals);
     joint_a, joint_b: the pairs' joints; X, V, Agf, gravity: pinocchio's joint placements, body
     velocities and accelerations minus gravity after nonLinearEffects, and the gravity vector
-    (:func:`point_velocity_bias`)."""
+    (:func:`point_velocity_bias`). seg_vel (2, segments, 3): the end-point velocities of external
+    segments (m/s; zero for the robot's), whose witness points move with them (their part of
+    c-dot and of the tangential velocity); a_obstacle (P,): the bound on an external's unknown
+    acceleration along the normal (m/s^2; 0 for the robot's own pairs), taken at its worst,
+    towards the robot, in the drift."""
     nv = v.shape[0]
     seg_A, seg_B = ends[0], ends[1]
     pa, pb, normal = points[0], points[1], points[2]
@@ -117,30 +133,42 @@ def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, A
     pair_a, pair_b = pair_index[0], pair_index[1]
     kin_a = np.empty((3, 3))
     kin_b = np.empty((3, 3))
+    ext_a = np.empty(3)
+    ext_b = np.empty(3)
+    rate_a = np.empty(3)
+    rate_b = np.empty(3)
     for p in range(clearance.shape[0]):
+        c = clearance[p]
+        if c >= d_start[p]:
+            if active[p] or l[p] != -np.inf:
+                G[p, :] = 0.0
+                u[p] = np.inf
+                l[p] = -np.inf
+                active[p] = False
+            continue
         G[p, :] = 0.0
         u[p] = np.inf
-        c = clearance[p]
-        if c >= d_start:
-            l[p] = -np.inf
-            active[p] = False
-            continue
         active[p] = True
         va, aa, wa = point_velocity_bias(X, V, Agf, gravity, joint_a[p], pa[p], kin_a)
         vb, ab, wb = point_velocity_bias(X, V, Agf, gravity, joint_b[p], pb[p], kin_b)
+        witness_velocity(seg_vel, pair_a[p], sa[p], ext_a)
+        witness_velocity(seg_vel, pair_b[p], sb[p], ext_b)
         n0, n1, n2 = normal[p, 0], normal[p, 1], normal[p, 2]
-        r0, r1, r2 = va[0] - vb[0], va[1] - vb[1], va[2] - vb[2]
+        r0, r1, r2 = va[0] + ext_a[0] - vb[0] - ext_b[0], va[1] + ext_a[1] - vb[1] - ext_b[1], \
+            va[2] + ext_a[2] - vb[2] - ext_b[2]
         rn = n0 * r0 + n1 * r1 + n2 * r2
         t0, t1, t2 = r0 - rn * n0, r1 - rn * n1, r2 - rn * n2
-        drift = n0 * (aa[0] - ab[0]) + n1 * (aa[1] - ab[1]) + n2 * (aa[2] - ab[2])
+        drift = n0 * (aa[0] - ab[0]) + n1 * (aa[1] - ab[1]) + n2 * (aa[2] - ab[2]) - a_obstacle[p]
         if d[p] > 1e-9:
             drift += (t0 * t0 + t1 * t1 + t2 * t2) / d[p]
             drift += sliding_correction(seg_A, seg_B, pair_a[p], pair_b[p], sa[p], sb[p], d[p], n0, n1, n2,
-                                        t0 / d[p], t1 / d[p], t2 / d[p], wa, wb)
-        cdot = 0.0
+                                        t0 / d[p], t1 / d[p], t2 / d[p],
+                                        _direction_rate(seg_A, seg_B, pair_a[p], wa, seg_vel, rate_a),
+                                        _direction_rate(seg_A, seg_B, pair_b[p], wb, seg_vel, rate_b))
+        cdot = n0 * (ext_a[0] - ext_b[0]) + n1 * (ext_a[1] - ext_b[1]) + n2 * (ext_a[2] - ext_b[2])
         for j in range(nv):
             cdot += grad[p, j] * v[j]
-        w = smoothstep((d_start - c) / band)
+        w = smoothstep((d_start[p] - c) / band)
         b = -drift - k1 * cdot - k2 * (c - margin) - (1.0 - w) * a_relax
         for j in range(nv):
             G[p, j] = grad[p, j]
@@ -153,36 +181,56 @@ class PairBarriers(Constraint):
 
     Args:
         robot: the robot.
-        d_start: clearance (m) below which a pair gets its row, >= 0.
+        d_start: clearance (m) below which a pair gets its row, >= 0: one number, or one per pair
+            (the controller gives each pair the largest d_start of its avoidance tasks).
         k1 (1/s), k2 (1/s^2), margin (m), band (m), a_relax (m/s^2): see the module docstring; k1, k2
             and band > 0, margin and a_relax >= 0 (each ValueError names the argument).
+
+    Pairs with an external capsule (:class:`wbc.External`) add the capsule's motion to c-dot and
+    bound its unknown acceleration by its ``max_acceleration`` (:func:`pair_rows`).
     """
 
     name = "pair_barriers"
 
-    def __init__(self, robot, d_start: float, k1: float = 12.0, k2: float = 36.0, margin: float = 0.02,
+    def __init__(self, robot, d_start, k1: float = 12.0, k2: float = 36.0, margin: float = 0.02,
                  band: float = 0.10, a_relax: float = 20.0):
         self.robot = robot
-        self.d_start = scalar("d_start", d_start)
+        sk = robot.skeleton
+        self.rows = len(sk.pairs)
+        if np.ndim(d_start) == 0:
+            d = np.full(self.rows, scalar("d_start", d_start))
+        else:
+            d = np.asarray(d_start, dtype=float)
+            if d.shape != (self.rows,) or not np.all(np.isfinite(d) & (d >= 0)):
+                raise ValueError(f"d_start must be a number >= 0 (m) or one per pair ({self.rows},), got {d_start!r}")
+        self.d_start = np.ascontiguousarray(d)  #: (pairs,) the clearance (m) below which each pair has its row
+        self._d_max = float(d.max()) if self.rows else 0.0
         self.k1, self.k2 = positive("k1", k1), positive("k2", k2)
         self.margin, self.band = scalar("margin", margin), positive("band", band)
         self.a_relax = scalar("a_relax", a_relax)
-        self.rows = len(robot.skeleton.pairs)
-        sk = robot.skeleton
         self._joint_a = sk.joint[sk.pair_index[:, 0]].copy()
         self._joint_b = sk.joint[sk.pair_index[:, 1]].copy()
+        #: (pairs,) the bound (m/s^2) on an external capsule's acceleration, 0 for the robot's own pairs
+        self.a_obstacle = np.zeros(self.rows)
+        first = len(sk.segments) - len(sk.externals)
+        for p in np.flatnonzero(sk.external_pairs):
+            self.a_obstacle[p] = sk.externals[int(sk.pair_index[p, 1]) - first].max_acceleration
         self.active = np.zeros(self.rows, dtype=np.bool_)  #: last tick: pairs with a row
+        self._written = True  # rows may hold values (cleared on the first tick without an active pair)
         self._gravity = np.array(robot.model.gravity.linear, dtype=float)
 
     def fill(self, state, ctx, G, l, u) -> None:
-        """The pair rows at this state (see the module docstring), when a pair is within d_start."""
+        """The pair rows at this state (see the module docstring), when a pair is within its d_start."""
         k = state.min_pair
-        if k < 0 or state.pairs.clearance[k] >= self.d_start:
-            G[:] = 0.0
-            l[:] = -np.inf
-            u[:] = np.inf
-            self.active[:] = False
+        if k < 0 or state.pairs.clearance[k] >= self._d_max:
+            if self._written:
+                G[:] = 0.0
+                l[:] = -np.inf
+                u[:] = np.inf
+                self.active[:] = False
+                self._written = False
             return
+        self._written = True
         _ = state.body_motions  # computed this tick (with h), into the arrays bound below
         pair_rows(*self.bound_arguments(state, ctx, G, l, u))
 
@@ -190,5 +238,5 @@ class PairBarriers(Constraint):
         """The arguments of :func:`pair_rows`."""
         ev, (V, Agf) = state.evaluator, state.body_motions
         return (ev.ends, ev.points, ev.scalars, state.pairs.grad, ev.pair_index, self._joint_a, self._joint_b,
-                state.placements, V, Agf, self._gravity, state.v, self.k1, self.k2, self.margin, self.d_start,
-                self.band, self.a_relax, G, l, u, ctx.slack, self.active)
+                state.placements, V, Agf, self._gravity, state.v, self.robot.skeleton.velocity, self.a_obstacle,
+                self.k1, self.k2, self.margin, self.d_start, self.band, self.a_relax, G, l, u, ctx.slack, self.active)
