@@ -165,7 +165,7 @@ def barrier_prediction(robot, q, v):
     ev = st.evaluator
     pair_rows(ev.ends, ev.points, ev.scalars, pr.grad, ev.pair_index, ja, jb, st.placements, *st.body_motions,
               robot.model.gravity.linear.copy(), st.v, sk.velocity, np.zeros(P), 0.0, 0.0, 0.0, np.full(P, D_START),
-              1e-9, 0.0, G, l, u, nv, active)
+              1e-9, 0.0, G, l, u, nv, np.arange(P), active)
     return pr, -l, active, G, u
 
 

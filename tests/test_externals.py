@@ -262,7 +262,7 @@ def rows(robot, q, v, k1, a_obs=None):
     pair_constraint.pair_rows(ev.ends, ev.points, ev.scalars, pr.grad, ev.pair_index, ja, jb, state.placements,
                               *state.body_motions,
                               robot.model.gravity.linear.copy(), state.v, sk.velocity, a_obs, k1, 0.0, 0.0,
-                              np.full(P, D_START), 1e-9, 0.0, G, l, u, nv, active)
+                              np.full(P, D_START), 1e-9, 0.0, G, l, u, nv, np.arange(P), active)
     return pr, l, active
 
 
@@ -361,3 +361,32 @@ def test_an_obstacle_approaching_at_1_5_m_s_is_met_without_contact(mode):
     # the forearm had to move: where the sphere stops it overlaps the forearm's neutral place by 0.02 m
     moved = np.abs(log.q[-1] - robot.neutral()).max()
     assert moved > 0.02, f"{mode}: the arm moved {moved:.3f} rad at most"
+
+
+def test_a_pair_row_budget_keeps_the_closest_pairs_and_the_same_torque():
+    """QPSettings.pair_rows = K: K barrier rows, filled with the K pairs of smallest clearance
+    within d_start; while at most K pairs are active the torque is the one with a row per pair."""
+    probe = wbc.robots.load("justin")
+    balls = []
+    for k, (name, gap) in enumerate([("left_fore", 0.04), ("right_fore", 0.06), ("left_upper", 0.12)]):
+        p, _ = beside(probe, name, probe.neutral(), gap, 0.05, side=(0, 0, 1))
+        balls.append(wbc.External(f"ball{k}", p, p, 0.05))
+    torques, ctrls = [], []
+    for K in (None, 40, 4):
+        robot = justin_with(*[wbc.External(b.name, b.a, b.b, b.radius) for b in balls])
+        tasks = wbc.scenarios.justin_stack(robot, "qp").tasks
+        ctrl = wbc.Controller(robot, tasks, mode="qp", qp_settings=wbc.qp.QPSettings(pair_rows=K))
+        q, v = robot.neutral(), np.zeros(robot.nv)
+        v[3] = 0.8  # moving, so that the barriers bind
+        torques.append(ctrl.compute(q, v, 0.0))
+        ctrls.append(ctrl)
+    full, forty, four = ctrls
+    assert full.qp.pairs.rows == len(full.robot.skeleton.pairs) and forty.qp.pairs.rows == 40
+    assert four.qp.pairs.rows == 4
+    c = full.state.pairs.clearance
+    within = np.flatnonzero(c < full.qp.pairs.d_start)
+    assert 4 < len(within) <= 40
+    np.testing.assert_allclose(torques[1], torques[0], rtol=0, atol=1e-6)
+    chosen = four.qp.pairs.chosen
+    np.testing.assert_array_equal(np.sort(chosen), np.sort(within[np.argsort(c[within])[:4]]))
+    np.testing.assert_array_equal(np.flatnonzero(four.qp.pairs.active), np.sort(chosen))

@@ -55,14 +55,17 @@ class QPSettings:
     (m/s^2, rad/s^2) above which a row counts as given up; kq1, kq2, T_v: joint-limit barrier gains
     (1/s, 1/s^2) and velocity-limit horizon (s); q_band (rad), a_relax_q (rad/s^2): the joint rows'
     smooth switch-on; joint_rows: None (every joint with a limit has its rows) or K, how many
-    joints get them, the nearest their limits (:class:`~wbc.qp.constraints.JointLimits`); budget
+    joints get them, the nearest their limits (:class:`~wbc.qp.constraints.JointLimits`); pair_rows:
+    None (one row per skeleton pair) or K, the most rows the pairs get, filled each tick by the K
+    closest pairs within their d_start (for skeletons with many pairs, e.g. with external capsules:
+    the QP's size then follows the active pairs, not all pairs); budget
     (s): the wall time one tick's QP may take
     before the diagnostics flag it.
 
     Every field is validated when set (at construction or later), with a ValueError naming
     ``QPSettings.<field>``: k1, k2, band, slack_weight, kq1, kq2, T_v, q_band, a_relax_q and budget
-    are finite numbers > 0; margin, a_relax and relaxed_above finite numbers >= 0; joint_rows None
-    or an integer >= 0. A controller reads its settings when it is built.
+    are finite numbers > 0; margin, a_relax and relaxed_above finite numbers >= 0; joint_rows and
+    pair_rows None or an integer >= 0. A controller reads its settings when it is built.
     """
 
     k1: float = 12.0
@@ -73,6 +76,7 @@ class QPSettings:
     slack_weight: float = 1e4
     relaxed_above: float = 0.05
     joint_rows: int | None = None
+    pair_rows: int | None = None
     kq1: float = 20.0
     kq2: float = 100.0
     T_v: float = 0.01
@@ -96,8 +100,9 @@ def _joint_rows(name: str, value) -> int | None:
 
 #: how each QPSettings field is checked
 _SETTINGS_RULES = {"k1": positive, "k2": positive, "margin": scalar, "band": positive, "a_relax": scalar,
-                   "slack_weight": positive, "relaxed_above": scalar, "joint_rows": _joint_rows, "kq1": positive,
-                   "kq2": positive, "T_v": positive, "q_band": positive, "a_relax_q": positive, "budget": positive}
+                   "slack_weight": positive, "relaxed_above": scalar, "joint_rows": _joint_rows,
+                   "pair_rows": _joint_rows, "kq1": positive, "kq2": positive, "T_v": positive, "q_band": positive,
+                   "a_relax_q": positive, "budget": positive}
 
 
 @dataclass
@@ -224,7 +229,7 @@ class TorqueQP:
             raise ValueError(f"settings (the controller's qp_settings) must be a wbc.qp.QPSettings or None, "
                              f"got {settings!r}")
         s = self.settings = settings or QPSettings()
-        self.pairs = PairBarriers(robot, d_start, s.k1, s.k2, s.margin, s.band, s.a_relax)
+        self.pairs = PairBarriers(robot, d_start, s.k1, s.k2, s.margin, s.band, s.a_relax, s.pair_rows)
         self.joints = JointLimits(robot, s.joint_rows, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q)
         self.torque = TorqueBounds(robot)
         try:
@@ -344,7 +349,8 @@ class TorqueQP:
         tau = np.clip(x[:nv], lo, hi)
         P = self.P
         rows = self.C[:P, :nv] @ tau + x[nv] - self.l[:P]
-        binding = np.flatnonzero(self.pairs.active & (rows < 1e-6 * (1.0 + np.abs(self.l[:P]))))
+        chosen = self.pairs.chosen
+        binding = chosen[(chosen >= 0) & (rows < 1e-6 * (1.0 + np.abs(self.l[:P])))]
         relaxed = bool(max(x[nv], x[nv + 1]) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
         return tau, QPInfo(status, iters, float(x[nv]), float(x[nv + 1]), relaxed, binding, limits,
                            fallback=note, time=elapsed, over_budget=over)

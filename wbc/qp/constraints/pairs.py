@@ -18,7 +18,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.checks import positive, scalar
+from wbc.checks import integer, positive, scalar
 from wbc.collision.repulsion import smoothstep, witness_velocity
 from wbc.qp.constraints.base import Constraint
 
@@ -112,10 +112,11 @@ def _direction_rate(A, B, s, w, seg_vel, out):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, error_model="numpy")
 def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, Agf, gravity, v, seg_vel, a_obstacle,
-              k1, k2, margin, d_start, band, a_relax, G, l, u, slack_col, active):  # pragma: no cover
-    """Fill one row of G (rows, n) over (qdd, s, sigma) and its bounds l, u per pair: grad . qdd
-    + s >= b; pairs beyond their d_start (P,) get an empty row with l = -inf. The shared slack
-    variable (column slack_col) enters every active row with +1.
+              k1, k2, margin, d_start, band, a_relax, G, l, u, slack_col, chosen, active):  # pragma: no cover
+    """Fill row r of G (rows, n) over (qdd, s, sigma) and its bounds l, u for the pair chosen[r]
+    (rows,): grad . qdd + s >= b; a row whose pair is beyond its d_start (P,), or chosen[r] = -1,
+    is empty with l = -inf. The shared slack variable (column slack_col) enters every active row
+    with +1; active (P,) marks the pairs given a row.
     ends, points, scalars, grad, pair_index: the pair evaluator's arrays grouped by shape
     (:func:`wbc.collision.kernels.evaluate_pairs`: the segments' world end points and the pairs'
     segments for :func:`sliding_correction`, the witness points, parameters, distances, normals);
@@ -137,17 +138,19 @@ def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, A
     ext_b = np.empty(3)
     rate_a = np.empty(3)
     rate_b = np.empty(3)
-    for p in range(clearance.shape[0]):
-        c = clearance[p]
-        if c >= d_start[p]:
-            if active[p] or l[p] != -np.inf:
-                G[p, :] = 0.0
-                u[p] = np.inf
-                l[p] = -np.inf
+    for r in range(chosen.shape[0]):
+        p = chosen[r]
+        if p < 0 or clearance[p] >= d_start[p]:
+            if p >= 0:
                 active[p] = False
+            if l[r] != -np.inf:  # rows written, or never filled
+                G[r, :] = 0.0
+                u[r] = np.inf
+                l[r] = -np.inf
             continue
-        G[p, :] = 0.0
-        u[p] = np.inf
+        c = clearance[p]
+        G[r, :] = 0.0
+        u[r] = np.inf
         active[p] = True
         va, aa, wa = point_velocity_bias(X, V, Agf, gravity, joint_a[p], pa[p], kin_a)
         vb, ab, wb = point_velocity_bias(X, V, Agf, gravity, joint_b[p], pb[p], kin_b)
@@ -171,9 +174,32 @@ def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, A
         w = smoothstep((d_start[p] - c) / band)
         b = -drift - k1 * cdot - k2 * (c - margin) - (1.0 - w) * a_relax
         for j in range(nv):
-            G[p, j] = grad[p, j]
-        G[p, slack_col] = 1.0
-        l[p] = b
+            G[r, j] = grad[p, j]
+        G[r, slack_col] = 1.0
+        l[r] = b
+
+
+@numba.njit(cache=True, error_model="numpy")
+def choose_pairs(clearance, d_start, chosen, active):  # pragma: no cover - compiled
+    """chosen (K,) = the pairs within their d_start (P,), all of them in index order if there are
+    at most K, else the K of smallest clearance; -1 pads; active (P,) cleared."""
+    K = chosen.shape[0]
+    n = 0
+    for p in range(clearance.shape[0]):
+        active[p] = False
+        if clearance[p] < d_start[p]:
+            n += 1
+    idx = np.empty(n, dtype=np.int64)
+    k = 0
+    for p in range(clearance.shape[0]):
+        if clearance[p] < d_start[p]:
+            idx[k] = p
+            k += 1
+    if n > K:
+        idx = idx[np.argsort(clearance[idx], kind="mergesort")[:K]]
+        n = K
+    for r in range(K):
+        chosen[r] = idx[r] if r < n else -1
 
 
 class PairBarriers(Constraint):
@@ -185,6 +211,9 @@ class PairBarriers(Constraint):
             (the controller gives each pair the largest d_start of its avoidance tasks).
         k1 (1/s), k2 (1/s^2), margin (m), band (m), a_relax (m/s^2): see the module docstring; k1, k2
             and band > 0, margin and a_relax >= 0 (each ValueError names the argument).
+        max_rows: None (a row per pair, row p for pair p) or K: K rows, each tick for the K pairs of
+            smallest clearance within their d_start (:func:`choose_pairs`; ``chosen`` maps rows to
+            pairs), so the QP's size follows the active pairs.
 
     Pairs with an external capsule (:class:`wbc.External`) add the capsule's motion to c-dot and
     bound its unknown acceleration by its ``max_acceleration`` (:func:`pair_rows`).
@@ -193,29 +222,34 @@ class PairBarriers(Constraint):
     name = "pair_barriers"
 
     def __init__(self, robot, d_start, k1: float = 12.0, k2: float = 36.0, margin: float = 0.02,
-                 band: float = 0.10, a_relax: float = 20.0):
+                 band: float = 0.10, a_relax: float = 20.0, max_rows: int | None = None):
         self.robot = robot
         sk = robot.skeleton
-        self.rows = len(sk.pairs)
+        P = len(sk.pairs)
         if np.ndim(d_start) == 0:
-            d = np.full(self.rows, scalar("d_start", d_start))
+            d = np.full(P, scalar("d_start", d_start))
         else:
             d = np.asarray(d_start, dtype=float)
-            if d.shape != (self.rows,) or not np.all(np.isfinite(d) & (d >= 0)):
-                raise ValueError(f"d_start must be a number >= 0 (m) or one per pair ({self.rows},), got {d_start!r}")
+            if d.shape != (P,) or not np.all(np.isfinite(d) & (d >= 0)):
+                raise ValueError(f"d_start must be a number >= 0 (m) or one per pair ({P},), got {d_start!r}")
+        max_rows = P if max_rows is None else integer("max_rows (QPSettings.pair_rows)", max_rows, 0)
+        self.rows = min(P, max_rows)
+        #: (rows,) the pair of each row this tick (-1: none); the identity when every pair has its row
+        self.chosen = np.arange(self.rows, dtype=np.int64)
+        self._select = self.rows < P
         self.d_start = np.ascontiguousarray(d)  #: (pairs,) the clearance (m) below which each pair has its row
-        self._d_max = float(d.max()) if self.rows else 0.0
+        self._d_max = float(d.max()) if P else 0.0
         self.k1, self.k2 = positive("k1", k1), positive("k2", k2)
         self.margin, self.band = scalar("margin", margin), positive("band", band)
         self.a_relax = scalar("a_relax", a_relax)
         self._joint_a = sk.joint[sk.pair_index[:, 0]].copy()
         self._joint_b = sk.joint[sk.pair_index[:, 1]].copy()
         #: (pairs,) the bound (m/s^2) on an external capsule's acceleration, 0 for the robot's own pairs
-        self.a_obstacle = np.zeros(self.rows)
+        self.a_obstacle = np.zeros(P)
         first = len(sk.segments) - len(sk.externals)
         for p in np.flatnonzero(sk.external_pairs):
             self.a_obstacle[p] = sk.externals[int(sk.pair_index[p, 1]) - first].max_acceleration
-        self.active = np.zeros(self.rows, dtype=np.bool_)  #: last tick: pairs with a row
+        self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with a row
         self._written = True  # rows may hold values (cleared on the first tick without an active pair)
         self._gravity = np.array(robot.model.gravity.linear, dtype=float)
 
@@ -231,6 +265,8 @@ class PairBarriers(Constraint):
                 self._written = False
             return
         self._written = True
+        if self._select:
+            choose_pairs(state.pairs.clearance, self.d_start, self.chosen, self.active)
         _ = state.body_motions  # computed this tick (with h), into the arrays bound below
         pair_rows(*self.bound_arguments(state, ctx, G, l, u))
 
@@ -239,4 +275,5 @@ class PairBarriers(Constraint):
         ev, (V, Agf) = state.evaluator, state.body_motions
         return (ev.ends, ev.points, ev.scalars, state.pairs.grad, ev.pair_index, self._joint_a, self._joint_b,
                 state.placements, V, Agf, self._gravity, state.v, self.robot.skeleton.velocity, self.a_obstacle,
-                self.k1, self.k2, self.margin, self.d_start, self.band, self.a_relax, G, l, u, ctx.slack, self.active)
+                self.k1, self.k2, self.margin, self.d_start, self.band, self.a_relax, G, l, u, ctx.slack, self.chosen,
+                self.active)
