@@ -12,7 +12,13 @@ limits, e.g. where a spring the URDF leaves out carries an arm); ``coupling`` ({
 {joint: coefficient}}); ``arms`` ({arm: {joints = [joint names], tcp = frame}}); ``neutral``
 ({joint: value}, within the joint's limits); ``segments`` (a list of {name, frame, a = [x, y, z], b
 = [x, y, z], radius > 0, allow_point = true/false}); ``pairs`` and ``exclude`` (lists of two segment
-names). Numbers are TOML integers or floats (``true`` is not a number). URDF ``<mimic>`` joints join
+names); ``world`` (an array of tables ``[[world]]``, the static environment: each a ``name`` and
+either a capsule ``a = [x, y, z]``, ``b = [x, y, z]``, ``radius`` or a ``box = {center = [x, y, z],
+size = [lx, ly, lz], rpy = [r, p, y]}`` (rpy optional, rad), world frame (m), with an optional
+``d_start`` (m) and ``pairs`` (the robot's segments it is paired with, default all); a box becomes
+the capsules :func:`wbc.collision.environment.box_capsules` gives; every entry's capsules are static
+externals added with :meth:`wbc.Robot.add_external`, clear of the robot at its neutral posture).
+Numbers are TOML integers or floats (``true`` is not a number). URDF ``<mimic>`` joints join
 the coupling (see :func:`wbc.model.urdf.mimic_coupling`).
 """
 
@@ -23,14 +29,21 @@ import re
 import tomllib
 from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
+
+from wbc.collision.geometry import closest_points
 from wbc.model.robot import Robot
 from wbc.model.skeleton import Segment, SkeletonError
 from wbc.model.urdf import BASES, build, package_share, source_of
 
 SPEC_KEYS = {"name", "urdf", "package_dirs", "lock", "base", "unbounded", "d_start", "effort", "coupling", "arms",
-             "neutral", "segments", "pairs", "exclude"}
+             "neutral", "segments", "pairs", "exclude", "world"}
 SEGMENT_KEYS = {"name", "frame", "a", "b", "radius", "allow_point"}
 ARM_KEYS = {"joints", "tcp"}
+WORLD_KEYS = {"name", "a", "b", "radius", "box", "d_start", "pairs"}
+CAPSULE_KEYS = ("a", "b", "radius")
+BOX_KEYS = {"center", "size", "rpy"}
 
 
 DIGITS = 4  #: decimals of the numbers a generated spec writes (0.1 mm, 0.1 mrad)
@@ -174,6 +187,7 @@ def load_spec(path: str | Path) -> Robot:
         return [tuple(p) for p in value]
 
     pairs, exclude = pair_list("pairs"), pair_list("exclude") or []
+    world = _world(spec.get("world", []), fail)
     try:
         source = source_of(urdf, package_dirs, lock, base)
         model, mimic, offset = build(source)
@@ -182,14 +196,103 @@ def load_spec(path: str | Path) -> Robot:
             if not model.existJointName(j) or model.joints[model.getJointId(j)].nv != 1:
                 fail(f"effort: {j!r} is not a 1-DoF joint of the model")
             model.effortLimit[model.joints[model.getJointId(j)].idx_v] = float(value)
-        return Robot(model, segments, pairs=pairs, exclude=exclude, coupling=mimic | coupling, coupling_offset=offset,
-                     arms=arms, neutral=neutral, name=name, source=source, d_start=d_start)
+        robot = Robot(model, segments, pairs=pairs, exclude=exclude, coupling=mimic | coupling, coupling_offset=offset,
+                      arms=arms, neutral=neutral, name=name, source=source, d_start=d_start)
     except SkeletonError as exc:
         if str(exc).startswith(str(path)):
             raise
         raise SkeletonError(f"{path}: {exc}") from exc
     except ValueError as exc:
         raise SkeletonError(f"{path}: {exc}") from exc
+    _add_world(robot, world, fail)
+    return robot
+
+
+def _triple(x) -> bool:
+    return isinstance(x, list) and len(x) == 3 and all(_number(v) for v in x)
+
+
+def _world(raw, fail) -> list[tuple[str, list, list[str] | None]]:
+    """The [[world]] entries checked: [(where, static externals, pairs or None)]."""
+    from wbc.collision.environment import box_capsules  # here: wbc.collision imports wbc.model
+    from wbc.collision.externals import External
+
+    if not isinstance(raw, list):
+        fail(f"world must be an array of tables ([[world]]), got {raw!r}")
+    out = []
+    for k, w in enumerate(raw):
+        if not isinstance(w, dict):
+            fail(f"world[{k}] must be a table, got {w!r}")
+        where = f"world[{k}] ({w.get('name')!r})"
+        bad = set(w) - WORLD_KEYS
+        if bad:
+            fail(f"{where}: unknown keys {sorted(bad)}; allowed are {sorted(WORLD_KEYS)}")
+        if not isinstance(w.get("name"), str) or not w["name"]:
+            fail(f"{where}: name must be a non-empty string, got {w.get('name')!r}")
+        capsule = [key for key in CAPSULE_KEYS if key in w]
+        if capsule and "box" in w:
+            fail(f"{where}: give either a capsule (a, b, radius) or a box, not both; got {sorted(capsule)} and box")
+        if "box" not in w and len(capsule) < len(CAPSULE_KEYS):
+            fail(f"{where}: missing keys {sorted(set(CAPSULE_KEYS) - set(capsule))}: a capsule has a, b and radius, "
+                 "a box has box = {center, size, rpy}")
+        d_start = w.get("d_start")
+        if d_start is not None and not (_number(d_start) and d_start > 0):
+            fail(f"{where}: d_start must be a number > 0 (m), got {d_start!r}")
+        pairs = w.get("pairs")
+        if pairs is not None and not (isinstance(pairs, list) and all(isinstance(n, str) for n in pairs)):
+            fail(f"{where}: pairs must be a list of the robot's segment names, got {pairs!r}")
+        if "box" in w:
+            box = w["box"]
+            if not isinstance(box, dict):
+                fail(f"{where}: box must be a table {{center = [x, y, z], size = [lx, ly, lz], rpy = [r, p, y]}}, "
+                     f"got {box!r}")
+            bad, missing = set(box) - BOX_KEYS, {"center", "size"} - set(box)
+            if bad or missing:
+                fail(f"{where}: box: unknown keys {sorted(bad)}, missing keys {sorted(missing)}; a box has center, "
+                     "size and an optional rpy")
+            if not _triple(box["center"]):
+                fail(f"{where}: center must be 3 numbers [x, y, z] (m), got {box['center']!r}")
+            if not (_triple(box["size"]) and all(v > 0 for v in box["size"])):
+                fail(f"{where}: size must be 3 numbers > 0 (m), got {box['size']!r}")
+            rpy = box.get("rpy", [0.0, 0.0, 0.0])
+            if not _triple(rpy):
+                fail(f"{where}: rpy must be 3 numbers [roll, pitch, yaw] (rad), got {rpy!r}")
+            externals = box_capsules(w["name"], box["center"], box["size"], rpy, d_start=d_start)
+        else:
+            for key in ("a", "b"):
+                if not _triple(w[key]):
+                    fail(f"{where}: {key} must be 3 numbers [x, y, z] (m), got {w[key]!r}")
+            if not (_number(w["radius"]) and w["radius"] > 0):
+                fail(f"{where}: radius must be a number > 0 (m), got {w['radius']!r}")
+            externals = [External(w["name"], w["a"], w["b"], float(w["radius"]), d_start=d_start, static=True)]
+        out.append((where, externals, pairs))
+    return out
+
+
+def _add_world(robot: Robot, world: list[tuple[str, list, list[str] | None]], fail) -> None:
+    """Add the checked [[world]] entries' externals to robot; none may overlap the robot's
+    capsules at the neutral posture (the repulsion would push for ever)."""
+    owner = {}
+    for where, externals, pairs in world:
+        for e in externals:
+            try:
+                robot.add_external(e, pairs)
+            except ValueError as exc:
+                fail(f"{where}: {exc}")
+            owner[e.name] = where
+    sk = robot.skeleton
+    if not owner or not sk.external_pairs.any():
+        return
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, robot.full(robot.neutral()))
+    A = np.array([data.oMi[int(j)].act(a) for j, a in zip(sk.joint, sk.a_joint, strict=True)])
+    B = np.array([data.oMi[int(j)].act(b) for j, b in zip(sk.joint, sk.b_joint, strict=True)])
+    i, j = sk.pair_index[sk.external_pairs].T
+    clearance = closest_points(A[i], B[i], A[j], B[j])[4] - sk.radius[i] - sk.radius[j]
+    for k in np.flatnonzero(~(clearance > 0)):
+        a, b = sk.segments[i[k]].name, sk.segments[j[k]].name
+        fail(f"{owner[b]}: capsule {b!r} overlaps the robot's segment {a!r} at the neutral posture (clearance "
+             f"{clearance[k]:.3f} m); move it, or leave {a!r} out of its pairs")
 
 
 def _location(value, key: str, spec: Path, fail) -> Path:

@@ -25,6 +25,7 @@ from wbc.sim.faults import Faults, Sensors
 from wbc.state import State
 
 Disturbance = Callable[[float, State], np.ndarray]
+Motion = Callable[[float], object]  #: f(t): moves external capsules (External.set) to where they are at t (s)
 
 
 #: the plants a Simulator can step
@@ -73,7 +74,10 @@ class Log:
         targets: {impedance task name: (N, 3)} its target position (m);
         force_frames, force_targets: {disturbance name: frame name / target (3,)} of the pushes;
         d_start: the avoidance task's d_start (m), or None; every: one row per this many ticks;
-        peaks: :class:`Peaks` over every tick.
+        peaks: :class:`Peaks` over every tick;
+        externals (N, E, 2, 3): world end points a, b (m) of the robot's E external capsules
+        (``robot.skeleton.externals``, static or moved by the run's ``motion``), recorded whatever
+        ``record`` asks (E = 0 without externals); external_names (E,).
     A field not recorded is None (an empty dict for task_torques, forces, targets).
     """
 
@@ -99,6 +103,8 @@ class Log:
     force_targets: dict[str, np.ndarray] = field(default_factory=dict)
     d_start: float | None = None
     every: int = 1
+    externals: np.ndarray | None = None
+    external_names: list[str] = field(default_factory=list)
 
     @property
     def min_clearance(self) -> float:
@@ -109,7 +115,7 @@ class Log:
     def nbytes(self) -> int:
         """Memory held by the log's arrays (bytes)."""
         arrays = [self.t, self.q, self.v, self.tau, self.tau_ext, self.clearance, self.V, self.U_c, self.T,
-                  self.saturated, self.command_ratio, self.repulsion,
+                  self.saturated, self.command_ratio, self.repulsion, self.externals,
                   *self.task_torques.values(), *self.forces.values(), *self.targets.values()]
         return int(sum(a.nbytes for a in arrays if a is not None))
 
@@ -164,7 +170,7 @@ class Simulator:
     def run(self, duration: float, q0: np.ndarray | None = None, v0: np.ndarray | None = None,
             disturbance: Disturbance | Sequence[Disturbance] | None = None,
             progress: bool | None = None, viewer=None, record: Sequence[str] | None = None,
-            every: int = 1) -> Log:
+            every: int = 1, motion: Motion | Sequence[Motion] | None = None) -> Log:
         """Simulate for `duration` s from (q0, v0) (defaults: robot.neutral(), zeros).
 
         disturbance: callables (t, state) -> generalised external torque (nv,), such as
@@ -174,6 +180,9 @@ class Simulator:
         record: the fields to keep (:data:`FIELDS`), None for all; every: keep one tick in this
         many. ``log.peaks`` holds the extremes over every tick either way, so a long run can keep
         little: ``record=("q", "clearance"), every=10`` holds 0.3 kB per recorded tick on Justin.
+        motion: callables f(t), each called at every tick's time t (s) before the controller
+        computes, that move the robot's external capsules (:meth:`wbc.External.set`, e.g. a
+        tracked person from a recording); ``log.externals`` records where the capsules are.
         """
         robot, ctrl, dt = self.robot, self.controller, self.dt
         duration = positive("duration", duration)
@@ -192,6 +201,13 @@ class Simulator:
         for k, dist in enumerate(dists):
             if not callable(dist):
                 raise ValueError(f"disturbance[{k}] must be callable (t, state) -> tau_ext, got {dist!r}")
+        try:
+            motions = [] if motion is None else ([motion] if callable(motion) else list(motion))
+        except TypeError:
+            raise ValueError(f"motion must be None, a callable f(t) or a list of them, got {motion!r}") from None
+        for k, f in enumerate(motions):
+            if not callable(f):
+                raise ValueError(f"motion[{k}] must be callable f(t) (t in s), got {f!r}")
         n = int(round(duration / dt))
         rows = (n + every - 1) // every
         nv, P = robot.nv, len(robot.skeleton.pairs)
@@ -209,6 +225,10 @@ class Simulator:
                   forces={_name(d, k): np.zeros((rows, 3)) for k, d in enumerate(dists)} if "forces" in fields else {},
                   saturated=arr("saturated", dtype=bool), command_ratio=arr("saturated"),
                   peaks=Peaks(inf.copy(), np.zeros(nv), np.zeros(nv), np.zeros(nv), np.zeros(nv)), every=every)
+        sk = robot.skeleton
+        E = len(sk.externals)
+        ext_ends = np.swapaxes(sk.local_ends[:, len(sk.segments) - E:], 0, 1)  # (E, 2, 3) a view: world end points
+        log.externals, log.external_names = np.zeros((rows, E, 2, 3)), [e.name for e in sk.externals]
         if sca:
             log.d_start = sca[0].d_start
             log.repulsion = arr("repulsion", P)
@@ -238,6 +258,8 @@ class Simulator:
         shape, outs = (nv,), [None] * len(dists)
         for i in tqdm(range(n), disable=not progress, unit="tick", desc="simulating"):
             t = i * dt
+            for f in motions:
+                f(t)
             # the controller sees the last tick's external torque, as a joint torque sensor reports it
             tm, qm, vm, ext = sensors.measure(t, q, v, tau_ext)
             if tau_prev is not None and sensors.dropped():
@@ -285,6 +307,7 @@ class Simulator:
                     log.fallback[i] = diag.fallback
             if i % every == 0:
                 self._record(log, i // every, q, v, tau, tau_ext, plant, diag, dists, sca, imps, t, sat, ratio)
+                log.externals[i // every] = ext_ends
                 if viewer is not None:
                     viewer.update(q, _overlay(log, i // every))
             if mj is not None:

@@ -11,7 +11,10 @@ What is drawn (docs/visualisation.md):
 - the two collision points of every pair within d_start (small dark spheres);
 - the repulsion forces h n on those points as arrows, FORCE_SCALE m per N (0.5 m for 50 N);
 - the TCP targets of the impedance tasks (green spheres) and the human-push points: the pushed
-  frame's target (magenta sphere) and the push force (magenta arrow) while it acts.
+  frame's target (magenta sphere) and the push force (magenta arrow) while it acts;
+- the external capsules (:class:`wbc.External`, ``externals/<name>``): the static environment in
+  grey, the moving ones (a tracked person) in orange, at their own world end points (in a replay,
+  the Log's ``externals`` rows; live, where they were at the update).
 
 Meshes are sent as triangle lists (meshcat's ``TriangularMeshGeometry``) taken from the
 triangles pinocchio loaded (the coal BVH of each GeometryObject, its meshScale already applied),
@@ -25,10 +28,10 @@ loaded, 250 k drawn) is 6.9 MB, one of Talos (159 k loaded, 155 k drawn) 4.8 MB;
 frames (a 5 s replay at 30 fps: 7.7 MB and 5.8 MB).
 The viewer computes smooth per-vertex normals.
 
-The camera looks at the centre of the robot's bounding box at its neutral posture (the capsules
-and the visual shapes), from the front (+x) and the right (-y), a little above, at the distance
-where the box's circumscribed sphere fills meshcat's vertical field of view (CAMERA_FOV, meshcat's
-default camera).
+The camera looks at the centre of the bounding box of the robot at its neutral posture (the
+capsules and the visual shapes) and of the static environment's capsules, from the front (+x) and
+the right (-y), a little above, at the distance where the box's circumscribed sphere fills
+meshcat's vertical field of view (CAMERA_FOV, meshcat's default camera).
 
 One :class:`SceneBuilder` produces the meshcat objects and, for a configuration and its overlays,
 the per-frame updates; :class:`LiveViewer` sends them to a meshcat server of its own, a subprocess
@@ -48,7 +51,7 @@ import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import coal
@@ -74,11 +77,13 @@ PUSH_COLOUR = 0xD63CC8
 POINT_COLOUR = 0x222222
 FORCE_COLOUR = 0xE0301E
 NEUTRAL_GREY = 0xA8A8A8  #: colour of a visual shape whose URDF gives no material
+STATIC_COLOUR = 0x7F8C8D  #: colour of the static environment's capsules
+MOVING_COLOUR = 0xFF8C1A  #: colour of the moving external capsules
 MESH_TRIANGLES = 20_000  #: most triangles drawn for one mesh (larger ones are decimated)
 SCENE_TRIANGLES = 250_000  #: most triangles drawn for all meshes of a scene together
 CAMERA_FOV = 75.0  #: vertical field of view of meshcat's default camera (deg)
 CAMERA_DIRECTION = (0.82, -0.44, 0.37)  #: from the box centre towards the camera (front, right, above)
-SCENE_GROUPS = ("Grid", "Axes", "robot", "skeleton", "points", "forces", "targets", "pushes")  #: shifted
+SCENE_GROUPS = ("Grid", "Axes", "robot", "skeleton", "externals", "points", "forces", "targets", "pushes")  #: shifted
 HOST = "127.0.0.1"  #: the only address the LiveViewer's meshcat server listens on
 
 _Y = np.array([0.0, 1.0, 0.0])
@@ -331,12 +336,14 @@ class Overlay:
     """What is drawn on top of the robot at one instant.
 
     repulsion: (pairs,) repulsion magnitude h per pair (N); targets: {name: position (3,)};
-    pushes: {name: (frame, target (3,), force (3,))}.
+    pushes: {name: (frame, target (3,), force (3,))}; externals: (E, 2, 3) world end points a, b (m)
+    of the robot's external capsules, None: where they are now.
     """
 
     repulsion: np.ndarray | None = None
     targets: dict[str, np.ndarray] = field(default_factory=dict)
     pushes: dict[str, tuple[str, np.ndarray, np.ndarray]] = field(default_factory=dict)
+    externals: np.ndarray | None = None
 
 
 class SceneBuilder:
@@ -354,7 +361,8 @@ class SceneBuilder:
             that could not be read or has no triangles, a shape meshcat cannot draw such as a plane);
             ("visual geometry", reason) if the robot's visual geometry could not be built at all.
         drawn: names of the visual shapes that are drawn, each at ``robot/<name>/shape``.
-        bounds: (lo (3,), hi (3,)) of the robot's bounding box at its neutral posture (m).
+        bounds: (lo (3,), hi (3,)) of the bounding box of the robot at its neutral posture and of
+            the static external capsules (m).
         camera_target, camera_position: where the camera looks and where it is (world, m).
         world_shift: the transform (4, 4) of the scene's top-level groups, see :meth:`objects`.
     """
@@ -375,6 +383,14 @@ class SceneBuilder:
         self.data = robot.model.createData()
         self.gdata = pin.GeometryData(self.visual)
         self.pairs = PairEvaluator(robot)
+        # the scene's own end points, so that it poses the externals where an overlay has them
+        # without moving the robot's (whose arrays External.set writes)
+        sk = robot.skeleton
+        ends = sk.local_ends.copy()
+        self.pairs.kernel_args = tuple(ends if a is self.pairs.local_ends else a for a in self.pairs.kernel_args)
+        self.pairs.local_ends = self._local_ends = ends
+        self._ext = np.flatnonzero(sk.external)  #: segment indices of the externals
+        self._moving = np.array([not e.static for e in sk.externals], dtype=bool)  #: (E,)
         self.target_names = list(targets)
         self.push_names = list(pushes)
         self._pair_index = robot.skeleton.pair_index
@@ -421,8 +437,11 @@ class SceneBuilder:
         robot = self.robot
         qm = robot.full(robot.neutral())
         self.pairs.evaluate_model(qm, copy=False)
-        r = np.array([seg.radius for seg in robot.skeleton.segments])[:, None]
-        points = [self.pairs.end_a - r, self.pairs.end_a + r, self.pairs.end_b - r, self.pairs.end_b + r]
+        keep = np.ones(len(robot.skeleton.segments), dtype=bool)
+        keep[self._ext[self._moving]] = False
+        r = robot.skeleton.radius[keep, None]
+        A, B = self.pairs.end_a[keep], self.pairs.end_b[keep]
+        points = [A - r, A + r, B - r, B + r]
         pin.forwardKinematics(robot.model, self.data, qm)
         pin.updateGeometryPlacements(robot.model, self.data, self.visual, self.gdata)
         for i, _, _, _, local in self._shapes:
@@ -453,7 +472,15 @@ class SceneBuilder:
             cmds.append(SetObject(shape, material, path))
             if not np.array_equal(fix, np.eye(3)):
                 cmds.append(SetTransform(_pose(fix, np.zeros(3)), path))
-        for seg in self.robot.skeleton.segments:
+        sk = self.robot.skeleton
+        for k, e in zip(self._ext, sk.externals, strict=True):
+            mat = _material(STATIC_COLOUR if e.static else MOVING_COLOUR, 0.6)
+            cmds.append(SetObject(mg.Cylinder(1.0, e.radius), mat, MPath(("externals", e.name, "body", "mesh"))))
+            for end in ("a", "b"):
+                cmds.append(SetObject(mg.Sphere(e.radius), mat, MPath(("externals", e.name, end))))
+            if e.static:
+                cmds += _commands(_external_updates(e.name, self._local_ends[0, k], self._local_ends[1, k]))
+        for seg in sk.segments[:len(sk.segments) - len(sk.externals)]:
             length = seg.length
             for level, colour in enumerate(LEVEL_COLOURS):
                 base = ("skeleton", seg.name, str(level))
@@ -475,8 +502,17 @@ class SceneBuilder:
         return cmds
 
     def updates(self, q: np.ndarray, overlay: Overlay | None = None) -> list[Update]:
-        """The poses and visibilities for configuration q (nv,) and its overlay."""
+        """The poses and visibilities for configuration q (nv,) and its overlay (the moving
+        externals at ``overlay.externals``, else where they are now)."""
         robot, out = self.robot, []
+        sk = robot.skeleton
+        ext = overlay.externals if overlay is not None and overlay.externals is not None else \
+            np.swapaxes(sk.local_ends[:, self._ext], 0, 1)
+        ext = np.asarray(ext, dtype=float)
+        if ext.shape != (len(self._ext), 2, 3):
+            raise ValueError(f"overlay.externals must be the end points ({len(self._ext)}, 2, 3) of the robot's "
+                             f"externals {[e.name for e in sk.externals]} (m), got shape {ext.shape}")
+        self._local_ends[:, self._ext] = np.swapaxes(ext, 0, 1)
         qm = robot.full(q)
         pin.forwardKinematics(robot.model, self.data, qm)
         pin.updateGeometryPlacements(robot.model, self.data, self.visual, self.gdata)
@@ -484,12 +520,13 @@ class SceneBuilder:
         for i, *_ in self._shapes:
             out.append(Update(f"robot/{objs[i].name}", pose=self.gdata.oMg[i].homogeneous))
         res = self.pairs.evaluate_model(qm, copy=False)
-        sk = robot.skeleton
         seg_min = np.full(len(sk.segments), np.inf)
         np.minimum.at(seg_min, self._pair_index[:, 0], res.clearance)
         np.minimum.at(seg_min, self._pair_index[:, 1], res.clearance)
         A, B = self.pairs.end_a, self.pairs.end_b
-        for k, seg in enumerate(sk.segments):
+        for k in self._ext[self._moving]:
+            out += _external_updates(sk.segments[k].name, A[k], B[k])
+        for k, seg in enumerate(sk.segments[:len(sk.segments) - len(sk.externals)]):
             a, b = A[k], B[k]
             pose = _pose(_align_y(b - a), 0.5 * (a + b))
             level = _level(seg_min[k], self.d_start)
@@ -540,6 +577,15 @@ def _arrow_updates(path: str, origin: np.ndarray, force: np.ndarray, visible: bo
             Update(f"{path}/head", pose=_pose(R, origin + length * (R @ _Y)), visible=True)]
 
 
+def _external_updates(name: str, a: np.ndarray, b: np.ndarray) -> list[Update]:
+    """The poses of an external capsule's parts for its end points a, b (3,) (m): the unit
+    cylinder ``body`` stretched to |b - a| along its axis, the spheres ``a`` and ``b``."""
+    length = max(float(np.linalg.norm(b - a)), 1e-6)
+    return [Update(f"externals/{name}/body", pose=_pose(_align_y(b - a), 0.5 * (a + b)), scale=[1.0, length, 1.0]),
+            Update(f"externals/{name}/a", pose=_pose(np.eye(3), a)),
+            Update(f"externals/{name}/b", pose=_pose(np.eye(3), b))]
+
+
 def _commands(updates: list[Update]) -> list:
     cmds = []
     for u in updates:
@@ -557,14 +603,27 @@ def overlay_from_log(log, i: int) -> Overlay:
     """The overlay of tick i of a simulation Log."""
     pushes = {name: (log.force_frames.get(name), log.force_targets.get(name), log.forces[name][i])
               for name in log.forces}
+    externals = getattr(log, "externals", None)
     return Overlay(repulsion=None if log.repulsion is None else log.repulsion[i],
-                   targets={name: p[i] for name, p in log.targets.items()}, pushes=pushes)
+                   targets={name: p[i] for name, p in log.targets.items()}, pushes=pushes,
+                   externals=None if externals is None else externals[i])
+
+
+def _check_log_externals(log, robot: Robot) -> None:
+    """A Log that recorded externals must have recorded this robot's."""
+    if getattr(log, "externals", None) is None:
+        return
+    names = [e.name for e in check_robot(robot).skeleton.externals]
+    if list(log.external_names) != names:
+        raise ValueError(f"log: its externals {list(log.external_names)} are not the robot's {names}; replay a log "
+                         "with the robot it was simulated with")
 
 
 def replay_html(log, robot: Robot, path: str | Path | None = None, fps: float = 30.0) -> str:
     """A self-contained HTML page (meshcat viewer and an animation of the run) for a Log; written to
     path if given. Frames are taken every 1/fps s of simulated time."""
     fps = positive("fps", fps)
+    _check_log_externals(log, robot)
     d_start = log.d_start if log.d_start is not None else 0.30
     scene = SceneBuilder(robot, d_start, targets=list(log.targets), pushes=list(log.forces))
     cmds = scene.objects()
@@ -597,6 +656,7 @@ def snapshot_html(log, robot: Robot, i: int, path: str | Path | None = None) -> 
     n = len(log.t)
     if isinstance(i, bool | np.bool_) or not isinstance(i, int | np.integer) or not -n <= i < n:
         raise ValueError(f"i must be a tick index of the log, an integer in [-{n}, {n}), got {i!r}")
+    _check_log_externals(log, robot)
     d_start = log.d_start if log.d_start is not None else 0.30
     scene = SceneBuilder(robot, d_start, targets=list(log.targets), pushes=list(log.forces))
     html = static_html(scene.objects() + _commands(scene.updates(log.q[i], overlay_from_log(log, i))))
@@ -792,7 +852,12 @@ class LiveViewer:
             self.vis.window.send(c)
 
     def update(self, q: np.ndarray, overlay: Overlay | None = None) -> None:
-        """Show configuration q (nv,) with its overlay at the next redraw."""
+        """Show configuration q (nv,) with its overlay at the next redraw (the externals where
+        they are now unless the overlay gives them)."""
+        scene = self.scene
+        if len(scene._ext) and (overlay is None or overlay.externals is None):
+            now = np.swapaxes(scene.robot.skeleton.local_ends[:, scene._ext], 0, 1)  # a copy: fancy indexing
+            overlay = replace(overlay or Overlay(), externals=now)
         with self._lock:
             self._latest = (np.array(q, dtype=float), overlay)
 
