@@ -319,7 +319,7 @@ class HumanMotion:
         """{marker: (3,) world position (m)} linearly interpolated at time t (s), held before t[0]
         and after t[-1]."""
         k, w = self._segment(t)
-        p = self.positions[k] + w * (self.positions[k + 1] - self.positions[k])
+        p = (1.0 - w) * self.positions[k] + w * self.positions[k + 1]
         return dict(zip(MARKERS, p, strict=True))
 
     def velocities_at(self, t: float) -> dict[str, np.ndarray]:
