@@ -122,7 +122,7 @@ def _points(name: str, value, expected: tuple[str, ...], shape: tuple[int, ...])
     missing = [m for m in expected if m not in value]
     unknown = [m for m in value if m not in expected]
     if missing or unknown:
-        what = f"missing {missing}" if missing else f"unknown {unknown}"
+        what = ", ".join(f"{kind} {names}" for kind, names in (("missing", missing), ("unknown", unknown)) if names)
         raise ValueError(f"{name}: {what} marker(s); the markers are {list(expected)}")
     out = {}
     for m in expected:
