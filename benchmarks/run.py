@@ -15,6 +15,7 @@ ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
 import bench_cold  # noqa: E402
+import bench_externals  # noqa: E402
 import bench_pairs  # noqa: E402
 import bench_robots  # noqa: E402
 import bench_sim  # noqa: E402
@@ -45,14 +46,19 @@ def versions() -> dict[str, str]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """All benchmarks; ``--only robots`` reruns the real robots' section alone into the last results."""
+    """All benchmarks; ``--only robots`` (the real robots) or ``--only externals`` (the pair phase
+    with external capsules) reruns that section alone into the last results (the figure, drawn
+    from the other sections, is left as it is)."""
     argv = sys.argv[1:] if argv is None else argv
-    if argv[:2] == ["--only", "robots"]:
+    if argv[:1] == ["--only"]:
+        if len(argv) != 2 or argv[1] not in ONLY:
+            raise SystemExit(f"usage: run.py [--only {{{','.join(ONLY)}}}], got {argv}")
+        name, bench = argv[1], ONLY[argv[1]]
         results = json.loads((HERE / "results.json").read_text())
-        results["robots"] = bench_robots.run()
-        results["robots_date"] = datetime.datetime.now().isoformat(timespec="seconds")
-        print(bench_robots.report(results["robots"]), flush=True)
-        write(results)
+        results[name] = bench.run()
+        results[f"{name}_date"] = datetime.datetime.now().isoformat(timespec="seconds")
+        print(bench.report(results[name]), flush=True)
+        write(results, figure=False)
         return
     robot = wbc.robots.load("justin")
     results: dict = {"date": datetime.datetime.now().isoformat(timespec="seconds"), "cpu": cpu(),
@@ -76,6 +82,8 @@ def main(argv: list[str] | None = None) -> None:
         print(profile_tick.report(results["profile"][mode]), flush=True)
     results["pairs"] = bench_pairs.run()
     print(bench_pairs.report(results["pairs"]), flush=True)
+    results["externals"] = bench_externals.run()
+    print(bench_externals.report(results["externals"]), flush=True)
     results["simulator"] = bench_sim.run()
     print(bench_sim.report(results["simulator"]), flush=True)
     results["robots"] = bench_robots.run()
@@ -83,12 +91,17 @@ def main(argv: list[str] | None = None) -> None:
     write(results)
 
 
-def write(results: dict) -> None:
-    """results.json, the figure and docs/benchmarks.md from the results."""
+#: the sections ``--only`` reruns alone: their module (run() and report())
+ONLY = {"robots": bench_robots, "externals": bench_externals}
+
+
+def write(results: dict, figure: bool = True) -> None:
+    """results.json, docs/benchmarks.md and (figure) the figure from the results."""
     (HERE / "results.json").write_text(json.dumps(results, indent=2))
-    plot(results, ROOT / "docs" / "img" / "benchmarks.png")
+    if figure:
+        plot(results, ROOT / "docs" / "img" / "benchmarks.png")
     (ROOT / "docs" / "benchmarks.md").write_text(markdown(results))
-    print("wrote benchmarks/results.json, docs/benchmarks.md, docs/img/benchmarks.png")
+    print("wrote benchmarks/results.json, docs/benchmarks.md" + (", docs/img/benchmarks.png" if figure else ""))
 
 
 def plot(res: dict, path: Path) -> None:
@@ -214,6 +227,8 @@ def markdown(res: dict) -> str:
         a, c = r["analytic"], r["coal"]
         lines.append(f"| {r['robot']} | {r['segments']} | {r['pairs']} | {a['median_us']:.1f} | {a['ns_per_pair']:.0f} "
                      f"| {c['median_us']:.1f} | {c['ns_per_pair']:.0f} | {r['ratio_coal_over_analytic']:.1f} |")
+    if "externals" in res:
+        lines += externals_markdown(res["externals"], res.get("externals_date", res["date"]))
     lines += ["", "## Simulator real-time factor at 1 kHz", "",
               "| mode | experiment 1 | experiment 2 |", "|---|---|---|"]
     for mode, exps in res["simulator"].items():
@@ -240,6 +255,86 @@ def markdown(res: dict) -> str:
                          f"| {r['qp']['median_us']:.1f}, {r['qp']['p99_us']:.1f} | {r['qp']['active_pairs']:.1f} |")
     lines += ["", "Raw numbers: `benchmarks/results.json`.", ""]
     return "\n".join(lines)
+
+
+def externals_markdown(ext: list[dict], date: str) -> list[str]:
+    """The section on the pair phase with external capsules (:mod:`bench_externals`)."""
+    goal = bench_externals.GOAL_US
+    lines = ["", "## Pair phase with external capsules", "",
+             f"Measured {date} by `python benchmarks/run.py --only externals` (`benchmarks/bench_externals.py`). "
+             "Scene A: Justin, a standing person of 10 capsules (head, torso, shoulders, hips, and per arm upper "
+             "arm, forearm, hand) 1.0 m in front of its torso axis, the right hand reaching above Justin's left "
+             "hand, and 6 static capsules (a table top of 3, a wall of 2, a shelf post). Scene B: a synthetic "
+             "robot of 64 segments (4 chains of 16 revolute joints, links 0.08 m, radius 0.025 m; pairs: all "
+             "minus chain neighbours) with 20 capsules spread through its workspace. Every pair's d_start, and "
+             f"Jacobian cut-off, is {ext[0]['d_start']:.2f} m. Random configurations within the limits; before "
+             "every call each moving external is displaced by up to 5 mm (`External.set` with velocities), "
+             "outside the timed region with pinocchio's `computeJointJacobians` and coal's "
+             "`updateGeometryPlacements`. The analytic pair phase is `PairEvaluator.evaluate_kinematics(X, J)` "
+             "(segment end points, closest points of every pair, Jacobians of the pairs within their cut-off); "
+             "coal is `pin.computeDistances` alone on the same capsules (distances and witness points only: "
+             "no Jacobians, and not the Python loop that reads its results, which dominates the coal backend in "
+             "the table above). Both in the same loop, in alternating order; the stages after them in the same "
+             "loop, in rotating order.", "",
+             "| scene | segments (robot + externals) | pairs (robot + external) | within cut-off, mean "
+             "(robot + external) | analytic median, p99 (us) | ns/pair | coal computeDistances median, p99 (us) "
+             "| ns/pair | coal / analytic |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in ext:
+        a, c = r["analytic"], r["coal"]
+        lines.append(f"| {r['scene']} | {r['segments']} ({r['robot_segments']} + {r['externals']}) | {r['pairs']} "
+                     f"({r['robot_pairs']} + {r['external_pairs']}) | {r['active_mean']:.1f} "
+                     f"({r['active_robot_mean']:.1f} + {r['active_external_mean']:.1f}) | {a['median_us']:.1f}, "
+                     f"{a['p99_us']:.1f} | {a['ns_per_pair']:.0f} | {c['median_us']:.1f}, {c['p99_us']:.1f} "
+                     f"| {c['ns_per_pair']:.0f} | {r['ratio_coal_over_analytic']:.2f} |")
+    lines += ["", f"**Goal** pair phase at most {goal:.0f} us median: "
+              + "; ".join(f"scene {r['scene'].split(':')[0]} {r['analytic']['median_us']:.1f} us, "
+                          f"{met(r['goal_met'])}" for r in ext) + ".", "",
+              "### Where the analytic pair phase goes", "",
+              "Each stage alone through a small compiled wrapper (`wbc.collision.kernels`), and three prototypes "
+              "that live only in the benchmark: the Jacobians over each segment's support columns only, Ericson's "
+              "clamped closed form for the closest points (one 2 x 2 solve, at most one re-clamp), and a "
+              "bounding-sphere cull in front of the kernel's closest points (exact closest points only for the "
+              "pairs whose lower bound on the clearance is below their cut-off).", "",
+              "| stage | " + " | ".join(f"scene {r['scene'].split(':')[0]} median, p99 (us)" for r in ext) + " |",
+              "|---|" + "---|" * len(ext)]
+    rows = [("endpoints", "segment end points (`segment_endpoints`)"),
+            ("closest", "closest points of every pair (`closest_all`)"),
+            ("closest_params_only", "its arithmetic alone (`closest_params`, nothing stored)"),
+            ("jacobians", "collision-point Jacobians (`pair_jacobians`)"),
+            ("support_jacobians", "prototype: Jacobians over the support columns only"),
+            ("clamped_closest", "prototype: closest points, clamped closed form"),
+            ("culled_closest", "prototype: sphere cull + the kernel's closest points")]
+    for key, label in rows:
+        lines.append(f"| {label} | " + " | ".join(f"{r[key]['median_us']:.1f}, {r[key]['p99_us']:.1f}" for r in ext)
+                     + " |")
+    lines.append("| the whole call (`evaluate_kinematics`) | "
+                 + " | ".join(f"{r['analytic']['median_us']:.1f}, {r['analytic']['p99_us']:.1f}" for r in ext) + " |")
+    lines += ["", "Pairs left for the exact closest points by the cull (mean): "
+              + "; ".join(f"scene {r['scene'].split(':')[0]} {r['cull_exact_mean']:.0f} of {r['pairs']}" for r in ext)
+              + ". Checks in the same run: coal and the kernel agree on every clearance to "
+              + f"{max(r['max_clearance_diff_m'] for r in ext):.1e} m, the clamped form on every distance to "
+              + f"{max(r['clamped_distance_diff_m'] for r in ext):.1e} m, the support-only Jacobians on every entry "
+              + f"to {max(r['support_jacobian_diff'] for r in ext):.1e}, and the cull's bound exceeds no clearance "
+              + f"by more than {max(r['cull_bound_excess_m'] for r in ext):.1e} m."]
+    worst = max(ext, key=lambda r: r["analytic"]["median_us"])
+    if not worst["goal_met"]:
+        w = {k: worst[k]["median_us"] for k in ("analytic", "endpoints", "closest", "jacobians", "support_jacobians",
+                                                 "clamped_closest")}
+        mb = worst["pairs"] * 3 * worst["nv"] * 8 / 1e6
+        lines += ["", f"**Reading** (scene {worst['scene'].split(':')[0]}): the closest points of all "
+                  f"{worst['pairs']} pairs take {w['closest']:.0f} us and the Jacobians of the "
+                  f"{worst['active_mean']:.0f} pairs within their cut-off {w['jacobians']:.0f} us; the rest of the "
+                  f"call, {w['analytic'] - w['endpoints'] - w['closest'] - w['jacobians']:.0f} us, is in no stage "
+                  f"timed alone (not measured further; likely cache misses: Ja and Jb are {mb:.1f} MB each, pairs x 3 "
+                  "x nv, and coal ran just before half the calls). The closed form alone would bring the closest "
+                  "points to "
+                  f"{w['clamped_closest']:.0f} us, and a cull in front of it would skip most pairs; the Jacobians "
+                  f"over the support columns only take {w['support_jacobians']:.0f} us, so the goal would still need "
+                  f"fewer pairs within the cut-off ({worst['active_robot_mean']:.0f} of them are the robot's own: "
+                  "segments a few links apart along one chain, which a smaller d_start for the robot's pairs, or "
+                  "excluding them, would remove) or Jacobian rows stored for the active pairs only."]
+    return lines
 
 
 if __name__ == "__main__":
