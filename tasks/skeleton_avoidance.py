@@ -86,8 +86,10 @@ class SkeletonAvoidance(Task):
             slaves unless ``slaves`` says otherwise.
         slaves: the slave arms: the pairs that involve their segments are this task's rows when
             the controller orders its tasks in priority levels (:mod:`wbc.control.priority`); with
-            master=None and both arms slaves, a human arm plays the master (pHRI). The controller's
-            ``levels`` set the order itself.
+            master=None the slaves yield to external capsules only (pHRI: ``slaves=("left",
+            "right")`` makes both arms slaves to a tracked person, :class:`wbc.External`), their
+            pairs with each other and the torso staying summed. The controller's ``levels`` set
+            the order itself.
 
     The gains (stiffness, max_force, damping, damping_ratio, extra_damping, extra_damping_band,
     damping_ramp) are attributes that may be set (validated); d_start, d1 and the shape are fixed.
@@ -142,10 +144,14 @@ class SkeletonAvoidance(Task):
         sk = robot.skeleton
         P = len(sk.pairs)
         seg_arm = segment_arms(robot)
-        #: (pairs,) the pairs whose rows form this task's space for priority levels: those that
-        #: involve a slave arm's segment, or every pair when no arm is a slave
-        self.level_pairs = np.array([not self.slaves or seg_arm[a] in self.slaves or seg_arm[b] in self.slaves
-                                     for a, b in sk.pair_index], dtype=bool).reshape(P)
+        slave = np.array([seg_arm[a] in self.slaves or seg_arm[b] in self.slaves for a, b in sk.pair_index],
+                         dtype=bool).reshape(P)
+        #: (pairs,) the pairs whose rows form this task's space for priority levels: every pair when
+        #: no arm is a slave; with a master, the pairs that involve a slave arm's segment; without
+        #: one (pHRI, sec. II-D), the slave arms' pairs with external capsules only, so that the
+        #: arms' avoidance of each other keeps the default, summed role
+        self.level_pairs = slave if master is not None else (slave & sk.external_pairs) if self.slaves else \
+            np.ones(P, dtype=bool)
         self.h = np.zeros(P)            #: last tick: repulsion magnitude per pair (N)
         self.forces = np.zeros((2, P, 3))  #: last tick: (fa, fb)
         self.fa = self.forces[0]        #: last tick: force on the collision point of segment a (N)

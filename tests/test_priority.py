@@ -56,13 +56,23 @@ def test_master_tcp_is_not_disturbed_by_lower_levels(justin):
     assert np.abs(tau - d.torques.sum(axis=0)).max() > 0.1  # the projection did something
 
 
-def test_phri_both_slaves_put_the_tcp_tasks_behind_the_avoidance(justin):
-    ctrl = justin_stack(justin, avoidance={"slaves": ("left", "right")})
-    st = close_state(justin)
-    ctrl.compute(st.q, st.v)
+def test_phri_both_slaves_put_the_tcp_tasks_behind_the_avoidance_of_a_person():
+    """slaves=("left", "right") without a master: the rows are the arms' pairs with external
+    capsules (a person's forearm above each hand), not the arms' pairs with each other."""
+    robot = wbc.robots.load("justin")
+    probe = close_state(wbc.robots.load("justin"))
+    for k, seg in enumerate(("left_fore", "right_fore")):
+        s = probe.evaluator.robot.skeleton.index(seg)
+        a, b = probe.evaluator.end_a[s], probe.evaluator.end_b[s]
+        robot.add_external(wbc.External(f"person_{k}", a + (0, 0, 0.15), b + (0, 0, 0.15), 0.04))
+    ctrl = justin_stack(robot, avoidance={"slaves": ("left", "right")})
+    sca = ctrl.tasks[ctrl.task_names.index("skeleton")]
+    np.testing.assert_array_equal(sca.level_pairs, robot.skeleton.external_pairs
+                                  & np.array([p.a.startswith(("left", "right")) for p in robot.skeleton.pairs]))
+    ctrl.compute(probe.q, probe.v)
     st, d = ctrl.state, ctrl.diagnostics
     assert ctrl.levels == [[0], [5, 4], [1, 2, 3]]  # gravity; avoidance, limits; both TCPs and the posture
-    full = st.pairs.clearance < 0.30 - 0.2 * 0.30  # rows at full weight
+    full = sca.level_pairs & (st.pairs.clearance < 0.30 - 0.2 * 0.30)  # rows at full weight
     assert full.sum() >= 2
     G = st.pairs.grad[full]
     tcp = d.task_torques["impedance_left_tcp"] + d.task_torques["impedance_right_tcp"]

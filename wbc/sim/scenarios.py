@@ -313,3 +313,35 @@ def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: 
                             max_force=max_force, start=half, duration=duration - half - 0.5, damping=10.0,
                             name="into_torso"))
     return Simulator(robot, ctrl, faults=faults, engine=engine).run(duration, disturbance=pushes, progress=progress)
+
+
+def human_reach(mode: str = "sum", duration: float | None = None, robot: Robot | None = None,
+                progress: bool | None = None, faults: Faults | None = None, engine: str = "own",
+                recording=None) -> Log:
+    """Paper sec. IV and II-D (pHRI): a tracked person reaches across the robot's workspace and
+    retracts, while the robot holds both TCP poses; both arms are slaves to the human.
+
+    The person is a :class:`wbc.sim.human.Human` (ten capsules, head and torso with larger
+    d_start) replayed from a marker recording (default the packaged reach, 0.5-1.5 m/s hand
+    speed: :func:`wbc.sim.human.human_reach_path`), added to the robot (default Justin; a robot
+    given here must not have States or controllers yet). The stack is :func:`arm_stack` with the
+    avoidance's slaves all arms: levels [gravity], [avoidance, limits], [TCP tasks, posture], so
+    the TCP tasks act in the avoidance's null space while a pair is active and hold the poses
+    again once the person has left. duration: default the recording's. ``log.clearance`` holds
+    the human pairs (``robot.skeleton.external_pairs``), ``log.externals`` the human's capsules.
+    """
+    from wbc.sim.human import Human, HumanMotion, human_reach_path
+
+    choice("mode", mode, MODES)
+    faults = _faults(faults)
+    robot = _robot(robot)
+    if recording is None:
+        recording = HumanMotion.from_csv(human_reach_path())
+    elif not isinstance(recording, HumanMotion):
+        raise ValueError(f"recording must be a wbc.sim.human.HumanMotion or None, got {recording!r}")
+    duration = recording.duration if duration is None else positive("duration", duration)
+    human = Human()
+    human.add_to(robot)
+    ctrl = arm_stack(robot, mode, avoidance={"slaves": tuple(robot.arms)})
+    return Simulator(robot, ctrl, faults=faults, engine=engine).run(duration, motion=recording.drive(human),
+                                                                   progress=progress)
