@@ -14,6 +14,7 @@ nav:
       - Your robot, any joint: robots.md
       - Extending a controller: extending.md
       - Real hardware, limits, faults: robustness.md
+      - Humans and objects in the workspace: humans.md
       - Watching the robot: visualisation.md
       - "Example: compose a task stack": examples/compose_task_stack.md
       - "Example: switch modes": examples/switch_modes.md
@@ -21,6 +22,7 @@ nav:
       - "Example: a custom potential": examples/custom_potential.md
       - "Example: your own robot": examples/custom_robot.md
       - "Example: HTML replay": examples/replay_to_html.md
+      - "Example: a person reaching across": examples/human_reach.md
   - Theory: theory.md
   - Benchmarks: benchmarks.md
   - API reference: api.md

@@ -75,9 +75,9 @@ class Log:
         force_frames, force_targets: {disturbance name: frame name / target (3,)} of the pushes;
         d_start: the avoidance task's d_start (m), or None; every: one row per this many ticks;
         peaks: :class:`Peaks` over every tick;
-        externals (N, E, 2, 3): world end points a, b (m) of the robot's E external capsules
-        (``robot.skeleton.externals``, static or moved by the run's ``motion``), recorded whatever
-        ``record`` asks (E = 0 without externals); external_names (E,).
+        externals (N, E, 2, 3): world end points a, b (m) of the robot's E external capsules,
+            static or moved by the run's motion, recorded whatever record asks, E = 0 without
+            externals; external_names (E,).
     A field not recorded is None (an empty dict for task_torques, forces, targets).
     """
 
