@@ -37,13 +37,17 @@ def _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t):
     return ex * ex + ey * ey + ez * ez
 
 
-@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
-def closest_params(a1, a2, b1, b2):  # pragma: no cover - compiled
-    """(sa, sb) of the closest points of segments [a1, a2], [b1, b2] (arrays (3,)); the algorithm
-    of :func:`wbc.collision.geometry.closest_points`, written with scalars so that nothing is allocated."""
-    dax, day, daz = a2[0] - a1[0], a2[1] - a1[1], a2[2] - a1[2]
-    dbx, dby, dbz = b2[0] - b1[0], b2[1] - b1[1], b2[2] - b1[2]
-    rx, ry, rz = a1[0] - b1[0], a1[1] - b1[1], a1[2] - b1[2]
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True, inline="always")
+def closest_of(rx, ry, rz, dax, day, daz, dbx, dby, dbz):  # pragma: no cover - compiled
+    """(sa, sb) of the closest points of segments a1 + s da, b1 + t db, s, t in [0, 1], given
+    r = a1 - b1, da and db as scalars: the minimum of :func:`wbc.collision.geometry.closest_points`.
+
+    Non-parallel segments have one closest pair (the squared distance is strictly convex in
+    (s, t)), found in one pass: s of the common normal (cross products, accurate for nearly
+    parallel segments) clamped to [0, 1], t optimal for that s; if that t leaves [0, 1] it is
+    clamped and s is made optimal for it (the minimum then lies on that edge). Parallel segments
+    and points (either segment shorter than sqrt(POINT_EPS)) take the reference's candidates: the
+    middle of the overlap and the four edges."""
     aa = dax * dax + day * day + daz * daz
     bb = dbx * dbx + dby * dby + dbz * dbz
     ab = dax * dbx + day * dby + daz * dbz
@@ -55,17 +59,20 @@ def closest_params(a1, a2, b1, b2):  # pragma: no cover - compiled
     cy = daz * dbx - dax * dbz
     cz = dax * dby - day * dbx
     cc = cx * cx + cy * cy + cz * cz
+    if aa > POINT_EPS and bb > POINT_EPS and cc > PARALLEL_EPS * aa * bb:
+        # w = b1 - a1 = -r; s = ((w x db) . c) / cc
+        wx, wy, wz = -rx, -ry, -rz
+        s = _clamp01(((wy * dbz - wz * dby) * cx + (wz * dbx - wx * dbz) * cy + (wx * dby - wy * dbx) * cz) / cc)
+        t = (br + s * ab) * inv_bb
+        if t < 0.0:
+            return _clamp01(-ar * inv_aa), 0.0
+        if t > 1.0:
+            return _clamp01((ab - ar) * inv_aa), 1.0
+        return s, t
     best = np.inf
     bs = 0.0
     bt = 0.0
-    if cc > PARALLEL_EPS * aa * bb:
-        # w = b1 - a1 = -r; s = ((w x db) . c) / cc, t = ((w x da) . c) / cc
-        wx, wy, wz = -rx, -ry, -rz
-        s = ((wy * dbz - wz * dby) * cx + (wz * dbx - wx * dbz) * cy + (wx * dby - wy * dbx) * cz) / cc
-        t = ((wy * daz - wz * day) * cx + (wz * dax - wx * daz) * cy + (wx * day - wy * dax) * cz) / cc
-        if 0.0 <= s <= 1.0 and 0.0 <= t <= 1.0:
-            best, bs, bt = _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t), s, t
-    elif aa > POINT_EPS and bb > POINT_EPS:
+    if aa > POINT_EPS and bb > POINT_EPS:
         s1 = -ar * inv_aa
         s2 = (ab - ar) * inv_aa
         lo = max(0.0, min(s1, s2))
@@ -87,6 +94,14 @@ def closest_params(a1, a2, b1, b2):  # pragma: no cover - compiled
         if d2 < best:
             best, bs, bt = d2, s, t
     return bs, bt
+
+
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def closest_params(a1, a2, b1, b2):  # pragma: no cover - compiled
+    """(sa, sb) of the closest points of segments [a1, a2], [b1, b2] (arrays (3,)):
+    :func:`closest_of`, nothing allocated."""
+    return closest_of(a1[0] - b1[0], a1[1] - b1[1], a1[2] - b1[2], a2[0] - a1[0], a2[1] - a1[1], a2[2] - a1[2],
+                      b2[0] - b1[0], b2[1] - b1[1], b2[2] - b1[2])
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
@@ -138,7 +153,9 @@ def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n):  
     for p in range(pair_a.shape[0]):
         i = pair_a[p]
         j = pair_b[p]
-        s, t = closest_params(A[i], B[i], A[j], B[j])
+        s, t = closest_of(A[i, 0] - A[j, 0], A[i, 1] - A[j, 1], A[i, 2] - A[j, 2], B[i, 0] - A[i, 0],
+                          B[i, 1] - A[i, 1], B[i, 2] - A[i, 2], B[j, 0] - A[j, 0], B[j, 1] - A[j, 1],
+                          B[j, 2] - A[j, 2])
         dist2 = 0.0
         for c in range(3):
             da = B[i, c] - A[i, c]
@@ -176,14 +193,54 @@ def point_jacobian(J, support_row, p, S_k, S_j, S_v, out):  # pragma: no cover -
             out[2, col] += v * (J[2, k] + wx * p[1] - wy * p[0])
 
 
+def support_lists(support: np.ndarray, S_k: np.ndarray, S_j: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per joint i, the coupling triplets e whose model column S_k[e] moves it and the distinct
+    independent columns S_j[e] they reach: (ptr (2, njoints + 1), triplets, columns), joint i's
+    triplets[ptr[0, i]:ptr[0, i + 1]] and columns[ptr[1, i]:ptr[1, i + 1]]. support (njoints,
+    model.nv) is :attr:`wbc.Robot.support`; (S_k, S_j) the coupling triplets' model and
+    independent columns."""
+    nj = support.shape[0]
+    ptr = np.zeros((2, nj + 1), dtype=np.int64)
+    triplets, columns = [], []
+    for i in range(nj):
+        e = np.flatnonzero(support[i][S_k])
+        triplets.extend(e.tolist())
+        columns.extend(sorted(set(S_j[e].tolist())))
+        ptr[0, i + 1], ptr[1, i + 1] = len(triplets), len(columns)
+    return ptr, np.array(triplets, dtype=np.int64), np.array(columns, dtype=np.int64)
+
+
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
-def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
+def support_jacobian(J, ptr, triplets, columns, joint, p, S_k, S_j, S_v, out):  # pragma: no cover - compiled
+    """out (3, nv) = Jacobian of the world point p fixed on `joint`, written in the columns that
+    joint's motion reaches only (:func:`support_lists`); the other columns are left as they are
+    (zero: no joint moves them)."""
+    for c in range(ptr[1, joint], ptr[1, joint + 1]):
+        col = columns[c]
+        out[0, col] = 0.0
+        out[1, col] = 0.0
+        out[2, col] = 0.0
+    for q in range(ptr[0, joint], ptr[0, joint + 1]):
+        e = triplets[q]
+        k = S_k[e]
+        v = S_v[e]
+        col = S_j[e]
+        wx, wy, wz = J[3, k], J[4, k], J[5, k]
+        out[0, col] += v * (J[0, k] + wy * p[2] - wz * p[1])
+        out[1, col] += v * (J[1, k] + wz * p[0] - wx * p[2])
+        out[2, col] += v * (J[2, k] + wx * p[1] - wy * p[0])
+
+
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def pair_jacobians(J, ptr, triplets, columns, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
                    Ja, Jb, grad, filled):  # pragma: no cover - compiled
     """Collision-point Jacobians Ja, Jb (pairs, 3, nv) (eq. 9) and grad = n^T (Ja - Jb) (pairs, nv),
     the gradient of the distance with respect to q, for the pairs with clearance < cutoff (pairs,);
-    zero for the others. filled (pairs,) records which pairs hold Jacobians, so that a pair beyond
-    its cut-off is zeroed once when it leaves, not every tick: the work grows with the pairs
-    within their cut-off, not with all pairs."""
+    zero for the others. Each point's Jacobian is formed over the columns that move its body only
+    (ptr, triplets, columns: :func:`support_lists`), whose other columns stay zero. filled
+    (pairs,) records which pairs hold Jacobians, so that a pair beyond its cut-off is zeroed once
+    when it leaves, not every tick: the work grows with the pairs within their cut-off, not with
+    all pairs."""
     for p in range(pair_a.shape[0]):
         if clearance[p] >= cutoff[p]:
             if filled[p]:
@@ -193,27 +250,35 @@ def pair_jacobians(J, support, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S
                 filled[p] = False
             continue
         filled[p] = True
-        point_jacobian(J, support[seg_joint[pair_a[p]]], pa[p], S_k, S_j, S_v, Ja[p])
-        point_jacobian(J, support[seg_joint[pair_b[p]]], pb[p], S_k, S_j, S_v, Jb[p])
-        for c in range(grad.shape[1]):
-            grad[p, c] = (n[p, 0] * (Ja[p, 0, c] - Jb[p, 0, c]) + n[p, 1] * (Ja[p, 1, c] - Jb[p, 1, c])
-                          + n[p, 2] * (Ja[p, 2, c] - Jb[p, 2, c]))
+        ja, jb = seg_joint[pair_a[p]], seg_joint[pair_b[p]]
+        support_jacobian(J, ptr, triplets, columns, ja, pa[p], S_k, S_j, S_v, Ja[p])
+        support_jacobian(J, ptr, triplets, columns, jb, pb[p], S_k, S_j, S_v, Jb[p])
+        n0, n1, n2 = n[p, 0], n[p, 1], n[p, 2]
+        for c in range(ptr[1, jb], ptr[1, jb + 1]):
+            grad[p, columns[c]] = 0.0
+        for c in range(ptr[1, ja], ptr[1, ja + 1]):
+            col = columns[c]
+            grad[p, col] = n0 * Ja[p, 0, col] + n1 * Ja[p, 1, col] + n2 * Ja[p, 2, col]
+        for c in range(ptr[1, jb], ptr[1, jb + 1]):
+            col = columns[c]
+            grad[p, col] -= n0 * Jb[p, 0, col] + n1 * Jb[p, 1, col] + n2 * Jb[p, 2, col]
 
 
 @numba.njit(cache=True, error_model="numpy")
-def evaluate_pairs(X, J, support, seg_joint, pair_index, local_ends, r_sum, S_k, S_j, S_v, cutoff, ends, points,
-                   scalars, jacobians, grad, filled):  # pragma: no cover
+def evaluate_pairs(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_triplets, sup_columns, S_k, S_j, S_v,
+                   cutoff, ends, points, scalars, jacobians, grad, filled):  # pragma: no cover
     """Everything of eq. (1)-(9) for all pairs, in one call, from pinocchio's placements X and
     joint Jacobians J, into the arrays of a :class:`wbc.collision.pairs.PairEvaluator` (grouped
     by shape: pair_index = (pair_a, pair_b), local_ends = (seg_a, seg_b), ends = (end_a, end_b),
-    points = (pa, pb, normal), scalars = (sa, sb, d, clearance), jacobians = (Ja, Jb); cutoff and
-    filled (pairs,): see :func:`pair_jacobians`); returns
-    the index of the pair with the smallest clearance (-1 without pairs)."""
+    points = (pa, pb, normal), scalars = (sa, sb, d, clearance), jacobians = (Ja, Jb); sup_*: the
+    joints' supports, :func:`support_lists`; cutoff and filled (pairs,): see
+    :func:`pair_jacobians`); returns the index of the pair with the smallest clearance (-1
+    without pairs)."""
     segment_endpoints(X, seg_joint, local_ends[0], local_ends[1], ends[0], ends[1])
     closest_all(ends[0], ends[1], pair_index[0], pair_index[1], r_sum, points[0], points[1], scalars[0], scalars[1],
                 scalars[2], scalars[3], points[2])
-    pair_jacobians(J, support, seg_joint, pair_index[0], pair_index[1], points[0], points[1], points[2], S_k, S_j,
-                   S_v, scalars[3], cutoff, jacobians[0], jacobians[1], grad, filled)
+    pair_jacobians(J, sup_ptr, sup_triplets, sup_columns, seg_joint, pair_index[0], pair_index[1], points[0],
+                   points[1], points[2], S_k, S_j, S_v, scalars[3], cutoff, jacobians[0], jacobians[1], grad, filled)
     return closest_pair(scalars[3])
 
 

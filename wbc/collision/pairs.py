@@ -23,7 +23,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from wbc.collision.kernels import DEGENERATE_DISTANCE, evaluate_pairs, fallback_normal, pair_jacobians
+from wbc.collision.kernels import DEGENERATE_DISTANCE, evaluate_pairs, fallback_normal, pair_jacobians, support_lists
 from wbc.model.robot import Robot
 
 BACKENDS = ("analytic", "coal")
@@ -121,8 +121,10 @@ class PairEvaluator:
         self.result = PairResult(names=[(p.a, p.b) for p in sk.pairs], pa=pa, pb=pb, sa=sa, sb=sb, d=d,
                                  clearance=clearance, normal=normal, Ja=self.jacobians[0], Jb=self.jacobians[1],
                                  grad=np.zeros((P, nv)))
-        #: the arguments of :func:`wbc.collision.kernels.evaluate_pairs` after X, J, support
-        self.kernel_args = (self.seg_joint, self.pair_index, self.local_ends, self.r_sum)
+        #: the joints' supports (:func:`wbc.collision.kernels.support_lists`)
+        self.supports = support_lists(robot.support, robot.coupling_triplets[0], robot.coupling_triplets[1])
+        #: the arguments of :func:`wbc.collision.kernels.evaluate_pairs` after X, J
+        self.kernel_args = (self.seg_joint, self.pair_index, self.local_ends, self.r_sum, *self.supports)
         self.kernel_outputs = (self.ends, self.points, self.scalars, self.jacobians, self.result.grad, self.filled)
         self.min_index = -1  #: index of the pair with the smallest clearance at the last evaluation (-1: none)
         self._data = None  # the evaluator's own pinocchio Data, for evaluate(q)
@@ -178,7 +180,7 @@ class PairEvaluator:
         """All pairs from pinocchio's joint placements X (njoints, 12, see
         :func:`wbc.state.views.placements`) and world joint Jacobians J (6, model.nv), computed
         this tick; analytic kernel. Returns the evaluator's buffers, overwritten by the next call."""
-        self.min_index = int(evaluate_pairs(X, J, self.robot.support, *self.kernel_args, *self.robot.coupling_triplets,
+        self.min_index = int(evaluate_pairs(X, J, *self.kernel_args, *self.robot.coupling_triplets,
                                             self.cutoff, *self.kernel_outputs))
         return self.result
 
@@ -211,7 +213,7 @@ class PairEvaluator:
         r.sb[:] = _param(A[ib], B[ib], r.pb)
         for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
             r.normal[k] = _fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
-        _pair_jacobians(data.J, self.robot.support, sk.joint, ia, ib, r.pa, r.pb, r.normal,
+        _pair_jacobians(data.J, *self.supports, sk.joint, ia, ib, r.pa, r.pb, r.normal,
                        *self.robot.coupling_triplets, r.clearance, self.cutoff, r.Ja, r.Jb, r.grad, self.filled)
         self.min_index = int(np.argmin(r.clearance)) if rows else -1
         return self.min_index
