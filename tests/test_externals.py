@@ -340,14 +340,13 @@ def approach(mode, speed=1.5):
     ctrl = wbc.scenarios.justin_stack(robot, mode)
     T = 0.6 / speed
 
-    def fly(t, state):
+    def fly(t):
         s = min(max(t - 0.2, 0.0), T)
         p = start + (target - start) * s / T
         w = (target - start) / T if 0.0 < t - 0.2 < T else np.zeros(3)
         ext.set(p, p, w, w)
-        return np.zeros(robot.nv)
 
-    log = wbc.Simulator(robot, ctrl, dt=1e-3).run(1.5, disturbance=fly)
+    log = wbc.Simulator(robot, ctrl, dt=1e-3).run(1.5, motion=fly, progress=False)
     return log, robot
 
 

@@ -72,3 +72,13 @@ def test_human_reach_under_delay_noise_bias_and_weak_drives(mode):
 def test_human_reach_in_mujoco(mode):
     _, _, clearance = run(mode, engine="mujoco")
     assert clearance.min() > 0.05
+
+
+def test_wbc_sim_runs_human_reach(capsys, tmp_path):
+    from wbc.cli import main
+
+    out = tmp_path / "reach.html"
+    assert main(["sim", "human_reach", "--duration", "1.8", "--html", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "left_hand - human_right_hand" in text and "capsules touched: no" in text
+    assert out.stat().st_size > 1e5

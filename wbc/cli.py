@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-SCENARIOS = ("experiment1", "experiment2", "master_slave_left", "master_slave_right", "arm_push")
+SCENARIOS = ("experiment1", "experiment2", "master_slave_left", "master_slave_right", "arm_push", "human_reach")
 
 
 def _run_scenario(name: str, mode: str, duration: float | None, robot):

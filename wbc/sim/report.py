@@ -40,12 +40,12 @@ def summary(log: Log, d_start: float) -> str:
     whether any capsule touched."""
     tau = avoidance_torque(log)
     cmin = log.clearance.min(axis=0)
-    rows = [f"{'pair':<28}{'min clearance (m)':>18}{'at t (s)':>10}"]
-    for k in np.argsort(cmin):
-        if cmin[k] >= d_start:
-            continue
-        a, b = log.pair_names[k]
-        rows.append(f"{a + ' - ' + b:<28}{cmin[k]:>18.3f}{log.t[np.argmin(log.clearance[:, k])]:>10.2f}")
+    shown = [k for k in np.argsort(cmin) if cmin[k] < d_start]
+    names = {k: " - ".join(log.pair_names[k]) for k in shown}
+    w = max([len(n) for n in names.values()] + [26]) + 2  # long URDF link names stay in columns
+    rows = [f"{'pair':<{w}}{'min clearance (m)':>18}{'at t (s)':>10}"]
+    for k in shown:
+        rows.append(f"{names[k]:<{w}}{cmin[k]:>18.3f}{log.t[np.argmin(log.clearance[:, k])]:>10.2f}")
     j = np.unravel_index(np.argmax(np.abs(tau)), tau.shape)
     rows.append(f"peak avoidance torque {np.abs(tau).max():.1f} N m (joint {j[1]}, t = {log.t[j[0]]:.2f} s)")
     touched = log.min_clearance <= 0.0
