@@ -317,7 +317,7 @@ def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: 
 
 def human_reach(mode: str = "sum", duration: float | None = None, robot: Robot | None = None,
                 progress: bool | None = None, faults: Faults | None = None, engine: str = "own",
-                recording=None) -> Log:
+                recording=None, human=None, viewer=None) -> Log:
     """Paper sec. IV and II-D (pHRI): a tracked person reaches across the robot's workspace and
     retracts, while the robot holds both TCP poses; both arms are slaves to the human.
 
@@ -329,6 +329,9 @@ def human_reach(mode: str = "sum", duration: float | None = None, robot: Robot |
     the TCP tasks act in the avoidance's null space while a pair is active and hold the poses
     again once the person has left. duration: default the recording's. ``log.clearance`` holds
     the human pairs (``robot.skeleton.external_pairs``), ``log.externals`` the human's capsules.
+    human: the :class:`wbc.sim.human.Human` to drive, already added to robot (to build a viewer
+    first, which needs the robot's externals); default a new one, added here. viewer: a
+    :class:`wbc.viz.LiveViewer` of the robot to watch the run live (the person in orange).
     """
     from wbc.sim.human import Human, HumanMotion, human_reach_path
 
@@ -340,8 +343,12 @@ def human_reach(mode: str = "sum", duration: float | None = None, robot: Robot |
     elif not isinstance(recording, HumanMotion):
         raise ValueError(f"recording must be a wbc.sim.human.HumanMotion or None, got {recording!r}")
     duration = recording.duration if duration is None else positive("duration", duration)
-    human = Human()
-    human.add_to(robot)
+    if human is None:
+        human = Human()
+        human.add_to(robot)
+    elif not isinstance(human, Human) or any(e.robot is not robot for e in human.externals):
+        raise ValueError(f"human must be a wbc.sim.human.Human added to the robot (human.add_to(robot)) or None, "
+                         f"got {human!r}")
     ctrl = arm_stack(robot, mode, avoidance={"slaves": tuple(robot.arms)})
     return Simulator(robot, ctrl, faults=faults, engine=engine).run(duration, motion=recording.drive(human),
-                                                                   progress=progress)
+                                                                   progress=progress, viewer=viewer)
