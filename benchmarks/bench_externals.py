@@ -3,15 +3,19 @@
 Scene A: Justin, a person of 10 capsules standing in front of it (one hand reaching near the
 robot's left hand) and a static environment of 6 (a table top, a wall, a shelf post). Scene B: a
 synthetic robot of 64 segments (4 chains of 16 revolute joints, pairs: all minus chain
-neighbours) with 20 externals spread through its workspace. For each, random configurations
-within the limits, every moving external displaced by a few millimetres before every call (its
-velocity given), and in the same loop, in alternating order: ``PairEvaluator.evaluate_kinematics(X,
-J)`` (endpoints, closest points of every pair, Jacobians of the pairs within their cut-off) after
-pinocchio's ``computeJointJacobians`` outside the timed region, and coal's ``computeDistances`` on
-the same capsules (the GeometryModel of a coal-backend PairEvaluator, placed by
-``updateGeometryPlacements`` outside the timed region; distances only, no Jacobians). Then, in
-the same loop, the analytic kernel's stages alone through small compiled wrappers, and a
-prototype of a bounding-sphere cull in front of the closest-point stage (not in the package).
+neighbours) with 20 externals spread through its workspace, every pair's d_start 0.30 m. Scene
+"B, generated d_start": the same robot and externals, the robot's own pairs at d_start 0.10 m
+(what ``wbc skeleton`` generates for real robots, see robots/*/robot.toml) and the externals'
+pairs at 0.30 m. Each pair's d_start is also its Jacobian cut-off (``PairEvaluator.cutoff``).
+For each, random configurations within the limits, every moving external displaced by a few
+millimetres before every call (its velocity given), and in the same loop, in alternating order:
+``PairEvaluator.evaluate_kinematics(X, J)`` (endpoints, closest points of every pair, Jacobians
+of the pairs within their cut-off) after pinocchio's ``computeJointJacobians`` outside the timed
+region, and coal's ``computeDistances`` on the same capsules (the GeometryModel of a coal-backend
+PairEvaluator, placed by ``updateGeometryPlacements`` outside the timed region; distances only,
+no Jacobians). Then, in the same loop, the analytic kernel's stages alone through small compiled
+wrappers, and a prototype of a bounding-sphere cull in front of the closest-point stage (not in
+the package).
 Run: .venv/bin/python benchmarks/bench_externals.py"""
 
 from __future__ import annotations
@@ -28,12 +32,19 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import stats  # noqa: E402
 
 import wbc  # noqa: E402
-from wbc.collision.geometry import PARALLEL_EPS, POINT_EPS  # noqa: E402
-from wbc.collision.kernels import closest_all, closest_params, pair_jacobians, segment_endpoints  # noqa: E402
+from wbc.collision.kernels import (  # noqa: E402
+    closest_all,
+    closest_of,
+    closest_params,
+    pair_jacobians,
+    point_jacobian,
+    segment_endpoints,
+)
 from wbc.collision.pairs import PairEvaluator  # noqa: E402
 from wbc.state.views import copy_placements, placements  # noqa: E402
 
 D_START = 0.30  #: the d_start (m) of every pair, the paper's; also the Jacobian cut-off
+D_START_GENERATED = 0.10  #: the d_start (m) `wbc skeleton` writes for a robot's own pairs (robots/*/robot.toml)
 GOAL_US = 100.0  #: the issue's goal for the pair phase (median, us)
 
 
@@ -152,16 +163,32 @@ def _stage_closest(ends, pair_index, r_sum, points, scalars):
 
 
 @numba.njit
-def _stage_jacobians(J, support, seg_joint, pair_index, points, scalars, S_k, S_j, S_v, cutoff, jacobians, grad,
-                     filled):
-    pair_jacobians(J, support, seg_joint, pair_index[0], pair_index[1], points[0], points[1], points[2], S_k, S_j, S_v,
-                   scalars[3], cutoff, jacobians[0], jacobians[1], grad, filled)
+def _stage_jacobians(J, sup_ptr, sup_triplets, sup_columns, seg_joint, pair_index, points, scalars, S_k, S_j, S_v,
+                     cutoff, jacobians, grad, filled):
+    pair_jacobians(J, sup_ptr, sup_triplets, sup_columns, seg_joint, pair_index[0], pair_index[1], points[0],
+                   points[1], points[2], S_k, S_j, S_v, scalars[3], cutoff, jacobians[0], jacobians[1], grad, filled)
+
+
+@numba.njit
+def _dense_jacobians(J, support, seg_joint, pair_index, points, filled, S_k, S_j, S_v, Ja, Jb, grad):
+    """The check: for the pairs filled, the Jacobians over every coupling triplet (point_jacobian
+    with the joint's support row), grad = n^T (Ja - Jb); zero for the others."""
+    pa, pb, n = points[0], points[1], points[2]
+    for p in range(pair_index.shape[1]):
+        if not filled[p]:
+            Ja[p], Jb[p], grad[p] = 0.0, 0.0, 0.0
+            continue
+        point_jacobian(J, support[seg_joint[pair_index[0, p]]], pa[p], S_k, S_j, S_v, Ja[p])
+        point_jacobian(J, support[seg_joint[pair_index[1, p]]], pb[p], S_k, S_j, S_v, Jb[p])
+        for col in range(grad.shape[1]):
+            grad[p, col] = (n[p, 0] * (Ja[p, 0, col] - Jb[p, 0, col]) + n[p, 1] * (Ja[p, 1, col] - Jb[p, 1, col])
+                            + n[p, 2] * (Ja[p, 2, col] - Jb[p, 2, col]))
 
 
 @numba.njit
 def _culled_closest(ends, pair_index, r_sum, cutoff, sphere, pa, pb, bound):
-    """The prototype: a bounding sphere per segment (centre, half length), then the exact closest
-    points only for the pairs whose lower bound on the clearance,
+    """The prototype: a bounding sphere per segment (centre, half length), then the kernel's exact
+    closest points (closest_of) only for the pairs whose lower bound on the clearance,
     |c_a - c_b| - h_a - h_b - r_a - r_b, is below their cut-off; bound (pairs,) gets that lower
     bound for the others. Returns the number of pairs computed exactly."""
     A, B = ends[0], ends[1]
@@ -179,7 +206,9 @@ def _culled_closest(ends, pair_index, r_sum, cutoff, sphere, pa, pb, bound):
             bound[p] = np.sqrt(c2) - reach + cutoff[p]
             continue
         exact += 1
-        s, t = closest_params(A[i], B[i], A[j], B[j])
+        s, t = closest_of(A[i, 0] - A[j, 0], A[i, 1] - A[j, 1], A[i, 2] - A[j, 2], B[i, 0] - A[i, 0],
+                          B[i, 1] - A[i, 1], B[i, 2] - A[i, 2], B[j, 0] - A[j, 0], B[j, 1] - A[j, 1],
+                          B[j, 2] - A[j, 2])
         for c in range(3):
             pa[p, c] = A[i, c] + s * (B[i, c] - A[i, c])
             pb[p, c] = A[j, c] + t * (B[j, c] - A[j, c])
@@ -188,132 +217,24 @@ def _culled_closest(ends, pair_index, r_sum, cutoff, sphere, pa, pb, bound):
     return exact
 
 
-@numba.njit
-def _closest_params_only(ends, pair_index):
-    """closest_params of every pair and nothing stored (the arithmetic without closest_all's writes)."""
-    A, B = ends[0], ends[1]
-    acc = 0.0
-    for p in range(pair_index.shape[1]):
-        i, j = pair_index[0, p], pair_index[1, p]
-        s, t = closest_params(A[i], B[i], A[j], B[j])
-        acc += s + t
-    return acc
-
-
-@numba.njit
-def _support_jacobians(J, seg_joint, pair_index, points, clearance, cutoff, S_k, S_j, S_v, ptr, entries, Ja, Jb,
-                       grad, filled):
-    """The prototype: pair_jacobians over each segment's support only. entries[ptr[j]:ptr[j + 1]]
-    are the coupling triplets whose model column supports joint j; the other columns of a pair's
-    rows are never written, so they stay zero and are neither cleared nor summed."""
-    pa, pb, n = points[0], points[1], points[2]
-    for p in range(pair_index.shape[1]):
-        ja, jb = seg_joint[pair_index[0, p]], seg_joint[pair_index[1, p]]
-        if clearance[p] >= cutoff[p]:
-            if filled[p]:
-                Ja[p] = 0.0
-                Jb[p] = 0.0
-                grad[p] = 0.0
-                filled[p] = False
-            continue
-        filled[p] = True
-        for e in range(ptr[ja], ptr[ja + 1]):  # Ja is zero off a's support, Jb off b's
-            col = S_j[entries[e]]
-            Ja[p, 0, col], Ja[p, 1, col], Ja[p, 2, col] = 0.0, 0.0, 0.0
-        for e in range(ptr[jb], ptr[jb + 1]):
-            col = S_j[entries[e]]
-            Jb[p, 0, col], Jb[p, 1, col], Jb[p, 2, col] = 0.0, 0.0, 0.0
-        x0, x1, x2 = pa[p, 0], pa[p, 1], pa[p, 2]
-        for e in range(ptr[ja], ptr[ja + 1]):
-            k, col, v = S_k[entries[e]], S_j[entries[e]], S_v[entries[e]]
-            wx, wy, wz = J[3, k], J[4, k], J[5, k]
-            Ja[p, 0, col] += v * (J[0, k] + wy * x2 - wz * x1)
-            Ja[p, 1, col] += v * (J[1, k] + wz * x0 - wx * x2)
-            Ja[p, 2, col] += v * (J[2, k] + wx * x1 - wy * x0)
-        x0, x1, x2 = pb[p, 0], pb[p, 1], pb[p, 2]
-        for e in range(ptr[jb], ptr[jb + 1]):
-            k, col, v = S_k[entries[e]], S_j[entries[e]], S_v[entries[e]]
-            wx, wy, wz = J[3, k], J[4, k], J[5, k]
-            Jb[p, 0, col] += v * (J[0, k] + wy * x2 - wz * x1)
-            Jb[p, 1, col] += v * (J[1, k] + wz * x0 - wx * x2)
-            Jb[p, 2, col] += v * (J[2, k] + wx * x1 - wy * x0)
-        n0, n1, n2 = n[p, 0], n[p, 1], n[p, 2]
-        for e in range(ptr[ja], ptr[ja + 1]):
-            col = S_j[entries[e]]
-            grad[p, col] = (n0 * (Ja[p, 0, col] - Jb[p, 0, col]) + n1 * (Ja[p, 1, col] - Jb[p, 1, col])
-                            + n2 * (Ja[p, 2, col] - Jb[p, 2, col]))
-        for e in range(ptr[jb], ptr[jb + 1]):
-            col = S_j[entries[e]]
-            grad[p, col] = (n0 * (Ja[p, 0, col] - Jb[p, 0, col]) + n1 * (Ja[p, 1, col] - Jb[p, 1, col])
-                            + n2 * (Ja[p, 2, col] - Jb[p, 2, col]))
-
-
-@numba.njit
-def _clamped_closest(ends, pair_index, r_sum, points, scalars):
-    """The prototype: closest_all with the clamped closed form of Ericson (Real-Time Collision
-    Detection, sec. 5.1.9: one 2x2 solve, then at most one re-clamp) in place of closest_params'
-    interior point and four edge candidates; same outputs, into points (pa, pb, normal) and scalars
-    (sa, sb, d, clearance). Parallel segments take s = 0 (the same distance as the kernel, another
-    witness point); no fallback normal at d = 0."""
-    A, B = ends[0], ends[1]
-    for p in range(pair_index.shape[1]):
-        i, j = pair_index[0, p], pair_index[1, p]
-        d1x, d1y, d1z = B[i, 0] - A[i, 0], B[i, 1] - A[i, 1], B[i, 2] - A[i, 2]
-        d2x, d2y, d2z = B[j, 0] - A[j, 0], B[j, 1] - A[j, 1], B[j, 2] - A[j, 2]
-        rx, ry, rz = A[i, 0] - A[j, 0], A[i, 1] - A[j, 1], A[i, 2] - A[j, 2]
-        a = d1x * d1x + d1y * d1y + d1z * d1z
-        e = d2x * d2x + d2y * d2y + d2z * d2z
-        f = d2x * rx + d2y * ry + d2z * rz
-        if a <= POINT_EPS and e <= POINT_EPS:
-            s, t = 0.0, 0.0
-        elif a <= POINT_EPS:
-            s, t = 0.0, min(1.0, max(0.0, f / e))
-        else:
-            c = d1x * rx + d1y * ry + d1z * rz
-            if e <= POINT_EPS:
-                s, t = min(1.0, max(0.0, -c / a)), 0.0
-            else:
-                b = d1x * d2x + d1y * d2y + d1z * d2z
-                denom = a * e - b * b
-                s = min(1.0, max(0.0, (b * f - c * e) / denom)) if denom > PARALLEL_EPS * a * e else 0.0
-                t = (b * s + f) / e
-                if t < 0.0:
-                    s, t = min(1.0, max(0.0, -c / a)), 0.0
-                elif t > 1.0:
-                    s, t = min(1.0, max(0.0, (b - c) / a)), 1.0
-        ex, ey, ez = rx + s * d1x - t * d2x, ry + s * d1y - t * d2y, rz + s * d1z - t * d2z
-        dist = np.sqrt(ex * ex + ey * ey + ez * ez)
-        points[0, p, 0], points[0, p, 1], points[0, p, 2] = A[i, 0] + s * d1x, A[i, 1] + s * d1y, A[i, 2] + s * d1z
-        points[1, p, 0], points[1, p, 1], points[1, p, 2] = A[j, 0] + t * d2x, A[j, 1] + t * d2y, A[j, 2] + t * d2z
-        inv = 1.0 / dist if dist > 1e-12 else 0.0
-        points[2, p, 0], points[2, p, 1], points[2, p, 2] = ex * inv, ey * inv, ez * inv
-        scalars[0, p], scalars[1, p], scalars[2, p], scalars[3, p] = s, t, dist, dist - r_sum[p]
-
-
-def _support_entries(robot: wbc.Robot) -> tuple[np.ndarray, np.ndarray]:
-    """(ptr, entries) of :func:`_support_jacobians`: per model joint, the coupling triplets whose
-    model column supports it."""
-    S_k = robot.coupling_triplets[0]
-    rows = [np.flatnonzero(robot.support[j][S_k]) for j in range(robot.support.shape[0])]
-    ptr = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
-    return ptr, np.concatenate(rows).astype(np.int64)
-
-
-def _cutoffs(robot: wbc.Robot) -> np.ndarray:
-    """(pairs,) each pair's d_start: its external's, else D_START."""
+def _cutoffs(robot: wbc.Robot, robot_d_start: float = D_START) -> np.ndarray:
+    """(pairs,) each pair's d_start: robot_d_start for the robot's own pairs, its external's (else
+    D_START) for the external pairs (``robot.skeleton.external_pairs``)."""
     sk = robot.skeleton
     own = len(sk.segments) - len(sk.externals)
-    return np.array([D_START if ib < own or sk.externals[ib - own].d_start is None else sk.externals[ib - own].d_start
-                     for _, ib in sk.pair_index])
+    ext = [D_START if ib < own or sk.externals[ib - own].d_start is None else sk.externals[ib - own].d_start
+           for _, ib in sk.pair_index]
+    return np.where(sk.external_pairs, ext, robot_d_start)
 
 
 def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_configs: int = 200, repeat: int = 5,
-            warmup: int = 50, seed: int = 0) -> dict:
-    """The figures of one scene over n_configs * repeat calls (see the module docstring)."""
+            warmup: int = 50, seed: int = 0, robot_d_start: float = D_START) -> dict:
+    """The figures of one scene over n_configs * repeat calls (see the module docstring); the
+    robot's own pairs at robot_d_start (m), the external pairs at their externals' d_start."""
     rng = np.random.default_rng(seed)
     model, sk = robot.model, robot.skeleton
-    cut = _cutoffs(robot)
-    ev = PairEvaluator(robot, "analytic", jacobian_cutoff=cut)
+    cut = _cutoffs(robot, robot_d_start)
+    ev = PairEvaluator(robot, "analytic", jacobian_cutoff=cut)  # ev.cutoff: each pair's d_start
     co = PairEvaluator(robot, "coal", jacobian_cutoff=cut)
     gmodel, gdata = co._gmodel, co._gdata
     data = model.createData()
@@ -337,31 +258,24 @@ def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_config
 
     sphere, pa2, pb2, bound = np.zeros((ns, 4)), np.zeros((P, 3)), np.zeros((P, 3)), np.zeros(P)
     S_k, S_j, S_v = robot.coupling_triplets
-    ptr, entries = _support_entries(robot)
-    points2, scalars2 = np.zeros_like(ev.points), np.zeros_like(ev.scalars)
     fns = {
         "analytic": lambda: ev.evaluate_kinematics(X, data.J),
         "coal": lambda: pin.computeDistances(gmodel, gdata),
     }
+    # each stage rewrites the evaluator's own buffers as the whole call does
     stages = {
         "endpoints": lambda: _stage_endpoints(X, ev.seg_joint, ev.local_ends, ev.ends),
         "closest": lambda: _stage_closest(ev.ends, ev.pair_index, ev.r_sum, ev.points, ev.scalars),
-        "jacobians": lambda: _stage_jacobians(data.J, robot.support, ev.seg_joint, ev.pair_index, ev.points,
+        "jacobians": lambda: _stage_jacobians(data.J, *ev.supports, ev.seg_joint, ev.pair_index, ev.points,
                                               ev.scalars, S_k, S_j, S_v, ev.cutoff, ev.jacobians, ev.result.grad,
                                               ev.filled),
-        "closest_params_only": lambda: _closest_params_only(ev.ends, ev.pair_index),
-        # into the evaluator's own buffers, which it leaves as the kernel does (checked below)
-        "support_jacobians": lambda: _support_jacobians(data.J, ev.seg_joint, ev.pair_index, ev.points, ev.scalars[3],
-                                                        ev.cutoff, S_k, S_j, S_v, ptr, entries, ev.jacobians[0],
-                                                        ev.jacobians[1], ev.result.grad, ev.filled),
-        "clamped_closest": lambda: _clamped_closest(ev.ends, ev.pair_index, ev.r_sum, points2, scalars2),
         "culled_closest": lambda: _culled_closest(ev.ends, ev.pair_index, ev.r_sum, ev.cutoff, sphere, pa2, pb2, bound),
     }
     n = n_configs * repeat
     samples = {k: np.empty(n) for k in (*fns, *stages)}
     active = np.empty((n, 2))  # robot pairs, external pairs within their cut-off
     exact = np.empty(n)
-    diff, cull_err, jac_err, clamp_err = 0.0, 0.0, 0.0, 0.0
+    diff, cull_err, jac_err = 0.0, 0.0, 0.0
     clock = time.perf_counter
     order, stage_order = list(fns), list(stages)
     for k in range(-warmup, n):
@@ -392,30 +306,29 @@ def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_config
         exact[k] = returned["culled_closest"]
         filled = ev.filled
         active[k] = np.count_nonzero(filled & ~external_pair), np.count_nonzero(filled & external_pair)
-        if k % max(1, n // 20) == 0:  # the two backends agree, and the cull is conservative
-            c = np.array([res.min_distance for res in gdata.distanceResults])
+        if k % max(1, n // 20) == 0:  # the two backends agree, the support-only Jacobians are the dense ones,
+            c = np.array([res.min_distance for res in gdata.distanceResults])  # and the cull is conservative
             clr = ev.result.clearance
             both = (c > 1e-6) & (clr > 1e-6)
             diff = max(diff, float(np.max(np.abs(c[both] - clr[both]), initial=0.0)))
             cull_err = max(cull_err, float(np.max(bound - clr)))
-            clamp_err = max(clamp_err, float(np.max(np.abs(scalars2[2] - ev.result.d), initial=0.0)))
             ev.evaluate_kinematics(X, data.J)
             Ja2, Jb2, grad2 = np.zeros_like(ev.result.Ja), np.zeros_like(ev.result.Jb), np.zeros_like(ev.result.grad)
-            _support_jacobians(data.J, ev.seg_joint, ev.pair_index, ev.points, ev.scalars[3], ev.cutoff, S_k, S_j,
-                               S_v, ptr, entries, Ja2, Jb2, grad2, np.zeros(P, dtype=np.bool_))
+            _dense_jacobians(data.J, robot.support, ev.seg_joint, ev.pair_index, ev.points, ev.filled, S_k, S_j, S_v,
+                             Ja2, Jb2, grad2)
             jac_err = max(jac_err, *(float(np.max(np.abs(x - y), initial=0.0)) for x, y in
                                      ((Ja2, ev.result.Ja), (Jb2, ev.result.Jb), (grad2, ev.result.grad))))
     out = {"scene": name, "robot": robot.name, "segments": ns, "robot_segments": ns - len(externals),
            "externals": len(externals), "moving_externals": len(moving), "pairs": P, "nv": robot.nv,
            "robot_pairs": int(P - external_pair.sum()), "external_pairs": int(external_pair.sum()),
-           "configs": n_configs, "calls": n, "d_start": D_START,
+           "configs": n_configs, "calls": n, "d_start_robot": float(robot_d_start),
+           "d_start_external": sorted({float(x) for x in cut[external_pair]}),
            "active_neutral": int(np.count_nonzero(neutral_clearance < cut)),
            "min_clearance_neutral": float(neutral_clearance.min()),
            "active_mean": float(active.sum(1).mean()), "active_robot_mean": float(active[:, 0].mean()),
            "active_external_mean": float(active[:, 1].mean()), "active_max": int(active.sum(1).max()),
            "max_clearance_diff_m": diff, "cull_exact_mean": float(exact.mean()),
-           "cull_bound_excess_m": cull_err, "support_jacobian_diff": jac_err,
-           "clamped_distance_diff_m": clamp_err}
+           "cull_bound_excess_m": cull_err, "dense_jacobian_diff": jac_err}
     for key in (*fns, *stages):
         st = stats(samples[key])
         st["ns_per_pair"] = st["median_us"] * 1e3 / P
@@ -426,10 +339,18 @@ def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_config
 
 
 def run(n_configs: int = 500, repeat: int = 4, warmup: int = 50) -> list[dict]:
-    """Scene A and scene B."""
-    return [measure("A: justin + person + environment", *scene_a(), n_configs=n_configs, repeat=repeat,
-                    warmup=warmup),
-            measure("B: synthetic64 + 20 externals", *scene_b(), n_configs=n_configs, repeat=repeat, warmup=warmup)]
+    """Scene A, scene B (d_start 0.30 m everywhere) and scene B with the generated d_start (the
+    robot's pairs at 0.10 m, the externals' at 0.30 m)."""
+    kw = {"n_configs": n_configs, "repeat": repeat, "warmup": warmup}
+    return [measure("A: justin + person + environment", *scene_a(), **kw),
+            measure("B: synthetic64 + 20 externals", *scene_b(), **kw),
+            measure("B, generated d_start: synthetic64 + 20 externals, robot pairs 0.10 m", *scene_b(),
+                    robot_d_start=D_START_GENERATED, **kw)]
+
+
+def label(r: dict) -> str:
+    """The scene's short name: "A", "B", "B, generated d_start"."""
+    return r["scene"].split(":")[0]
 
 
 def report(results: list[dict]) -> str:
@@ -441,13 +362,13 @@ def report(results: list[dict]) -> str:
                      f"{r['active_external_mean']:.1f} external)")
         lines.append(f"    analytic {a['median_us']:.1f}, {a['p99_us']:.1f} us ({a['ns_per_pair']:.0f} ns/pair); "
                      f"coal computeDistances {c['median_us']:.1f}, {c['p99_us']:.1f} us ({c['ns_per_pair']:.0f} "
-                     f"ns/pair); coal/analytic {r['ratio_coal_over_analytic']:.1f}; goal {GOAL_US:.0f} us "
+                     f"ns/pair); coal/analytic {r['ratio_coal_over_analytic']:.2f}; goal <= {GOAL_US:.0f} us median "
                      f"{'met' if r['goal_met'] else 'not met'}")
-        lines.append("    stages: " + ", ".join(f"{k} {r[k]['median_us']:.1f} us" for k in
-                                                ("endpoints", "closest", "closest_params_only", "jacobians",
-                                                 "support_jacobians", "clamped_closest", "culled_closest"))
+        lines.append("    stages: " + ", ".join(f"{k} {r[k]['median_us']:.1f}, {r[k]['p99_us']:.1f} us" for k in
+                                                ("endpoints", "closest", "jacobians", "culled_closest"))
                      + f"; cull leaves {r['cull_exact_mean']:.0f} of {r['pairs']} pairs exact; backends differ by "
-                     f"{r['max_clearance_diff_m']:.1e} m at most")
+                     f"{r['max_clearance_diff_m']:.1e} m at most, Jacobians from the dense ones by "
+                     f"{r['dense_jacobian_diff']:.1e}")
     return "\n".join(lines)
 
 

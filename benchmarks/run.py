@@ -260,80 +260,84 @@ def markdown(res: dict) -> str:
 def externals_markdown(ext: list[dict], date: str) -> list[str]:
     """The section on the pair phase with external capsules (:mod:`bench_externals`)."""
     goal = bench_externals.GOAL_US
+    label = bench_externals.label
     lines = ["", "## Pair phase with external capsules", "",
              f"Measured {date} by `python benchmarks/run.py --only externals` (`benchmarks/bench_externals.py`). "
              "Scene A: Justin, a standing person of 10 capsules (head, torso, shoulders, hips, and per arm upper "
              "arm, forearm, hand) 1.0 m in front of its torso axis, the right hand reaching above Justin's left "
              "hand, and 6 static capsules (a table top of 3, a wall of 2, a shelf post). Scene B: a synthetic "
              "robot of 64 segments (4 chains of 16 revolute joints, links 0.08 m, radius 0.025 m; pairs: all "
-             "minus chain neighbours) with 20 capsules spread through its workspace. Every pair's d_start, and "
-             f"Jacobian cut-off, is {ext[0]['d_start']:.2f} m. Random configurations within the limits; before "
-             "every call each moving external is displaced by up to 5 mm (`External.set` with velocities), "
-             "outside the timed region with pinocchio's `computeJointJacobians` and coal's "
-             "`updateGeometryPlacements`. The analytic pair phase is `PairEvaluator.evaluate_kinematics(X, J)` "
-             "(segment end points, closest points of every pair, Jacobians of the pairs within their cut-off); "
-             "coal is `pin.computeDistances` alone on the same capsules (distances and witness points only: "
-             "no Jacobians, and not the Python loop that reads its results, which dominates the coal backend in "
-             "the table above). Both in the same loop, in alternating order; the stages after them in the same "
-             "loop, in rotating order.", "",
-             "| scene | segments (robot + externals) | pairs (robot + external) | within cut-off, mean "
-             "(robot + external) | analytic median, p99 (us) | ns/pair | coal computeDistances median, p99 (us) "
-             "| ns/pair | coal / analytic |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "minus chain neighbours) with 20 capsules spread through its workspace. In scenes A and B every "
+             f"pair's d_start, and Jacobian cut-off, is {bench_externals.D_START:.2f} m. Scene \"B, generated "
+             "d_start\": the same robot and capsules, the robot's own pairs at "
+             f"{bench_externals.D_START_GENERATED:.2f} m (what `wbc skeleton` writes for the shipped robots, "
+             f"`robots/*/robot.toml`), the external pairs at {bench_externals.D_START:.2f} m (`PairEvaluator.cutoff` "
+             "per pair). Random configurations within the limits, a new one every call (so the pairs within "
+             "their cut-off change far more from call to call than along a trajectory); before every call each "
+             "moving external is displaced by up to 5 mm (`External.set` with velocities), outside the timed "
+             "region with pinocchio's `computeJointJacobians` and coal's `updateGeometryPlacements`. The analytic "
+             "pair phase is `PairEvaluator.evaluate_kinematics(X, J)` (segment end points, closest points of "
+             "every pair, Jacobians of the pairs within their cut-off); coal is `pin.computeDistances` alone on "
+             "the same capsules (distances and witness points only: no Jacobians, and not the Python loop that "
+             "reads its results, which dominates the coal backend in the table above). Both in the same loop, "
+             "in alternating order; the stages after them in the same loop, in rotating order.", "",
+             "| scene | segments (robot + externals) | pairs (robot + external) | d_start robot / external (m) "
+             "| within cut-off, mean (robot + external) | analytic median, p99 (us) | ns/pair "
+             "| coal computeDistances median, p99 (us) | ns/pair | coal / analytic |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in ext:
         a, c = r["analytic"], r["coal"]
+        d_ext = ", ".join(f"{x:.2f}" for x in r["d_start_external"])
         lines.append(f"| {r['scene']} | {r['segments']} ({r['robot_segments']} + {r['externals']}) | {r['pairs']} "
-                     f"({r['robot_pairs']} + {r['external_pairs']}) | {r['active_mean']:.1f} "
-                     f"({r['active_robot_mean']:.1f} + {r['active_external_mean']:.1f}) | {a['median_us']:.1f}, "
-                     f"{a['p99_us']:.1f} | {a['ns_per_pair']:.0f} | {c['median_us']:.1f}, {c['p99_us']:.1f} "
-                     f"| {c['ns_per_pair']:.0f} | {r['ratio_coal_over_analytic']:.2f} |")
-    lines += ["", f"**Goal** pair phase at most {goal:.0f} us median: "
-              + "; ".join(f"scene {r['scene'].split(':')[0]} {r['analytic']['median_us']:.1f} us, "
-                          f"{met(r['goal_met'])}" for r in ext) + ".", "",
+                     f"({r['robot_pairs']} + {r['external_pairs']}) | {r['d_start_robot']:.2f} / {d_ext} "
+                     f"| {r['active_mean']:.1f} ({r['active_robot_mean']:.1f} + {r['active_external_mean']:.1f}) "
+                     f"| {a['median_us']:.1f}, {a['p99_us']:.1f} | {a['ns_per_pair']:.0f} | {c['median_us']:.1f}, "
+                     f"{c['p99_us']:.1f} | {c['ns_per_pair']:.0f} | {r['ratio_coal_over_analytic']:.2f} |")
+    lines += ["", f"**Goal** pair phase ≤ {goal:.0f} µs median: "
+              + "; ".join(f"scene {label(r)} {r['analytic']['median_us']:.1f} µs, {met(r['goal_met'])}" for r in ext)
+              + ".", "",
               "### Where the analytic pair phase goes", "",
-              "Each stage alone through a small compiled wrapper (`wbc.collision.kernels`), and three prototypes "
-              "that live only in the benchmark: the Jacobians over each segment's support columns only, Ericson's "
-              "clamped closed form for the closest points (one 2 x 2 solve, at most one re-clamp), and a "
-              "bounding-sphere cull in front of the kernel's closest points (exact closest points only for the "
-              "pairs whose lower bound on the clearance is below their cut-off).", "",
-              "| stage | " + " | ".join(f"scene {r['scene'].split(':')[0]} median, p99 (us)" for r in ext) + " |",
+              "Each stage of the kernel (`wbc.collision.kernels`: one clamped pass for the closest points of "
+              "non-parallel segments, Jacobians over each joint's support columns only) alone through a small "
+              "compiled wrapper, after the whole call on the same inputs, and a prototype that lives only in the "
+              "benchmark: a bounding-sphere cull in front of the kernel's closest points (exact closest points "
+              "only for the pairs whose lower bound on the clearance is below their cut-off). The Jacobian stage "
+              "alone finds the pairs within their cut-off already marked (`filled`), so it does not zero the "
+              "rows of the pairs that left their cut-off since the previous call; the whole call does.", "",
+              "| stage | " + " | ".join(f"scene {label(r)} median, p99 (us)" for r in ext) + " |",
               "|---|" + "---|" * len(ext)]
     rows = [("endpoints", "segment end points (`segment_endpoints`)"),
             ("closest", "closest points of every pair (`closest_all`)"),
-            ("closest_params_only", "its arithmetic alone (`closest_params`, nothing stored)"),
             ("jacobians", "collision-point Jacobians (`pair_jacobians`)"),
-            ("support_jacobians", "prototype: Jacobians over the support columns only"),
-            ("clamped_closest", "prototype: closest points, clamped closed form"),
             ("culled_closest", "prototype: sphere cull + the kernel's closest points")]
-    for key, label in rows:
-        lines.append(f"| {label} | " + " | ".join(f"{r[key]['median_us']:.1f}, {r[key]['p99_us']:.1f}" for r in ext)
+    for key, name in rows:
+        lines.append(f"| {name} | " + " | ".join(f"{r[key]['median_us']:.1f}, {r[key]['p99_us']:.1f}" for r in ext)
                      + " |")
     lines.append("| the whole call (`evaluate_kinematics`) | "
                  + " | ".join(f"{r['analytic']['median_us']:.1f}, {r['analytic']['p99_us']:.1f}" for r in ext) + " |")
-    lines += ["", "Pairs left for the exact closest points by the cull (mean): "
-              + "; ".join(f"scene {r['scene'].split(':')[0]} {r['cull_exact_mean']:.0f} of {r['pairs']}" for r in ext)
+    lines += ["", "The cull leaves, on average, "
+              + "; ".join(f"{r['cull_exact_mean']:.0f} of {r['pairs']} pairs exact in scene {label(r)}" for r in ext)
               + ". Checks in the same run: coal and the kernel agree on every clearance to "
-              + f"{max(r['max_clearance_diff_m'] for r in ext):.1e} m, the clamped form on every distance to "
-              + f"{max(r['clamped_distance_diff_m'] for r in ext):.1e} m, the support-only Jacobians on every entry "
-              + f"to {max(r['support_jacobian_diff'] for r in ext):.1e}, and the cull's bound exceeds no clearance "
-              + f"by more than {max(r['cull_bound_excess_m'] for r in ext):.1e} m."]
-    worst = max(ext, key=lambda r: r["analytic"]["median_us"])
-    if not worst["goal_met"]:
-        w = {k: worst[k]["median_us"] for k in ("analytic", "endpoints", "closest", "jacobians", "support_jacobians",
-                                                 "clamped_closest")}
-        mb = worst["pairs"] * 3 * worst["nv"] * 8 / 1e6
-        lines += ["", f"**Reading** (scene {worst['scene'].split(':')[0]}): the closest points of all "
-                  f"{worst['pairs']} pairs take {w['closest']:.0f} us and the Jacobians of the "
-                  f"{worst['active_mean']:.0f} pairs within their cut-off {w['jacobians']:.0f} us; the rest of the "
-                  f"call, {w['analytic'] - w['endpoints'] - w['closest'] - w['jacobians']:.0f} us, is in no stage "
-                  f"timed alone (not measured further; likely cache misses: Ja and Jb are {mb:.1f} MB each, pairs x 3 "
-                  "x nv, and coal ran just before half the calls). The closed form alone would bring the closest "
-                  "points to "
-                  f"{w['clamped_closest']:.0f} us, and a cull in front of it would skip most pairs; the Jacobians "
-                  f"over the support columns only take {w['support_jacobians']:.0f} us, so the goal would still need "
-                  f"fewer pairs within the cut-off ({worst['active_robot_mean']:.0f} of them are the robot's own: "
-                  "segments a few links apart along one chain, which a smaller d_start for the robot's pairs, or "
-                  "excluding them, would remove) or Jacobian rows stored for the active pairs only."]
+              + f"{max(r['max_clearance_diff_m'] for r in ext):.1e} m, the kernel's support-only Jacobians agree "
+              + "with dense ones (every coupling triplet, `point_jacobian`) on every entry to "
+              + f"{max(r['dense_jacobian_diff'] for r in ext):.1e}, and the cull's bound exceeds no clearance by "
+              + f"more than {max(r['cull_bound_excess_m'] for r in ext):.1e} m."]
+    missed = [r for r in ext if not r["goal_met"]]
+    if missed:
+        parts = []
+        for r in missed:
+            w = {k: r[k]["median_us"] for k in ("analytic", "endpoints", "closest", "jacobians", "culled_closest")}
+            parts.append(f"scene {label(r)}: the closest points of all {r['pairs']} pairs take {w['closest']:.0f} us "
+                         f"(the cull in front of them {w['culled_closest']:.0f} us), the Jacobians of the "
+                         f"{r['active_mean']:.0f} pairs within their cut-off ({r['active_robot_mean']:.0f} of them the "
+                         f"robot's own) {w['jacobians']:.0f} us, and "
+                         f"{w['analytic'] - w['endpoints'] - w['closest'] - w['jacobians']:.0f} us of the "
+                         f"{w['analytic']:.0f} us call are in no stage timed alone")
+        mb = missed[0]["pairs"] * 3 * missed[0]["nv"] * 8 / 1e6
+        lines += ["", "**Reading**: " + "; ".join(parts) + ". That remainder is not measured further; it includes the "
+                  "zeroing of the pairs that left their cut-off since the previous (unrelated) configuration, and "
+                  f"likely cache misses (Ja and Jb are {mb:.1f} MB each, pairs x 3 x nv, and coal ran just before "
+                  "half the calls)."]
     return lines
 
 

@@ -1,4 +1,4 @@
-"""Smoke test of benchmarks/bench_externals.py: both scenes build as described, and a run with
+"""Smoke test of benchmarks/bench_externals.py: the scenes build as described, and a run with
 tiny repeat counts gives finite figures (no timing is asserted: the machines are shared)."""
 
 from __future__ import annotations
@@ -15,8 +15,7 @@ import bench_externals  # noqa: E402
 
 from wbc.collision.pairs import PairEvaluator  # noqa: E402
 
-STAGES = ("analytic", "coal", "endpoints", "closest", "closest_params_only", "jacobians", "support_jacobians",
-          "clamped_closest", "culled_closest")
+STAGES = ("analytic", "coal", "endpoints", "closest", "jacobians", "culled_closest")
 
 
 @pytest.fixture(scope="module")
@@ -45,8 +44,18 @@ def test_scene_b_is_collision_free_at_neutral():
     assert np.all(res.clearance > 0)
 
 
+def test_generated_d_start_cutoffs():
+    robot, _ = bench_externals.scene_b()
+    ext = robot.skeleton.external_pairs
+    cut = bench_externals._cutoffs(robot, bench_externals.D_START_GENERATED)
+    assert np.all(cut[~ext] == 0.10) and np.all(cut[ext] == 0.30)
+    assert np.all(bench_externals._cutoffs(robot) == 0.30)
+
+
 def test_results_are_finite(results):
-    assert [r["scene"][0] for r in results] == ["A", "B"]
+    assert [bench_externals.label(r) for r in results] == ["A", "B", "B, generated d_start"]
+    assert [r["d_start_robot"] for r in results] == [0.30, 0.30, 0.10]
+    assert all(r["d_start_external"] == [0.30] for r in results)
     for r in results:
         assert r["pairs"] == r["robot_pairs"] + r["external_pairs"]
         assert r["calls"] == 6
@@ -57,9 +66,9 @@ def test_results_are_finite(results):
                       "cull_exact_mean"):
             assert math.isfinite(r[field]), (r["scene"], field)
         assert 0 <= r["cull_exact_mean"] <= r["pairs"]
-        # the prototypes and coal compute what the kernel does
-        assert r["max_clearance_diff_m"] < 1e-9 and r["clamped_distance_diff_m"] < 1e-9
-        assert r["support_jacobian_diff"] < 1e-12 and r["cull_bound_excess_m"] < 1e-12
+        # coal and the dense Jacobians agree with the kernel, and the cull is conservative
+        assert r["max_clearance_diff_m"] < 1e-9
+        assert r["dense_jacobian_diff"] < 1e-12 and r["cull_bound_excess_m"] < 1e-12
     assert bench_externals.report(results)
 
 
@@ -68,3 +77,4 @@ def test_the_section_renders(results):
 
     text = "\n".join(run.externals_markdown(results, "today"))
     assert "## Pair phase with external capsules" in text and "python benchmarks/run.py --only externals" in text
+    assert "≤ 100 µs median" in text and "scene B, generated d_start" in text
