@@ -36,6 +36,7 @@ from wbc.collision.kernels import (  # noqa: E402
     closest_all,
     closest_of,
     closest_params,
+    inverse_square,
     pair_jacobians,
     point_jacobian,
     segment_endpoints,
@@ -163,10 +164,10 @@ def _stage_closest(ends, pair_index, r_sum, points, scalars):
 
 
 @numba.njit
-def _stage_jacobians(J, sup_ptr, sup_triplets, sup_columns, seg_joint, pair_index, points, scalars, S_k, S_j, S_v,
-                     cutoff, jacobians, grad, filled):
-    pair_jacobians(J, sup_ptr, sup_triplets, sup_columns, seg_joint, pair_index[0], pair_index[1], points[0],
-                   points[1], points[2], S_k, S_j, S_v, scalars[3], cutoff, jacobians[0], jacobians[1], grad, filled)
+def _stage_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index, points, scalars, cutoff, jacobians,
+                     grad, filled):
+    pair_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index[0], pair_index[1], points[0],
+                   points[1], points[2], scalars[3], cutoff, jacobians[0], jacobians[1], grad, filled)
 
 
 @numba.njit
@@ -206,9 +207,11 @@ def _culled_closest(ends, pair_index, r_sum, cutoff, sphere, pa, pb, bound):
             bound[p] = np.sqrt(c2) - reach + cutoff[p]
             continue
         exact += 1
-        s, t = closest_of(A[i, 0] - A[j, 0], A[i, 1] - A[j, 1], A[i, 2] - A[j, 2], B[i, 0] - A[i, 0],
-                          B[i, 1] - A[i, 1], B[i, 2] - A[i, 2], B[j, 0] - A[j, 0], B[j, 1] - A[j, 1],
-                          B[j, 2] - A[j, 2])
+        dax, day, daz = B[i, 0] - A[i, 0], B[i, 1] - A[i, 1], B[i, 2] - A[i, 2]
+        dbx, dby, dbz = B[j, 0] - A[j, 0], B[j, 1] - A[j, 1], B[j, 2] - A[j, 2]
+        aa, bb = dax * dax + day * day + daz * daz, dbx * dbx + dby * dby + dbz * dbz
+        s, t = closest_of(A[i, 0] - A[j, 0], A[i, 1] - A[j, 1], A[i, 2] - A[j, 2], dax, day, daz, dbx, dby, dbz,
+                          aa, bb, inverse_square(aa), inverse_square(bb))
         for c in range(3):
             pa[p, c] = A[i, c] + s * (B[i, c] - A[i, c])
             pb[p, c] = A[j, c] + t * (B[j, c] - A[j, c])
@@ -267,8 +270,7 @@ def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_config
         "endpoints": lambda: _stage_endpoints(X, ev.seg_joint, ev.local_ends, ev.ends),
         "closest": lambda: _stage_closest(ev.ends, ev.pair_index, ev.r_sum, ev.points, ev.scalars),
         "jacobians": lambda: _stage_jacobians(data.J, *ev.supports, ev.seg_joint, ev.pair_index, ev.points,
-                                              ev.scalars, S_k, S_j, S_v, ev.cutoff, ev.jacobians, ev.result.grad,
-                                              ev.filled),
+                                              ev.scalars, ev.cutoff, ev.jacobians, ev.result.grad, ev.filled),
         "culled_closest": lambda: _culled_closest(ev.ends, ev.pair_index, ev.r_sum, ev.cutoff, sphere, pa2, pb2, bound),
     }
     n = n_configs * repeat
@@ -335,6 +337,59 @@ def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_config
         out[key] = st
     out["ratio_coal_over_analytic"] = out["coal"]["median_us"] / out["analytic"]["median_us"]
     out["goal_met"] = bool(out["analytic"]["median_us"] <= GOAL_US)
+    out["trajectory"] = along_trajectory(robot, moving, home, ev, co, seed=seed)
+    out["trajectory_goal_met"] = bool(out["trajectory"]["analytic"]["median_us"] <= GOAL_US)
+    return out
+
+
+def along_trajectory(robot: wbc.Robot, moving: list[wbc.External], home: np.ndarray, ev: PairEvaluator,
+                     co: PairEvaluator, ticks: int = 3000, dt: float = 1e-3, seed: int = 0) -> dict:
+    """The pair phase as a 1 kHz control loop sees it: every joint on a sinusoid (0.3-0.7 Hz,
+    amplitude 0.3 of its range about the neutral posture, within the limits) and every moving
+    external swaying by up to 0.15 m at 0.5 Hz (velocities given), one tick after the other, so
+    that the pairs within their cut-off change as they do along a motion; analytic and coal
+    alternate in one loop. Returns their stats and the mean number of pairs within cut-off."""
+    rng = np.random.default_rng(seed + 1)
+    model = robot.model
+    data = model.createData()
+    pin.computeJointJacobians(model, data, pin.neutral(model))
+    X, viewed = placements(data, model.njoints)
+    q0 = robot.neutral()
+    span = np.where(np.isfinite(robot.upper_v - robot.lower_v), robot.upper_v - robot.lower_v, 2.0)
+    amp, freq, phase = 0.3 * span, rng.uniform(0.3, 0.7, robot.nv), rng.uniform(0, 2 * np.pi, robot.nv)
+    sway = rng.uniform(-0.15, 0.15, home.shape)
+    samples = {"analytic": np.empty(ticks), "coal": np.empty(ticks)}
+    active = np.empty(ticks)
+    clock = time.perf_counter
+    for k in range(-100, ticks):
+        t = k * dt
+        q = np.clip(q0 + amp * np.sin(2 * np.pi * freq * t + phase), robot.lower, robot.upper)
+        w = 2 * np.pi * 0.5
+        for e, (a, b), (sa, sb) in zip(moving, home, sway, strict=True):
+            e.set(a + sa * np.sin(w * t), b + sb * np.sin(w * t), sa * w * np.cos(w * t), sb * w * np.cos(w * t))
+        pin.computeJointJacobians(model, data, robot.full(q))
+        if not viewed:
+            copy_placements(data, X)
+        pin.updateGeometryPlacements(model, data, co._gmodel, co._gdata)
+        co._place_externals()
+        times = {}
+        for key in (("analytic", "coal") if k % 2 == 0 else ("coal", "analytic")):
+            t0 = clock()
+            if key == "analytic":
+                ev.evaluate_kinematics(X, data.J)
+            else:
+                pin.computeDistances(co._gmodel, co._gdata)
+            times[key] = clock() - t0
+        if k >= 0:
+            for key, x in times.items():
+                samples[key][k] = x
+            active[k] = np.count_nonzero(ev.filled)
+    P = len(robot.skeleton.pairs)
+    out = {"ticks": ticks, "active_mean": float(active.mean())}
+    for key, x in samples.items():
+        st = stats(x)
+        st["ns_per_pair"] = st["median_us"] * 1e3 / P
+        out[key] = st
     return out
 
 
@@ -364,6 +419,11 @@ def report(results: list[dict]) -> str:
                      f"coal computeDistances {c['median_us']:.1f}, {c['p99_us']:.1f} us ({c['ns_per_pair']:.0f} "
                      f"ns/pair); coal/analytic {r['ratio_coal_over_analytic']:.2f}; goal <= {GOAL_US:.0f} us median "
                      f"{'met' if r['goal_met'] else 'not met'}")
+        tr = r["trajectory"]
+        lines.append(f"    along a 1 kHz trajectory: analytic {tr['analytic']['median_us']:.1f}, "
+                     f"{tr['analytic']['p99_us']:.1f} us; coal {tr['coal']['median_us']:.1f}, "
+                     f"{tr['coal']['p99_us']:.1f} us; active {tr['active_mean']:.1f}; goal "
+                     f"{'met' if r['trajectory_goal_met'] else 'not met'}")
         lines.append("    stages: " + ", ".join(f"{k} {r[k]['median_us']:.1f}, {r[k]['p99_us']:.1f} us" for k in
                                                 ("endpoints", "closest", "jacobians", "culled_closest"))
                      + f"; cull leaves {r['cull_exact_mean']:.0f} of {r['pairs']} pairs exact; backends differ by "

@@ -293,8 +293,19 @@ def externals_markdown(ext: list[dict], date: str) -> list[str]:
                      f"| {r['active_mean']:.1f} ({r['active_robot_mean']:.1f} + {r['active_external_mean']:.1f}) "
                      f"| {a['median_us']:.1f}, {a['p99_us']:.1f} | {a['ns_per_pair']:.0f} | {c['median_us']:.1f}, "
                      f"{c['p99_us']:.1f} | {c['ns_per_pair']:.0f} | {r['ratio_coal_over_analytic']:.2f} |")
+    lines += ["", "Along a trajectory, as a 1 kHz control loop sees the pair phase (`along_trajectory`: every "
+              "joint on a 0.3-0.7 Hz sinusoid of 0.3 of its range, every moving external swaying by up to 0.15 m "
+              "at 0.5 Hz, 3000 ticks one after the other, analytic and coal alternating):", "",
+              "| scene | within cut-off, mean | analytic median, p99 (us) | coal computeDistances median, p99 (us) |",
+              "|---|---|---|---|"]
+    for r in ext:
+        tr = r["trajectory"]
+        lines.append(f"| {r['scene']} | {tr['active_mean']:.1f} | {tr['analytic']['median_us']:.1f}, "
+                     f"{tr['analytic']['p99_us']:.1f} | {tr['coal']['median_us']:.1f}, {tr['coal']['p99_us']:.1f} |")
     lines += ["", f"**Goal** pair phase ≤ {goal:.0f} µs median: "
-              + "; ".join(f"scene {label(r)} {r['analytic']['median_us']:.1f} µs, {met(r['goal_met'])}" for r in ext)
+              + "; ".join(f"scene {label(r)} {r['analytic']['median_us']:.1f} µs at random configurations, "
+                          f"{met(r['goal_met'])}, {r['trajectory']['analytic']['median_us']:.1f} µs along the "
+                          f"trajectory, {met(r['trajectory_goal_met'])}" for r in ext)
               + ".", "",
               "### Where the analytic pair phase goes", "",
               "Each stage of the kernel (`wbc.collision.kernels`: one clamped pass for the closest points of "

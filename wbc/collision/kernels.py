@@ -38,9 +38,16 @@ def _gap2(rx, ry, rz, dax, day, daz, dbx, dby, dbz, s, t):
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True, inline="always")
-def closest_of(rx, ry, rz, dax, day, daz, dbx, dby, dbz):  # pragma: no cover - compiled
+def inverse_square(x):  # pragma: no cover - compiled
+    """1 / x for a squared length x (m^2), 0 for a point (x <= POINT_EPS)."""
+    return 0.0 if x <= POINT_EPS else 1.0 / x
+
+
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True, inline="always")
+def closest_of(rx, ry, rz, dax, day, daz, dbx, dby, dbz, aa, bb, inv_aa, inv_bb):  # pragma: no cover - compiled
     """(sa, sb) of the closest points of segments a1 + s da, b1 + t db, s, t in [0, 1], given
-    r = a1 - b1, da and db as scalars: the minimum of :func:`wbc.collision.geometry.closest_points`.
+    r = a1 - b1, da and db as scalars, aa = |da|^2, bb = |db|^2 and their inverses (0 for a
+    point: :func:`inverse_square`): the minimum of :func:`wbc.collision.geometry.closest_points`.
 
     Non-parallel segments have one closest pair (the squared distance is strictly convex in
     (s, t)), found in one pass: s of the common normal (cross products, accurate for nearly
@@ -48,13 +55,9 @@ def closest_of(rx, ry, rz, dax, day, daz, dbx, dby, dbz):  # pragma: no cover - 
     clamped and s is made optimal for it (the minimum then lies on that edge). Parallel segments
     and points (either segment shorter than sqrt(POINT_EPS)) take the reference's candidates: the
     middle of the overlap and the four edges."""
-    aa = dax * dax + day * day + daz * daz
-    bb = dbx * dbx + dby * dby + dbz * dbz
     ab = dax * dbx + day * dby + daz * dbz
     ar = dax * rx + day * ry + daz * rz
     br = dbx * rx + dby * ry + dbz * rz
-    inv_aa = 0.0 if aa <= POINT_EPS else 1.0 / aa
-    inv_bb = 0.0 if bb <= POINT_EPS else 1.0 / bb
     cx = day * dbz - daz * dby
     cy = daz * dbx - dax * dbz
     cz = dax * dby - day * dbx
@@ -100,8 +103,13 @@ def closest_of(rx, ry, rz, dax, day, daz, dbx, dby, dbz):  # pragma: no cover - 
 def closest_params(a1, a2, b1, b2):  # pragma: no cover - compiled
     """(sa, sb) of the closest points of segments [a1, a2], [b1, b2] (arrays (3,)):
     :func:`closest_of`, nothing allocated."""
-    return closest_of(a1[0] - b1[0], a1[1] - b1[1], a1[2] - b1[2], a2[0] - a1[0], a2[1] - a1[1], a2[2] - a1[2],
-                      b2[0] - b1[0], b2[1] - b1[1], b2[2] - b1[2])
+    dax, day, daz = a2[0] - a1[0], a2[1] - a1[1], a2[2] - a1[2]
+    dbx, dby, dbz = b2[0] - b1[0], b2[1] - b1[1], b2[2] - b1[2]
+    aa = dax * dax + day * day + daz * daz
+    bb = dbx * dbx + dby * dby + dbz * dbz
+    return closest_of(a1[0] - b1[0], a1[1] - b1[1], a1[2] - b1[2], dax, day, daz, dbx, dby, dbz, aa, bb,
+                      inverse_square(aa), inverse_square(bb))
+
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
@@ -149,33 +157,34 @@ def segment_endpoints(X, seg_joint, seg_a, seg_b, end_a, end_b):  # pragma: no c
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n):  # pragma: no cover
     """Closest points, distance, clearance d - r_a - r_b and normal (b -> a) of every pair; A, B
-    (segments, 3) the segments' world endpoints."""
+    (segments, 3) the segments' world endpoints. Each segment's direction, squared length and its
+    inverse are formed once, not once per pair."""
+    ns = A.shape[0]
+    seg = np.empty((ns, 5))  # direction (3), |direction|^2, its inverse
+    for k in range(ns):
+        x, y, z = B[k, 0] - A[k, 0], B[k, 1] - A[k, 1], B[k, 2] - A[k, 2]
+        ll = x * x + y * y + z * z
+        seg[k, 0], seg[k, 1], seg[k, 2], seg[k, 3], seg[k, 4] = x, y, z, ll, inverse_square(ll)
     for p in range(pair_a.shape[0]):
         i = pair_a[p]
         j = pair_b[p]
-        s, t = closest_of(A[i, 0] - A[j, 0], A[i, 1] - A[j, 1], A[i, 2] - A[j, 2], B[i, 0] - A[i, 0],
-                          B[i, 1] - A[i, 1], B[i, 2] - A[i, 2], B[j, 0] - A[j, 0], B[j, 1] - A[j, 1],
-                          B[j, 2] - A[j, 2])
-        dist2 = 0.0
-        for c in range(3):
-            da = B[i, c] - A[i, c]
-            db = B[j, c] - A[j, c]
-            pa[p, c] = A[i, c] + s * da
-            pb[p, c] = A[j, c] + t * db
-            e = (A[i, c] - A[j, c]) + s * da - t * db
-            n[p, c] = e
-            dist2 += e * e
-        dist = np.sqrt(dist2)
+        dax, day, daz = seg[i, 0], seg[i, 1], seg[i, 2]
+        dbx, dby, dbz = seg[j, 0], seg[j, 1], seg[j, 2]
+        rx, ry, rz = A[i, 0] - A[j, 0], A[i, 1] - A[j, 1], A[i, 2] - A[j, 2]
+        s, t = closest_of(rx, ry, rz, dax, day, daz, dbx, dby, dbz, seg[i, 3], seg[j, 3], seg[i, 4], seg[j, 4])
+        ex, ey, ez = rx + s * dax - t * dbx, ry + s * day - t * dby, rz + s * daz - t * dbz
+        pa[p, 0], pa[p, 1], pa[p, 2] = A[i, 0] + s * dax, A[i, 1] + s * day, A[i, 2] + s * daz
+        pb[p, 0], pb[p, 1], pb[p, 2] = A[j, 0] + t * dbx, A[j, 1] + t * dby, A[j, 2] + t * dbz
+        dist = np.sqrt(ex * ex + ey * ey + ez * ez)
         sa[p] = s
         sb[p] = t
         d[p] = dist
         clearance[p] = dist - r_sum[p]
         if dist > DEGENERATE_DISTANCE:
-            for c in range(3):
-                n[p, c] /= dist
+            inv = 1.0 / dist
+            n[p, 0], n[p, 1], n[p, 2] = ex * inv, ey * inv, ez * inv
         else:
-            n[p, 0], n[p, 1], n[p, 2] = fallback_normal(B[i, 0] - A[i, 0], B[i, 1] - A[i, 1], B[i, 2] - A[i, 2],
-                                                        B[j, 0] - A[j, 0], B[j, 1] - A[j, 1], B[j, 2] - A[j, 2])
+            n[p, 0], n[p, 1], n[p, 2] = fallback_normal(dax, day, daz, dbx, dby, dbz)
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
@@ -193,66 +202,78 @@ def point_jacobian(J, support_row, p, S_k, S_j, S_v, out):  # pragma: no cover -
             out[2, col] += v * (J[2, k] + wx * p[1] - wy * p[0])
 
 
-def support_lists(support: np.ndarray, S_k: np.ndarray, S_j: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per joint i, the coupling triplets e whose model column S_k[e] moves it and the distinct
-    independent columns S_j[e] they reach: (ptr (2, njoints + 1), triplets, columns), joint i's
-    triplets[ptr[0, i]:ptr[0, i + 1]] and columns[ptr[1, i]:ptr[1, i + 1]]. support (njoints,
-    model.nv) is :attr:`wbc.Robot.support`; (S_k, S_j) the coupling triplets' model and
-    independent columns."""
+def support_lists(support: np.ndarray, S_k: np.ndarray, S_j: np.ndarray,
+                  S_v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per joint i, the coupling entries (model column k, independent column j, value S[k, j])
+    whose model column moves it, and the distinct independent columns they reach: (ptr (2,
+    njoints + 1), kc (2, entries) the k and j of each entry, v (entries,) its value, columns);
+    joint i's entries are [ptr[0, i], ptr[0, i + 1]), its columns columns[ptr[1, i]:ptr[1, i + 1]].
+    support (njoints, model.nv) is :attr:`wbc.Robot.support`; (S_k, S_j, S_v) the coupling
+    triplets (:attr:`wbc.Robot.coupling_triplets`)."""
     nj = support.shape[0]
     ptr = np.zeros((2, nj + 1), dtype=np.int64)
-    triplets, columns = [], []
+    entries, columns = [], []
     for i in range(nj):
         e = np.flatnonzero(support[i][S_k])
-        triplets.extend(e.tolist())
+        entries.extend(e.tolist())
         columns.extend(sorted(set(S_j[e].tolist())))
-        ptr[0, i + 1], ptr[1, i + 1] = len(triplets), len(columns)
-    return ptr, np.array(triplets, dtype=np.int64), np.array(columns, dtype=np.int64)
+        ptr[0, i + 1], ptr[1, i + 1] = len(entries), len(columns)
+    e = np.array(entries, dtype=np.int64)
+    kc = np.ascontiguousarray(np.vstack([S_k[e], S_j[e]]).astype(np.int64).reshape(2, -1))
+    return ptr, kc, np.ascontiguousarray(S_v[e], dtype=float), np.array(columns, dtype=np.int64)
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
-def support_jacobian(J, ptr, triplets, columns, joint, p, S_k, S_j, S_v, out):  # pragma: no cover - compiled
-    """out (3, nv) = Jacobian of the world point p fixed on `joint`, written in the columns that
-    joint's motion reaches only (:func:`support_lists`); the other columns are left as they are
-    (zero: no joint moves them)."""
+def support_jacobian(J, ptr, kc, kv, columns, joint, px, py, pz, out, p):  # pragma: no cover - compiled
+    """out[p] (3, nv) = Jacobian of the world point (px, py, pz) fixed on `joint`, written in the
+    columns that joint's motion reaches only (:func:`support_lists`); the other columns are left as
+    they are (zero: no joint moves them)."""
     for c in range(ptr[1, joint], ptr[1, joint + 1]):
         col = columns[c]
-        out[0, col] = 0.0
-        out[1, col] = 0.0
-        out[2, col] = 0.0
+        out[p, 0, col] = 0.0
+        out[p, 1, col] = 0.0
+        out[p, 2, col] = 0.0
     for q in range(ptr[0, joint], ptr[0, joint + 1]):
-        e = triplets[q]
-        k = S_k[e]
-        v = S_v[e]
-        col = S_j[e]
+        k = kc[0, q]
+        col = kc[1, q]
+        v = kv[q]
         wx, wy, wz = J[3, k], J[4, k], J[5, k]
-        out[0, col] += v * (J[0, k] + wy * p[2] - wz * p[1])
-        out[1, col] += v * (J[1, k] + wz * p[0] - wx * p[2])
-        out[2, col] += v * (J[2, k] + wx * p[1] - wy * p[0])
+        out[p, 0, col] += v * (J[0, k] + wy * pz - wz * py)
+        out[p, 1, col] += v * (J[1, k] + wz * px - wx * pz)
+        out[p, 2, col] += v * (J[2, k] + wx * py - wy * px)
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
-def pair_jacobians(J, ptr, triplets, columns, seg_joint, pair_a, pair_b, pa, pb, n, S_k, S_j, S_v, clearance, cutoff,
-                   Ja, Jb, grad, filled):  # pragma: no cover - compiled
+def _zero_columns(ptr, columns, joint, X, grad, p):  # pragma: no cover - compiled
+    for c in range(ptr[1, joint], ptr[1, joint + 1]):
+        col = columns[c]
+        X[p, 0, col] = 0.0
+        X[p, 1, col] = 0.0
+        X[p, 2, col] = 0.0
+        grad[p, col] = 0.0
+
+
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def pair_jacobians(J, ptr, kc, kv, columns, seg_joint, pair_a, pair_b, pa, pb, n, clearance, cutoff, Ja, Jb, grad,
+                   filled):  # pragma: no cover - compiled
     """Collision-point Jacobians Ja, Jb (pairs, 3, nv) (eq. 9) and grad = n^T (Ja - Jb) (pairs, nv),
     the gradient of the distance with respect to q, for the pairs with clearance < cutoff (pairs,);
     zero for the others. Each point's Jacobian is formed over the columns that move its body only
-    (ptr, triplets, columns: :func:`support_lists`), whose other columns stay zero. filled
-    (pairs,) records which pairs hold Jacobians, so that a pair beyond its cut-off is zeroed once
-    when it leaves, not every tick: the work grows with the pairs within their cut-off, not with
-    all pairs."""
+    (ptr, kc, kv, columns: :func:`support_lists`), whose other columns stay zero. filled (pairs,)
+    records which pairs hold Jacobians, so that a pair beyond its cut-off is zeroed once when it
+    leaves (in its support columns), not every tick: the work grows with the pairs within their
+    cut-off, not with all pairs."""
     for p in range(pair_a.shape[0]):
         if clearance[p] >= cutoff[p]:
             if filled[p]:
-                Ja[p] = 0.0
-                Jb[p] = 0.0
-                grad[p] = 0.0
+                _zero_columns(ptr, columns, seg_joint[pair_a[p]], Ja, grad, p)
+                _zero_columns(ptr, columns, seg_joint[pair_b[p]], Jb, grad, p)
                 filled[p] = False
             continue
         filled[p] = True
         ja, jb = seg_joint[pair_a[p]], seg_joint[pair_b[p]]
-        support_jacobian(J, ptr, triplets, columns, ja, pa[p], S_k, S_j, S_v, Ja[p])
-        support_jacobian(J, ptr, triplets, columns, jb, pb[p], S_k, S_j, S_v, Jb[p])
+        support_jacobian(J, ptr, kc, kv, columns, ja, pa[p, 0], pa[p, 1], pa[p, 2], Ja, p)
+        support_jacobian(J, ptr, kc, kv, columns, jb, pb[p, 0], pb[p, 1], pb[p, 2], Jb, p)
         n0, n1, n2 = n[p, 0], n[p, 1], n[p, 2]
         for c in range(ptr[1, jb], ptr[1, jb + 1]):
             grad[p, columns[c]] = 0.0
@@ -265,20 +286,20 @@ def pair_jacobians(J, ptr, triplets, columns, seg_joint, pair_a, pair_b, pa, pb,
 
 
 @numba.njit(cache=True, error_model="numpy")
-def evaluate_pairs(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_triplets, sup_columns, S_k, S_j, S_v,
-                   cutoff, ends, points, scalars, jacobians, grad, filled):  # pragma: no cover
+def evaluate_pairs(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_kc, sup_v, sup_columns, cutoff, ends,
+                   points, scalars, jacobians, grad, filled):  # pragma: no cover
     """Everything of eq. (1)-(9) for all pairs, in one call, from pinocchio's placements X and
     joint Jacobians J, into the arrays of a :class:`wbc.collision.pairs.PairEvaluator` (grouped
     by shape: pair_index = (pair_a, pair_b), local_ends = (seg_a, seg_b), ends = (end_a, end_b),
     points = (pa, pb, normal), scalars = (sa, sb, d, clearance), jacobians = (Ja, Jb); sup_*: the
-    joints' supports, :func:`support_lists`; cutoff and filled (pairs,): see
+    joints' supports with the coupling, :func:`support_lists`; cutoff and filled (pairs,): see
     :func:`pair_jacobians`); returns the index of the pair with the smallest clearance (-1
     without pairs)."""
     segment_endpoints(X, seg_joint, local_ends[0], local_ends[1], ends[0], ends[1])
     closest_all(ends[0], ends[1], pair_index[0], pair_index[1], r_sum, points[0], points[1], scalars[0], scalars[1],
                 scalars[2], scalars[3], points[2])
-    pair_jacobians(J, sup_ptr, sup_triplets, sup_columns, seg_joint, pair_index[0], pair_index[1], points[0],
-                   points[1], points[2], S_k, S_j, S_v, scalars[3], cutoff, jacobians[0], jacobians[1], grad, filled)
+    pair_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index[0], pair_index[1], points[0],
+                   points[1], points[2], scalars[3], cutoff, jacobians[0], jacobians[1], grad, filled)
     return closest_pair(scalars[3])
 
 

@@ -122,7 +122,7 @@ class PairEvaluator:
                                  clearance=clearance, normal=normal, Ja=self.jacobians[0], Jb=self.jacobians[1],
                                  grad=np.zeros((P, nv)))
         #: the joints' supports (:func:`wbc.collision.kernels.support_lists`)
-        self.supports = support_lists(robot.support, robot.coupling_triplets[0], robot.coupling_triplets[1])
+        self.supports = support_lists(robot.support, *robot.coupling_triplets)
         #: the arguments of :func:`wbc.collision.kernels.evaluate_pairs` after X, J
         self.kernel_args = (self.seg_joint, self.pair_index, self.local_ends, self.r_sum, *self.supports)
         self.kernel_outputs = (self.ends, self.points, self.scalars, self.jacobians, self.result.grad, self.filled)
@@ -180,7 +180,7 @@ class PairEvaluator:
         """All pairs from pinocchio's joint placements X (njoints, 12, see
         :func:`wbc.state.views.placements`) and world joint Jacobians J (6, model.nv), computed
         this tick; analytic kernel. Returns the evaluator's buffers, overwritten by the next call."""
-        self.min_index = int(evaluate_pairs(X, J, *self.kernel_args, *self.robot.coupling_triplets,
+        self.min_index = int(evaluate_pairs(X, J, *self.kernel_args,
                                             self.cutoff, *self.kernel_outputs))
         return self.result
 
@@ -214,7 +214,7 @@ class PairEvaluator:
         for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
             r.normal[k] = _fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
         _pair_jacobians(data.J, *self.supports, sk.joint, ia, ib, r.pa, r.pb, r.normal,
-                       *self.robot.coupling_triplets, r.clearance, self.cutoff, r.Ja, r.Jb, r.grad, self.filled)
+                       r.clearance, self.cutoff, r.Ja, r.Jb, r.grad, self.filled)
         self.min_index = int(np.argmin(r.clearance)) if rows else -1
         return self.min_index
 

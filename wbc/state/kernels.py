@@ -105,7 +105,7 @@ def frame_kinematics(X, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out, p_o
 
 @numba.njit(cache=True, error_model="numpy")
 def tick(X, J, Mm, gm, v, S_k, S_j, S_v, ML, gLd, support, seg_joint, pair_index, local_ends, r_sum, sup_ptr,
-         sup_triplets, sup_columns, cutoff, ends,
+         sup_kc, sup_v, sup_columns, cutoff, ends,
          points, scalars, jacobians, grad, filled, f_joint, frame_R, frame_p, fJ):  # pragma: no cover - compiled
     """After pinocchio's crba and gravity: ML = (M, L), gLd = (g, 1/diag(L))
     (:func:`reduce_and_factor`), every pair (eq. 1-9, the stages of
@@ -118,9 +118,8 @@ def tick(X, J, Mm, gm, v, S_k, S_j, S_v, ML, gLd, support, seg_joint, pair_index
     segment_endpoints(X, seg_joint, local_ends[0], local_ends[1], ends[0], ends[1])
     closest_all(ends[0], ends[1], pair_index[0], pair_index[1], r_sum, points[0], points[1], scalars[0], scalars[1],
                 scalars[2], clearance, normal)
-    pair_jacobians(J, sup_ptr, sup_triplets, sup_columns, seg_joint, pair_index[0], pair_index[1], points[0],
-                   points[1], normal, S_k, S_j, S_v,
-                   clearance, cutoff, jacobians[0], jacobians[1], grad, filled)
+    pair_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index[0], pair_index[1], points[0],
+                   points[1], normal, clearance, cutoff, jacobians[0], jacobians[1], grad, filled)
     for f in range(f_joint.shape[0]):
         j = f_joint[f]
         frame_kinematics(X, J, support[j], j, frame_R[0, f], frame_p[0, f], S_k, S_j, S_v, frame_R[1, f],
