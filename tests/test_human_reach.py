@@ -61,11 +61,25 @@ def test_human_reach_is_contact_free_and_the_tcps_return(mode):
     assert log.t[-1] - log.t[after] > 2.0
 
 
+FAULTS = {
+    # the controller is told the 2 ms delay (human_reach passes faults.delay to it), as on hardware
+    "delay, noise, weak drives": Faults(delay=0.002, q_noise=1e-4, v_noise=0.01, drive_limit=0.5, seed=1),
+    "biased torque estimate, noise": Faults(q_noise=1e-4, v_noise=0.01, tau_ext_bias=2.0, seed=1),
+}
+
+
+@pytest.mark.parametrize("faults", list(FAULTS))
 @pytest.mark.parametrize("mode", ["sum", "qp"])
-def test_human_reach_under_delay_noise_bias_and_weak_drives(mode):
-    faults = Faults(delay=0.002, q_noise=1e-4, v_noise=0.01, tau_ext_bias=2.0, drive_limit=0.5, seed=1)
-    _, log, clearance = run(mode, faults=faults)
-    assert clearance.min() > 0.0 and np.all(np.isfinite(log.tau))
+def test_human_reach_under_faults(mode, faults):
+    """Contact free, no joint faster than 5 rad/s, and the TCPs back within 2 mm of their pre-reach
+    poses (the noise moves them by about 1 mm), under a 2 ms delay with sensor noise and drives
+    limited to half their torque, and under a 2 N m bias of the external torque estimate."""
+    robot, log, clearance = run(mode, faults=FAULTS[faults])
+    assert clearance.min() > 0.05 and np.all(np.isfinite(log.tau))
+    assert np.abs(log.v).max() < 5.0
+    P = tcp_positions(robot, log)
+    before = np.flatnonzero(clearance.min(axis=1) < D_START)[0] - 1
+    assert np.linalg.norm(P[-1] - P[before], axis=1).max() < 2e-3
 
 
 @pytest.mark.parametrize("mode", ["sum", "qp"])

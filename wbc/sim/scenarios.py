@@ -77,7 +77,7 @@ class HumanPush:
 
 def arm_stack(robot: Robot, mode: str = "sum", d_start: float | None = None,
               tcp_stiffness: dict[str, float] | None = None, avoidance: dict | None = None,
-              master_levels: bool = True) -> Controller:
+              master_levels: bool = True, delay: float = 0.0) -> Controller:
     """A stack for any robot with arms: gravity, an impedance at each arm's TCP holding its neutral
     pose (``tcp_stiffness`` {arm: N/m}, default 400), a weak posture task towards neutral, skeleton
     avoidance (linear shape, CONTACT_FORCE / d_start N/m: 60 N at contact, 200 N/m for the paper's
@@ -85,7 +85,11 @@ def arm_stack(robot: Robot, mode: str = "sum", d_start: float | None = None,
     the paper's 0.30 m; ``avoidance`` overrides its arguments) and the joint limits
     (:class:`wbc.tasks.JointLimitAvoidance`). When the avoidance names a master or slaves, the
     paper's priority levels (sec. II-D): [gravity, master TCPs], [avoidance, limits], [slave TCPs,
-    posture]. The TCP tasks are ``ctrl.tasks[1:1 + len(robot.arms)]``, in ``robot.arms`` order."""
+    posture]. The TCP tasks are ``ctrl.tasks[1:1 + len(robot.arms)]``, in ``robot.arms`` order.
+    delay: the sensing-to-actuation delay (s) the controller is told (:class:`wbc.Controller`'s
+    delay: it bounds every damping term for it); the priority levels need it (measured with
+    wbc.scenarios.human_reach: a 2 ms delay the controller is not told makes the levelled stack
+    unstable, told it is stable up to 3 ms at least)."""
     from wbc.tasks import CartesianImpedance, GravityCompensation, JointLimitAvoidance, JointPosture, SkeletonAvoidance
 
     check_robot(robot)
@@ -117,7 +121,7 @@ def arm_stack(robot: Robot, mode: str = "sum", d_start: float | None = None,
     if master_levels and (sca.master is not None or sca.slaves):
         masters = [tcp[a] for a in tcp if a not in sca.slaves]
         levels = [[gravity, *masters], [sca, limits], [*(tcp[a] for a in sca.slaves), posture]]
-    return Controller(robot, tasks, mode=mode, levels=levels)
+    return Controller(robot, tasks, mode=mode, levels=levels, delay=delay)
 
 
 def _avoidance_arguments(avoidance: dict, task) -> None:
@@ -327,7 +331,8 @@ def human_reach(mode: str = "sum", duration: float | None = None, robot: Robot |
     given here must not have States or controllers yet). The stack is :func:`arm_stack` with the
     avoidance's slaves all arms: levels [gravity], [avoidance, limits], [TCP tasks, posture], so
     the TCP tasks act in the avoidance's null space while a pair is active and hold the poses
-    again once the person has left. duration: default the recording's. ``log.clearance`` holds
+    again once the person has left; the controller is told the faults' delay, as it would be
+    on hardware (:func:`arm_stack`). duration: default the recording's. ``log.clearance`` holds
     the human pairs (``robot.skeleton.external_pairs``), ``log.externals`` the human's capsules.
     human: the :class:`wbc.sim.human.Human` to drive, already added to robot (to build a viewer
     first, which needs the robot's externals); default a new one, added here. viewer: a
@@ -349,6 +354,7 @@ def human_reach(mode: str = "sum", duration: float | None = None, robot: Robot |
     elif not isinstance(human, Human) or any(e.robot is not robot for e in human.externals):
         raise ValueError(f"human must be a wbc.sim.human.Human added to the robot (human.add_to(robot)) or None, "
                          f"got {human!r}")
-    ctrl = arm_stack(robot, mode, avoidance={"slaves": tuple(robot.arms)})
+    delay = 0.0 if faults is None else faults.delay
+    ctrl = arm_stack(robot, mode, avoidance={"slaves": tuple(robot.arms)}, delay=delay)
     return Simulator(robot, ctrl, faults=faults, engine=engine).run(duration, motion=recording.drive(human),
                                                                    progress=progress, viewer=viewer)
