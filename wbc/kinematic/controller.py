@@ -1,0 +1,182 @@
+"""The velocity-mode controller: tasks in the least-squares sense, the skeleton, joint limits ->
+joint velocities v (nv,) for one tick dt.
+
+    min_v  sum_tasks |A v - gain e / dt|^2_W + damping |v|^2       (the tasks' weighted errors)
+
+- ``mode="sum"`` (with :class:`~wbc.kinematic.SkeletonRepulsion` or no avoidance): the damped
+  least-squares solution plus the summed repulsive velocity, clipped to the limits' box.
+- ``mode="qp"`` (with :class:`~wbc.kinematic.SkeletonDamper` or no avoidance): ProxQP (dense,
+  built once with fixed dimensions and warm-started) over x = (v, s) with the damper rows
+  G v + s >= l (s >= 0 one slack, weight ``slack_weight``, so that a pair already inside d_s or
+  rows that the limits make infeasible still give an answer) and the limits as box bounds. The
+  solver's work is bounded (max_iter outer x max_iter_in inner iterations); a solve that fails
+  falls back to the sum-mode answer (clipped), recorded in the diagnostics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import proxsuite
+
+from wbc.checks import check_robot, choice, integer, positive
+from wbc.kinematic.avoidance import SkeletonDamper, SkeletonRepulsion
+from wbc.kinematic.limits import VelocityLimits
+from wbc.kinematic.state import KinematicState
+from wbc.kinematic.tasks import KinematicTask
+
+MODES = ("sum", "qp")
+_SOLVED = (proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED,
+           proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE)
+_BIG = 1e20
+
+
+@dataclass
+class KinematicDiagnostics:
+    """One tick: status ("sum", or the QP's word), iterations, fallback (None or why the sum-mode
+    answer was used), slack (m/s, the damper rows' relaxation), rows (pairs with a damper row or
+    within d_start) and the smallest clearance (m) with its pair index."""
+
+    status: str = "sum"
+    iterations: int = 0
+    fallback: str | None = None
+    slack: float = 0.0
+    rows: int = 0
+    min_clearance: float = np.inf
+    min_pair: int = -1
+
+
+class KinematicController:
+    """Joint velocities from tasks, the skeleton and the limits (module docstring).
+
+    Args:
+        robot: the robot. tasks: :class:`~wbc.kinematic.tasks.KinematicTask` objects.
+        avoidance: a :class:`~wbc.kinematic.SkeletonRepulsion` (mode "sum"), a
+            :class:`~wbc.kinematic.SkeletonDamper` (mode "qp") or None.
+        dt: the tick (s). mode: "sum" or "qp"; default the avoidance's ("qp" without one).
+        damping: the regularisation of |v|^2, > 0. limits: a :class:`~wbc.kinematic.VelocityLimits`,
+            or None for the default one (gain 0.5, the URDF's velocity limits).
+        slack_weight: the cost of the damper rows' slack, > 0. max_iter, max_iter_in: ProxQP's
+            outer and inner iteration caps.
+    """
+
+    def __init__(self, robot, tasks: Sequence[KinematicTask], avoidance=None, dt: float = 1e-3, mode: str | None = None,
+                 damping: float = 1e-6, limits: VelocityLimits | None = None, slack_weight: float = 1e4,
+                 max_iter: int = 20, max_iter_in: int = 10):
+        self.robot = check_robot(robot)
+        if isinstance(tasks, KinematicTask) or not isinstance(tasks, Sequence):
+            raise ValueError(f"tasks must be a list of wbc.kinematic tasks, got {tasks!r}")
+        for k, t in enumerate(tasks):
+            if not isinstance(t, KinematicTask):
+                raise ValueError(f"tasks[{k}] must be a wbc.kinematic task (FrameTask, RelativeFrameTask, "
+                                 f"PostureTask), got {t!r}")
+            if t.robot is not robot:
+                raise ValueError(f"tasks[{k}] ({t.name!r}) was built for another robot")
+        self.tasks = list(tasks)
+        if avoidance is not None and not isinstance(avoidance, SkeletonRepulsion | SkeletonDamper):
+            raise ValueError(f"avoidance must be a wbc.kinematic.SkeletonRepulsion, SkeletonDamper or None, "
+                             f"got {avoidance!r}")
+        if avoidance is not None and avoidance.robot is not robot:
+            raise ValueError("avoidance was built for another robot")
+        mode = (avoidance.mode if avoidance is not None else "qp") if mode is None else mode
+        self.mode = choice("mode", mode, MODES)
+        if avoidance is not None and avoidance.mode != self.mode:
+            wanted = "SkeletonRepulsion" if self.mode == "sum" else "SkeletonDamper"
+            raise ValueError(f"mode {self.mode!r} takes a {wanted} as avoidance, got a {type(avoidance).__name__}")
+        self.avoidance = avoidance
+        self.dt = positive("dt", dt)
+        self.damping = positive("damping", damping)
+        if limits is not None and not isinstance(limits, VelocityLimits):
+            raise ValueError(f"limits must be a wbc.kinematic.VelocityLimits or None, got {limits!r}")
+        self.limits = VelocityLimits(robot) if limits is None else limits
+        self.slack_weight = positive("slack_weight", slack_weight)
+        cutoff = avoidance.d_start if avoidance is not None else np.inf
+        self.state = KinematicState(robot, jacobian_cutoff=cutoff if len(robot.skeleton.pairs) else np.inf)
+        for t in self.tasks:
+            for f in (getattr(t, "frame", None), getattr(t, "root", None)):
+                if f is not None:
+                    self.state.frame(f)
+        nv = robot.nv
+        self._H, self._g = np.zeros((nv, nv)), np.zeros(nv)
+        self.diagnostics = KinematicDiagnostics()
+        self.v = np.zeros(nv)  #: the last tick's joint velocities
+        self._qp = None
+        if self.mode == "qp":
+            rows = avoidance.rows if isinstance(avoidance, SkeletonDamper) else 0
+            self._rows = rows
+            self._Hx, self._gx = np.zeros((nv + 1, nv + 1)), np.zeros(nv + 1)
+            self._C, self._l, self._u = np.zeros((rows, nv + 1)), np.full(rows, -_BIG), np.full(rows, _BIG)
+            self._C[:, nv] = 1.0
+            self._lb, self._ub = np.zeros(nv + 1), np.full(nv + 1, _BIG)
+            qp = proxsuite.proxqp.dense.QP(nv + 1, 0, rows, True)
+            s = qp.settings
+            s.eps_abs, s.eps_rel, s.verbose = 1e-9, 0.0, False
+            s.max_iter, s.max_iter_in = integer("max_iter", max_iter, 1), integer("max_iter_in", max_iter_in, 1)
+            s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            self._qp, self._qp_ready = qp, False
+
+    def compute(self, q: np.ndarray) -> np.ndarray:
+        """Joint velocities v (nv,) (rad/s, m/s) at the configuration q (nq,) for one tick."""
+        st, d = self.state, self.diagnostics
+        st.update(q)
+        nv, dt = self.robot.nv, self.dt
+        H, g = self._H, self._g
+        H[:] = 0.0
+        H[np.diag_indices(nv)] = self.damping
+        g[:] = 0.0
+        for t in self.tasks:
+            A, e = t.residual(st)
+            WA = t.weights[:, None] * A
+            H += A.T @ WA
+            g -= WA.T @ e * (t.gain / dt)
+        lb, ub = self.limits.bounds(st.q, dt)
+        v_ls = np.linalg.solve(H, -g)
+        d.fallback, d.slack, d.iterations = None, 0.0, 0
+        if self.mode == "sum":
+            v = v_ls if self.avoidance is None else v_ls + self.avoidance.velocity(st)
+            d.status, d.rows = "sum", 0 if self.avoidance is None else int(self.avoidance.active.sum())
+            v = np.clip(v, lb, ub)
+        else:
+            v = self._solve(st, H, g, lb, ub, v_ls)
+        d.min_pair = st.min_pair
+        d.min_clearance = float(st.pairs.clearance[st.min_pair]) if st.min_pair >= 0 else np.inf
+        self.v[:] = v
+        return v.copy()
+
+    def _solve(self, st, H, g, lb, ub, v_ls) -> np.ndarray:
+        nv, d = self.robot.nv, self.diagnostics
+        self._Hx[:nv, :nv] = H
+        self._Hx[nv, nv] = self.slack_weight
+        self._gx[:nv] = g
+        if self._rows:
+            self.avoidance.fill(st, self._C[:, :nv], self._l)
+            d.rows = int(np.count_nonzero(self._l > -_BIG))
+        self._lb[:nv], self._ub[:nv] = lb, ub
+        qp = self._qp
+        try:
+            args = (self._Hx, self._gx, None, None, self._C if self._rows else None, self._l if self._rows else None,
+                    self._u if self._rows else None, self._lb, self._ub)
+            if self._qp_ready:
+                qp.update(*args)
+            else:
+                qp.init(*args)
+                self._qp_ready = True
+            qp.solve()
+            res = qp.results
+            ok = res.info.status in _SOLVED and bool(np.all(np.isfinite(res.x)))
+            d.status, d.iterations = str(res.info.status).rsplit(".", 1)[-1], int(res.info.iter)
+        except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
+            ok, d.status = False, f"error: {type(exc).__name__}"
+            self._qp_ready = False
+        if not ok:
+            d.fallback = f"QP not solved ({d.status}): the least-squares velocity, clipped to the limits"
+            return np.clip(v_ls, lb, ub)
+        d.slack = float(res.x[nv])
+        return np.clip(res.x[:nv], lb, ub)
+
+    def step(self, q: np.ndarray) -> np.ndarray:
+        """The next configuration: q integrated with :meth:`compute`'s v over dt (pinocchio's integrate)."""
+        v = self.compute(q)
+        return self.robot.integrate(self.state.q, v * self.dt)

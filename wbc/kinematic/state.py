@@ -1,0 +1,88 @@
+"""The robot's kinematics at one tick of the velocity mode, computed once and read by every task:
+pinocchio's joint placements and world joint Jacobians (``computeJointJacobians``), the skeleton's
+pairs (eq. 1-9, :class:`wbc.collision.pairs.PairEvaluator`'s compiled kernel on those arrays) and
+the frames the tasks track. No mass matrix: the velocity mode needs none."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pinocchio as pin
+
+from wbc.checks import check_robot
+from wbc.collision.pairs import PairEvaluator, PairResult
+from wbc.model.robot import Robot
+from wbc.state import kernels
+from wbc.state.state import FrameState
+from wbc.state.views import copy_placements, placements
+
+_frame_kinematics = numba.njit(kernels.frame_kinematics.py_func)
+
+
+class KinematicState:
+    """Placements, joint Jacobians, pairs and frames at the configuration q.
+
+    Attributes (after ``update``; overwritten by the next one):
+        q (nq,): the configuration (pinocchio's convention); q_model (model.nq,) with coupled joints.
+        J_model (6, model.nv): world joint Jacobians (a view of pinocchio's data.J).
+        pairs: the skeleton's :class:`wbc.collision.pairs.PairResult` (Jacobians for the pairs
+            within ``jacobian_cutoff``); min_pair: the closest pair's index (-1 without pairs).
+
+    Args:
+        robot: the robot.
+        jacobian_cutoff: collision-point Jacobians only for pairs with clearance below this (m),
+            one number or one per pair.
+    """
+
+    def __init__(self, robot: Robot, jacobian_cutoff=np.inf):
+        self.robot = robot = check_robot(robot)
+        self.model = model = robot.model
+        self.data = model.createData()
+        self.evaluator = PairEvaluator(robot, "analytic", jacobian_cutoff)
+        self.pairs: PairResult = self.evaluator.result
+        self.q, self._v = robot.neutral(), np.zeros(robot.nv)
+        self.q_model, self._v_model = np.zeros(model.nq), np.zeros(model.nv)
+        Sq = np.nonzero(robot.coupling_q)
+        self._prepare = (self._v, Sq[0].astype(np.int64), Sq[1].astype(np.int64),
+                         robot.coupling_q[Sq].astype(float), robot.coupling_offset, *robot.coupling_triplets)
+        pin.computeJointJacobians(model, self.data, pin.neutral(model))
+        self._X, viewed = placements(self.data, model.njoints)
+        self._copy = not viewed
+        self.J_model = self.data.J
+        self._S = robot.coupling_triplets
+        self._frames: dict[int, FrameState] = {}
+        self.min_pair = -1
+        self.update(robot.neutral())
+
+    def update(self, q: np.ndarray) -> None:
+        """Compute everything for the configuration q (nq,); a wrong shape or a non-finite entry
+        raises ValueError naming q."""
+        q = np.ascontiguousarray(q, dtype=float)
+        status = kernels.prepare(q, self._v, self.q, *self._prepare, self.q_model, self._v_model) \
+            if q.shape == self.q.shape else -1
+        if status < 0:
+            self.robot.check_configuration(q, "q")
+            raise ValueError(f"q must have shape ({self.robot.nq},) with finite entries")
+        pin.computeJointJacobians(self.model, self.data, self.q_model)
+        if self._copy:
+            copy_placements(self.data, self._X)
+        self.evaluator.evaluate_kinematics(self._X, self.J_model)
+        self.min_pair = self.evaluator.min_index
+        for fid, fs in self._frames.items():
+            self._fill(fid, fs)
+
+    def _fill(self, fid: int, fs: FrameState) -> None:
+        f = self.model.frames[fid]
+        _frame_kinematics(self._X, self.J_model, self.robot.support[f.parentJoint], f.parentJoint,
+                          np.ascontiguousarray(f.placement.rotation), f.placement.translation.copy(), *self._S,
+                          fs.R, fs.p, fs.J)
+
+    def frame(self, name: str) -> FrameState:
+        """A frame's world rotation R (3, 3), position p (3,) (m) and Jacobian J (6, nv) (linear over
+        angular, world axes at the frame's origin), computed by every update once asked for."""
+        fid = self.robot.frame_id(name)
+        fs = self._frames.get(fid)
+        if fs is None:
+            fs = self._frames[fid] = FrameState(np.empty((3, 3)), np.empty(3), np.empty((6, self.robot.nv)))
+            self._fill(fid, fs)
+        return fs

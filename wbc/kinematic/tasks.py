@@ -1,0 +1,151 @@
+"""Tasks of the velocity mode. Each gives, at a :class:`wbc.kinematic.KinematicState`, its error
+e(q) and its Jacobian A with de/dt = -A v (exactly: the orientation rows include pinocchio's
+Jlog3), and a cost per row; the controller asks A v = gain e / dt of every task in the
+least-squares sense, so a task alone closes the fraction ``gain`` of its error per tick."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.checks import check_robot, nonnegative, positive, string
+
+_Jlog3 = pin.Jlog3
+
+
+def _gain(value) -> float:
+    g = positive("gain", value)
+    if g > 1.0:
+        raise ValueError(f"gain must be in (0, 1] (the fraction of the error closed per tick), got {value!r}")
+    return g
+
+
+def _se3(name: str, value) -> pin.SE3:
+    if not isinstance(value, pin.SE3):
+        raise ValueError(f"{name} must be a pinocchio.SE3, got {value!r}")
+    return value.copy()
+
+
+def _skew(x: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
+
+
+class KinematicTask:
+    """A task of the velocity mode: ``residual(state) -> (A (m, nv), e (m,))`` and ``weights`` (m,)."""
+
+    name = "task"
+    gain = 1.0
+    weights: np.ndarray
+
+    def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """(A, e): the task Jacobian (de/dt = -A v) and the error at this state."""
+        raise NotImplementedError
+
+
+class FrameTask(KinematicTask):
+    """A frame's pose: e = (p* - p, log3(R* R^T)) in world axes (m, rad); A = (J_lin, Jlog3(R* R^T)
+    J_ang) with the frame's Jacobian J (linear over angular, world axes at its origin).
+
+    Args:
+        robot: the robot. frame: a frame of its URDF (a TCP). target: its pose in the world
+            (pinocchio.SE3); default the pose at the neutral posture. position_cost (1/m^2 ... a
+            weight), orientation_cost: the rows' weights, >= 0 (0 drops them). gain: in (0, 1].
+    """
+
+    def __init__(self, robot, frame: str, target: pin.SE3 | None = None, position_cost: float = 1.0,
+                 orientation_cost: float = 1.0, gain: float = 1.0, name: str | None = None):
+        self.robot = check_robot(robot)
+        self.frame = string("frame", frame)
+        robot.frame_id(frame)
+        self.name = f"frame_{frame}" if name is None else string("name", name)
+        if target is None:
+            data = robot.model.createData()
+            pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
+            target = data.oMf[robot.frame_id(frame)]
+        self.target = _se3("target", target)
+        self.weights = np.repeat([nonnegative("position_cost", position_cost).item(),
+                                  nonnegative("orientation_cost", orientation_cost).item()], 3)
+        self.gain = _gain(gain)
+        self._A, self._e = np.zeros((6, robot.nv)), np.zeros(6)
+
+    def set_target(self, target: pin.SE3) -> None:
+        """The frame's new target pose (pinocchio.SE3, world)."""
+        self.target = _se3("target", target)
+
+    def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
+        fs = state.frame(self.frame)
+        E = self.target.rotation @ fs.R.T
+        self._e[:3] = self.target.translation - fs.p
+        self._e[3:] = pin.log3(E)
+        self._A[:3] = fs.J[:3]
+        self._A[3:] = _Jlog3(E) @ fs.J[3:]
+        return self._A, self._e
+
+
+class RelativeFrameTask(KinematicTask):
+    """A frame's pose relative to another (e.g. one TCP in the other's frame, for a two-handed
+    hold): with R_r, p_r the root's and x = p - p_r, e = (p_rel* - R_r^T x, log3(R_rel* R_rel^T)) in
+    the root's axes, R_rel = R_r^T R; A = (R_r^T (J_lin - J_r,lin + [x]x J_r,ang), Jlog3(.) R_r^T
+    (J_ang - J_r,ang)).
+
+    Args:
+        robot, frame, root: the robot and the two frames. target: the frame's pose in the root's
+            frame (pinocchio.SE3); default the one at the neutral posture. position_cost,
+            orientation_cost, gain: as :class:`FrameTask`.
+    """
+
+    def __init__(self, robot, frame: str, root: str, target: pin.SE3 | None = None, position_cost: float = 1.0,
+                 orientation_cost: float = 1.0, gain: float = 1.0, name: str | None = None):
+        self.robot = check_robot(robot)
+        self.frame, self.root = string("frame", frame), string("root", root)
+        robot.frame_id(frame)
+        robot.frame_id(root)
+        self.name = f"relative_{frame}_{root}" if name is None else string("name", name)
+        if target is None:
+            data = robot.model.createData()
+            pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
+            target = data.oMf[robot.frame_id(root)].actInv(data.oMf[robot.frame_id(frame)])
+        self.target = _se3("target", target)
+        self.weights = np.repeat([nonnegative("position_cost", position_cost).item(),
+                                  nonnegative("orientation_cost", orientation_cost).item()], 3)
+        self.gain = _gain(gain)
+        self._A, self._e = np.zeros((6, robot.nv)), np.zeros(6)
+
+    def set_target(self, target: pin.SE3) -> None:
+        """The frame's new target pose in the root's frame (pinocchio.SE3)."""
+        self.target = _se3("target", target)
+
+    def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
+        f, r = state.frame(self.frame), state.frame(self.root)
+        x = f.p - r.p
+        Rt = r.R.T
+        R_rel = Rt @ f.R
+        E = self.target.rotation @ R_rel.T
+        self._e[:3] = self.target.translation - Rt @ x
+        self._e[3:] = pin.log3(E)
+        self._A[:3] = Rt @ (f.J[:3] - r.J[:3] + _skew(x) @ r.J[3:])
+        self._A[3:] = _Jlog3(E) @ Rt @ (f.J[3:] - r.J[3:])
+        return self._A, self._e
+
+
+class PostureTask(KinematicTask):
+    """Joint positions towards q_ref: e = q_ref (-) q (pinocchio's difference, (nv,)), A = I (exact
+    for 1-DoF joints; first order for continuous joints and bases).
+
+    Args:
+        robot: the robot. q_ref (nq,): the reference; default the neutral posture.
+        cost: the rows' weight, >= 0 (a small one: a posture task fills the null space).
+        gain: in (0, 1].
+    """
+
+    def __init__(self, robot, q_ref: np.ndarray | None = None, cost: float = 1e-2, gain: float = 1.0,
+                 name: str = "posture"):
+        self.robot = check_robot(robot)
+        self.name = string("name", name)
+        self.q_ref = robot.neutral() if q_ref is None else robot.check_configuration(q_ref, "q_ref").copy()
+        self.weights = np.full(robot.nv, nonnegative("cost", cost).item())
+        self.gain = _gain(gain)
+        self._A = np.eye(robot.nv)
+
+    def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
+        return self._A, self.robot.difference(state.q, self.q_ref)
