@@ -2,9 +2,11 @@
 velocities instead of torques).
 
 - :class:`SkeletonRepulsion` (``mode="sum"``): every pair within d_start asks its clearance to
-  grow at h(c) = speed (d_start - c) / d_start (m/s, the linear shape of eq. 16 as a velocity); the
-  rows G = grad (n^T (J_a - J_b), eq. 9) of those pairs give the repulsive joint velocity through a
-  damped pseudo-inverse, v_rep = G^T (G G^T + lambda^2 I)^-1 h, summed with the tasks' velocity.
+  grow at h(c) (m/s): "linear", h = speed (d_start - c) / d_start (eq. 16 as a velocity), or
+  "hyperbolic", h = speed (d_start - c) / c (speed at c = d_start / 2, unbounded at contact, so
+  that it overcomes any finite approach speed of the tasks); the rows G = grad (n^T (J_a - J_b),
+  eq. 9) of those pairs give the repulsive joint velocity through a damped pseudo-inverse,
+  v_rep = G^T (G G^T + lambda^2 I)^-1 h, summed with the tasks' velocity.
 - :class:`SkeletonDamper` (``mode="qp"``): every pair within the influence distance d_i gets the
   velocity-damper row of Faverjon and Tournassoud, c-dot = grad . v >= -xi (c - d_s) / (d_i - d_s),
   which lets the clearance c fall at most at xi (m/s) at d_i and not at all at the security distance
@@ -15,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.checks import check_robot, integer, positive
+from wbc.checks import check_robot, choice, integer, positive
 
 
 class SkeletonRepulsion:
@@ -23,17 +25,21 @@ class SkeletonRepulsion:
 
     Args:
         robot: the robot. d_start: clearance (m) below which a pair repels, > 0.
-        speed: the clearance rate (m/s) asked at contact, > 0.
+        speed: the clearance rate (m/s): at contact ("linear") or at d_start / 2 ("hyperbolic"), > 0.
+        shape: "hyperbolic" (default) or "linear".
         damping: lambda of the pseudo-inverse (m/s per rad/s), > 0: bounds v_rep near
             singular configurations of the pairs' rows.
     """
 
     mode = "sum"
+    SHAPES = ("hyperbolic", "linear")
 
-    def __init__(self, robot, d_start: float = 0.10, speed: float = 0.5, damping: float = 0.05):
+    def __init__(self, robot, d_start: float = 0.10, speed: float = 0.5, shape: str = "hyperbolic",
+                 damping: float = 0.05):
         self.robot = check_robot(robot)
         self.d_start = positive("d_start", d_start)
         self.speed = positive("speed", speed)
+        self.shape = choice("shape", shape, self.SHAPES)
         self.damping = positive("damping", damping)
         self.active = np.zeros(len(robot.skeleton.pairs), dtype=bool)  #: last tick: pairs within d_start
 
@@ -45,7 +51,11 @@ class SkeletonRepulsion:
         if not len(sel):
             return np.zeros(self.robot.nv)
         G = state.pairs.grad[sel]
-        h = self.speed * (self.d_start - c[sel]) / self.d_start
+        c = c[sel]
+        if self.shape == "linear":
+            h = self.speed * (self.d_start - c) / self.d_start
+        else:  # a clearance at or below 0 (contact, penetration) asks the rate at 1 mm
+            h = self.speed * (self.d_start - c) / np.maximum(c, 1e-3)
         return G.T @ np.linalg.solve(G @ G.T + self.damping ** 2 * np.eye(len(sel)), h)
 
 
