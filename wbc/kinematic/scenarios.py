@@ -51,16 +51,17 @@ class KinematicLog:
 def stack(robot, mode: str = "qp", d_influence: float = D_INFLUENCE, dt: float = 1e-3,
           orientation_cost: float = 0.1, gain: float = 0.01) -> KinematicController:
     """A frame task per arm (holding its neutral pose; position cost 1, orientation_cost, gain per
-    tick, 0.01: 10 1/s at 1 kHz), a posture
-    task towards neutral (cost 1e-2, the same gain) and the skeleton: SkeletonDamper(d_influence,
-    D_SECURITY, XI) in "qp" mode, SkeletonRepulsion(d_influence, speed XI, hyperbolic) in "sum"
-    mode. A gain of 1 (dead-beat: the whole error in one tick) would ask velocities no bounded
-    repulsion outweighs in "sum" mode; the QP's rows hold whatever the tasks ask."""
+    tick 0.01: 10 1/s at 1 kHz), a posture task towards neutral (cost 1e-3, the same gain: 0.6 mm
+    of TCP error with the TCP 0.1 m away from its neutral place) and the skeleton:
+    SkeletonDamper(d_influence, D_SECURITY, XI) in "qp" mode, SkeletonRepulsion(d_influence,
+    speed XI, hyperbolic) in "sum" mode. A gain of 1 (dead-beat: the whole error in one tick)
+    would ask velocities no bounded repulsion outweighs in "sum" mode; the QP's rows hold
+    whatever the tasks ask."""
     check_robot(robot)
     choice("mode", mode, MODES)
     tasks = [FrameTask(robot, arm.tcp, orientation_cost=orientation_cost, gain=gain, name=name)
              for name, arm in robot.arms.items()]
-    tasks.append(PostureTask(robot, gain=gain))
+    tasks.append(PostureTask(robot, cost=1e-3, gain=gain))
     avoidance = SkeletonDamper(robot, d_influence, D_SECURITY, XI) if mode == "qp" else \
         SkeletonRepulsion(robot, d_influence, XI)
     return KinematicController(robot, tasks, avoidance, dt=dt, mode=mode)
