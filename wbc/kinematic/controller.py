@@ -23,6 +23,7 @@ import proxsuite
 
 from wbc.checks import check_robot, choice, integer, positive
 from wbc.kinematic.avoidance import SkeletonDamper, SkeletonRepulsion
+from wbc.kinematic.kernels import accumulate, solve_spd
 from wbc.kinematic.limits import VelocityLimits
 from wbc.kinematic.state import KinematicState
 from wbc.kinematic.tasks import KinematicTask
@@ -100,6 +101,8 @@ class KinematicController:
                     self.state.frame(f)
         nv = robot.nv
         self._H, self._g = np.zeros((nv, nv)), np.zeros(nv)
+        self._H0 = self.damping * np.eye(nv)
+        self._L, self._b, self._v_ls = np.zeros((nv, nv)), np.zeros(nv), np.zeros(nv)
         self.diagnostics = KinematicDiagnostics()
         self.v = np.zeros(nv)  #: the last tick's joint velocities
         self._qp = None
@@ -121,18 +124,18 @@ class KinematicController:
         """Joint velocities v (nv,) (rad/s, m/s) at the configuration q (nq,) for one tick."""
         st, d = self.state, self.diagnostics
         st.update(q)
-        nv, dt = self.robot.nv, self.dt
+        dt = self.dt
         H, g = self._H, self._g
-        H[:] = 0.0
-        H[np.diag_indices(nv)] = self.damping
+        H[:] = self._H0
         g[:] = 0.0
         for t in self.tasks:
             A, e = t.residual(st)
-            WA = t.weights[:, None] * A
-            H += A.T @ WA
-            g -= WA.T @ e * (t.gain / dt)
+            accumulate(H, g, A, e, t.weights, t.gain / dt)
         lb, ub = self.limits.bounds(st.q, dt)
-        v_ls = np.linalg.solve(H, -g)
+        np.negative(g, out=self._b)
+        v_ls = self._v_ls
+        if not solve_spd(H, self._b, self._L, v_ls):  # damping > 0 keeps H positive definite
+            v_ls[:] = 0.0
         d.fallback, d.slack, d.iterations = None, 0.0, 0
         if self.mode == "sum":
             v = v_ls if self.avoidance is None else v_ls + self.avoidance.velocity(st)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from wbc.checks import check_robot, positive
+from wbc.kinematic.kernels import box
 
 #: stands for an unbounded joint speed (rad/s, m/s) in the box
 UNBOUNDED = 1e6
@@ -30,16 +31,14 @@ class VelocityLimits:
         scale = positive("velocity_scale", velocity_scale)
         self.v_max = np.minimum(np.where(np.isfinite(robot.speed_limit), robot.speed_limit * scale, UNBOUNDED),
                                 UNBOUNDED)
-        self._limited = robot.limited
-        self._qi = robot.q_index_of_v
+        self._limited = np.ascontiguousarray(robot.limited)
+        self._qi = np.ascontiguousarray(robot.q_index_of_v)
+        self._lower = np.where(self._limited, robot.lower_v, 0.0)
+        self._upper = np.where(self._limited, robot.upper_v, 0.0)
         self.lb, self.ub = -self.v_max.copy(), self.v_max.copy()
 
     def bounds(self, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """(lb, ub) at the configuration q (nq,) for one tick dt (s); the arrays are reused."""
-        r = self.robot
-        lo = np.where(self._limited, self.gain * (r.lower_v - q[self._qi]) / dt, -np.inf)
-        hi = np.where(self._limited, self.gain * (r.upper_v - q[self._qi]) / dt, np.inf)
-        np.clip(lo, -self.v_max, self.v_max, out=self.lb)
-        np.clip(hi, -self.v_max, self.v_max, out=self.ub)
-        np.minimum(self.lb, self.ub, out=self.lb)
+        box(np.ascontiguousarray(q, dtype=float), self._qi, self._lower, self._upper, self._limited, self.v_max,
+            self.gain, float(dt), self.lb, self.ub)
         return self.lb, self.ub

@@ -5,18 +5,16 @@ the frames the tasks track. No mass matrix: the velocity mode needs none."""
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 import pinocchio as pin
 
 from wbc.checks import check_robot
 from wbc.collision.pairs import PairEvaluator, PairResult
+from wbc.kinematic.kernels import pairs_and_frames
 from wbc.model.robot import Robot
 from wbc.state import kernels
 from wbc.state.state import FrameState
 from wbc.state.views import copy_placements, placements
-
-_frame_kinematics = numba.njit(kernels.frame_kinematics.py_func)
 
 
 class KinematicState:
@@ -50,9 +48,25 @@ class KinematicState:
         self._copy = not viewed
         self.J_model = self.data.J
         self._S = robot.coupling_triplets
+        self._fids: list[int] = []
         self._frames: dict[int, FrameState] = {}
+        self._build_frames()
         self.min_pair = -1
         self.update(robot.neutral())
+
+    def _build_frames(self) -> None:
+        model, F, nv = self.model, len(self._fids), self.robot.nv
+        f_joint = np.array([model.frames[f].parentJoint for f in self._fids], dtype=np.int64)
+        frame_R = np.array([model.frames[f].placement.rotation for f in self._fids]).reshape(F, 3, 3)
+        frame_p = np.array([model.frames[f].placement.translation for f in self._fids]).reshape(F, 3)
+        fR, fp, fJ = np.zeros((F, 3, 3)), np.zeros((F, 3)), np.zeros((F, 6, nv))
+        for k, fid in enumerate(self._fids):
+            fs = self._frames[fid]
+            fR[k], fp[k], fJ[k] = fs.R, fs.p, fs.J
+            fs.R, fs.p, fs.J = fR[k], fp[k], fJ[k]
+        ev = self.evaluator
+        self._args = (self._X, self.J_model, *ev.kernel_args, ev.cutoff, *ev.kernel_outputs, self.robot.support,
+                      f_joint, np.ascontiguousarray(frame_R), np.ascontiguousarray(frame_p), *self._S, fR, fp, fJ)
 
     def update(self, q: np.ndarray) -> None:
         """Compute everything for the configuration q (nq,); a wrong shape or a non-finite entry
@@ -66,23 +80,18 @@ class KinematicState:
         pin.computeJointJacobians(self.model, self.data, self.q_model)
         if self._copy:
             copy_placements(self.data, self._X)
-        self.evaluator.evaluate_kinematics(self._X, self.J_model)
-        self.min_pair = self.evaluator.min_index
-        for fid, fs in self._frames.items():
-            self._fill(fid, fs)
-
-    def _fill(self, fid: int, fs: FrameState) -> None:
-        f = self.model.frames[fid]
-        _frame_kinematics(self._X, self.J_model, self.robot.support[f.parentJoint], f.parentJoint,
-                          np.ascontiguousarray(f.placement.rotation), f.placement.translation.copy(), *self._S,
-                          fs.R, fs.p, fs.J)
+        self.min_pair = int(pairs_and_frames(*self._args))
+        self.evaluator.min_index = self.min_pair
 
     def frame(self, name: str) -> FrameState:
         """A frame's world rotation R (3, 3), position p (3,) (m) and Jacobian J (6, nv) (linear over
-        angular, world axes at the frame's origin), computed by every update once asked for."""
+        angular, world axes at the frame's origin), computed by every update once asked for (the
+        first request recomputes this tick's)."""
         fid = self.robot.frame_id(name)
         fs = self._frames.get(fid)
         if fs is None:
             fs = self._frames[fid] = FrameState(np.empty((3, 3)), np.empty(3), np.empty((6, self.robot.nv)))
-            self._fill(fid, fs)
+            self._fids.append(fid)
+            self._build_frames()
+            self.update(self.q.copy())
         return fs

@@ -1,0 +1,83 @@
+"""Compiled small dense products of the velocity mode's tick: the pairs and the tracked frames in
+one call after pinocchio's computeJointJacobians, the tasks' normal equations, their Cholesky
+solve and the limits' box. pinocchio computes the rigid-body quantities; these only combine them."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from wbc.collision.kernels import evaluate_pairs
+from wbc.state.kernels import cholesky_solve, frame_kinematics
+
+
+@numba.njit(cache=True, error_model="numpy")
+def pairs_and_frames(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_kc, sup_v, sup_columns, cutoff,
+                     ends, points, scalars, jacobians, grad, filled, support, f_joint, frame_R, frame_p, S_k, S_j,
+                     S_v, fR, fp, fJ):  # pragma: no cover - compiled
+    """Every pair (:func:`wbc.collision.kernels.evaluate_pairs`) and every tracked frame f:
+    frame_R[f], frame_p[f] its placement in its joint f_joint[f], fR, fp, fJ its world rotation,
+    position and Jacobian (linear over angular, world axes). Returns the closest pair (-1: none)."""
+    k = evaluate_pairs(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_kc, sup_v, sup_columns, cutoff,
+                       ends, points, scalars, jacobians, grad, filled)
+    for f in range(f_joint.shape[0]):
+        j = f_joint[f]
+        frame_kinematics(X, J, support[j], j, frame_R[f], frame_p[f], S_k, S_j, S_v, fR[f], fp[f], fJ[f])
+    return k
+
+
+@numba.njit(cache=True, error_model="numpy")
+def accumulate(H, g, A, e, w, scale):  # pragma: no cover - compiled
+    """H += A^T diag(w) A and g -= scale A^T (w e): one task's share of the normal equations of
+    min |A v - scale e|^2_w (A (m, n), e and w (m,), H (n, n), g (n,))."""
+    m, n = A.shape
+    for r in range(m):
+        if w[r] == 0.0:
+            continue
+        we = w[r] * e[r] * scale
+        for i in range(n):
+            a = w[r] * A[r, i]
+            if a == 0.0:
+                continue
+            g[i] -= A[r, i] * we
+            for j in range(n):
+                H[i, j] += a * A[r, j]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def solve_spd(H, b, L, out):  # pragma: no cover - compiled
+    """out = H^-1 b for a symmetric positive definite H (n, n), through its Cholesky factor written
+    into L; returns False (out untouched) if H is not numerically positive definite."""
+    n = H.shape[0]
+    for j in range(n):
+        s = H[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        L[j, j] = np.sqrt(s)
+        for i in range(j + 1, n):
+            t = H[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / L[j, j]
+        for i in range(j):
+            L[i, j] = 0.0
+    cholesky_solve(L, b, out)
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def box(q, q_index, lower, upper, limited, v_max, gain, dt, lb, ub):  # pragma: no cover - compiled
+    """lb, ub (nv,): max(-v_max, gain (lower - q) / dt) <= v <= min(v_max, gain (upper - q) / dt)
+    for the coordinates with position limits (lower, upper per velocity coordinate, q[q_index]
+    their position), |v| <= v_max for the others; lb <= ub always."""
+    for i in range(lb.shape[0]):
+        lo, hi = -v_max[i], v_max[i]
+        if limited[i]:
+            x = q[q_index[i]]
+            lo = max(lo, min(hi, gain * (lower[i] - x) / dt))
+            hi = min(hi, max(-v_max[i], gain * (upper[i] - x) / dt))
+            if lo > hi:
+                lo = hi
+        lb[i], ub[i] = lo, hi
