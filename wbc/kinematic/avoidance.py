@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from wbc.checks import check_robot, choice, integer, positive
+from wbc.kinematic.kernels import damper_rows
 
 
 class SkeletonRepulsion:
@@ -94,19 +95,9 @@ class SkeletonDamper:
         """-xi (c - d_s) / (d_i - d_s): the least clearance rate (m/s) allowed at clearances c (m)."""
         return -self.xi * (np.asarray(clearance, dtype=float) - self.d_security) / (self.d_influence - self.d_security)
 
-    def fill(self, state, G: np.ndarray, l: np.ndarray) -> None:
+    def fill(self, state, G: np.ndarray, l: np.ndarray) -> int:
         """Rows G (rows, nv) and lower bounds l (rows,) over v at this state: grad . v >= bound(c)
-        for the chosen pairs; the other rows empty with l = -1e20."""
-        c = state.pairs.clearance
-        np.less(c, self.d_influence, out=self.active)
-        sel = np.flatnonzero(self.active)
-        if len(sel) > self.rows:
-            sel = sel[np.argsort(c[sel], kind="stable")[:self.rows]]
-            self.active[:] = False
-            self.active[sel] = True
-        k = len(sel)
-        self.chosen[:k], self.chosen[k:] = sel, -1
-        G[:k] = state.pairs.grad[sel]
-        G[k:] = 0.0
-        l[:k] = self.bound(c[sel])
-        l[k:] = -1e20
+        for the chosen pairs (all within d_i, or the rows of smallest clearance); the other rows
+        empty with l = -1e20. Returns the number of rows filled."""
+        return int(damper_rows(state.pairs.clearance, state.pairs.grad, self.d_influence, self.d_security, self.xi,
+                               G, l, self.chosen, self.active))

@@ -112,6 +112,7 @@ class KinematicController:
             self._Hx, self._gx = np.zeros((nv + 1, nv + 1)), np.zeros(nv + 1)
             self._C, self._l, self._u = np.zeros((rows, nv + 1)), np.full(rows, -_BIG), np.full(rows, _BIG)
             self._C[:, nv] = 1.0
+            self._Cv = self._C[:, :nv]
             self._lb, self._ub = np.zeros(nv + 1), np.full(nv + 1, _BIG)
             qp = proxsuite.proxqp.dense.QP(nv + 1, 0, rows, True)
             s = qp.settings
@@ -154,8 +155,7 @@ class KinematicController:
         self._Hx[nv, nv] = self.slack_weight
         self._gx[:nv] = g
         if self._rows:
-            self.avoidance.fill(st, self._C[:, :nv], self._l)
-            d.rows = int(np.count_nonzero(self._l > -_BIG))
+            d.rows = self.avoidance.fill(st, self._Cv, self._l)
         self._lb[:nv], self._ub[:nv] = lb, ub
         qp = self._qp
         try:

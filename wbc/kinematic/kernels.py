@@ -81,3 +81,42 @@ def box(q, q_index, lower, upper, limited, v_max, gain, dt, lb, ub):  # pragma: 
             if lo > hi:
                 lo = hi
         lb[i], ub[i] = lo, hi
+
+
+@numba.njit(cache=True, error_model="numpy")
+def damper_rows(clearance, grad, d_i, d_s, xi, G, l, chosen, active):  # pragma: no cover - compiled
+    """The velocity-damper rows (:class:`wbc.kinematic.SkeletonDamper`): for the pairs with
+    clearance c < d_i (all of them in index order if there are at most rows = G.shape[0], else
+    the rows of smallest clearance) G[r] = grad[p], l[r] = -xi (c - d_s) / (d_i - d_s); the other
+    rows empty with l = -1e20; chosen (rows,) the pair of each row (-1: none), active (pairs,)."""
+    K = G.shape[0]
+    n = 0
+    for p in range(clearance.shape[0]):
+        active[p] = clearance[p] < d_i
+        if active[p]:
+            n += 1
+    idx = np.empty(n, dtype=np.int64)
+    k = 0
+    for p in range(clearance.shape[0]):
+        if active[p]:
+            idx[k] = p
+            k += 1
+    if n > K:
+        idx = idx[np.argsort(clearance[idx], kind="mergesort")[:K]]
+        active[:] = False
+        for r in range(K):
+            active[idx[r]] = True
+        n = K
+    for r in range(K):
+        if r < n:
+            p = idx[r]
+            chosen[r] = p
+            for j in range(grad.shape[1]):
+                G[r, j] = grad[p, j]
+            l[r] = -xi * (clearance[p] - d_s) / (d_i - d_s)
+        elif chosen[r] >= 0 or l[r] != -1e20:
+            chosen[r] = -1
+            for j in range(grad.shape[1]):
+                G[r, j] = 0.0
+            l[r] = -1e20
+    return n
