@@ -1,7 +1,9 @@
 """Velocity (IK) mode with the skeleton, side by side with mink and pink on one problem.
 
-The problem (the same for every library): a fixed-base two-arm robot (Justin, and the shipped
-dual Panda), its skeleton's capsules and pairs, and at dt = 1 ms for 4 s:
+The problem (the same for every library): a fixed-base two-arm robot (Justin with its coupled
+torso; TALOS, its legs, head and grippers locked as in its spec; the dual Panda, whose wrist pairs
+link5-link7 start within d_s at the neutral posture), its skeleton's capsules and pairs, and at
+dt = 1 ms for 4 s:
 
 - two TCP frame tasks, position cost 1, orientation cost 0.1; the left target holds the left TCP's
   neutral placement, the right target moves (minimum jerk, 2 s out and 2 s back) from the right
@@ -24,7 +26,10 @@ dual Panda), its skeleton's capsules and pairs, and at dt = 1 ms for 4 s:
     by dt once more than a velocity would be); k = xi dt^2 / (d_i - d_s) = 6.25e-6 gives the same
     slope. ``mink (gain 0.5)`` runs mink with k = xi as given, which at 1 ms allows an approach
     of 500 (d - d_s) per tick: no damping until d_s, then d' >= 0.
-  * ours: ``wbc.kinematic.SkeletonDamper(d_influence=d_i, d_security=d_s, xi=xi)``.
+  * ours: ``wbc.kinematic.SkeletonDamper(d_influence=d_i, d_security=d_s, xi=xi)``: the damper's
+    rows for the pairs within d_i in a ProxQP velocity QP, relaxed by one slack (cost 1e4) so
+    that it stays feasible; ``KinematicController`` defaults otherwise (|v|^2 damping 1e-6,
+    ``VelocityLimits`` gain 0.5 with the URDF's velocity limits).
 
 Justin's torso_4 is coupled, q4 = -(q2 + q3): mink and pink get the model's 18 joints and the
 coupling as a linear equality written as two inequalities (a Limit each, ``_Coupling``), with the
@@ -462,6 +467,18 @@ def capsule_check(p: Problem, runners: dict) -> dict[str, float]:
     return out
 
 
+def versions() -> dict[str, str]:
+    import importlib.metadata as md
+
+    out = {}
+    for dist in ("mink", "pin-pink", "mujoco", "pin", "coal", "daqp", "proxsuite", "qpsolvers"):
+        try:
+            out[dist] = md.version(dist)
+        except md.PackageNotFoundError:
+            out[dist] = "not installed"
+    return out
+
+
 class _quiet:
     """pink warns (logging) at every tick outside the limits with safety_break=False: silenced."""
 
@@ -512,7 +529,8 @@ def measure(name: str, ticks: int | None = None, libraries: tuple[str, ...] = LI
                 c, el, er, x = p.measure(k + 1, runners[lib].q())
                 clearance[lib][k], err[lib][k], excess[lib][k] = c, (el, er), x
                 clear[lib][k], worst[lib][k] = p.last_clear, p.last_pair
-    out = {"robot": name, "nv": p.robot.nv, "model_nv": p.robot.model.nv, "segments": p.segments,
+    out = {"robot": name, "versions": versions(), "solver": SOLVER, "nv": p.robot.nv, "model_nv": p.robot.model.nv,
+           "segments": p.segments,
            "pairs": p.pairs, "ticks": n, "dt": p.dt, "coupled": bool(p.robot.coupled),
            "min_clearance_neutral": float(p.neutral_clearance.min()),
            "pairs_within_d_s_neutral": [list(p.evaluator.result.names[i]) for i in np.flatnonzero(~p.clear)],
@@ -537,9 +555,26 @@ def measure(name: str, ticks: int | None = None, libraries: tuple[str, ...] = LI
     return out
 
 
+def source_state() -> dict[str, str]:
+    """The git commit, and the uncommitted changes to wbc/kinematic at the time of the run."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+
+    def git(*args: str) -> str:
+        try:
+            return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, timeout=10).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return "unknown"
+
+    return {"commit": git("rev-parse", "--short", "HEAD"),
+            "wbc_kinematic_uncommitted": git("status", "--porcelain", "wbc/kinematic")}
+
+
 def run(ticks: int | None = None, robots: tuple[str, ...] = ROBOTS) -> list[dict]:
     """The problem on each robot (module docstring), all libraries interleaved tick by tick."""
-    return [measure(name, ticks) for name in robots]
+    src = source_state()
+    return [{**measure(name, ticks), "source": src} for name in robots]
 
 
 def report(results: list[dict]) -> str:

@@ -16,6 +16,7 @@ sys.path.insert(0, str(HERE))
 
 import bench_cold  # noqa: E402
 import bench_externals  # noqa: E402
+import bench_ik  # noqa: E402
 import bench_pairs  # noqa: E402
 import bench_robots  # noqa: E402
 import bench_sim  # noqa: E402
@@ -46,8 +47,9 @@ def versions() -> dict[str, str]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """All benchmarks; ``--only robots`` (the real robots) or ``--only externals`` (the pair phase
-    with external capsules) reruns that section alone into the last results (the figure, drawn
+    """All benchmarks; ``--only robots`` (the real robots), ``--only externals`` (the pair phase
+    with external capsules) or ``--only ik`` (the velocity mode against mink and pink) reruns that
+    section alone into the last results (the figure, drawn
     from the other sections, is left as it is)."""
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--only"]:
@@ -84,6 +86,12 @@ def main(argv: list[str] | None = None) -> None:
     print(bench_pairs.report(results["pairs"]), flush=True)
     results["externals"] = bench_externals.run()
     print(bench_externals.report(results["externals"]), flush=True)
+    try:
+        results["ik"] = bench_ik.run()
+    except ImportError as exc:  # mink and pin-pink are in the dev extra
+        print(f"ik benchmark unavailable: {exc}")
+    else:
+        print(bench_ik.report(results["ik"]), flush=True)
     results["simulator"] = bench_sim.run()
     print(bench_sim.report(results["simulator"]), flush=True)
     results["robots"] = bench_robots.run()
@@ -92,7 +100,7 @@ def main(argv: list[str] | None = None) -> None:
 
 
 #: the sections ``--only`` reruns alone: their module (run() and report())
-ONLY = {"robots": bench_robots, "externals": bench_externals}
+ONLY = {"robots": bench_robots, "externals": bench_externals, "ik": bench_ik}
 
 
 def write(results: dict, figure: bool = True) -> None:
@@ -229,6 +237,8 @@ def markdown(res: dict) -> str:
                      f"| {c['median_us']:.1f} | {c['ns_per_pair']:.0f} | {r['ratio_coal_over_analytic']:.1f} |")
     if "externals" in res:
         lines += externals_markdown(res["externals"], res.get("externals_date", res["date"]))
+    if "ik" in res:
+        lines += ik_markdown(res["ik"], res.get("ik_date", res["date"]))
     lines += ["", "## Simulator real-time factor at 1 kHz", "",
               "| mode | experiment 1 | experiment 2 |", "|---|---|---|"]
     for mode, exps in res["simulator"].items():
@@ -349,6 +359,84 @@ def externals_markdown(ext: list[dict], date: str) -> list[str]:
                   "zeroing of the pairs that left their cut-off since the previous (unrelated) configuration, and "
                   f"likely cache misses (Ja and Jb are {mb:.1f} MB each, pairs x 3 x nv, and coal ran just before "
                   "half the calls)."]
+    return lines
+
+
+def ik_markdown(ik: list[dict], date: str) -> list[str]:
+    """The section on the velocity (IK) mode against mink and pink (:mod:`bench_ik`)."""
+    b = bench_ik
+    v = ik[0]["versions"]
+    lines = ["", "## Velocity (IK) mode against mink and pink", "",
+             f"Measured {date} by `python benchmarks/run.py --only ik` (`benchmarks/bench_ik.py`), mink "
+             f"{v['mink']} (MuJoCo {v['mujoco']}) and pink {v['pin-pink']} (pinocchio {v['pin']}, coal {v['coal']}), "
+             f"both with {ik[0]['solver'].upper()} through qpsolvers {v['qpsolvers']}; ours is "
+             "`wbc.kinematic.KinematicController(mode=\"qp\")` with a `SkeletonDamper` (ProxQP "
+             f"{v['proxsuite']}). The same problem for all: at dt = {1e3 * b.DT:.0f} ms for {b.DURATION:.0f} s, "
+             f"both TCP frame tasks (position cost {b.POSITION_COST:g}, orientation cost {b.ORIENTATION_COST:g}), "
+             "the left target holding the left TCP's neutral pose, the right target moving (minimum jerk, 2 s "
+             f"out, 2 s back) from its neutral position through the left arm to {b.PAST:.2f} m past the left TCP; "
+             f"a posture task towards the neutral posture (cost {b.POSTURE_COST:g}); joint position limits (gain "
+             f"{b.LIMIT_GAIN:g} on the distance to the limit per tick) and the URDF's velocity limits; "
+             f"self-collision avoidance on the skeleton's own capsules and pairs, d_s = {b.D_SECURITY:.2f} m, "
+             f"d_i = {b.D_INFLUENCE:.2f} m, xi = {b.XI:g} m/s. The integration is kinematic, each library's "
+             "own. The libraries run tick by tick in one loop, in rotating order, each on its own state; a tick "
+             "is what a user's loop costs: setting the moving target, the solve and the integration with the "
+             "next kinematics update (mink and pink: `solve_ik` then `configuration.integrate_inplace`; ours: "
+             "`ctrl.compute` then `robot.integrate`). After every tick, outside the timed region, every "
+             "library's configuration is mapped to wbc's independent joints and measured by the same code "
+             "(`PairEvaluator.evaluate` for the clearances, pinocchio for the TCPs). A failed tick is a solve "
+             "that raised (infeasible QP) or returned NaN; the robot then holds still for that tick.", "",
+             "How each library's constraint is formulated:", "",
+             "- **ours** (`SkeletonDamper`): for each pair within d_i, the velocity damper "
+             "d' >= -xi (d - d_s) / (d_i - d_s) as a row of the velocity QP, all rows relaxed by one slack "
+             "variable (cost 1e4) so the QP stays feasible; when ProxQP does not finish within its iteration "
+             "cap the controller falls back to the least-squares answer clipped to the limits (\"fallback\").",
+             "- **mink** (`CollisionAvoidanceLimit`): for each pair within its detection distance d_i, "
+             "-n^T J dq <= k (d - d_s) / dt on the tick's displacement dq = v dt, i.e. "
+             "d' >= -(k / dt^2) (d - d_s), a hard constraint; below d_s the bound is 0 (d may not shrink). "
+             f"k = xi dt^2 / (d_i - d_s) = {b.mink_gain():.2e} gives the damper's slope "
+             f"({b.pink_gain():.2f} 1/s); \"mink (gain 0.5)\" is k = xi as the issue states it, which at 1 ms "
+             "allows 500 (d - d_s) per tick, i.e. no damping before d_s. MuJoCo capsule geoms (one per "
+             "segment, placed as `wbc.sim.mujoco_plant` places them), the geom pairs set to exactly the "
+             "skeleton's pairs (mink's own filter drops welded and parent-child bodies and contype-0 geoms).",
+             "- **pink** (`SelfCollisionBarrier`): the control barrier d' >= -g (d - d_s) on every pair, "
+             f"always (no influence distance), hard; g = xi / (d_i - d_s) = {b.pink_gain():.2f} 1/s, the "
+             "damper's slope; the barrier's safe-displacement cost is off (gain 0) so that the cost is the "
+             "tasks'. coal capsules in a pinocchio GeometryModel (the coal backend's of `PairEvaluator`); the "
+             "barrier loops over every pair in Python each tick.",
+             "- Justin's torso_4 = -(torso_2 + torso_3): mink and pink get the model's 18 joints and the "
+             "coupling as an equality written as two inequalities (residual corrected within one tick); the "
+             "joints MuJoCo has and wbc's model locks (TALOS's legs, head and grippers, the Panda fingers) are "
+             "held at their spec values the same way in mink. Their posture tasks cover the model's joints "
+             "(torso_4 included), ours the independent ones.", "",
+             "Each library's own capsule distances agree with wbc's at the neutral posture to "
+             f"{max(max(r['capsule_check_m'].values()) for r in ik):.0e} m.", "",
+             "| robot (pairs) | library | tick median, p99 (us) | min clearance (m) | right TCP error mean, max (m) "
+             "| left TCP error max (m) | failed ticks | fallback / slack ticks (ours) | joint limits exceeded |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in ik:
+        for lib, x in r["libraries"].items():
+            head = f"{r['robot']} ({r['pairs']})"
+            if "error" in x:
+                lines.append(f"| {head} | {lib} | {x['error']} | | | | | | |")
+                continue
+            fb = f"{x['fallback_ticks']} / {x['slack_ticks']}" if lib == "wbc" else ""
+            lim = f"yes, {x['limit_excess_max']:.1e}" if x["limits_exceeded"] else "no"
+            lines.append(f"| {head} | {lib} | {x['median_us']:.0f}, {x['p99_us']:.0f} | {x['min_clearance']:.4f} "
+                         f"| {x['right_error_mean']:.4f}, {x['right_error_max']:.4f} | {x['left_error_max']:.4f} "
+                         f"| {x['failed_ticks']} | {fb} | {lim} |")
+    notes = []
+    for r in ik:
+        if r["pairs_within_d_s_neutral"]:
+            pairs = ", ".join("-".join(p) for p in r["pairs_within_d_s_neutral"])
+            notes.append(f"{r['robot']}: {len(r['pairs_within_d_s_neutral'])} pairs start within d_s at the "
+                         f"neutral posture ({pairs}; smallest clearance {r['min_clearance_neutral']:.4f} m)")
+        for lib, x in r["libraries"].items():
+            if "error" not in x and x["min_clearance"] < b.D_SECURITY:
+                notes.append(f"{r['robot']}, {lib}: the smallest clearance {x['min_clearance']:.4f} m is pair "
+                             f"{'-'.join(x['min_clearance_pair'])} at tick {x['min_clearance_tick']}")
+    if notes:
+        lines += ["", "Where the clearance went below d_s: " + "; ".join(notes) + "."]
     return lines
 
 
