@@ -6,7 +6,9 @@ import inspect
 import pytest
 
 MODULES = ["wbc.collision.geometry", "wbc.collision.kernels", "wbc.collision.pairs", "wbc.collision.repulsion",
-           "wbc.collision.externals", "wbc.collision.environment", "wbc.sim.human",
+           "wbc.collision.externals", "wbc.collision.environment", "wbc.sim.human", "wbc.kinematic.state",
+           "wbc.kinematic.tasks", "wbc.kinematic.avoidance", "wbc.kinematic.limits", "wbc.kinematic.controller",
+           "wbc.kinematic.scenarios", "wbc.kinematic.kernels",
            "wbc.model.skeleton", "wbc.model.robot", "wbc.model.spec", "wbc.model.urdf",
            "wbc.state.state", "wbc.state.kernels", "wbc.state.views",
            "wbc.qp.problem", "wbc.qp.constraints.base", "wbc.qp.constraints.pairs", "wbc.qp.constraints.joints",

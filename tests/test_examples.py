@@ -18,6 +18,7 @@ EXPECTED = {
                             r"minimum clearance with the quadratic shape: 0\.\d+ m"],
     "custom_robot.py": [r"Robot\('twoarm', nq=6", r"minimum clearance: 0\.\d+ m"],
     "replay_to_html.py": [r"wrote out/replay.html \([\d.]+ MB\)"],
+    "velocity_mode.py": [r"sum: minimum clearance 0\.\d+ m", r"qp: minimum clearance 0\.\d+ m, .* solver fallbacks 0"],
     "human_reach.py": [r"sum: closest approach of the person 0\.\d+ m, peak avoidance torque [\d.]+ N m",
                        r"wrote out/human_reach.html \([\d.]+ MB\)"],
 }

@@ -73,6 +73,7 @@ class FrameTask(KinematicTask):
         self.target = _se3("target", target)
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """(A (6, nv), e (6,)) at this state (class docstring); the arrays are reused."""
         fs = state.frame(self.frame)
         E = self.target.rotation @ fs.R.T
         self._e[:3] = self.target.translation - fs.p
@@ -116,6 +117,7 @@ class RelativeFrameTask(KinematicTask):
         self.target = _se3("target", target)
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """(A (6, nv), e (6,)) at this state (class docstring); the arrays are reused."""
         f, r = state.frame(self.frame), state.frame(self.root)
         x = f.p - r.p
         Rt = r.R.T
@@ -148,4 +150,5 @@ class PostureTask(KinematicTask):
         self._A = np.eye(robot.nv)
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """(I (nv, nv), q_ref (-) q (nv,)) at this state."""
         return self._A, self.robot.difference(state.q, self.q_ref)
