@@ -114,7 +114,7 @@ def damper_rows(clearance, grad, d_i, d_s, xi, G, l, chosen, active):  # pragma:
             for j in range(grad.shape[1]):
                 G[r, j] = grad[p, j]
             l[r] = -xi * (clearance[p] - d_s) / (d_i - d_s)
-        elif chosen[r] >= 0 or l[r] != -1e20:
+        else:  # always: the caller's buffers may hold anything in the unused rows
             chosen[r] = -1
             for j in range(grad.shape[1]):
                 G[r, j] = 0.0
