@@ -490,9 +490,12 @@ class _quiet:
         logging.disable(self.level)
 
 
-def measure(name: str, ticks: int | None = None, libraries: tuple[str, ...] = LIBRARIES, warmup: int = 50) -> dict:
+def measure(name: str, ticks: int | None = None, libraries: tuple[str, ...] = LIBRARIES, warmup: int = 50,
+            passes: int = 1) -> dict:
     """Every library (that imports) on the problem of robot name, tick by tick in one loop (after
-    warmup ticks at the start target on throwaway runners)."""
+    warmup ticks at the start target on throwaway runners); passes runs of the whole trajectory,
+    each on fresh runners, their tick times pooled (the figures of the motion are the first
+    pass's; the later passes repeat it, ``repeat_q_diff`` says how exactly)."""
     p = Problem(name, ticks)
     runners, errors = {}, {}
     for lib in libraries:
@@ -508,7 +511,9 @@ def measure(name: str, ticks: int | None = None, libraries: tuple[str, ...] = LI
     check = capsule_check(p, runners)
     n = p.ticks
     order = list(runners)
-    times = {k: np.empty(n) for k in order}
+    times = {k: np.empty((passes, n)) for k in order}
+    first = runners
+    final = {}
     ok = {k: np.ones(n, dtype=bool) for k in order}
     clearance = {k: np.empty(n) for k in order}
     clear = {k: np.empty(n) for k in order}
@@ -516,27 +521,41 @@ def measure(name: str, ticks: int | None = None, libraries: tuple[str, ...] = LI
     err = {k: np.empty((n, 2)) for k in order}
     excess = {k: np.empty(n) for k in order}
     clock = time.perf_counter
+    repeat_diff = {k: 0.0 for k in order}
     with _quiet():
-        for k in range(n):
-            rot = k % max(1, len(order))
-            for lib in order[rot:] + order[:rot]:
-                r = runners[lib]
-                t0 = clock()
-                ok[lib][k] = r.tick(k)
-                times[lib][k] = clock() - t0
-                r.after()
-            for lib in order:  # measured at the tick's end, against the tick's next target
-                c, el, er, x = p.measure(k + 1, runners[lib].q())
-                clearance[lib][k], err[lib][k], excess[lib][k] = c, (el, er), x
-                clear[lib][k], worst[lib][k] = p.last_clear, p.last_pair
+        for rep in range(passes):
+            if rep:
+                runners = {lib: start(lib, p) for lib in order}
+            for k in range(n):
+                rot = k % max(1, len(order))
+                for lib in order[rot:] + order[:rot]:
+                    r = runners[lib]
+                    t0 = clock()
+                    okk = r.tick(k)
+                    times[lib][rep, k] = clock() - t0
+                    r.after()
+                    if not rep:
+                        ok[lib][k] = okk
+                if rep:
+                    continue
+                for lib in order:  # measured at the tick's end, against the tick's next target
+                    c, el, er, x = p.measure(k + 1, runners[lib].q())
+                    clearance[lib][k], err[lib][k], excess[lib][k] = c, (el, er), x
+                    clear[lib][k], worst[lib][k] = p.last_clear, p.last_pair
+            for lib in order:
+                if rep:
+                    repeat_diff[lib] = max(repeat_diff[lib], float(np.max(np.abs(runners[lib].q() - final[lib]))))
+                else:
+                    final[lib] = runners[lib].q()
+    runners = first
     out = {"robot": name, "versions": versions(), "solver": SOLVER, "nv": p.robot.nv, "model_nv": p.robot.model.nv,
-           "segments": p.segments,
+           "segments": p.segments, "passes": passes,
            "pairs": p.pairs, "ticks": n, "dt": p.dt, "coupled": bool(p.robot.coupled),
            "min_clearance_neutral": float(p.neutral_clearance.min()),
            "pairs_within_d_s_neutral": [list(p.evaluator.result.names[i]) for i in np.flatnonzero(~p.clear)],
            "far_point_past_left_tcp_m": PAST, "capsule_check_m": check, "libraries": {}}
     for lib in order:
-        st = stats(times[lib])
+        st = stats(times[lib].ravel())
         e = err[lib]
         out["libraries"][lib] = {
             **st, "failed_ticks": int(np.count_nonzero(~ok[lib])),
@@ -549,7 +568,8 @@ def measure(name: str, ticks: int | None = None, libraries: tuple[str, ...] = LI
             "right_error_mean": float(e[:, 1].mean()), "right_error_max": float(e[:, 1].max()),
             "left_error_mean": float(e[:, 0].mean()), "left_error_max": float(e[:, 0].max()),
             "limit_excess_max": float(excess[lib].max()), "limits_exceeded": bool(excess[lib].max() > 1e-6),
-            "final_right_error": float(e[-1, 1])}
+            "final_right_error": float(e[-1, 1]), "repeat_q_diff": repeat_diff[lib],
+            "pass_medians_us": [float(np.median(t) * 1e6) for t in times[lib]]}
     for lib, msg in errors.items():
         out["libraries"][lib] = {"error": msg}
     return out
@@ -571,10 +591,11 @@ def source_state() -> dict[str, str]:
             "wbc_kinematic_uncommitted": git("status", "--porcelain", "wbc/kinematic")}
 
 
-def run(ticks: int | None = None, robots: tuple[str, ...] = ROBOTS) -> list[dict]:
-    """The problem on each robot (module docstring), all libraries interleaved tick by tick."""
+def run(ticks: int | None = None, robots: tuple[str, ...] = ROBOTS, passes: int = 3) -> list[dict]:
+    """The problem on each robot (module docstring), all libraries interleaved tick by tick, passes
+    runs of the trajectory each."""
     src = source_state()
-    return [{**measure(name, ticks), "source": src} for name in robots]
+    return [{**measure(name, ticks, passes=passes), "source": src} for name in robots]
 
 
 def report(results: list[dict]) -> str:

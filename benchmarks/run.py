@@ -379,7 +379,11 @@ def ik_markdown(ik: list[dict], date: str) -> list[str]:
              f"{b.LIMIT_GAIN:g} on the distance to the limit per tick) and the URDF's velocity limits; "
              f"self-collision avoidance on the skeleton's own capsules and pairs, d_s = {b.D_SECURITY:.2f} m, "
              f"d_i = {b.D_INFLUENCE:.2f} m, xi = {b.XI:g} m/s. The integration is kinematic, each library's "
-             "own. The libraries run tick by tick in one loop, in rotating order, each on its own state; a tick "
+             "own. The libraries run tick by tick in one loop, in rotating order, each on its own state, "
+             f"{ik[0]['passes']} passes of the trajectory on fresh solvers (the tick times pooled, "
+             f"{ik[0]['passes'] * ik[0]['ticks']} per library and robot; the motion figures are the first pass's, "
+             "which the others repeat to "
+             f"{max(x.get('repeat_q_diff', 0.0) for r in ik for x in r['libraries'].values()):.0e} rad); a tick "
              "is what a user's loop costs: setting the moving target, the solve and the integration with the "
              "next kinematics update (mink and pink: `solve_ik` then `configuration.integrate_inplace`; ours: "
              "`ctrl.compute` then `robot.integrate`). After every tick, outside the timed region, every "
@@ -437,6 +441,12 @@ def ik_markdown(ik: list[dict], date: str) -> list[str]:
                              f"{'-'.join(x['min_clearance_pair'])} at tick {x['min_clearance_tick']}")
     if notes:
         lines += ["", "Where the clearance went below d_s: " + "; ".join(notes) + "."]
+    stuck = [r["robot"] for r in ik if r["libraries"].get("pink", {}).get("failed_ticks", 0) > r["ticks"] // 2]
+    if stuck:
+        lines += ["", f"pink on {', '.join(stuck)}: its barrier asks a pair that starts within d_s to separate at "
+                  "g (d_s - d) per second, which the velocity limits cannot give (the pair's gradient is about "
+                  "0.013 m/rad), so the QP is infeasible from the first tick and the robot holds still; its tick "
+                  "time there is that of failing solves on barrier rows pink caches while q does not change."]
     return lines
 
 

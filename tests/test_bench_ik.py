@@ -20,7 +20,8 @@ def _check(x: dict) -> None:
     assert "error" not in x, x.get("error")
     for f in FIELDS:
         assert math.isfinite(x[f]), (f, x[f])
-    assert x["n"] == TICKS
+    assert x["n"] == TICKS * 2
+    assert x["repeat_q_diff"] < 1e-9  # the second pass repeats the first
     assert 0 <= x["failed_ticks"] <= TICKS
 
 
@@ -32,7 +33,7 @@ def test_runner_on_justin(library):
         pytest.importorskip("pink")
     elif library == "wbc":
         pytest.importorskip("wbc.kinematic")
-    r = bench_ik.measure("justin", TICKS, libraries=(library,), warmup=2)
+    r = bench_ik.measure("justin", TICKS, libraries=(library,), warmup=2, passes=2)
     assert r["ticks"] == TICKS and r["pairs"] == 19
     x = r["libraries"][library]
     _check(x)
