@@ -23,6 +23,7 @@ from wbc.kinematic import (
     SkeletonRepulsion,
     VelocityLimits,
 )
+from wbc.qp.solvers import Solver, SolverResult
 
 H = 1e-5  # central-difference step (rad, m along a unit direction)
 SEEDS = st.integers(0, 2**32 - 1)
@@ -420,36 +421,43 @@ def test_qp_damper_rows_hold(justin, gain):
     assert d.min_clearance == pytest.approx(ctrl.state.pairs.clearance.min())
 
 
-class FailingQP:
-    """Stands for the ProxQP object: init and update accepted, solve raises."""
+class FailingSolver(Solver):
+    """A wbc.qp.solvers.Solver whose every solve fails as an exception inside a solver does."""
 
-    def init(self, *args):
-        pass
+    name = "failing"
 
-    update = init
-
-    def solve(self):
-        raise RuntimeError("solver exploded")
+    def solve(self, key, H, g, C, l, u, lb, ub) -> SolverResult:
+        return SolverResult(None, "error: RuntimeError: solver exploded", 0)
 
 
 @pytest.mark.parametrize("warm", [False, True])
 def test_failing_qp_falls_back(justin, warm):
+    """The QP solver and its rescue both fail: the clipped least-squares velocity, with the
+    fallback recorded; with the solvers back the next tick solves again."""
     damper = SkeletonDamper(justin, d_influence=0.15)
     tasks = pushing_tasks(justin)
     ctrl = KinematicController(justin, tasks, damper)
     if warm:
         ctrl.compute(ARMS_CLOSE)
         assert ctrl.diagnostics.fallback is None
-    real = ctrl._qp
-    ctrl._qp = FailingQP()
+    real = ctrl.solver, ctrl.rescue
+    ctrl.solver = ctrl.rescue = FailingSolver()
     v = ctrl.compute(ARMS_CLOSE)
     d = ctrl.diagnostics
     assert d.fallback is not None and "RuntimeError" in d.status and d.slack == 0.0
     expected = KinematicController(justin, tasks, None, mode="sum").compute(ARMS_CLOSE)  # clipped least squares
     np.testing.assert_allclose(v, expected, rtol=0, atol=1e-12)
-    ctrl._qp = real  # the solver back: the next tick solves again
+    ctrl.solver, ctrl.rescue = real  # the solvers back: the next tick solves again
     ctrl.compute(ARMS_CLOSE)
     assert ctrl.diagnostics.fallback is None and ctrl.diagnostics.status.startswith("PROXQP_SOLVED")
+
+
+def test_a_proxqp_failure_goes_to_the_rescue_solver(justin):
+    ctrl = KinematicController(justin, pushing_tasks(justin), SkeletonDamper(justin, d_influence=0.15))
+    ctrl.solver = FailingSolver()
+    ctrl.compute(ARMS_CLOSE)
+    d = ctrl.diagnostics
+    assert d.fallback is None and d.status.endswith("daqp: solved")
 
 
 # --- 6. bad inputs -------------------------------------------------------------------------------

@@ -5,12 +5,15 @@ joint velocities v (nv,) for one tick dt.
 
 - ``mode="sum"`` (with :class:`~wbc.kinematic.SkeletonRepulsion` or no avoidance): the damped
   least-squares solution plus the summed repulsive velocity, clipped to the limits' box.
-- ``mode="qp"`` (with :class:`~wbc.kinematic.SkeletonDamper` or no avoidance): ProxQP (dense,
-  built once with fixed dimensions and warm-started) over x = (v, s) with the damper rows
+- ``mode="qp"`` (with :class:`~wbc.kinematic.SkeletonDamper` or no avoidance): when the
+  least-squares velocity already meets every row and bound it is the optimum and no QP is solved
+  (status "unconstrained"); else ProxQP (dense, built once with fixed dimensions and
+  warm-started; :class:`wbc.qp.solvers.ProxQP`) over x = (v, s) with the damper rows
   G v + s >= l (s >= 0 one slack, weight ``slack_weight``, so that a pair already inside d_s or
   rows that the limits make infeasible still give an answer) and the limits as box bounds. The
-  solver's work is bounded (max_iter outer x max_iter_in inner iterations); a solve that fails
-  falls back to the sum-mode answer (clipped), recorded in the diagnostics.
+  solver's work is bounded (max_iter outer x max_iter_in inner iterations); a problem it does not
+  solve goes to the rescue solver (DAQP), then to ProxQP's last iterate if it stopped at its cap,
+  and only then to the least-squares velocity (clipped), each recorded in the diagnostics.
 """
 
 from __future__ import annotations
@@ -19,18 +22,16 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import proxsuite
 
 from wbc.checks import check_robot, choice, integer, positive
 from wbc.kinematic.avoidance import SkeletonDamper, SkeletonRepulsion
-from wbc.kinematic.kernels import accumulate, solve_spd
+from wbc.kinematic.kernels import accumulate, meets, solve_spd
 from wbc.kinematic.limits import VelocityLimits
 from wbc.kinematic.state import KinematicState
 from wbc.kinematic.tasks import KinematicTask
+from wbc.qp.solvers import ProxQP, Solver, make_solver
 
 MODES = ("sum", "qp")
-_SOLVED = (proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED,
-           proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE)
 _BIG = 1e20
 
 
@@ -59,13 +60,16 @@ class KinematicController:
         dt: the tick (s). mode: "sum" or "qp"; default the avoidance's ("qp" without one).
         damping: the regularisation of |v|^2, > 0. limits: a :class:`~wbc.kinematic.VelocityLimits`,
             or None for the default one (gain 0.5, the URDF's velocity limits).
-        slack_weight: the cost of the damper rows' slack, > 0. max_iter, max_iter_in: ProxQP's
-            outer and inner iteration caps.
+        slack_weight: the cost of the damper rows' slack, > 0. solver: "proxqp" (default) or any
+            :func:`wbc.qp.solvers.available_solvers` name or Solver; rescue: the solver (default
+            DAQP) that gets a problem the first did not solve, or None. max_iter, max_iter_in,
+            eps_abs: ProxQP's outer and inner iteration caps and absolute tolerance (rad/s).
     """
 
     def __init__(self, robot, tasks: Sequence[KinematicTask], avoidance=None, dt: float = 1e-3, mode: str | None = None,
                  damping: float = 1e-6, limits: VelocityLimits | None = None, slack_weight: float = 1e4,
-                 max_iter: int = 20, max_iter_in: int = 10):
+                 solver: str | Solver = "proxqp", rescue: str | Solver | None = "daqp", max_iter: int = 20,
+                 max_iter_in: int = 10, eps_abs: float = 1e-6):
         self.robot = check_robot(robot)
         if isinstance(tasks, KinematicTask) or not isinstance(tasks, Sequence):
             raise ValueError(f"tasks must be a list of wbc.kinematic tasks, got {tasks!r}")
@@ -93,6 +97,7 @@ class KinematicController:
             raise ValueError(f"limits must be a wbc.kinematic.VelocityLimits or None, got {limits!r}")
         self.limits = VelocityLimits(robot) if limits is None else limits
         self.slack_weight = positive("slack_weight", slack_weight)
+        eps_abs = positive("eps_abs", eps_abs)
         cutoff = avoidance.d_start if avoidance is not None else np.inf
         self.state = KinematicState(robot, jacobian_cutoff=cutoff if len(robot.skeleton.pairs) else np.inf)
         for t in self.tasks:
@@ -105,7 +110,7 @@ class KinematicController:
         self._L, self._b, self._v_ls = np.zeros((nv, nv)), np.zeros(nv), np.zeros(nv)
         self.diagnostics = KinematicDiagnostics()
         self.v = np.zeros(nv)  #: the last tick's joint velocities
-        self._qp = None
+        self.solver, self.rescue = None, None
         if self.mode == "qp":
             rows = avoidance.rows if isinstance(avoidance, SkeletonDamper) else 0
             self._rows = rows
@@ -114,12 +119,9 @@ class KinematicController:
             self._C[:, nv] = 1.0
             self._Cv = self._C[:, :nv]
             self._lb, self._ub = np.zeros(nv + 1), np.full(nv + 1, _BIG)
-            qp = proxsuite.proxqp.dense.QP(nv + 1, 0, rows, True)
-            s = qp.settings
-            s.eps_abs, s.eps_rel, s.verbose = 1e-9, 0.0, False
-            s.max_iter, s.max_iter_in = integer("max_iter", max_iter, 1), integer("max_iter_in", max_iter_in, 1)
-            s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            self._qp, self._qp_ready = qp, False
+            self.solver = ProxQP(eps_abs, integer("max_iter", max_iter, 1), integer("max_iter_in", max_iter_in, 1)) \
+                if solver == "proxqp" else make_solver(solver)
+            self.rescue = None if rescue is None else make_solver(rescue)
 
     def compute(self, q: np.ndarray) -> np.ndarray:
         """Joint velocities v (nv,) (rad/s, m/s) at the configuration q (nq,) for one tick."""
@@ -157,27 +159,25 @@ class KinematicController:
         if self._rows:
             d.rows = self.avoidance.fill(st, self._Cv, self._l)
         self._lb[:nv], self._ub[:nv] = lb, ub
-        qp = self._qp
-        try:
-            args = (self._Hx, self._gx, None, None, self._C if self._rows else None, self._l if self._rows else None,
-                    self._u if self._rows else None, self._lb, self._ub)
-            if self._qp_ready:
-                qp.update(*args)
-            else:
-                qp.init(*args)
-                self._qp_ready = True
-            qp.solve()
-            res = qp.results
-            ok = res.info.status in _SOLVED and bool(np.all(np.isfinite(res.x)))
-            d.status, d.iterations = str(res.info.status).rsplit(".", 1)[-1], int(res.info.iter)
-        except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
-            ok, d.status = False, f"error: {type(exc).__name__}"
-            self._qp_ready = False
-        if not ok:
+        if meets(v_ls, self._C, self._l, lb, ub):  # nothing binds: the least-squares velocity is the optimum
+            d.status, d.iterations = "unconstrained", 0
+            return v_ls.copy()
+        args = (self._Hx, self._gx, self._C, self._l, self._u, self._lb, self._ub)
+        r = self.solver.solve("kinematic", *args)
+        d.status, d.iterations = r.status, r.iterations
+        x = r.x
+        if x is None and self.rescue is not None:
+            r2 = self.rescue.solve("kinematic", *args)
+            d.iterations += r2.iterations
+            if r2.x is not None:
+                x, d.status = r2.x, f"{r.status}, {self.rescue.name}: {r2.status}"
+        if x is None and r.iterate is not None:
+            x, d.fallback = r.iterate, f"QP stopped at its iteration cap ({r.status}): its last iterate, clipped"
+        if x is None:
             d.fallback = f"QP not solved ({d.status}): the least-squares velocity, clipped to the limits"
             return np.clip(v_ls, lb, ub)
-        d.slack = float(res.x[nv])
-        return np.clip(res.x[:nv], lb, ub)
+        d.slack = float(x[nv])
+        return np.clip(x[:nv], lb, ub)
 
     def step(self, q: np.ndarray) -> np.ndarray:
         """The next configuration: q integrated with :meth:`compute`'s v over dt (pinocchio's integrate)."""

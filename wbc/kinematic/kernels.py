@@ -120,3 +120,20 @@ def damper_rows(clearance, grad, d_i, d_s, xi, G, l, chosen, active):  # pragma:
                 G[r, j] = 0.0
             l[r] = -1e20
     return n
+
+
+@numba.njit(cache=True, error_model="numpy")
+def meets(v, G, l, lb, ub):  # pragma: no cover - compiled
+    """v (nv,) meets every row G[r, :nv] v >= l[r] (G (rows, nv + 1), the slack column ignored)
+    and the box lb <= v <= ub: the least-squares velocity is then the QP's solution (with no slack)."""
+    nv = v.shape[0]
+    for i in range(nv):
+        if v[i] < lb[i] or v[i] > ub[i]:
+            return False
+    for r in range(G.shape[0]):
+        s = 0.0
+        for j in range(nv):
+            s += G[r, j] * v[j]
+        if s < l[r]:
+            return False
+    return True
