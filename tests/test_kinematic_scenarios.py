@@ -35,3 +35,17 @@ def test_the_targets_are_tracked_when_reachable():
     right.set_target(pin.SE3(right.target.rotation, goal))
     log = scenarios.run(ctrl, 1.5)
     assert log.tracking_error("right")[-1] < 2e-3
+
+
+@pytest.mark.parametrize("mode", ["sum", "qp"])
+@pytest.mark.parametrize("name", ["talos", "dual_panda"])
+def test_experiment1_on_shipped_robots(name, mode):
+    """The same drag on two generated skeletons (the dual Panda starts with its wrist pairs at
+    0.0116 m, inside d_s): contact free, within the limits, the QP never closer than it started."""
+    import wbc
+
+    log = scenarios.experiment1(mode, robot=wbc.robots.load(name))
+    start = log.clearance[0].min()
+    assert log.min_clearance > 0.0 and log.limit_excess == 0.0 and log.fallbacks == 0
+    if mode == "qp":
+        assert log.min_clearance > min(start, scenarios.D_SECURITY) - 1e-3

@@ -35,7 +35,7 @@ class SkeletonRepulsion:
     mode = "sum"
     SHAPES = ("hyperbolic", "linear")
 
-    def __init__(self, robot, d_start: float = 0.10, speed: float = 0.5, shape: str = "hyperbolic",
+    def __init__(self, robot, d_start: float = 0.10, speed: float = 2.0, shape: str = "hyperbolic",
                  damping: float = 0.05):
         self.robot = check_robot(robot)
         self.d_start = positive("d_start", d_start)

@@ -19,6 +19,9 @@ from wbc.kinematic.tasks import FrameTask, PostureTask
 
 #: the velocity mode's skeleton thresholds (m) and the damper's rate (m/s): influence, security, xi
 D_INFLUENCE, D_SECURITY, XI = 0.10, 0.02, 0.5
+#: the summed repulsion's clearance rate at d_start / 2 (m/s): 0.5 lets TALOS's and the dual Panda's
+#: arms touch in experiment 1 (gain 0.01), 2.0 keeps all shipped two-arm robots tried apart
+REPULSION_SPEED = 2.0
 
 
 @dataclass
@@ -54,7 +57,7 @@ def stack(robot, mode: str = "qp", d_influence: float = D_INFLUENCE, dt: float =
     tick 0.01: 10 1/s at 1 kHz), a posture task towards neutral (cost 1e-3, the same gain: 0.6 mm
     of TCP error with the TCP 0.1 m away from its neutral place) and the skeleton:
     SkeletonDamper(d_influence, D_SECURITY, XI) in "qp" mode, SkeletonRepulsion(d_influence,
-    speed XI, hyperbolic) in "sum" mode. A gain of 1 (dead-beat: the whole error in one tick)
+    REPULSION_SPEED, hyperbolic) in "sum" mode. A gain of 1 (dead-beat: the whole error in one tick)
     would ask velocities no bounded repulsion outweighs in "sum" mode; the QP's rows hold
     whatever the tasks ask."""
     check_robot(robot)
@@ -63,7 +66,7 @@ def stack(robot, mode: str = "qp", d_influence: float = D_INFLUENCE, dt: float =
              for name, arm in robot.arms.items()]
     tasks.append(PostureTask(robot, cost=1e-3, gain=gain))
     avoidance = SkeletonDamper(robot, d_influence, D_SECURITY, XI) if mode == "qp" else \
-        SkeletonRepulsion(robot, d_influence, XI)
+        SkeletonRepulsion(robot, d_influence, REPULSION_SPEED)
     return KinematicController(robot, tasks, avoidance, dt=dt, mode=mode)
 
 
