@@ -36,6 +36,17 @@ class KinematicTask:
     name = "task"
     gain = 1.0
     weights: np.ndarray
+    _frames: tuple = (None, {})
+
+    def _frame(self, state, name: str):
+        """state.frame(name), looked up once per state (a FrameState keeps its identity)."""
+        bound, frames = self._frames
+        if bound is not state:
+            self._frames = bound, frames = state, {}
+        fs = frames.get(name)
+        if fs is None:
+            fs = frames[name] = state.frame(name)
+        return fs
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(A, e): the task Jacobian (de/dt = -A v) and the error at this state."""
@@ -48,8 +59,9 @@ class FrameTask(KinematicTask):
 
     Args:
         robot: the robot. frame: a frame of its URDF (a TCP). target: its pose in the world
-            (pinocchio.SE3); default the pose at the neutral posture. position_cost (1/m^2 ... a
-            weight), orientation_cost: the rows' weights, >= 0 (0 drops them). gain: in (0, 1].
+            (pinocchio.SE3); default the pose at the neutral posture. position_cost,
+            orientation_cost: the weights of its position and orientation rows, >= 0 (0 drops
+            them). gain: in (0, 1].
     """
 
     def __init__(self, robot, frame: str, target: pin.SE3 | None = None, position_cost: float = 1.0,
@@ -62,21 +74,22 @@ class FrameTask(KinematicTask):
             data = robot.model.createData()
             pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
             target = data.oMf[robot.frame_id(frame)]
-        self.target = _se3("target", target)
         self.weights = np.repeat([nonnegative("position_cost", position_cost).item(),
                                   nonnegative("orientation_cost", orientation_cost).item()], 3)
         self.gain = _gain(gain)
         self._A, self._e = np.zeros((6, robot.nv)), np.zeros(6)
+        self.set_target(target)
 
     def set_target(self, target: pin.SE3) -> None:
         """The frame's new target pose (pinocchio.SE3, world)."""
         self.target = _se3("target", target)
+        self._R_t, self._p_t = self.target.rotation.copy(), self.target.translation.copy()
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(A (6, nv), e (6,)) at this state (class docstring); the arrays are reused."""
-        fs = state.frame(self.frame)
-        E = self.target.rotation @ fs.R.T
-        self._e[:3] = self.target.translation - fs.p
+        fs = self._frame(state, self.frame)
+        E = self._R_t @ fs.R.T
+        self._e[:3] = self._p_t - fs.p
         self._e[3:] = pin.log3(E)
         self._A[:3] = fs.J[:3]
         self._A[3:] = _Jlog3(E) @ fs.J[3:]
@@ -118,7 +131,7 @@ class RelativeFrameTask(KinematicTask):
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(A (6, nv), e (6,)) at this state (class docstring); the arrays are reused."""
-        f, r = state.frame(self.frame), state.frame(self.root)
+        f, r = self._frame(state, self.frame), self._frame(state, self.root)
         x = f.p - r.p
         Rt = r.R.T
         R_rel = Rt @ f.R
