@@ -66,13 +66,16 @@ class SkeletonDamper:
     Args:
         robot: the robot. d_influence: d_i (m), the clearance below which a pair gets its row.
         d_security: d_s (m), 0 <= d_s < d_i. xi: the clearance rate (m/s) allowed at d_i, > 0.
-        max_rows: None (a row per pair) or K: the K pairs of smallest clearance within d_i.
+        max_rows: K, the most rows: the K pairs of smallest clearance within d_i (default 24: the
+            QP's size follows the pairs that matter; measured on TALOS's 94 pairs, a row per pair
+            made ProxQP stop at its iteration cap on half the ticks of experiment 1 and the tick
+            6x slower, with the same clearances), or None for a row per pair.
     """
 
     mode = "qp"
 
     def __init__(self, robot, d_influence: float = 0.10, d_security: float = 0.02, xi: float = 0.5,
-                 max_rows: int | None = None):
+                 max_rows: int | None = 24):
         self.robot = check_robot(robot)
         self.d_influence = positive("d_influence", d_influence)
         d_s = np.asarray(d_security, dtype=float)
