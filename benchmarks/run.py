@@ -393,8 +393,10 @@ def ik_markdown(ik: list[dict], date: str) -> list[str]:
              "How each library's constraint is formulated:", "",
              "- **ours** (`SkeletonDamper`): for each pair within d_i, the velocity damper "
              "d' >= -xi (d - d_s) / (d_i - d_s) as a row of the velocity QP, all rows relaxed by one slack "
-             "variable (cost 1e4) so the QP stays feasible; when ProxQP does not finish within its iteration "
-             "cap the controller falls back to the least-squares answer clipped to the limits (\"fallback\").",
+             "variable (cost 1e4) so the QP stays feasible, at most the 24 closest pairs; a tick whose "
+             "least-squares velocity meets every row and bound solves no QP; a problem ProxQP does not solve "
+             "within its iteration cap goes to DAQP, then to ProxQP's last iterate, and only then to the "
+             "least-squares answer clipped to the limits (\"fallback\").",
              "- **mink** (`CollisionAvoidanceLimit`): for each pair within its detection distance d_i, "
              "-n^T J dq <= k (d - d_s) / dt on the tick's displacement dq = v dt, i.e. "
              "d' >= -(k / dt^2) (d - d_s), a hard constraint; below d_s the bound is 0 (d may not shrink). "
@@ -429,6 +431,16 @@ def ik_markdown(ik: list[dict], date: str) -> list[str]:
             lines.append(f"| {head} | {lib} | {x['median_us']:.0f}, {x['p99_us']:.0f} | {x['min_clearance']:.4f} "
                          f"| {x['right_error_mean']:.4f}, {x['right_error_max']:.4f} | {x['left_error_max']:.4f} "
                          f"| {x['failed_ticks']} | {fb} | {lim} |")
+    goal = []
+    for r in ik:
+        x = r["libraries"]
+        if "error" in x.get("wbc", {"error": 1}):
+            continue
+        ratios = {lib: x["wbc"]["median_us"] / x[lib]["median_us"] for lib in ("mink", "pink")
+                  if lib in x and "error" not in x[lib]}
+        goal.append(f"{r['robot']}: " + ", ".join(f"{ratio:.2f}x {lib}'s" for lib, ratio in ratios.items())
+                    + (" (met)" if all(v <= 0.5 for v in ratios.values()) else " (not met)"))
+    lines += ["", "**Goal** our median tick ≤ 0.5x mink's and pink's: " + "; ".join(goal) + "."]
     notes = []
     for r in ik:
         if r["pairs_within_d_s_neutral"]:
