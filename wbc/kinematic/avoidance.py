@@ -11,6 +11,13 @@ velocities instead of torques).
   velocity-damper row of Faverjon and Tournassoud, c-dot = grad . v >= -xi (c - d_s) / (d_i - d_s),
   which lets the clearance c fall at most at xi (m/s) at d_i and not at all at the security distance
   d_s (c then decays exponentially towards d_s and never crosses it in continuous time).
+
+External capsules (:class:`wbc.External`): their pairs use the external's ``d_start`` where it sets
+one (as d_start of the repulsion, as d_i of the damper; its torque-mode shape and stiffness do not
+apply here), and their motion enters as the clearance rate it makes,
+``state.obstacle_rate`` = n^T (w_a - w_b): the repulsion asks the robot for h minus that rate, the
+damper row becomes grad . v >= -xi (c - d_s) / (d_i - d_s) - n^T (w_a - w_b). The rows act on the
+robot's joints only.
 """
 
 from __future__ import annotations
@@ -21,11 +28,25 @@ from wbc.checks import check_robot, choice, integer, positive
 from wbc.kinematic.kernels import damper_rows
 
 
+def pair_distances(robot, default: float) -> np.ndarray:
+    """(pairs,) the clearance (m) below which each pair acts: default, or for a pair with an
+    external capsule that sets ``d_start``, the external's."""
+    sk = robot.skeleton
+    out = np.full(len(sk.pairs), float(default))
+    first = len(sk.segments) - len(sk.externals)
+    for p in np.flatnonzero(sk.external_pairs):
+        ext = sk.externals[int(sk.pair_index[p, 1]) - first]
+        if ext.d_start is not None:
+            out[p] = ext.d_start
+    return out
+
+
 class SkeletonRepulsion:
     """The summed repulsive velocity (module docstring).
 
     Args:
-        robot: the robot. d_start: clearance (m) below which a pair repels, > 0.
+        robot: the robot. d_start: clearance (m) below which a pair repels, > 0 (an external
+            capsule's own d_start for its pairs, :attr:`pair_d_start`).
         speed: the clearance rate (m/s): at contact ("linear") or at d_start / 2 ("hyperbolic"), > 0.
         shape: "hyperbolic" (default) or "linear".
         damping: lambda of the pseudo-inverse (m/s per rad/s), > 0: bounds v_rep near
@@ -42,21 +63,27 @@ class SkeletonRepulsion:
         self.speed = positive("speed", speed)
         self.shape = choice("shape", shape, self.SHAPES)
         self.damping = positive("damping", damping)
+        #: (pairs,) the clearance (m) below which each pair repels
+        self.pair_d_start = pair_distances(robot, self.d_start)
         self.active = np.zeros(len(robot.skeleton.pairs), dtype=bool)  #: last tick: pairs within d_start
 
     def velocity(self, state) -> np.ndarray:
-        """v_rep (nv,) at this state (rad/s, m/s); zero when no pair is within d_start."""
+        """v_rep (nv,) at this state (rad/s, m/s); zero when no pair is within its d_start. The
+        robot's share of each pair's rate is h(c) - state.obstacle_rate (an approaching obstacle
+        asks for more)."""
         c = state.pairs.clearance
-        np.less(c, self.d_start, out=self.active)
+        np.less(c, self.pair_d_start, out=self.active)
         sel = np.flatnonzero(self.active)
         if not len(sel):
             return np.zeros(self.robot.nv)
         G = state.pairs.grad[sel]
         c = c[sel]
+        d0 = self.pair_d_start[sel]
         if self.shape == "linear":
-            h = self.speed * (self.d_start - c) / self.d_start
+            h = self.speed * (d0 - c) / d0
         else:  # a clearance at or below 0 (contact, penetration) asks the rate at 1 mm
-            h = self.speed * (self.d_start - c) / np.maximum(c, 1e-3)
+            h = self.speed * (d0 - c) / np.maximum(c, 1e-3)
+        h = h - state.obstacle_rate[sel]
         return G.T @ np.linalg.solve(G @ G.T + self.damping ** 2 * np.eye(len(sel)), h)
 
 
@@ -64,8 +91,10 @@ class SkeletonDamper:
     """Velocity-damper rows of the velocity QP (module docstring).
 
     Args:
-        robot: the robot. d_influence: d_i (m), the clearance below which a pair gets its row.
-        d_security: d_s (m), 0 <= d_s < d_i. xi: the clearance rate (m/s) allowed at d_i, > 0.
+        robot: the robot. d_influence: d_i (m), the clearance below which a pair gets its row (an
+            external capsule's own d_start for its pairs, :attr:`pair_d_start`).
+        d_security: d_s (m), 0 <= d_s < d_i (and below every external's d_start).
+        xi: the clearance rate (m/s) allowed at d_i, > 0.
         max_rows: K, the most rows: the K pairs of smallest clearance within d_i (default 24: the
             QP's size follows the pairs that matter; measured on TALOS's 94 pairs, a row per pair
             made ProxQP stop at its iteration cap on half the ticks of experiment 1 and the tick
@@ -84,23 +113,29 @@ class SkeletonDamper:
                              f"got {d_security!r}")
         self.d_security = float(d_s)
         self.xi = positive("xi", xi)
+        #: (pairs,) d_i of each pair (m)
+        self.pair_d_start = pair_distances(robot, self.d_influence)
+        low = self.pair_d_start <= self.d_security
+        if low.any():
+            sk = robot.skeleton
+            names = sorted({sk.segments[int(sk.pair_index[p, 1])].name for p in np.flatnonzero(low)})
+            raise ValueError(f"external capsules {names} set d_start <= d_security = {self.d_security} (m): "
+                             f"give them a d_start above d_security or lower d_security")
         P = len(robot.skeleton.pairs)
         self.rows = P if max_rows is None else min(P, integer("max_rows", max_rows, 0))
         self.active = np.zeros(P, dtype=bool)  #: last tick: pairs with a row
         self.chosen = np.full(self.rows, -1, dtype=np.int64)  #: last tick: the pair of each row (-1: none)
 
-    @property
-    def d_start(self) -> float:
-        """The clearance (m) below which a pair's Jacobians are needed: d_influence."""
-        return self.d_influence
-
-    def bound(self, clearance: np.ndarray) -> np.ndarray:
-        """-xi (c - d_s) / (d_i - d_s): the least clearance rate (m/s) allowed at clearances c (m)."""
-        return -self.xi * (np.asarray(clearance, dtype=float) - self.d_security) / (self.d_influence - self.d_security)
+    def bound(self, clearance: np.ndarray, d_influence=None) -> np.ndarray:
+        """-xi (c - d_s) / (d_i - d_s): the least clearance rate (m/s) allowed at clearances c (m)
+        (d_influence: d_i, default the damper's; a pair's is pair_d_start[p])."""
+        d_i = self.d_influence if d_influence is None else np.asarray(d_influence, dtype=float)
+        return -self.xi * (np.asarray(clearance, dtype=float) - self.d_security) / (d_i - self.d_security)
 
     def fill(self, state, G: np.ndarray, l: np.ndarray) -> int:
-        """Rows G (rows, nv) and lower bounds l (rows,) over v at this state: grad . v >= bound(c)
-        for the chosen pairs (all within d_i, or the rows of smallest clearance); the other rows
-        empty with l = -1e20. Returns the number of rows filled."""
-        return int(damper_rows(state.pairs.clearance, state.pairs.grad, self.d_influence, self.d_security, self.xi,
-                               G, l, self.chosen, self.active))
+        """Rows G (rows, nv) and lower bounds l (rows,) over v at this state:
+        grad . v >= bound(c, d_i) - state.obstacle_rate for the chosen pairs (all within their d_i,
+        or the rows of smallest clearance); the other rows empty with l = -1e20. Returns the
+        number of rows filled."""
+        return int(damper_rows(state.pairs.clearance, state.pairs.grad, state.obstacle_rate, self.pair_d_start,
+                               self.d_security, self.xi, G, l, self.chosen, self.active))

@@ -98,7 +98,7 @@ class KinematicController:
         self.limits = VelocityLimits(robot) if limits is None else limits
         self.slack_weight = positive("slack_weight", slack_weight)
         eps_abs = positive("eps_abs", eps_abs)
-        cutoff = avoidance.d_start if avoidance is not None else np.inf
+        cutoff = avoidance.pair_d_start if avoidance is not None else np.inf
         self.state = KinematicState(robot, jacobian_cutoff=cutoff if len(robot.skeleton.pairs) else np.inf)
         for t in self.tasks:
             for f in (getattr(t, "frame", None), getattr(t, "root", None)):

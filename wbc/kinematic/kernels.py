@@ -8,6 +8,7 @@ import numba
 import numpy as np
 
 from wbc.collision.kernels import evaluate_pairs
+from wbc.collision.repulsion import witness_velocity
 from wbc.state.kernels import cholesky_solve, frame_kinematics
 
 
@@ -24,6 +25,22 @@ def pairs_and_frames(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, su
         j = f_joint[f]
         frame_kinematics(X, J, support[j], j, frame_R[f], frame_p[f], S_k, S_j, S_v, fR[f], fp[f], fJ[f])
     return k
+
+
+@numba.njit(cache=True, error_model="numpy")
+def obstacle_rates(scalars, points, pair_index, seg_vel, pairs, out):  # pragma: no cover - compiled
+    """out[p] = n^T (w_a - w_b) (m/s) for the pairs p in pairs: the part of the clearance rate that
+    the external segments' motion makes (w_a, w_b the velocities of the witness points,
+    :func:`wbc.collision.repulsion.witness_velocity`, zero on the robot's own segments); the
+    evaluator's arrays as in :func:`wbc.collision.kernels.evaluate_pairs`."""
+    sa, sb, normal = scalars[0], scalars[1], points[2]
+    wa = np.empty(3)
+    wb = np.empty(3)
+    for k in range(pairs.shape[0]):
+        p = pairs[k]
+        witness_velocity(seg_vel, pair_index[0, p], sa[p], wa)
+        witness_velocity(seg_vel, pair_index[1, p], sb[p], wb)
+        out[p] = normal[p, 0] * (wa[0] - wb[0]) + normal[p, 1] * (wa[1] - wb[1]) + normal[p, 2] * (wa[2] - wb[2])
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -84,15 +101,16 @@ def box(q, q_index, lower, upper, limited, v_max, gain, dt, lb, ub):  # pragma: 
 
 
 @numba.njit(cache=True, error_model="numpy")
-def damper_rows(clearance, grad, d_i, d_s, xi, G, l, chosen, active):  # pragma: no cover - compiled
+def damper_rows(clearance, grad, rate, d_i, d_s, xi, G, l, chosen, active):  # pragma: no cover - compiled
     """The velocity-damper rows (:class:`wbc.kinematic.SkeletonDamper`): for the pairs with
-    clearance c < d_i (all of them in index order if there are at most rows = G.shape[0], else
-    the rows of smallest clearance) G[r] = grad[p], l[r] = -xi (c - d_s) / (d_i - d_s); the other
-    rows empty with l = -1e20; chosen (rows,) the pair of each row (-1: none), active (pairs,)."""
+    clearance c < d_i[p] (all of them in index order if there are at most rows = G.shape[0], else
+    the rows of smallest clearance) G[r] = grad[p], l[r] = -xi (c - d_s) / (d_i[p] - d_s) - rate[p]
+    (rate (pairs,): the obstacles' share of c-dot, :func:`obstacle_rates`); the other rows empty
+    with l = -1e20; chosen (rows,) the pair of each row (-1: none), active (pairs,)."""
     K = G.shape[0]
     n = 0
     for p in range(clearance.shape[0]):
-        active[p] = clearance[p] < d_i
+        active[p] = clearance[p] < d_i[p]
         if active[p]:
             n += 1
     idx = np.empty(n, dtype=np.int64)
@@ -113,7 +131,7 @@ def damper_rows(clearance, grad, d_i, d_s, xi, G, l, chosen, active):  # pragma:
             chosen[r] = p
             for j in range(grad.shape[1]):
                 G[r, j] = grad[p, j]
-            l[r] = -xi * (clearance[p] - d_s) / (d_i - d_s)
+            l[r] = -xi * (clearance[p] - d_s) / (d_i[p] - d_s) - rate[p]
         else:  # always: the caller's buffers may hold anything in the unused rows
             chosen[r] = -1
             for j in range(grad.shape[1]):

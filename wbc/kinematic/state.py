@@ -10,7 +10,7 @@ import pinocchio as pin
 
 from wbc.checks import check_robot
 from wbc.collision.pairs import PairEvaluator, PairResult
-from wbc.kinematic.kernels import pairs_and_frames
+from wbc.kinematic.kernels import obstacle_rates, pairs_and_frames
 from wbc.model.robot import Robot
 from wbc.state import kernels
 from wbc.state.state import FrameState
@@ -25,6 +25,9 @@ class KinematicState:
         J_model (6, model.nv): world joint Jacobians (a view of pinocchio's data.J).
         pairs: the skeleton's :class:`wbc.collision.pairs.PairResult` (Jacobians for the pairs
             within ``jacobian_cutoff``); min_pair: the closest pair's index (-1 without pairs).
+        obstacle_rate (P,): n^T (w_a - w_b) (m/s), the share of each pair's clearance rate that
+            external capsules' motion makes (:meth:`wbc.External.set`'s velocities at the witness
+            points; 0 for the robot's own pairs): c-dot = grad . v + obstacle_rate.
 
     Args:
         robot: the robot.
@@ -51,6 +54,11 @@ class KinematicState:
         self._fids: list[int] = []
         self._frames: dict[int, FrameState] = {}
         self._build_frames()
+        sk = robot.skeleton
+        self._external_pairs = np.flatnonzero(sk.external_pairs).astype(np.int64)
+        self.obstacle_rate = np.zeros(len(sk.pairs))
+        ev = self.evaluator
+        self._rates = (ev.scalars, ev.points, ev.pair_index, sk.velocity, self._external_pairs, self.obstacle_rate)
         self.min_pair = -1
         self.update(robot.neutral())
 
@@ -81,6 +89,8 @@ class KinematicState:
         if self._copy:
             copy_placements(self.data, self._X)
         self.min_pair = int(pairs_and_frames(*self._args))
+        if len(self._external_pairs):
+            obstacle_rates(*self._rates)
         self.evaluator.min_index = self.min_pair
 
     def frame(self, name: str) -> FrameState:
