@@ -130,13 +130,13 @@ def test_damper_refuses_an_external_d_start_at_or_below_d_security():
         SkeletonDamper(robot, d_influence=0.1, d_security=0.02)
 
 
-def approach(mode, speed=1.5):
-    """Justin holding its TCP poses and posture (:func:`wbc.kinematic.scenarios.stack`); a 0.06 m
-    sphere (d_start 0.15 m) flies at `speed` (m/s) towards the middle of its right forearm from
-    0.6 m away and stops where it would overlap the forearm's neutral place by 0.02 m."""
-    robot = wbc.robots.load("justin")
+def approach(mode, name="justin", segment="right_fore", speed=1.5):
+    """The robot holding its TCP poses and posture (:func:`wbc.kinematic.scenarios.stack`); a
+    0.06 m sphere (d_start 0.15 m) flies at `speed` (m/s) towards the middle of a forearm segment
+    from 0.6 m away and stops where it would overlap the segment's neutral place by 0.02 m."""
+    robot = wbc.robots.load(name)
     radius = 0.06
-    target, n = beside(robot, "right_fore", -0.02, radius)
+    target, n = beside(robot, segment, -0.02, radius)
     start = target + 0.6 * n
     ext = wbc.External("ball", start, start, radius, d_start=0.15)
     robot.add_external(ext)
@@ -152,10 +152,11 @@ def approach(mode, speed=1.5):
     return ik.run(ctrl, 1.5, fly), robot
 
 
+@pytest.mark.parametrize("name, segment", [("justin", "right_fore"), ("talos", "arm_right_4_link")])
 @pytest.mark.parametrize("mode", ["sum", "qp"])
-def test_an_obstacle_approaching_at_1_5_m_s_is_met_without_contact(mode):
+def test_an_obstacle_approaching_at_1_5_m_s_is_met_without_contact(mode, name, segment):
     """Contact free, joint limits kept, no fallback; the forearm had to move out of the way."""
-    log, robot = approach(mode)
+    log, robot = approach(mode, name, segment)
     ext = np.flatnonzero(robot.skeleton.external_pairs)
     c = log.clearance[:, ext].min()
     assert c > 0.0, f"{mode}: contact with the obstacle, clearance {c:.4f} m"
