@@ -26,6 +26,10 @@ dt = 1 ms for 4 s:
     by dt once more than a velocity would be); k = xi dt^2 / (d_i - d_s) = 6.25e-6 gives the same
     slope. ``mink (gain 0.5)`` runs mink with k = xi as given, which at 1 ms allows an approach
     of 500 (d - d_s) per tick: no damping until d_s, then d' >= 0.
+  * the costs: mink and pink minimise |cost (J v - gain e)|^2, the cost weighing the residual;
+    ours minimises (A v - gain e)^T W (A v - gain e) with the task's weights W (the normal
+    equations' H = A^T W A), so ours gets the squared costs (position 1, orientation 0.01,
+    posture 1e-4) and the three minimise the same function.
   * ours: ``wbc.kinematic.SkeletonDamper(d_influence=d_i, d_security=d_s, xi=xi)``: the damper's
     rows for the pairs within d_i in a ProxQP velocity QP, relaxed by one slack (cost 1e4) so
     that it stays feasible; ``KinematicController`` defaults otherwise (|v|^2 damping 1e-6,
@@ -167,9 +171,10 @@ class _Wbc:
         from wbc.kinematic import FrameTask, KinematicController, PostureTask, SkeletonDamper
 
         self.p, robot = p, p.robot
-        self.tasks = [FrameTask(robot, p.tcp[a], target=p.target(0, a), position_cost=POSITION_COST,
-                                orientation_cost=ORIENTATION_COST) for a in ("left", "right")]
-        self.tasks.append(PostureTask(robot, robot.neutral(), cost=POSTURE_COST))
+        # our weights w enter H = A^T diag(w) A; mink's and pink's costs weigh the residual, |cost (J v - e)|^2
+        self.tasks = [FrameTask(robot, p.tcp[a], target=p.target(0, a), position_cost=POSITION_COST ** 2,
+                                orientation_cost=ORIENTATION_COST ** 2) for a in ("left", "right")]
+        self.tasks.append(PostureTask(robot, robot.neutral(), cost=POSTURE_COST ** 2))
         self.ctrl = KinematicController(robot, self.tasks, avoidance=SkeletonDamper(
             robot, d_influence=D_INFLUENCE, d_security=D_SECURITY, xi=XI), dt=p.dt, mode="qp")
         self._q = p.q0.copy()

@@ -1,7 +1,9 @@
 """Tasks of the velocity mode. Each gives, at a :class:`wbc.kinematic.KinematicState`, its error
 e(q) and its Jacobian A with de/dt = -A v (exactly: the orientation rows include pinocchio's
-Jlog3), and a cost per row; the controller asks A v = gain e / dt of every task in the
-least-squares sense, so a task alone closes the fraction ``gain`` of its error per tick."""
+Jlog3), and a weight per row; the controller asks A v = gain e / dt of every task in the
+weighted least-squares sense, sum (A v - gain e / dt)^T diag(w) (A v - gain e / dt), so a task alone
+closes the fraction ``gain`` of its error per tick. The weights multiply squared residuals: mink's
+and pink's ``cost`` c, which multiplies the residual, is a weight c^2 here."""
 
 from __future__ import annotations
 
