@@ -223,11 +223,10 @@ def _culled_closest(ends, pair_index, r_sum, cutoff, sphere, pa, pb, bound):
 def _cutoffs(robot: wbc.Robot, robot_d_start: float = D_START) -> np.ndarray:
     """(pairs,) each pair's d_start: robot_d_start for the robot's own pairs, its external's (else
     D_START) for the external pairs (``robot.skeleton.external_pairs``)."""
-    sk = robot.skeleton
-    own = len(sk.segments) - len(sk.externals)
-    ext = [D_START if ib < own or sk.externals[ib - own].d_start is None else sk.externals[ib - own].d_start
-           for _, ib in sk.pair_index]
-    return np.where(sk.external_pairs, ext, robot_d_start)
+    out = np.full(len(robot.skeleton.pairs), float(robot_d_start))
+    for p, ext in robot.skeleton.pair_externals():
+        out[p] = D_START if ext.d_start is None else ext.d_start
+    return out
 
 
 def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_configs: int = 200, repeat: int = 5,

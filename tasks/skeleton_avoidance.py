@@ -185,9 +185,7 @@ class SkeletonAvoidance(Task):
         self.pair_d_start = np.full(P, self._d_start)
         self._pair_d1 = np.full(P, self._d1)
         self._pair_k = np.full(P, np.nan)  # NaN: the task's stiffness
-        first = len(sk.segments) - len(sk.externals)
-        for p in np.flatnonzero(sk.external_pairs):
-            ext = sk.externals[int(sk.pair_index[p, 1]) - first]
+        for p, ext in sk.pair_externals():
             where = f"external {ext.name!r}"
             if ext.shape is not None:
                 self._pair_code[p] = SHAPES.index(ext.shape)

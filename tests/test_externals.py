@@ -5,10 +5,10 @@ against central differences along a trajectory in which the obstacle moves too, 
 and closed-loop runs with an obstacle approaching at 1.5 m/s in both modes."""
 
 import numpy as np
-import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from obstacles import beside, flight
 from wbc.tasks import SkeletonAvoidance
 
 import wbc
@@ -20,27 +20,6 @@ from wbc.qp.constraints.pairs import PairBarriers
 D_START = 0.30
 H = 1e-4  # central-difference step (s)
 smoothstep = smoothstep.py_func
-
-
-def segment_world(robot, name, q):
-    """World end points (2, 3) of the robot's segment `name` at q (pinocchio directly: an evaluator
-    would fix the skeleton before the externals are added)."""
-    sk, data = robot.skeleton, robot.model.createData()
-    pin.forwardKinematics(robot.model, data, robot.full(q))
-    k = sk.index(name)
-    X = data.oMi[int(sk.joint[k])]
-    return np.array([X.act(sk.a_joint[k]), X.act(sk.b_joint[k])])
-
-
-def beside(robot, name, q, gap, radius, side=(0.0, 0.0, 1.0), at=0.5):
-    """A point at `gap` (m) of clearance from segment `name` (of its radius) for a sphere of
-    `radius`, off its point at parameter `at` in the direction `side` made normal to it."""
-    a, b = segment_world(robot, name, q)
-    u = (b - a) / np.linalg.norm(b - a)
-    n = np.asarray(side, dtype=float) - np.dot(side, u) * u
-    n /= np.linalg.norm(n)
-    r = robot.skeleton.segments[robot.skeleton.index(name)].radius
-    return a + at * (b - a) + (r + radius + gap) * n, n
 
 
 def justin_with(*externals):
@@ -338,15 +317,7 @@ def approach(mode, speed=1.5):
     ext = wbc.External("ball", start, start, radius, max_acceleration=20.0)
     robot = justin_with(ext)
     ctrl = wbc.scenarios.justin_stack(robot, mode)
-    T = 0.6 / speed
-
-    def fly(t):
-        s = min(max(t - 0.2, 0.0), T)
-        p = start + (target - start) * s / T
-        w = (target - start) / T if 0.0 < t - 0.2 < T else np.zeros(3)
-        ext.set(p, p, w, w)
-
-    log = wbc.Simulator(robot, ctrl, dt=1e-3).run(1.5, motion=fly, progress=False)
+    log = wbc.Simulator(robot, ctrl, dt=1e-3).run(1.5, motion=flight(ext, start, target, speed), progress=False)
     return log, robot
 
 

@@ -4,10 +4,10 @@ summed repulsion against their formulas with that rate and the externals' own d_
 and closed-loop runs where a sphere flies at 1.5 m/s into a forearm of a robot holding its pose."""
 
 import numpy as np
-import pinocchio as pin
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from obstacles import beside, flight
 
 import wbc
 from wbc.kinematic import KinematicState, SkeletonDamper, SkeletonRepulsion
@@ -17,25 +17,11 @@ H = 1e-5  # central-difference step (s)
 FD = settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
-def beside(robot, name, gap, radius, side=(0.0, 0.0, 1.0)):
-    """A point at `gap` (m) of clearance from segment `name` at neutral, for a sphere of `radius`,
-    off the segment's middle in the direction `side` made normal to it; and that direction."""
-    sk, data = robot.skeleton, robot.model.createData()
-    pin.forwardKinematics(robot.model, data, robot.full(robot.neutral()))
-    k = sk.index(name)
-    X = data.oMi[int(sk.joint[k])]
-    a, b = X.act(sk.a_joint[k]), X.act(sk.b_joint[k])
-    u = (b - a) / np.linalg.norm(b - a)
-    n = np.asarray(side, dtype=float) - np.dot(side, u) * u
-    n /= np.linalg.norm(n)
-    return 0.5 * (a + b) + (sk.segments[k].radius + radius + gap) * n, n
-
-
 def rod_scene(gap, **kw):
     """Justin and a 0.2 m rod of radius 0.04 m at `gap` above its left forearm's middle, along
     the world y axis; returns the robot, the external, its end points and the pairs with it."""
     robot = wbc.robots.load("justin")
-    p, _ = beside(robot, "left_fore", gap, 0.04)
+    p, _ = beside(robot, "left_fore", robot.neutral(), gap, 0.04)
     a, b = p + [0.0, -0.1, 0.0], p + [0.0, 0.1, 0.0]
     ext = wbc.External("rod", a, b, 0.04, **kw)
     robot.add_external(ext)
@@ -136,20 +122,12 @@ def approach(mode, name="justin", segment="right_fore", speed=1.5):
     from 0.6 m away and stops where it would overlap the segment's neutral place by 0.02 m."""
     robot = wbc.robots.load(name)
     radius = 0.06
-    target, n = beside(robot, segment, -0.02, radius)
+    target, n = beside(robot, segment, robot.neutral(), -0.02, radius)
     start = target + 0.6 * n
     ext = wbc.External("ball", start, start, radius, d_start=0.15)
     robot.add_external(ext)
     ctrl = ik.stack(robot, mode)
-    T = 0.6 / speed
-
-    def fly(t):
-        s = min(max(t - 0.2, 0.0), T)
-        p = start + (target - start) * s / T
-        w = (target - start) / T if 0.0 < t - 0.2 < T else np.zeros(3)
-        ext.set(p, p, w, w)
-
-    return ik.run(ctrl, 1.5, fly), robot
+    return ik.run(ctrl, 1.5, flight(ext, start, target, speed)), robot
 
 
 @pytest.mark.parametrize("name, segment", [("justin", "right_fore"), ("talos", "arm_right_4_link")])

@@ -31,11 +31,8 @@ from wbc.kinematic.kernels import damper_rows
 def pair_distances(robot, default: float) -> np.ndarray:
     """(pairs,) the clearance (m) below which each pair acts: default, or for a pair with an
     external capsule that sets ``d_start``, the external's."""
-    sk = robot.skeleton
-    out = np.full(len(sk.pairs), float(default))
-    first = len(sk.segments) - len(sk.externals)
-    for p in np.flatnonzero(sk.external_pairs):
-        ext = sk.externals[int(sk.pair_index[p, 1]) - first]
+    out = np.full(len(robot.skeleton.pairs), float(default))
+    for p, ext in robot.skeleton.pair_externals():
         if ext.d_start is not None:
             out[p] = ext.d_start
     return out

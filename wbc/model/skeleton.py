@@ -108,6 +108,13 @@ class Skeleton:
         """(pairs,) True for the pairs of a robot segment and an external capsule."""
         return self.external[self.pair_index[:, 1]] if len(self.pairs) else np.zeros(0, dtype=bool)
 
+    def pair_externals(self) -> list[tuple[int, object]]:
+        """(pair index, its :class:`wbc.collision.externals.External`) for every pair with an
+        external capsule (its b side), in pair order."""
+        first = len(self.segments) - len(self.externals)
+        return [(int(p), self.externals[int(self.pair_index[p, 1]) - first])
+                for p in np.flatnonzero(self.external_pairs)]
+
     @property
     def names(self) -> list[str]:
         """The segments' names, in spec order."""

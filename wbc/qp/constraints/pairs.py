@@ -246,9 +246,8 @@ class PairBarriers(Constraint):
         self._joint_b = sk.joint[sk.pair_index[:, 1]].copy()
         #: (pairs,) the bound (m/s^2) on an external capsule's acceleration, 0 for the robot's own pairs
         self.a_obstacle = np.zeros(P)
-        first = len(sk.segments) - len(sk.externals)
-        for p in np.flatnonzero(sk.external_pairs):
-            self.a_obstacle[p] = sk.externals[int(sk.pair_index[p, 1]) - first].max_acceleration
+        for p, ext in sk.pair_externals():
+            self.a_obstacle[p] = ext.max_acceleration
         self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with a row
         self._written = True  # rows may hold values (cleared on the first tick without an active pair)
         self._gravity = np.array(robot.model.gravity.linear, dtype=float)
