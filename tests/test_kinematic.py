@@ -433,10 +433,11 @@ class FailingSolver(Solver):
 @pytest.mark.parametrize("warm", [False, True])
 def test_failing_qp_falls_back(justin, warm):
     """The QP solver and its rescue both fail: the clipped least-squares velocity, with the
-    fallback recorded; with the solvers back the next tick solves again."""
+    fallback recorded; with the solvers back the next tick solves again. (Without the active-set
+    guesses, which would answer these ticks without a solver.)"""
     damper = SkeletonDamper(justin, d_influence=0.15)
     tasks = pushing_tasks(justin)
-    ctrl = KinematicController(justin, tasks, damper)
+    ctrl = KinematicController(justin, tasks, damper, active_set=False)
     if warm:
         ctrl.compute(ARMS_CLOSE)
         assert ctrl.diagnostics.fallback is None
@@ -453,7 +454,8 @@ def test_failing_qp_falls_back(justin, warm):
 
 
 def test_a_proxqp_failure_goes_to_the_rescue_solver(justin):
-    ctrl = KinematicController(justin, pushing_tasks(justin), SkeletonDamper(justin, d_influence=0.15))
+    ctrl = KinematicController(justin, pushing_tasks(justin), SkeletonDamper(justin, d_influence=0.15),
+                               active_set=False)
     ctrl.solver = FailingSolver()
     ctrl.compute(ARMS_CLOSE)
     d = ctrl.diagnostics
@@ -483,6 +485,7 @@ def test_bad_inputs(justin):
         (lambda: KinematicController(justin, [task], limits="box"), "limits"),
         (lambda: KinematicController(justin, [task], slack_weight=-1.0), "slack_weight"),
         (lambda: KinematicController(justin, [task], max_iter=0), "max_iter"),
+        (lambda: KinematicController(justin, [task], active_set="yes"), "active_set"),
         (lambda: KinematicController("justin", [task]), "robot"),
         (lambda: FrameTask(justin, "right_tcp", gain=0.0), "gain"),
         (lambda: FrameTask(justin, "right_tcp", gain=1.5), "gain"),

@@ -7,8 +7,11 @@ joint velocities v (nv,) for one tick dt.
   least-squares solution plus the summed repulsive velocity, clipped to the limits' box.
 - ``mode="qp"`` (with :class:`~wbc.kinematic.SkeletonDamper` or no avoidance): when the
   least-squares velocity already meets every row and bound it is the optimum and no QP is solved
-  (status "unconstrained"); else ProxQP (dense, built once with fixed dimensions and
-  warm-started; :class:`wbc.qp.solvers.ProxQP`) over x = (v, s) with the damper rows
+  (status "unconstrained"); else, when the previous tick's active set or the rows and bounds the
+  least-squares velocity violates pass the KKT check of :mod:`wbc.kinematic.active_set`, its exact
+  solution (status "active set (previous)" or "active set (violated)"); else ProxQP (dense, built
+  once with fixed dimensions and warm-started; :class:`wbc.qp.solvers.ProxQP`) over x = (v, s)
+  with the damper rows
   G v + s >= l (s >= 0 one slack, weight ``slack_weight``, so that a pair already inside d_s or
   rows that the limits make infeasible still give an answer) and the limits as box bounds. The
   solver's work is bounded (max_iter outer x max_iter_in inner iterations); a problem it does not
@@ -23,7 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbc.checks import check_robot, choice, integer, positive
+from wbc.checks import check_robot, choice, flag, integer, positive
+from wbc.kinematic.active_set import ActiveSetGuess
 from wbc.kinematic.avoidance import SkeletonDamper, SkeletonRepulsion
 from wbc.kinematic.kernels import accumulate, meets, solve_spd
 from wbc.kinematic.limits import VelocityLimits
@@ -64,12 +68,14 @@ class KinematicController:
             :func:`wbc.qp.solvers.available_solvers` name or Solver; rescue: the solver (default
             DAQP) that gets a problem the first did not solve, or None. max_iter, max_iter_in,
             eps_abs: ProxQP's outer and inner iteration caps and absolute tolerance (rad/s).
+        active_set: try the active-set guesses (module docstring) before the solver; False: the
+            solver on every tick on which the least-squares velocity does not meet the rows.
     """
 
     def __init__(self, robot, tasks: Sequence[KinematicTask], avoidance=None, dt: float = 1e-3, mode: str | None = None,
                  damping: float = 1e-6, limits: VelocityLimits | None = None, slack_weight: float = 1e4,
                  solver: str | Solver = "proxqp", rescue: str | Solver | None = "daqp", max_iter: int = 20,
-                 max_iter_in: int = 10, eps_abs: float = 1e-6):
+                 max_iter_in: int = 10, eps_abs: float = 1e-6, active_set: bool = True):
         self.robot = check_robot(robot)
         if isinstance(tasks, KinematicTask) or not isinstance(tasks, Sequence):
             raise ValueError(f"tasks must be a list of wbc.kinematic tasks, got {tasks!r}")
@@ -97,7 +103,8 @@ class KinematicController:
             raise ValueError(f"limits must be a wbc.kinematic.VelocityLimits or None, got {limits!r}")
         self.limits = VelocityLimits(robot) if limits is None else limits
         self.slack_weight = positive("slack_weight", slack_weight)
-        eps_abs = positive("eps_abs", eps_abs)
+        self._eps_abs = eps_abs = positive("eps_abs", eps_abs)
+        active_set = flag("active_set", active_set)
         cutoff = avoidance.pair_d_start if avoidance is not None else np.inf
         self.state = KinematicState(robot, jacobian_cutoff=cutoff if len(robot.skeleton.pairs) else np.inf)
         for t in self.tasks:
@@ -122,6 +129,10 @@ class KinematicController:
             self.solver = ProxQP(eps_abs, integer("max_iter", max_iter, 1), integer("max_iter_in", max_iter_in, 1)) \
                 if solver == "proxqp" else make_solver(solver)
             self.rescue = None if rescue is None else make_solver(rescue)
+            keys = len(robot.skeleton.pairs)
+            self._keys = avoidance.chosen if isinstance(avoidance, SkeletonDamper) else np.zeros(0, dtype=np.int64)
+            self._guess = ActiveSetGuess(nv + 1, rows, keys) if active_set else None
+            self._start = np.zeros(nv + 1)  # (v_ls, 0): the guess from what the least squares violate
 
     def compute(self, q: np.ndarray) -> np.ndarray:
         """Joint velocities v (nv,) (rad/s, m/s) at the configuration q (nq,) for one tick."""
@@ -159,10 +170,19 @@ class KinematicController:
         if self._rows:
             d.rows = self.avoidance.fill(st, self._Cv, self._l)
         self._lb[:nv], self._ub[:nv] = lb, ub
+        guess = self._guess
         if meets(v_ls, self._C, self._l, lb, ub):  # nothing binds: the least-squares velocity is the optimum
             d.status, d.iterations = "unconstrained", 0
+            if guess is not None:
+                guess.forget()
             return v_ls.copy()
         args = (self._Hx, self._gx, self._C, self._l, self._u, self._lb, self._ub)
+        if guess is not None:
+            self._start[:nv] = v_ls
+            which = guess.solve(*args, self._keys, self._start)
+            if which is not None:
+                d.status, d.iterations, d.slack = f"active set ({which})", 0, float(guess.x[nv])
+                return np.clip(guess.x[:nv], lb, ub)
         r = self.solver.solve("kinematic", *args)
         d.status, d.iterations = r.status, r.iterations
         x = r.x
@@ -177,6 +197,8 @@ class KinematicController:
             d.fallback = f"QP not solved ({d.status}): the least-squares velocity, clipped to the limits"
             return np.clip(v_ls, lb, ub)
         d.slack = float(x[nv])
+        if guess is not None:
+            guess.remember(x, self._C, self._l, self._u, self._lb, self._ub, self._keys, 10 * self._eps_abs)
         return np.clip(x[:nv], lb, ub)
 
     def step(self, q: np.ndarray) -> np.ndarray:

@@ -1,0 +1,266 @@
+"""The velocity QP's answer from a guessed active set, verified by its KKT conditions.
+
+Along a trajectory the damper rows and joint bounds that bind change little from one tick to the
+next. Given a guess (which rows sit at their bound l or u, which variables at lb or ub), the
+equality-constrained problem
+
+    min 1/2 x^T H x + g^T x   s.t.  C_A x = b_A,  x_B = their bounds
+
+is solved exactly (Cholesky of H over the free variables, then of the Schur complement
+S = C_A H_ff^-1 C_A^T of the active rows). Its solution is the QP's optimum if and only if it is
+primal feasible (every row and bound, to ``tol``) and dual feasible (the multipliers of rows at
+their lower bound >= 0, at their upper bound <= 0, and each bound's multiplier, the reduced
+gradient, of the sign that holds the variable in the box): for a convex QP the KKT conditions are
+sufficient, so an answer from here is the optimum whatever the guess. A guess that fails is
+repaired at most ``steps`` times, each time adding the most violated constraint, else dropping
+the multiplier of the wrong sign (:func:`refine`); the work is bounded by that many
+factorisations of at most n unknowns, and a guess still not right (or with dependent active rows)
+is given up: the controller then asks its QP solver. The guesses are the previous tick's active
+set and the rows and bounds the least-squares velocity violates.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from wbc.kinematic.kernels import solve_spd
+from wbc.state.kernels import cholesky_solve
+
+LOWER, FREE, UPPER = -1, 0, 1  #: the state of a row or variable in a guess
+
+
+OK, SINGULAR, ADD_ROW, ADD_BOX, DROP_ROW, DROP_BOX = 0, 1, 2, 3, 4, 5  #: kkt_point's verdicts
+
+
+@numba.njit(cache=True, error_model="numpy")
+def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, fix):  # pragma: no cover - compiled
+    """x (n,): the KKT point of the guess (row_act (m,), box_act (n,): LOWER, FREE, UPPER), and
+    its verdict (returned): OK (primal and dual feasible to tol: the QP's optimum), SINGULAR (the
+    active rows are dependent or H is not positive definite on the free variables), or the
+    change that repairs it most, written in fix (2,) = (index, side): ADD_ROW / ADD_BOX the most
+    violated row or bound, else DROP_ROW / DROP_BOX the multiplier of the wrong sign that is
+    largest. A variable or row whose bounds coincide takes a multiplier of either sign."""
+    n, m = H.shape[0], C.shape[0]
+    free = np.empty(n, dtype=np.int64)
+    nf = 0
+    for i in range(n):
+        if box_act[i] == LOWER:
+            x[i] = lb[i]
+        elif box_act[i] == UPPER:
+            x[i] = ub[i]
+        else:
+            free[nf] = i
+            nf += 1
+    act = np.empty(m, dtype=np.int64)
+    k = 0
+    for r in range(m):
+        if row_act[r] != FREE:
+            act[k] = r
+            k += 1
+    if k > nf:
+        return SINGULAR
+    Hf = np.empty((nf, nf))
+    rf = np.empty(nf)  # g_f + H_fb x_b
+    for a in range(nf):
+        i = free[a]
+        for b in range(nf):
+            Hf[a, b] = H[i, free[b]]
+        s = g[i]
+        for j in range(n):
+            if box_act[j] != FREE:
+                s += H[i, j] * x[j]
+        rf[a] = s
+    L = np.zeros((nf, nf))
+    z = np.empty(nf)
+    if not solve_spd(Hf, rf, L, z):  # z = H_ff^-1 r_f
+        return SINGULAR
+    W = np.empty((k, nf))  # row c: H_ff^-1 C_f[c]^T
+    col, out = np.empty(nf), np.empty(nf)
+    S = np.empty((k, k))
+    rhs = np.empty(k)
+    for c in range(k):
+        r = act[c]
+        for a in range(nf):
+            col[a] = C[r, free[a]]
+        cholesky_solve(L, col, out)
+        W[c] = out
+        s = l[r] if row_act[r] == LOWER else u[r]
+        for j in range(n):
+            if box_act[j] != FREE:
+                s -= C[r, j] * x[j]
+        for a in range(nf):
+            s += C[r, free[a]] * z[a]
+        rhs[c] = s
+    for c in range(k):
+        for d in range(k):
+            s = 0.0
+            for a in range(nf):
+                s += C[act[c], free[a]] * W[d, a]
+            S[c, d] = s
+    lam = np.zeros(k)
+    if k:
+        Ls = np.zeros((k, k))
+        if not solve_spd(S, rhs, Ls, lam):
+            return SINGULAR
+    for a in range(nf):
+        s = -z[a]
+        for c in range(k):
+            s += W[c, a] * lam[c]
+        x[free[a]] = s
+    worst, verdict = tol, OK  # primal first: the most violated row or bound
+    for r in range(m):
+        if row_act[r] != FREE:
+            continue
+        s = 0.0
+        for j in range(n):
+            s += C[r, j] * x[j]
+        if l[r] - s > worst:
+            worst, verdict, fix[0], fix[1] = l[r] - s, ADD_ROW, r, LOWER
+        if s - u[r] > worst:
+            worst, verdict, fix[0], fix[1] = s - u[r], ADD_ROW, r, UPPER
+    for i in range(n):
+        if box_act[i] == FREE:
+            if lb[i] - x[i] > worst:
+                worst, verdict, fix[0], fix[1] = lb[i] - x[i], ADD_BOX, i, LOWER
+            if x[i] - ub[i] > worst:
+                worst, verdict, fix[0], fix[1] = x[i] - ub[i], ADD_BOX, i, UPPER
+    if verdict != OK:
+        return verdict
+    for c in range(k):  # C x >= l has lambda >= 0, C x <= u lambda <= 0
+        r = act[c]
+        if u[r] - l[r] <= tol:
+            continue
+        wrong = -lam[c] if row_act[r] == LOWER else lam[c]
+        if wrong > worst:
+            worst, verdict, fix[0], fix[1] = wrong, DROP_ROW, r, FREE
+    for i in range(n):
+        if box_act[i] == FREE or ub[i] - lb[i] <= tol:
+            continue
+        s = g[i]  # the reduced gradient (H x + g - C_A^T lambda)_i: the bound's multiplier
+        for j in range(n):
+            s += H[i, j] * x[j]
+        for c in range(k):
+            s -= C[act[c], i] * lam[c]
+        wrong = -s if box_act[i] == LOWER else s
+        if wrong > worst:
+            worst, verdict, fix[0], fix[1] = wrong, DROP_BOX, i, FREE
+    return verdict
+
+
+@numba.njit(cache=True, error_model="numpy")
+def refine(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, steps):  # pragma: no cover - compiled
+    """From the guess (row_act, box_act, changed in place), up to ``steps`` repairs of
+    :func:`kkt_point` (add the most violated constraint, else drop the worst multiplier) until its
+    KKT point is the optimum (then x holds it). Returns the repairs made, -1 if none found it."""
+    fix = np.zeros(2, dtype=np.int64)
+    for step in range(steps + 1):
+        verdict = kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, fix)
+        if verdict == OK:
+            return step
+        if verdict == SINGULAR:
+            return -1
+        if verdict == ADD_ROW or verdict == DROP_ROW:
+            row_act[fix[0]] = fix[1]
+        else:
+            box_act[fix[0]] = fix[1]
+    return -1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def active_of(x, C, l, u, lb, ub, tol, row_act, box_act):  # pragma: no cover - compiled
+    """The guess that x (n,) suggests: each row and variable at its bound (to tol) or free."""
+    for r in range(C.shape[0]):
+        s = 0.0
+        for j in range(x.shape[0]):
+            s += C[r, j] * x[j]
+        row_act[r] = LOWER if s - l[r] <= tol else UPPER if u[r] - s <= tol else FREE
+    for i in range(x.shape[0]):
+        box_act[i] = LOWER if x[i] - lb[i] <= tol else UPPER if ub[i] - x[i] <= tol else FREE
+
+
+@numba.njit(cache=True, error_model="numpy")
+def violated_by(x, C, l, u, lb, ub, row_act, box_act):  # pragma: no cover - compiled
+    """The guess that a point outside the feasible set suggests: the rows and bounds it violates
+    at the bound it violates, the rest free."""
+    for r in range(C.shape[0]):
+        s = 0.0
+        for j in range(x.shape[0]):
+            s += C[r, j] * x[j]
+        row_act[r] = LOWER if s < l[r] else UPPER if s > u[r] else FREE
+    for i in range(x.shape[0]):
+        box_act[i] = LOWER if x[i] < lb[i] else UPPER if x[i] > ub[i] else FREE
+
+
+class ActiveSetGuess:
+    """The last active set of one QP of fixed shape (n variables, m rows) and the guesses tried
+    on the next one (module docstring). The rows may stand for different constraints from tick to
+    tick (the damper's rows are the pairs within d_i): each row's key (``keys`` (m,), -1 for an
+    empty row) names what it stands for, and the previous active set is carried over by key.
+
+    Args:
+        n, m: the QP's variables and rows. keys: how many distinct row keys there are.
+        tol: the feasibility and multiplier tolerance of the check. steps: the most repairs of a
+            guess (:func:`refine`), each one factorisation.
+    """
+
+    def __init__(self, n: int, m: int, keys: int, tol: float = 1e-9, steps: int = 16):
+        self.tol, self.steps = float(tol), int(steps)
+        self.row_act = np.zeros(m, dtype=np.int64)
+        self.box_act = np.zeros(n, dtype=np.int64)
+        self._rows, self._box = np.zeros(m, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        self._key_act = np.zeros(max(keys, 1), dtype=np.int64)  # by key: LOWER, FREE or UPPER
+        self.x = np.zeros(n)
+        self.known = False  #: a previous active set is held
+        self._compile()
+
+    def _compile(self) -> None:
+        """Compile (or load from numba's cache) the kernels now, not on the first binding tick."""
+        H, g, C = np.eye(2), np.zeros(2), np.ones((1, 2))
+        l, u, lb, ub = np.zeros(1), np.ones(1), -np.ones(2), np.ones(2)
+        rows, box, x = np.zeros(1, dtype=np.int64), np.zeros(2, dtype=np.int64), np.zeros(2)
+        refine(H, g, C, l, u, lb, ub, rows, box, 1e-9, x, 1)
+        active_of(x, C, l, u, lb, ub, 1e-9, rows, box)
+        violated_by(x, C, l, u, lb, ub, rows, box)
+        carry(rows, np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), box, box)
+
+    def solve(self, H, g, C, l, u, lb, ub, keys, start: np.ndarray) -> str | None:
+        """self.x = the QP's optimum if the previous active set (carried to this tick's rows by
+        their keys), or the one ``start`` (n,) (a point outside the feasible set, e.g. the
+        least-squares answer) violates, passes the KKT check; returns which guess ("previous",
+        "violated") or None (x undefined)."""
+        if self.known:
+            carry(self._rows, keys, self._key_act, self.box_act, self._box)
+            if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, self.steps) >= 0:
+                self._keep(keys)
+                return "previous"
+        violated_by(start, C, l, u, lb, ub, self._rows, self._box)
+        if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, self.steps) >= 0:
+            self._keep(keys)
+            return "violated"
+        return None
+
+    def remember(self, x, C, l, u, lb, ub, keys, tol: float) -> None:
+        """Keep the active set of a solution x that a solver found (tol: its accuracy)."""
+        active_of(x, C, l, u, lb, ub, tol, self._rows, self._box)
+        self._keep(keys)
+
+    def _keep(self, keys) -> None:
+        self.row_act[:], self.box_act[:] = self._rows, self._box
+        self._key_act[:] = FREE
+        for r in np.flatnonzero(keys >= 0):
+            self._key_act[keys[r]] = self.row_act[r]
+        self.known = True
+
+    def forget(self) -> None:
+        """No active set to carry over (the last tick had none)."""
+        self.known = False
+
+
+@numba.njit(cache=True, error_model="numpy")
+def carry(rows, keys, key_act, box_prev, box):  # pragma: no cover - compiled
+    """rows (m,) = the previous state of the constraint each row's key names (FREE for empty
+    rows), box = box_prev."""
+    for r in range(rows.shape[0]):
+        rows[r] = key_act[keys[r]] if keys[r] >= 0 else FREE
+    box[:] = box_prev
