@@ -180,6 +180,7 @@ class _Wbc:
         self._q = p.q0.copy()
         self.fallbacks = 0
         self.slack_ticks = 0
+        self.paths = {"unconstrained": 0, "active set": 0, "solver": 0}  #: how each tick was answered
 
     def tick(self, k: int) -> bool:
         self.tasks[1].set_target(self.p.target(k, "right"))
@@ -195,6 +196,10 @@ class _Wbc:
             self.fallbacks += 1
         if d is not None and float(getattr(d, "slack", 0.0)) > 1e-9:
             self.slack_ticks += 1
+        if d is not None:
+            status = str(d.status)
+            self.paths[status if status == "unconstrained" else
+                       "active set" if status.startswith("active set") else "solver"] += 1
 
     def q(self) -> np.ndarray:
         return self._q
@@ -566,6 +571,7 @@ def measure(name: str, ticks: int | None = None, libraries: tuple[str, ...] = LI
             **st, "failed_ticks": int(np.count_nonzero(~ok[lib])),
             "fallback_ticks": int(getattr(runners[lib], "fallbacks", 0)),
             "slack_ticks": int(getattr(runners[lib], "slack_ticks", 0)),
+            **({"paths": dict(runners[lib].paths)} if hasattr(runners[lib], "paths") else {}),
             "min_clearance": float(np.min(clearance[lib])),
             "min_clearance_clear_pairs": float(np.min(clear[lib])),
             "min_clearance_pair": list(p.evaluator.result.names[int(worst[lib][np.argmin(clearance[lib])])]),
