@@ -47,8 +47,8 @@ def reference(H, g, C, l, u, lb, ub):
 
 
 @QP
-@given(seed=st.integers(0, 2**32 - 1))
-def test_the_right_active_set_gives_the_optimum_at_once(seed):
+@given(seed=st.integers(0, 2**32 - 1), bulk=st.booleans())
+def test_the_right_active_set_gives_the_optimum_at_once(seed, bulk):
     rng = np.random.default_rng(seed)
     prob = random_qp(rng)
     x_ref = reference(*prob)
@@ -56,32 +56,53 @@ def test_the_right_active_set_gives_the_optimum_at_once(seed):
     rows, box = np.zeros(m, dtype=np.int64), np.zeros(n, dtype=np.int64)
     AS.active_of(x_ref, prob[2], prob[3], prob[4], prob[5], prob[6], 1e-7, rows, box)
     x = np.zeros(n)
-    steps = AS.refine(*prob, rows, box, 1e-9, x, 4)
+    steps = AS.refine(*prob, rows, box, 1e-9, x, 4, bulk)
     assert steps >= 0, "the optimum's own active set was rejected"
     np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-6)
 
 
 @QP
-@given(seed=st.integers(0, 2**32 - 1), flips=st.integers(1, 4))
-def test_a_wrong_guess_is_repaired_or_given_up_never_wrong(seed, flips):
-    """Start from the optimum's active set with `flips` entries changed: refine either finds the
-    optimum (then x is ProxQP's) or says it did not (-1)."""
-    rng = np.random.default_rng(seed)
+@given(seed=st.integers(0, 2**32 - 1), flips=st.integers(1, 4), bulk=st.booleans())
+def test_a_wrong_guess_is_repaired_or_given_up_never_wrong(seed, flips, bulk):
+    """Start from the optimum's active set with `flips` entries changed: refine (one constraint
+    per repair, or all at once) either finds the optimum (then x is DAQP's) or says it did not."""
+    prob, x_ref, rows, box = wrong_guess(np.random.default_rng(seed), flips)
+    x = np.zeros(len(x_ref))
+    steps = AS.refine(*prob, rows, box, 1e-9, x, 16, bulk)
+    if steps >= 0:
+        np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-6)
+
+
+def wrong_guess(rng, flips):
+    """A random problem, its optimum (DAQP) and the optimum's active set with `flips` entries
+    changed (rows that stand for a constraint, and bounds)."""
     prob = random_qp(rng)
     x_ref = reference(*prob)
     H, _, C, l, u, lb, ub = prob
     n, m = H.shape[0], C.shape[0]
     rows, box = np.zeros(m, dtype=np.int64), np.zeros(n, dtype=np.int64)
     AS.active_of(x_ref, C, l, u, lb, ub, 1e-7, rows, box)
-    for _ in range(flips):
-        k = int(rng.integers(m + n))
-        target = rows if k < m else box
-        k = k if k < m else k - m
-        target[k] = AS.FREE if target[k] != AS.FREE else AS.LOWER
-    x = np.zeros(n)
-    steps = AS.refine(*prob, rows, box, 1e-9, x, 16)
-    if steps >= 0:
-        np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-6)
+    real = [("row", r) for r in range(m) if l[r] > -1e19] + [("box", i) for i in range(n)]  # not the empty rows
+    for k in rng.choice(len(real), size=min(flips, len(real)), replace=False):
+        kind, i = real[k]
+        target = rows if kind == "row" else box
+        target[i] = AS.FREE if target[i] != AS.FREE else AS.LOWER
+    return prob, x_ref, rows, box
+
+
+@pytest.mark.parametrize("bulk", [False, True])
+def test_most_wrong_guesses_are_repaired(bulk):
+    """The repairs are worth their work: of 100 guesses with 1-3 entries wrong, most are repaired
+    to the optimum."""
+    rng = np.random.default_rng(11)
+    repaired = 0
+    for k in range(100):
+        prob, x_ref, rows, box = wrong_guess(rng, 1 + k % 3)
+        x = np.zeros(len(x_ref))
+        if AS.refine(*prob, rows, box, 1e-9, x, 16, bulk) >= 0:
+            repaired += 1
+            np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-6)
+    assert repaired > 50, f"{repaired} of 100 wrong guesses repaired"
 
 
 def test_guess_from_the_violated_rows_and_carry_over_by_key():

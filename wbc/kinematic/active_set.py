@@ -30,17 +30,18 @@ from wbc.state.kernels import cholesky_solve
 LOWER, FREE, UPPER = -1, 0, 1  #: the state of a row or variable in a guess
 
 
-OK, SINGULAR, ADD_ROW, ADD_BOX, DROP_ROW, DROP_BOX = 0, 1, 2, 3, 4, 5  #: kkt_point's verdicts
+OK, SINGULAR, CHANGED = 0, 1, 2  #: kkt_point's verdicts
 
 
 @numba.njit(cache=True, error_model="numpy")
-def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, fix):  # pragma: no cover - compiled
+def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box, bulk):  # pragma: no cover - compiled
     """x (n,): the KKT point of the guess (row_act (m,), box_act (n,): LOWER, FREE, UPPER), and
-    its verdict (returned): OK (primal and dual feasible to tol: the QP's optimum), SINGULAR (the
-    active rows are dependent or H is not positive definite on the free variables), or the
-    change that repairs it most, written in fix (2,) = (index, side): ADD_ROW / ADD_BOX the most
-    violated row or bound, else DROP_ROW / DROP_BOX the multiplier of the wrong sign that is
-    largest. A variable or row whose bounds coincide takes a multiplier of either sign."""
+    its verdict (returned): OK (primal and dual feasible to tol: the QP's optimum), SINGULAR (more
+    active rows than free variables, or H not positive definite on them), or the change that
+    repairs it most, written in fix (2,) = (index, side): DROP_ROW an active row that depends on
+    the active rows before it (on the free variables), else ADD_ROW / ADD_BOX the most violated
+    row or bound, else DROP_ROW / DROP_BOX the multiplier of the wrong sign that is largest. A
+    variable or row whose bounds coincide takes a multiplier of either sign."""
     n, m = H.shape[0], C.shape[0]
     free = np.empty(n, dtype=np.int64)
     nf = 0
@@ -101,69 +102,100 @@ def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, fix):  # pragma: 
     lam = np.zeros(k)
     if k:
         Ls = np.zeros((k, k))
-        if not solve_spd(S, rhs, Ls, lam):
-            return SINGULAR
+        for j in range(k):  # Cholesky of S; a row that depends on the ones before it is dropped
+            t = S[j, j]
+            for c in range(j):
+                t -= Ls[j, c] * Ls[j, c]
+            if not t > 1e-12 * max(1.0, S[j, j]):
+                new_rows[act[j]] = FREE
+                return CHANGED
+            Ls[j, j] = np.sqrt(t)
+            for i in range(j + 1, k):
+                t = S[i, j]
+                for c in range(j):
+                    t -= Ls[i, c] * Ls[j, c]
+                Ls[i, j] = t / Ls[j, j]
+        cholesky_solve(Ls, rhs, lam)
     for a in range(nf):
         s = -z[a]
         for c in range(k):
             s += W[c, a] * lam[c]
         x[free[a]] = s
-    worst, verdict = tol, OK  # primal first: the most violated row or bound
+    # infeasible: the violated constraints become active (bulk: all, else the most violated);
+    # else the multipliers of the wrong sign are freed (bulk: all, else the most wrong)
+    worst, wr, wi, side, verdict = tol, -1, -1, FREE, OK
     for r in range(m):
         if row_act[r] != FREE:
             continue
         s = 0.0
         for j in range(n):
             s += C[r, j] * x[j]
-        if l[r] - s > worst:
-            worst, verdict, fix[0], fix[1] = l[r] - s, ADD_ROW, r, LOWER
-        if s - u[r] > worst:
-            worst, verdict, fix[0], fix[1] = s - u[r], ADD_ROW, r, UPPER
+        e, sd = (l[r] - s, LOWER) if l[r] - s > s - u[r] else (s - u[r], UPPER)
+        if e > tol:
+            verdict = CHANGED
+            if bulk:
+                new_rows[r] = sd
+            elif e > worst:
+                worst, wr, wi, side = e, r, -1, sd
     for i in range(n):
-        if box_act[i] == FREE:
-            if lb[i] - x[i] > worst:
-                worst, verdict, fix[0], fix[1] = lb[i] - x[i], ADD_BOX, i, LOWER
-            if x[i] - ub[i] > worst:
-                worst, verdict, fix[0], fix[1] = x[i] - ub[i], ADD_BOX, i, UPPER
-    if verdict != OK:
-        return verdict
-    for c in range(k):  # C x >= l has lambda >= 0, C x <= u lambda <= 0
-        r = act[c]
-        if u[r] - l[r] <= tol:
+        if box_act[i] != FREE:
             continue
-        wrong = -lam[c] if row_act[r] == LOWER else lam[c]
-        if wrong > worst:
-            worst, verdict, fix[0], fix[1] = wrong, DROP_ROW, r, FREE
-    for i in range(n):
-        if box_act[i] == FREE or ub[i] - lb[i] <= tol:
-            continue
-        s = g[i]  # the reduced gradient (H x + g - C_A^T lambda)_i: the bound's multiplier
-        for j in range(n):
-            s += H[i, j] * x[j]
-        for c in range(k):
-            s -= C[act[c], i] * lam[c]
-        wrong = -s if box_act[i] == LOWER else s
-        if wrong > worst:
-            worst, verdict, fix[0], fix[1] = wrong, DROP_BOX, i, FREE
+        e, sd = (lb[i] - x[i], LOWER) if lb[i] - x[i] > x[i] - ub[i] else (x[i] - ub[i], UPPER)
+        if e > tol:
+            verdict = CHANGED
+            if bulk:
+                new_box[i] = sd
+            elif e > worst:
+                worst, wr, wi, side = e, -1, i, sd
+    if verdict == OK:
+        for c in range(k):  # C x >= l has lambda >= 0, C x <= u lambda <= 0
+            r = act[c]
+            if u[r] - l[r] <= tol:
+                continue
+            e = -lam[c] if row_act[r] == LOWER else lam[c]
+            if e > tol:
+                verdict = CHANGED
+                if bulk:
+                    new_rows[r] = FREE
+                elif e > worst:
+                    worst, wr, wi, side = e, r, -1, FREE
+        for i in range(n):
+            if box_act[i] == FREE or ub[i] - lb[i] <= tol:
+                continue
+            s = g[i]  # the reduced gradient (H x + g - C_A^T lambda)_i: the bound's multiplier
+            for j in range(n):
+                s += H[i, j] * x[j]
+            for c in range(k):
+                s -= C[act[c], i] * lam[c]
+            e = -s if box_act[i] == LOWER else s
+            if e > tol:
+                verdict = CHANGED
+                if bulk:
+                    new_box[i] = FREE
+                elif e > worst:
+                    worst, wr, wi, side = e, -1, i, FREE
+    if not bulk:
+        if wr >= 0:
+            new_rows[wr] = side
+        elif wi >= 0:
+            new_box[wi] = side
     return verdict
 
 
 @numba.njit(cache=True, error_model="numpy")
-def refine(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, steps):  # pragma: no cover - compiled
+def refine(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, steps, bulk):  # pragma: no cover - compiled
     """From the guess (row_act, box_act, changed in place), up to ``steps`` repairs of
-    :func:`kkt_point` (add the most violated constraint, else drop the worst multiplier) until its
-    KKT point is the optimum (then x holds it). Returns the repairs made, -1 if none found it."""
-    fix = np.zeros(2, dtype=np.int64)
+    :func:`kkt_point` until its KKT point is the optimum (then x holds it). Returns the repairs
+    made, -1 if none found it."""
+    new_rows, new_box = row_act.copy(), box_act.copy()
     for step in range(steps + 1):
-        verdict = kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, fix)
+        verdict = kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box, bulk)
         if verdict == OK:
             return step
         if verdict == SINGULAR:
             return -1
-        if verdict == ADD_ROW or verdict == DROP_ROW:
-            row_act[fix[0]] = fix[1]
-        else:
-            box_act[fix[0]] = fix[1]
+        row_act[:] = new_rows
+        box_act[:] = new_box
     return -1
 
 
@@ -201,7 +233,9 @@ class ActiveSetGuess:
     Args:
         n, m: the QP's variables and rows. keys: how many distinct row keys there are.
         tol: the feasibility and multiplier tolerance of the check. steps: the most repairs of a
-            guess (:func:`refine`), each one factorisation.
+            guess one constraint at a time (:func:`refine`), each one factorisation; then as many
+            repairs of all constraints at once (some active sets change by many joint
+            bounds from one tick to the next: the dual Panda's wrists).
     """
 
     def __init__(self, n: int, m: int, keys: int, tol: float = 1e-9, steps: int = 16):
@@ -219,7 +253,7 @@ class ActiveSetGuess:
         H, g, C = np.eye(2), np.zeros(2), np.ones((1, 2))
         l, u, lb, ub = np.zeros(1), np.ones(1), -np.ones(2), np.ones(2)
         rows, box, x = np.zeros(1, dtype=np.int64), np.zeros(2, dtype=np.int64), np.zeros(2)
-        refine(H, g, C, l, u, lb, ub, rows, box, 1e-9, x, 1)
+        refine(H, g, C, l, u, lb, ub, rows, box, 1e-9, x, 1, False)
         active_of(x, C, l, u, lb, ub, 1e-9, rows, box)
         violated_by(x, C, l, u, lb, ub, rows, box)
         carry(rows, np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), box, box)
@@ -227,23 +261,34 @@ class ActiveSetGuess:
     def solve(self, H, g, C, l, u, lb, ub, keys, start: np.ndarray) -> str | None:
         """self.x = the QP's optimum if the previous active set (carried to this tick's rows by
         their keys), or the one ``start`` (n,) (a point outside the feasible set, e.g. the
-        least-squares answer) violates, passes the KKT check; returns which guess ("previous",
-        "violated") or None (x undefined)."""
-        if self.known:
-            carry(self._rows, keys, self._key_act, self.box_act, self._box)
-            if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, self.steps) >= 0:
-                self._keep(keys)
-                return "previous"
-        violated_by(start, C, l, u, lb, ub, self._rows, self._box)
-        if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, self.steps) >= 0:
-            self._keep(keys)
-            return "violated"
+        least-squares answer) violates, passes the KKT check after at most ``steps`` repairs one
+        constraint at a time, or else after at most ``steps`` repairs of every constraint at once;
+        returns which guess ("previous", "violated") or None (x undefined)."""
+        for which in ("previous", "violated"):
+            if which == "previous" and not self.known:
+                continue
+            for bulk, steps in ((True, self.steps), (False, self.steps)):
+                if which == "previous":
+                    carry(self._rows, keys, self._key_act, self.box_act, self._box)
+                else:
+                    violated_by(start, C, l, u, lb, ub, self._rows, self._box)
+                if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, steps, bulk) >= 0:
+                    self._keep(keys)
+                    return which
         return None
 
-    def remember(self, x, C, l, u, lb, ub, keys, tol: float) -> None:
-        """Keep the active set of a solution x that a solver found (tol: its accuracy)."""
+    def polish(self, x, H, g, C, l, u, lb, ub, keys, tol: float) -> bool:
+        """From the active set of a solution x that a solver found to accuracy tol, the exact
+        optimum into self.x (True) through the same repairs as :meth:`solve`; False: x's active set
+        is kept as it is for the next tick."""
+        for bulk in (True, False):
+            active_of(x, C, l, u, lb, ub, tol, self._rows, self._box)
+            if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, self.steps, bulk) >= 0:
+                self._keep(keys)
+                return True
         active_of(x, C, l, u, lb, ub, tol, self._rows, self._box)
         self._keep(keys)
+        return False
 
     def _keep(self, keys) -> None:
         self.row_act[:], self.box_act[:] = self._rows, self._box

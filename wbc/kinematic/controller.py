@@ -196,9 +196,9 @@ class KinematicController:
         if x is None:
             d.fallback = f"QP not solved ({d.status}): the least-squares velocity, clipped to the limits"
             return np.clip(v_ls, lb, ub)
+        if guess is not None and guess.polish(x, *args, self._keys, 10 * self._eps_abs):
+            x = guess.x  # the solver's active set, solved exactly
         d.slack = float(x[nv])
-        if guess is not None:
-            guess.remember(x, self._C, self._l, self._u, self._lb, self._ub, self._keys, 10 * self._eps_abs)
         return np.clip(x[:nv], lb, ub)
 
     def step(self, q: np.ndarray) -> np.ndarray:
