@@ -399,8 +399,8 @@ def ik_markdown(ik: list[dict], date: str) -> list[str]:
              "variable (cost 1e4) so the QP stays feasible, at most the 24 closest pairs; a tick whose "
              "least-squares velocity meets every row and bound solves no QP; on the others the previous tick's active "
              "set (or the rows the least-squares velocity violates) is tried first, solved exactly, repaired at most "
-             "16 times and kept only if it passes the KKT conditions (`wbc.kinematic.active_set`); a problem ProxQP "
-             "then does not solve "
+             "16 times one constraint at a time and 16 times all at once, and kept only if it passes the KKT "
+             "conditions (`wbc.kinematic.active_set`); a problem ProxQP then does not solve "
              "within its iteration cap goes to DAQP, then to ProxQP's last iterate, and only then to the "
              "least-squares answer clipped to the limits (\"fallback\").",
              "- **mink** (`CollisionAvoidanceLimit`): for each pair within its detection distance d_i, "

@@ -162,3 +162,31 @@ def _target_at(robot, t):
     past = b + 0.15 * (b - a) / np.linalg.norm(b - a)
     s = ik._min_jerk((t - 0.5) / 2.0)
     return pin.SE3(tcp["right"].rotation, a + s * (past - a))
+
+
+def test_an_alternating_active_set_is_found_from_the_tick_before():
+    """Problems A, B, A, B with different active sets (a motion alternating tick by tick): without
+    repairs (steps=0) the third and fourth are answered by the active set of two ticks before."""
+    rng = np.random.default_rng(5)
+    found = 0
+    for _ in range(200):
+        A, B = random_qp(rng), random_qp(rng)
+        xa, xb = reference(*A), reference(*B)
+        sets = []
+        for prob, x_ref in ((A, xa), (B, xb)):
+            rows, box = np.zeros(prob[2].shape[0], dtype=np.int64), np.zeros(len(x_ref), dtype=np.int64)
+            AS.active_of(x_ref, *prob[2:], 1e-7, rows, box)
+            sets.append((rows.copy(), box.copy()))
+        if all(np.array_equal(a, b) for a, b in zip(*sets, strict=True)):
+            continue  # the same active set: not alternating
+        keys = np.arange(A[2].shape[0], dtype=np.int64)
+        guess = AS.ActiveSetGuess(len(xa), A[2].shape[0], A[2].shape[0], steps=0)
+        if not (guess.polish(xa, *A, keys, 1e-7) and guess.polish(xb, *B, keys, 1e-7)):
+            continue
+        for prob, x_ref in ((A, xa), (B, xb)):
+            assert guess.solve(*prob, keys, np.full(len(x_ref), 1e3)) == "earlier"
+            np.testing.assert_allclose(guess.x, x_ref, atol=1e-6)
+        found += 1
+        if found == 5:
+            return
+    pytest.fail(f"only {found} alternating pairs of problems")

@@ -233,9 +233,9 @@ class ActiveSetGuess:
     Args:
         n, m: the QP's variables and rows. keys: how many distinct row keys there are.
         tol: the feasibility and multiplier tolerance of the check. steps: the most repairs of a
-            guess one constraint at a time (:func:`refine`), each one factorisation; then as many
-            repairs of all constraints at once (some active sets change by many joint
-            bounds from one tick to the next: the dual Panda's wrists).
+            guess all constraints at once (:func:`refine`; some active sets change by many joint
+            bounds from one tick to the next, as the dual Panda's), each one factorisation; then
+            as many one constraint at a time.
     """
 
     def __init__(self, n: int, m: int, keys: int, tol: float = 1e-9, steps: int = 16):
@@ -244,8 +244,9 @@ class ActiveSetGuess:
         self.box_act = np.zeros(n, dtype=np.int64)
         self._rows, self._box = np.zeros(m, dtype=np.int64), np.zeros(n, dtype=np.int64)
         self._key_act = np.zeros(max(keys, 1), dtype=np.int64)  # by key: LOWER, FREE or UPPER
+        self._key_act2, self._box_act2 = self._key_act.copy(), self.box_act.copy()  # the tick before
         self.x = np.zeros(n)
-        self.known = False  #: a previous active set is held
+        self.known = 0  #: how many previous active sets are held (0, 1 or 2)
         self._compile()
 
     def _compile(self) -> None:
@@ -259,20 +260,24 @@ class ActiveSetGuess:
         carry(rows, np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), box, box)
 
     def solve(self, H, g, C, l, u, lb, ub, keys, start: np.ndarray) -> str | None:
-        """self.x = the QP's optimum if the previous active set (carried to this tick's rows by
-        their keys), or the one ``start`` (n,) (a point outside the feasible set, e.g. the
-        least-squares answer) violates, passes the KKT check after at most ``steps`` repairs one
-        constraint at a time, or else after at most ``steps`` repairs of every constraint at once;
-        returns which guess ("previous", "violated") or None (x undefined)."""
-        for which in ("previous", "violated"):
-            if which == "previous" and not self.known:
-                continue
-            for bulk, steps in ((True, self.steps), (False, self.steps)):
+        """self.x = the QP's optimum if the previous tick's active set, the one of the tick before
+        it (a motion that alternates between two active sets, as tasks with gain 1 against a pair
+        inside d_s make it), both carried to this tick's rows by their keys, or the one ``start``
+        (n,) (a point outside the feasible set, e.g. the least-squares answer) violates, passes
+        the KKT check after at most ``steps`` repairs of every constraint at once (the guesses in
+        that order), or else after at most ``steps`` repairs one constraint at a time; returns
+        which guess ("previous", "earlier", "violated") or None (x undefined)."""
+        for bulk in (True, False):
+            for which in ("previous", "earlier", "violated"):
+                if (which == "previous" and self.known < 1) or (which == "earlier" and self.known < 2):
+                    continue
                 if which == "previous":
                     carry(self._rows, keys, self._key_act, self.box_act, self._box)
+                elif which == "earlier":
+                    carry(self._rows, keys, self._key_act2, self._box_act2, self._box)
                 else:
                     violated_by(start, C, l, u, lb, ub, self._rows, self._box)
-                if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, steps, bulk) >= 0:
+                if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, self.steps, bulk) >= 0:
                     self._keep(keys)
                     return which
         return None
@@ -291,15 +296,16 @@ class ActiveSetGuess:
         return False
 
     def _keep(self, keys) -> None:
+        self._key_act2[:], self._box_act2[:] = self._key_act, self.box_act
         self.row_act[:], self.box_act[:] = self._rows, self._box
         self._key_act[:] = FREE
         for r in np.flatnonzero(keys >= 0):
             self._key_act[keys[r]] = self.row_act[r]
-        self.known = True
+        self.known = min(self.known + 1, 2)
 
     def forget(self) -> None:
         """No active set to carry over (the last tick had none)."""
-        self.known = False
+        self.known = 0
 
 
 @numba.njit(cache=True, error_model="numpy")
