@@ -400,7 +400,7 @@ def ik_markdown(ik: list[dict], date: str) -> list[str]:
              "least-squares velocity meets every row and bound solves no QP; on the others the active sets of the two "
              "previous ticks (or the rows the least-squares velocity violates) are tried first, solved exactly, "
              "repaired at most 16 times all at once and 16 times one constraint at a time, and kept only if they "
-             "pass the KKT conditions (`wbc.kinematic.active_set`); a problem ProxQP then does not solve "
+             "pass the KKT conditions (`wbc.qp.active_set`); a problem ProxQP then does not solve "
              "within its iteration cap goes to DAQP, then to ProxQP's last iterate, and only then to the "
              "least-squares answer clipped to the limits (\"fallback\").",
              "- **mink** (`CollisionAvoidanceLimit`): for each pair within its detection distance d_i, "

@@ -8,7 +8,7 @@ joint velocities v (nv,) for one tick dt.
 - ``mode="qp"`` (with :class:`~wbc.kinematic.SkeletonDamper` or no avoidance): when the
   least-squares velocity already meets every row and bound it is the optimum and no QP is solved
   (status "unconstrained"); else, when the previous tick's active set or the rows and bounds the
-  least-squares velocity violates pass the KKT check of :mod:`wbc.kinematic.active_set` (after at
+  least-squares velocity violates pass the KKT check of :mod:`wbc.qp.active_set` (after at
   most a bounded number of repairs), its exact solution (status "active set (previous)" or
   "active set (violated)"); else ProxQP (dense, built
   once with fixed dimensions and warm-started; :class:`wbc.qp.solvers.ProxQP`) over x = (v, s)
@@ -29,13 +29,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from wbc.checks import check_robot, choice, flag, integer, positive
-from wbc.kinematic.active_set import ActiveSetGuess
 from wbc.kinematic.avoidance import SkeletonDamper, SkeletonRepulsion
-from wbc.kinematic.kernels import accumulate, meets, solve_spd
+from wbc.kinematic.kernels import accumulate, meets
 from wbc.kinematic.limits import VelocityLimits
 from wbc.kinematic.state import KinematicState
 from wbc.kinematic.tasks import KinematicTask
+from wbc.qp.active_set import ActiveSetGuess
 from wbc.qp.solvers import ProxQP, Solver, make_solver
+from wbc.state.kernels import solve_spd
 
 MODES = ("sum", "qp")
 _BIG = 1e20

@@ -158,6 +158,29 @@ def cholesky_solve(L, b, out):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, error_model="numpy")
+def solve_spd(H, b, L, out):  # pragma: no cover - compiled
+    """out = H^-1 b for a symmetric positive definite H (n, n), through its Cholesky factor written
+    into L; returns False (out untouched) if H is not numerically positive definite."""
+    n = H.shape[0]
+    for j in range(n):
+        s = H[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return False
+        L[j, j] = np.sqrt(s)
+        for i in range(j + 1, n):
+            t = H[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / L[j, j]
+        for i in range(j):
+            L[i, j] = 0.0
+    cholesky_solve(L, b, out)
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
 def lower_inverse(L, W):  # pragma: no cover - compiled
     """W's lower triangle = L^-1 for a lower-triangular L (n, n)."""
     n = L.shape[0]

@@ -1,8 +1,9 @@
-"""The velocity QP's answer from a guessed active set, verified by its KKT conditions.
+"""A QP's answer from a guessed active set, verified by its KKT conditions (the velocity mode's QP
+and the torque QP).
 
-Along a trajectory the damper rows and joint bounds that bind change little from one tick to the
-next. Given a guess (which rows sit at their bound l or u, which variables at lb or ub), the
-equality-constrained problem
+Along a trajectory the rows (velocity dampers, barriers, joint rows) and bounds that bind change
+little from one tick to the next. Given a guess (which rows sit at their bound l or u, which
+variables at lb or ub), the equality-constrained problem
 
     min 1/2 x^T H x + g^T x   s.t.  C_A x = b_A,  x_B = their bounds
 
@@ -12,11 +13,13 @@ primal feasible (every row and bound, to ``tol``) and dual feasible (the multipl
 their lower bound >= 0, at their upper bound <= 0, and each bound's multiplier, the reduced
 gradient, of the sign that holds the variable in the box): for a convex QP the KKT conditions are
 sufficient, so an answer from here is the optimum whatever the guess. A guess that fails is
-repaired at most ``steps`` times, each time adding the most violated constraint, else dropping
-the multiplier of the wrong sign (:func:`refine`); the work is bounded by that many
-factorisations of at most n unknowns, and a guess still not right (or with dependent active rows)
-is given up: the controller then asks its QP solver. The guesses are the previous tick's active
-set and the rows and bounds the least-squares velocity violates.
+repaired (:func:`refine`): all violated constraints added, else all multipliers of the wrong sign
+freed, at most ``steps`` times; then, from the guess again, one constraint at a time (the most
+violated, else the most wrong multiplier), at most ``steps`` times; an active row that depends on
+the others is dropped. The work is bounded by that many factorisations of at most n unknowns per
+guess, and a guess still not right is given up: the caller then asks its QP solver. The guesses
+(:class:`ActiveSetGuess`) are the active sets of the two previous ticks and the rows and bounds a
+start point (the caller's unconstrained answer) violates.
 """
 
 from __future__ import annotations
@@ -24,8 +27,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.kinematic.kernels import solve_spd
-from wbc.state.kernels import cholesky_solve
+from wbc.state.kernels import cholesky_solve, solve_spd
 
 LOWER, FREE, UPPER = -1, 0, 1  #: the state of a row or variable in a guess
 
