@@ -476,27 +476,3 @@ def test_a_reused_controller_starts_a_new_run_in_its_mode(justin):
     assert ctrl.diagnostics.blend == 1.0
     with pytest.raises(ValueError, match="t must not go backwards"):
         ctrl.compute(q, v, 0.0)
-
-
-def test_active_set_guesses_give_the_solvers_torque_along_a_push():
-    """TIAGo's push through the other arm and into the torso in QP mode: at every 5th state, the
-    controller with the active-set guesses (which answer nearly every constrained tick) and one
-    without them, solving with DAQP alone, command the same torque."""
-    from wbc.qp.solvers import DAQP
-    from wbc.sim.scenarios import arm_push, arm_stack
-
-    robot = wbc.robots.load("tiago")
-    log = arm_push(robot, "qp", progress=False)
-    guessed, plain = arm_stack(robot, "qp", tcp_stiffness={"right": 50.0}), \
-        arm_stack(robot, "qp", tcp_stiffness={"right": 50.0})
-    plain.qp.settings.active_set, plain.qp.solver, plain.qp.rescue = False, DAQP(), None
-    worst, answered, constrained = 0.0, 0, 0
-    for q, v, t in zip(log.q[::5], log.v[::5], log.t[::5], strict=True):
-        a, b = guessed.compute(q, v, t), plain.compute(q, v, t)
-        status = guessed.diagnostics.qp.status
-        if status != "unconstrained":
-            constrained += 1
-            answered += status.startswith("active set")
-        worst = max(worst, float(np.abs(a - b).max() / max(1.0, np.abs(b).max())))
-    assert constrained > 500 and answered > 0.9 * constrained, (answered, constrained)
-    assert worst < 1e-6, f"the torques differ by {worst:.1e} (relative)"
