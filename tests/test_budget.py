@@ -84,7 +84,7 @@ class GivesUp(ProxQP):
 def test_a_solver_that_gives_up_is_rescued(weak_baxter):
     """A solver that stops at its cap: the rescue solver (DAQP) answers the same problem, with no
     fallback, and takes the next ticks first."""
-    ctrl = reaching_controller(weak_baxter, GivesUp(), qp_settings=QPSettings(active_set=False))
+    ctrl = reaching_controller(weak_baxter, GivesUp())
     infos = run(weak_baxter, ctrl, ticks=50)
     solved = [info for info, _ in infos if info.status != "unconstrained"]
     assert solved and not any(i.fallback for i in solved)
@@ -95,7 +95,7 @@ def test_a_solver_that_gives_up_is_rescued(weak_baxter):
 def test_a_solver_that_gives_up_is_a_recorded_fallback(weak_baxter):
     """Without a rescue solver, a solver that stops at its cap (x None) leaves the tick with the
     saturated summation torque and the reason in the diagnostics; the next ticks go on."""
-    ctrl = reaching_controller(weak_baxter, GivesUp(), qp_settings=QPSettings(active_set=False))
+    ctrl = reaching_controller(weak_baxter, GivesUp())
     ctrl.qp.rescue = None
     infos = run(weak_baxter, ctrl, ticks=50)
     gave_up = [info for info, _ in infos if info.status != "unconstrained"]

@@ -33,11 +33,6 @@ def closing_state(robot, shoulder=0.7, speed=1.5):
     return q, v * speed / np.abs(v).max()
 
 
-def solved(status: str) -> bool:
-    """A status of a solved QP: an active-set guess (KKT-checked), ProxQP, or DAQP at ProxQP's cap."""
-    return status.startswith("active set") or status in ("PROXQP_SOLVED", "PROXQP_MAX_ITER_REACHED: daqp solved")
-
-
 def row_tol(l):
     return 1e-6 * (1.0 + np.abs(l))
 
@@ -112,7 +107,7 @@ def test_qp_meets_its_rows_when_it_must_act(justin, closing):
     tau = ctrl.compute(q, v)
     d = ctrl.diagnostics
     qp, info, nv, P = ctrl.qp, d.qp, justin.nv, ctrl.qp.P
-    assert solved(info.status)
+    assert info.status in ("PROXQP_SOLVED", "PROXQP_MAX_ITER_REACHED: daqp solved")
     assert info.fallback is None and d.fallback is None
     active = qp.pairs.active.copy()
     np.testing.assert_array_equal(active, ctrl.state.pairs.clearance < D_START)
@@ -180,7 +175,7 @@ def test_infeasible_demand_is_relaxed():
     assert soft is not None
     assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= 1.0 * (1 + 1e-9))
     assert d.fallback is None and d.qp.fallback is None
-    assert solved(d.qp.status)  # an active-set guess, ProxQP, or DAQP at its cap
+    assert d.qp.status in ("PROXQP_SOLVED", "PROXQP_MAX_ITER_REACHED: daqp solved")  # ProxQP, or DAQP at its cap
     assert d.qp.slack > 1.0
     assert d.qp.slack == pytest.approx(soft[nv], rel=1e-4)
     lhs = qp.C[:P, :nv] @ tau + d.qp.slack
@@ -210,7 +205,7 @@ def test_joint_row_conflict_is_relaxed_not_failed(joint_row_conflict):
     weak, q, v, tau, ctrl = joint_row_conflict
     d = ctrl.diagnostics
     assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= 3.0 * (1 + 1e-9))
-    assert d.fallback is None and solved(d.qp.status)
+    assert d.fallback is None and d.qp.status in ("PROXQP_SOLVED", "PROXQP_MAX_ITER_REACHED: daqp solved")
     assert d.qp.relaxed and d.qp.joint_slack > 0.05
 
 
@@ -228,7 +223,6 @@ def test_solver_failure_falls_back_to_the_clipped_sum(justin, closing, monkeypat
     again."""
     q, v, tau_sum, tau_ok, _, _ = closing
     ctrl = justin_stack(justin, "qp")
-    ctrl.qp.settings.active_set = False  # the solver's path (an active-set guess would answer)
     rescue, ctrl.qp.rescue = ctrl.qp.rescue, None  # the fallback itself (the rescue solver would answer)
     nan = SolverResult(np.full(justin.nv + 2, np.nan), "PROXQP_SOLVED", 3)
     # Solver.solve(key, H, g, C, l, u, lb, ub) is the one solver call of every backend and level; a
@@ -250,8 +244,7 @@ def test_solver_failure_falls_back_to_the_clipped_sum(justin, closing, monkeypat
 def test_qpsolvers_failure_falls_back(justin, closing, monkeypatch):
     """qpsolvers returning None (its way to say "not solved") falls back as well."""
     q, v, tau_sum, _, _, _ = closing
-    ctrl = wbc.Controller(justin, justin_stack(justin).tasks, mode="qp", qp_solver="qpsolvers:daqp",
-                          qp_settings=QPSettings(active_set=False))
+    ctrl = wbc.Controller(justin, justin_stack(justin).tasks, mode="qp", qp_solver="qpsolvers:daqp")
     ctrl.qp.rescue = None
     monkeypatch.setattr(wbc.qp.solvers.qpsolvers_backend.qpsolvers, "solve_qp", lambda *a, **k: None)
     tau = ctrl.compute(q, v)
@@ -275,8 +268,7 @@ def test_every_backend_gives_the_same_torque(justin, closing, solver):
     without polishing; with M^-1's eigenvalues spread over ~4e3 that allows percent-level torque
     errors, so it is held to 5e-2 relative (observed 2e-2) and its slack is not compared."""
     q, v, _, tau_ref, d_ref, _ = closing
-    ctrl = wbc.Controller(justin, justin_stack(justin).tasks, mode="qp", qp_solver=solver,
-                          qp_settings=QPSettings(active_set=False))  # the backend answers, not a guess
+    ctrl = wbc.Controller(justin, justin_stack(justin).tasks, mode="qp", qp_solver=solver)
     tau = ctrl.compute(q, v)
     d = ctrl.diagnostics
     assert d.fallback is None and d.qp.status != "unconstrained"
@@ -290,7 +282,7 @@ def test_torque_qp_via_justin_stack(justin, closing):
     """Replacing ctrl.qp by a TorqueQP with another solver works like the constructor argument."""
     q, v, _, tau_ref, _, _ = closing
     ctrl = justin_stack(justin, "qp")
-    ctrl.qp = TorqueQP(justin, D_START, solver="qpsolvers:quadprog", settings=QPSettings(active_set=False))
+    ctrl.qp = TorqueQP(justin, D_START, solver="qpsolvers:quadprog")
     tau = ctrl.compute(q, v)
     assert ctrl.qp.solver.name == "qpsolvers:quadprog" and ctrl.diagnostics.qp.status == "solved"
     assert np.abs(tau - tau_ref).max() <= 1e-4 * np.abs(tau_ref).max()

@@ -34,9 +34,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from wbc.checks import flag, integer, positive, scalar
+from wbc.checks import integer, positive, scalar
 from wbc.model.robot import Robot
-from wbc.qp.active_set import ActiveSetGuess
 from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, QPContext, TorqueBounds
 from wbc.qp.solvers import Solver, SolverResult, available_solvers, make_solver
 from wbc.state import State
@@ -61,16 +60,12 @@ class QPSettings:
     closest pairs within their d_start (for skeletons with many pairs, e.g. with external capsules:
     the QP's size then follows the active pairs, not all pairs); budget
     (s): the wall time one tick's QP may take
-    before the diagnostics flag it; active_set: try the guesses of :mod:`wbc.qp.active_set` (the
-    two previous ticks' active sets, the rows tau0 violates; exact, KKT-checked) before the solver,
-    and solve the solver's answer again exactly on its active set (True), or ask the solver on
-    every constrained tick (False).
+    before the diagnostics flag it.
 
     Every field is validated when set (at construction or later), with a ValueError naming
     ``QPSettings.<field>``: k1, k2, band, slack_weight, kq1, kq2, T_v, q_band, a_relax_q and budget
     are finite numbers > 0; margin, a_relax and relaxed_above finite numbers >= 0; joint_rows and
-    pair_rows None or an integer >= 0; active_set a bool. A controller reads its settings when it is
-    built (active_set on every solve).
+    pair_rows None or an integer >= 0. A controller reads its settings when it is built.
     """
 
     k1: float = 12.0
@@ -88,7 +83,6 @@ class QPSettings:
     q_band: float = 0.3
     a_relax_q: float = 1000.0
     budget: float = 1e-3
-    active_set: bool = True
 
     def __setattr__(self, name: str, value) -> None:
         """Every field is checked when set, at construction and after it: a ValueError names
@@ -108,7 +102,7 @@ def _joint_rows(name: str, value) -> int | None:
 _SETTINGS_RULES = {"k1": positive, "k2": positive, "margin": scalar, "band": positive, "a_relax": scalar,
                    "slack_weight": positive, "relaxed_above": scalar, "joint_rows": _joint_rows,
                    "pair_rows": _joint_rows, "kq1": positive, "kq2": positive, "T_v": positive, "q_band": positive,
-                   "a_relax_q": positive, "budget": positive, "active_set": flag}
+                   "a_relax_q": positive, "budget": positive}
 
 
 @dataclass
@@ -206,9 +200,6 @@ RESCUE_TICKS = 100
 #: tolerance (m/s^2) within which level 2 keeps level 1's primary-task acceleration
 PRIORITY_TOL = 1e-4
 
-#: how close (N m, m/s^2) to a bound an entry of a solver's answer counts as at it, for its polish
-POLISH_TOL = 1e-6
-
 
 class TorqueQP:
     """Builds and solves the torque QP of one controller; see the module docstring.
@@ -275,8 +266,6 @@ class TorqueQP:
         self._blocks = [(c, self.G[sl], self.lq[sl], self.uq[sl]) for c in self.constraints
                         for sl in (self.row_slices[c.name],)]
         self._x0 = np.zeros(n)
-        self._start = np.zeros(n)  # (tau0, 0, 0): the point whose violated rows are a guess
-        self._guesses: dict[str, ActiveSetGuess] = {}  # per problem key
         self._warm = False
         self.x = None  #: the last solution (tau, s, sigma), or the torque used on a fallback
 
@@ -294,7 +283,6 @@ class TorqueQP:
         self._try(self.solver, "single", self.H, self.g, self.C, self.l, self.u)
         if self.rescue is not None:
             self._try(self.rescue, "single", self.H, self.g, self.C, self.l, self.u)
-        self._guess("single", self.C)
         self._warm = True
 
     def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> bool:
@@ -335,14 +323,11 @@ class TorqueQP:
         unconstrained = self.assemble(state, tau0, tau_ext)
         limits = self.joints.chosen.copy()
         if unconstrained:
-            for guess in self._guesses.values():
-                guess.forget()
             self.x = self._x0.copy()
             self.x[:nv] = tau0
             return tau0.copy(), QPInfo("unconstrained", 0, 0.0, 0.0, False, _NONE, limits,
                                        time=time.perf_counter() - start)
         self.to_torque(state, tau0)
-        self._start[:nv] = tau0
         if primary is None:
             res = self._call("single", self.H, self.g, self.C, self.l, self.u)
             x, status, iters, iterate = res.x, res.status, res.iterations, res.iterate
@@ -382,33 +367,7 @@ class TorqueQP:
         """The solver on one problem with the box bounds; an exception or a non-finite x is a
         failure. When the solver fails (at its cap, or reporting the always feasible problem
         infeasible), the rescue solver gets the same problem, and the next RESCUE_TICKS problems
-        of that key go to the rescue solver first (a hard stretch rarely lasts one tick). Before
-        them, the active-set guesses of that key (``QPSettings.active_set``); after them, the
-        solver's answer solved exactly on its own active set when that passes the KKT check."""
-        guess = self._guess(key, C)
-        if guess is not None:
-            which = guess.solve(H, g, C, l, u, self.lb, self.ub, guess.keys, self._start)
-            if which is not None:
-                return SolverResult(guess.x.copy(), f"active set ({which})", 0)
-        res = self._solvers(key, H, g, C, l, u)
-        if guess is not None and res.x is not None and guess.polish(res.x, H, g, C, l, u, self.lb, self.ub,
-                                                                    guess.keys, POLISH_TOL):
-            res = SolverResult(guess.x.copy(), res.status, res.iterations)
-        return res
-
-    def _guess(self, key: str, C: np.ndarray) -> ActiveSetGuess | None:
-        """The active-set guesses of problem key (rows C), built on first use; None when
-        ``QPSettings.active_set`` is off."""
-        if not self.settings.active_set:
-            return None
-        guess = self._guesses.get(key)
-        if guess is None or guess.row_act.shape[0] != C.shape[0]:
-            guess = self._guesses[key] = ActiveSetGuess(C.shape[1], C.shape[0], C.shape[0])
-            guess.keys = np.arange(C.shape[0], dtype=np.int64)  # a row stands for the same constraint each tick
-        return guess
-
-    def _solvers(self, key: str, H, g, C, l, u) -> SolverResult:
-        """The solver, and the rescue solver when it fails (:meth:`_call`)."""
+        of that key go to the rescue solver first (a hard stretch rarely lasts one tick)."""
         if self.rescue is not None and self._rescue_left.get(key, 0) > 0:
             self._rescue_left[key] -= 1
             res = self._try(self.rescue, key, H, g, C, l, u)
