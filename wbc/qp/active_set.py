@@ -1,5 +1,5 @@
-"""A QP's answer from a guessed active set, verified by its KKT conditions (the velocity mode's QP
-and the torque QP).
+"""A QP's answer from a guessed active set, verified by its KKT conditions (used by the velocity
+mode's QP, :mod:`wbc.kinematic.controller`).
 
 Along a trajectory the rows (velocity dampers, barriers, joint rows) and bounds that bind change
 little from one tick to the next. Given a guess (which rows sit at their bound l or u, which
