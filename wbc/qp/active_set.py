@@ -39,11 +39,13 @@ OK, SINGULAR, CHANGED = 0, 1, 2  #: kkt_point's verdicts
 def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box, bulk):  # pragma: no cover - compiled
     """x (n,): the KKT point of the guess (row_act (m,), box_act (n,): LOWER, FREE, UPPER), and
     its verdict (returned): OK (primal and dual feasible to tol: the QP's optimum), SINGULAR (more
-    active rows than free variables, or H not positive definite on them), or the change that
-    repairs it most, written in fix (2,) = (index, side): DROP_ROW an active row that depends on
-    the active rows before it (on the free variables), else ADD_ROW / ADD_BOX the most violated
-    row or bound, else DROP_ROW / DROP_BOX the multiplier of the wrong sign that is largest. A
-    variable or row whose bounds coincide takes a multiplier of either sign."""
+    active rows than free variables, or H not positive definite on them), or CHANGED with the
+    repaired guess in new_rows, new_box (equal to row_act, box_act on entry): an active row that
+    depends on the active rows before it (on the free variables) freed; else the violated rows
+    and bounds made active (bulk: all, else the most violated); else the constraints whose
+    multiplier has the wrong sign freed (bulk: all, else the most wrong). A variable or row whose
+    bounds coincide takes a multiplier of either sign. One function: numba compiles each
+    function in about 0.3 s, and this one in 4 s on an empty cache (0.2 s from the cache)."""
     n, m = H.shape[0], C.shape[0]
     free = np.empty(n, dtype=np.int64)
     nf = 0
