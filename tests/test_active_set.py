@@ -190,3 +190,25 @@ def test_an_alternating_active_set_is_found_from_the_tick_before():
         if found == 5:
             return
     pytest.fail(f"only {found} alternating pairs of problems")
+
+
+@QP
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 8))
+def test_cholesky_against_numpy_and_a_dependent_row(seed, n):
+    """wbc.state.kernels.cholesky: numpy's factor for a positive definite matrix; for S = A A^T
+    with row k of A a combination of the rows before it, the first failing column is k."""
+    from wbc.state.kernels import cholesky, solve_spd
+
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(n, n + 2))
+    S = A @ A.T
+    L = np.zeros((n, n))
+    assert cholesky(S, L, 1e-12) == -1
+    np.testing.assert_allclose(L, np.linalg.cholesky(S), rtol=1e-10, atol=1e-12)
+    b, out = rng.normal(size=n), np.zeros(n)
+    assert solve_spd(S, b, np.zeros((n, n)), out)
+    np.testing.assert_allclose(S @ out, b, rtol=1e-8, atol=1e-10)
+    if n >= 2:
+        k = int(rng.integers(1, n))
+        A[k] = rng.normal(size=k) @ A[:k]
+        assert cholesky(A @ A.T, np.zeros((n, n)), 1e-12) == k

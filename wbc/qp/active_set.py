@@ -27,7 +27,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.state.kernels import cholesky_solve, solve_spd
+from wbc.state.kernels import cholesky, cholesky_solve, solve_spd
 
 LOWER, FREE, UPPER = -1, 0, 1  #: the state of a row or variable in a guess
 
@@ -106,19 +106,10 @@ def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box
     lam = np.zeros(k)
     if k:
         Ls = np.zeros((k, k))
-        for j in range(k):  # Cholesky of S; a row that depends on the ones before it is dropped
-            t = S[j, j]
-            for c in range(j):
-                t -= Ls[j, c] * Ls[j, c]
-            if not t > 1e-12 * max(1.0, S[j, j]):
-                new_rows[act[j]] = FREE
-                return CHANGED
-            Ls[j, j] = np.sqrt(t)
-            for i in range(j + 1, k):
-                t = S[i, j]
-                for c in range(j):
-                    t -= Ls[i, c] * Ls[j, c]
-                Ls[i, j] = t / Ls[j, j]
+        j = cholesky(S, Ls, 1e-12)  # a row that depends on the ones before it is dropped
+        if j >= 0:
+            new_rows[act[j]] = FREE
+            return CHANGED
         cholesky_solve(Ls, rhs, lam)
     for a in range(nf):
         s = -z[a]

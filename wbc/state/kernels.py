@@ -158,16 +158,17 @@ def cholesky_solve(L, b, out):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, error_model="numpy")
-def solve_spd(H, b, L, out):  # pragma: no cover - compiled
-    """out = H^-1 b for a symmetric positive definite H (n, n), through its Cholesky factor written
-    into L; returns False (out untouched) if H is not numerically positive definite."""
+def cholesky(H, L, rel):  # pragma: no cover - compiled
+    """L (lower, n x n) = the Cholesky factor of the symmetric H; returns -1, or the first column
+    j whose pivot is not above rel * max(1, H[j, j]) (H is not numerically positive definite
+    there; with rel > 0: its row j depends on the rows before it). L is complete only on -1."""
     n = H.shape[0]
     for j in range(n):
         s = H[j, j]
         for k in range(j):
             s -= L[j, k] * L[j, k]
-        if not s > 0.0:
-            return False
+        if not s > rel * max(1.0, H[j, j]):
+            return j
         L[j, j] = np.sqrt(s)
         for i in range(j + 1, n):
             t = H[i, j]
@@ -176,6 +177,15 @@ def solve_spd(H, b, L, out):  # pragma: no cover - compiled
             L[i, j] = t / L[j, j]
         for i in range(j):
             L[i, j] = 0.0
+    return -1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def solve_spd(H, b, L, out):  # pragma: no cover - compiled
+    """out = H^-1 b for a symmetric positive definite H (n, n), through its Cholesky factor written
+    into L; returns False (out untouched) if H is not numerically positive definite."""
+    if cholesky(H, L, 0.0) >= 0:
+        return False
     cholesky_solve(L, b, out)
     return True
 
