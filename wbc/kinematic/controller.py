@@ -7,14 +7,14 @@ joint velocities v (nv,) for one tick dt.
   least-squares solution plus the summed repulsive velocity, clipped to the limits' box.
 - ``mode="qp"`` (with :class:`~wbc.kinematic.SkeletonDamper` or no avoidance): when the
   least-squares velocity already meets every row and bound it is the optimum and no QP is solved
-  (status "unconstrained"); else, when the previous tick's active set or the rows and bounds the
-  least-squares velocity violates pass the KKT check of :mod:`wbc.qp.active_set` (after at
-  most a bounded number of repairs), its exact solution (status "active set (previous)" or
-  "active set (violated)"); else ProxQP (dense, built
-  once with fixed dimensions and warm-started; :class:`wbc.qp.solvers.ProxQP`) over x = (v, s)
-  with the damper rows
-  G v + s >= l (s >= 0 one slack, weight ``slack_weight``, so that a pair already inside d_s or
-  rows that the limits make infeasible still give an answer) and the limits as box bounds. The
+  (status "unconstrained"); else, when the active set of the previous tick or of the one before
+  it, or the rows and bounds the least-squares velocity violates, passes the KKT check of
+  :mod:`wbc.qp.active_set` (after at most a bounded number of repairs), its exact solution
+  (status "active set (previous)", "(earlier)" or "(violated)"); else ProxQP (dense, built once
+  with fixed dimensions and warm-started; :class:`wbc.qp.solvers.ProxQP`). The QP is over
+  x = (v, s) with the damper rows G v + s >= l (s >= 0 one slack, weight ``slack_weight``, so that
+  a pair already inside d_s or rows that the limits make infeasible still give an answer) and the
+  limits as box bounds. The
   solver's work is bounded (max_iter outer x max_iter_in inner iterations); a problem it does not
   solve goes to the rescue solver (DAQP), then to ProxQP's last iterate if it stopped at its cap,
   and only then to the least-squares velocity (clipped), each recorded in the diagnostics. A
