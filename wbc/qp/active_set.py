@@ -294,8 +294,8 @@ class ActiveSetGuess:
         self._key_act2[:], self._box_act2[:] = self._key_act, self.box_act
         self.row_act[:], self.box_act[:] = self._rows, self._box
         self._key_act[:] = FREE
-        for r in np.flatnonzero(keys >= 0):
-            self._key_act[keys[r]] = self.row_act[r]
+        used = keys >= 0
+        self._key_act[keys[used]] = self.row_act[used]
         self.known = min(self.known + 1, 2)
 
     def forget(self) -> None:
