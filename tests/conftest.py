@@ -1,12 +1,77 @@
+"""Shared fixtures (robots loaded once per session, a State at rest) and a session check that the
+tests write nothing into the checkout (only under pytest's temporary folders)."""
+
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
 import pytest
 import wbc.robots
 
 from wbc.model.urdf import example_robot_data, load_urdf
 
+ROOT = Path(__file__).resolve().parent.parent
+TWO_ARM = Path(__file__).parent / "data" / "two_arm" / "robot.toml"
+# folders and files that running Python, pytest, hypothesis, numba or ruff may create
+CACHES = {".git", ".venv", "__pycache__", ".pytest_cache", ".hypothesis", ".ruff_cache"}
+CACHE_SUFFIXES = (".pyc", ".nbi", ".nbc", ".egg-info")
+UNTRACKED = pytest.StashKey[set]()  # the untracked files when the session started
+
+
+def files_in_checkout() -> set[str] | None:
+    """Every file of the checkout that git does not track, caches left out (None outside a git checkout)."""
+    try:
+        tracked = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    tracked_set = set(tracked.decode().split("\0"))
+    found = set()
+    for folder, dirs, names in os.walk(ROOT):
+        dirs[:] = [d for d in dirs if d not in CACHES and not d.endswith(CACHE_SUFFIXES)]
+        rel = Path(folder).relative_to(ROOT)
+        found |= {str(rel / n) if str(rel) != "." else n for n in names if not n.endswith(CACHE_SUFFIXES)}
+    return found - tracked_set
+
+
+def pytest_sessionstart(session):
+    session.config.stash[UNTRACKED] = files_in_checkout()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Fail the run when a test left a new file in the checkout (set WBC_ALLOW_NEW_FILES=1 to only warn,
+    e.g. while someone else edits the same checkout)."""
+    before = session.config.stash.get(UNTRACKED, None)
+    after = files_in_checkout() if before is not None else None
+    new = sorted(after - before) if after is not None else []
+    if not new:
+        return
+    reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+    message = "tests wrote into the checkout (write under tmp_path instead): " + ", ".join(new)
+    if reporter is not None:
+        reporter.write_line(message, red=True)
+    if os.environ.get("WBC_ALLOW_NEW_FILES") != "1":
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
 
 @pytest.fixture(scope="session")
 def justin():
     return wbc.robots.load("justin")
+
+
+@pytest.fixture(scope="session")
+def two_arm():
+    """The small two-arm robot of tests/data/two_arm (4 revolute joints, 5 capsules, no meshes)."""
+    return wbc.robots.load_spec(TWO_ARM)
+
+
+@pytest.fixture
+def state(justin):
+    """A State of justin at its neutral posture, at rest (each test gets its own)."""
+    st = wbc.State(justin)
+    st.update(justin.neutral(), np.zeros(justin.nv))
+    return st
 
 
 def build_baxter() -> wbc.Robot:
