@@ -2,7 +2,7 @@ PY := .venv/bin/python
 
 .PHONY: demo test test-slow bench docs lint clean
 
-.venv: pyproject.toml
+.venv: pyproject.toml setup.py
 	python3 -m venv .venv
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[dev,docs,robots]"
