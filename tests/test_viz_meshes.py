@@ -101,19 +101,19 @@ def test_baxter_meshes_are_scene_objects(baxter_meshes):
     total = 0
     for go in meshes:
         V, F = mesh_arrays(drawn[go.name])
-        assert 0 < len(F) <= viz.viewer.MESH_TRIANGLES and F.max() < len(V)
+        assert 0 < len(F) <= viz.meshes.MESH_TRIANGLES and F.max() < len(V)
         lo, hi = go.geometry.vertices().min(axis=0), go.geometry.vertices().max(axis=0)
         assert np.all(V >= lo - 1e-6) and np.all(V <= hi + 1e-6)  # in the mesh's own frame and scale
-        if go.geometry.num_tris <= viz.viewer.MESH_TRIANGLES // 2:  # small meshes are sent as loaded
+        if go.geometry.num_tris <= viz.meshes.MESH_TRIANGLES // 2:  # small meshes are sent as loaded
             np.testing.assert_allclose(V, go.geometry.vertices(), atol=1e-6)
             assert len(F) == go.geometry.num_tris
         total += len(F)
-    assert total <= viz.viewer.SCENE_TRIANGLES
+    assert total <= viz.meshes.SCENE_TRIANGLES
     # colours: the URDF's material, else a neutral grey
     colour = {name: c["object"]["materials"][0]["color"] for name, c in objs.items()}
     assert colour["torso_0"] == 0x333333  # <material> rgba 0.2 0.2 0.2
     assert colour["left_upper_shoulder_0"] == 0x801A1A  # darkred 0.5 0.1 0.1
-    assert colour["left_gripper_base_link_0"] == viz.viewer.NEUTRAL_GREY  # no material in the URDF
+    assert colour["left_gripper_base_link_0"] == viz.scene.NEUTRAL_GREY  # no material in the URDF
 
 
 @pytest.mark.parametrize("name", ["baxter_meshes", "talos"])
@@ -159,15 +159,15 @@ def test_mirrored_meshes_are_wound_outwards(talos):
 
 
 def test_decimation_keeps_the_shape_and_its_winding():
-    V, F = viz.viewer._capsule_mesh(0.1, 0.2, n=240)  # 240 around, 60 rings per cap: 29 k triangles
+    V, F = viz.meshes.capsule_mesh(0.1, 0.2, n=240)  # 240 around, 60 rings per cap: 29 k triangles
     assert len(F) > 20_000
     volume = signed_volume(V, F)
     assert volume == pytest.approx(np.pi * 0.1**2 * 0.4 + 4 / 3 * np.pi * 0.1**3, rel=1e-2)
-    Vd, Fd = viz.viewer.decimate_mesh(V, F, 2_000)
+    Vd, Fd = viz.decimate_mesh(V, F, 2_000)
     assert 500 < len(Fd) <= 2_000 and Fd.max() < len(Vd)
     assert signed_volume(Vd, Fd) == pytest.approx(volume, rel=0.1)
     assert np.all(Vd >= V.min(axis=0) - 1e-12) and np.all(Vd <= V.max(axis=0) + 1e-12)
-    Vs, Fs = viz.viewer.decimate_mesh(V, F, len(F))  # small enough: unchanged
+    Vs, Fs = viz.decimate_mesh(V, F, len(F))  # small enough: unchanged
     assert np.array_equal(Vs, V) and np.array_equal(Fs, F)
 
 
@@ -250,7 +250,7 @@ def neutral_points(robot, scene) -> np.ndarray:
 
 def test_camera_fits_the_robot(justin, baxter_meshes):
     fov = meshcat_default_fov()
-    assert fov == viz.viewer.CAMERA_FOV == 75.0
+    assert fov == viz.scene.CAMERA_FOV == 75.0
     small = wbc.robots.load_spec(Path(__file__).parent / "data" / "two_arm" / "robot.toml")  # capsules only
     fits = {}
     for name, robot in (("justin", justin), ("baxter", baxter_meshes), ("two_arm", small)):

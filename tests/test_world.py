@@ -214,7 +214,7 @@ def test_replay_draws_the_externals_and_moves_the_moving_ones(moving):
     colours = {p.split("/")[2]: c["object"]["materials"][0]["color"] for p, c in objects.items()
                if p.startswith("/externals/") and p.endswith("/body/mesh")}
     assert set(colours) == set(log.external_names)
-    assert colours["hand"] == viz.viewer.MOVING_COLOUR and colours["table_0"] == viz.viewer.STATIC_COLOUR
+    assert colours["hand"] == viz.scene.MOVING_COLOUR and colours["table_0"] == viz.scene.STATIC_COLOUR
     assert not any(p.startswith("/skeleton/hand") or p.startswith("/skeleton/table") for p in objects)
     anim = next(c for c in cmds if c["type"] == "set_animation")
     tracks = {a["path"]: a for a in anim["animations"]}
