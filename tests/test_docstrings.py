@@ -14,7 +14,9 @@ MODULES = ["wbc.collision.geometry", "wbc.collision.kernels", "wbc.collision.pai
            "wbc.qp.problem", "wbc.qp.constraints.base", "wbc.qp.constraints.pairs", "wbc.qp.constraints.joints",
            "wbc.qp.constraints.torque", "wbc.qp.solvers", "wbc.qp.solvers.base", "wbc.qp.solvers.proxqp",
            "wbc.qp.solvers.qpsolvers_backend", "wbc.control.priority", "wbc.control.controller",
-           "wbc.sim.simulator", "wbc.sim.scenarios", "wbc.sim.report", "wbc.viz.viewer", "wbc.cli", "wbc.checks",
+           "wbc.sim.simulator", "wbc.sim.scenarios", "wbc.sim.report", "wbc.viz.meshes", "wbc.viz.scene",
+           "wbc.viz.html", "wbc.viz.server", "wbc.viz.live", "wbc.model.fit.capsule", "wbc.model.fit.link_points",
+           "wbc.model.fit.split", "wbc.cli", "wbc.checks",
            "wbc.robots", "wbc.tasks.base", "wbc.tasks.gravity", "wbc.tasks.cartesian_impedance",
            "wbc.tasks.joint_posture", "wbc.tasks.skeleton_avoidance"]
 
