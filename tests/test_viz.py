@@ -20,6 +20,16 @@ import wbc
 from wbc import cli, viz
 
 
+@pytest.fixture(scope="module", autouse=True)
+def no_server_left():
+    """Every meshcat server a test of this module starts is stopped by the test itself."""
+    yield
+    left = list(viz.server._SERVERS)
+    for proc in left:
+        viz.stop_server(proc)
+    assert not left, f"meshcat servers left running: {[proc.pid for proc in left]}"
+
+
 @pytest.fixture(scope="module")
 def short_log(justin):
     return wbc.scenarios.experiment2("sum", duration=1.5, robot=justin)
