@@ -66,9 +66,10 @@ def two_arm():
     return wbc.robots.load_spec(TWO_ARM)
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")
 def state(justin):
-    """A State of justin at its neutral posture, at rest (each test gets its own)."""
+    """A State of justin, at its neutral posture and at rest when a module starts (its tests update it;
+    module scope, so that hypothesis tests may take it)."""
     st = wbc.State(justin)
     st.update(justin.neutral(), np.zeros(justin.nv))
     return st

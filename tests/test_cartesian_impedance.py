@@ -1,19 +1,15 @@
 """wbc.tasks.CartesianImpedance: potential gradient, a numpy/pinocchio reference, passivity, targets, errors."""
 
+from functools import partial
+
 import numpy as np
 import pinocchio as pin
 import pytest
+from fd import gradient
 from wbc.tasks import CartesianImpedance
-
-import wbc
 
 FRAME = "left_tcp"
 K6 = np.array([300.0, 500.0, 800.0, 20.0, 5.0, 40.0])
-
-
-@pytest.fixture(scope="module")
-def state(justin):
-    return wbc.State(justin)
 
 
 def frame_pose(robot, q, frame=FRAME):
@@ -61,14 +57,12 @@ def potential(task, state, q):
                                 dict(stiffness=400.0)], ids=["six", "three+three", "scalar"])
 def test_torque_at_rest_is_minus_the_potential_gradient(justin, state, kw):
     rng = np.random.default_rng(20)
-    eps = 1e-6
     for _ in range(3):
         q = justin.random_configuration(rng)
         task = CartesianImpedance(justin, FRAME, target=offset_target(justin, q, rng), damping_ratio=0.8, **kw)
         state.update(q, np.zeros(justin.nv), 0.0)
         tau = task.torque(state)
-        fd = np.array([-(potential(task, state, q + eps * e) - potential(task, state, q - eps * e)) / (2 * eps)
-                       for e in np.eye(justin.nv)])
+        fd = -gradient(partial(potential, task, state), justin, q)
         assert np.abs(tau).max() > 1.0  # the target is away: a real torque
         np.testing.assert_allclose(tau, fd, rtol=0, atol=1e-5 * np.abs(tau).max())
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from fd import gradient
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
@@ -22,11 +23,6 @@ SHAPES = ("linear", "hyperbolic", "exponential")
 BAND = 0.2
 URDF = Path(__file__).parent / "data" / "mobile_arm.urdf"
 FD_EPS = 1e-6
-
-
-@pytest.fixture(scope="module")
-def state(justin):
-    return wbc.State(justin)
 
 
 @pytest.fixture(scope="module")
@@ -118,9 +114,7 @@ def potential(task, st, q):
 
 def fd_torque(task, st, q, eps=FD_EPS):
     """-dU/dv_j by central differences along each velocity coordinate (robot.integrate)."""
-    r = task.robot
-    return np.array([-(potential(task, st, r.integrate(q, eps * e)) - potential(task, st, r.integrate(q, -eps * e)))
-                     / (2 * eps) for e in np.eye(r.nv)])
+    return -gradient(lambda x: potential(task, st, x), task.robot, q, eps)
 
 
 def inside_configuration(robot, rng, margin=1.05 * BAND):

@@ -3,14 +3,8 @@
 import numpy as np
 import pinocchio as pin
 import pytest
+from fd import gradient
 from wbc.tasks import JointPosture
-
-import wbc
-
-
-@pytest.fixture(scope="module")
-def state(justin):
-    return wbc.State(justin)
 
 
 def mass_matrix(robot, q):
@@ -103,8 +97,7 @@ def test_torque_at_rest_is_minus_the_potential_gradient(justin, state):
 
     state.update(q, zero, 0.0)
     tau = task.torque(state)
-    eps = 1e-6
-    fd = np.array([-(U(q + eps * e) - U(q - eps * e)) / (2 * eps) for e in np.eye(justin.nv)])
+    fd = -gradient(U, justin, q)
     np.testing.assert_allclose(tau, fd, rtol=0, atol=1e-5 * np.abs(tau).max())
 
 
