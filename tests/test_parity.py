@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from fd import jacobian
 
 import wbc
 from wbc.geometry import closest_points
@@ -267,8 +268,15 @@ def test_pair_jacobian_through_the_mimic_joint(mobile_arm):
     fin = sk.index("finger")
     rows = [k for k in range(len(sk.pairs)) if sk.pair_index[k, 0] == fin or sk.pair_index[k, 1] == fin]
     assert rows
-    eps = 1e-6
     d = m.createData()
+
+    def body_point(j, local):
+        """The world position (3,) of a point fixed on joint j's body, as a function of q."""
+        def at(q):
+            pin.forwardKinematics(m, d, robot.full(q))
+            return d.oMi[j].act(local)
+        return at
+
     for q, v in samples(robot, range(3)):
         st.update(q, v)
         r = st.pairs.copy()
@@ -277,17 +285,7 @@ def test_pair_jacobian_through_the_mimic_joint(mobile_arm):
             x, J = (r.pa[k], r.Ja[k]) if on_a else (r.pb[k], r.Jb[k])
             j = int(sk.joint[fin])
             pin.forwardKinematics(m, d, robot.full(q))
-            local = d.oMi[j].actInv(x)
-            fd = np.zeros((3, robot.nv))
-            for c in range(robot.nv):
-                dv = np.zeros(robot.nv)
-                dv[c] = eps
-                pin.forwardKinematics(m, d, robot.full(robot.integrate(q, dv)))
-                plus = d.oMi[j].act(local)
-                pin.forwardKinematics(m, d, robot.full(robot.integrate(q, -dv)))
-                minus = d.oMi[j].act(local)
-                fd[:, c] = (plus - minus) / (2 * eps)
-            close(J, fd, 1e-8)
+            close(J, jacobian(body_point(j, d.oMi[j].actInv(x)), robot, q), 1e-8)
             assert np.abs(J[:, robot.joint_index("elbow")]).max() > 1e-3
 
 
