@@ -6,21 +6,23 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from wbc.checks import check_robot, check_same_robot, positive, scalar, string
+from wbc.checks import check_same_robot, positive, scalar, string
+from wbc.collision import shapes
 from wbc.collision.pairs import PairEvaluator, PairResult
 from wbc.collision.repulsion import (
+    C_SAT,
     CUSTOM,
-    HYPERBOLIC,
-    SHAPES,
+    D1,
+    D_START,
+    MAX_FORCE,
+    PARAMS,
     CustomShape,
-    avoidance,
+    K,
     check_custom_shape,
-    pair_values,
-    saturation_clearance,
-    shape_values,
+    kernels,
 )
 from wbc.control.priority import EPS, MU, segment_arms
-from wbc.model.robot import Robot
+from wbc.model.robot import Robot, check_robot
 from wbc.state import State
 
 from .base import Task
@@ -67,9 +69,13 @@ class SkeletonAvoidance(Task):
     Args:
         robot: the robot; its skeleton gives the pairs.
         d_start: clearance (m) below which a pair repels; the paper uses 0.30 m.
-        shape: "linear", "hyperbolic", "exponential", a :class:`wbc.collision.repulsion.CustomShape`, or a
-            tuple (h, potential) of vectorised callables of the clearance.
-        stiffness: k of the built-in shapes: N/m for linear and exponential, N m for hyperbolic.
+        shape: the name of a registered torque shape (``wbc.collision.shapes.names()``: "linear",
+            "hyperbolic", "exponential" and the user's, compiled), a
+            :class:`wbc.collision.repulsion.CustomShape`, or a tuple (h, potential) of vectorised
+            callables of the clearance (Python, evaluated before the kernel).
+        stiffness: k of the registered shape, in its unit (``wbc.collision.shapes.get(shape).unit``:
+            N/m for linear and exponential, N m for hyperbolic); with a CustomShape, N/m (it then
+            applies only to the pairs of externals with a registered shape).
         damping: c_a = c_b (N s/m) along the normal; None means critical damping, 2 zeta
             sqrt(kappa m) with m the effective mass of the collision point along the normal and
             kappa = -dh/dc the shape's local stiffness.
@@ -123,15 +129,18 @@ class SkeletonAvoidance(Task):
         if not self._d1 < self._d_start:
             raise ValueError(f"d1 must be < d_start = {self._d_start}, got {d1!r}")
         self.custom: CustomShape | None = None
+        refused = (f"shape must be one of {list(shapes.names())} (wbc.collision.shapes.names()), a CustomShape or "
+                   f"(h, potential), got {shape!r}")
         if isinstance(shape, str):
-            if shape not in SHAPES:
-                raise ValueError(f"shape must be one of {SHAPES} or a CustomShape / (h, potential), got {shape!r}")
-            self._shape, self._code = shape, SHAPES.index(shape)
+            if shape not in shapes.names():
+                raise ValueError(refused)
+            registered = shapes.get(shape)
+            self._shape, self._code, self._unit = shape, registered.code, registered.unit
         else:
             if isinstance(shape, tuple) and len(shape) == 2 and all(callable(f) for f in shape):
                 shape = CustomShape(*shape)
             if not isinstance(shape, CustomShape):
-                raise ValueError(f"shape must be one of {SHAPES} or a CustomShape / (h, potential), got {shape!r}")
+                raise ValueError(refused)
             try:
                 check_custom_shape(shape, self._d_start)
             except ValueError:
@@ -140,7 +149,7 @@ class SkeletonAvoidance(Task):
                 raise ValueError(f"shape: h or potential raised {type(exc).__name__}: {exc} when called with an "
                                  "array of clearances (they must be vectorised: array in, same-shape array out)") \
                     from None
-            self._shape, self.custom, self._code = "custom", shape, CUSTOM
+            self._shape, self.custom, self._code, self._unit = "custom", shape, CUSTOM, "N/m"
         sk = robot.skeleton
         P = len(sk.pairs)
         seg_arm = segment_arms(robot)
@@ -159,8 +168,8 @@ class SkeletonAvoidance(Task):
         self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with clearance < their d_start
         self._pair_shapes(sk)
         self._given = np.zeros((3, P))
-        self._params = np.zeros(10)
-        self._pair_params = np.zeros((P, 10))
+        self._params = np.zeros(PARAMS)
+        self._pair_params = np.zeros((P, PARAMS))
         self._gains = {"stiffness": 0.0, "max_force": 0.0, "damping": -1.0, "damping_ratio": 0.0,
                        "extra_damping": 1.0, "extra_damping_band": 1.0, "damping_ramp": 1.0}
         self.stiffness = stiffness
@@ -170,6 +179,7 @@ class SkeletonAvoidance(Task):
         self.extra_damping = extra_damping
         self.extra_damping_band = extra_damping_band
         self.damping_ramp = 0.2 * self._d_start if damping_ramp is None else damping_ramp
+        self._check_user_shapes()
         self._constants = (self._pair_code, self._pair_params, self._given, np.zeros(len(sk.segments)), sk.velocity)
         self._outputs = (self.h, self.forces, self.active)
         self._evaluator: PairEvaluator | None = None
@@ -188,20 +198,30 @@ class SkeletonAvoidance(Task):
         for p, ext in sk.pair_externals():
             where = f"external {ext.name!r}"
             if ext.shape is not None:
-                self._pair_code[p] = SHAPES.index(ext.shape)
+                self._pair_code[p] = shapes.get(ext.shape, what=f"{where}: shape").code
             elif self.custom is not None and ext.d_start is not None and ext.d_start != self._d_start:
                 raise ValueError(f"{where} sets d_start = {ext.d_start} but the avoidance's shape is custom (made for "
                                  f"d_start = {self._d_start}): give the external a built-in shape too")
             if ext.d_start is not None:
                 self.pair_d_start[p] = ext.d_start
                 self._pair_d1[p] = ext.d_start / 3
-            own_units = self._code == HYPERBOLIC
+            unit = shapes.at(self._pair_code[p]).unit if self._pair_code[p] != CUSTOM else self._unit
             if ext.stiffness is not None:
                 self._pair_k[p] = ext.stiffness
-            elif self._pair_code[p] != self._code and (self._pair_code[p] == HYPERBOLIC) != own_units:
-                raise ValueError(f"{where}: its shape {ext.shape!r} takes its stiffness in other units than the "
-                                 f"avoidance's {self._shape!r} (N m for hyperbolic, N/m otherwise): give "
-                                 "External(..., stiffness=...)")
+            elif unit != self._unit:
+                raise ValueError(f"{where}: its shape {ext.shape!r} takes its stiffness in other units ({unit}) than "
+                                 f"the avoidance's {self._shape!r} ({self._unit}): give External(..., stiffness=...)")
+        user = sorted({int(c) for c in self._pair_code if c != CUSTOM and not shapes.at(c).builtin})
+        #: the compiled kernels for these pairs' shapes (the module's cached ones when all are built in)
+        self._avoidance, self._pair_kernel, self._shape_kernel = kernels(tuple(shapes.at(c) for c in user))
+
+    def _check_user_shapes(self) -> None:
+        """Check every registered user shape of the pairs at its pair's k, d_start and d1."""
+        rows = self._pair_params
+        for p in np.unique(rows[:, [K, D_START, D1]], axis=0, return_index=True)[1]:
+            code = self._pair_code[p]
+            if code != CUSTOM and not shapes.at(code).builtin:
+                shapes.at(code).check(rows[p, K], rows[p, D_START], rows[p, D1])
 
     @property
     def d_start(self) -> float:
@@ -216,27 +236,27 @@ class SkeletonAvoidance(Task):
 
     @property
     def shape(self) -> str:
-        """"linear", "hyperbolic", "exponential" or "custom"; fixed."""
+        """The registered shape's name (``wbc.collision.shapes.names()``) or "custom"; fixed."""
         return self._shape
 
     def _set_gain(self, name: str, value: float) -> None:
         self._gains[name] = value
         g = self._gains
-        c_sat = -np.inf if self.custom is not None else float(
-            saturation_clearance(self._code, g["stiffness"], self._d_start, self._d1, g["max_force"]))
+        c_sat = -np.inf if self.custom is not None else shapes.at(self._code).saturation_clearance(
+            g["stiffness"], self._d_start, self._d1, g["max_force"])
         self._params[:] = (g["stiffness"], self._d_start, self._d1, g["max_force"], c_sat, g["damping"],
                            g["damping_ratio"], g["extra_damping"], g["extra_damping_band"], g["damping_ramp"])
         rows = self._pair_params
         rows[:] = self._params
-        rows[:, 0] = np.where(np.isnan(self._pair_k), g["stiffness"], self._pair_k)
-        rows[:, 1], rows[:, 2] = self.pair_d_start, self._pair_d1
-        for p in np.flatnonzero((self._pair_code != self._code) | (rows[:, 0] != g["stiffness"])
-                                | (rows[:, 1] != self._d_start)):
+        rows[:, K] = np.where(np.isnan(self._pair_k), g["stiffness"], self._pair_k)
+        rows[:, D_START], rows[:, D1] = self.pair_d_start, self._pair_d1
+        for p in np.flatnonzero((self._pair_code != self._code) | (rows[:, K] != g["stiffness"])
+                                | (rows[:, D_START] != self._d_start)):
             if self._pair_code[p] != CUSTOM:
-                rows[p, 4] = saturation_clearance(self._pair_code[p], rows[p, 0], rows[p, 1], rows[p, 2],
-                                                  g["max_force"])
+                rows[p, C_SAT] = shapes.at(self._pair_code[p]).saturation_clearance(
+                    rows[p, K], rows[p, D_START], rows[p, D1], g["max_force"])
 
-    stiffness = _Gain(positive, "k of the built-in shapes (N/m for linear and exponential, N m for hyperbolic), > 0.")
+    stiffness = _Gain(positive, "k of the shape, in its unit (wbc.collision.shapes.get(shape).unit), > 0.")
     max_force = _Gain(positive, "Saturation of h (N), > 0.")
     damping = _Gain(_damping, "c_a = c_b (N s/m) along the normal, or None for critical damping.")
     damping_ratio = _Gain(scalar, "zeta of the default damping, >= 0.")
@@ -260,13 +280,13 @@ class SkeletonAvoidance(Task):
         if self.custom is not None:
             return self.custom.evaluate(c, self.d_start)
         p = self._params
-        return shape_values(self._code, c, p[0], p[1], p[2], p[3], p[4])
+        return self._shape_kernel(self._code, c, p[K], p[D_START], p[D1], p[MAX_FORCE], p[C_SAT])
 
     def pair_values(self, clearance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(h, U, kappa) (pairs,) of each pair's own shape at its clearance (pairs,) (m)."""
         c = np.ascontiguousarray(clearance, dtype=float)
         given = self.custom.evaluate(c, self._d_start) if self.custom is not None else self._given
-        return pair_values(self._pair_code, c, self._pair_params, np.ascontiguousarray(given))
+        return self._pair_kernel(self._pair_code, c, self._pair_params, np.ascontiguousarray(given))
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """tau_c of eq. (20) into out (N m); returns U_c,tot (J), eq. (14)."""
@@ -278,8 +298,8 @@ class SkeletonAvoidance(Task):
         if self._bound is not state:  # a State's arrays keep their identity: bind them once
             self._bound, ev = state, state.evaluator
             self._head = (ev.scalars, ev.points, ev.jacobians, ev.pair_index, state.v, state.L, state.L_inv_diag,
-                          state._rate, *self._constants)
-        return avoidance(*self._head, out, *self._outputs)
+                          state.damping_rate, *self._constants)
+        return self._avoidance(*self._head, out, *self._outputs)
 
     def evaluate(self, q: np.ndarray) -> PairResult:
         """Every pair at configuration q (nv,): names, witness points, d, clearance d - d0, ..."""

@@ -12,6 +12,7 @@ from obstacles import beside, flight
 from wbc.tasks import SkeletonAvoidance
 
 import wbc
+from wbc.collision.config import PairConfig
 from wbc.collision.pairs import PairEvaluator
 from wbc.collision.repulsion import smoothstep
 from wbc.qp.constraints import pairs as pair_constraint
@@ -75,7 +76,8 @@ def test_add_external_refuses_bad_input():
     ({"a": (0, 0)}, r"a must be 3 finite numbers"),
     ({"b": (0, 0, np.nan)}, r"b must be 3 finite numbers"),
     ({"d_start": -0.1}, r"d_start must be finite and > 0"),
-    ({"shape": "cubic"}, r"shape must be one of \['linear', 'hyperbolic', 'exponential'\] or None"),
+    ({"shape": "cubic"}, r"shape must be one of \['linear', 'hyperbolic', 'exponential'.*\] "
+                         r"\(wbc.collision.shapes.names\(\)\) or None"),
     ({"stiffness": 0.0}, r"stiffness must be finite and > 0"),
     ({"max_acceleration": -1.0}, r"max_acceleration must be >= 0"),
     ({"velocity_cutoff": 0.0}, r"velocity_cutoff must be finite and > 0"),
@@ -206,7 +208,7 @@ def test_per_pair_d_start_and_shape_are_used():
     c_far, c_near = pr.clearance[k_far], pr.clearance[k_near]
     assert 0.30 < c_far < 0.5 and c_near < 0.30
     assert sca.active[k_far] and sca.active[k_near]
-    assert ctrl.state.evaluator.cutoff[k_far] == 0.5 and ctrl.state.evaluator.cutoff[k_near] == D_START
+    assert ctrl.pair_config.jacobian_cutoff[k_far] == 0.5 and ctrl.pair_config.jacobian_cutoff[k_near] == D_START
     assert np.abs(pr.grad[k_far]).max() > 0
     np.testing.assert_allclose(sca.h[k_far], 80.0 * (0.5 - c_far), rtol=1e-12)  # linear part, c > d1
     np.testing.assert_allclose(sca.h[k_near], 200.0 * (D_START - c_near), rtol=1e-12)
@@ -282,7 +284,7 @@ def test_barrier_bounds_the_obstacle_acceleration():
     robot, ext, _ = obstacle_scene(gap=0.05, max_acceleration=7.5)
     ext.set(ext.a, ext.b, (0.0, 0.0, -0.5), (0.0, 0.0, -0.5))
     k = external_rows(robot)
-    barriers = PairBarriers(robot, D_START)
+    barriers = PairBarriers(robot, PairConfig.from_distances(len(robot.skeleton.pairs), [D_START]))
     np.testing.assert_array_equal(barriers.a_obstacle[k], 7.5)
     np.testing.assert_array_equal(np.delete(barriers.a_obstacle, k), 0.0)
     q, v = robot.neutral(), np.zeros(robot.nv)

@@ -1,12 +1,25 @@
 """Repulsion shapes h(c) and their potentials (eq. 14-17): exact integrals, saturation, continuity."""
 
+import numba
 import numpy as np
 import pytest
 from wbc.tasks import SkeletonAvoidance
 
+import wbc
+from wbc.collision import shapes as registry
 from wbc.collision.repulsion import CustomShape, check_custom_shape
 
 D_START = 0.30
+
+
+@numba.njit
+def quadratic(c, k, d_start, d1):
+    """h = k (d_start - c)^2 (N), k in N/m^2: a user's compiled shape."""
+    x = d_start - c
+    return k * x * x, k * x * x * x / 3.0, 2.0 * k * x
+
+
+QUADRATIC = registry.register("test_quadratic", quadratic, "N/m^2")
 
 
 def shapes(justin):
@@ -82,3 +95,77 @@ def test_custom_shape_is_checked(justin):
         SkeletonAvoidance(justin, D_START, shape=(lambda c: 1.0 + 0 * c, lambda c: D_START - c))
     with pytest.raises(ValueError, match=">= 0"):
         SkeletonAvoidance(justin, D_START, shape=(lambda c: c - D_START, lambda c: -0.5 * (c - D_START) ** 2))
+
+
+def test_the_registry_lists_every_shape_with_its_unit():
+    assert registry.names()[:3] == ("linear", "hyperbolic", "exponential") and "test_quadratic" in registry.names()
+    assert registry.names("velocity")[:2] == ("hyperbolic", "linear")
+    assert [registry.get(n).unit for n in ("linear", "hyperbolic", "exponential")] == ["N/m", "N m", "N/m"]
+    assert registry.get("linear", "velocity").unit == "m/s" and registry.get("linear").builtin
+    assert not QUADRATIC.builtin and registry.at(QUADRATIC.code) is QUADRATIC
+    with pytest.raises(ValueError, match=r"shape must be one of \['linear', 'hyperbolic', 'exponential'"):
+        registry.get("cubic")
+    with pytest.raises(ValueError, match=r"already registered"):
+        registry.register("linear", quadratic, "N/m")
+    with pytest.raises(ValueError, match=r"function must be compiled with numba.njit"):
+        registry.register("python", quadratic.py_func, "N/m")
+    with pytest.raises(ValueError, match=r"mode must be one of \['torque', 'velocity'\]"):
+        registry.register("other", quadratic, "N/m", mode="position")
+    with pytest.raises(ValueError, match=r"unit must be a non-empty string"):
+        registry.register("other", quadratic, "")
+
+
+def test_bisected_saturation_matches_the_closed_forms():
+    for name, k in (("linear", 200.0), ("hyperbolic", 2.0), ("exponential", 200.0)):
+        shape = registry.get(name)
+        bisected = registry.Shape(name, "torque", shape.code, shape.function, shape.unit)
+        for max_force in (10.0, 60.0, 400.0):
+            assert bisected.saturation_clearance(k, D_START, 0.1, max_force) == pytest.approx(
+                shape.saturation_clearance(k, D_START, 0.1, max_force), abs=1e-12)
+    assert QUADRATIC.saturation_clearance(2000.0, D_START, 0.1, 1e9) == pytest.approx(D_START - np.sqrt(5e5))
+
+
+def test_a_registered_shape_runs_in_the_kernel_as_its_python_twin(justin):
+    """The compiled user shape inside the kernel gives the torque and potential of the same shape
+    given as Python callables (CustomShape, evaluated before the kernel), saturation included."""
+    q = justin.neutral()
+    q[justin.joint_index("left_arm_1")] += 0.55
+    q[justin.joint_index("right_arm_1")] -= 0.55
+    k, max_force = 2000.0, 40.0
+    c_sat = QUADRATIC.saturation_clearance(k, D_START, D_START / 3, max_force)
+    assert c_sat == pytest.approx(D_START - np.sqrt(max_force / k), abs=1e-12)
+
+    def h(c):
+        return np.where(c >= c_sat, k * (D_START - c) ** 2, max_force)
+
+    def U(c):
+        return np.where(c >= c_sat, k * (D_START - c) ** 3 / 3,
+                        k * (D_START - c_sat) ** 3 / 3 + max_force * (c_sat - c))
+
+    def kappa(c):
+        return 2 * k * (D_START - np.maximum(c, c_sat))
+
+    compiled = SkeletonAvoidance(justin, D_START, "test_quadratic", stiffness=k, max_force=max_force)
+    twin = SkeletonAvoidance(justin, D_START, CustomShape(h, U, kappa), max_force=max_force)
+    assert compiled.shape == "test_quadratic"
+    c = np.linspace(-0.05, 0.35, 41)
+    for a, b in zip(compiled.shape_values(c), twin.shape_values(c), strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+    state = wbc.State(justin)
+    state.update(q, 0.1 * np.ones(justin.nv))
+    tau_c, tau_t = np.zeros(justin.nv), np.zeros(justin.nv)
+    U_c, U_t = compiled.compute(state, tau_c), twin.compute(state, tau_t)
+    assert compiled.active.any() and np.abs(tau_c).max() > 1.0
+    np.testing.assert_allclose(tau_c, tau_t, rtol=1e-12, atol=1e-10)
+    assert U_c == pytest.approx(U_t, rel=1e-12) and compiled.potential(q) == pytest.approx(U_c, rel=1e-12)
+
+
+def test_a_registered_shape_is_checked_at_its_pairs_parameters(justin):
+    @numba.njit
+    def wrong(c, k, d_start, d1):
+        x = d_start - c
+        return k * x, k * x * x, k  # U is twice the integral of h
+
+    registry.register("test_wrong", wrong, "N/m")
+    with pytest.raises(ValueError, match=r"shape 'test_wrong': U is not the integral of h"):
+        SkeletonAvoidance(justin, D_START, "test_wrong")

@@ -104,7 +104,7 @@ def test_evaluate_and_potential_by_configuration(justin):
 
 @pytest.mark.parametrize("kwargs, message", [
     ({"d_start": 0.0}, "d_start must be finite and > 0"),
-    ({"shape": "cubic"}, r"shape must be one of \('linear', 'hyperbolic', 'exponential'\)"),
+    ({"shape": "cubic"}, r"shape must be one of \['linear', 'hyperbolic', 'exponential'.*\] \(wbc.collision.shapes"),
     ({"stiffness": -1.0}, "stiffness must be finite and > 0"),
     ({"damping": -2.0}, "damping must be finite and >= 0"),
     ({"max_force": float("inf")}, "max_force must be finite and > 0"),

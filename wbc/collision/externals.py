@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from wbc.checks import positive, string, vector
-from wbc.collision.repulsion import SHAPES
+from wbc.collision import shapes
 
 #: the frame an external segment is attached to in the robot's model (pinocchio's world frame)
 WORLD_FRAME = "universe"
@@ -42,8 +42,10 @@ class External:
         radius: capsule radius (m), > 0.
         d_start: the clearance (m) below which its pairs repel (a head or torso wants more than a
             forearm); None: the avoidance task's d_start.
-        shape: "linear", "hyperbolic" or "exponential" for its pairs; None: the task's shape.
-        stiffness: k of that shape (N/m, or N m for hyperbolic); None: the task's stiffness.
+        shape: the name of a registered torque shape for its pairs (``wbc.collision.shapes.names()``:
+            the built-in ones and the user's, compiled); None: the task's shape.
+        stiffness: k of that shape, in its unit (``wbc.collision.shapes.get(shape).unit``); None: the
+            task's stiffness (refused by the task when the units differ).
         max_acceleration: bound (m/s^2) on the obstacle's unknown acceleration along the normal,
             used by the QP barrier's prediction of c-ddot.
         velocity_cutoff: cut-off (Hz) of the filter on estimated velocities (module docstring).
@@ -60,8 +62,9 @@ class External:
         self._vel = np.zeros((2, 3))  #: (2, 3) their velocities (m/s); a view too
         self.radius = positive("radius", radius)
         self.d_start = None if d_start is None else positive("d_start", d_start)
-        if shape is not None and shape not in SHAPES:
-            raise ValueError(f"shape must be one of {list(SHAPES)} or None, got {shape!r}")
+        if shape is not None and shape not in shapes.names():
+            raise ValueError(f"shape must be one of {list(shapes.names())} (wbc.collision.shapes.names()) or None, "
+                             f"got {shape!r}")
         self.shape = shape
         self.stiffness = None if stiffness is None else positive("stiffness", stiffness)
         self.max_acceleration = float(vector("max_acceleration", [max_acceleration], 1)[0])

@@ -3,12 +3,10 @@
 A shape h(c) gives the magnitude of the repulsion as a function of the clearance c = d - d0 (the
 gap between the capsule surfaces; the paper writes h(d_min, d0, d_start)); the force is zero for
 c >= d_start. Its potential is U(c) = int_c^inf h (eq. 14 with the sign that makes U >= 0 and
-f = -dU/dp, eq. 15). Built-in shapes, each with its exact potential:
-
-- ``"linear"`` (eq. 16-17): h = k (d_start - c); k in N/m.
-- ``"hyperbolic"``: h = k (1/c - 1/d_start), unbounded as c -> 0; k in N m.
-- ``"exponential"``: linear for d1 <= c < d_start and k L exp((d1 - c)/L) below d1, L = d_start - d1,
-  so that h and its slope are continuous at d1; k in N/m.
+f = -dU/dp, eq. 15). The shapes, built-in and registered ones, each with its exact potential and
+the unit of its stiffness, are those of the registry :mod:`wbc.collision.shapes`
+(``wbc.collision.shapes.names()``); a :class:`CustomShape` of Python callables is the slower
+alternative, evaluated before the kernel (code CUSTOM).
 
 Every shape saturates at ``max_force`` (N): below the clearance where h would exceed it, h stays at
 max_force and U grows linearly, so the force is finite for any clearance, penetration included.
@@ -16,16 +14,34 @@ max_force and U grows linearly, so the force is finite for any clearance, penetr
 
 from __future__ import annotations
 
+import types
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cache
 
 import numba
 import numpy as np
 
-from wbc.state.kernels import inverse_quadratic
+from wbc.collision import shapes
+from wbc.collision.shapes import (
+    exponential,
+    exponential_saturation,
+    hyperbolic,
+    hyperbolic_saturation,
+    linear,
+    linear_saturation,
+)
+from wbc.linalg import inverse_quadratic
 
-SHAPES = ("linear", "hyperbolic", "exponential")
+#: the built-in torque shapes, codes 0, 1, 2 (the registry, :func:`wbc.collision.shapes.names`, adds the user's)
+SHAPES = shapes.names(shapes.TORQUE)
 LINEAR, HYPERBOLIC, EXPONENTIAL, CUSTOM = 0, 1, 2, -1
+
+#: the columns of the kernels' per-pair parameters, params (P, PARAMS): stiffness k (the shape's unit),
+#: d_start (m), d1 (m), max_force (N), c_sat (m), damping (N s/m, < 0: critical), zeta, extra
+#: damping factor, extra-damping band (m), damping ramp (m)
+K, D_START, D1, MAX_FORCE, C_SAT, DAMPING, ZETA, EXTRA, EXTRA_BAND, RAMP = range(10)
+PARAMS = 10
 
 
 @dataclass(frozen=True)
@@ -75,37 +91,29 @@ def check_custom_shape(shape: CustomShape, d_start: float, name: str = "shape") 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def _raw(code, c, k, d_start, d1):  # pragma: no cover - compiled
-    """(h, U, -dh/dc) of the unsaturated shape at clearance c < d_start."""
+    """(h, U, -dh/dc) of the unsaturated built-in shape at clearance c < d_start."""
     if code == LINEAR:
-        x = d_start - c
-        return k * x, 0.5 * k * x * x, k
+        return linear(c, k, d_start, d1)
     if code == HYPERBOLIC:
-        return k * (1.0 / c - 1.0 / d_start), k * (np.log(d_start / c) - (d_start - c) / d_start), k / (c * c)
-    L = d_start - d1
-    if c >= d1:
-        x = d_start - c
-        return k * x, 0.5 * k * x * x, k
-    e = np.exp((d1 - c) / L)
-    return k * L * e, 0.5 * k * L * L + k * L * L * (e - 1.0), k * e
+        return hyperbolic(c, k, d_start, d1)
+    return exponential(c, k, d_start, d1)
 
 
 @numba.njit(cache=True, error_model="numpy")
 def saturation_clearance(code, k, d_start, d1, max_force):  # pragma: no cover - compiled
-    """The clearance below which h would exceed max_force."""
+    """The clearance below which the built-in shape's h would exceed max_force."""
     if code == LINEAR:
-        return d_start - max_force / k
+        return linear_saturation(k, d_start, d1, max_force)
     if code == HYPERBOLIC:
-        return 1.0 / (max_force / k + 1.0 / d_start)
-    L = d_start - d1
-    if max_force <= k * L:
-        return d_start - max_force / k
-    return d1 - L * np.log(max_force / (k * L))
+        return hyperbolic_saturation(k, d_start, d1, max_force)
+    return exponential_saturation(k, d_start, d1, max_force)
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def shape_value(code, c, k, d_start, d1, max_force, c_sat):  # pragma: no cover - compiled
-    """(h, U, kappa) of a built-in shape at clearance c: force magnitude (N), potential (J) and
-    the stiffness -dh/dc (N/m) used for the default damping (taken at c_sat when saturated)."""
+    """(h, U, kappa) of a built-in shape (of any registered one in :func:`kernels`) at clearance c:
+    force magnitude (N), potential (J) and the stiffness -dh/dc (N/m) used for the default damping
+    (taken at c_sat when saturated)."""
     if c >= d_start:
         return 0.0, 0.0, 0.0
     if c >= c_sat:
@@ -150,9 +158,10 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
     its segment (paper II-C): the factor is 1 + (extra - 1) smoothstep((c - c_min) / extra_band),
     c_min the smallest active clearance on that segment, so it too changes continuously when the
     closest pair changes.
-    code (P,): each pair's shape (LINEAR, HYPERBOLIC, EXPONENTIAL or CUSTOM); params (P, 10): each
-    pair's k, d_start, d1, max_force, c_sat, damping, zeta, extra, extra_band, ramp; given: (3, P)
-    h, U, kappa of a custom shape (code CUSTOM), seg_min: (segments,) scratch. The pairs come as
+    code (P,): each pair's shape (its registry code, :mod:`wbc.collision.shapes`, or CUSTOM); params
+    (P, PARAMS): each pair's parameters, columns K, D_START, D1, MAX_FORCE, C_SAT, DAMPING, ZETA,
+    EXTRA, EXTRA_BAND, RAMP; given: (3, P) h, U, kappa of a :class:`CustomShape` (code CUSTOM),
+    seg_min: (segments,) scratch. The pairs come as
     the evaluator's arrays grouped by shape (scalars: sa, sb, d, clearance; points: pa, pb, normal;
     jacobians: Ja, Jb; pair_index: pair_a, pair_b, see
     :func:`wbc.collision.kernels.evaluate_pairs`). Returns the total potential U_c,tot (J); writes
@@ -165,7 +174,7 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
     tau[:] = 0.0
     seg_min[:] = np.inf
     for p in range(P):
-        active[p] = clearance[p] < params[p, 1]
+        active[p] = clearance[p] < params[p, D_START]
         if active[p]:
             seg_min[pair_a[p]] = min(seg_min[pair_a[p]], clearance[p])
             seg_min[pair_b[p]] = min(seg_min[pair_b[p]], clearance[p])
@@ -181,8 +190,10 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
             fa[p] = 0.0
             fb[p] = 0.0
             continue
-        k, d_start, d1, max_force, c_sat = params[p, 0], params[p, 1], params[p, 2], params[p, 3], params[p, 4]
-        damping, zeta, extra, extra_band, ramp = params[p, 5], params[p, 6], params[p, 7], params[p, 8], params[p, 9]
+        k, d_start, d1, max_force, c_sat = params[p, K], params[p, D_START], params[p, D1], params[p, MAX_FORCE], \
+            params[p, C_SAT]
+        damping, zeta, extra = params[p, DAMPING], params[p, ZETA], params[p, EXTRA]
+        extra_band, ramp = params[p, EXTRA_BAND], params[p, RAMP]
         c = clearance[p]
         if code[p] == CUSTOM:
             h, U, kappa = given[0, p], given[1, p], given[2, p]
@@ -222,7 +233,7 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
 
 @numba.njit(cache=True, error_model="numpy")
 def pair_values(code, c, params, given):  # pragma: no cover - compiled
-    """(h, U, kappa) arrays (P,) of every pair's shape (code (P,), params (P, 10) as in
+    """(h, U, kappa) arrays (P,) of every pair's shape (code (P,), params (P, PARAMS) as in
     :func:`avoidance`; given (3, P) for custom-shaped pairs) at its clearance c (P,)."""
     P = c.shape[0]
     h = np.zeros(P)
@@ -232,8 +243,8 @@ def pair_values(code, c, params, given):  # pragma: no cover - compiled
         if code[p] == CUSTOM:
             h[p], U[p], kappa[p] = given[0, p], given[1, p], given[2, p]
         else:
-            h[p], U[p], kappa[p] = shape_value(code[p], c[p], params[p, 0], params[p, 1], params[p, 2],
-                                               params[p, 3], params[p, 4])
+            h[p], U[p], kappa[p] = shape_value(code[p], c[p], params[p, K], params[p, D_START], params[p, D1],
+                                               params[p, MAX_FORCE], params[p, C_SAT])
     return h, U, kappa
 
 
@@ -246,3 +257,49 @@ def shape_values(code, c, k, d_start, d1, max_force, c_sat):  # pragma: no cover
     for i in range(c.shape[0]):
         h[i], U[i], kappa[i] = shape_value(code, c[i], k, d_start, d1, max_force, c_sat)
     return h, U, kappa
+
+
+@numba.njit(error_model="numpy", no_cpython_wrapper=True)
+def _saturated(function, c, k, d_start, d1, max_force, c_sat):  # pragma: no cover - compiled
+    """:func:`shape_value` of a registered shape's compiled function."""
+    if c >= d_start:
+        return 0.0, 0.0, 0.0
+    if c >= c_sat:
+        return function(c, k, d_start, d1)
+    h_s, U_s, kappa_s = function(c_sat, k, d_start, d1)
+    return max_force, U_s + max_force * (c_sat - c), kappa_s
+
+
+def _link(previous, shape: shapes.Shape):
+    """shape_value for shape's code, previous for the others."""
+    function, code = shape.function, shape.code
+
+    @numba.njit(error_model="numpy", no_cpython_wrapper=True)
+    def value(cd, c, k, d_start, d1, max_force, c_sat):  # pragma: no cover - compiled
+        if cd == code:
+            return _saturated(function, c, k, d_start, d1, max_force, c_sat)
+        return previous(cd, c, k, d_start, d1, max_force, c_sat)
+
+    return value
+
+
+def _recompiled(kernel, **bindings):
+    """kernel's Python code compiled again (not cached) with some of its globals bound otherwise."""
+    f = kernel.py_func
+    options = {k: v for k, v in kernel.targetoptions.items() if k not in ("cache", "nopython")}
+    return numba.njit(**options)(types.FunctionType(f.__code__, {**f.__globals__, **bindings}, f.__name__,
+                                                    f.__defaults__, f.__closure__))
+
+
+@cache
+def kernels(user: tuple[shapes.Shape, ...] = ()) -> tuple[Callable, Callable, Callable]:
+    """(avoidance, pair_values, shape_values) for pairs whose codes include the registered shapes
+    ``user`` (:func:`wbc.collision.shapes.user_shapes`): the cached kernels of this module when
+    there are none, else the same code compiled once per process with those shapes' functions
+    inside (no Python between the kernel and a user's shape)."""
+    if not user:
+        return avoidance, pair_values, shape_values
+    value = shape_value
+    for shape in user:
+        value = _link(value, shape)
+    return tuple(_recompiled(k, shape_value=value) for k in (avoidance, pair_values, shape_values))
