@@ -6,7 +6,7 @@ synthetic robot of 64 segments (4 chains of 16 revolute joints, pairs: all minus
 neighbours) with 20 externals spread through its workspace, every pair's d_start 0.30 m. Scene
 "B, generated d_start": the same robot and externals, the robot's own pairs at d_start 0.10 m
 (what ``wbc skeleton`` generates for real robots, see robots/*/robot.toml) and the externals'
-pairs at 0.30 m. Each pair's d_start is also its Jacobian cut-off (``PairEvaluator.cutoff``).
+pairs at 0.30 m. Each pair's d_start is also its Jacobian cut-off (``PairEvaluator.config.jacobian_cutoff``).
 For each, random configurations within the limits, every moving external displaced by a few
 millimetres before every call (its velocity given), and in the same loop, in alternating order:
 ``PairEvaluator.evaluate_kinematics(X, J)`` (endpoints, closest points of every pair, Jacobians
@@ -32,6 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import stats  # noqa: E402
 
 import wbc  # noqa: E402
+from wbc.collision.config import PairConfig  # noqa: E402
 from wbc.collision.kernels import (  # noqa: E402
     closest_all,
     closest_of,
@@ -41,8 +42,9 @@ from wbc.collision.kernels import (  # noqa: E402
     point_jacobian,
     segment_endpoints,
 )
+from wbc.collision.layout import CLEARANCE, DISTANCE, NORMAL, PA, PB, SA, SB, SIDE_A, SIDE_B  # noqa: E402
 from wbc.collision.pairs import PairEvaluator  # noqa: E402
-from wbc.state.views import copy_placements, placements  # noqa: E402
+from wbc.model.views import copy_placements, placements  # noqa: E402
 
 D_START = 0.30  #: the d_start (m) of every pair, the paper's; also the Jacobian cut-off
 D_START_GENERATED = 0.10  #: the d_start (m) `wbc skeleton` writes for a robot's own pairs (robots/*/robot.toml)
@@ -154,33 +156,34 @@ def _closest_params(a1, a2, b1, b2):
 
 @numba.njit
 def _stage_endpoints(X, seg_joint, local_ends, ends):
-    segment_endpoints(X, seg_joint, local_ends[0], local_ends[1], ends[0], ends[1])
+    segment_endpoints(X, seg_joint, local_ends[SIDE_A], local_ends[SIDE_B], ends[SIDE_A], ends[SIDE_B])
 
 
 @numba.njit
 def _stage_closest(ends, pair_index, r_sum, points, scalars):
-    closest_all(ends[0], ends[1], pair_index[0], pair_index[1], r_sum, points[0], points[1], scalars[0], scalars[1],
-                scalars[2], scalars[3], points[2])
+    closest_all(ends[SIDE_A], ends[SIDE_B], pair_index[SIDE_A], pair_index[SIDE_B], r_sum, points[PA], points[PB],
+                scalars[SA], scalars[SB], scalars[DISTANCE], scalars[CLEARANCE], points[NORMAL])
 
 
 @numba.njit
 def _stage_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index, points, scalars, cutoff, jacobians,
                      grad, filled):
-    pair_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index[0], pair_index[1], points[0],
-                   points[1], points[2], scalars[3], cutoff, jacobians[0], jacobians[1], grad, filled)
+    pair_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index[SIDE_A], pair_index[SIDE_B],
+                   points[PA], points[PB], points[NORMAL], scalars[CLEARANCE], cutoff, jacobians[SIDE_A],
+                   jacobians[SIDE_B], grad, filled)
 
 
 @numba.njit
 def _dense_jacobians(J, support, seg_joint, pair_index, points, filled, S_k, S_j, S_v, Ja, Jb, grad):
     """The check: for the pairs filled, the Jacobians over every coupling triplet (point_jacobian
     with the joint's support row), grad = n^T (Ja - Jb); zero for the others."""
-    pa, pb, n = points[0], points[1], points[2]
+    pa, pb, n = points[PA], points[PB], points[NORMAL]
     for p in range(pair_index.shape[1]):
         if not filled[p]:
             Ja[p], Jb[p], grad[p] = 0.0, 0.0, 0.0
             continue
-        point_jacobian(J, support[seg_joint[pair_index[0, p]]], pa[p], S_k, S_j, S_v, Ja[p])
-        point_jacobian(J, support[seg_joint[pair_index[1, p]]], pb[p], S_k, S_j, S_v, Jb[p])
+        point_jacobian(J, support[seg_joint[pair_index[SIDE_A, p]]], pa[p], S_k, S_j, S_v, Ja[p])
+        point_jacobian(J, support[seg_joint[pair_index[SIDE_B, p]]], pb[p], S_k, S_j, S_v, Jb[p])
         for col in range(grad.shape[1]):
             grad[p, col] = (n[p, 0] * (Ja[p, 0, col] - Jb[p, 0, col]) + n[p, 1] * (Ja[p, 1, col] - Jb[p, 1, col])
                             + n[p, 2] * (Ja[p, 2, col] - Jb[p, 2, col]))
@@ -192,14 +195,14 @@ def _culled_closest(ends, pair_index, r_sum, cutoff, sphere, pa, pb, bound):
     closest points (closest_of) only for the pairs whose lower bound on the clearance,
     |c_a - c_b| - h_a - h_b - r_a - r_b, is below their cut-off; bound (pairs,) gets that lower
     bound for the others. Returns the number of pairs computed exactly."""
-    A, B = ends[0], ends[1]
+    A, B = ends[SIDE_A], ends[SIDE_B]
     for s in range(A.shape[0]):
         hx, hy, hz = 0.5 * (B[s, 0] - A[s, 0]), 0.5 * (B[s, 1] - A[s, 1]), 0.5 * (B[s, 2] - A[s, 2])
         sphere[s, 0], sphere[s, 1], sphere[s, 2] = A[s, 0] + hx, A[s, 1] + hy, A[s, 2] + hz
         sphere[s, 3] = np.sqrt(hx * hx + hy * hy + hz * hz)
     exact = 0
     for p in range(pair_index.shape[1]):
-        i, j = pair_index[0, p], pair_index[1, p]
+        i, j = pair_index[SIDE_A, p], pair_index[SIDE_B, p]
         reach = cutoff[p] + r_sum[p] + sphere[i, 3] + sphere[j, 3]
         ex, ey, ez = sphere[i, 0] - sphere[j, 0], sphere[i, 1] - sphere[j, 1], sphere[i, 2] - sphere[j, 2]
         c2 = ex * ex + ey * ey + ez * ez
@@ -235,9 +238,10 @@ def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_config
     robot's own pairs at robot_d_start (m), the external pairs at their externals' d_start."""
     rng = np.random.default_rng(seed)
     model, sk = robot.model, robot.skeleton
-    cut = _cutoffs(robot, robot_d_start)
-    ev = PairEvaluator(robot, "analytic", jacobian_cutoff=cut)  # ev.cutoff: each pair's d_start
-    co = PairEvaluator(robot, "coal", jacobian_cutoff=cut)
+    pairs = PairConfig.from_distances(len(sk.pairs), [_cutoffs(robot, robot_d_start)])
+    cut = pairs.jacobian_cutoff  # each pair's d_start
+    ev = PairEvaluator(robot, "analytic", pairs)
+    co = PairEvaluator(robot, "coal", pairs)
     gmodel, gdata = co._gmodel, co._gdata
     data = model.createData()
     pin.computeJointJacobians(model, data, pin.neutral(model))
@@ -269,8 +273,8 @@ def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_config
         "endpoints": lambda: _stage_endpoints(X, ev.seg_joint, ev.local_ends, ev.ends),
         "closest": lambda: _stage_closest(ev.ends, ev.pair_index, ev.r_sum, ev.points, ev.scalars),
         "jacobians": lambda: _stage_jacobians(data.J, *ev.supports, ev.seg_joint, ev.pair_index, ev.points,
-                                              ev.scalars, ev.cutoff, ev.jacobians, ev.result.grad, ev.filled),
-        "culled_closest": lambda: _culled_closest(ev.ends, ev.pair_index, ev.r_sum, ev.cutoff, sphere, pa2, pb2, bound),
+                                              ev.scalars, cut, ev.jacobians, ev.result.grad, ev.filled),
+        "culled_closest": lambda: _culled_closest(ev.ends, ev.pair_index, ev.r_sum, cut, sphere, pa2, pb2, bound),
     }
     n = n_configs * repeat
     samples = {k: np.empty(n) for k in (*fns, *stages)}

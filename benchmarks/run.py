@@ -281,7 +281,7 @@ def externals_markdown(ext: list[dict], date: str) -> list[str]:
              f"pair's d_start, and Jacobian cut-off, is {bench_externals.D_START:.2f} m. Scene \"B, generated "
              "d_start\": the same robot and capsules, the robot's own pairs at "
              f"{bench_externals.D_START_GENERATED:.2f} m (what `wbc skeleton` writes for the shipped robots, "
-             f"`robots/*/robot.toml`), the external pairs at {bench_externals.D_START:.2f} m (`PairEvaluator.cutoff` "
+             f"`robots/*/robot.toml`), the external pairs at {bench_externals.D_START:.2f} m (`PairEvaluator.config.jacobian_cutoff` "
              "per pair). Random configurations within the limits, a new one every call (so the pairs within "
              "their cut-off change far more from call to call than along a trajectory); before every call each "
              "moving external is displaced by up to 5 mm (`External.set` with velocities), outside the timed "
@@ -400,7 +400,7 @@ def ik_markdown(ik: list[dict], date: str) -> list[str]:
              "least-squares velocity meets every row and bound solves no QP; on the others the active sets of the two "
              "previous ticks (or the rows the least-squares velocity violates) are tried first, solved exactly, "
              "repaired at most 16 times all at once and 16 times one constraint at a time, and kept only if they "
-             "pass the KKT conditions (`wbc.qp.active_set`); a problem ProxQP then does not solve "
+             "pass the KKT conditions (`wbc.kinematic.active_set`); a problem ProxQP then does not solve "
              "within its iteration cap goes to DAQP, then to ProxQP's last iterate, and only then to the "
              "least-squares answer clipped to the limits (\"fallback\").",
              "- **mink** (`CollisionAvoidanceLimit`): for each pair within its detection distance d_i, "

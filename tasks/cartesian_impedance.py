@@ -8,11 +8,11 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_robot, check_same_robot, nonnegative, read_only, scalar, string
+from wbc.checks import check_same_robot, nonnegative, read_only, scalar, string
 from wbc.control.priority import EPS
-from wbc.model.robot import Robot
+from wbc.linalg import inverse_quadratic
+from wbc.model.robot import Robot, check_robot
 from wbc.state import State
-from wbc.state.kernels import inverse_quadratic
 
 from .base import Task
 
@@ -146,7 +146,7 @@ class CartesianImpedance(Task):
         fs = state.frame(self.frame_id)
         Re = np.dot(RdT, fs.R, out=self._Re)
         return impedance_torque(fs.R, fs.p, fs.J, pd, _log3(Re), _Jlog3(Re), self._gains, state.L, state.L_inv_diag,
-                                state.v, state._rate, out)
+                                state.v, state.damping_rate, out)
 
 
 def _check_pose(what: str, M: pin.SE3) -> None:
@@ -162,7 +162,7 @@ def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau):  # pragma
     """tau = J^T (f, m) of :class:`CartesianImpedance` (written into tau) from the frame's pose
     (R, p), its Jacobian J (6, nv), the target position pd, the orientation error eo = log3(R_d^T R)
     and Jl = Jlog3(R_d^T R), the gains (Kp (3), Kr (3), zeta), with M = L L^T (Ld = 1 / diag(L));
-    each axis's damping is at most rate[0] m_i (State.max_damping_rate). Returns U (J)."""
+    each axis's damping is at most rate[0] m_i (rate: State.damping_rate). Returns U (J)."""
     nv = v.shape[0]
     zeta = gains[6]  # Kp = gains[0:3], Kr = gains[3:6]
     w = np.empty(6)  # the wrench (f, m), world axes, before damping

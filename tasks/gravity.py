@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.checks import check_robot, check_same_robot, string
-from wbc.model.robot import Robot
+from wbc.checks import check_same_robot, string
+from wbc.model.robot import Robot, check_robot
 from wbc.state import State
 
 from .base import Task

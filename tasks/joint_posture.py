@@ -7,9 +7,9 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from wbc.checks import check_robot, check_same_robot, nonnegative, read_only, string
+from wbc.checks import check_same_robot, nonnegative, read_only, string
 from wbc.control.priority import EPS
-from wbc.model.robot import Robot
+from wbc.model.robot import Robot, check_robot
 from wbc.state import State
 
 from .base import Task
@@ -103,16 +103,16 @@ class JointPosture(Task):
             check_same_robot(self, state)
         if self.robot.euclidean:  # q (-) q_ref = q - q_ref, formed in the kernel
             return posture_torque(state.q, self._q_ref, state.v, self.joints, self._K, self._D, self._critical,
-                                  state.M, state.Minv_diag, state._rate, out)
+                                  state.M, state.Minv_diag, state.damping_rate, out)
         e = self.robot.difference(self._q_ref, state.q)
         return posture_torque(e, self._zero, state.v, self.joints, self._K, self._D, self._critical, state.M,
-                              state.Minv_diag, state._rate, out)
+                              state.Minv_diag, state.damping_rate, out)
 
 
 @numba.njit(cache=True, error_model="numpy")
 def posture_torque(q, q_ref, v, joints, K, D, critical, M, minv_diag, rate, out):  # pragma: no cover - compiled
     """out = -K e - D v on the joints with e = q - q_ref (nv,) (D_i = 2 sqrt(K_i M_ii) if critical),
-    D_i capped at rate[0] / (M^-1)_ii (minv_diag = diag(M^-1); State.max_damping_rate); returns U."""
+    D_i capped at rate[0] / (M^-1)_ii (minv_diag = diag(M^-1); rate: State.damping_rate); returns U."""
     out[:] = 0.0
     U = 0.0
     for n in range(joints.shape[0]):

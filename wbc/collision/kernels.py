@@ -1,12 +1,12 @@
 """Compiled per-pair work of the skeleton algorithm (paper sec. II-B).
 
 One call evaluates every pair: segment endpoints in the world, closest points (the algorithm of
-:func:`wbc.collision.geometry.closest_points`, which is the reference these kernels are tested against),
+:func:`wbc.geometry.closest_points`, which is the reference these kernels are tested against),
 distances, normals and the Jacobians of the collision points (eq. 9). Python never loops over pairs.
 
 The kinematics come from pinocchio: ``X`` (njoints, 12) are the joint placements ``data.oMi`` in
 pinocchio's memory layout (rotation column-major, then translation; see
-:func:`wbc.state.views.placements`), ``J`` (6, model.nv) is ``data.J``, the world joint Jacobians
+:func:`wbc.model.views.placements`), ``J`` (6, model.nv) is ``data.J``, the world joint Jacobians
 (column k: the spatial velocity of joint k's motion at the world origin, linear part first). The
 Jacobian of a point p fixed on joint i is ``J[:3, k] + J[3:, k] x p`` over the columns k that
 support joint i. Jacobians are returned in the robot's independent coordinates: the model column
@@ -18,7 +18,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.collision.geometry import PARALLEL_EPS, POINT_EPS
+from wbc.collision.layout import CLEARANCE, DISTANCE, NORMAL, PA, PB, SA, SB, SIDE_A, SIDE_B
+from wbc.geometry import PARALLEL_EPS, POINT_EPS
 
 #: Distance (m) below which the normal (pa - pb) / d is undefined and the fallback is used.
 DEGENERATE_DISTANCE = 1e-12
@@ -47,7 +48,7 @@ def inverse_square(x):  # pragma: no cover - compiled
 def closest_of(rx, ry, rz, dax, day, daz, dbx, dby, dbz, aa, bb, inv_aa, inv_bb):  # pragma: no cover - compiled
     """(sa, sb) of the closest points of segments a1 + s da, b1 + t db, s, t in [0, 1], given
     r = a1 - b1, da and db as scalars, aa = |da|^2, bb = |db|^2 and their inverses (0 for a
-    point: :func:`inverse_square`): the minimum of :func:`wbc.collision.geometry.closest_points`.
+    point: :func:`inverse_square`): the minimum of :func:`wbc.geometry.closest_points`.
 
     Non-parallel segments have one closest pair (the squared distance is strictly convex in
     (s, t)), found in one pass: s of the common normal (cross products, accurate for nearly
@@ -290,17 +291,17 @@ def evaluate_pairs(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_
                    points, scalars, jacobians, grad, filled):  # pragma: no cover
     """Everything of eq. (1)-(9) for all pairs, in one call, from pinocchio's placements X and
     joint Jacobians J, into the arrays of a :class:`wbc.collision.pairs.PairEvaluator` (grouped
-    by shape: pair_index = (pair_a, pair_b), local_ends = (seg_a, seg_b), ends = (end_a, end_b),
-    points = (pa, pb, normal), scalars = (sa, sb, d, clearance), jacobians = (Ja, Jb); sup_*: the
-    joints' supports with the coupling, :func:`support_lists`; cutoff and filled (pairs,): see
+    by shape, read through the names of :mod:`wbc.collision.layout`; sup_*: the joints' supports
+    with the coupling, :func:`support_lists`; cutoff and filled (pairs,): see
     :func:`pair_jacobians`); returns the index of the pair with the smallest clearance (-1
     without pairs)."""
-    segment_endpoints(X, seg_joint, local_ends[0], local_ends[1], ends[0], ends[1])
-    closest_all(ends[0], ends[1], pair_index[0], pair_index[1], r_sum, points[0], points[1], scalars[0], scalars[1],
-                scalars[2], scalars[3], points[2])
-    pair_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index[0], pair_index[1], points[0],
-                   points[1], points[2], scalars[3], cutoff, jacobians[0], jacobians[1], grad, filled)
-    return closest_pair(scalars[3])
+    segment_endpoints(X, seg_joint, local_ends[SIDE_A], local_ends[SIDE_B], ends[SIDE_A], ends[SIDE_B])
+    closest_all(ends[SIDE_A], ends[SIDE_B], pair_index[SIDE_A], pair_index[SIDE_B], r_sum, points[PA], points[PB],
+                scalars[SA], scalars[SB], scalars[DISTANCE], scalars[CLEARANCE], points[NORMAL])
+    pair_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index[SIDE_A], pair_index[SIDE_B],
+                   points[PA], points[PB], points[NORMAL], scalars[CLEARANCE], cutoff, jacobians[SIDE_A],
+                   jacobians[SIDE_B], grad, filled)
+    return closest_pair(scalars[CLEARANCE])
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)

@@ -2,7 +2,7 @@
 
 Two backends behind one interface:
 
-- ``"analytic"``: the closest-point algorithm of :mod:`wbc.collision.geometry` for all pairs in
+- ``"analytic"``: the closest-point algorithm of :mod:`wbc.geometry` for all pairs in
   one compiled call (:mod:`wbc.collision.kernels`).
 - ``"coal"``: a pinocchio GeometryModel of capsules and ``computeDistances`` with coal.
 
@@ -23,8 +23,11 @@ import numba
 import numpy as np
 import pinocchio as pin
 
+from wbc.collision.config import PairConfig
 from wbc.collision.kernels import DEGENERATE_DISTANCE, evaluate_pairs, fallback_normal, pair_jacobians, support_lists
+from wbc.collision.layout import CLEARANCE, DISTANCE, NORMAL, PA, PB, SA, SB, SIDE_A, SIDE_B
 from wbc.model.robot import Robot
+from wbc.model.views import copy_placements, placements
 
 BACKENDS = ("analytic", "coal")
 
@@ -51,7 +54,7 @@ class PairResult:
         normal: (P, 3) unit vector from pb to pa; when d < 1e-12 m, the fallback of
             :func:`wbc.collision.kernels.fallback_normal` (common normal of the two segments).
         Ja, Jb: (P, 3, nv) world linear Jacobians of the body-fixed points at pa and pb, eq. (9)
-            (zero for pairs beyond the evaluator's jacobian_cutoff).
+            (zero for pairs beyond their jacobian_cutoff, :class:`wbc.collision.config.PairConfig`).
         grad: (P, nv) gradient of d with respect to q, n^T (Ja - Jb).
     """
 
@@ -69,8 +72,9 @@ class PairResult:
 
     def copy(self) -> PairResult:
         """A deep copy (arrays included)."""
-        return PairResult(list(self.names), *(getattr(self, f).copy() for f in
-                          ("pa", "pb", "sa", "sb", "d", "clearance", "normal", "Ja", "Jb", "grad")))
+        return PairResult(names=list(self.names), pa=self.pa.copy(), pb=self.pb.copy(), sa=self.sa.copy(),
+                          sb=self.sb.copy(), d=self.d.copy(), clearance=self.clearance.copy(),
+                          normal=self.normal.copy(), Ja=self.Ja.copy(), Jb=self.Jb.copy(), grad=self.grad.copy())
 
 
 class PairEvaluator:
@@ -82,21 +86,22 @@ class PairEvaluator:
     Args:
         robot: the robot.
         backend: "analytic" or "coal".
-        jacobian_cutoff: Jacobians (Ja, Jb, grad) are computed for the pairs with clearance below
-            this (m), one number or one per pair, and are zero for the others; the controller sets
-            it per pair to the largest d_start its avoidance tasks give the pair. Default: every pair.
+        pairs: the :class:`wbc.collision.config.PairConfig` of the robot's pairs: Jacobians (Ja, Jb,
+            grad) are computed for the pairs with clearance below its ``jacobian_cutoff`` and are
+            zero for the others (a controller forms it from its avoidance tasks). None: every pair's.
     """
 
-    def __init__(self, robot: Robot, backend: str = "analytic", jacobian_cutoff: float = np.inf):
+    def __init__(self, robot: Robot, backend: str = "analytic", pairs: PairConfig | None = None):
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         P = len(robot.skeleton.pairs)
-        cut = np.asarray(jacobian_cutoff, dtype=float)
-        if cut.shape not in ((), (P,)) or not np.all(cut > 0):
-            raise ValueError(f"jacobian_cutoff must be > 0 m, one number or one per pair ({P},), "
-                             f"got {jacobian_cutoff!r}")
-        #: (pairs,) the clearance (m) below which each pair's Jacobians are computed
-        self.cutoff = np.ascontiguousarray(np.broadcast_to(cut, (P,)), dtype=float).copy()
+        if pairs is None:
+            pairs = PairConfig.from_distances(P, [])
+        if not isinstance(pairs, PairConfig) or pairs.pairs != P or not np.all(pairs.jacobian_cutoff > 0):
+            raise ValueError(f"pairs must be a wbc.collision.config.PairConfig of the robot's {P} pairs with "
+                             f"jacobian_cutoff > 0 m, got {pairs!r}")
+        #: the pairs' d_start and Jacobian cut-off (m); the kernels read its jacobian_cutoff (pairs,)
+        self.config = pairs
         self.filled = np.zeros(P, dtype=np.bool_)  #: (pairs,) the pairs whose Jacobians are computed (nonzero)
         self.robot = robot
         self.backend = backend
@@ -104,23 +109,23 @@ class PairEvaluator:
         sk = self.skeleton = robot.skeleton
         nv, ns = robot.nv, len(sk.segments)
         # the arrays are grouped by shape, so that a compiled kernel takes few arguments (numba
-        # unboxes each array argument apart, about 0.07 us apiece here); each name is a view
+        # unboxes each array argument apart, about 0.07 us apiece here), indexed by the names of
+        # wbc.collision.layout; each attribute name is a view
         self.seg_joint = np.ascontiguousarray(sk.joint)  #: (segments,) the joint of each segment
         self.pair_index = np.ascontiguousarray(sk.pair_index.T)  #: (2, P) the segments of each pair
-        self.pair_a, self.pair_b = self.pair_index  #: (P,) segment indices of each pair
+        self.pair_a, self.pair_b = self.pair_index[SIDE_A], self.pair_index[SIDE_B]  #: (P,) each pair's segments
         #: (2, segments, 3) a, b in the joints (m): the skeleton's own array, which External.set writes
         self.local_ends = sk.local_ends
         self.r_sum = sk.radius[self.pair_a] + sk.radius[self.pair_b]  #: (P,) d0 = r_a + r_b (m)
         self.ends = np.zeros((2, ns, 3))  #: (end_a, end_b): the segments' world end points at the last evaluation (m)
-        self.end_a, self.end_b = self.ends
+        self.end_a, self.end_b = self.ends[SIDE_A], self.ends[SIDE_B]
         self.points = np.zeros((3, P, 3))  #: (pa, pb, normal)
         self.scalars = np.zeros((4, P))  #: (sa, sb, d, clearance)
         self.jacobians = np.zeros((2, P, 3, nv))  #: (Ja, Jb)
-        pa, pb, normal = self.points
-        sa, sb, d, clearance = self.scalars
-        self.result = PairResult(names=[(p.a, p.b) for p in sk.pairs], pa=pa, pb=pb, sa=sa, sb=sb, d=d,
-                                 clearance=clearance, normal=normal, Ja=self.jacobians[0], Jb=self.jacobians[1],
-                                 grad=np.zeros((P, nv)))
+        pt, sc, jac = self.points, self.scalars, self.jacobians
+        self.result = PairResult(names=[(p.a, p.b) for p in sk.pairs], pa=pt[PA], pb=pt[PB], sa=sc[SA], sb=sc[SB],
+                                 d=sc[DISTANCE], clearance=sc[CLEARANCE], normal=pt[NORMAL], Ja=jac[SIDE_A],
+                                 Jb=jac[SIDE_B], grad=np.zeros((P, nv)))
         #: the joints' supports (:func:`wbc.collision.kernels.support_lists`)
         self.supports = support_lists(robot.support, *robot.coupling_triplets)
         #: the arguments of :func:`wbc.collision.kernels.evaluate_pairs` after X, J
@@ -159,8 +164,6 @@ class PairEvaluator:
 
     def evaluate_model(self, q_model: np.ndarray, copy: bool = True) -> PairResult:
         """All pairs at a model configuration (model.nq,), coupled joints included."""
-        from wbc.state.views import copy_placements, placements  # wbc.state imports this module
-
         model = self.robot.model
         if self._data is None:
             self._data = model.createData()
@@ -178,10 +181,10 @@ class PairEvaluator:
 
     def evaluate_kinematics(self, X: np.ndarray, J: np.ndarray) -> PairResult:
         """All pairs from pinocchio's joint placements X (njoints, 12, see
-        :func:`wbc.state.views.placements`) and world joint Jacobians J (6, model.nv), computed
+        :func:`wbc.model.views.placements`) and world joint Jacobians J (6, model.nv), computed
         this tick; analytic kernel. Returns the evaluator's buffers, overwritten by the next call."""
-        self.min_index = int(evaluate_pairs(X, J, *self.kernel_args,
-                                            self.cutoff, *self.kernel_outputs))
+        self.min_index = int(evaluate_pairs(X, J, *self.kernel_args, self.config.jacobian_cutoff,
+                                            *self.kernel_outputs))
         return self.result
 
     def evaluate_coal(self, data: pin.Data, X: np.ndarray) -> int:
@@ -214,7 +217,7 @@ class PairEvaluator:
         for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
             r.normal[k] = _fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
         _pair_jacobians(data.J, *self.supports, sk.joint, ia, ib, r.pa, r.pb, r.normal,
-                       r.clearance, self.cutoff, r.Ja, r.Jb, r.grad, self.filled)
+                       r.clearance, self.config.jacobian_cutoff, r.Ja, r.Jb, r.grad, self.filled)
         self.min_index = int(np.argmin(r.clearance)) if rows else -1
         return self.min_index
 

@@ -9,12 +9,14 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from wbc.checks import check_robot, choice, positive, read_only, same_sizes, scalar
+from wbc.checks import choice, positive, read_only, same_sizes, scalar
+from wbc.collision.config import PairConfig
 from wbc.collision.repulsion import smoothstep
 from wbc.control.diagnostics import Diagnostics
 from wbc.control.priority import primary_jacobian, prioritised_torque, resolve_levels
 from wbc.control.saturation import saturate
-from wbc.model.robot import Robot
+from wbc.control.task import Task
+from wbc.model.robot import Robot, check_robot
 from wbc.qp import QPSettings, TorqueQP
 from wbc.qp.constraints import Constraint
 from wbc.qp.solvers import Solver
@@ -52,8 +54,9 @@ class Controller:
 
     Args:
         robot: the robot.
-        tasks: the task objects (:class:`wbc.tasks.Task`: a name and ``compute(state, out)``);
-            their names must be distinct. Library and user tasks are called the same way.
+        tasks: the task objects (:class:`wbc.tasks.Task` subclasses: a name and ``compute(state,
+            out)``, and the hooks Task declares); their names must be distinct. Library and user
+            tasks are called the same way.
         mode: "sum": tau = sum of the tasks' torques (eq. 21); "qp": the torque nearest to that sum
             (metric M^-1) that keeps every pair's barrier, the torque limits and the joint limits
             (:mod:`wbc.qp`).
@@ -82,8 +85,9 @@ class Controller:
     Building the controller calls every task once, on the State at the neutral posture, so that
     no tick compiles. ``compute(q, v, t)`` returns tau (nv,) and keeps the tick's :class:`Diagnostics` in
     ``ctrl.diagnostics``; ``ctrl.state`` is the tick's :class:`wbc.state.State`. The tasks that
-    declare a ``d_start`` (the skeleton's avoidance) set the pairs whose Jacobians the State
-    computes and the QP's barrier rows.
+    declare a ``pair_d_start`` (the skeleton's avoidance) make ``ctrl.pair_config``, the
+    :class:`wbc.collision.config.PairConfig` handed to the State (the pairs whose Jacobians it
+    computes) and to the QP (its barrier rows).
     """
 
     def __init__(self, robot: Robot, tasks: Sequence, mode: str = "sum", levels: Sequence[Sequence] | None = None,
@@ -95,10 +99,13 @@ class Controller:
             self.tasks = list(tasks)
         except TypeError:
             raise ValueError(f"tasks must be a list of wbc.tasks.Task objects, got {tasks!r}") from None
+        P = len(robot.skeleton.pairs)
         for k, task in enumerate(self.tasks):
-            if not (callable(getattr(task, "compute", None)) and isinstance(getattr(task, "name", None), str)):
-                raise ValueError(f"tasks[{k}] must be a wbc.tasks.Task (a name and compute(state, out)), got {task!r}")
+            if not (isinstance(task, Task) and isinstance(task.name, str)):
+                raise ValueError(f"tasks[{k}] must be a wbc.tasks.Task (a subclass with a name and "
+                                 f"compute(state, out)), got {task!r}")
             _check_task_robot(k, task, robot)
+            _check_task_pairs(k, task, P)
         names = [t.name for t in self.tasks]
         if len(set(names)) != len(names):
             raise ValueError(f"tasks must have distinct names, got {names}")
@@ -108,21 +115,17 @@ class Controller:
         self._blend_start: float | None = None
         self._blend_x, self._blend_carry = 1.0, 0.0  # the ramp's argument at the last tick; its start
         self.blend_time = scalar("blend_time", blend_time)
-        self._avoidance = [k for k, t in enumerate(self.tasks) if getattr(t, "d_start", None) is not None]
+        self._avoidance = [k for k, t in enumerate(self.tasks) if t.pair_d_start is not None]
         for k in self._avoidance:
             sca = self.tasks[k]
-            if levels is None and (getattr(sca, "master", None) or getattr(sca, "slaves", ())):
+            if levels is None and (sca.master or sca.slaves):
                 raise ValueError(f"task {sca.name!r} names a master or slaves: give the controller its priority "
                                  "levels, e.g. levels=[[gravity, master_tcp], [avoidance], [slave_tcp, posture]]")
         #: priority levels as task indices, highest first, or None (all tasks summed)
         self.levels = None if levels is None else resolve_levels(self.tasks, levels)
-        P = len(robot.skeleton.pairs)
-        # per pair, the largest clearance at which an avoidance task acts on it (pairs with an
-        # external capsule may have their own d_start); inf without avoidance
-        cutoff = np.full(P, -np.inf if self._avoidance else np.inf)
-        for k in self._avoidance:
-            cutoff = np.maximum(cutoff, getattr(self.tasks[k], "pair_d_start", self.tasks[k].d_start))
-        self.state = State(robot, backend, jacobian_cutoff=cutoff if P else np.inf)
+        #: per pair, the largest d_start of the avoidance tasks, and the Jacobian cut-off: the State's and the QP's
+        self.pair_config = PairConfig.from_distances(P, [self.tasks[k].pair_d_start for k in self._avoidance])
+        self.state = State(robot, backend, pairs=self.pair_config)
         self.period, self.delay = positive("period", period), scalar("delay", delay)
         self.velocity_cutoff = None if velocity_cutoff is None else positive("velocity_cutoff", velocity_cutoff)
         lag = 0.0 if velocity_cutoff is None else 1.0 / (2.0 * np.pi * self.velocity_cutoff)
@@ -134,10 +137,10 @@ class Controller:
         #: the torques of the last delay / period ticks, for the prediction over the delay
         self._inflight: deque = deque(maxlen=int(round(self.delay / self.period)))
         for task in self.tasks:
-            for frame in getattr(task, "frames", ()):
+            for frame in task.frames:
                 self.state.track(frame)
         self._names = self.state.pairs.names
-        self.qp = TorqueQP(robot, np.where(np.isinf(cutoff), 0.0, cutoff), qp_solver, qp_settings, constraints)
+        self.qp = TorqueQP(robot, self.pair_config, qp_solver, qp_settings, constraints)
         #: the avoidance task whose active pairs the diagnostics record, if any
         self._first_avoidance = self.tasks[self._avoidance[0]] if self._avoidance else None
         self._no_pairs = np.zeros(len(self._names), dtype=bool)
@@ -145,7 +148,7 @@ class Controller:
         self._shape = (len(self.tasks), robot.nv)
         self._bad = np.zeros(len(self.tasks), dtype=np.bool_)
         self._tau_ext = np.zeros(robot.nv)
-        self._protected = np.array([bool(getattr(t, "protected", False)) for t in self.tasks], dtype=np.bool_)
+        self._protected = np.array([bool(t.protected) for t in self.tasks], dtype=np.bool_)
         self.torque_limit = torque_limit
         self.diagnostics: Diagnostics | None = None
         self._warm_tick()
@@ -295,9 +298,11 @@ class Controller:
         k = st.min_pair
         sca = self._first_avoidance
         self.diagnostics = Diagnostics(
-            t, self._mode, tau, rows, self.task_names, U, self._no_pairs if sca is None else sca.active.copy(),
-            st.pairs.clearance[k] if k >= 0 else np.inf, self._names[k] if k >= 0 else ("", ""), st.T,
-            self._avoidance, self._names, fallback, info, blend, alpha, clipped)
+            t=t, mode=self._mode, tau=tau, torques=rows, task_names=self.task_names, potentials=U,
+            active_mask=self._no_pairs if sca is None else sca.active.copy(),
+            min_clearance=st.pairs.clearance[k] if k >= 0 else np.inf,
+            min_pair=self._names[k] if k >= 0 else ("", ""), T=st.T, avoidance=self._avoidance,
+            pair_names=self._names, fallback=fallback, qp=info, blend=blend, saturation=alpha, clipped=clipped)
         if self._inflight.maxlen:
             lim = self._torque_limit
             self._inflight.append(tau.copy() if lim is None else np.clip(tau, -lim, lim))
@@ -312,7 +317,7 @@ class Controller:
         self._blend_x, self._blend_carry = 1.0, 0.0
         self._v_filtered = None
         self._inflight.clear()
-        self.qp._rescue_left.clear()
+        self.qp.reset()
 
     def _predict(self, q: np.ndarray, v: np.ndarray, t: float, tau_ext) -> bool:
         """Move the State from the measurement (q, v) at t to the prediction at t + delay: the
@@ -335,10 +340,10 @@ class Controller:
         return ignored
 
 
-def _check_task_robot(k: int, task, robot: Robot) -> None:
-    """Raise ValueError naming the task unless its robot attribute, if it has one, is the
-    controller's robot or one of its sizes (the criterion of the tasks' own guard at compute)."""
-    mine = getattr(task, "robot", None)
+def _check_task_robot(k: int, task: Task, robot: Robot) -> None:
+    """Raise ValueError naming the task unless its robot, if it names one, is the controller's
+    robot or one of its sizes (the criterion of the tasks' own guard at compute)."""
+    mine = task.robot
     if mine is None or mine is robot:
         return
     if not isinstance(mine, Robot):
@@ -348,3 +353,21 @@ def _check_task_robot(k: int, task, robot: Robot) -> None:
         raise ValueError(f"task {task.name!r} (tasks[{k}]) was built for robot {mine.name!r} (nq = {mine.nq}, "
                          f"nv = {mine.nv}) but the controller's robot is {robot.name!r} (nq = {robot.nq}, "
                          f"nv = {robot.nv}); build the task with the controller's robot")
+
+
+def _check_task_pairs(k: int, task: Task, P: int) -> None:
+    """Raise ValueError naming the task unless it is no avoidance (pair_d_start None) or gives a
+    d_start > 0 m (one number or one per pair) and an ``active`` (P,) array of the pairs it acts on."""
+    d = task.pair_d_start
+    if d is None:
+        return
+    try:
+        a = np.asarray(d, dtype=float)
+    except (TypeError, ValueError):
+        a = np.zeros(0)
+    if a.shape not in ((), (P,)) or not np.all((a > 0) & np.isfinite(a)):
+        raise ValueError(f"task {task.name!r} (tasks[{k}]): pair_d_start must be finite and > 0 m, one number or one "
+                         f"per pair ({P},), or None (no avoidance), got {d!r}")
+    if np.shape(task.active) != (P,):
+        raise ValueError(f"task {task.name!r} (tasks[{k}]) declares pair_d_start: its active must be a ({P},) array "
+                         f"(the pairs it acted on at the last tick), got {task.active!r}")

@@ -9,9 +9,9 @@ import numpy as np
 from wbc.qp import QPInfo
 
 
-@dataclass(slots=True)
+@dataclass(slots=True, kw_only=True)
 class Diagnostics:
-    """What one tick did (its arrays are this record's own).
+    """What one tick did (its arrays are this record's own); built by keyword.
 
     Attributes:
         t: time (s).
@@ -20,11 +20,13 @@ class Diagnostics:
         torques: (tasks, nv) each task's torque, rows in the order of task_names.
         task_names: the tasks' names.
         potentials: (tasks,) each task's potential (J).
-        active_mask: (pairs,) pairs with clearance < d_start of the avoidance task.
+        active_mask: (pairs,) the pairs the first avoidance task acted on (clearance < its d_start;
+            its ``active``); all False without one.
         min_clearance: smallest clearance over all pairs (m), and min_pair its names.
         T: kinetic energy (J).
-        avoidance: row indices of the avoidance tasks (the tasks that declare a d_start).
+        avoidance: row indices of the avoidance tasks (the tasks that declare a pair_d_start).
         pair_names: names of all pairs.
+        fallback: None, or why tau is not what the mode computed.
         qp: the QP's :class:`wbc.qp.QPInfo` when the QP was solved this tick.
         blend: weight of the current mode while a mode switch is being blended (1 otherwise).
         saturation: alpha, the scale of the unprotected tasks' torque that kept the sum mode's
@@ -32,7 +34,6 @@ class Diagnostics:
         clipped: the protected tasks' torque alone exceeded a limit and was clipped.
     Derived: U_c, the total repulsion potential U_c,tot (J); V = T + sum of the potentials, the
     storage function (paper II-D); task_torques, active, active_names.
-        fallback: None, or why tau is not what the mode computed.
     """
 
     t: float

@@ -6,7 +6,7 @@ offset, v_model = S v), and calls pinocchio's ``crba`` in the WORLD convention (
 ``computeGeneralizedGravity`` (``data.g``). One compiled call (:func:`wbc.state.kernels.tick`) then
 reduces M and g to the independent coordinates, factors M = L L^T, evaluates every skeleton pair
 (eq. 1-9) and the tracked frames, reading pinocchio's arrays through views
-(:mod:`wbc.state.views`). On first use in a tick: the inverse mass matrix (from L), the nonlinear
+(:mod:`wbc.model.views`). On first use in a tick: the inverse mass matrix (from L), the nonlinear
 effects (pinocchio's ``nonLinearEffects``) and the Jacobians' time variation
 (``computeJointJacobiansTimeVariation``), and frames that are not tracked.
 """
@@ -19,11 +19,13 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_robot
+from wbc.checks import read_only
+from wbc.collision.config import PairConfig
 from wbc.collision.pairs import PairEvaluator, PairResult
-from wbc.model.robot import Robot
+from wbc.linalg import cholesky_inverse, cholesky_solve, inverse_diagonal
+from wbc.model.robot import Robot, check_robot
+from wbc.model.views import copy_motions, copy_placements, motions, placements
 from wbc.state import kernels
-from wbc.state.views import copy_motions, copy_placements, motions, placements
 
 _crba, _gravity, _WORLD = pin.crba, pin.computeGeneralizedGravity, pin.Convention.WORLD
 # the kernel is compiled for the tick (no CPython wrapper); a frame asked for outside the tracked
@@ -55,7 +57,10 @@ class State:
             L_inv_diag (nv,) = 1 / diag(L); g (nv,) gravity torque (N m); T kinetic energy (J).
         pairs: the skeleton's :class:`wbc.collision.pairs.PairResult`; min_pair the index of the
             closest pair (-1 without pairs); evaluator: the :class:`wbc.collision.pairs.PairEvaluator`
-            that fills it (its end_a, end_b are the segments' world endpoints).
+            that fills it (its end_a, end_b are the segments' world endpoints; its config the
+            :class:`wbc.collision.config.PairConfig` given).
+        damping_rate: (1,) read-only, ``[max_damping_rate]`` (1/s), the form the tasks' compiled
+            kernels read (an array bound once, so a change of the bound reaches them).
     On first use in the tick: ``Minv`` (nv, nv); ``nle`` (nv,) nonlinear effects
     S^T (C(q, v) v + g(q)) (N m) and with it ``body_motions`` (the bodies' velocities and bias
     accelerations); ``dJ_model`` (6, model.nv), the time derivative of J_model (a view of
@@ -65,17 +70,20 @@ class State:
     Args:
         robot: the robot.
         backend: pair evaluation, "analytic" (the compiled kernel) or "coal" (coal's distances).
-        jacobian_cutoff: collision-point Jacobians only for pairs with clearance below this (m), one
-            number or one per pair.
+        pairs: the :class:`wbc.collision.config.PairConfig` (a controller's, from its avoidance
+            tasks): collision-point Jacobians only for pairs with clearance below its
+            jacobian_cutoff. None: every pair's.
     """
 
-    def __init__(self, robot: Robot, backend: str = "analytic", jacobian_cutoff: float = np.inf):
+    def __init__(self, robot: Robot, backend: str = "analytic", pairs: PairConfig | None = None):
         self.robot = robot = check_robot(robot)
         self.model = model = robot.model
         self.data = model.createData()
-        self.evaluator = PairEvaluator(robot, backend, jacobian_cutoff)
+        self.evaluator = PairEvaluator(robot, backend, pairs)
         self.pairs: PairResult = self.evaluator.result
         self._analytic = backend == "analytic"
+        # the coal backend's compiled tick computes no Jacobians: evaluate_coal does
+        self._no_cutoff = read_only(np.full(len(robot.skeleton.pairs), -np.inf))
         nv = robot.nv
         self.q, self.v, self.t = robot.neutral(), np.zeros(robot.nv), 0.0
         self.q_model, self.v_model = np.zeros(model.nq), np.zeros(model.nv)
@@ -88,7 +96,8 @@ class State:
         (self.M, self.L), (self.g, self.L_inv_diag) = self._ML, self._gLd
         self.T = 0.0
         self.min_pair = -1
-        self._rate = np.array([np.inf])  # for the task kernels: bound once, read every tick
+        self._rate = np.array([np.inf])
+        self.damping_rate = read_only(self._rate)
         self._Minv, self._Minv_work, self._nle = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
         self._tick = 0
         self._lazy = {"Minv": -1, "Minv_diag": -1, "nle": -1, "dJ": -1}
@@ -139,7 +148,7 @@ class State:
         ev = self.evaluator
         self._tick_args = (
             self._X, self.J_model, self._Mm, self._gm, self.v, *self._S, self._ML, self._gLd, self.robot.support,
-            *ev.kernel_args, ev.cutoff if self._analytic else np.full_like(ev.cutoff, -np.inf), *ev.kernel_outputs,
+            *ev.kernel_args, ev.config.jacobian_cutoff if self._analytic else self._no_cutoff, *ev.kernel_outputs,
             self._f_joint,
             self._frame_R, self._frame_p, self._fJ)
 
@@ -191,7 +200,7 @@ class State:
     def Minv(self) -> np.ndarray:
         """Inverse mass matrix (nv, nv), from L."""
         if self._fresh("Minv"):
-            kernels.cholesky_inverse(self.L, self._Minv, self._Minv_work)
+            cholesky_inverse(self.L, self._Minv, self._Minv_work)
         return self._Minv
 
     @property
@@ -199,7 +208,7 @@ class State:
         """diag(M^-1) (nv,), 1/(kg m^2) or 1/kg: 1/(M^-1)_ii is coordinate i's effective inertia
         with the other coordinates free. From L, once per tick (the tasks' damping bounds read it)."""
         if self._fresh("Minv_diag"):
-            kernels.inverse_diagonal(self.L, self._Minv_diag, self._Minv_work)
+            inverse_diagonal(self.L, self._Minv_diag, self._Minv_work)
         return self._Minv_diag
 
     @property
@@ -232,7 +241,7 @@ class State:
     def solve(self, b: np.ndarray) -> np.ndarray:
         """M^-1 b (nv,)."""
         out = np.empty(self.robot.nv)
-        kernels.cholesky_solve(self.L, np.ascontiguousarray(b, dtype=float), out)
+        cholesky_solve(self.L, np.ascontiguousarray(b, dtype=float), out)
         return out
 
     @property
