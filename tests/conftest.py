@@ -16,6 +16,8 @@ TWO_ARM = Path(__file__).parent / "data" / "two_arm" / "robot.toml"
 # folders and files that running Python, pytest, hypothesis, numba or ruff may create
 CACHES = {".git", ".venv", "__pycache__", ".pytest_cache", ".hypothesis", ".ruff_cache"}
 CACHE_SUFFIXES = (".pyc", ".nbi", ".nbc", ".egg-info")
+# new sources and pages are someone's work in the checkout, not a test's output
+SOURCE_SUFFIXES = (".py", ".md")
 UNTRACKED = pytest.StashKey[set]()  # the untracked files when the session started
 
 
@@ -43,7 +45,7 @@ def pytest_sessionfinish(session, exitstatus):
     e.g. while someone else edits the same checkout)."""
     before = session.config.stash.get(UNTRACKED, None)
     after = files_in_checkout() if before is not None else None
-    new = sorted(after - before) if after is not None else []
+    new = sorted(p for p in after - before if not p.endswith(SOURCE_SUFFIXES)) if after is not None else []
     if not new:
         return
     reporter = session.config.pluginmanager.get_plugin("terminalreporter")
