@@ -10,6 +10,7 @@ import pinocchio as pin
 
 from wbc.checks import check_same_robot, nonnegative, read_only, scalar, string
 from wbc.control.priority import EPS
+from wbc.frame_error import orientation_error
 from wbc.linalg import inverse_quadratic
 from wbc.model.robot import Robot, check_robot
 from wbc.state import State
@@ -17,7 +18,6 @@ from wbc.state import State
 from .base import Task
 
 Target = pin.SE3 | Callable[[float], pin.SE3]
-_log3, _Jlog3 = pin.log3, pin.Jlog3
 _EPS6 = np.full(6, EPS)
 _EPS6.flags.writeable = False
 
@@ -48,7 +48,8 @@ class CartesianImpedance(Task):
 
     Kp, Kr and damping_ratio are attributes that may be set (validated; Kp and Kr read back as
     read-only arrays, so a write into them raises at once instead of bypassing the check);
-    ``set_target`` changes the target. The error and its Jacobian use pinocchio's log3 and Jlog3.
+    ``set_target`` changes the target. The orientation error and its Jacobian are
+    :func:`wbc.frame_error.orientation_error` (pinocchio's log3 and Jlog3), as in the velocity mode.
     A target must be finite with an orthonormal rotation; a callable's return is checked each time.
     """
 
@@ -145,7 +146,8 @@ class CartesianImpedance(Task):
             RdT = Rd.T
         fs = state.frame(self.frame_id)
         Re = np.dot(RdT, fs.R, out=self._Re)
-        return impedance_torque(fs.R, fs.p, fs.J, pd, _log3(Re), _Jlog3(Re), self._gains, state.L, state.L_inv_diag,
+        eo, Jl = orientation_error(Re)
+        return impedance_torque(fs.R, fs.p, fs.J, pd, eo, Jl, self._gains, state.L, state.L_inv_diag,
                                 state.v, state.damping_rate, out)
 
 

@@ -2,17 +2,20 @@
 e(q) and its Jacobian A with de/dt = -A v (exactly: the orientation rows include pinocchio's
 Jlog3), and a weight per row; the controller asks A v = gain e / dt of every task in the
 weighted least-squares sense, sum (A v - gain e / dt)^T diag(w) (A v - gain e / dt), so a task alone
-closes the fraction ``gain`` of its error per tick. The weights multiply squared residuals: mink's
-and pink's ``cost`` c, which multiplies the residual, is a weight c^2 here."""
+closes the fraction ``gain`` of its error per tick. The tasks take their row weights as ``cost``
+arguments, named as mink's and pink's, and keep them under the same names (``position_cost``,
+``orientation_cost``, ``cost``: attributes that may be set, validated), each row's in ``weights``;
+they multiply squared residuals: mink's and pink's ``cost`` c, which multiplies the residual, is a
+weight c^2 here."""
 
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_robot, nonnegative, positive, string
-
-_Jlog3 = pin.Jlog3
+from wbc.checks import nonnegative, positive, string
+from wbc.frame_error import orientation_error
+from wbc.model.robot import check_robot
 
 
 def _gain(value) -> float:
@@ -32,8 +35,34 @@ def _skew(x: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
 
 
+def _cost(name: str, value) -> float:
+    return nonnegative(name, value).item()
+
+
+class _Cost:
+    """A cost argument kept as an attribute: validated when set, written into the task's
+    ``weights`` at rows."""
+
+    def __init__(self, rows: slice, doc: str):
+        self.rows, self.__doc__ = rows, doc
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, task, owner=None):
+        return self if task is None else float(task.weights[self.rows][0])
+
+    def __set__(self, task, value) -> None:
+        task.weights[self.rows] = _cost(self.name, value)
+
+
+_POSITION = _Cost(slice(0, 3), "The weight of the position rows, >= 0 (0 drops them).")
+_ORIENTATION = _Cost(slice(3, 6), "The weight of the orientation rows, >= 0 (0 drops them).")
+
+
 class KinematicTask:
-    """A task of the velocity mode: ``residual(state) -> (A (m, nv), e (m,))`` and ``weights`` (m,)."""
+    """A task of the velocity mode: ``residual(state) -> (A (m, nv), e (m,))`` and ``weights`` (m,),
+    each row's weight (from the task's ``cost`` arguments)."""
 
     name = "task"
     gain = 1.0
@@ -63,8 +92,11 @@ class FrameTask(KinematicTask):
         robot: the robot. frame: a frame of its URDF (a TCP). target: its pose in the world
             (pinocchio.SE3); default the pose at the neutral posture. position_cost,
             orientation_cost: the weights of its position and orientation rows, >= 0 (0 drops
-            them). gain: in (0, 1].
+            them); attributes that may be set. gain: in (0, 1].
     """
+
+    position_cost = _POSITION
+    orientation_cost = _ORIENTATION
 
     def __init__(self, robot, frame: str, target: pin.SE3 | None = None, position_cost: float = 1.0,
                  orientation_cost: float = 1.0, gain: float = 1.0, name: str | None = None):
@@ -76,8 +108,8 @@ class FrameTask(KinematicTask):
             data = robot.model.createData()
             pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
             target = data.oMf[robot.frame_id(frame)]
-        self.weights = np.repeat([nonnegative("position_cost", position_cost).item(),
-                                  nonnegative("orientation_cost", orientation_cost).item()], 3)
+        self.weights = np.repeat([_cost("position_cost", position_cost), _cost("orientation_cost", orientation_cost)],
+                                 3)
         self.gain = _gain(gain)
         self._A, self._e = np.zeros((6, robot.nv)), np.zeros(6)
         self.set_target(target)
@@ -92,9 +124,9 @@ class FrameTask(KinematicTask):
         fs = self._frame(state, self.frame)
         E = self._R_t @ fs.R.T
         self._e[:3] = self._p_t - fs.p
-        self._e[3:] = pin.log3(E)
+        self._e[3:], Jl = orientation_error(E)
         self._A[:3] = fs.J[:3]
-        self._A[3:] = _Jlog3(E) @ fs.J[3:]
+        self._A[3:] = Jl @ fs.J[3:]
         return self._A, self._e
 
 
@@ -110,6 +142,9 @@ class RelativeFrameTask(KinematicTask):
             orientation_cost, gain: as :class:`FrameTask`.
     """
 
+    position_cost = _POSITION
+    orientation_cost = _ORIENTATION
+
     def __init__(self, robot, frame: str, root: str, target: pin.SE3 | None = None, position_cost: float = 1.0,
                  orientation_cost: float = 1.0, gain: float = 1.0, name: str | None = None):
         self.robot = check_robot(robot)
@@ -122,8 +157,8 @@ class RelativeFrameTask(KinematicTask):
             pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
             target = data.oMf[robot.frame_id(root)].actInv(data.oMf[robot.frame_id(frame)])
         self.target = _se3("target", target)
-        self.weights = np.repeat([nonnegative("position_cost", position_cost).item(),
-                                  nonnegative("orientation_cost", orientation_cost).item()], 3)
+        self.weights = np.repeat([_cost("position_cost", position_cost), _cost("orientation_cost", orientation_cost)],
+                                 3)
         self.gain = _gain(gain)
         self._A, self._e = np.zeros((6, robot.nv)), np.zeros(6)
 
@@ -139,9 +174,9 @@ class RelativeFrameTask(KinematicTask):
         R_rel = Rt @ f.R
         E = self.target.rotation @ R_rel.T
         self._e[:3] = self.target.translation - Rt @ x
-        self._e[3:] = pin.log3(E)
+        self._e[3:], Jl = orientation_error(E)
         self._A[:3] = Rt @ (f.J[:3] - r.J[:3] + _skew(x) @ r.J[3:])
-        self._A[3:] = _Jlog3(E) @ Rt @ (f.J[3:] - r.J[3:])
+        self._A[3:] = Jl @ Rt @ (f.J[3:] - r.J[3:])
         return self._A, self._e
 
 
@@ -151,16 +186,19 @@ class PostureTask(KinematicTask):
 
     Args:
         robot: the robot. q_ref (nq,): the reference; default the neutral posture.
-        cost: the rows' weight, >= 0 (a small one: a posture task fills the null space).
+        cost: the rows' weight, >= 0 (a small one: a posture task fills the null space); an
+            attribute that may be set.
         gain: in (0, 1].
     """
+
+    cost = _Cost(slice(None), "The weight of the rows, >= 0.")
 
     def __init__(self, robot, q_ref: np.ndarray | None = None, cost: float = 1e-2, gain: float = 1.0,
                  name: str = "posture"):
         self.robot = check_robot(robot)
         self.name = string("name", name)
         self.q_ref = robot.neutral() if q_ref is None else robot.check_configuration(q_ref, "q_ref").copy()
-        self.weights = np.full(robot.nv, nonnegative("cost", cost).item())
+        self.weights = np.full(robot.nv, _cost("cost", cost))
         self.gain = _gain(gain)
         self._A = np.eye(robot.nv)
 
