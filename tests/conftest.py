@@ -51,6 +51,7 @@ def pytest_sessionfinish(session, exitstatus):
     reporter = session.config.pluginmanager.get_plugin("terminalreporter")
     message = "tests wrote into the checkout (write under tmp_path instead): " + ", ".join(new)
     if reporter is not None:
+        reporter.ensure_newline()
         reporter.write_line(message, red=True)
     if os.environ.get("WBC_ALLOW_NEW_FILES") != "1":
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
