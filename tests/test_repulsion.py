@@ -6,6 +6,7 @@ import pytest
 from wbc.tasks import SkeletonAvoidance
 
 import wbc
+import wbc.kinematic
 from wbc.collision import shapes as registry
 from wbc.collision.repulsion import CustomShape, check_custom_shape
 
@@ -169,3 +170,25 @@ def test_a_registered_shape_is_checked_at_its_pairs_parameters(justin):
     registry.register("test_wrong", wrong, "N/m")
     with pytest.raises(ValueError, match=r"shape 'test_wrong': U is not the integral of h"):
         SkeletonAvoidance(justin, D_START, "test_wrong")
+
+
+def test_a_registered_velocity_shape_runs_in_the_summed_repulsion(justin):
+    """A user's velocity shape, rate = speed ((d_start - c) / d_start)^2 (m/s), gives SkeletonRepulsion
+    the velocity G^T (G G^T + lambda^2 I)^-1 rate of the selected pairs."""
+    @numba.njit
+    def squared(c, speed, d_start):
+        return speed * ((d_start - c) / d_start) ** 2
+
+    registry.register("test_squared", squared, "m/s", mode="velocity")
+    q = justin.neutral()
+    q[justin.joint_index("left_arm_1")] += 0.55
+    q[justin.joint_index("right_arm_1")] -= 0.55
+    rep = wbc.kinematic.SkeletonRepulsion(justin, d_start=0.3, speed=0.5, shape="test_squared")
+    state = wbc.kinematic.KinematicState(justin)
+    state.update(q)
+    v = rep.velocity(state)
+    sel = np.flatnonzero(rep.active)
+    assert len(sel) and np.abs(v).max() > 0
+    G, c = state.pairs.grad[sel], state.pairs.clearance[sel]
+    rate = 0.5 * ((0.3 - c) / 0.3) ** 2 - state.obstacle_rate[sel]
+    np.testing.assert_allclose(v, G.T @ np.linalg.solve(G @ G.T + 0.05 ** 2 * np.eye(len(sel)), rate), atol=1e-12)

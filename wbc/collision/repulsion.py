@@ -14,7 +14,6 @@ max_force and U grows linearly, so the force is finite for any clearance, penetr
 
 from __future__ import annotations
 
-import types
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
@@ -283,14 +282,6 @@ def _link(previous, shape: shapes.Shape):
     return value
 
 
-def _recompiled(kernel, **bindings):
-    """kernel's Python code compiled again (not cached) with some of its globals bound otherwise."""
-    f = kernel.py_func
-    options = {k: v for k, v in kernel.targetoptions.items() if k not in ("cache", "nopython")}
-    return numba.njit(**options)(types.FunctionType(f.__code__, {**f.__globals__, **bindings}, f.__name__,
-                                                    f.__defaults__, f.__closure__))
-
-
 @cache
 def kernels(user: tuple[shapes.Shape, ...] = ()) -> tuple[Callable, Callable, Callable]:
     """(avoidance, pair_values, shape_values) for pairs whose codes include the registered shapes
@@ -302,4 +293,4 @@ def kernels(user: tuple[shapes.Shape, ...] = ()) -> tuple[Callable, Callable, Ca
     value = shape_value
     for shape in user:
         value = _link(value, shape)
-    return tuple(_recompiled(k, shape_value=value) for k in (avoidance, pair_values, shape_values))
+    return tuple(shapes.recompiled(k, shape_value=value) for k in (avoidance, pair_values, shape_values))

@@ -19,6 +19,7 @@ kernels that meet it are compiled again once per process with it inside (a few s
 
 from __future__ import annotations
 
+import types
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -202,6 +203,16 @@ def get(name: str, mode: str = TORQUE, what: str = "shape") -> Shape:
 def at(code: int, mode: str = TORQUE) -> Shape:
     """The registered shape of mode whose code is code (what the kernels' code arrays hold)."""
     return list(_REGISTRY[mode].values())[code]
+
+
+def recompiled(kernel, **bindings):
+    """A compiled kernel's Python code compiled again (not cached: once per process) with some of
+    its globals bound to other compiled functions, e.g. a dispatch on shape codes that includes the
+    user's shapes."""
+    f = kernel.py_func
+    options = {k: v for k, v in kernel.targetoptions.items() if k not in ("cache", "nopython")}
+    return numba.njit(**options)(types.FunctionType(f.__code__, {**f.__globals__, **bindings}, f.__name__,
+                                                    f.__defaults__, f.__closure__))
 
 
 def user_shapes(mode: str = TORQUE) -> tuple[Shape, ...]:

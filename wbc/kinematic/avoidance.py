@@ -22,10 +22,16 @@ robot's joints only.
 
 from __future__ import annotations
 
+from functools import cache
+
+import numba
 import numpy as np
 
-from wbc.checks import check_robot, choice, integer, positive
+from wbc.checks import choice, integer, positive
+from wbc.collision import shapes
+from wbc.collision.shapes import hyperbolic_rate, linear_rate
 from wbc.kinematic.kernels import damper_rows
+from wbc.model.robot import check_robot
 
 
 def pair_distances(robot, default: float) -> np.ndarray:
@@ -38,6 +44,45 @@ def pair_distances(robot, default: float) -> np.ndarray:
     return out
 
 
+HYPERBOLIC, LINEAR = 0, 1  # the built-in velocity shapes' codes (wbc.collision.shapes.names("velocity"))
+
+
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def rate_value(code, c, speed, d_start):  # pragma: no cover - compiled
+    """The clearance rate (m/s) a built-in velocity shape asks at clearance c < d_start."""
+    if code == HYPERBOLIC:
+        return hyperbolic_rate(c, speed, d_start)
+    return linear_rate(c, speed, d_start)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def rates(code, c, speed, d_start, out):  # pragma: no cover - compiled
+    """out (n,) = the rates (m/s) of shape code at the clearances c (n,) below their d_start (n,) (m)."""
+    for i in range(c.shape[0]):
+        out[i] = rate_value(code, c[i], speed, d_start[i])
+    return out
+
+
+def _link(previous, shape: shapes.Shape):
+    """rate_value for shape's code, previous for the others."""
+    function, code = shape.function, shape.code
+
+    @numba.njit(error_model="numpy", no_cpython_wrapper=True)
+    def value(cd, c, speed, d_start):  # pragma: no cover - compiled
+        if cd == code:
+            return function(c, speed, d_start)
+        return previous(cd, c, speed, d_start)
+
+    return value
+
+
+@cache
+def rate_kernel(shape: shapes.Shape):
+    """:func:`rates` for a velocity shape: the cached kernel for a built-in one, else the same code
+    compiled once per process with the shape's function inside."""
+    return rates if shape.builtin else shapes.recompiled(rates, rate_value=_link(rate_value, shape))
+
+
 class SkeletonRepulsion:
     """The summed repulsive velocity (module docstring).
 
@@ -45,20 +90,23 @@ class SkeletonRepulsion:
         robot: the robot. d_start: clearance (m) below which a pair repels, > 0 (an external
             capsule's own d_start for its pairs, :attr:`pair_d_start`).
         speed: the clearance rate (m/s): at contact ("linear") or at d_start / 2 ("hyperbolic"), > 0.
-        shape: "hyperbolic" (default) or "linear".
+        shape: a registered velocity shape, ``wbc.collision.shapes.names("velocity")``: "hyperbolic"
+            (default), "linear" or a user's (compiled, ``shapes.register(..., mode="velocity")``).
         damping: lambda of the pseudo-inverse (m/s per rad/s), > 0: bounds v_rep near
             singular configurations of the pairs' rows.
     """
 
     mode = "sum"
-    SHAPES = ("hyperbolic", "linear")
+    SHAPES = shapes.names(shapes.VELOCITY)  #: the built-in velocity shapes (the registry may hold more)
 
     def __init__(self, robot, d_start: float = 0.10, speed: float = 2.0, shape: str = "hyperbolic",
                  damping: float = 0.05):
         self.robot = check_robot(robot)
         self.d_start = positive("d_start", d_start)
         self.speed = positive("speed", speed)
-        self.shape = choice("shape", shape, self.SHAPES)
+        self.shape = choice("shape", shape, shapes.names(shapes.VELOCITY))
+        self._code = shapes.get(shape, shapes.VELOCITY).code
+        self._rates = rate_kernel(shapes.get(shape, shapes.VELOCITY))
         self.damping = positive("damping", damping)
         #: (pairs,) the clearance (m) below which each pair repels
         self.pair_d_start = pair_distances(robot, self.d_start)
@@ -76,11 +124,7 @@ class SkeletonRepulsion:
         G = state.pairs.grad[sel]
         c = c[sel]
         d0 = self.pair_d_start[sel]
-        if self.shape == "linear":
-            h = self.speed * (d0 - c) / d0
-        else:  # a clearance at or below 0 (contact, penetration) asks the rate at 1 mm
-            h = self.speed * (d0 - c) / np.maximum(c, 1e-3)
-        h = h - state.obstacle_rate[sel]
+        h = self._rates(self._code, c, self.speed, d0, np.empty(len(sel))) - state.obstacle_rate[sel]
         return G.T @ np.linalg.solve(G @ G.T + self.damping ** 2 * np.eye(len(sel)), h)
 
 
