@@ -4,6 +4,7 @@ formula with a moving obstacle, the per-pair d_start and shape, the QP barrier's
 against central differences along a trajectory in which the obstacle moves too, coal's distances,
 and closed-loop runs with an obstacle approaching at 1.5 m/s in both modes."""
 
+import numba
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -12,6 +13,7 @@ from obstacles import beside, flight
 from wbc.tasks import SkeletonAvoidance
 
 import wbc
+from wbc.collision import shapes as registry
 from wbc.collision.config import PairConfig
 from wbc.collision.pairs import PairEvaluator
 from wbc.collision.repulsion import smoothstep
@@ -362,3 +364,28 @@ def test_a_pair_row_budget_keeps_the_closest_pairs_and_the_same_torque():
     chosen = four.qp.pairs.chosen
     np.testing.assert_array_equal(np.sort(chosen), np.sort(within[np.argsort(c[within])[:4]]))
     np.testing.assert_array_equal(np.flatnonzero(four.qp.pairs.active), np.sort(chosen))
+
+
+@numba.njit
+def _quadratic(c, k, d_start, d1):
+    x = d_start - c
+    return k * x * x, k * x * x * x / 3.0, 2.0 * k * x
+
+
+def test_an_external_takes_a_registered_compiled_shape_and_its_units():
+    """An External with a user's shape from wbc.collision.shapes: its pair's h in the kernel is the
+    shape's (k (d_start - c)^2); without its own stiffness (N/m^2 against the task's N/m) it is refused."""
+    if "test_ext_quadratic" not in registry.names():
+        registry.register("test_ext_quadratic", _quadratic, "N/m^2")
+    robot, ext, _ = obstacle_scene(shape="test_ext_quadratic", stiffness=3000.0)
+    ctrl = wbc.Controller(robot, [SkeletonAvoidance(robot, d_start=D_START, stiffness=200.0, max_force=1e4)])
+    q = robot.neutral()
+    ctrl.compute(q, np.zeros(robot.nv), 0.0)
+    sca, k = ctrl.tasks[0], external_rows(robot)
+    c = ctrl.state.pairs.clearance[k]
+    assert sca.active[k].any()
+    np.testing.assert_allclose(sca.h[k], np.where(c < D_START, 3000.0 * (D_START - c) ** 2, 0.0), rtol=1e-12)
+    robot, _, _ = obstacle_scene(shape="test_ext_quadratic")
+    with pytest.raises(ValueError, match=r"its shape 'test_ext_quadratic' takes its stiffness in other units "
+                                         r"\(N/m\^2\) than the avoidance's 'linear' \(N/m\)"):
+        SkeletonAvoidance(robot, d_start=D_START)
