@@ -13,6 +13,7 @@ import pytest
 
 import wbc
 from wbc.collision import repulsion
+from wbc.collision.config import PairConfig
 from wbc.collision.pairs import PairEvaluator
 from wbc.qp.constraints import pairs as pair_constraint
 from wbc.qp.constraints.base import QPContext
@@ -289,17 +290,18 @@ def test_pair_barriers_fill_is_the_barrier_function(justin, close_arms, seed):
     """PairBarriers.fill with its own gains: for an acceleration qdd, the active row's G (qdd, 0, 0)
     - l is the barrier function cddot + k1 cdot + k2 (c - margin) + (1 - w(c)) a_relax, with cddot
     and cdot the central differences of the clearance along q + v t + qdd t^2/2; the slack column
-    is +1, the joint slack's 0; inactive rows are empty with l = -inf. Tolerance 1e-5 m/s^2 (the
+    is +1, the next column (the joint rows' slack) 0; inactive rows are empty with l = -inf. Tolerance 1e-5 m/s^2 (the
     central differences' error, cdot's times k1 = 12)."""
     robot, q, nv = justin, close_arms, justin.nv
     k1, k2, margin, band, a_relax = 12.0, 36.0, 0.02, 0.10, 20.0
     v, qdd = motion(robot, seed)
     st = wbc.State(robot)
     st.update(q, v)
-    pb = PairBarriers(robot, D_START, k1=k1, k2=k2, margin=margin, band=band, a_relax=a_relax)
+    pairs = PairConfig.from_distances(len(robot.skeleton.pairs), [D_START])
+    pb = PairBarriers(robot, pairs, k1=k1, k2=k2, margin=margin, band=band, a_relax=a_relax)
     P = pb.rows
     G, l, u = np.full((P, nv + 2), np.nan), np.full(P, np.nan), np.full(P, np.nan)
-    pb.fill(st, QPContext(nv, nv, nv + 1), G, l, u)
+    pb.fill(st, QPContext(nv, nv, 1), G, l, u)
     c = st.pairs.clearance.copy()
     active = c < D_START
     np.testing.assert_array_equal(pb.active, active)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import wbc
+from wbc.collision.config import PairConfig
 from wbc.qp import QPSettings, TorqueQP
 from wbc.sim.scenarios import HumanPush, justin_stack
 
@@ -22,7 +23,7 @@ BOUND = 2.0  # N m per tick, derived above
 def run(robot, settings):
     # weak repulsion, so that the barrier rows, not the repulsion, keep the hands apart
     ctrl = justin_stack(robot, mode="qp", avoidance={"stiffness": 5.0})
-    ctrl.qp = TorqueQP(robot, 0.30, settings=settings)
+    ctrl.qp = TorqueQP(robot, PairConfig.from_distances(len(robot.skeleton.pairs), [0.30]), settings=settings)
     pushes = [HumanPush(f"{arm}_tcp", target=[0.55, y, 1.12], stiffness=400.0, max_force=100.0, start=0.3,
                         duration=2.0, damping=10.0) for arm, y in (("left", -0.10), ("right", 0.10))]
     binding, tau0 = [], []

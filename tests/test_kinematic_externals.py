@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from obstacles import beside, flight
 
 import wbc
+from wbc.collision.config import PairConfig
 from wbc.kinematic import KinematicState, SkeletonDamper, SkeletonRepulsion
 from wbc.kinematic import scenarios as ik
 
@@ -65,7 +66,7 @@ def test_damper_row_with_a_moving_obstacle_matches_its_formula(seed):
     damper = SkeletonDamper(robot, d_influence=d_i, d_security=d_s, xi=xi, max_rows=None)
     va, vb = rng.normal(size=3), rng.normal(size=3)
     ext.set(a, b, va, vb)
-    s = KinematicState(robot, jacobian_cutoff=damper.pair_d_start)
+    s = KinematicState(robot, pairs=PairConfig.from_distances(len(robot.skeleton.pairs), [damper.pair_d_start]))
     s.update(robot.neutral())
     G, l = np.full((damper.rows, robot.nv), np.nan), np.full(damper.rows, np.nan)
     k = damper.fill(s, G, l)
@@ -95,7 +96,7 @@ def test_repulsion_with_a_moving_obstacle_matches_its_formula(seed, shape):
     robot, ext, a, b, ext_pairs = rod_scene(0.12, d_start=0.25)
     rep = SkeletonRepulsion(robot, d_start=0.10, speed=1.0, shape=shape, damping=0.05)
     ext.set(a, b, rng.normal(size=3), rng.normal(size=3))
-    s = KinematicState(robot, jacobian_cutoff=rep.pair_d_start)
+    s = KinematicState(robot, pairs=PairConfig.from_distances(len(robot.skeleton.pairs), [rep.pair_d_start]))
     s.update(robot.neutral())
     v = rep.velocity(s)
     c = s.pairs.clearance

@@ -9,6 +9,7 @@ import qpsolvers
 import wbc
 import wbc.qp
 from wbc.collision import repulsion
+from wbc.collision.config import PairConfig
 from wbc.qp import QPSettings, TorqueQP
 from wbc.qp.solvers import SolverResult
 from wbc.sim.scenarios import D_START, HumanPush, justin_stack
@@ -282,7 +283,7 @@ def test_torque_qp_via_justin_stack(justin, closing):
     """Replacing ctrl.qp by a TorqueQP with another solver works like the constructor argument."""
     q, v, _, tau_ref, _, _ = closing
     ctrl = justin_stack(justin, "qp")
-    ctrl.qp = TorqueQP(justin, D_START, solver="qpsolvers:quadprog")
+    ctrl.qp = TorqueQP(justin, ctrl.pair_config, solver="qpsolvers:quadprog")
     tau = ctrl.compute(q, v)
     assert ctrl.qp.solver.name == "qpsolvers:quadprog" and ctrl.diagnostics.qp.status == "solved"
     assert np.abs(tau - tau_ref).max() <= 1e-4 * np.abs(tau_ref).max()
@@ -297,7 +298,8 @@ def test_unknown_solver_and_mode_are_named(justin):
         wbc.Controller(justin, tasks, mode="qp", qp_solver="gurobi")
     assert all(name in str(err.value) for name in wbc.qp.available_solvers())
     with pytest.raises(ValueError, match="solver must be one of"):
-        TorqueQP(justin, D_START, solver="qpsolvers:nonexistent")
+        TorqueQP(justin, PairConfig.from_distances(len(justin.skeleton.pairs), [D_START]),
+                 solver="qpsolvers:nonexistent")
     with pytest.raises(ValueError, match=r"mode must be one of \('sum', 'qp'\)"):
         wbc.Controller(justin, tasks, mode="lqr")
     ctrl = wbc.Controller(justin, tasks)

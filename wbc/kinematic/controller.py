@@ -9,52 +9,71 @@ joint velocities v (nv,) for one tick dt.
   least-squares velocity already meets every row and bound it is the optimum and no QP is solved
   (status "unconstrained"); else, when the active set of the previous tick or of the one before
   it, or the rows and bounds the least-squares velocity violates, passes the KKT check of
-  :mod:`wbc.qp.active_set` (after at most a bounded number of repairs), its exact solution
+  :mod:`wbc.kinematic.active_set` (after at most a bounded number of repairs), its exact solution
   (status "active set (previous)", "(earlier)" or "(violated)"); else ProxQP (dense, built once
   with fixed dimensions and warm-started; :class:`wbc.qp.solvers.ProxQP`). The QP is over
-  x = (v, s) with the damper rows G v + s >= l (s >= 0 one slack, weight ``slack_weight``, so that
-  a pair already inside d_s or rows that the limits make infeasible still give an answer) and the
-  limits as box bounds. The
+  x = (v, s, slacks of the user's constraints) with the damper rows G v + s >= l (s >= 0 their
+  slack, weight ``slack_weight``, so that a pair already inside d_s or rows that the limits make
+  infeasible still give an answer; :class:`~wbc.kinematic.constraints.DamperRows`), then the rows
+  of the user's constraints (:class:`wbc.qp.constraints.Constraint` over (v, slacks), each with
+  its own slacks), and the limits as box bounds. The
   solver's work is bounded (max_iter outer x max_iter_in inner iterations); a problem it does not
-  solve goes to the rescue solver (DAQP), then to ProxQP's last iterate if it stopped at its cap,
-  and only then to the least-squares velocity (clipped), each recorded in the diagnostics. A
-  solver's answer is solved again exactly on its own active set when that passes the KKT check.
+  solve goes to the rescue solver (DAQP; :class:`wbc.qp.solvers.RescueChain`, the same chain as
+  the torque QP's, here without the rescue taking the next ticks first), then to ProxQP's last
+  iterate if it stopped at its cap, and only then to the least-squares velocity (clipped), each
+  recorded in the diagnostics. A solver's answer is solved again exactly on its own active set
+  when that passes the KKT check.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import numpy as np
 
-from wbc.checks import check_robot, choice, flag, integer, positive
+from wbc.checks import choice, flag, integer, positive
+from wbc.collision.config import PairConfig
+from wbc.kinematic.active_set import ActiveSetGuess
 from wbc.kinematic.avoidance import SkeletonDamper, SkeletonRepulsion
-from wbc.kinematic.kernels import accumulate, meets
+from wbc.kinematic.constraints import DamperRows
+from wbc.kinematic.kernels import accumulate
 from wbc.kinematic.limits import VelocityLimits
 from wbc.kinematic.state import KinematicState
 from wbc.kinematic.tasks import KinematicTask
-from wbc.qp.active_set import ActiveSetGuess
-from wbc.qp.solvers import ProxQP, Solver, make_solver
-from wbc.state.kernels import solve_spd
+from wbc.linalg import solve_spd
+from wbc.model.robot import check_robot
+from wbc.qp.constraints import Constraint, layout, user_constraints
+from wbc.qp.feasibility import feasible
+from wbc.qp.solvers import ProxQP, RescueChain, Solver, make_solver
 
 MODES = ("sum", "qp")
 _BIG = 1e20
 
 
+_NO_SLACK: Mapping[str, float] = MappingProxyType({})
+
+
 @dataclass
 class KinematicDiagnostics:
     """One tick: status ("sum", or the QP's word), iterations, fallback (None or why the sum-mode
-    answer was used), slack (m/s, the damper rows' relaxation), rows (pairs with a damper row or
-    within d_start) and the smallest clearance (m) with its pair index."""
+    answer was used), slacks (the largest slack of each QP constraint that owns one, by name, m/s
+    or rad/s; the damper rows' is ``slack``), rows (pairs with a damper row or within d_start) and
+    the smallest clearance (m) with its pair index."""
 
     status: str = "sum"
     iterations: int = 0
     fallback: str | None = None
-    slack: float = 0.0
+    slacks: Mapping[str, float] = field(default_factory=lambda: _NO_SLACK)
     rows: int = 0
     min_clearance: float = np.inf
     min_pair: int = -1
+
+    @property
+    def slack(self) -> float:
+        """The damper rows' slack s (m/s)."""
+        return self.slacks.get(DamperRows.name, 0.0)
 
 
 class KinematicController:
@@ -67,18 +86,23 @@ class KinematicController:
         dt: the tick (s). mode: "sum" or "qp"; default the avoidance's ("qp" without one).
         damping: the regularisation of |v|^2, > 0. limits: a :class:`~wbc.kinematic.VelocityLimits`,
             or None for the default one (gain 0.5, the URDF's velocity limits).
-        slack_weight: the cost of the damper rows' slack, > 0. solver: "proxqp" (default) or any
+        slack_weight: the cost of the damper rows' slack and of every constraint's that sets none,
+            > 0 (read when the controller is built). solver: "proxqp" (default) or any
             :func:`wbc.qp.solvers.available_solvers` name or Solver; rescue: the solver (default
             DAQP) that gets a problem the first did not solve, or None. max_iter, max_iter_in,
             eps_abs: ProxQP's outer and inner iteration caps and absolute tolerance (rad/s).
         active_set: try the active-set guesses (module docstring) before the solver; False: the
             solver on every tick on which the least-squares velocity does not meet the rows.
+        constraints: further :class:`wbc.qp.constraints.Constraint` objects of the QP (mode "qp"
+            only), after the damper's rows: rows over x = (v, slacks) (m/s, rad/s) filled from the
+            :class:`~wbc.kinematic.KinematicState`, each with its own slacks.
     """
 
     def __init__(self, robot, tasks: Sequence[KinematicTask], avoidance=None, dt: float = 1e-3, mode: str | None = None,
                  damping: float = 1e-6, limits: VelocityLimits | None = None, slack_weight: float = 1e4,
                  solver: str | Solver = "proxqp", rescue: str | Solver | None = "daqp", max_iter: int = 20,
-                 max_iter_in: int = 10, eps_abs: float = 1e-6, active_set: bool = True):
+                 max_iter_in: int = 10, eps_abs: float = 1e-6, active_set: bool = True,
+                 constraints: Sequence[Constraint] = ()):
         self.robot = check_robot(robot)
         if isinstance(tasks, KinematicTask) or not isinstance(tasks, Sequence):
             raise ValueError(f"tasks must be a list of wbc.kinematic tasks, got {tasks!r}")
@@ -108,8 +132,13 @@ class KinematicController:
         self.slack_weight = positive("slack_weight", slack_weight)
         self._eps_abs = eps_abs = positive("eps_abs", eps_abs)
         active_set = flag("active_set", active_set)
-        cutoff = avoidance.pair_d_start if avoidance is not None else np.inf
-        self.state = KinematicState(robot, jacobian_cutoff=cutoff if len(robot.skeleton.pairs) else np.inf)
+        user = user_constraints(constraints)
+        if user and self.mode != "qp":
+            raise ValueError(f"constraints need mode 'qp' (the velocity QP), got mode {self.mode!r}")
+        P = len(robot.skeleton.pairs)
+        #: the pairs' d_start (the avoidance's) and Jacobian cut-off
+        self.pair_config = PairConfig.from_distances(P, [] if avoidance is None else [avoidance.pair_d_start])
+        self.state = KinematicState(robot, pairs=self.pair_config)
         for t in self.tasks:
             for f in (getattr(t, "frame", None), getattr(t, "root", None)):
                 if f is not None:
@@ -120,22 +149,61 @@ class KinematicController:
         self._L, self._b, self._v_ls = np.zeros((nv, nv)), np.zeros(nv), np.zeros(nv)
         self.diagnostics = KinematicDiagnostics()
         self.v = np.zeros(nv)  #: the last tick's joint velocities
-        self.solver, self.rescue = None, None
+        self.chain: RescueChain | None = None  #: the QP's solver and rescue (mode "qp")
+        self.constraints: list[Constraint] = []  #: the QP's constraints, the damper's rows first (mode "qp")
         if self.mode == "qp":
-            rows = avoidance.rows if isinstance(avoidance, SkeletonDamper) else 0
-            self._rows = rows
-            self._Hx, self._gx = np.zeros((nv + 1, nv + 1)), np.zeros(nv + 1)
-            self._C, self._l, self._u = np.zeros((rows, nv + 1)), np.full(rows, -_BIG), np.full(rows, _BIG)
-            self._C[:, nv] = 1.0
-            self._Cv = self._C[:, :nv]
-            self._lb, self._ub = np.zeros(nv + 1), np.full(nv + 1, _BIG)
-            self.solver = ProxQP(eps_abs, integer("max_iter", max_iter, 1), integer("max_iter_in", max_iter_in, 1)) \
+            self._damper = DamperRows(avoidance if isinstance(avoidance, SkeletonDamper) else None, self.slack_weight)
+            self.constraints = [self._damper, *user]
+            lay = layout(self.constraints, nv, self.slack_weight)
+            n, rows = lay.n, lay.rows
+            self.row_slices: dict[str, slice] = lay.row_slices  #: the rows of each constraint, by name
+            self.slack_columns: dict[str, slice] = lay.slack_columns  #: each constraint's slack columns, by name
+            self._Hx, self._gx = np.zeros((n, n)), np.zeros(n)
+            self._Hx[range(nv, n), range(nv, n)] = lay.weights
+            self._C, self._l, self._u = np.zeros((rows, n)), np.full(rows, -_BIG), np.full(rows, _BIG)
+            self._lb, self._ub = np.zeros(n), np.full(n, _BIG)
+            self._blocks = [(c, ctx, self._C[sl], self._l[sl], self._u[sl])
+                            for c, ctx in zip(self.constraints, lay.contexts, strict=True)
+                            for sl in (lay.row_slices[c.name],) if c.rows]
+            self._bounded = [c for c in self.constraints if type(c).bounds is not Constraint.bounds]
+            self._slack_items = [(name, cols.start, cols.stop) for name, cols in lay.slack_columns.items()]
+            self._no_slack = MappingProxyType(dict.fromkeys(lay.slack_columns, 0.0))
+            first = ProxQP(eps_abs, integer("max_iter", max_iter, 1), integer("max_iter_in", max_iter_in, 1)) \
                 if solver == "proxqp" else make_solver(solver)
-            self.rescue = None if rescue is None else make_solver(rescue)
-            keys = len(robot.skeleton.pairs)
-            self._keys = avoidance.chosen if isinstance(avoidance, SkeletonDamper) else np.zeros(0, dtype=np.int64)
-            self._guess = ActiveSetGuess(nv + 1, rows, keys) if active_set else None
-            self._start = np.zeros(nv + 1)  # (v_ls, 0): the guess from what the least squares violate
+            self.chain = RescueChain(first, None if rescue is None else make_solver(rescue), ticks=0,
+                                     rescued="{first}, {rescue}: {status}")
+            # the guesses carry the active set over by key: the damper's rows by pair, the others by row
+            R = self._damper.rows
+            if rows == R:
+                self._keys, self._pair_keys = self._damper.keys, None
+            else:
+                self._keys = np.concatenate([np.full(R, -1), P + np.arange(rows - R)]).astype(np.int64)
+                self._pair_keys = self._keys[:R]
+            self._guess = ActiveSetGuess(n, rows, P + rows - R) if active_set else None
+            self._start = np.zeros(n)  # (v_ls, 0): the guess from what the least squares violate
+
+    @property
+    def solver(self) -> Solver | None:
+        """The QP's solver (mode "qp"; settable), or None."""
+        return None if self.chain is None else self.chain.solver
+
+    @solver.setter
+    def solver(self, value: str | Solver) -> None:
+        self._qp_chain("solver").solver = make_solver(value)
+
+    @property
+    def rescue(self) -> Solver | None:
+        """The QP's rescue solver (mode "qp"; settable), or None."""
+        return None if self.chain is None else self.chain.rescue
+
+    @rescue.setter
+    def rescue(self, value: str | Solver | None) -> None:
+        self._qp_chain("rescue").rescue = None if value is None else make_solver(value)
+
+    def _qp_chain(self, name: str) -> RescueChain:
+        if self.chain is None:
+            raise ValueError(f"{name} is the velocity QP's: mode 'qp' only, the controller's mode is {self.mode!r}")
+        return self.chain
 
     def compute(self, q: np.ndarray) -> np.ndarray:
         """Joint velocities v (nv,) (rad/s, m/s) at the configuration q (nq,) for one tick."""
@@ -153,7 +221,7 @@ class KinematicController:
         v_ls = self._v_ls
         if not solve_spd(H, self._b, self._L, v_ls):  # damping > 0 keeps H positive definite
             v_ls[:] = 0.0
-        d.fallback, d.slack, d.iterations = None, 0.0, 0
+        d.fallback, d.slacks, d.iterations = None, _NO_SLACK, 0
         if self.mode == "sum":
             v = v_ls if self.avoidance is None else v_ls + self.avoidance.velocity(st)
             d.status, d.rows = "sum", 0 if self.avoidance is None else int(self.avoidance.active.sum())
@@ -168,32 +236,34 @@ class KinematicController:
     def _solve(self, st, H, g, lb, ub, v_ls) -> np.ndarray:
         nv, d = self.robot.nv, self.diagnostics
         self._Hx[:nv, :nv] = H
-        self._Hx[nv, nv] = self.slack_weight
         self._gx[:nv] = g
-        if self._rows:
-            d.rows = self.avoidance.fill(st, self._Cv, self._l)
+        for c, ctx, G, l, u in self._blocks:
+            c.fill(st, ctx, G, l, u)
+        d.rows = self._damper.filled
         self._lb[:nv], self._ub[:nv] = lb, ub
+        for c in self._bounded:
+            c.bounds(st, self._lb, self._ub)
+        lb, ub = self._lb[:nv], self._ub[:nv]
         guess = self._guess
-        if meets(v_ls, self._C, self._l, lb, ub):  # nothing binds: the least-squares velocity is the optimum
+        d.slacks = self._no_slack
+        # nothing binds: the least-squares velocity is the optimum
+        if feasible(v_ls, v_ls, self._C, self._l, self._u, lb, ub):
             d.status, d.iterations = "unconstrained", 0
             if guess is not None:
                 guess.forget()
             return v_ls.copy()
         args = (self._Hx, self._gx, self._C, self._l, self._u, self._lb, self._ub)
+        if self._pair_keys is not None:
+            self._pair_keys[:] = self._damper.keys
         if guess is not None:
             self._start[:nv] = v_ls
             which = guess.solve(*args, self._keys, self._start)
             if which is not None:
-                d.status, d.iterations, d.slack = f"active set ({which})", 0, float(guess.x[nv])
+                d.status, d.iterations, d.slacks = f"active set ({which})", 0, self._slacks(guess.x)
                 return np.clip(guess.x[:nv], lb, ub)
-        r = self.solver.solve("kinematic", *args)
+        r = self.chain.solve("kinematic", *args)
         d.status, d.iterations = r.status, r.iterations
         x = r.x
-        if x is None and self.rescue is not None:
-            r2 = self.rescue.solve("kinematic", *args)
-            d.iterations += r2.iterations
-            if r2.x is not None:
-                x, d.status = r2.x, f"{r.status}, {self.rescue.name}: {r2.status}"
         if x is None and r.iterate is not None:
             x, d.fallback = r.iterate, f"QP stopped at its iteration cap ({r.status}): its last iterate, clipped"
         if x is None:
@@ -201,8 +271,12 @@ class KinematicController:
             return np.clip(v_ls, lb, ub)
         if guess is not None and guess.polish(x, *args, self._keys, 10 * self._eps_abs):
             x = guess.x  # the solver's active set, solved exactly
-        d.slack = float(x[nv])
+        d.slacks = self._slacks(x)
         return np.clip(x[:nv], lb, ub)
+
+    def _slacks(self, x: np.ndarray) -> dict[str, float]:
+        """The largest slack of each constraint that owns one, from a solution x."""
+        return {name: float(x[a]) if b == a + 1 else float(x[a:b].max()) for name, a, b in self._slack_items}
 
     def step(self, q: np.ndarray) -> np.ndarray:
         """The next configuration: q integrated with :meth:`compute`'s v over dt (pinocchio's integrate)."""

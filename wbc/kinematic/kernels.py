@@ -1,6 +1,6 @@
 """Compiled small dense products of the velocity mode's tick: the pairs and the tracked frames in
-one call after pinocchio's computeJointJacobians, the tasks' normal equations, their Cholesky
-solve and the limits' box. pinocchio computes the rigid-body quantities; these only combine them."""
+one call after pinocchio's computeJointJacobians, the tasks' normal equations, the limits' box
+and the damper's rows. pinocchio computes the rigid-body quantities; these only combine them."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import numba
 import numpy as np
 
 from wbc.collision.kernels import evaluate_pairs
+from wbc.collision.layout import NORMAL, SA, SB, SIDE_A, SIDE_B
 from wbc.collision.repulsion import witness_velocity
 from wbc.state.kernels import frame_kinematics
 
@@ -33,13 +34,13 @@ def obstacle_rates(scalars, points, pair_index, seg_vel, pairs, out):  # pragma:
     the external segments' motion makes (w_a, w_b the velocities of the witness points,
     :func:`wbc.collision.repulsion.witness_velocity`, zero on the robot's own segments); the
     evaluator's arrays as in :func:`wbc.collision.kernels.evaluate_pairs`."""
-    sa, sb, normal = scalars[0], scalars[1], points[2]
+    sa, sb, normal = scalars[SA], scalars[SB], points[NORMAL]
     wa = np.empty(3)
     wb = np.empty(3)
     for k in range(pairs.shape[0]):
         p = pairs[k]
-        witness_velocity(seg_vel, pair_index[0, p], sa[p], wa)
-        witness_velocity(seg_vel, pair_index[1, p], sb[p], wb)
+        witness_velocity(seg_vel, pair_index[SIDE_A, p], sa[p], wa)
+        witness_velocity(seg_vel, pair_index[SIDE_B, p], sb[p], wb)
         out[p] = normal[p, 0] * (wa[0] - wb[0]) + normal[p, 1] * (wa[1] - wb[1]) + normal[p, 2] * (wa[2] - wb[2])
 
 
@@ -115,20 +116,3 @@ def damper_rows(clearance, grad, rate, d_i, d_s, xi, G, l, chosen, active):  # p
                 G[r, j] = 0.0
             l[r] = -1e20
     return n
-
-
-@numba.njit(cache=True, error_model="numpy")
-def meets(v, G, l, lb, ub):  # pragma: no cover - compiled
-    """v (nv,) meets every row G[r, :nv] v >= l[r] (G (rows, nv + 1), the slack column ignored)
-    and the box lb <= v <= ub: the least-squares velocity is then the QP's solution (with no slack)."""
-    nv = v.shape[0]
-    for i in range(nv):
-        if v[i] < lb[i] or v[i] > ub[i]:
-            return False
-    for r in range(G.shape[0]):
-        s = 0.0
-        for j in range(nv):
-            s += G[r, j] * v[j]
-        if s < l[r]:
-            return False
-    return True

@@ -8,13 +8,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_robot
+from wbc.collision.config import PairConfig
 from wbc.collision.pairs import PairEvaluator, PairResult
 from wbc.kinematic.kernels import obstacle_rates, pairs_and_frames
-from wbc.model.robot import Robot
+from wbc.model.robot import Robot, check_robot
+from wbc.model.views import copy_placements, placements
 from wbc.state import kernels
 from wbc.state.state import FrameState
-from wbc.state.views import copy_placements, placements
 
 
 class KinematicState:
@@ -24,22 +24,25 @@ class KinematicState:
         q (nq,): the configuration (pinocchio's convention); q_model (model.nq,) with coupled joints.
         J_model (6, model.nv): world joint Jacobians (a view of pinocchio's data.J).
         pairs: the skeleton's :class:`wbc.collision.pairs.PairResult` (Jacobians for the pairs
-            within ``jacobian_cutoff``); min_pair: the closest pair's index (-1 without pairs).
+            within their ``jacobian_cutoff``); min_pair: the closest pair's index (-1 without pairs).
+        pair_config: the :class:`wbc.collision.config.PairConfig` given (or every pair's).
         obstacle_rate (P,): n^T (w_a - w_b) (m/s), the share of each pair's clearance rate that
             external capsules' motion makes (:meth:`wbc.External.set`'s velocities at the witness
             points; 0 for the robot's own pairs): c-dot = grad . v + obstacle_rate.
 
     Args:
         robot: the robot.
-        jacobian_cutoff: collision-point Jacobians only for pairs with clearance below this (m),
-            one number or one per pair.
+        pairs: the :class:`wbc.collision.config.PairConfig` (a controller's, from its avoidance):
+            collision-point Jacobians only for pairs with clearance below its jacobian_cutoff.
+            None: every pair's.
     """
 
-    def __init__(self, robot: Robot, jacobian_cutoff=np.inf):
+    def __init__(self, robot: Robot, pairs: PairConfig | None = None):
         self.robot = robot = check_robot(robot)
         self.model = model = robot.model
         self.data = model.createData()
-        self.evaluator = PairEvaluator(robot, "analytic", jacobian_cutoff)
+        self.evaluator = PairEvaluator(robot, "analytic", pairs)
+        self.pair_config: PairConfig = self.evaluator.config
         self.pairs: PairResult = self.evaluator.result
         self.q, self._v = robot.neutral(), np.zeros(robot.nv)
         self.q_model, self._v_model = np.zeros(model.nq), np.zeros(model.nv)
@@ -73,8 +76,9 @@ class KinematicState:
             fR[k], fp[k], fJ[k] = fs.R, fs.p, fs.J
             fs.R, fs.p, fs.J = fR[k], fp[k], fJ[k]
         ev = self.evaluator
-        self._args = (self._X, self.J_model, *ev.kernel_args, ev.cutoff, *ev.kernel_outputs, self.robot.support,
-                      f_joint, np.ascontiguousarray(frame_R), np.ascontiguousarray(frame_p), *self._S, fR, fp, fJ)
+        self._args = (self._X, self.J_model, *ev.kernel_args, ev.config.jacobian_cutoff, *ev.kernel_outputs,
+                      self.robot.support, f_joint, np.ascontiguousarray(frame_R), np.ascontiguousarray(frame_p),
+                      *self._S, fR, fp, fJ)
 
     def update(self, q: np.ndarray) -> None:
         """Compute everything for the configuration q (nq,); a wrong shape or a non-finite entry

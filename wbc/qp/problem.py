@@ -1,24 +1,27 @@
 """The torque QP of mode "qp" (docs/theory.md, "QP mode").
 
-Decision variables x = (tau, s, sigma): the joint torque tau (nv,), one slack s >= 0 shared by the
-barrier rows of the skeleton pairs and one slack sigma >= 0 shared by the joint-limit rows. The cost
-keeps the torque nearest to the summation mode's torque tau0 = sum of the tasks' torques in the
-metric M^-1,
+Decision variables x = (tau, s, sigma, ...): the joint torque tau (nv,), then the slack columns of
+the constraints in order (:class:`wbc.qp.constraints.Constraint`, each owning its own): one slack
+s >= 0 shared by the barrier rows of the skeleton pairs, one slack sigma >= 0 shared by the
+joint-limit rows, then those of the user's constraints. The cost keeps the torque nearest to the
+summation mode's torque tau0 = sum of the tasks' torques in the metric M^-1,
 
-    1/2 (tau - tau0)^T M^-1 (tau - tau0) + w_s/2 (s^2 + sigma^2),
+    1/2 (tau - tau0)^T M^-1 (tau - tau0) + w_s/2 (s^2 + sigma^2 + ...),
 
 so that with no constraint binding the QP returns tau0, the summation mode's behaviour. Rows come from
 :class:`wbc.qp.constraints.Constraint` objects: the barrier of every pair within d_start
 (:class:`~wbc.qp.constraints.PairBarriers`, relaxed by s), acceleration bounds from the position
 and velocity limits of every joint that has them (:class:`~wbc.qp.constraints.JointLimits`,
 relaxed by sigma), the torque limits as hard box bounds (:class:`~wbc.qp.constraints.TorqueBounds`),
-and any constraint of the user's. The
+and any constraint of the user's (with a slack of its own, or none for hard rows). The
 slacks make every problem feasible whatever the torque limits. The penalty is soft: a binding row
-leaves a slack of order (violation it would need) / w_s, about 1e-3 m/s^2 with w_s = 1e4; a slack
-above ``QPSettings.relaxed_above`` means the row was given up, and is reported as ``relaxed``.
+leaves a slack of order (violation it would need) / w_s, about 1e-3 m/s^2 with w_s = 1e4
+(``QPSettings.slack_weight``, or the constraint's own ``slack_weight``); a slack above
+``QPSettings.relaxed_above`` means the row was given up, and is reported as ``relaxed``.
 
 The problem has fixed dimensions (inactive rows have l = -inf), so a :class:`wbc.qp.solvers.Solver`
-(ProxQP by default, or any qpsolvers backend) keeps it and warm-starts. When tau0 itself meets
+(ProxQP by default, or any qpsolvers backend) keeps it and warm-starts, with a rescue solver
+(:class:`wbc.qp.solvers.RescueChain`). When tau0 itself meets
 every row and bound it is the QP's solution (the unconstrained minimiser of the strictly convex
 cost is feasible, so the KKT conditions hold with zero multipliers) and the solver is not called;
 the diagnostics report status "unconstrained". The solvers' work is bounded by iteration caps;
@@ -28,18 +31,22 @@ the QP's wall time is measured and a tick over ``QPSettings.budget`` is reported
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numba
 import numpy as np
 
 from wbc.checks import integer, positive, scalar
+from wbc.collision.config import PairConfig
+from wbc.linalg import cholesky_solve
 from wbc.model.robot import Robot
-from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, QPContext, TorqueBounds
-from wbc.qp.solvers import Solver, SolverResult, available_solvers, make_solver
+from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, TorqueBounds, layout, user_constraints
+from wbc.qp.feasibility import feasible
+from wbc.qp.solvers import RescueChain, Solver, available_solvers, make_solver
+from wbc.qp.solvers.rescue import attempt
 from wbc.state import State
-from wbc.state.kernels import cholesky_solve
 
 __all__ = ["QPInfo", "QPSettings", "TorqueQP", "available_solvers"]
 
@@ -108,21 +115,30 @@ _SETTINGS_RULES = {"k1": positive, "k2": positive, "margin": scalar, "band": pos
 @dataclass
 class QPInfo:
     """Outcome of one solve: status (the solver's word, or "unconstrained" when tau0 met every row),
-    iterations, the barrier slack s (m/s^2) and the joint-row slack sigma (rad/s^2), relaxed (a slack
-    above QPSettings.relaxed_above: a row was given up for the torque limits), the binding pair rows,
-    the joints with a limit row, fallback (None or why tau0 was used), the QP's wall time (s) and
-    whether it exceeded the budget."""
+    iterations, slacks (the largest slack of each constraint that owns one, by name: m/s^2 or
+    rad/s^2), relaxed (a slack above QPSettings.relaxed_above: a row was given up for the torque
+    limits), the binding pair rows, the joints with a limit row, fallback (None or why tau0 was
+    used), the QP's wall time (s) and whether it exceeded the budget."""
 
     status: str
     iterations: int
-    slack: float
-    joint_slack: float
+    slacks: Mapping[str, float]
     relaxed: bool
     binding: np.ndarray
     limit_joints: np.ndarray
     fallback: str | None = None
     time: float = 0.0
     over_budget: bool = False
+
+    @property
+    def slack(self) -> float:
+        """The pair barriers' slack s (m/s^2)."""
+        return self.slacks.get(PairBarriers.name, 0.0)
+
+    @property
+    def joint_slack(self) -> float:
+        """The joint-limit rows' slack sigma (rad/s^2)."""
+        return self.slacks.get(JointLimits.name, 0.0)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -139,25 +155,8 @@ def predict(L, tau0, nle, tau_ext, h_eff, rhs, qdd0, lb, ub, lb0, ub0):  # pragm
 
 
 @numba.njit(cache=True, error_model="numpy")
-def feasible(tau0, qdd0, G, l, u, lb, ub):  # pragma: no cover - compiled
-    """x = (tau0, 0, 0), whose acceleration is qdd0, meets every row l <= G (qdd0, 0, 0) <= u
-    and the box lb <= x <= ub."""
-    nv = tau0.shape[0]
-    for i in range(nv):
-        if tau0[i] < lb[i] or tau0[i] > ub[i]:
-            return False
-    for r in range(G.shape[0]):
-        s = 0.0
-        for j in range(nv):
-            s += G[r, j] * qdd0[j]
-        if s < l[r] or s > u[r]:
-            return False
-    return True
-
-
-@numba.njit(cache=True, error_model="numpy")
 def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut):  # pragma: no cover - compiled
-    """The QP in x = (tau, s, sigma): H[:nv, :nv] = M^-1, g[:nv] = -M^-1 tau0, and with
+    """The QP in x = (tau, slacks): H[:nv, :nv] = M^-1, g[:nv] = -M^-1 tau0, and with
     qdd = M^-1 tau - M^-1 h_eff the rows C = [G_q M^-1, G_s], lt = l + G_q M^-1 h_eff (ut alike)."""
     nv = tau0.shape[0]
     Mh = np.empty(nv)
@@ -194,9 +193,6 @@ def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut):  # pragma: no cover 
 _NONE = np.zeros(0, dtype=np.int64)
 _NONE.flags.writeable = False
 
-#: after a rescue, how many ticks of the same problem go to the rescue solver first
-RESCUE_TICKS = 100
-
 #: tolerance (m/s^2) within which level 2 keeps level 1's primary-task acceleration
 PRIORITY_TOL = 1e-4
 
@@ -206,68 +202,75 @@ class TorqueQP:
 
     Args:
         robot: the robot.
-        d_start: clearance (m) below which a pair gets its barrier row (the avoidance task's
-            d_start), one number or one per pair.
+        pairs: the :class:`wbc.collision.config.PairConfig` of the robot's pairs (the
+            controller's): a pair gets its barrier row below its d_start (m of clearance).
         solver: a :class:`wbc.qp.solvers.Solver` or its name (:func:`available_solvers`).
-        rescue: the solver (or its name) that gets a problem on which ``solver`` stopped at its
-            iteration cap, or None. ProxQP's augmented Lagrangian needs thousands of iterations on
-            problems whose joint rows need a large slack (measured: 10,000 from a cold start where
-            DAQP's active set takes 4), so ProxQP's cap is small and DAQP finishes those.
         settings: :class:`QPSettings`.
         constraints: further :class:`wbc.qp.constraints.Constraint` objects, after the library's.
+        rescue: the solver (or its name) that gets a problem ``solver`` does not solve, or None
+            (:class:`wbc.qp.solvers.RescueChain`, with ``RESCUE_TICKS``).
     """
 
-    def __init__(self, robot: Robot, d_start: float, solver: str | Solver = "proxqp",
+    def __init__(self, robot: Robot, pairs: PairConfig, solver: str | Solver = "proxqp",
                  settings: QPSettings | None = None, constraints: Sequence[Constraint] = (),
                  rescue: str | Solver | None = "daqp"):
-        self.solver = make_solver(solver)
-        self.rescue = None if rescue is None else make_solver(rescue)
-        self._rescue_left: dict[str, int] = {}  # per problem key: ticks left on the rescue solver
+        #: the solver and its rescue, with their rescue counters
+        self.chain = RescueChain(make_solver(solver), None if rescue is None else make_solver(rescue))
         self.robot = robot
-        self.d_start = d_start  #: the pairs' barrier distance (m): one number, or one per pair
         if settings is not None and not isinstance(settings, QPSettings):
             raise ValueError(f"settings (the controller's qp_settings) must be a wbc.qp.QPSettings or None, "
                              f"got {settings!r}")
         s = self.settings = settings or QPSettings()
-        self.pairs = PairBarriers(robot, d_start, s.k1, s.k2, s.margin, s.band, s.a_relax, s.pair_rows)
+        self.pairs = PairBarriers(robot, pairs, s.k1, s.k2, s.margin, s.band, s.a_relax, s.pair_rows)
+        self.pair_config = pairs  #: the pairs' d_start and Jacobian cut-off
         self.joints = JointLimits(robot, s.joint_rows, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q)
         self.torque = TorqueBounds(robot)
-        try:
-            constraints = list(constraints)
-        except TypeError:
-            raise ValueError(f"constraints must be a list of wbc.qp.constraints.Constraint objects, "
-                             f"got {constraints!r}") from None
-        for k, c in enumerate(constraints):
-            if not (isinstance(c, Constraint) and isinstance(getattr(c, "rows", None), int) and c.rows >= 0):
-                raise ValueError(f"constraints[{k}] must be a wbc.qp.constraints.Constraint with rows >= 0, got {c!r}")
-        self.constraints: list[Constraint] = [self.pairs, self.joints, self.torque, *constraints]
-        names = [c.name for c in self.constraints]
-        if len(set(names)) != len(names):
-            raise ValueError(f"constraints must have distinct names, got {names}")
+        self.constraints: list[Constraint] = [self.pairs, self.joints, self.torque, *user_constraints(constraints)]
         nv = robot.nv
+        lay = layout(self.constraints, nv, s.slack_weight)
         self.nv, self.P = nv, self.pairs.rows
-        n, n_in = nv + 2, sum(c.rows for c in self.constraints)
+        n, n_in = lay.n, lay.rows
         self.H, self.g = np.zeros((n, n)), np.zeros(n)
-        self.H[nv, nv] = self.H[nv + 1, nv + 1] = s.slack_weight
-        #: the rows over (qdd, s, sigma) (G, lq, uq) and over x = (tau, s, sigma) (C, l, u)
+        self.H[range(nv, n), range(nv, n)] = lay.weights
+        #: the rows over (qdd, slacks) (G, lq, uq) and over x = (tau, slacks) (C, l, u)
         self.G, self.lq, self.uq = np.zeros((n_in, n)), np.zeros(n_in), np.zeros(n_in)
         self.C, self.l, self.u = np.zeros((n_in, n)), np.zeros(n_in), np.zeros(n_in)
         self.lb, self.ub = np.zeros(n), np.zeros(n)
-        self._lb0 = np.concatenate([np.full(nv, -np.inf), [0.0, 0.0]])  # before the constraints' bounds
+        self._lb0 = np.concatenate([np.full(nv, -np.inf), np.zeros(n - nv)])  # before the constraints' bounds
         self._ub0 = np.full(n, np.inf)
-        #: the row range of each constraint in C, by name
-        self.row_slices: dict[str, slice] = {}
-        r = 0
-        for c in self.constraints:
-            self.row_slices[c.name] = slice(r, r + c.rows)
-            r += c.rows
+        self.row_slices: dict[str, slice] = lay.row_slices  #: the row range of each constraint in C, by name
+        self.slack_columns: dict[str, slice] = lay.slack_columns  #: each constraint's slack columns in x, by name
+        self._slack_col = lay.contexts[0].slack  # the pair barriers'
+        self._no_slack = MappingProxyType(dict.fromkeys(lay.slack_columns, 0.0))
         self._h_eff, self._rhs, self._qdd0, self._no_ext = np.zeros(nv), np.zeros(nv), np.zeros(nv), np.zeros(nv)
-        self._ctx = QPContext(nv, nv, nv + 1)
-        self._blocks = [(c, self.G[sl], self.lq[sl], self.uq[sl]) for c in self.constraints
+        self._blocks = [(c, ctx, self.G[sl], self.lq[sl], self.uq[sl]) for c, ctx in zip(self.constraints, lay.contexts,
+                                                                                      strict=True)
                         for sl in (self.row_slices[c.name],)]
         self._x0 = np.zeros(n)
         self._warm = False
-        self.x = None  #: the last solution (tau, s, sigma), or the torque used on a fallback
+        self.x = None  #: the last solution (tau, slacks), or the torque used on a fallback
+
+    @property
+    def solver(self) -> Solver:
+        """The first solver (settable)."""
+        return self.chain.solver
+
+    @solver.setter
+    def solver(self, value: str | Solver) -> None:
+        self.chain.solver = make_solver(value)
+
+    @property
+    def rescue(self) -> Solver | None:
+        """The rescue solver, or None (settable)."""
+        return self.chain.rescue
+
+    @rescue.setter
+    def rescue(self, value: str | Solver | None) -> None:
+        self.chain.rescue = None if value is None else make_solver(value)
+
+    def reset(self) -> None:
+        """Start a new run: the rescue counters cleared (every problem to the solver first)."""
+        self.chain.reset()
 
     def warm(self, state: State) -> None:
         """Compile (or load) every kernel a QP tick may need, on this state, so that no tick of
@@ -280,27 +283,26 @@ class TorqueQP:
         self.assemble(state, tau0, None)
         self.to_torque(state, tau0)
         feasible(tau0, self._qdd0, self.G, self.lq, self.uq, self.lb, self.ub)
-        self._try(self.solver, "single", self.H, self.g, self.C, self.l, self.u)
-        if self.rescue is not None:
-            self._try(self.rescue, "single", self.H, self.g, self.C, self.l, self.u)
+        for solver in (self.chain.solver, self.chain.rescue):
+            if solver is not None:
+                attempt(solver, "single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub)
         self._warm = True
 
     def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> bool:
-        """Fill the rows G, lq, uq over (qdd, s, sigma) and the box lb, ub for the state, and check
+        """Fill the rows G, lq, uq over (qdd, slacks) and the box lb, ub for the state, and check
         the nominal torque tau0 (nv,) against them: tau_ext (nv,), the measured external joint
         torque, enters the predicted acceleration qdd0 = M^-1 (tau0 + tau_ext - h). Returns whether
         tau0 meets every row and bound (it then solves the QP); :meth:`to_torque` forms the QP."""
         predict(state.L, tau0, state.nle, self._no_ext if tau_ext is None else tau_ext, self._h_eff, self._rhs,
                 self._qdd0, self.lb, self.ub, self._lb0, self._ub0)
-        ctx = self._ctx
-        for c, G, l, u in self._blocks:
+        for c, ctx, G, l, u in self._blocks:
             if c.rows:
                 c.fill(state, ctx, G, l, u)
             c.bounds(state, self.lb, self.ub)
         return feasible(tau0, self._qdd0, self.G, self.lq, self.uq, self.lb, self.ub)
 
     def to_torque(self, state: State, tau0: np.ndarray) -> None:
-        """H, g and the rows C, l, u over x = (tau, s, sigma) from the assembled rows (M^-1 from
+        """H, g and the rows C, l, u over x = (tau, slacks) from the assembled rows (M^-1 from
         the State)."""
         to_torque(self.G, self.lq, self.uq, state.Minv, self._h_eff, tau0, self.H, self.g, self.C, self.l, self.u)
 
@@ -325,11 +327,11 @@ class TorqueQP:
         if unconstrained:
             self.x = self._x0.copy()
             self.x[:nv] = tau0
-            return tau0.copy(), QPInfo("unconstrained", 0, 0.0, 0.0, False, _NONE, limits,
-                                       time=time.perf_counter() - start)
+            return tau0.copy(), QPInfo(status="unconstrained", iterations=0, slacks=self._no_slack, relaxed=False,
+                                       binding=_NONE, limit_joints=limits, time=time.perf_counter() - start)
         self.to_torque(state, tau0)
         if primary is None:
-            res = self._call("single", self.H, self.g, self.C, self.l, self.u)
+            res = self.chain.solve("single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub)
             x, status, iters, iterate = res.x, res.status, res.iterations, res.iterate
         else:
             x, status, iters, iterate = self._solve_levels(state.Minv, primary, tau0)
@@ -341,19 +343,21 @@ class TorqueQP:
             x, note = iterate, f"QP not converged ({status}): its last iterate used (rows met)"
         if x is None:
             tau = np.clip(tau0 if fallback is None else fallback, lo, hi)
-            self.x = np.concatenate([tau, [0.0, 0.0]])
-            return tau, QPInfo(status, iters, 0.0, 0.0, False, _NONE, limits,
+            self.x = np.concatenate([tau, self._x0[nv:]])
+            return tau, QPInfo(status=status, iterations=iters, slacks=self._no_slack, relaxed=False, binding=_NONE,
+                               limit_joints=limits,
                                fallback=f"QP not solved ({status}): summation torque used (saturated, safety first)",
                                time=elapsed, over_budget=over)
         self.x = x
         tau = np.clip(x[:nv], lo, hi)
         P = self.P
-        rows = self.C[:P, :nv] @ tau + x[nv] - self.l[:P]
+        rows = self.C[:P, :nv] @ tau + x[self._slack_col] - self.l[:P]
         chosen = self.pairs.chosen
         binding = chosen[(chosen >= 0) & (rows < 1e-6 * (1.0 + np.abs(self.l[:P])))]
-        relaxed = bool(max(x[nv], x[nv + 1]) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
-        return tau, QPInfo(status, iters, float(x[nv]), float(x[nv + 1]), relaxed, binding, limits,
-                           fallback=note, time=elapsed, over_budget=over)
+        relaxed = bool(np.max(x[nv:], initial=0.0) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
+        slacks = {name: float(np.max(x[cols])) for name, cols in self.slack_columns.items()}
+        return tau, QPInfo(status=status, iterations=iters, slacks=slacks, relaxed=relaxed, binding=binding,
+                           limit_joints=limits, fallback=note, time=elapsed, over_budget=over)
 
     def _violation(self, x: np.ndarray) -> float:
         """The largest violation of a row or bound of the single-level problem by x."""
@@ -362,34 +366,6 @@ class TorqueQP:
         hi = np.max(Cx - self.u, initial=0.0)
         box = max(np.max(self.lb - x, initial=0.0), np.max(x - self.ub, initial=0.0))
         return float(max(lo, hi, box))
-
-    def _call(self, key: str, H, g, C, l, u) -> SolverResult:
-        """The solver on one problem with the box bounds; an exception or a non-finite x is a
-        failure. When the solver fails (at its cap, or reporting the always feasible problem
-        infeasible), the rescue solver gets the same problem, and the next RESCUE_TICKS problems
-        of that key go to the rescue solver first (a hard stretch rarely lasts one tick)."""
-        if self.rescue is not None and self._rescue_left.get(key, 0) > 0:
-            self._rescue_left[key] -= 1
-            res = self._try(self.rescue, key, H, g, C, l, u)
-            if res.x is not None:
-                return SolverResult(res.x, f"{self.rescue.name} solved (after a rescue)", res.iterations)
-        res = self._try(self.solver, key, H, g, C, l, u)
-        if res.x is None and self.rescue is not None:
-            again = self._try(self.rescue, key, H, g, C, l, u)
-            if again.x is not None:
-                self._rescue_left[key] = RESCUE_TICKS
-                return SolverResult(again.x, f"{res.status}: {self.rescue.name} solved",
-                                    res.iterations + again.iterations)
-        return res
-
-    def _try(self, solver: Solver, key: str, H, g, C, l, u) -> SolverResult:
-        try:
-            res = solver.solve(key, H, g, C, l, u, self.lb, self.ub)
-        except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
-            return SolverResult(None, f"error: {type(exc).__name__}: {exc}", 0)
-        if res.x is not None and not np.all(np.isfinite(res.x)):
-            return SolverResult(None, res.status, res.iterations)
-        return res
 
     def _solve_levels(self, Minv: np.ndarray, primary: np.ndarray, tau0: np.ndarray):
         """Level 1: min |J M^-1 (tau - tau0)|^2_Lambda + delta |tau - tau0|^2_M^-1 s.t. the rows,
@@ -400,7 +376,7 @@ class TorqueQP:
         half the iteration cap of the solver and the rescue together (a count, so that a run does
         not depend on the machine's load), level 1's torque is used; all are reported in the status. Returns
         (x or None, status, iterations, the last iterate of a capped solve or None)."""
-        nv, solve = self.nv, self._call
+        nv = self.nv
         JM = primary @ Minv
         Lam = np.linalg.inv(JM @ primary.T + 1e-9 * np.eye(JM.shape[0]))
         H1 = np.zeros_like(self.H)
@@ -408,21 +384,21 @@ class TorqueQP:
         H1[nv:, nv:] = self.H[nv:, nv:]
         g1 = np.zeros_like(self.g)
         g1[:nv] = -H1[:nv, :nv] @ tau0
-        r1 = solve("level1", H1, g1, self.C, self.l, self.u)
+        lb, ub, solve = self.lb, self.ub, self.chain.solve
+        r1 = solve("level1", H1, g1, self.C, self.l, self.u, lb, ub)
         if r1.x is None:
-            r = solve("single", self.H, self.g, self.C, self.l, self.u)
+            r = solve("single", self.H, self.g, self.C, self.l, self.u, lb, ub)
             return (r.x, f"level 1 {r1.status}: single-level QP {r.status}", r1.iterations + r.iterations,
                     r.iterate if r.iterate is not None else r1.iterate)
-        cap = self.solver.max_iterations + (self.rescue.max_iterations if self.rescue is not None else 0)
-        if r1.iterations > 0.5 * cap > 0:
+        if r1.iterations > 0.5 * self.chain.max_iterations > 0:
             return r1.x, f"{r1.status}: level 2 skipped (iteration budget)", r1.iterations, None
         a1 = JM @ r1.x[:nv]
-        C2 = np.zeros((self.C.shape[0] + JM.shape[0], nv + 2))
+        C2 = np.zeros((self.C.shape[0] + JM.shape[0], self.C.shape[1]))
         C2[: self.C.shape[0]] = self.C
         C2[self.C.shape[0]:, :nv] = JM
         l2 = np.concatenate([self.l, a1 - PRIORITY_TOL])
         u2 = np.concatenate([self.u, a1 + PRIORITY_TOL])
-        r2 = solve("level2", self.H, self.g, C2, l2, u2)
+        r2 = solve("level2", self.H, self.g, C2, l2, u2, lb, ub)
         if r2.x is None:
             return r1.x, f"level 2 {r2.status}: level 1 torque used", r1.iterations + r2.iterations, None
         return r2.x, r2.status, r1.iterations + r2.iterations, None

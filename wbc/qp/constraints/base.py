@@ -1,40 +1,55 @@
-"""The interface of the torque QP's constraints: rows over the joint accelerations, from the State.
+"""The interface of the QPs' constraints: rows over the joint quantity the QP bounds, from its state.
 
-The QP's decision variables are x = (tau (nv,), s, sigma): torques and two slacks. A constraint
-writes its rows over y = (qdd (nv,), s, sigma), the accelerations being what barrier and limit
-rows bound: l <= G y <= u. The problem substitutes qdd = M^-1 (tau + tau_ext - h) once for all
-rows (:class:`wbc.qp.problem.TorqueQP`), and checks the summation torque against the rows in
-acceleration space, so a tick where nothing binds needs neither M^-1 nor the torque rows.
+The torque QP's decision variables are x = (tau (nv,), then the slack columns of its constraints
+in order): torques and slacks. A constraint writes its rows over y = (qdd (nv,), the slacks), the
+accelerations being what barrier and limit rows bound: l <= G y <= u. The problem substitutes
+qdd = M^-1 (tau + tau_ext - h) once for all rows (:class:`wbc.qp.problem.TorqueQP`), and checks
+the summation torque against the rows in acceleration space, so a tick where nothing binds needs
+neither M^-1 nor the torque rows. The velocity QP (:class:`wbc.kinematic.KinematicController`)
+takes the same constraints with rows over y = x = (v (nv,), the slacks), filled from its
+:class:`wbc.kinematic.KinematicState`.
+
+Each constraint owns its slack columns (``slacks``, 0 for hard rows), each penalised in the cost
+by ``slack_weight``/2 s^2 (None: the QP's default, ``QPSettings.slack_weight``) and bounded below
+by 0, so that relaxing one constraint's rows relaxes no other's.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+
+import numpy as np
+
+from wbc.checks import positive
 
 
 @dataclass(frozen=True)
 class QPContext:
-    """The layout of the variables: nv accelerations (torques in x), then the pair barriers'
-    slack s at column ``slack`` and the joint rows' slack sigma at column ``joint_slack``."""
+    """Where one constraint's variables are: the nv joint columns first, then its own slack
+    columns ``slack`` to ``slack + slacks - 1`` (slack is -1 when it owns none)."""
 
     nv: int
     slack: int
-    joint_slack: int
+    slacks: int
 
 
 class Constraint:
-    """A block of rows l <= G y <= u over y = (qdd, s, sigma) (see the module docstring).
+    """A block of rows l <= G y <= u over y = (qdd or v, slacks) (see the module docstring).
 
-    A constraint has a ``name`` (it appears in the diagnostics) and a fixed number of ``rows``;
-    ``fill(state, ctx, G, l, u)`` writes them for the tick: G (rows, nv + 2), l and u (rows,), in
-    m/s^2 or rad/s^2 (use -inf/inf for an inactive row). ``bounds(state, lb, ub)`` may tighten the
-    box bounds lb <= x <= ub (nv + 2,) on the torques and slacks in place. Rows that must always
-    be feasible should include a slack column (ctx.slack or ctx.joint_slack), which the cost
-    penalises.
+    A constraint has a ``name`` (it appears in the diagnostics), a fixed number of ``rows`` and of
+    ``slacks`` (its own slack columns, 0 or more), and ``slack_weight`` (> 0, or None for the
+    QP's default); ``fill(state, ctx, G, l, u)`` writes its rows for the tick: G (rows, n) over
+    every variable of the QP, l and u (rows,), in m/s^2 or rad/s^2 in the torque QP, m/s or rad/s
+    in the velocity QP (use -inf/inf for an inactive row). ``bounds(state, lb, ub)`` may tighten
+    the box bounds lb <= x <= ub (n,) in place. Rows that must always be feasible should own a
+    slack (``slacks = 1``) and use its column ``ctx.slack``, which the cost penalises.
     """
 
     name: str = "constraint"
     rows: int = 0
+    slacks: int = 0
+    slack_weight: float | None = None
     _key: tuple = ()
     _args: tuple = ()
 
@@ -55,4 +70,63 @@ class Constraint:
         """Write this block's rows for the tick."""
 
     def bounds(self, state, lb, ub) -> None:
-        """Tighten the box bounds of x = (tau, s, sigma) in place (default: none)."""
+        """Tighten the box bounds of x = (tau or v, slacks) in place (default: none)."""
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where the constraints of one QP sit, in their order.
+
+    Attributes:
+        n: the QP's variables, nv joint columns and every constraint's slack columns.
+        rows: the QP's rows, every constraint's.
+        row_slices: the rows of each constraint, by name.
+        slack_columns: the slack columns of each constraint that owns some, by name.
+        contexts: the :class:`QPContext` of each constraint, in order.
+        weights: (n - nv,) the cost of each slack column.
+    """
+
+    n: int
+    rows: int
+    row_slices: dict[str, slice]
+    slack_columns: dict[str, slice]
+    contexts: tuple[QPContext, ...]
+    weights: np.ndarray
+
+
+def user_constraints(constraints) -> list[Constraint]:
+    """The ``constraints`` argument of a QP as a list, each a :class:`Constraint` with rows and
+    slacks integers >= 0 and slack_weight None or > 0 (a ValueError names the entry)."""
+    try:
+        constraints = list(constraints)
+    except TypeError:
+        raise ValueError(f"constraints must be a list of wbc.qp.constraints.Constraint objects, "
+                         f"got {constraints!r}") from None
+    for k, c in enumerate(constraints):
+        if not (isinstance(c, Constraint) and isinstance(getattr(c, "rows", None), int) and c.rows >= 0):
+            raise ValueError(f"constraints[{k}] must be a wbc.qp.constraints.Constraint with rows >= 0, got {c!r}")
+        if not (isinstance(c.slacks, int) and not isinstance(c.slacks, bool) and c.slacks >= 0):
+            raise ValueError(f"constraints[{k}].slacks must be an integer >= 0 (its slack columns), got {c.slacks!r}")
+        if c.slack_weight is not None:
+            positive(f"constraints[{k}].slack_weight (None or a number > 0)", c.slack_weight)
+    return constraints
+
+
+def layout(constraints: Sequence[Constraint], nv: int, slack_weight: float) -> Layout:
+    """The rows of the constraints in order, then x = (nv joint columns, the slack columns of the
+    constraints in order), each slack costing the constraint's slack_weight or else
+    ``slack_weight``; the names must be distinct (ValueError)."""
+    names = [c.name for c in constraints]
+    if len(set(names)) != len(names):
+        raise ValueError(f"constraints must have distinct names, got {names}")
+    row_slices, slack_columns, contexts, weights = {}, {}, [], []
+    r, col = 0, nv
+    for c in constraints:
+        row_slices[c.name] = slice(r, r + c.rows)
+        r += c.rows
+        if c.slacks:
+            slack_columns[c.name] = slice(col, col + c.slacks)
+        contexts.append(QPContext(nv, col if c.slacks else -1, c.slacks))
+        col += c.slacks
+        weights += [slack_weight if c.slack_weight is None else float(c.slack_weight)] * c.slacks
+    return Layout(col, r, row_slices, slack_columns, tuple(contexts), np.array(weights, dtype=float))

@@ -8,7 +8,8 @@ by (1 - w) a_relax_q, with w = smoothstep((q_band - gap) / q_band) for the posit
 distance to the limit) and w = smoothstep((|qdot| / vmax - 0.7) / 0.3) for the velocity bound. Every
 coordinate with a limit has its two rows; those far from both limits (the bounds fully relaxed)
 are inactive that tick. ``K`` may cap the rows at the K coordinates nearest their limits (smallest
-time to reach them at the current speed, with a floor). The rows share one slack sigma.
+time to reach them at the current speed, with a floor). The rows share one slack sigma, the
+constraint's own.
 """
 
 from __future__ import annotations
@@ -88,6 +89,7 @@ class JointLimits(Constraint):
     """
 
     name = "joint_limits"
+    slacks = 1
 
     def __init__(self, robot, K: int | None = None, kq1: float = 20.0, kq2: float = 100.0, T_v: float = 0.01,
                  q_band: float = 0.3, a_relax_q: float = 1000.0):
@@ -111,5 +113,5 @@ class JointLimits(Constraint):
     def arguments(self, state, ctx, G, l, u) -> tuple:
         """The arguments of :func:`joint_rows`."""
         return (state.q, self.robot.q_index_of_v, state.v, self._lower, self._upper, self._vmax, self.kq1, self.kq2,
-                self.T_v, self.q_band, self.a_relax_q, G, l, u, 0, self.K, ctx.joint_slack, self._candidates,
+                self.T_v, self.q_band, self.a_relax_q, G, l, u, 0, self.K, ctx.slack, self._candidates,
                 self.chosen)

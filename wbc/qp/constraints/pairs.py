@@ -11,7 +11,8 @@ pinocchio's nonLinearEffects computes anyway) of the two body-fixed collision po
 the turning of the normal with the tangential relative velocity v_t, plus the sliding of the
 witness points along the segments (:func:`sliding_correction`). w(c) = smoothstep((d_start - c) /
 band) relaxes the row by a_relax (m/s^2) where it switches on, so that it never binds at
-c = d_start and the torque stays continuous when a pair becomes active. The rows share one slack.
+c = d_start and the torque stays continuous when a pair becomes active. The rows share one slack,
+the constraint's own.
 """
 from __future__ import annotations
 
@@ -19,6 +20,8 @@ import numba
 import numpy as np
 
 from wbc.checks import integer, positive, scalar
+from wbc.collision.config import PairConfig
+from wbc.collision.layout import CLEARANCE, DISTANCE, NORMAL, PA, PB, SA, SB, SIDE_A, SIDE_B
 from wbc.collision.repulsion import smoothstep, witness_velocity
 from wbc.qp.constraints.base import Constraint
 
@@ -128,10 +131,10 @@ def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, A
     acceleration along the normal (m/s^2; 0 for the robot's own pairs), taken at its worst,
     towards the robot, in the drift."""
     nv = v.shape[0]
-    seg_A, seg_B = ends[0], ends[1]
-    pa, pb, normal = points[0], points[1], points[2]
-    sa, sb, d, clearance = scalars[0], scalars[1], scalars[2], scalars[3]
-    pair_a, pair_b = pair_index[0], pair_index[1]
+    seg_A, seg_B = ends[SIDE_A], ends[SIDE_B]
+    pa, pb, normal = points[PA], points[PB], points[NORMAL]
+    sa, sb, d, clearance = scalars[SA], scalars[SB], scalars[DISTANCE], scalars[CLEARANCE]
+    pair_a, pair_b = pair_index[SIDE_A], pair_index[SIDE_B]
     kin_a = np.empty((3, 3))
     kin_b = np.empty((3, 3))
     ext_a = np.empty(3)
@@ -207,8 +210,9 @@ class PairBarriers(Constraint):
 
     Args:
         robot: the robot.
-        d_start: clearance (m) below which a pair gets its row, >= 0: one number, or one per pair
-            (the controller gives each pair the largest d_start of its avoidance tasks).
+        pairs: the :class:`wbc.collision.config.PairConfig` of the robot's pairs: a pair gets its
+            row below its ``d_start`` (m of clearance, finite and >= 0; the controller's gives each
+            pair the largest d_start of its avoidance tasks).
         k1 (1/s), k2 (1/s^2), margin (m), band (m), a_relax (m/s^2): see the module docstring; k1, k2
             and band > 0, margin and a_relax >= 0 (each ValueError names the argument).
         max_rows: None (a row per pair, row p for pair p) or K: K rows, each tick for the K pairs of
@@ -220,24 +224,24 @@ class PairBarriers(Constraint):
     """
 
     name = "pair_barriers"
+    slacks = 1
 
-    def __init__(self, robot, d_start, k1: float = 12.0, k2: float = 36.0, margin: float = 0.02,
+    def __init__(self, robot, pairs: PairConfig, k1: float = 12.0, k2: float = 36.0, margin: float = 0.02,
                  band: float = 0.10, a_relax: float = 20.0, max_rows: int | None = None):
         self.robot = robot
         sk = robot.skeleton
         P = len(sk.pairs)
-        if np.ndim(d_start) == 0:
-            d = np.full(P, scalar("d_start", d_start))
-        else:
-            d = np.asarray(d_start, dtype=float)
-            if d.shape != (P,) or not np.all(np.isfinite(d) & (d >= 0)):
-                raise ValueError(f"d_start must be a number >= 0 (m) or one per pair ({P},), got {d_start!r}")
+        if not (isinstance(pairs, PairConfig) and pairs.pairs == P and np.all(np.isfinite(pairs.d_start))
+                and np.all(pairs.d_start >= 0)):
+            raise ValueError(f"pairs must be a wbc.collision.config.PairConfig of the robot's {P} pairs with "
+                             f"d_start finite and >= 0 (m), got {pairs!r}")
+        d = np.array(pairs.d_start)  # writable: the compiled kernels take the same array type as before
         max_rows = P if max_rows is None else integer("max_rows (QPSettings.pair_rows)", max_rows, 0)
         self.rows = min(P, max_rows)
         #: (rows,) the pair of each row this tick (-1: none); the identity when every pair has its row
         self.chosen = np.arange(self.rows, dtype=np.int64)
         self._select = self.rows < P
-        self.d_start = np.ascontiguousarray(d)  #: (pairs,) the clearance (m) below which each pair has its row
+        self.d_start = d  #: (pairs,) the clearance (m) below which each pair has its row
         self._d_max = float(d.max()) if P else 0.0
         self.k1, self.k2 = positive("k1", k1), positive("k2", k2)
         self.margin, self.band = scalar("margin", margin), positive("band", band)

@@ -8,8 +8,10 @@ from .base import Solver, SolverResult
 from .daqp import DAQP
 from .proxqp import ProxQP
 from .qpsolvers_backend import QPSolversBackend
+from .rescue import RESCUE_TICKS, RescueChain
 
-__all__ = ["DAQP", "ProxQP", "QPSolversBackend", "Solver", "SolverResult", "available_solvers", "make_solver"]
+__all__ = ["DAQP", "RESCUE_TICKS", "ProxQP", "QPSolversBackend", "RescueChain", "Solver", "SolverResult",
+           "available_solvers", "make_solver"]
 
 
 def available_solvers() -> tuple[str, ...]:
