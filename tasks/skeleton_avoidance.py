@@ -8,6 +8,7 @@ import numpy as np
 
 from wbc.checks import check_same_robot, positive, scalar, string
 from wbc.collision import shapes
+from wbc.collision.layout import SIDE_A, SIDE_B
 from wbc.collision.pairs import PairEvaluator, PairResult
 from wbc.collision.repulsion import (
     C_SAT,
@@ -163,8 +164,8 @@ class SkeletonAvoidance(Task):
             np.ones(P, dtype=bool)
         self.h = np.zeros(P)            #: last tick: repulsion magnitude per pair (N)
         self.forces = np.zeros((2, P, 3))  #: last tick: (fa, fb)
-        self.fa = self.forces[0]        #: last tick: force on the collision point of segment a (N)
-        self.fb = self.forces[1]        #: last tick: force on the collision point of segment b (N)
+        self.fa = self.forces[SIDE_A]   #: last tick: force on the collision point of segment a (N)
+        self.fb = self.forces[SIDE_B]   #: last tick: force on the collision point of segment b (N)
         self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with clearance < their d_start
         self._pair_shapes(sk)
         self._given = np.zeros((3, P))

@@ -22,6 +22,7 @@ import numba
 import numpy as np
 
 from wbc.collision import shapes
+from wbc.collision.layout import CLEARANCE, NORMAL, SA, SB, SIDE_A, SIDE_B
 from wbc.collision.shapes import (
     exponential,
     exponential_saturation,
@@ -166,8 +167,9 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
     :func:`wbc.collision.kernels.evaluate_pairs`). Returns the total potential U_c,tot (J); writes
     tau (nv,), h_out (P,), forces (2, P, 3) = (f_a, f_b) and active (P,).
     """
-    sa_, sb_, clearance, normal, Ja, Jb = scalars[0], scalars[1], scalars[3], points[2], jacobians[0], jacobians[1]
-    pair_a, pair_b, fa, fb = pair_index[0], pair_index[1], forces[0], forces[1]
+    sa_, sb_, clearance, normal = scalars[SA], scalars[SB], scalars[CLEARANCE], points[NORMAL]
+    Ja, Jb, pair_a, pair_b = jacobians[SIDE_A], jacobians[SIDE_B], pair_index[SIDE_A], pair_index[SIDE_B]
+    fa, fb = forces[SIDE_A], forces[SIDE_B]
     P = clearance.shape[0]
     nv = v.shape[0]
     tau[:] = 0.0
