@@ -10,6 +10,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 import pytest
+from fd import in_time
 
 import wbc
 from wbc.collision import repulsion
@@ -173,8 +174,7 @@ def barrier_prediction(robot, q, v):
 def clearance_derivatives(robot, q, v, qdd):
     """First and second central differences (step H) of every clearance along q + v t + qdd t^2/2."""
     pe = PairEvaluator(robot)
-    c = {t: pe.evaluate(q + v * t + 0.5 * qdd * t * t).clearance for t in (-H, 0.0, H)}
-    return (c[H] - c[-H]) / (2 * H), (c[H] - 2 * c[0.0] + c[-H]) / H**2
+    return in_time(lambda t: pe.evaluate(q + v * t + 0.5 * qdd * t * t).clearance, H)
 
 
 def joint_placements(robot, q):

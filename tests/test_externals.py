@@ -7,6 +7,7 @@ and closed-loop runs with an obstacle approaching at 1.5 m/s in both modes."""
 import numba
 import numpy as np
 import pytest
+from fd import gradient, in_time
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from obstacles import beside, flight
@@ -153,8 +154,7 @@ def test_external_torque_is_minus_the_gradient_of_the_potential(gap, seed, side)
     sca.compute(state, tau)
     ext = external_rows(robot)
     assert sca.active[ext].any()
-    eps = 1e-6
-    grad = np.array([(sca.potential(q + eps * e) - sca.potential(q - eps * e)) / (2 * eps) for e in np.eye(robot.nv)])
+    grad = gradient(sca.potential, robot, q)
     np.testing.assert_allclose(tau, -grad, rtol=0, atol=1e-5 * max(1.0, np.abs(tau).max()))
     # the external side has no Jacobian: the gradient row is the robot point's alone
     pr = state.pairs
@@ -270,12 +270,12 @@ def test_barrier_rate_and_acceleration_include_the_obstacle_motion(seed):
     sel = ext_rows[active[ext_rows]]
     drift, cdot = -l0[sel], l0[sel] - l1[sel]
     assert len(sel) >= 2
-    c = {}
-    for t in (-H, 0.0, H):
+
+    def clearance(t):
         ext.set(a0 + va * t, b0 + vb * t, va, vb)
-        c[t] = PairEvaluator(robot).evaluate(q + v * t + 0.5 * qdd * t * t).clearance
-    c1 = (c[H] - c[-H]) / (2 * H)
-    c2 = (c[H] - 2 * c[0.0] + c[-H]) / H**2
+        return PairEvaluator(robot).evaluate(q + v * t + 0.5 * qdd * t * t).clearance
+
+    c1, c2 = in_time(clearance, H)
     assert np.abs(cdot).max() > 0.1
     np.testing.assert_allclose(cdot, c1[sel], rtol=0, atol=1e-6)
     np.testing.assert_allclose((pr.grad @ qdd)[sel] + drift, c2[sel], rtol=0, atol=2e-4)

@@ -3,6 +3,7 @@ one collision point per segment, numbers against a numpy reference, parameter ch
 
 import numpy as np
 import pytest
+from fd import gradient
 from wbc.tasks import SkeletonAvoidance
 
 import wbc
@@ -15,11 +16,6 @@ def close_configuration(justin):
     return q
 
 
-@pytest.fixture(scope="module")
-def state(justin):
-    return wbc.State(justin)
-
-
 @pytest.mark.parametrize("shape", ["linear", "hyperbolic", "exponential"])
 def test_torque_at_rest_is_minus_gradient_of_potential(justin, state, shape):
     sca = SkeletonAvoidance(justin, 0.30, shape, stiffness=2.0 if shape == "hyperbolic" else 200.0)
@@ -27,12 +23,7 @@ def test_torque_at_rest_is_minus_gradient_of_potential(justin, state, shape):
     state.update(q, np.zeros(justin.nv))
     tau = sca.torque(state)
     assert sca.active.sum() >= 4 and np.linalg.norm(tau) > 1.0
-    eps = 1e-6
-    fd = np.zeros(justin.nv)
-    for k in range(justin.nv):
-        dq = np.zeros(justin.nv)
-        dq[k] = eps
-        fd[k] = -(sca.potential(q + dq) - sca.potential(q - dq)) / (2 * eps)
+    fd = -gradient(sca.potential, justin, q)
     np.testing.assert_allclose(tau, fd, atol=1e-5 * np.abs(fd).max())
 
 
