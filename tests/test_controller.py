@@ -1,6 +1,8 @@
 """Controller in sum mode: tau is the sum of the tasks' torques (eq. 21), diagnostics, input checks,
 fallback on a non-finite task."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from wbc.tasks import GravityCompensation, Task
@@ -75,3 +77,67 @@ def test_non_finite_task_is_dropped_and_flagged(justin):
     st.update(justin.neutral(), np.zeros(justin.nv))
     np.testing.assert_allclose(tau, st.g)
     assert "broken" in ctrl.diagnostics.fallback
+
+
+class Keepout(Task):
+    """A user's avoidance: no torque, but its pair_d_start sizes the controller's pairs."""
+
+    name = "keepout"
+
+    def __init__(self, robot, d_start):
+        P = len(robot.skeleton.pairs)
+        self.robot, self.pair_d_start, self.active = robot, np.full(P, d_start), np.zeros(P, dtype=bool)
+
+    def compute(self, state, out):
+        self.active[:] = state.pairs.clearance < self.pair_d_start
+        out[:] = 0.0
+        return 0.0
+
+
+def test_task_declares_every_hook_the_controller_reads():
+    """Task's defaults: a task that declares nothing is no avoidance, tracks no frame, is not protected."""
+    t = Task()
+    assert (t.name, t.robot, t.frames, t.protected, t.pair_d_start, t.active, t.master, t.slaves) == \
+        ("task", None, (), False, None, None, None, ())
+    assert wbc.tasks.Task is wbc.control.task.Task
+
+
+def test_the_controller_reads_no_undeclared_task_attribute():
+    """No attribute probing: the controller module calls getattr nowhere."""
+    source = Path(wbc.control.controller.__file__).read_text()
+    assert "getattr(" not in source and "hasattr(" not in source
+
+
+def test_one_pair_configuration_for_the_state_and_the_qp(justin):
+    """The avoidance tasks' pair_d_start (a user's too) make ctrl.pair_config, the State's and the QP's."""
+    ctrl = justin_stack(justin)
+    P = len(justin.skeleton.pairs)
+    user = wbc.Controller(justin, [GravityCompensation(justin), Keepout(justin, 0.4), *ctrl.tasks[1:]])
+    for c, d in ((ctrl, 0.30), (user, 0.40)):
+        assert c.state.evaluator.config is c.pair_config
+        np.testing.assert_array_equal(c.pair_config.d_start, np.full(P, d))
+    user.compute(justin.neutral(), np.zeros(justin.nv))
+    np.testing.assert_array_equal(user.diagnostics.active_mask, user.state.pairs.clearance < 0.4)
+    none = wbc.Controller(justin, [GravityCompensation(justin)])
+    assert np.all(none.pair_config.d_start == 0.0) and np.all(np.isinf(none.pair_config.jacobian_cutoff))
+
+
+def test_a_bad_avoidance_hook_is_named(justin):
+    bad = Keepout(justin, 0.3)
+    bad.pair_d_start = np.full(3, 0.3)
+    with pytest.raises(ValueError, match=r"task 'keepout' \(tasks\[1\]\): pair_d_start must be finite and > 0 m"):
+        wbc.Controller(justin, [GravityCompensation(justin), bad])
+    bad = Keepout(justin, 0.3)
+    bad.active = None
+    with pytest.raises(ValueError, match=r"task 'keepout' \(tasks\[0\]\) declares pair_d_start: its active must be"):
+        wbc.Controller(justin, [bad])
+
+
+def test_diagnostics_are_built_by_keyword(justin):
+    ctrl = justin_stack(justin)
+    ctrl.compute(justin.neutral(), np.zeros(justin.nv))
+    d = ctrl.diagnostics
+    assert type(d) is wbc.control.diagnostics.Diagnostics
+    with pytest.raises(TypeError, match="positional"):
+        type(d)(d.t, d.mode, d.tau, d.torques, d.task_names, d.potentials, d.active_mask, d.min_clearance,
+                d.min_pair, d.T, d.avoidance)

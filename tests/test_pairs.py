@@ -1,11 +1,15 @@
 """Pair evaluation: the analytic and coal backends agree, the Jacobians match finite differences."""
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc.collision.geometry import closest_points
-from wbc.collision.pairs import PairEvaluator
+from wbc.collision import layout
+from wbc.collision.config import PairConfig
+from wbc.collision.pairs import PairEvaluator, PairResult
+from wbc.geometry import closest_points
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +33,7 @@ def test_backends_agree_at_random_configurations(justin, evaluators):
 
 
 def test_matches_numpy_reference(justin, evaluators):
-    """World endpoints from pinocchio, closest points from wbc.collision.geometry."""
+    """World endpoints from pinocchio, closest points from wbc.geometry."""
     ea = evaluators[0]
     sk, m, d = justin.skeleton, justin.model, justin.model.createData()
     rng = np.random.default_rng(8)
@@ -137,3 +141,51 @@ def test_evaluator_arrays_are_views_of_its_groups(justin):
     np.testing.assert_array_equal(ev.pair_index.T, justin.skeleton.pair_index)
     ev.evaluate(justin.neutral(), copy=False)
     np.testing.assert_allclose(r.d, np.linalg.norm(r.pa - r.pb, axis=1), atol=1e-12)
+
+
+def test_layout_names_index_the_groups(justin):
+    """wbc.collision.layout's names pick each group's member the kernels read."""
+    ev = PairEvaluator(justin)
+    r = ev.evaluate(justin.neutral(), copy=False)
+    for group, member, view in ((ev.scalars, layout.SA, r.sa), (ev.scalars, layout.SB, r.sb),
+                                (ev.scalars, layout.DISTANCE, r.d), (ev.scalars, layout.CLEARANCE, r.clearance),
+                                (ev.points, layout.PA, r.pa), (ev.points, layout.PB, r.pb),
+                                (ev.points, layout.NORMAL, r.normal), (ev.jacobians, layout.SIDE_A, r.Ja),
+                                (ev.jacobians, layout.SIDE_B, r.Jb), (ev.ends, layout.SIDE_A, ev.end_a),
+                                (ev.pair_index, layout.SIDE_B, ev.pair_b)):
+        assert np.shares_memory(group[member], view) and group[member].shape == view.shape
+
+
+def test_copy_is_deep_and_complete(justin):
+    r = PairEvaluator(justin).evaluate(justin.neutral())
+    c = r.copy()
+    for f in dataclasses.fields(PairResult):
+        a, b = getattr(r, f.name), getattr(c, f.name)
+        assert a is not b and not (isinstance(a, np.ndarray) and np.shares_memory(a, b))
+        np.testing.assert_array_equal(a, b)
+
+
+def test_the_pair_configuration_sets_the_jacobians(justin):
+    """Jacobians for the pairs below their jacobian_cutoff only; a wrong configuration is named."""
+    P = len(justin.skeleton.pairs)
+    q = justin.neutral()
+    full = PairEvaluator(justin).evaluate(q)
+    cut = np.where(np.arange(P) % 2 == 0, np.inf, 1e-6)
+    ev = PairEvaluator(justin, pairs=PairConfig(np.zeros(P), cut))
+    r = ev.evaluate(q)
+    assert ev.config.jacobian_cutoff is not cut and not ev.config.jacobian_cutoff.flags.writeable
+    np.testing.assert_array_equal(r.Ja[::2], full.Ja[::2])
+    assert not np.any(r.Ja[1::2]) and not np.any(r.grad[1::2])
+    for bad in (np.full(P, 0.3), PairConfig.from_distances(P + 1, [0.3]), PairConfig(np.zeros(P), np.zeros(P))):
+        with pytest.raises(ValueError, match=rf"pairs must be a wbc\.collision\.config\.PairConfig of the robot's {P}"):
+            PairEvaluator(justin, pairs=bad)
+
+
+def test_pair_config_is_the_largest_d_start_per_pair():
+    c = PairConfig.from_distances(3, [0.3, np.array([0.1, 0.5, 0.2])])
+    np.testing.assert_array_equal(c.d_start, [0.3, 0.5, 0.3])
+    np.testing.assert_array_equal(c.jacobian_cutoff, c.d_start)
+    none = PairConfig.from_distances(3, [])
+    np.testing.assert_array_equal(none.d_start, 0.0)
+    np.testing.assert_array_equal(none.jacobian_cutoff, np.inf)
+    assert c.pairs == 3

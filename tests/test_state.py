@@ -5,6 +5,7 @@ import pinocchio as pin
 import pytest
 
 import wbc
+from wbc.collision.config import PairConfig
 
 FRAMES = ("left_tcp", "right_tcp", "torso_4_link")  # torso_4_link hangs on the coupled joint
 
@@ -261,3 +262,27 @@ def test_the_inverse_mass_diagonal_is_numpys(justin):
     for _ in range(5):
         st.update(justin.random_configuration(rng), np.zeros(justin.nv))
         np.testing.assert_allclose(st.Minv_diag, np.diag(np.linalg.inv(st.M)), rtol=1e-10)
+
+
+def test_damping_rate_is_the_bound_as_the_kernels_read_it(justin):
+    """state.damping_rate: a read-only (1,) view that follows max_damping_rate."""
+    st = wbc.State(justin)
+    rate = st.damping_rate
+    assert rate.shape == (1,) and rate[0] == np.inf and not rate.flags.writeable
+    st.max_damping_rate = 500.0
+    assert st.damping_rate is rate and rate[0] == 500.0 == st.max_damping_rate
+    with pytest.raises(ValueError, match="read-only"):
+        rate[0] = 1.0
+
+
+def test_the_state_takes_the_pair_configuration(justin):
+    """State(robot, backend, pairs=PairConfig): the evaluator holds that object; no Jacobians beyond the cut-off."""
+    P = len(justin.skeleton.pairs)
+    config = PairConfig.from_distances(P, [np.full(P, 1e-6)])
+    for backend in ("analytic", "coal"):
+        st = wbc.State(justin, backend, pairs=config)
+        assert st.evaluator.config is config
+        st.update(justin.neutral(), np.zeros(justin.nv))
+        assert not np.any(st.pairs.grad) and np.all(st.pairs.clearance > 1e-6)
+    with pytest.raises(ValueError, match=r"pairs must be a wbc\.collision\.config\.PairConfig"):
+        wbc.State(justin, pairs=0.3)
