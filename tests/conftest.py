@@ -19,6 +19,7 @@ CACHE_SUFFIXES = (".pyc", ".nbi", ".nbc", ".egg-info")
 # new sources and pages are someone's work in the checkout, not a test's output
 SOURCE_SUFFIXES = (".py", ".md")
 UNTRACKED = pytest.StashKey[set]()  # the untracked files when the session started
+pytest_plugins = ("inputs",)  # the bad-input tables' shared objects (fixture row_objects)
 
 
 def files_in_checkout() -> set[str] | None:
