@@ -106,6 +106,7 @@ def test_the_budget_flag_reports_a_slow_tick(weak_baxter):
     """QPSettings.budget: a tick whose QP took longer is flagged (a budget of 1 ns flags every
     solved tick; the default 1 ms none of these)."""
     infos = run(weak_baxter, reaching_controller(weak_baxter, DAQP(), qp_settings=QPSettings(budget=1e-9)), 30)
-    assert all(info.over_budget for info, _ in infos if info.status != "unconstrained")
+    solved = [info for info, _ in infos if info.status != "unconstrained"]
+    assert solved and all(info.over_budget for info in solved)  # not vacuous: some ticks solved a QP
     with pytest.raises(ValueError, match="QPSettings.budget must be finite and > 0"):
         reaching_controller(weak_baxter, "proxqp", qp_settings=QPSettings(budget=0.0))

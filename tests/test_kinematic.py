@@ -24,6 +24,7 @@ from wbc.kinematic import (
     SkeletonRepulsion,
     VelocityLimits,
 )
+from wbc.qp.constraints import Constraint
 from wbc.qp.solvers import Solver, SolverResult
 
 H = 1e-5  # central-difference step (rad, m along a unit direction)
@@ -424,6 +425,66 @@ def test_qp_damper_rows_hold(justin, gain):
     v_ls = KinematicController(justin, tasks, None, mode="sum").compute(ARMS_CLOSE)
     assert np.any(grad @ v_ls < bound - 1e-3)
     assert d.min_clearance == pytest.approx(ctrl.state.pairs.clearance.min())
+
+
+class Plane(Constraint):
+    """The TCP on the side n . p >= h of a plane (n a unit vector, h in m): one hard row over v,
+    n^T J v >= gain (h - n . p) / dt, so that the TCP approaches the plane geometrically."""
+
+    name = "tcp_plane"
+    rows = 1
+
+    def __init__(self, frame: str, n, h: float, dt: float = 1e-3, gain: float = 0.5):
+        self.frame, self.n, self.h, self.scale = frame, np.asarray(n, dtype=float), h, gain / dt
+
+    def fill(self, state, ctx, G, l, u):
+        fs = state.frame(self.frame)
+        G[0, : ctx.nv] = self.n @ fs.J[:3]
+        l[0], u[0] = self.scale * (self.h - self.n @ fs.p), np.inf
+
+
+def test_a_user_constraint_is_kept_and_is_daqps_optimum(justin):
+    """The right TCP's target 0.2 m beyond a plane 0.05 m away, with the skeleton's damper: over
+    600 ticks the TCP stays on its side (to 1e-4 m, the linearisation) and comes to rest against
+    it; on every 50th tick the velocity equals DAQP's optimum of the same problem (a controller
+    with DAQP alone, no active-set guess). The row is the QP's second block, after the damper's;
+    the plane owns no slack. Without the row the TCP crosses the plane by more than 0.1 m."""
+    q = justin.neutral()
+    p0 = close_state(justin, q).frame("right_tcp").p.copy()
+    n, h = np.array([0.0, -1.0, 0.0]), -(p0[1] + 0.05)  # y <= p0_y + 0.05
+    target = pin.SE3(close_state(justin, q).frame("right_tcp").R.copy(), p0 + [0.0, 0.2, 0.0])
+    tasks = [FrameTask(justin, "right_tcp", target, gain=0.1), PostureTask(justin, gain=0.01)]
+    damper = SkeletonDamper(justin)
+    plane = Plane("right_tcp", n, h)
+    ctrl = KinematicController(justin, tasks, damper, constraints=[plane])
+    ref = KinematicController(justin, tasks, damper, constraints=[plane], solver="daqp", rescue=None, active_set=False)
+    assert ctrl.row_slices["tcp_plane"] == slice(damper.rows, damper.rows + 1)
+    assert ctrl.slack_columns == {"skeleton_damper": slice(justin.nv, justin.nv + 1)}
+    side, bound = [], 0
+    for k in range(600):
+        v = ctrl.compute(q)
+        assert ctrl.diagnostics.fallback is None
+        side.append(n @ ctrl.state.frame("right_tcp").p - h)
+        if ctrl.diagnostics.status != "unconstrained":
+            bound += 1
+            if k % 50 == 0:
+                v_ref = ref.compute(q)
+                assert ref.diagnostics.status == "solved" and ref.diagnostics.fallback is None
+                np.testing.assert_allclose(v, v_ref, rtol=0, atol=1e-7 * max(1.0, np.abs(v).max()))
+        q = justin.integrate(q, v * ctrl.dt)
+    assert bound > 100 and min(side) > -1e-4 and side[-1] < 1e-3  # kept, and reached
+    free, q = KinematicController(justin, tasks, damper), justin.neutral()
+    for _ in range(600):
+        q = free.step(q)
+    assert n @ free.state.frame("right_tcp").p - h < -0.1  # without the row the TCP crosses the plane
+
+
+def test_constraints_need_the_qp(justin):
+    with pytest.raises(ValueError, match="constraints need mode 'qp'"):
+        KinematicController(justin, pushing_tasks(justin), SkeletonRepulsion(justin), constraints=[Plane("right_tcp",
+                            [0.0, 1.0, 0.0], 0.0)])
+    with pytest.raises(ValueError, match=r"constraints\[0\] must be a wbc\.qp\.constraints\.Constraint"):
+        KinematicController(justin, pushing_tasks(justin), constraints=[object()])
 
 
 class FailingSolver(Solver):

@@ -11,7 +11,8 @@ import wbc.qp
 from wbc.collision import repulsion
 from wbc.collision.config import PairConfig
 from wbc.qp import QPSettings, TorqueQP
-from wbc.qp.solvers import SolverResult
+from wbc.qp.constraints import Constraint
+from wbc.qp.solvers import DAQP, SolverResult
 from wbc.sim.scenarios import D_START, HumanPush, justin_stack
 
 smoothstep = repulsion.smoothstep.py_func  # the kernel's code, run by Python
@@ -40,7 +41,8 @@ def row_tol(l):
 
 def solve_hard(qp, drop_pairs=False, slack=False):
     """The same QP with both slacks fixed at 0 (slack=True: free as in the QP; drop_pairs: without the
-    pair rows), solved by DAQP via qpsolvers; None if infeasible. x = (tau, s, sigma)."""
+    pair rows), solved by DAQP via qpsolvers; None if infeasible. x = (tau, s, sigma), the library's
+    constraints only."""
     rows = np.ones(qp.C.shape[0], dtype=bool)
     if drop_pairs:
         rows[: qp.P] = False
@@ -183,6 +185,61 @@ def test_infeasible_demand_is_relaxed():
     act = qp.pairs.active
     assert np.all(lhs[act] >= qp.l[:P][act] - row_tol(qp.l[:P][act]))
     assert d.qp.binding.size >= 1
+
+
+class Push(Constraint):
+    """qdd_j + s >= a (rad/s^2) on one joint, relaxed by a slack of its own (weight 1e-4: cheap)."""
+
+    name = "push"
+    rows, slacks, slack_weight = 1, 1, 1e-4
+
+    def __init__(self, robot, joint: str, a: float):
+        self.j, self.a = robot.joint_index(joint), a
+
+    def fill(self, state, ctx, G, l, u):
+        G[:] = 0.0
+        G[0, self.j] = 1.0
+        G[0, ctx.slack] = 1.0
+        l[0], u[0] = self.a, np.inf
+
+
+def test_a_constraint_with_its_own_slack_relaxes_only_its_rows(justin, closing):
+    """A user row the torque limits cannot meet (qdd = 1e4 rad/s^2 on one elbow) with its own slack:
+    x = (tau, s, sigma, s_push), the slack's weight its own; the push's slack takes the violation
+    (reported by name) while the joint rows' and the barriers' slacks stay those of the problem
+    without it; the torque is DAQP's optimum of the same problem."""
+    q, v, _, _, d_ref, _ = closing
+    nv = justin.nv
+    ctrl = wbc.Controller(justin, justin_stack(justin).tasks, mode="qp", constraints=[Push(justin, "left_arm_4", 1e4)])
+    qp = ctrl.qp
+    assert qp.slack_columns == {"pair_barriers": slice(nv, nv + 1), "joint_limits": slice(nv + 1, nv + 2),
+                                "push": slice(nv + 2, nv + 3)}
+    assert qp.H[nv, nv] == qp.H[nv + 1, nv + 1] == QPSettings().slack_weight and qp.H[nv + 2, nv + 2] == 1e-4
+    tau = ctrl.compute(q, v)
+    info = ctrl.diagnostics.qp
+    assert ctrl.diagnostics.fallback is None and set(info.slacks) == {"pair_barriers", "joint_limits", "push"}
+    qdd = np.linalg.solve(ctrl.state.M, tau - ctrl.state.nle)[justin.joint_index("left_arm_4")]
+    assert info.slacks["push"] > 1e3 and info.slacks["push"] == pytest.approx(1e4 - qdd)
+    assert info.joint_slack < 1e-6 and info.slack == pytest.approx(d_ref.qp.slack, abs=1e-5)
+    assert info.relaxed
+    ref = DAQP().solve("check", qp.H, qp.g, qp.C, qp.l, qp.u, qp.lb, qp.ub)
+    assert ref.x is not None
+    np.testing.assert_allclose(tau, np.clip(ref.x[:nv], qp.lb[:nv], qp.ub[:nv]), rtol=0,
+                               atol=1e-4 * np.abs(tau).max())
+
+
+def test_constraint_slacks_are_checked(justin):
+    class Bad(Push):
+        slacks = -1
+
+    class Pricey(Push):
+        slack_weight = 0.0
+
+    tasks = justin_stack(justin).tasks
+    with pytest.raises(ValueError, match=r"constraints\[0\]\.slacks must be an integer >= 0"):
+        wbc.Controller(justin, tasks, mode="qp", constraints=[Bad(justin, "left_arm_4", 1.0)])
+    with pytest.raises(ValueError, match=r"constraints\[0\]\.slack_weight \(None or a number > 0\) must be"):
+        wbc.Controller(justin, tasks, mode="qp", constraints=[Pricey(justin, "left_arm_4", 1.0)])
 
 
 @pytest.fixture(scope="module")
