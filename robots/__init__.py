@@ -1,16 +1,17 @@
 """Robot models and their specs. ``wbc.robots.load("justin")`` returns a :class:`wbc.Robot`.
 
 A robot lives in a folder ``robots/<name>/`` with its URDF and a ``robot.toml`` that gives the URDF
-file, the joint coupling, the arms, the neutral posture and the skeleton (segments and exclusions);
-:func:`wbc.model.spec.load_spec` reads it.
+file, the joint coupling, the arms, the neutral posture, the skeleton (segments and exclusions) and
+the static environment; :func:`load_spec` reads it.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from wbc.collision.environment import add_world
 from wbc.model.robot import Robot
-from wbc.model.spec import load_spec
+from wbc.model.spec import read_spec
 
 HERE = Path(__file__).resolve().parent
 
@@ -20,6 +21,15 @@ __all__ = ["HERE", "available", "load", "load_spec"]
 def available() -> list[str]:
     """Names of the robots shipped in this folder."""
     return sorted(p.parent.name for p in HERE.glob("*/robot.toml"))
+
+
+def load_spec(path: str | Path) -> Robot:
+    """The robot of the robot.toml at path (:mod:`wbc.model.spec`), with its [[world]] entries'
+    static capsules added (:func:`wbc.collision.environment.add_world`). Raises SkeletonError
+    naming the file and the entry."""
+    robot, world = read_spec(path)
+    add_world(robot, world, Path(path))
+    return robot
 
 
 def load(name: str) -> Robot:

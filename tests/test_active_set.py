@@ -1,4 +1,4 @@
-"""wbc.qp.active_set against an independent solver: on random convex QPs of the velocity
+"""wbc.kinematic.active_set against an independent solver: on random convex QPs of the velocity
 QP's shape (x = (v, s), damper rows G v + s >= l, a box on v, s >= 0) the KKT point of the right
 active set is DAQP's optimum, a wrong guess is repaired or given up but never
 answers with anything else, and in the controller the answers with and without the guesses agree
@@ -11,8 +11,9 @@ from hypothesis import strategies as st
 
 import wbc
 from wbc.kinematic import KinematicController
+from wbc.kinematic import active_set as AS
 from wbc.kinematic import scenarios as ik
-from wbc.qp import active_set as AS
+from wbc.linalg import cholesky, solve_spd
 from wbc.qp.solvers.daqp import DAQP
 
 QP = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -195,10 +196,8 @@ def test_an_alternating_active_set_is_found_from_the_tick_before():
 @QP
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 8))
 def test_cholesky_against_numpy_and_a_dependent_row(seed, n):
-    """wbc.state.kernels.cholesky: numpy's factor for a positive definite matrix; for S = A A^T
+    """wbc.linalg.cholesky: numpy's factor for a positive definite matrix; for S = A A^T
     with row k of A a combination of the rows before it, the first failing column is k."""
-    from wbc.state.kernels import cholesky, solve_spd
-
     rng = np.random.default_rng(seed)
     A = rng.normal(size=(n, n + 2))
     S = A @ A.T

@@ -2,23 +2,17 @@
 
 import importlib
 import inspect
+import pkgutil
 
 import pytest
 
-MODULES = ["wbc.collision.geometry", "wbc.collision.kernels", "wbc.collision.pairs", "wbc.collision.repulsion",
-           "wbc.collision.externals", "wbc.collision.environment", "wbc.sim.human", "wbc.kinematic.state",
-           "wbc.kinematic.tasks", "wbc.kinematic.avoidance", "wbc.kinematic.limits", "wbc.kinematic.controller",
-           "wbc.kinematic.scenarios", "wbc.kinematic.kernels",
-           "wbc.model.skeleton", "wbc.model.robot", "wbc.model.spec", "wbc.model.urdf",
-           "wbc.state.state", "wbc.state.kernels", "wbc.state.views",
-           "wbc.qp.problem", "wbc.qp.constraints.base", "wbc.qp.constraints.pairs", "wbc.qp.constraints.joints",
-           "wbc.qp.constraints.torque", "wbc.qp.solvers", "wbc.qp.solvers.base", "wbc.qp.solvers.proxqp",
-           "wbc.qp.solvers.qpsolvers_backend", "wbc.control.priority", "wbc.control.controller",
-           "wbc.sim.simulator", "wbc.sim.scenarios", "wbc.sim.report", "wbc.viz.meshes", "wbc.viz.scene",
-           "wbc.viz.html", "wbc.viz.server", "wbc.viz.live", "wbc.model.fit.capsule", "wbc.model.fit.link_points",
-           "wbc.model.fit.split", "wbc.cli", "wbc.checks",
-           "wbc.robots", "wbc.tasks.base", "wbc.tasks.gravity", "wbc.tasks.cartesian_impedance",
-           "wbc.tasks.joint_posture", "wbc.tasks.skeleton_avoidance"]
+import wbc
+
+#: every module, found by walking the packages; wbc.tasks and wbc.robots too, whose folders (tasks/,
+#: robots/) are not under wbc/ in the editable install
+ROOTS = (wbc, wbc.tasks, wbc.robots)
+MODULES = sorted({m.name for root in ROOTS for m in pkgutil.walk_packages(root.__path__, f"{root.__name__}.")}
+                 | {root.__name__ for root in ROOTS})
 
 
 def public_members(module):

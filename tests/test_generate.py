@@ -6,12 +6,12 @@ import tomllib
 import numpy as np
 import pytest
 from primitive_robot import primitive_urdf
+from wbc.robots import load_spec
 
 import wbc
 from wbc import cli
 from wbc.model.generate import detect_arms, enclosure, skeleton_from_urdf
 from wbc.model.matrix import REASONS
-from wbc.model.spec import load_spec
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from wbc.collision import kernels
-from wbc.collision.geometry import closest_points
+from wbc.geometry import closest_points
 
 # the kernel is compiled for compiled callers only (no CPython wrapper): the same code, callable here
 closest_params = numba.njit(kernels.closest_params.py_func)

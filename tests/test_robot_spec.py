@@ -7,9 +7,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from primitive_robot import primitive_urdf
+from wbc.robots import load_spec
 
 import wbc
-from wbc.model.spec import load_spec
 from wbc.model.urdf import build, example_robot_data, load_urdf, source_of
 
 SEGMENTS = """

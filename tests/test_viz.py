@@ -155,9 +155,9 @@ def test_simulator_feeds_a_viewer_without_waiting_for_it(justin):
         def __init__(self):
             self.n = 0
 
-        def update(self, q, overlay=None):
+        def update_from_log(self, q, log, i):
             self.n += 1
-            assert overlay is not None and "push_left_tcp" in overlay.pushes
+            assert "push_left_tcp" in viz.overlay_from_log(log, i).pushes
 
     rec = Recorder()
     ctrl = wbc.scenarios.justin_stack(justin)

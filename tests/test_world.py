@@ -11,12 +11,12 @@ import pytest
 import umsgpack
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from wbc.robots import load_spec
 from wbc.tasks import GravityCompensation, JointPosture, SkeletonAvoidance
 
 import wbc
 from wbc import viz
 from wbc.collision.environment import MAX_CAPSULES, RADIUS_RATIO, box_capsules
-from wbc.model.spec import load_spec
 
 URDF = Path(__file__).parent / "data" / "two_arm" / "two_arm.urdf"
 ROBOT = f"""urdf = "{URDF}"

@@ -122,15 +122,6 @@ def output_file(name: str, value) -> Path:
     return path
 
 
-def check_robot(robot, what: str = "robot"):
-    """robot if it is a :class:`wbc.Robot`."""
-    from wbc.model.robot import Robot  # here: wbc.model imports nothing of this module's users
-
-    if not isinstance(robot, Robot):
-        raise ValueError(f"{what} must be a wbc.Robot, got {robot!r}")
-    return robot
-
-
 def read_only(a: np.ndarray) -> np.ndarray:
     """A read-only view of a, for a property (a itself stays writable for its setter): a write
     into the view raises at once instead of bypassing the setter's checks."""

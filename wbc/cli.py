@@ -8,12 +8,16 @@ import sys
 import time
 from pathlib import Path
 
+import wbc
+from wbc import demo, viz
+from wbc.model import generate
+from wbc.model.urdf import build, source_of
+from wbc.sim import report
+
 SCENARIOS = ("experiment1", "experiment2", "master_slave_left", "master_slave_right", "arm_push", "human_reach")
 
 
 def _run_scenario(name: str, mode: str, duration: float | None, robot):
-    import wbc
-
     kwargs = {} if duration is None else {"duration": duration}
     if name == "arm_push":
         return wbc.scenarios.arm_push(robot, mode, **kwargs)
@@ -24,8 +28,6 @@ def _run_scenario(name: str, mode: str, duration: float | None, robot):
 
 def _robot(name: str):
     """A shipped robot by name, or the robot of a robot.toml path."""
-    import wbc
-
     if name in wbc.robots.available():
         return wbc.robots.load(name)
     if Path(name).is_file():
@@ -35,17 +37,12 @@ def _robot(name: str):
 
 def cmd_demo(args) -> int:
     """``wbc demo``: the paper's experiments headless (see :mod:`wbc.demo`)."""
-    from wbc import demo
-
     demo.main(["--out", args.out, "--mode", args.mode])
     return 0
 
 
 def cmd_sim(args) -> int:
     """``wbc sim``: simulate a scenario, print its summary, write a replay and plots if asked."""
-    from wbc import viz
-    from wbc.sim import report
-
     robot = _robot(args.robot)
     log = _run_scenario(args.scenario, args.mode, args.duration, robot)
     d_start = log.d_start or 0.30
@@ -63,8 +60,6 @@ def cmd_sim(args) -> int:
 
 def cmd_view(args) -> int:
     """``wbc view``: the robot and its skeleton in the live viewer, until Ctrl-C or --seconds."""
-    from wbc import viz
-
     robot = _robot(args.robot)
     with viz.LiveViewer(robot) as viewer:
         print(f"meshcat viewer: {viewer.url}", flush=True)
@@ -80,13 +75,11 @@ def cmd_view(args) -> int:
 
 def cmd_skeleton(args) -> int:
     """``wbc skeleton``: fit a skeleton to a URDF and write its spec, or report on a robot's skeleton."""
-    from wbc.model import generate
-
     if not args.robot.lower().endswith(".urdf"):
         robot = _robot(args.robot)
         print(generate.enclosure_text(robot))
         if args.html:
-            generate.preview(robot, args.html)
+            viz.preview_html(robot, path=args.html)
             print(f"wrote {args.html}")
         return 0
     lock = {}
@@ -99,8 +92,6 @@ def cmd_skeleton(args) -> int:
                              f"got {item!r}") from None
     arms = None
     if args.arm:
-        from wbc.model.urdf import build, source_of
-
         model = build(source_of(args.robot, args.package_dir, lock, args.base))[0]
         arms = {}
         for item in args.arm:
@@ -132,7 +123,7 @@ def cmd_skeleton(args) -> int:
     else:
         print(text)
     if args.html:
-        gen.preview_html(args.html)
+        viz.preview_html(gen.robot, path=args.html)
         print(f"wrote {args.html}")
     return 0
 
@@ -149,8 +140,6 @@ def _positive(text: str) -> float:
 
 def parser() -> argparse.ArgumentParser:
     """The argument parser of ``wbc`` and its three subcommands."""
-    import wbc
-
     p = argparse.ArgumentParser(prog="wbc", description="Whole-body control with the skeleton algorithm.")
     sub = p.add_subparsers(dest="command", required=True, metavar="{demo,sim,view,skeleton}")
     d = sub.add_parser("demo", help="run the paper's experiments headless, write figures and replays")

@@ -19,6 +19,7 @@ from wbc.sim.scenarios import D_START
 
 
 def main(argv: list[str] | None = None) -> None:
+    """Run the demo with command-line arguments argv (default: sys.argv[1:]): --out, --mode."""
     parser = argparse.ArgumentParser(prog="wbc demo", description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="out", help="folder for the figures (default: out)")
     parser.add_argument("--mode", default="sum", choices=wbc.control.controller.MODES)

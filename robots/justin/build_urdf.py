@@ -75,6 +75,7 @@ def _fixed(name: str, parent: str, child: str, xyz: str) -> str:
 
 
 def urdf() -> str:
+    """The text of justin.urdf."""
     out = ['<?xml version="1.0"?>\n',
            "<!-- Justin-like upper body, written by robots/justin/build_urdf.py from the figures in\n"
            "     DESIGN.md. torso_4 is passive: the controller couples it as q4 = -(q2 + q3)\n"

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.checks import check_robot, positive
+from wbc.checks import positive
 from wbc.kinematic.kernels import box
+from wbc.model.robot import check_robot
 
 #: stands for an unbounded joint speed (rad/s, m/s) in the box
 UNBOUNDED = 1e6

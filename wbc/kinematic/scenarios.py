@@ -12,10 +12,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_robot, choice, positive
+import wbc.robots
+from wbc.checks import choice, positive
 from wbc.kinematic.avoidance import SkeletonDamper, SkeletonRepulsion
 from wbc.kinematic.controller import MODES, KinematicController
 from wbc.kinematic.tasks import FrameTask, PostureTask
+from wbc.model.robot import check_robot
 
 #: the velocity mode's skeleton thresholds (m) and the damper's rate (m/s): influence, security, xi
 D_INFLUENCE, D_SECURITY, XI = 0.10, 0.02, 0.5
@@ -131,8 +133,6 @@ def experiment1(mode: str = "qp", duration: float = 4.0, robot=None) -> Kinemati
     """Experiment 1 in the velocity mode: the right TCP's target moves from its neutral position
     through the left arm to 0.15 m past the left TCP (along the line between them) in 2 s and
     holds; the left TCP's target holds its pose."""
-    import wbc.robots
-
     choice("mode", mode, MODES)
     robot = wbc.robots.load("justin") if robot is None else check_robot(robot)
     ctrl = stack(robot, mode)
@@ -146,8 +146,6 @@ def experiment2(mode: str = "qp", duration: float = 5.0, robot=None) -> Kinemati
     """Experiment 2 in the velocity mode: both TCP targets move towards each other and 0.10 m past
     the mid-plane between them in 2 s, and hold there; the skeleton keeps the hands and forearms
     apart while the targets ask them to cross."""
-    import wbc.robots
-
     choice("mode", mode, MODES)
     robot = wbc.robots.load("justin") if robot is None else check_robot(robot)
     ctrl = stack(robot, mode)

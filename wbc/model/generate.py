@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_model, check_robot, integer, positive, scalar, string
-from wbc.model.fit import CapsuleFit, fit_capsules
-from wbc.model.matrix import Exclusion, collision_matrix, pair_clearance, sample_pairs
+from wbc.checks import check_model, integer, positive, scalar, string
+from wbc.model.fit import CapsuleFit, fit_capsules, shape_points
+from wbc.model.matrix import Exclusion, collision_matrix, endpoints, pair_clearance, sample_pairs
 from wbc.model.neutral import Neutral, check_targets, find_neutral
-from wbc.model.robot import Robot, arm_specs
+from wbc.model.robot import Robot, arm_specs, check_robot
 from wbc.model.skeleton import Segment
 from wbc.model.spec import DIGITS, toml_key, toml_number, toml_str
 from wbc.model.urdf import UrdfSource, build, default_package_dirs, geometry, package_share, source_of
@@ -71,10 +71,6 @@ class GeneratedSkeleton:
     def report(self) -> str:
         """Per capsule: links, points, enclosure and volume ratio; then the pair counts by reason."""
         return report_text(self)
-
-    def preview_html(self, path: str | Path | None = None) -> str:
-        """A self-contained HTML page of the capsules over the robot's meshes at the neutral posture."""
-        return preview(self.robot, path)
 
 
 def _continuous(model: pin.Model) -> list[str]:
@@ -307,9 +303,6 @@ def enclosure(robot: Robot, configurations: int = 4, seed: int = 0, tol: float =
     """Per link with shapes, the fraction of its points inside the robot's capsules (the union of
     all of them), worst over the neutral posture and ``configurations`` random ones; a link uses
     its collision shapes, its visual ones when it has none (as :func:`wbc.model.fit.fit_capsules`)."""
-    from wbc.model.fit import shape_points
-    from wbc.model.matrix import endpoints
-
     check_robot(robot)
     configurations = integer("configurations", configurations)
     seed = integer("seed", seed)
@@ -356,11 +349,3 @@ def enclosure_text(robot: Robot, configurations: int = 4) -> str:
         lines.append(f"worst enclosure {100 * min(r.enclosed for r in rows):.2f} % over the neutral posture and "
                      f"{configurations} random configurations")
     return "\n".join(lines)
-
-
-def preview(robot: Robot, path: str | Path | None = None) -> str:
-    """A self-contained HTML preview of a robot's capsules over its meshes at its neutral posture,
-    written to path (a file in an existing folder) if given."""
-    from wbc.viz.viewer import preview_html
-
-    return preview_html(check_robot(robot), robot.neutral(), path)

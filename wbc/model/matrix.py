@@ -24,8 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_robot, integer, numbers, positive
-from wbc.collision.geometry import closest_points
+from wbc.checks import integer, numbers, positive
+from wbc.geometry import closest_points
+from wbc.model.robot import check_robot
 from wbc.model.skeleton import Segment, _pair_list, _pair_names, build_skeleton, chain_neighbours
 
 REASONS = ("adjacent", "neutral", "always", "never")

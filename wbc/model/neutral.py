@@ -23,9 +23,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_robot, integer, scalar, vector
-from wbc.collision.geometry import closest_points
+from wbc.checks import integer, scalar, vector
+from wbc.geometry import closest_points
 from wbc.model.matrix import endpoints
+from wbc.model.robot import check_robot
 from wbc.model.skeleton import Segment, build_skeleton
 from wbc.model.spec import toml_key, toml_number
 

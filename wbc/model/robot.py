@@ -25,8 +25,16 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.checks import check_model, finite
-from wbc.collision.geometry import closest_points
-from wbc.model.skeleton import Pair, Segment, Skeleton, SkeletonError, build_skeleton, with_external
+from wbc.geometry import closest_points
+from wbc.model.skeleton import (
+    ExternalCapsule,
+    Pair,
+    Segment,
+    Skeleton,
+    SkeletonError,
+    build_skeleton,
+    with_external,
+)
 from wbc.model.urdf import UrdfSource, check_source, default_package_dirs
 from wbc.model.urdf import geometry as urdf_geometry
 
@@ -294,14 +302,12 @@ class Robot:
         """The external capsules added with :meth:`add_external`, in order."""
         return list(self.skeleton.externals)
 
-    def add_external(self, external, pairs: Sequence[str] | None = None) -> None:
+    def add_external(self, external: ExternalCapsule, pairs: Sequence[str] | None = None) -> None:
         """Add an external capsule (:class:`wbc.External`: a person, an object, the environment) to
         the skeleton, paired with the robot segments named in pairs (default: every segment of the
         robot; never another external). Call it before building States and controllers for this
         robot: they size their arrays by the skeleton."""
-        from wbc.collision.externals import External  # here: wbc.collision imports this module
-
-        if not isinstance(external, External):
+        if not isinstance(external, ExternalCapsule):
             raise ValueError(f"external must be a wbc.External, got {external!r}")
         if external.robot is not None:
             raise ValueError(f"external {external.name!r} was already added to robot {external.robot.name!r}")
@@ -470,3 +476,10 @@ class Robot:
     def __repr__(self) -> str:
         return (f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, model.nq={self.model.nq}, "
                 f"segments={len(self.skeleton.segments)}, pairs={len(self.skeleton.pairs)})")
+
+
+def check_robot(robot, what: str = "robot") -> Robot:
+    """robot if it is a :class:`wbc.Robot`, else a ValueError naming the argument what."""
+    if not isinstance(robot, Robot):
+        raise ValueError(f"{what} must be a wbc.Robot, got {robot!r}")
+    return robot

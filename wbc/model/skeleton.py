@@ -13,15 +13,38 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from itertools import combinations
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 import pinocchio as pin
 
-from wbc.collision.geometry import POINT_EPS
+from wbc.geometry import POINT_EPS
 
 
 class SkeletonError(ValueError):
     """A skeleton spec that does not fit its robot; the message names the offending entry."""
+
+
+@runtime_checkable
+class ExternalCapsule(Protocol):
+    """What the model reads of a capsule that is not the robot's (:class:`wbc.External`, whose
+    repulsion parameters the collision layer reads): its name, its radius (m), the robot it was
+    added to (None before), its end points and their storage."""
+
+    name: str
+    radius: float
+    robot: object
+
+    @property
+    def a(self) -> np.ndarray:
+        """End point a (3,), world frame (m)."""
+
+    @property
+    def b(self) -> np.ndarray:
+        """End point b (3,), world frame (m)."""
+
+    def bind(self, ends: np.ndarray, velocity: np.ndarray) -> None:
+        """Make ends (2, 3) and velocity (2, 3), views into the skeleton's arrays, the capsule's storage."""
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""Robot specs: a robot.toml (URDF, coupling, arms, neutral posture, skeleton) read into a :class:`wbc.Robot`.
+"""Robot specs: a robot.toml (URDF, coupling, arms, neutral posture, skeleton) read into a :class:`wbc.Robot`
+(:func:`read_spec`; :func:`wbc.robots.load_spec` adds the static environment, the ``world`` entries).
 
 Keys: ``name`` (a string); ``urdf`` (required: a path relative to the spec's folder, or ``{package =
 "example-robot-data", path = "robots/..."}`` for a file of an installed package's share folder);
@@ -17,7 +18,8 @@ either a capsule ``a = [x, y, z]``, ``b = [x, y, z]``, ``radius`` or a ``box = {
 size = [lx, ly, lz], rpy = [r, p, y]}`` (rpy optional, rad), world frame (m), with an optional
 ``d_start`` (m) and ``pairs`` (the robot's segments it is paired with, default all); a box becomes
 the capsules :func:`wbc.collision.environment.box_capsules` gives; every entry's capsules are static
-externals added with :meth:`wbc.Robot.add_external`, clear of the robot at its neutral posture).
+externals added with :meth:`wbc.Robot.add_external`, clear of the robot at its neutral posture, by
+:func:`wbc.collision.environment.add_world`).
 Numbers are TOML integers or floats (``true`` is not a number). URDF ``<mimic>`` joints join
 the coupling (see :func:`wbc.model.urdf.mimic_coupling`).
 """
@@ -29,10 +31,6 @@ import re
 import tomllib
 from pathlib import Path
 
-import numpy as np
-import pinocchio as pin
-
-from wbc.collision.geometry import closest_points
 from wbc.model.robot import Robot
 from wbc.model.skeleton import Segment, SkeletonError
 from wbc.model.urdf import BASES, build, package_share, source_of
@@ -41,9 +39,6 @@ SPEC_KEYS = {"name", "urdf", "package_dirs", "lock", "base", "unbounded", "d_sta
              "neutral", "segments", "pairs", "exclude", "world"}
 SEGMENT_KEYS = {"name", "frame", "a", "b", "radius", "allow_point"}
 ARM_KEYS = {"joints", "tcp"}
-WORLD_KEYS = {"name", "a", "b", "radius", "box", "d_start", "pairs"}
-CAPSULE_KEYS = ("a", "b", "radius")
-BOX_KEYS = {"center", "size", "rpy"}
 
 
 DIGITS = 4  #: decimals of the numbers a generated spec writes (0.1 mm, 0.1 mrad)
@@ -68,8 +63,10 @@ def _number(x) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool)
 
 
-def load_spec(path: str | Path) -> Robot:
-    """Load a robot from a robot.toml spec; the URDF path in it is relative to the spec's folder.
+def read_spec(path: str | Path) -> tuple[Robot, list]:
+    """The robot of a robot.toml spec (the URDF path in it relative to the spec's folder) and the
+    spec's ``world`` value as written, unchecked: :func:`wbc.robots.load_spec` checks it and adds
+    its capsules (:func:`wbc.collision.environment.add_world`).
 
     Raises:
         SkeletonError: naming the file and the entry, for a missing file, TOML that does not parse,
@@ -187,7 +184,6 @@ def load_spec(path: str | Path) -> Robot:
         return [tuple(p) for p in value]
 
     pairs, exclude = pair_list("pairs"), pair_list("exclude") or []
-    world = _world(spec.get("world", []), fail)
     try:
         source = source_of(urdf, package_dirs, lock, base)
         model, mimic, offset = build(source)
@@ -204,95 +200,7 @@ def load_spec(path: str | Path) -> Robot:
         raise SkeletonError(f"{path}: {exc}") from exc
     except ValueError as exc:
         raise SkeletonError(f"{path}: {exc}") from exc
-    _add_world(robot, world, fail)
-    return robot
-
-
-def _triple(x) -> bool:
-    return isinstance(x, list) and len(x) == 3 and all(_number(v) for v in x)
-
-
-def _world(raw, fail) -> list[tuple[str, list, list[str] | None]]:
-    """The [[world]] entries checked: [(where, static externals, pairs or None)]."""
-    from wbc.collision.environment import box_capsules  # here: wbc.collision imports wbc.model
-    from wbc.collision.externals import External
-
-    if not isinstance(raw, list):
-        fail(f"world must be an array of tables ([[world]]), got {raw!r}")
-    out = []
-    for k, w in enumerate(raw):
-        if not isinstance(w, dict):
-            fail(f"world[{k}] must be a table, got {w!r}")
-        where = f"world[{k}] ({w.get('name')!r})"
-        bad = set(w) - WORLD_KEYS
-        if bad:
-            fail(f"{where}: unknown keys {sorted(bad)}; allowed are {sorted(WORLD_KEYS)}")
-        if not isinstance(w.get("name"), str) or not w["name"]:
-            fail(f"{where}: name must be a non-empty string, got {w.get('name')!r}")
-        capsule = [key for key in CAPSULE_KEYS if key in w]
-        if capsule and "box" in w:
-            fail(f"{where}: give either a capsule (a, b, radius) or a box, not both; got {sorted(capsule)} and box")
-        if "box" not in w and len(capsule) < len(CAPSULE_KEYS):
-            fail(f"{where}: missing keys {sorted(set(CAPSULE_KEYS) - set(capsule))}: a capsule has a, b and radius, "
-                 "a box has box = {center, size, rpy}")
-        d_start = w.get("d_start")
-        if d_start is not None and not (_number(d_start) and d_start > 0):
-            fail(f"{where}: d_start must be a number > 0 (m), got {d_start!r}")
-        pairs = w.get("pairs")
-        if pairs is not None and not (isinstance(pairs, list) and all(isinstance(n, str) for n in pairs)):
-            fail(f"{where}: pairs must be a list of the robot's segment names, got {pairs!r}")
-        if "box" in w:
-            box = w["box"]
-            if not isinstance(box, dict):
-                fail(f"{where}: box must be a table {{center = [x, y, z], size = [lx, ly, lz], rpy = [r, p, y]}}, "
-                     f"got {box!r}")
-            bad, missing = set(box) - BOX_KEYS, {"center", "size"} - set(box)
-            if bad or missing:
-                fail(f"{where}: box: unknown keys {sorted(bad)}, missing keys {sorted(missing)}; a box has center, "
-                     "size and an optional rpy")
-            if not _triple(box["center"]):
-                fail(f"{where}: center must be 3 numbers [x, y, z] (m), got {box['center']!r}")
-            if not (_triple(box["size"]) and all(v > 0 for v in box["size"])):
-                fail(f"{where}: size must be 3 numbers > 0 (m), got {box['size']!r}")
-            rpy = box.get("rpy", [0.0, 0.0, 0.0])
-            if not _triple(rpy):
-                fail(f"{where}: rpy must be 3 numbers [roll, pitch, yaw] (rad), got {rpy!r}")
-            externals = box_capsules(w["name"], box["center"], box["size"], rpy, d_start=d_start)
-        else:
-            for key in ("a", "b"):
-                if not _triple(w[key]):
-                    fail(f"{where}: {key} must be 3 numbers [x, y, z] (m), got {w[key]!r}")
-            if not (_number(w["radius"]) and w["radius"] > 0):
-                fail(f"{where}: radius must be a number > 0 (m), got {w['radius']!r}")
-            externals = [External(w["name"], w["a"], w["b"], float(w["radius"]), d_start=d_start, static=True)]
-        out.append((where, externals, pairs))
-    return out
-
-
-def _add_world(robot: Robot, world: list[tuple[str, list, list[str] | None]], fail) -> None:
-    """Add the checked [[world]] entries' externals to robot; none may overlap the robot's
-    capsules at the neutral posture (the repulsion would push for ever)."""
-    owner = {}
-    for where, externals, pairs in world:
-        for e in externals:
-            try:
-                robot.add_external(e, pairs)
-            except ValueError as exc:
-                fail(f"{where}: {exc}")
-            owner[e.name] = where
-    sk = robot.skeleton
-    if not owner or not sk.external_pairs.any():
-        return
-    data = robot.model.createData()
-    pin.forwardKinematics(robot.model, data, robot.full(robot.neutral()))
-    A = np.array([data.oMi[int(j)].act(a) for j, a in zip(sk.joint, sk.a_joint, strict=True)])
-    B = np.array([data.oMi[int(j)].act(b) for j, b in zip(sk.joint, sk.b_joint, strict=True)])
-    i, j = sk.pair_index[sk.external_pairs].T
-    clearance = closest_points(A[i], B[i], A[j], B[j])[4] - sk.radius[i] - sk.radius[j]
-    for k in np.flatnonzero(~(clearance > 0)):
-        a, b = sk.segments[i[k]].name, sk.segments[j[k]].name
-        fail(f"{owner[b]}: capsule {b!r} overlaps the robot's segment {a!r} at the neutral posture (clearance "
-             f"{clearance[k]:.3f} m); move it, or leave {a!r} out of its pairs")
+    return robot, spec.get("world", [])
 
 
 def _location(value, key: str, spec: Path, fail) -> Path:

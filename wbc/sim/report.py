@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from wbc.model.robot import Robot
 from wbc.sim.simulator import Log
@@ -69,15 +70,11 @@ def fig6(log: Log, robot: Robot, d_start: float, out: str | Path, stem: str) -> 
     """The paper's Fig. 6: (a) clearances of the last two left-arm segments (forearm, hand) to the
     other segments, with the d_start line; (b) the avoidance torques per joint. Writes two PNGs
     ``<stem>_fig6a_distances.png`` and ``<stem>_fig6b_torques.png`` under ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig = Figure(figsize=(8, 6))
+    axes = fig.subplots(2, 1, sharex=True)
     for ax, seg in zip(axes, ("left_fore", "left_hand"), strict=True):
         for k, (a, b) in enumerate(log.pair_names):
             if seg in (a, b):
@@ -92,7 +89,8 @@ def fig6(log: Log, robot: Robot, d_start: float, out: str | Path, stem: str) -> 
                          out / f"{stem}_fig6a_distances.png"))
 
     tau = avoidance_torque(log)
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    fig = Figure(figsize=(8, 7))
+    axes = fig.subplots(3, 1, sharex=True)
     groups = [("torso", torso_joints(robot))]
     groups += [(f"{name} arm", list(arm.joints)) for name, arm in robot.arms.items()]
     for ax, (label, idx) in zip(axes, groups, strict=True):
@@ -105,13 +103,11 @@ def fig6(log: Log, robot: Robot, d_start: float, out: str | Path, stem: str) -> 
     return paths
 
 
-def _finish(fig, axes, title: str, path: Path) -> Path:
-    """Title the top panel, label the time axis, write the figure as PNG and close it."""
-    import matplotlib.pyplot as plt
-
+def _finish(fig: Figure, axes, title: str, path: Path) -> Path:
+    """Title the top panel, label the time axis and write the figure as PNG (a Figure without
+    pyplot: no GUI backend, nothing to close)."""
     axes[0].set_title(title)
     axes[-1].set_xlabel("t (s)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path

@@ -8,14 +8,20 @@ of :func:`justin_stack` and simulate at 1 kHz.
 
 from __future__ import annotations
 
-import numpy as np
+import inspect
 
-from wbc.checks import check_robot, choice, finite, flag, nonnegative, positive, string, vector
+import numpy as np
+import pinocchio as pin
+
+import wbc.robots
+from wbc.checks import choice, finite, flag, nonnegative, positive, string, vector
 from wbc.control.controller import MODES, Controller
-from wbc.model.robot import Robot
+from wbc.model.robot import Robot, check_robot
 from wbc.sim.faults import Faults
+from wbc.sim.human import Human, HumanMotion, human_reach_path
 from wbc.sim.simulator import Log, Simulator
 from wbc.state import State
+from wbc.tasks import CartesianImpedance, GravityCompensation, JointLimitAvoidance, JointPosture, SkeletonAvoidance
 
 D_START = 0.30  #: the paper's starting distance (m)
 CONTACT_FORCE = 60.0  #: the linear repulsion's force at contact (N): 200 N/m over the paper's 0.30 m
@@ -90,8 +96,6 @@ def arm_stack(robot: Robot, mode: str = "sum", d_start: float | None = None,
     delay: it bounds every damping term for it); the priority levels need it (measured with
     wbc.scenarios.human_reach: a 2 ms delay the controller is not told makes the levelled stack
     unstable, told it is stable up to 3 ms at least)."""
-    from wbc.tasks import CartesianImpedance, GravityCompensation, JointLimitAvoidance, JointPosture, SkeletonAvoidance
-
     check_robot(robot)
     choice("mode", mode, MODES)
     if tcp_stiffness is not None and not isinstance(tcp_stiffness, dict):
@@ -127,8 +131,6 @@ def arm_stack(robot: Robot, mode: str = "sum", d_start: float | None = None,
 def _avoidance_arguments(avoidance: dict, task) -> None:
     """The keys of arm_stack's avoidance must be arguments of the avoidance task other than robot and
     d_start (arm_stack's own argument)."""
-    import inspect
-
     allowed = [p for p in inspect.signature(task).parameters if p not in ("robot", "d_start")]
     if "d_start" in avoidance:
         raise ValueError("avoidance: 'd_start' is arm_stack's own argument; pass arm_stack(..., d_start=...) "
@@ -154,8 +156,6 @@ def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_
 
 
 def _robot(robot: Robot | None) -> Robot:
-    import wbc.robots
-
     return wbc.robots.load("justin") if robot is None else check_robot(robot)
 
 
@@ -209,8 +209,6 @@ def master_slave(master: str = "left", mode: str = "sum", duration: float = 9.0,
 
     master: "left" or "right" (the other arm is the slave).
     """
-    import pinocchio as pin
-
     choice("mode", mode, MODES)
     duration = positive("duration", duration)
     robot = _robot(robot)
@@ -252,8 +250,6 @@ def resistible_force(robot: Robot, arm: str, q: np.ndarray, share: float = 0.5, 
     limit whatever its direction, at configuration q; at most cap. A hand pushing harder would
     overpower the drives (Talos's wrists hold 3 N m), which no controller can resist. share is a
     fraction in (0, 1], cap a finite force > 0 (N)."""
-    import pinocchio as pin
-
     check_robot(robot)
     choice("arm", arm, tuple(robot.arms))
     q = robot.check_configuration(q)
@@ -283,8 +279,6 @@ def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: 
     default :func:`resistible_force` at neutral. One-armed robots get the torso push only. duration
     must leave both pushes a time: > 0.7 / 0.55 s (1.273 s) with two arms, > 0.5 / 0.45 s with one.
     engine: the plant, "own" or "mujoco" (:class:`wbc.Simulator`)."""
-    import pinocchio as pin
-
     check_robot(robot)
     choice("mode", mode, MODES)
     duration = positive("duration", duration)
@@ -338,8 +332,6 @@ def human_reach(mode: str = "sum", duration: float | None = None, robot: Robot |
     first, which needs the robot's externals); default a new one, added here. viewer: a
     :class:`wbc.viz.LiveViewer` of the robot to watch the run live (the person in orange).
     """
-    from wbc.sim.human import Human, HumanMotion, human_reach_path
-
     choice("mode", mode, MODES)
     faults = _faults(faults)
     robot = _robot(robot)

@@ -18,10 +18,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
-from wbc.checks import check_robot, choice, integer, positive, same_sizes
+from wbc.checks import choice, integer, positive, same_sizes
 from wbc.control.controller import Controller
-from wbc.model.robot import Robot
+from wbc.model.robot import Robot, check_robot
 from wbc.sim.faults import Faults, Sensors
+from wbc.sim.mujoco_plant import MujocoPlant
 from wbc.state import State
 
 Disturbance = Callable[[float, State], np.ndarray]
@@ -163,8 +164,6 @@ class Simulator:
         self.engine = choice("engine", engine, ENGINES)
         self._mujoco = None
         if self.engine == "mujoco":
-            from wbc.sim.mujoco_plant import MujocoPlant
-
             self._mujoco = MujocoPlant(robot, self.dt)
 
     def run(self, duration: float, q0: np.ndarray | None = None, v0: np.ndarray | None = None,
@@ -309,7 +308,7 @@ class Simulator:
                 self._record(log, i // every, q, v, tau, tau_ext, plant, diag, dists, sca, imps, t, sat, ratio)
                 log.externals[i // every] = ext_ends
                 if viewer is not None:
-                    viewer.update(q, _overlay(log, i // every))
+                    viewer.update_from_log(q, log, i // every)
             if mj is not None:
                 q, v = mj.step(tau, tau_ext)
             else:
@@ -344,12 +343,6 @@ class Simulator:
         for task in imps:
             if task.name in log.targets:
                 log.targets[task.name][r] = task.target_at(t)[1]
-
-
-def _overlay(log: Log, i: int):
-    from wbc.viz import overlay_from_log
-
-    return overlay_from_log(log, i)
 
 
 def _name(dist, k: int) -> str:

@@ -1,6 +1,6 @@
 """Compiled small dense products of the State's tick: the coupling reduction S^T M S, the Cholesky
-factor of M, frame placements and Jacobians from pinocchio's joint placements and Jacobians, and
-the M^-1 products tasks need. Rigid-body quantities themselves come from pinocchio
+factor of M, frame placements and Jacobians from pinocchio's joint placements and Jacobians (the M^-1
+products tasks need are in :mod:`wbc.linalg`). Rigid-body quantities themselves come from pinocchio
 (:mod:`wbc.state.state`); these kernels only combine them. The coupling S is given as triplets
 (model column k, robot column j, S[k, j]); see :class:`wbc.Robot`.
 """
@@ -11,6 +11,7 @@ import numba
 import numpy as np
 
 from wbc.collision.kernels import closest_all, closest_pair, pair_jacobians, point_jacobian, segment_endpoints
+from wbc.collision.layout import CLEARANCE, DISTANCE, NORMAL, PA, PB, SA, SB, SIDE_A, SIDE_B
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -109,121 +110,20 @@ def tick(X, J, Mm, gm, v, S_k, S_j, S_v, ML, gLd, support, seg_joint, pair_index
          points, scalars, jacobians, grad, filled, f_joint, frame_R, frame_p, fJ):  # pragma: no cover - compiled
     """After pinocchio's crba and gravity: ML = (M, L), gLd = (g, 1/diag(L))
     (:func:`reduce_and_factor`), every pair (eq. 1-9, the stages of
-    :func:`wbc.collision.kernels.evaluate_pairs`) and the tracked frames: frame_R = (placement in
-    the joint, world rotation), frame_p likewise, fJ their Jacobians. Returns (index of the closest
-    pair or -1, kinetic energy J)."""
+    :func:`wbc.collision.kernels.evaluate_pairs`, written out here: a call to it costs 0.4 us more
+    per tick) and the tracked frames: frame_R = (placement in the joint, world rotation), frame_p
+    likewise, fJ their Jacobians. Returns (index of the closest pair or -1, kinetic energy J)."""
     T = reduce_and_factor(Mm, gm, S_k, S_j, S_v, v, ML[0], gLd[0], ML[1], gLd[1])
-    # the pair arrays grouped by shape, as in wbc.collision.kernels.evaluate_pairs
-    clearance, normal = scalars[3], points[2]
-    segment_endpoints(X, seg_joint, local_ends[0], local_ends[1], ends[0], ends[1])
-    closest_all(ends[0], ends[1], pair_index[0], pair_index[1], r_sum, points[0], points[1], scalars[0], scalars[1],
-                scalars[2], clearance, normal)
-    pair_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index[0], pair_index[1], points[0],
-                   points[1], normal, clearance, cutoff, jacobians[0], jacobians[1], grad, filled)
+    # the pair arrays grouped by shape, read through the names of wbc.collision.layout
+    clearance, normal = scalars[CLEARANCE], points[NORMAL]
+    segment_endpoints(X, seg_joint, local_ends[SIDE_A], local_ends[SIDE_B], ends[SIDE_A], ends[SIDE_B])
+    closest_all(ends[SIDE_A], ends[SIDE_B], pair_index[SIDE_A], pair_index[SIDE_B], r_sum, points[PA], points[PB],
+                scalars[SA], scalars[SB], scalars[DISTANCE], clearance, normal)
+    pair_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index[SIDE_A], pair_index[SIDE_B],
+                   points[PA], points[PB], normal, clearance, cutoff, jacobians[SIDE_A], jacobians[SIDE_B], grad,
+                   filled)
     for f in range(f_joint.shape[0]):
         j = f_joint[f]
         frame_kinematics(X, J, support[j], j, frame_R[0, f], frame_p[0, f], S_k, S_j, S_v, frame_R[1, f],
                          frame_p[1, f], fJ[f])
     return closest_pair(clearance), T
-
-
-@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
-def inverse_quadratic(L, Ld, x, y):  # pragma: no cover - compiled
-    """x^T M^-1 x = |L^-1 x|^2 for M = L L^T, Ld = 1 / diag(L); y (n,) is scratch (L^-1 x on return)."""
-    n = x.shape[0]
-    out = 0.0
-    for i in range(n):
-        s = x[i]
-        for k in range(i):
-            s -= L[i, k] * y[k]
-        y[i] = s * Ld[i]
-        out += y[i] * y[i]
-    return out
-
-
-@numba.njit(cache=True, error_model="numpy")
-def cholesky_solve(L, b, out):  # pragma: no cover - compiled
-    """out = M^-1 b for M = L L^T."""
-    n = b.shape[0]
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= L[i, k] * out[k]
-        out[i] = s / L[i, i]
-    for i in range(n - 1, -1, -1):
-        s = out[i]
-        for k in range(i + 1, n):
-            s -= L[k, i] * out[k]
-        out[i] = s / L[i, i]
-
-
-@numba.njit(cache=True, error_model="numpy")
-def cholesky(H, L, rel):  # pragma: no cover - compiled
-    """L (lower, n x n) = the Cholesky factor of the symmetric H; returns -1, or the first column
-    j whose pivot is not above rel * max(1, H[j, j]) (H is not numerically positive definite
-    there; with rel > 0: its row j depends on the rows before it). L is complete only on -1."""
-    n = H.shape[0]
-    for j in range(n):
-        s = H[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > rel * max(1.0, H[j, j]):
-            return j
-        L[j, j] = np.sqrt(s)
-        for i in range(j + 1, n):
-            t = H[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / L[j, j]
-        for i in range(j):
-            L[i, j] = 0.0
-    return -1
-
-
-@numba.njit(cache=True, error_model="numpy")
-def solve_spd(H, b, L, out):  # pragma: no cover - compiled
-    """out = H^-1 b for a symmetric positive definite H (n, n), through its Cholesky factor written
-    into L; returns False (out untouched) if H is not numerically positive definite."""
-    if cholesky(H, L, 0.0) >= 0:
-        return False
-    cholesky_solve(L, b, out)
-    return True
-
-
-@numba.njit(cache=True, error_model="numpy")
-def lower_inverse(L, W):  # pragma: no cover - compiled
-    """W's lower triangle = L^-1 for a lower-triangular L (n, n)."""
-    n = L.shape[0]
-    for j in range(n):  # column j of L^-1, from the diagonal down
-        W[j, j] = 1.0 / L[j, j]
-        for i in range(j + 1, n):
-            s = 0.0
-            for k in range(j, i):
-                s -= L[i, k] * W[k, j]
-            W[i, j] = s / L[i, i]
-
-
-@numba.njit(cache=True, error_model="numpy")
-def inverse_diagonal(L, out, W):  # pragma: no cover - compiled
-    """out = diag(M^-1) (n,) for M = L L^T: sum over k >= i of (L^-1)[k, i]^2; W (n, n) is scratch."""
-    n = L.shape[0]
-    lower_inverse(L, W)
-    for i in range(n):
-        s = 0.0
-        for k in range(i, n):
-            s += W[k, i] * W[k, i]
-        out[i] = s
-
-
-@numba.njit(cache=True, error_model="numpy")
-def cholesky_inverse(L, out, W):  # pragma: no cover - compiled
-    """out = M^-1 = L^-T L^-1 for M = L L^T; W (n, n) is scratch (L^-1 in its lower triangle)."""
-    n = L.shape[0]
-    lower_inverse(L, W)
-    for i in range(n):  # (L^-T L^-1)[i, j] = sum over k >= max(i, j) of W[k, i] W[k, j]
-        for j in range(i + 1):
-            s = 0.0
-            for k in range(i, n):
-                s += W[k, i] * W[k, j]
-            out[i, j] = s
-            out[j, i] = s

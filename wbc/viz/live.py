@@ -14,7 +14,7 @@ from meshcat.visualizer import ViewerWindow
 
 from wbc.checks import positive
 from wbc.model.robot import Robot
-from wbc.viz.scene import Overlay, SceneBuilder, update_commands
+from wbc.viz.scene import Overlay, SceneBuilder, overlay_from_log, update_commands
 from wbc.viz.server import start_server, stop_server
 
 
@@ -75,6 +75,11 @@ class LiveViewer:
             overlay = replace(overlay or Overlay(), externals=self.scene.external_ends())
         with self._lock:
             self._latest = (np.array(q, dtype=float), overlay)
+
+    def update_from_log(self, q: np.ndarray, log, i: int) -> None:
+        """Show configuration q (nv,) with the overlay of row i of a simulation Log (what
+        :meth:`wbc.Simulator.run` calls with its viewer as it records)."""
+        self.update(q, overlay_from_log(log, i))
 
     def _run(self) -> None:
         while not self._stop.is_set():

@@ -4,6 +4,7 @@ solve starts from the previous solution's active set."""
 
 from __future__ import annotations
 
+import daqp
 import numpy as np
 
 from wbc.checks import integer, positive
@@ -26,8 +27,6 @@ class DAQP(Solver):
     name = "daqp"
 
     def __init__(self, iter_limit: int = 200, time_limit: float = 1e-3, primal_tol: float = 1e-7):
-        import daqp  # an optional dependency (the dev extra); imported here so the rest works without it
-
         self.iter_limit = integer("iter_limit", iter_limit, 1)
         self.time_limit, self.primal_tol = positive("time_limit", time_limit), positive("primal_tol", primal_tol)
         self._daqp = daqp

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.state.kernels import cholesky, cholesky_solve, solve_spd
+from wbc.linalg import cholesky, cholesky_solve, solve_spd
 
 LOWER, FREE, UPPER = -1, 0, 1  #: the state of a row or variable in a guess
 
