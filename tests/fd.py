@@ -21,8 +21,8 @@ def jacobian(f: Callable[[np.ndarray], np.ndarray], robot: wbc.Robot, q: np.ndar
              eps: float = EPS) -> np.ndarray:
     """d f / d v at q (nq,): f(q) of any shape S, the result of shape S + (nv,); column j is
     (f(q (+) eps e_j) - f(q (+) -eps e_j)) / (2 eps)."""
-    cols = [(np.asarray(f(robot.integrate(q, eps * e)), dtype=float)
-             - np.asarray(f(robot.integrate(q, -eps * e)), dtype=float)) / (2 * eps) for e in np.eye(robot.nv)]
+    cols = [(np.array(f(robot.integrate(q, eps * e)), dtype=float)
+             - np.array(f(robot.integrate(q, -eps * e)), dtype=float)) / (2 * eps) for e in np.eye(robot.nv)]
     return np.stack(cols, axis=-1)
 
 
@@ -34,12 +34,12 @@ def gradient(f: Callable[[np.ndarray], float], robot: wbc.Robot, q: np.ndarray, 
 def directional(f: Callable[[np.ndarray], np.ndarray], robot: wbc.Robot, q: np.ndarray, dv: np.ndarray,
                 eps: float = EPS) -> np.ndarray:
     """d f / d v . dv at q: (f(q (+) eps dv) - f(q (+) -eps dv)) / (2 eps), of the shape of f(q)."""
-    return (np.asarray(f(robot.integrate(q, eps * dv)), dtype=float)
-            - np.asarray(f(robot.integrate(q, -eps * dv)), dtype=float)) / (2 * eps)
+    return (np.array(f(robot.integrate(q, eps * dv)), dtype=float)
+            - np.array(f(robot.integrate(q, -eps * dv)), dtype=float)) / (2 * eps)
 
 
 def in_time(f: Callable[[float], np.ndarray], h: float) -> tuple[np.ndarray, np.ndarray]:
     """The first and second central differences of f(t) at t = 0 with step h (s):
     ((f(h) - f(-h)) / 2h, (f(h) - 2 f(0) + f(-h)) / h^2)."""
-    minus, zero, plus = (np.asarray(f(t), dtype=float) for t in (-h, 0.0, h))
+    minus, zero, plus = (np.array(f(t), dtype=float) for t in (-h, 0.0, h))
     return (plus - minus) / (2 * h), (plus - 2 * zero + minus) / h**2

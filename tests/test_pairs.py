@@ -5,6 +5,7 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
+from fd import jacobian
 
 from wbc.collision import layout
 from wbc.collision.config import PairConfig
@@ -52,34 +53,28 @@ def test_matches_numpy_reference(justin, evaluators):
         np.testing.assert_allclose(res.normal, (pa - pb) / dist[:, None], atol=1e-12)
 
 
+def body_points(robot, data, joints, local):
+    """f(q): the world positions (n, 3) of points fixed on the bodies of the given joints (local coordinates)."""
+    def at(q):
+        pin.forwardKinematics(robot.model, data, robot.full(q))
+        return np.array([data.oMi[int(j)].act(p) for j, p in zip(joints, local, strict=True)])
+    return at
+
+
 def test_collision_point_jacobians_match_finite_differences(justin, evaluators):
     """J_a is the Jacobian of the body-fixed point at the witness position (eq. 9)."""
     ea = evaluators[0]
     sk, m, d = justin.skeleton, justin.model, justin.model.createData()
     rng = np.random.default_rng(9)
-    eps = 1e-6
+    ja, jb = sk.joint[sk.pair_index[:, 0]], sk.joint[sk.pair_index[:, 1]]
     for _ in range(5):
         q = justin.random_configuration(rng)
         res = ea.evaluate(q)
         pin.forwardKinematics(m, d, justin.full(q))
         local_a = [d.oMi[int(sk.joint[i])].actInv(p) for i, p in zip(sk.pair_index[:, 0], res.pa, strict=True)]
         local_b = [d.oMi[int(sk.joint[i])].actInv(p) for i, p in zip(sk.pair_index[:, 1], res.pb, strict=True)]
-        fd_a = np.zeros_like(res.Ja)
-        fd_b = np.zeros_like(res.Jb)
-        for k in range(justin.nv):
-            dq = np.zeros(justin.nv)
-            dq[k] = eps
-            pts = []
-            for sign in (1, -1):
-                pin.forwardKinematics(m, d, justin.full(q + sign * dq))
-                pts.append((np.array([d.oMi[int(sk.joint[i])].act(p) for i, p in zip(sk.pair_index[:, 0], local_a,
-                                                                                     strict=True)]),
-                            np.array([d.oMi[int(sk.joint[i])].act(p) for i, p in zip(sk.pair_index[:, 1], local_b,
-                                                                                     strict=True)])))
-            fd_a[:, :, k] = (pts[0][0] - pts[1][0]) / (2 * eps)
-            fd_b[:, :, k] = (pts[0][1] - pts[1][1]) / (2 * eps)
-        np.testing.assert_allclose(res.Ja, fd_a, atol=1e-8)
-        np.testing.assert_allclose(res.Jb, fd_b, atol=1e-8)
+        np.testing.assert_allclose(res.Ja, jacobian(body_points(justin, d, ja, local_a), justin, q), atol=1e-8)
+        np.testing.assert_allclose(res.Jb, jacobian(body_points(justin, d, jb, local_b), justin, q), atol=1e-8)
 
 
 def test_distance_gradient_matches_finite_differences(justin, evaluators):
@@ -87,16 +82,11 @@ def test_distance_gradient_matches_finite_differences(justin, evaluators):
     to first order (docs/theory.md)."""
     ea = evaluators[0]
     rng = np.random.default_rng(10)
-    eps = 1e-7
     checked = 0
     for _ in range(10):
         q = justin.random_configuration(rng)
         res = ea.evaluate(q)
-        fd = np.zeros_like(res.grad)
-        for k in range(justin.nv):
-            dq = np.zeros(justin.nv)
-            dq[k] = eps
-            fd[:, k] = (ea.evaluate(q + dq).d - ea.evaluate(q - dq).d) / (2 * eps)
+        fd = jacobian(lambda x: ea.evaluate(x).d, justin, q, eps=1e-7)
         # distances are smooth where the closest points are unique and apart
         ok = res.d > 1e-3
         np.testing.assert_allclose(res.grad[ok], fd[ok], atol=1e-6)
