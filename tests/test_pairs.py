@@ -163,7 +163,8 @@ def test_the_pair_configuration_sets_the_jacobians(justin):
     cut = np.where(np.arange(P) % 2 == 0, np.inf, 1e-6)
     ev = PairEvaluator(justin, pairs=PairConfig(np.zeros(P), cut))
     r = ev.evaluate(q)
-    assert ev.config.jacobian_cutoff is not cut and not ev.config.jacobian_cutoff.flags.writeable
+    assert not ev.config.jacobian_cutoff.flags.writeable and ev.jacobian_cutoff.flags.writeable
+    np.testing.assert_array_equal(ev.jacobian_cutoff, cut)
     np.testing.assert_array_equal(r.Ja[::2], full.Ja[::2])
     assert not np.any(r.Ja[1::2]) and not np.any(r.grad[1::2])
     for bad in (np.full(P, 0.3), PairConfig.from_distances(P + 1, [0.3]), PairConfig(np.zeros(P), np.zeros(P))):

@@ -265,14 +265,12 @@ def test_the_inverse_mass_diagonal_is_numpys(justin):
 
 
 def test_damping_rate_is_the_bound_as_the_kernels_read_it(justin):
-    """state.damping_rate: a read-only (1,) view that follows max_damping_rate."""
+    """state.damping_rate: one (1,) array, bound once by the task kernels, that holds max_damping_rate."""
     st = wbc.State(justin)
     rate = st.damping_rate
-    assert rate.shape == (1,) and rate[0] == np.inf and not rate.flags.writeable
+    assert rate.shape == (1,) and rate[0] == np.inf
     st.max_damping_rate = 500.0
     assert st.damping_rate is rate and rate[0] == 500.0 == st.max_damping_rate
-    with pytest.raises(ValueError, match="read-only"):
-        rate[0] = 1.0
 
 
 def test_the_state_takes_the_pair_configuration(justin):

@@ -100,8 +100,10 @@ class PairEvaluator:
         if not isinstance(pairs, PairConfig) or pairs.pairs != P or not np.all(pairs.jacobian_cutoff > 0):
             raise ValueError(f"pairs must be a wbc.collision.config.PairConfig of the robot's {P} pairs with "
                              f"jacobian_cutoff > 0 m, got {pairs!r}")
-        #: the pairs' d_start and Jacobian cut-off (m); the kernels read its jacobian_cutoff (pairs,)
-        self.config = pairs
+        self.config = pairs  #: the pairs' d_start and Jacobian cut-off (m)
+        #: (pairs,) config.jacobian_cutoff as the kernels take it: writable, as numba's dispatcher
+        #: types a read-only array on a slower path (about 0.04 us per argument per call)
+        self.jacobian_cutoff = np.array(pairs.jacobian_cutoff)
         self.filled = np.zeros(P, dtype=np.bool_)  #: (pairs,) the pairs whose Jacobians are computed (nonzero)
         self.robot = robot
         self.backend = backend
@@ -183,8 +185,7 @@ class PairEvaluator:
         """All pairs from pinocchio's joint placements X (njoints, 12, see
         :func:`wbc.model.views.placements`) and world joint Jacobians J (6, model.nv), computed
         this tick; analytic kernel. Returns the evaluator's buffers, overwritten by the next call."""
-        self.min_index = int(evaluate_pairs(X, J, *self.kernel_args, self.config.jacobian_cutoff,
-                                            *self.kernel_outputs))
+        self.min_index = int(evaluate_pairs(X, J, *self.kernel_args, self.jacobian_cutoff, *self.kernel_outputs))
         return self.result
 
     def evaluate_coal(self, data: pin.Data, X: np.ndarray) -> int:
@@ -217,7 +218,7 @@ class PairEvaluator:
         for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
             r.normal[k] = _fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
         _pair_jacobians(data.J, *self.supports, sk.joint, ia, ib, r.pa, r.pb, r.normal,
-                       r.clearance, self.config.jacobian_cutoff, r.Ja, r.Jb, r.grad, self.filled)
+                       r.clearance, self.jacobian_cutoff, r.Ja, r.Jb, r.grad, self.filled)
         self.min_index = int(np.argmin(r.clearance)) if rows else -1
         return self.min_index
 

@@ -76,7 +76,7 @@ class KinematicState:
             fR[k], fp[k], fJ[k] = fs.R, fs.p, fs.J
             fs.R, fs.p, fs.J = fR[k], fp[k], fJ[k]
         ev = self.evaluator
-        self._args = (self._X, self.J_model, *ev.kernel_args, ev.config.jacobian_cutoff, *ev.kernel_outputs,
+        self._args = (self._X, self.J_model, *ev.kernel_args, ev.jacobian_cutoff, *ev.kernel_outputs,
                       self.robot.support, f_joint, np.ascontiguousarray(frame_R), np.ascontiguousarray(frame_p),
                       *self._S, fR, fp, fJ)
 

@@ -19,7 +19,6 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import read_only
 from wbc.collision.config import PairConfig
 from wbc.collision.pairs import PairEvaluator, PairResult
 from wbc.linalg import cholesky_inverse, cholesky_solve, inverse_diagonal
@@ -59,8 +58,9 @@ class State:
             closest pair (-1 without pairs); evaluator: the :class:`wbc.collision.pairs.PairEvaluator`
             that fills it (its end_a, end_b are the segments' world endpoints; its config the
             :class:`wbc.collision.config.PairConfig` given).
-        damping_rate: (1,) read-only, ``[max_damping_rate]`` (1/s), the form the tasks' compiled
-            kernels read (an array bound once, so a change of the bound reaches them).
+        damping_rate: (1,) ``[max_damping_rate]`` (1/s), the form the tasks' compiled kernels read
+            (an array bound once, so a change of the bound reaches them; writable, as numba types a
+            read-only array on a slower path: set max_damping_rate, which validates, not this).
     On first use in the tick: ``Minv`` (nv, nv); ``nle`` (nv,) nonlinear effects
     S^T (C(q, v) v + g(q)) (N m) and with it ``body_motions`` (the bodies' velocities and bias
     accelerations); ``dJ_model`` (6, model.nv), the time derivative of J_model (a view of
@@ -83,7 +83,7 @@ class State:
         self.pairs: PairResult = self.evaluator.result
         self._analytic = backend == "analytic"
         # the coal backend's compiled tick computes no Jacobians: evaluate_coal does
-        self._no_cutoff = read_only(np.full(len(robot.skeleton.pairs), -np.inf))
+        self._no_cutoff = np.full(len(robot.skeleton.pairs), -np.inf)
         nv = robot.nv
         self.q, self.v, self.t = robot.neutral(), np.zeros(robot.nv), 0.0
         self.q_model, self.v_model = np.zeros(model.nq), np.zeros(model.nv)
@@ -96,8 +96,7 @@ class State:
         (self.M, self.L), (self.g, self.L_inv_diag) = self._ML, self._gLd
         self.T = 0.0
         self.min_pair = -1
-        self._rate = np.array([np.inf])
-        self.damping_rate = read_only(self._rate)
+        self.damping_rate = np.array([np.inf])
         self._Minv, self._Minv_work, self._nle = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
         self._tick = 0
         self._lazy = {"Minv": -1, "Minv_diag": -1, "nle": -1, "dJ": -1}
@@ -126,14 +125,14 @@ class State:
         coefficient along a direction, m the robot's inertia along it. The controller sets it to
         pi / (4 (period + delay)) so that the sampled, delayed loop keeps 45 degrees of phase
         margin on every term (docs/theory.md, "Delay"); inf (a State of its own) means no bound."""
-        return float(self._rate[0])
+        return float(self.damping_rate[0])
 
     @max_damping_rate.setter
     def max_damping_rate(self, value: float) -> None:
         x = float(value)
         if not x > 0:
             raise ValueError(f"max_damping_rate must be > 0 (1/s) or inf, got {value!r}")
-        self._rate[0] = x
+        self.damping_rate[0] = x
 
     def _build_frames(self) -> None:
         model, F, nv = self.model, len(self._tracked), self.robot.nv
@@ -148,7 +147,7 @@ class State:
         ev = self.evaluator
         self._tick_args = (
             self._X, self.J_model, self._Mm, self._gm, self.v, *self._S, self._ML, self._gLd, self.robot.support,
-            *ev.kernel_args, ev.config.jacobian_cutoff if self._analytic else self._no_cutoff, *ev.kernel_outputs,
+            *ev.kernel_args, ev.jacobian_cutoff if self._analytic else self._no_cutoff, *ev.kernel_outputs,
             self._f_joint,
             self._frame_R, self._frame_p, self._fJ)
 
