@@ -1,1 +1,1 @@
-"""Combining tasks into a torque: the controller, priority levels and diagnostics."""
+"""Combining tasks into a torque: the task contract, the controller, priority levels and diagnostics."""
