@@ -3,6 +3,7 @@ tests write nothing into the checkout (only under pytest's temporary folders).""
 
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -12,12 +13,11 @@ import wbc.robots
 from wbc.model.urdf import example_robot_data, load_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.append(str(ROOT))  # the extensions of docs/extending.md import as examples.extensions.<name>
 TWO_ARM = Path(__file__).parent / "data" / "two_arm" / "robot.toml"
 # folders and files that running Python, pytest, hypothesis, numba or ruff may create
 CACHES = {".git", ".venv", "__pycache__", ".pytest_cache", ".hypothesis", ".ruff_cache"}
 CACHE_SUFFIXES = (".pyc", ".nbi", ".nbc", ".egg-info")
-# new sources and pages are someone's work in the checkout, not a test's output
-SOURCE_SUFFIXES = (".py", ".md")
 UNTRACKED = pytest.StashKey[set]()  # the untracked files when the session started
 pytest_plugins = ("inputs",)  # the bad-input tables' shared objects (fixture row_objects)
 
@@ -46,7 +46,7 @@ def pytest_sessionfinish(session, exitstatus):
     e.g. while someone else edits the same checkout)."""
     before = session.config.stash.get(UNTRACKED, None)
     after = files_in_checkout() if before is not None else None
-    new = sorted(p for p in after - before if not p.endswith(SOURCE_SUFFIXES)) if after is not None else []
+    new = sorted(after - before) if after is not None else []
     if not new:
         return
     reporter = session.config.pluginmanager.get_plugin("terminalreporter")
@@ -56,7 +56,6 @@ def pytest_sessionfinish(session, exitstatus):
         reporter.write_line(message, red=True)
     if os.environ.get("WBC_ALLOW_NEW_FILES") != "1":
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
-
 
 
 @pytest.fixture(scope="session")

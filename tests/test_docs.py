@@ -12,6 +12,10 @@ expression is checked against what the call prints (or what ``print`` would prin
   and every number claimed must be printed to within half a unit of its last digit (``0.185``
   admits [0.1845, 0.1855], ``52`` only 52).
 
+A block whose first line is ``# examples/<path>.py`` shows that file: it must equal the file, and
+instead of running the text, the page imports the file (``examples.<path>``) into its namespace, so
+that a file and its page can neither drift apart nor register a shape twice.
+
 A comment on such a line that states a number without the arrow (``# > 0``, ``# 52 shapes``) fails
 ``test_claims_use_the_arrow``, so a new claim cannot go unchecked.
 """
@@ -19,6 +23,7 @@ A comment on such a line that states a number without the arrow (``# > 0``, ``# 
 from __future__ import annotations
 
 import ast
+import importlib
 import io
 import operator
 import re
@@ -35,6 +40,7 @@ ARROW = re.compile(r"(?:^|\s)->\s+(.*?)\s*$")
 BOUND = re.compile(r"(>=|<=|>|<)\s*(\S+)\s*$")
 NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 PIECE = re.compile(rf"(\.\.\.)|({NUMBER})|(\s+)|(.)", re.S)
+FILE = re.compile(r"# (examples/[\w/]+)\.py\n")
 COMPARE = {">": operator.gt, ">=": operator.ge, "<": operator.lt, "<=": operator.le}
 UNCHECKED = re.compile(r"#\s*(?:[<>]=?\s*[-+]?\.?\d|[-+]?\d)")
 
@@ -143,6 +149,12 @@ def test_snippets_run(page, monkeypatch, tmp_path):
     namespace: dict = {"__name__": "__docs__"}
     for k, code in enumerate(blocks(page)):
         where = f"{page.relative_to(ROOT)}, python block {k}"
+        shown = FILE.match(code)
+        if shown:
+            path = ROOT / f"{shown.group(1)}.py"
+            assert code[shown.end():] == path.read_text(), f"{where} differs from {path.relative_to(ROOT)}"
+            namespace.update(vars(importlib.import_module(shown.group(1).replace("/", "."))))
+            continue
         program, namespace["__claim__"] = compiled(code, where)
         try:
             exec(program, namespace)
