@@ -140,9 +140,8 @@ class KinematicController:
         self.pair_config = PairConfig.from_distances(P, [] if avoidance is None else [avoidance.pair_d_start])
         self.state = KinematicState(robot, pairs=self.pair_config)
         for t in self.tasks:
-            for f in (getattr(t, "frame", None), getattr(t, "root", None)):
-                if f is not None:
-                    self.state.frame(f)
+            for f in t.frames:
+                self.state.frame(f)
         nv = robot.nv
         self._H, self._g = np.zeros((nv, nv)), np.zeros(nv)
         self._H0 = self.damping * np.eye(nv)

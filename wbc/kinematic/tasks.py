@@ -62,10 +62,12 @@ _ORIENTATION = _Cost(slice(3, 6), "The weight of the orientation rows, >= 0 (0 d
 
 class KinematicTask:
     """A task of the velocity mode: ``residual(state) -> (A (m, nv), e (m,))`` and ``weights`` (m,),
-    each row's weight (from the task's ``cost`` arguments)."""
+    each row's weight (from the task's ``cost`` arguments). ``frames``: the URDF frames it reads
+    through ``state.frame``; the controller registers them with its State once, when it is built."""
 
     name = "task"
     gain = 1.0
+    frames: tuple[str, ...] = ()
     weights: np.ndarray
     _frames: tuple = (None, {})
 
@@ -102,6 +104,7 @@ class FrameTask(KinematicTask):
                  orientation_cost: float = 1.0, gain: float = 1.0, name: str | None = None):
         self.robot = check_robot(robot)
         self.frame = string("frame", frame)
+        self.frames = (self.frame,)
         robot.frame_id(frame)
         self.name = f"frame_{frame}" if name is None else string("name", name)
         if target is None:
@@ -149,6 +152,7 @@ class RelativeFrameTask(KinematicTask):
                  orientation_cost: float = 1.0, gain: float = 1.0, name: str | None = None):
         self.robot = check_robot(robot)
         self.frame, self.root = string("frame", frame), string("root", root)
+        self.frames = (self.frame, self.root)
         robot.frame_id(frame)
         robot.frame_id(root)
         self.name = f"relative_{frame}_{root}" if name is None else string("name", name)

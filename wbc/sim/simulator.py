@@ -24,6 +24,7 @@ from wbc.model.robot import Robot, check_robot
 from wbc.sim.faults import Faults, Sensors
 from wbc.sim.mujoco_plant import MujocoPlant
 from wbc.state import State
+from wbc.tasks import CartesianImpedance, SkeletonAvoidance
 
 Disturbance = Callable[[float, State], np.ndarray]
 Motion = Callable[[float], object]  #: f(t): moves external capsules (External.set) to where they are at t (s)
@@ -214,8 +215,8 @@ class Simulator:
         def arr(name, *shape, dtype=float):
             return np.zeros((rows, *shape), dtype=dtype) if name in fields else None
 
-        sca = [t for t in ctrl.tasks if hasattr(t, "d_start") and hasattr(t, "h")]
-        imps = [t for t in ctrl.tasks if hasattr(t, "target_at")]
+        sca = [t for t in ctrl.tasks if isinstance(t, SkeletonAvoidance)]
+        imps = [t for t in ctrl.tasks if isinstance(t, CartesianImpedance)]
         inf = np.full(P, np.inf)
         log = Log(t=np.arange(0, n, every) * dt, q=arr("q", robot.nq), v=arr("v", nv), tau=arr("tau", nv),
                   tau_ext=arr("tau_ext", nv), clearance=arr("clearance", P), pair_names=list(ctrl.state.pairs.names),
