@@ -9,6 +9,7 @@ of :func:`justin_stack` and simulate at 1 kHz.
 from __future__ import annotations
 
 import inspect
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -16,6 +17,7 @@ import pinocchio as pin
 import wbc.robots
 from wbc.checks import choice, finite, flag, nonnegative, positive, string, vector
 from wbc.control.controller import MODES, Controller
+from wbc.geometry import closest_points
 from wbc.model.robot import Robot, check_robot
 from wbc.sim.faults import Faults
 from wbc.sim.human import Human, HumanMotion, human_reach_path
@@ -140,19 +142,31 @@ def _avoidance_arguments(avoidance: dict, task) -> None:
         raise ValueError(f"avoidance: unknown SkeletonAvoidance arguments {unknown}; they are {allowed}")
 
 
+ARMS = ("left", "right")  #: the experiments' two arms by default: Justin's (the paper's left and right)
+
+
 def justin_stack(robot: Robot, mode: str = "sum", d_start: float = D_START, tcp_stiffness=(400.0, 400.0),
-                 avoidance: dict | None = None) -> Controller:
-    """The experiments' controller: :func:`arm_stack` for a robot with arms "left" and "right",
-    tcp_stiffness (left, right) N/m, d_start the paper's 0.30 m."""
+                 avoidance: dict | None = None, arms: tuple[str, str] = ARMS) -> Controller:
+    """The experiments' controller: :func:`arm_stack` for a robot with the two arms ``arms`` (a, b),
+    default ("left", "right"); tcp_stiffness (a, b) N/m, d_start the paper's 0.30 m."""
     check_robot(robot)
-    missing = [a for a in ("left", "right") if a not in robot.arms]
-    if missing:
-        raise ValueError(f"robot: the experiments need arms 'left' and 'right'; robot {robot.name!r} has "
-                         f"{list(robot.arms)}")
+    arms = experiment_arms(robot, arms)
     choice("mode", mode, MODES)
     if isinstance(tcp_stiffness, str) or not isinstance(tcp_stiffness, tuple | list) or len(tcp_stiffness) != 2:
-        raise ValueError(f"tcp_stiffness must be two stiffnesses (left, right) N/m, got {tcp_stiffness!r}")
-    return arm_stack(robot, mode, d_start, dict(zip(("left", "right"), tcp_stiffness, strict=True)), avoidance)
+        raise ValueError(f"tcp_stiffness must be two stiffnesses ({', '.join(arms)}) N/m, got {tcp_stiffness!r}")
+    return arm_stack(robot, mode, d_start, dict(zip(arms, tcp_stiffness, strict=True)), avoidance)
+
+
+def experiment_arms(robot: Robot, arms) -> tuple[str, str]:
+    """arms (a, b) checked: two distinct names of the robot's arms, in the roles of the paper's left
+    (a) and right (b) arm. The ValueError names the argument and lists robot.arms."""
+    if isinstance(arms, str) or not isinstance(arms, tuple | list) or len(arms) != 2 \
+            or not all(isinstance(a, str) for a in arms) or arms[0] == arms[1]:
+        raise ValueError(f"arms must be two distinct arm names (a, b) of the robot, {list(robot.arms)}, got {arms!r}")
+    if any(a not in robot.arms for a in arms):
+        raise ValueError(f"robot: the experiments need arms {arms[0]!r} and {arms[1]!r} (arms={tuple(arms)!r}); "
+                         f"robot {robot.name!r} has {list(robot.arms)}: pass arms=(a, b) naming two of them")
+    return tuple(arms)
 
 
 def _robot(robot: Robot | None) -> Robot:
@@ -166,54 +180,57 @@ def _faults(faults: Faults | None) -> Faults | None:
 
 
 def experiment1(mode: str = "sum", duration: float = 5.0, robot: Robot | None = None,
-                progress: bool | None = None, faults: Faults | None = None) -> Log:
+                progress: bool | None = None, faults: Faults | None = None, arms: tuple[str, str] = ARMS) -> Log:
     """Paper Fig. 5: a user drives the right arm towards the left arm; the left forearm moves away.
 
-    The user's hand pulls the right TCP towards a point beside the left hand. The right arm's
-    impedance is soft (the user guides it), the left arm's holds its pose, so the left arm yields
-    only to the repulsion. faults: :class:`wbc.sim.faults.Faults` of the run.
+    The user's hand pulls the right TCP towards a point beside the left hand (world (0.55, 0.35,
+    1.15) m, Justin's). The right arm's impedance is soft (the user guides it), the left arm's holds
+    its pose, so the left arm yields only to the repulsion. arms: the robot's arms (a, b) in the
+    roles of left and right (:func:`experiment_arms`). faults: :class:`wbc.sim.faults.Faults` of the run.
     """
     choice("mode", mode, MODES)
     duration = positive("duration", duration)
     faults = _faults(faults)
     robot = _robot(robot)
-    ctrl = justin_stack(robot, mode, tcp_stiffness=(400.0, 50.0))
-    push = HumanPush("right_tcp", target=[0.55, 0.35, 1.15], stiffness=400.0, max_force=80.0,
+    ctrl = justin_stack(robot, mode, tcp_stiffness=(400.0, 50.0), arms=arms)
+    push = HumanPush(robot.arms[arms[1]].tcp, target=[0.55, 0.35, 1.15], stiffness=400.0, max_force=80.0,
                      start=min(0.5, 0.1 * duration), duration=max(duration - 1.5, 0.5 * duration), damping=10.0)
     return Simulator(robot, ctrl, faults=faults).run(duration, disturbance=push, progress=progress)
 
 
 def experiment2(mode: str = "sum", duration: float = 6.0, robot: Robot | None = None,
-                progress: bool | None = None, faults: Faults | None = None) -> Log:
+                progress: bool | None = None, faults: Faults | None = None, arms: tuple[str, str] = ARMS) -> Log:
     """Paper Fig. 6: both hands are pushed towards each other and held closer than d_start.
 
-    Two virtual hands pull the TCPs towards the mid-plane and past it, then hold; the repulsion
-    between the forearms and hands keeps the capsules apart while the push lasts. faults:
-    :class:`wbc.sim.faults.Faults` of the run.
+    Two virtual hands pull the TCPs towards the mid-plane and past it (world (0.55, -+0.10, 1.12) m,
+    Justin's), then hold; the repulsion between the forearms and hands keeps the capsules apart
+    while the push lasts. arms: the robot's arms (a, b) in the roles of left and right
+    (:func:`experiment_arms`). faults: :class:`wbc.sim.faults.Faults` of the run.
     """
     choice("mode", mode, MODES)
     duration = positive("duration", duration)
     faults = _faults(faults)
     robot = _robot(robot)
-    ctrl = justin_stack(robot, mode)
-    pushes = [HumanPush(f"{arm}_tcp", target=[0.55, y, 1.12], stiffness=400.0, max_force=100.0,
+    ctrl = justin_stack(robot, mode, arms=arms)
+    pushes = [HumanPush(robot.arms[arm].tcp, target=[0.55, y, 1.12], stiffness=400.0, max_force=100.0,
                         start=min(0.5, 0.1 * duration), duration=max(duration - 2.0, 0.5 * duration), damping=10.0)
-              for arm, y in (("left", -0.10), ("right", 0.10))]
+              for arm, y in zip(arms, (-0.10, 0.10), strict=True)]
     return Simulator(robot, ctrl, faults=faults).run(duration, disturbance=pushes, progress=progress)
 
 
 def master_slave(master: str = "left", mode: str = "sum", duration: float = 9.0, robot: Robot | None = None,
-                 progress: bool | None = None) -> tuple[Log, np.ndarray]:
+                 progress: bool | None = None, arms: tuple[str, str] = ARMS) -> tuple[Log, np.ndarray]:
     """Paper II-D: the master arm's TCP target lies just past the slave arm's hand; the master
     reaches it while the slave yields. Returns the log and the master's target position (m).
 
-    master: "left" or "right" (the other arm is the slave).
+    master: one of ``arms`` (default "left" or "right"); the other of the two is the slave.
     """
     choice("mode", mode, MODES)
     duration = positive("duration", duration)
     robot = _robot(robot)
-    choice("master", master, tuple(robot.arms))
-    slave = next(a for a in robot.arms if a != master)
+    arms = experiment_arms(robot, arms)
+    choice("master", master, arms)
+    slave = next(a for a in arms if a != master)
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
     slave_tcp = data.oMf[robot.frame_id(robot.arms[slave].tcp)].translation
@@ -221,8 +238,8 @@ def master_slave(master: str = "left", mode: str = "sum", duration: float = 9.0,
     side = np.sign(slave_tcp[1])
     target = slave_tcp + np.array([-0.05, -side * 0.10, 0.05])
     # a stiffer repulsion than the experiments': the slave must clear the master's way on its own
-    ctrl = justin_stack(robot, mode, avoidance={"master": master, "stiffness": 600.0})
-    ctrl.tasks[1 if master == "left" else 2].set_target(pin.SE3(master_pose.rotation, target))
+    ctrl = justin_stack(robot, mode, avoidance={"master": master, "stiffness": 600.0}, arms=arms)
+    ctrl.tasks[1 + list(robot.arms).index(master)].set_target(pin.SE3(master_pose.rotation, target))
     log = Simulator(robot, ctrl).run(duration, progress=progress)
     return log, target
 
@@ -269,15 +286,90 @@ def resistible_force(robot: Robot, arm: str, q: np.ndarray, share: float = 0.5, 
     return float(min(cap, f.min()))
 
 
+@dataclass(frozen=True)
+class ArmDrag:
+    """Where :func:`arm_push` drags a hand through another arm, chosen from the skeleton at neutral
+    (world frame, m): the pushed arm's TCP ``start``; of the segments another arm moves (and the
+    pushed arm does not), the one whose capsule surface is nearest ``start``: ``segment``, on arm
+    ``other``; ``point``, the point of its axis nearest ``start``; ``target``, DRAG_PAST beyond
+    ``point`` on the line from ``start`` through it, so that a hand dragged there meets the capsule."""
+
+    pushed: str
+    other: str
+    segment: str
+    start: np.ndarray
+    point: np.ndarray
+    target: np.ndarray
+
+
+DRAG_PAST = 0.25  #: how far beyond the other arm's nearest axis point the hand is dragged (m)
+
+
+def arm_segments(robot: Robot, arm: str) -> np.ndarray:
+    """(segments,) bool: the skeleton's segments that arm's joints move (its own, not the torso's)."""
+    check_robot(robot)
+    choice("arm", arm, tuple(robot.arms))
+    cols = list(robot.arms[arm].joints)
+    moved = robot.support[robot.skeleton.joint] @ robot.coupling
+    return np.any(moved[:, cols] != 0, axis=1) & ~robot.skeleton.external
+
+
+def arm_drag(robot: Robot, pushed: str | None = None) -> ArmDrag:
+    """The drag of :func:`arm_push` through another arm (:class:`ArmDrag`) for the pushed arm
+    (default "right", else the first arm) at ``robot.neutral()``. Raises a ValueError when the robot
+    has fewer than two arms or when no other arm carries a segment."""
+    check_robot(robot)
+    if len(robot.arms) < 2:
+        raise ValueError(f"robot {robot.name!r} has arms {list(robot.arms)}; a drag through another arm needs two")
+    pushed = _pushed_arm(robot) if pushed is None else choice("pushed", pushed, tuple(robot.arms))
+    sk = robot.skeleton
+    own = arm_segments(robot, pushed)
+    owner = np.full(len(sk.segments), "", dtype=object)
+    for arm in robot.arms:
+        if arm != pushed:
+            owner[arm_segments(robot, arm) & ~own & (owner == "")] = arm
+    candidates = np.flatnonzero(owner != "")
+    if not len(candidates):
+        raise ValueError(f"robot {robot.name!r}: no arm but {pushed!r} moves a segment of the skeleton; arm_push "
+                         "drags the hand into another arm's capsule")
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
+    start = data.oMf[robot.frame_id(robot.arms[pushed].tcp)].translation.copy()
+    a = np.array([data.oMi[int(sk.joint[k])].act(sk.a_joint[k]) for k in candidates])
+    b = np.array([data.oMi[int(sk.joint[k])].act(sk.b_joint[k]) for k in candidates])
+    _, point, _, _, d = closest_points(start, start, a, b)
+    i = int(np.argmin(d - sk.radius[candidates]))
+    k = int(candidates[i])
+    through = point[i] - start
+    target = point[i] + DRAG_PAST * through / max(np.linalg.norm(through), 1e-9)
+    return ArmDrag(pushed=pushed, other=str(owner[k]), segment=sk.segments[k].name, start=start,
+                   point=point[i].copy(), target=target)
+
+
+def _pushed_arm(robot: Robot) -> str:
+    return "right" if "right" in robot.arms else next(iter(robot.arms))
+
+
+def push_stack(robot: Robot, mode: str = "sum", pushed: str | None = None) -> Controller:
+    """:func:`arm_push`'s controller: :func:`arm_stack` at robot.d_start with the pushed arm's TCP
+    impedance off (stiffness 0: the hand that drags it guides it, as the user's hand guides the
+    paper's right arm) and the other arms holding their poses (400 N/m)."""
+    check_robot(robot)
+    pushed = _pushed_arm(robot) if pushed is None else choice("pushed", pushed, tuple(robot.arms))
+    return arm_stack(robot, mode, tcp_stiffness={pushed: 0.0})
+
+
 def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: float | None = None,
              progress: bool | None = None, faults: Faults | None = None, engine: str = "own") -> Log:
-    """Experiment 1 for any robot with arms: a virtual hand drags one TCP (arm "right", else the
-    first arm) through the other arm (to 0.25 m past the other TCP) from 0.5 s, then from
-    0.55 duration drags it into the torso (the centre of the segment on the body the arm hangs
-    from); the pushed arm's impedance is soft (50 N/m), the others hold their poses (400 N/m); the
-    stack is :func:`arm_stack` at robot.d_start. The hand pulls with at most max_force (N),
-    default :func:`resistible_force` at neutral. One-armed robots get the torso push only. duration
-    must leave both pushes a time: > 0.7 / 0.55 s (1.273 s) with two arms, > 0.5 / 0.45 s with one.
+    """Experiment 1 for any robot with arms: from 0.5 s a virtual hand drags one TCP (arm "right",
+    else the first arm) through the other arm's nearest capsule (:func:`arm_drag`: DRAG_PAST beyond
+    the point of its axis nearest the TCP at neutral), so that the pushed arm's segments come inside
+    d_start of it; from 0.55 duration it drags the TCP into the torso (the centre of the segment on
+    the body the arm hangs from). The stack is :func:`push_stack`. The hand pulls with at most
+    max_force (N), default :func:`resistible_force` at neutral: the largest force whose torque stays
+    within half of every pushed-arm joint's torque limit in any direction, at most 50 N (the linear
+    repulsion's 60 N at contact exceeds it). One-armed robots get the torso push only. duration must
+    leave both pushes a time: > 0.7 / 0.55 s (1.273 s) with two arms, > 0.5 / 0.45 s with one.
     engine: the plant, "own" or "mujoco" (:class:`wbc.Simulator`)."""
     check_robot(robot)
     choice("mode", mode, MODES)
@@ -286,28 +378,25 @@ def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: 
     progress = flag("progress", progress, none=True)
     if not robot.arms:
         raise ValueError(f"robot {robot.name!r} has no arms; arm_push drags an arm's TCP")
-    names = list(robot.arms)
-    pushed = "right" if "right" in names else names[0]
-    other = next((a for a in names if a != pushed), None)
+    pushed = _pushed_arm(robot)
+    two = len(robot.arms) > 1
     half = 0.55 * duration
-    if (other is not None and half - 0.7 <= 0.0) or duration - half - 0.5 <= 0.0:
-        shortest = max(0.7 / 0.55 if other is not None else 0.0, 0.5 / 0.45)
+    if (two and half - 0.7 <= 0.0) or duration - half - 0.5 <= 0.0:
+        shortest = max(0.7 / 0.55 if two else 0.0, 0.5 / 0.45)
         raise ValueError(f"duration must be > {shortest:.3f} s for arm_push's pushes (through the other arm for "
                          f"0.55 duration - 0.7 s, into the torso for 0.45 duration - 0.5 s), got {duration!r}")
     q0 = robot.neutral()
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.full(q0))
-    tcp = {a: data.oMf[robot.frame_id(robot.arms[a].tcp)].translation.copy() for a in names}
+    tcp = data.oMf[robot.frame_id(robot.arms[pushed].tcp)].translation.copy()
     max_force = resistible_force(robot, pushed, q0) if max_force is None else positive("max_force", max_force)
-    ctrl = arm_stack(robot, mode, tcp_stiffness={pushed: 50.0})
+    ctrl = push_stack(robot, mode, pushed)
     pushes = []
     frame = robot.arms[pushed].tcp
-    if other is not None:
-        through = tcp[other] - tcp[pushed]
-        target = tcp[other] + 0.25 * through / max(np.linalg.norm(through), 1e-9)
-        pushes.append(HumanPush(frame, target, stiffness=400.0, max_force=max_force, start=0.5,
-                                duration=half - 0.7, damping=10.0, name="through_arm"))
-    pushes.append(HumanPush(frame, _trunk_centre(robot, pushed, tcp[pushed], data), stiffness=400.0,
+    if two:
+        pushes.append(HumanPush(frame, arm_drag(robot, pushed).target, stiffness=400.0, max_force=max_force,
+                                start=0.5, duration=half - 0.7, damping=10.0, name="through_arm"))
+    pushes.append(HumanPush(frame, _trunk_centre(robot, pushed, tcp, data), stiffness=400.0,
                             max_force=max_force, start=half, duration=duration - half - 0.5, damping=10.0,
                             name="into_torso"))
     return Simulator(robot, ctrl, faults=faults, engine=engine).run(duration, disturbance=pushes, progress=progress)
