@@ -66,48 +66,78 @@ def torso_share(log: Log, robot: Robot, window: tuple[float, float]) -> float:
     return float(np.sqrt(np.mean(dtau[:, torso] ** 2)) / np.sqrt(np.mean(dtau[:, arms] ** 2)))
 
 
+def near_pairs(log: Log, robot: Robot, d_start: float) -> list[tuple[int, str]]:
+    """The pairs whose clearance came below d_start (m) during the run, nearest first: (pair index
+    in log.clearance, label "segment (joint) - segment (joint)", each segment with the model joint
+    it hangs on, "world" for an external capsule)."""
+    if log.clearance is None:
+        raise ValueError("the log has no clearance: run the simulation with record including 'clearance'")
+    sk = robot.skeleton
+    cmin = log.clearance.min(axis=0)
+
+    def named(segment: str) -> str:
+        return f"{segment} ({robot.model.names[int(sk.joint[sk.index(segment)])]})"
+
+    return [(int(k), f"{named(log.pair_names[k][0])} - {named(log.pair_names[k][1])}")
+            for k in np.argsort(cmin, kind="stable") if cmin[k] < d_start]
+
+
+def fig6a(log: Log, robot: Robot, d_start: float) -> Figure:
+    """Fig. 6a for any robot: the clearance (m) over the run's time (s) of every pair that came
+    within d_start (:func:`near_pairs`), with the d_start line."""
+    pairs = near_pairs(log, robot, d_start)
+    fig = Figure(figsize=(9, 4.5 + 0.11 * len(pairs)), layout="constrained")
+    ax = fig.subplots(1, 1)
+    for k, label in pairs:
+        ax.plot(log.t, log.clearance[:, k], label=label)
+    if not pairs:
+        ax.text(0.5, 0.5, f"no pair came within d_start = {d_start:g} m", transform=ax.transAxes, ha="center")
+    ax.axhline(d_start, color="k", ls="--", lw=1, label="d_start")
+    ax.set_xlim(log.t[0], log.t[-1])
+    ax.set_ylim(min(0.0, float(log.clearance.min())), 1.5 * d_start)
+    ax.set_ylabel("clearance (m)")
+    fig.legend(fontsize=6, ncol=2, loc="outside lower center")
+    ax.grid(alpha=0.3)
+    ax.set_title(f"(a) the pairs that came within d_start ({len(pairs)} of {len(log.pair_names)} pairs)")
+    ax.set_xlabel("t (s)")
+    return fig
+
+
+def fig6b(log: Log, robot: Robot) -> Figure:
+    """Fig. 6b: the avoidance torques (N m or N) per joint over the run's time (s), one panel for
+    the joints of no arm (torso, base) when there are any, then one per arm."""
+    tau = avoidance_torque(log)
+    in_arm = {k for arm in robot.arms.values() for k in arm.joints}
+    rest = [k for k in range(robot.nv) if k not in in_arm]
+    groups = [("no arm", rest)] if rest else []
+    groups += [(f"{name} arm", list(arm.joints)) for name, arm in robot.arms.items()]
+    fig = Figure(figsize=(9, 2.3 * len(groups) + 0.5))
+    axes = np.atleast_1d(fig.subplots(len(groups), 1, sharex=True))
+    for ax, (label, idx) in zip(axes, groups, strict=True):
+        for k in idx:
+            ax.plot(log.t, tau[:, k], label=robot.v_names[k])
+        ax.set_ylabel(f"{label} (N m)")
+        ax.set_xlim(log.t[0], log.t[-1])
+        ax.legend(fontsize=6, ncol=1, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        ax.grid(alpha=0.3)
+    _finish(fig, axes, "(b) avoidance torques per joint")
+    return fig
+
+
 def fig6(log: Log, robot: Robot, d_start: float, out: str | Path, stem: str) -> list[Path]:
-    """The paper's Fig. 6: (a) clearances of the last two left-arm segments (forearm, hand) to the
-    other segments, with the d_start line; (b) the avoidance torques per joint. Writes two PNGs
+    """The paper's Fig. 6 for any robot: (a) :func:`fig6a`, (b) :func:`fig6b`. Writes two PNGs
     ``<stem>_fig6a_distances.png`` and ``<stem>_fig6b_torques.png`` under ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    fig = Figure(figsize=(8, 6))
-    axes = fig.subplots(2, 1, sharex=True)
-    for ax, seg in zip(axes, ("left_fore", "left_hand"), strict=True):
-        for k, (a, b) in enumerate(log.pair_names):
-            if seg in (a, b):
-                other = b if a == seg else a
-                ax.plot(log.t, log.clearance[:, k], label=other)
-        ax.axhline(d_start, color="k", ls="--", lw=1, label="d_start")
-        ax.set_ylabel(f"{seg} clearance (m)")
-        ax.set_ylim(0.0, max(0.8, d_start * 1.5))
-        ax.legend(fontsize=7, ncol=3, loc="upper right")
-        ax.grid(alpha=0.3)
-    paths.append(_finish(fig, axes, "(a) distances of the left forearm and hand to the other segments",
-                         out / f"{stem}_fig6a_distances.png"))
-
-    tau = avoidance_torque(log)
-    fig = Figure(figsize=(8, 7))
-    axes = fig.subplots(3, 1, sharex=True)
-    groups = [("torso", torso_joints(robot))]
-    groups += [(f"{name} arm", list(arm.joints)) for name, arm in robot.arms.items()]
-    for ax, (label, idx) in zip(axes, groups, strict=True):
-        for k in idx:
-            ax.plot(log.t, tau[:, k], label=robot.joint_names[k])
-        ax.set_ylabel(f"{label} (N m)")
-        ax.legend(fontsize=7, ncol=4, loc="upper right")
-        ax.grid(alpha=0.3)
-    paths.append(_finish(fig, axes, "(b) avoidance torques per joint", out / f"{stem}_fig6b_torques.png"))
+    paths = [out / f"{stem}_fig6a_distances.png", out / f"{stem}_fig6b_torques.png"]
+    for fig, path in zip((fig6a(log, robot, d_start), fig6b(log, robot)), paths, strict=True):
+        fig.savefig(path, dpi=110)
     return paths
 
 
-def _finish(fig: Figure, axes, title: str, path: Path) -> Path:
-    """Title the top panel, label the time axis and write the figure as PNG (a Figure without
-    pyplot: no GUI backend, nothing to close)."""
+def _finish(fig: Figure, axes, title: str) -> None:
+    """Title the top panel, label the time axis (s) and lay the figure out (a Figure without pyplot:
+    no GUI backend, nothing to close)."""
     axes[0].set_title(title)
     axes[-1].set_xlabel("t (s)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    return path
