@@ -6,7 +6,10 @@ velocities instead of torques).
   "hyperbolic", h = speed (d_start - c) / c (speed at c = d_start / 2, unbounded at contact, so
   that it overcomes any finite approach speed of the tasks); the rows G = grad (n^T (J_a - J_b),
   eq. 9) of those pairs give the repulsive joint velocity through a damped pseudo-inverse,
-  v_rep = G^T (G G^T + lambda^2 I)^-1 h, summed with the tasks' velocity.
+  v_rep = G^T (G G^T + lambda^2 I)^-1 h, summed with the tasks' velocity. The repulsion then
+  prevails (:meth:`SkeletonRepulsion.prevail`): if the sum, clipped to the limits, would bring a
+  pair below the security distance d_s at the next tick (to first order), the tasks' velocity is
+  scaled down until it does not, else dropped, else the robot stops.
 - :class:`SkeletonDamper` (``mode="qp"``): every pair within the influence distance d_i gets the
   velocity-damper row of Faverjon and Tournassoud, c-dot = grad . v >= -xi (c - d_s) / (d_i - d_s),
   which lets the clearance c fall at most at xi (m/s) at d_i and not at all at the security distance
@@ -27,10 +30,10 @@ from functools import cache
 import numba
 import numpy as np
 
-from wbc.checks import choice, integer, positive
+from wbc.checks import choice, integer, numbers, positive
 from wbc.collision import shapes
 from wbc.collision.shapes import hyperbolic_rate, linear_rate
-from wbc.kinematic.kernels import damper_rows
+from wbc.kinematic.kernels import damper_rows, prevail
 from wbc.model.robot import check_robot
 
 
@@ -42,6 +45,15 @@ def pair_distances(robot, default: float) -> np.ndarray:
         if ext.d_start is not None:
             out[p] = ext.d_start
     return out
+
+
+def _security(value, above: float, name: str) -> float:
+    """value as d_s (m), a number in [0, above), or a ValueError naming d_security and the range."""
+    what = f"a number in [0, {name} = {above}) (m)"
+    d_s = numbers("d_security", value, what)
+    if d_s.ndim or not np.isfinite(d_s) or not 0.0 <= d_s < above:
+        raise ValueError(f"d_security must be {what}, got {value!r}")
+    return float(d_s)
 
 
 HYPERBOLIC, LINEAR = 0, 1  # the built-in velocity shapes' codes (wbc.collision.shapes.names("velocity"))
@@ -94,15 +106,20 @@ class SkeletonRepulsion:
             (default), "linear" or a user's (compiled, ``shapes.register(..., mode="velocity")``).
         damping: lambda of the pseudo-inverse (m/s per rad/s), > 0: bounds v_rep near
             singular configurations of the pairs' rows.
+        d_security: d_s (m), 0 <= d_s < d_start: the clearance no tick may bring a pair below
+            (:meth:`prevail`; default 5 mm, below what the velocity experiments reach), or None
+            for no priority (the plain sum, which a task asking more than the repulsion drives
+            through the other arm).
     """
 
     mode = "sum"
     SHAPES = shapes.names(shapes.VELOCITY)  #: the built-in velocity shapes (the registry may hold more)
 
     def __init__(self, robot, d_start: float = 0.10, speed: float = 2.0, shape: str = "hyperbolic",
-                 damping: float = 0.05):
+                 damping: float = 0.05, d_security: float | None = 0.005):
         self.robot = check_robot(robot)
         self.d_start = positive("d_start", d_start)
+        self.d_security = None if d_security is None else _security(d_security, self.d_start, "d_start")
         self.speed = positive("speed", speed)
         self.shape = choice("shape", shape, shapes.names(shapes.VELOCITY))
         self._code = shapes.get(shape, shapes.VELOCITY).code
@@ -127,6 +144,19 @@ class SkeletonRepulsion:
         h = self._rates(self._code, c, self.speed, d0, np.empty(len(sel))) - state.obstacle_rate[sel]
         return G.T @ np.linalg.solve(G @ G.T + self.damping ** 2 * np.eye(len(sel)), h)
 
+    def prevail(self, state, v: np.ndarray, v_tasks: np.ndarray, v_rep: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+                dt: float) -> float:
+        """The repulsion's priority over the tasks, after :meth:`velocity` at this state: v (nv,)
+        = clip(v_tasks + v_rep, lb, ub) on entry, changed in place when a pair within d_start
+        would fall below min(d_s, its clearance) at the next tick, c + dt (grad . v +
+        obstacle_rate) (m): the tasks' velocity scaled by the largest s in [0, 1] that keeps
+        every pair above, else dropped (s = 0), else v = clip(0) (s = -1, the robot stops).
+        Returns s (1: v unchanged; also without d_security)."""
+        if self.d_security is None or not self.active.any():
+            return 1.0
+        return float(prevail(v, v_tasks, v_rep, lb, ub, state.pairs.clearance, state.pairs.grad,
+                             state.obstacle_rate, self.active, float(dt), self.d_security))
+
 
 class SkeletonDamper:
     """Velocity-damper rows of the velocity QP (module docstring).
@@ -148,11 +178,7 @@ class SkeletonDamper:
                  max_rows: int | None = 24):
         self.robot = check_robot(robot)
         self.d_influence = positive("d_influence", d_influence)
-        d_s = np.asarray(d_security, dtype=float)
-        if isinstance(d_security, bool) or d_s.ndim or not np.isfinite(d_s) or not 0.0 <= d_s < self.d_influence:
-            raise ValueError(f"d_security must be a number in [0, d_influence = {self.d_influence}) (m), "
-                             f"got {d_security!r}")
-        self.d_security = float(d_s)
+        self.d_security = _security(d_security, self.d_influence, "d_influence")
         self.xi = positive("xi", xi)
         #: (pairs,) d_i of each pair (m)
         self.pair_d_start = pair_distances(robot, self.d_influence)

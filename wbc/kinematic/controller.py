@@ -3,6 +3,20 @@ joint velocities v (nv,) for one tick dt.
 
     min_v  sum_tasks |A v - gain e / dt|^2_W + damping |v|^2       (the tasks' weighted errors)
 
+Bounds and fallbacks (docs/position_controlled.md, "Bounds and fallbacks"):
+
+- each task row's asked rate gain e_r / dt is clipped to +-K sum_j |A_rj| v_max,j (K =
+  ``task_rate_bound``): no row asks more than K times what the joints' speed limits let it reach,
+  however far its target (``diagnostics.clipped`` counts the rows clipped);
+- the weights are divided by W = max(1, the largest task weight), so a huge cost leaves the
+  damping and the QP's slack weights in charge of their rows (unchanged for weights <= 1);
+- a task whose weighted rows of A or e are not finite is dropped for the tick; normal equations
+  that give no finite least-squares velocity drop the tasks (zero task velocity); a velocity that
+  is still not finite becomes zero, clipped to the limits. Each is a ``diagnostics.fallback``,
+  counted in ``diagnostics.fallbacks``;
+- in ``mode="sum"`` the repulsion prevails over the tasks (:meth:`SkeletonRepulsion.prevail`,
+  ``diagnostics.task_scale``, counted in ``diagnostics.scaled``).
+
 - ``mode="sum"`` (with :class:`~wbc.kinematic.SkeletonRepulsion` or no avoidance): the damped
   least-squares solution plus the summed repulsive velocity, clipped to the limits' box.
 - ``mode="qp"`` (with :class:`~wbc.kinematic.SkeletonDamper` or no avoidance): when the
@@ -50,6 +64,8 @@ from wbc.qp.solvers import ProxQP, RescueChain, Solver, make_solver
 
 MODES = ("sum", "qp")
 _BIG = 1e20
+#: the accepted tick dt (s)
+DT_RANGE = (1e-6, 1.0)
 
 
 _NO_SLACK: Mapping[str, float] = MappingProxyType({})
@@ -57,10 +73,14 @@ _NO_SLACK: Mapping[str, float] = MappingProxyType({})
 
 @dataclass
 class KinematicDiagnostics:
-    """One tick: status ("sum", or the QP's word), iterations, fallback (None or why the sum-mode
-    answer was used), slacks (the largest slack of each QP constraint that owns one, by name, m/s
-    or rad/s; the damper rows' is ``slack``), rows (pairs with a damper row or within d_start) and
-    the smallest clearance (m) with its pair index."""
+    """One tick: status ("sum", or the QP's word), iterations, fallback (None or what was used
+    instead, and why: a QP not solved, a task dropped, a non-finite velocity replaced), slacks (the
+    largest slack of each QP constraint that owns one, by name, m/s or rad/s; the damper rows' is
+    ``slack``), rows (pairs with a damper row or within d_start), the smallest clearance (m) with
+    its pair index, clipped (task rows whose asked rate was clipped to the bound) and task_scale
+    (mode "sum": the factor on the tasks' velocity for the repulsion's priority, 1 when it did not
+    act, 0 tasks dropped, -1 the robot stopped). Counted since the controller was built: fallbacks
+    (ticks with a fallback) and scaled (ticks with task_scale < 1)."""
 
     status: str = "sum"
     iterations: int = 0
@@ -69,6 +89,10 @@ class KinematicDiagnostics:
     rows: int = 0
     min_clearance: float = np.inf
     min_pair: int = -1
+    clipped: int = 0
+    task_scale: float = 1.0
+    fallbacks: int = 0
+    scaled: int = 0
 
     @property
     def slack(self) -> float:
@@ -96,13 +120,15 @@ class KinematicController:
         constraints: further :class:`wbc.qp.constraints.Constraint` objects of the QP (mode "qp"
             only), after the damper's rows: rows over x = (v, slacks) (m/s, rad/s) filled from the
             :class:`~wbc.kinematic.KinematicState`, each with its own slacks.
+        task_rate_bound: K, > 0: each task row asks at most K sum_j |A_rj| v_max,j (module
+            docstring; default 10, above the 6.4 the velocity experiments ask), or None for no bound.
     """
 
     def __init__(self, robot, tasks: Sequence[KinematicTask], avoidance=None, dt: float = 1e-3, mode: str | None = None,
                  damping: float = 1e-6, limits: VelocityLimits | None = None, slack_weight: float = 1e4,
                  solver: str | Solver = "proxqp", rescue: str | Solver | None = "daqp", max_iter: int = 20,
                  max_iter_in: int = 10, eps_abs: float = 1e-6, active_set: bool = True,
-                 constraints: Sequence[Constraint] = ()):
+                 constraints: Sequence[Constraint] = (), task_rate_bound: float | None = 10.0):
         self.robot = check_robot(robot)
         if isinstance(tasks, KinematicTask) or not isinstance(tasks, Sequence):
             raise ValueError(f"tasks must be a list of wbc.kinematic tasks, got {tasks!r}")
@@ -125,6 +151,9 @@ class KinematicController:
             raise ValueError(f"mode {self.mode!r} takes a {wanted} as avoidance, got a {type(avoidance).__name__}")
         self.avoidance = avoidance
         self.dt = positive("dt", dt)
+        if not DT_RANGE[0] <= self.dt <= DT_RANGE[1]:
+            raise ValueError(f"dt must be in [{DT_RANGE[0]:g}, {DT_RANGE[1]:g}] s, got {dt!r}")
+        self.task_rate_bound = None if task_rate_bound is None else positive("task_rate_bound", task_rate_bound)
         self.damping = positive("damping", damping)
         if limits is not None and not isinstance(limits, VelocityLimits):
             raise ValueError(f"limits must be a wbc.kinematic.VelocityLimits or None, got {limits!r}")
@@ -212,25 +241,51 @@ class KinematicController:
         H, g = self._H, self._g
         H[:] = self._H0
         g[:] = 0.0
+        d.fallback, d.slacks, d.iterations, d.clipped, d.task_scale = None, _NO_SLACK, 0, 0, 1.0
+        weight = 1.0
+        for t in self.tasks:
+            weight = max(weight, float(t.weights.max(initial=0.0)))
+        v_max, bound = self.limits.v_max, 0.0 if self.task_rate_bound is None else self.task_rate_bound
         for t in self.tasks:
             A, e = t.residual(st)
-            accumulate(H, g, A, e, t.weights, t.gain / dt)
+            clipped = accumulate(H, g, A, e, t.weights, t.gain / dt, 1.0 / weight, v_max, bound)
+            if clipped < 0:
+                self._fall_back(f"task {t.name!r}: residual not finite, dropped this tick")
+            else:
+                d.clipped += clipped
         lb, ub = self.limits.bounds(st.q, dt)
         np.negative(g, out=self._b)
         v_ls = self._v_ls
-        if not solve_spd(H, self._b, self._L, v_ls):  # damping > 0 keeps H positive definite
+        if not solve_spd(H, self._b, self._L, v_ls) or not np.isfinite(v_ls).all():
+            H[:] = self._H0  # damping > 0 keeps H positive definite: only overflowing tasks get here
+            g[:] = 0.0
             v_ls[:] = 0.0
-        d.fallback, d.slacks, d.iterations = None, _NO_SLACK, 0
+            self._fall_back("tasks' normal equations not solvable (not finite): the tasks dropped this tick")
         if self.mode == "sum":
-            v = v_ls if self.avoidance is None else v_ls + self.avoidance.velocity(st)
-            d.status, d.rows = "sum", 0 if self.avoidance is None else int(self.avoidance.active.sum())
-            v = np.clip(v, lb, ub)
+            d.status = "sum"
+            if self.avoidance is None:
+                d.rows, v = 0, np.clip(v_ls, lb, ub)
+            else:
+                v_rep = self.avoidance.velocity(st)
+                d.rows = int(self.avoidance.active.sum())
+                v = np.clip(v_ls + v_rep, lb, ub)
+                d.task_scale = self.avoidance.prevail(st, v, v_ls, v_rep, lb, ub, dt)
+                d.scaled += d.task_scale < 1.0
         else:
             v = self._solve(st, H, g, lb, ub, v_ls)
+        if not np.isfinite(v).all():
+            v = np.clip(np.zeros(self.robot.nv), lb, ub)
+            self._fall_back("velocity not finite: zero velocity, clipped to the limits")
+        d.fallbacks += d.fallback is not None
         d.min_pair = st.min_pair
         d.min_clearance = float(st.pairs.clearance[st.min_pair]) if st.min_pair >= 0 else np.inf
         self.v[:] = v
         return v.copy()
+
+    def _fall_back(self, why: str) -> None:
+        """Record a fallback of this tick (several are joined by "; ")."""
+        d = self.diagnostics
+        d.fallback = why if d.fallback is None else f"{d.fallback}; {why}"
 
     def _solve(self, st, H, g, lb, ub, v_ls) -> np.ndarray:
         nv, d = self.robot.nv, self.diagnostics
@@ -264,9 +319,10 @@ class KinematicController:
         d.status, d.iterations = r.status, r.iterations
         x = r.x
         if x is None and r.iterate is not None:
-            x, d.fallback = r.iterate, f"QP stopped at its iteration cap ({r.status}): its last iterate, clipped"
+            x = r.iterate
+            self._fall_back(f"QP stopped at its iteration cap ({r.status}): its last iterate, clipped")
         if x is None:
-            d.fallback = f"QP not solved ({d.status}): the least-squares velocity, clipped to the limits"
+            self._fall_back(f"QP not solved ({d.status}): the least-squares velocity, clipped to the limits")
             return np.clip(v_ls, lb, ub)
         if guess is not None and guess.polish(x, *args, self._keys, 10 * self._eps_abs):
             x = guess.x  # the solver's active set, solved exactly

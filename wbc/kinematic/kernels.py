@@ -1,6 +1,7 @@
 """Compiled small dense products of the velocity mode's tick: the pairs and the tracked frames in
-one call after pinocchio's computeJointJacobians, the tasks' normal equations, the limits' box
-and the damper's rows. pinocchio computes the rigid-body quantities; these only combine them."""
+one call after pinocchio's computeJointJacobians, the tasks' normal equations (their asked rates
+bounded), the limits' box, the damper's rows and the summed repulsion's priority over the tasks.
+pinocchio computes the rigid-body quantities; these only combine them."""
 
 from __future__ import annotations
 
@@ -45,21 +46,43 @@ def obstacle_rates(scalars, points, pair_index, seg_vel, pairs, out):  # pragma:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def accumulate(H, g, A, e, w, scale):  # pragma: no cover - compiled
-    """H += A^T diag(w) A and g -= scale A^T (w e): one task's share of the normal equations of
-    min |A v - scale e|^2_w (A (m, n), e and w (m,), H (n, n), g (n,))."""
+def accumulate(H, g, A, e, w, scale, inv_weight, v_max, bound):  # pragma: no cover - compiled
+    """H += A^T diag(w') A and g -= A^T (w' r): one task's share of the normal equations of
+    min |A v - r|^2_w' (A (m, n), e and w (m,), H (n, n), g (n,)), with w' = w inv_weight and the
+    asked rates r = scale e, each clipped to +-bound sum_j |A[r, j]| v_max[j] (the fastest row r
+    can move with v in the box |v| <= v_max, times bound; bound <= 0: no clipping). Returns the
+    number of rows clipped, or -1 (nothing accumulated) if a weighted row of A or e is not finite."""
     m, n = A.shape
     for r in range(m):
         if w[r] == 0.0:
             continue
-        we = w[r] * e[r] * scale
+        if not np.isfinite(e[r]):
+            return -1
         for i in range(n):
-            a = w[r] * A[r, i]
+            if not np.isfinite(A[r, i]):
+                return -1
+    clipped = 0
+    for r in range(m):
+        if w[r] == 0.0:
+            continue
+        wr = w[r] * inv_weight
+        we = wr * e[r] * scale
+        if bound > 0.0:
+            top = 0.0
+            for i in range(n):
+                top += abs(A[r, i]) * v_max[i]
+            top *= bound
+            if abs(e[r] * scale) > top:
+                we = wr * (top if e[r] > 0.0 else -top)
+                clipped += 1
+        for i in range(n):
+            a = wr * A[r, i]
             if a == 0.0:
                 continue
             g[i] -= A[r, i] * we
             for j in range(n):
                 H[i, j] += a * A[r, j]
+    return clipped
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -116,3 +139,50 @@ def damper_rows(clearance, grad, rate, d_i, d_s, xi, G, l, chosen, active):  # p
                 G[r, j] = 0.0
             l[r] = -1e20
     return n
+
+
+@numba.njit(cache=True, error_model="numpy")
+def prevail(v, v_tasks, v_rep, lb, ub, clearance, grad, rate, active, dt, d_s):  # pragma: no cover - compiled
+    """The summed repulsion's priority over the tasks (:class:`wbc.kinematic.SkeletonRepulsion`):
+    v (nv,) = clip(v_tasks + v_rep, lb, ub) on entry. Each active pair p has the predicted clearance
+    c + dt (grad[p] . v + rate[p]) (m) at the next tick; if one falls below min(d_s, c) (a pair
+    already inside d_s must not close), the tasks' velocity is scaled by the largest s in [0, 1]
+    that keeps every such prediction linear in s above it, v = clip(s v_tasks + v_rep); if that still
+    fails, v = clip(v_rep) (s = 0); if that fails too, v = clip(0) (s = -1: the robot stops, the
+    clearances of its own pairs do not change to first order). Returns s (1: v unchanged)."""
+    nv = v.shape[0]
+    if _holds(v, clearance, grad, rate, active, dt, d_s):
+        return 1.0
+    s = 1.0
+    for p in range(clearance.shape[0]):
+        if not active[p]:
+            continue
+        a, b = clearance[p] + dt * rate[p], 0.0
+        for j in range(nv):
+            a += dt * grad[p, j] * v_rep[j]
+            b += dt * grad[p, j] * v_tasks[j]
+        floor = min(d_s, clearance[p])
+        if b < 0.0:
+            s = min(s, max(0.0, (a - floor) / -b))
+    for scale in (s, 0.0):
+        for j in range(nv):
+            v[j] = min(max(scale * v_tasks[j] + v_rep[j], lb[j]), ub[j])
+        if _holds(v, clearance, grad, rate, active, dt, d_s):
+            return scale
+    for j in range(nv):
+        v[j] = min(max(0.0, lb[j]), ub[j])
+    return -1.0
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _holds(v, clearance, grad, rate, active, dt, d_s):  # pragma: no cover - compiled
+    """Whether every active pair's predicted clearance c + dt (grad . v + rate) stays >= min(d_s, c)."""
+    for p in range(clearance.shape[0]):
+        if not active[p]:
+            continue
+        c = clearance[p] + dt * rate[p]
+        for j in range(v.shape[0]):
+            c += dt * grad[p, j] * v[j]
+        if c < min(d_s, clearance[p]):
+            return False
+    return True

@@ -26,8 +26,15 @@ def _gain(value) -> float:
 
 
 def _se3(name: str, value) -> pin.SE3:
+    """value as a copy, if it is a pinocchio.SE3 with a finite translation and a rotation matrix
+    (orthonormal within 1e-6, det +1)."""
     if not isinstance(value, pin.SE3):
         raise ValueError(f"{name} must be a pinocchio.SE3, got {value!r}")
+    R, p = value.rotation, value.translation
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(R))):
+        raise ValueError(f"{name} must have a finite translation (m) and rotation, got {value!r}")
+    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0.0:
+        raise ValueError(f"{name}.rotation must be a rotation matrix (R^T R = I within 1e-6, det R = +1), got {R!r}")
     return value.copy()
 
 
@@ -66,7 +73,6 @@ class KinematicTask:
     through ``state.frame``; the controller registers them with its State once, when it is built."""
 
     name = "task"
-    gain = 1.0
     frames: tuple[str, ...] = ()
     weights: np.ndarray
     _frames: tuple = (None, {})
@@ -80,6 +86,15 @@ class KinematicTask:
         if fs is None:
             fs = frames[name] = state.frame(name)
         return fs
+
+    @property
+    def gain(self) -> float:
+        """The fraction of the error closed per tick, in (0, 1] (default 1; validated when set)."""
+        return self.__dict__.get("_gain", 1.0)
+
+    @gain.setter
+    def gain(self, value: float) -> None:
+        self._gain = _gain(value)
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(A, e): the task Jacobian (de/dt = -A v) and the error at this state."""
@@ -113,7 +128,7 @@ class FrameTask(KinematicTask):
             target = data.oMf[robot.frame_id(frame)]
         self.weights = np.repeat([_cost("position_cost", position_cost), _cost("orientation_cost", orientation_cost)],
                                  3)
-        self.gain = _gain(gain)
+        self.gain = gain
         self._A, self._e = np.zeros((6, robot.nv)), np.zeros(6)
         self.set_target(target)
 
@@ -163,7 +178,7 @@ class RelativeFrameTask(KinematicTask):
         self.target = _se3("target", target)
         self.weights = np.repeat([_cost("position_cost", position_cost), _cost("orientation_cost", orientation_cost)],
                                  3)
-        self.gain = _gain(gain)
+        self.gain = gain
         self._A, self._e = np.zeros((6, robot.nv)), np.zeros(6)
 
     def set_target(self, target: pin.SE3) -> None:
@@ -201,10 +216,19 @@ class PostureTask(KinematicTask):
                  name: str = "posture"):
         self.robot = check_robot(robot)
         self.name = string("name", name)
-        self.q_ref = robot.neutral() if q_ref is None else robot.check_configuration(q_ref, "q_ref").copy()
+        self.q_ref = robot.neutral() if q_ref is None else q_ref
         self.weights = np.full(robot.nv, _cost("cost", cost))
-        self.gain = _gain(gain)
+        self.gain = gain
         self._A = np.eye(robot.nv)
+
+    @property
+    def q_ref(self) -> np.ndarray:
+        """The reference (nq,), finite (validated when set)."""
+        return self._q_ref
+
+    @q_ref.setter
+    def q_ref(self, value: np.ndarray) -> None:
+        self._q_ref = self.robot.check_configuration(value, "q_ref")
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(I (nv, nv), q_ref (-) q (nv,)) at this state."""
