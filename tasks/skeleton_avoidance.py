@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -23,6 +24,7 @@ from wbc.collision.repulsion import (
     kernels,
 )
 from wbc.control.priority import EPS, MU, segment_arms
+from wbc.model.bounds import MAX_D_START, bounded
 from wbc.model.robot import Robot, check_robot
 from wbc.state import State
 
@@ -69,7 +71,7 @@ class SkeletonAvoidance(Task):
 
     Args:
         robot: the robot; its skeleton gives the pairs.
-        d_start: clearance (m) below which a pair repels; the paper uses 0.30 m.
+        d_start: clearance (m) below which a pair repels, in (0, 2]; the paper uses 0.30 m.
         shape: the name of a registered torque shape (``wbc.collision.shapes.names()``: "linear",
             "hyperbolic", "exponential" and the user's, compiled), a
             :class:`wbc.collision.repulsion.CustomShape`, or a tuple (h, potential) of vectorised
@@ -111,7 +113,11 @@ class SkeletonAvoidance(Task):
                  master: str | None = None, slaves: Sequence[str] | None = None, name: str = "skeleton"):
         self.robot = check_robot(robot)
         self.name = string("name", name)
-        self._d_start = positive("d_start", d_start)
+        if not robot.skeleton.pairs:
+            warnings.warn(f"SkeletonAvoidance: robot {robot.name!r} has no skeleton pair (its "
+                          f"{len(robot.skeleton.segments)} segments are all excluded or neighbours), so it avoids "
+                          "no collision", UserWarning, stacklevel=2)
+        self._d_start = bounded("d_start", d_start, MAX_D_START, "m")
         arms = list(robot.arms)
         if master is not None and (not isinstance(master, str) or master not in arms):
             raise ValueError(f"master must be one of {arms} or None, got {master!r}")

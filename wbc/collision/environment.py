@@ -23,6 +23,7 @@ import pinocchio as pin
 from wbc.checks import vector
 from wbc.collision.externals import External
 from wbc.geometry import closest_points
+from wbc.model.bounds import MAX_D_START, MAX_RADIUS, in_range
 from wbc.model.robot import Robot
 from wbc.model.skeleton import SkeletonError
 from wbc.model.spec import _number
@@ -104,8 +105,8 @@ def _world(raw, fail) -> list[tuple[str, list, list[str] | None]]:
             fail(f"{where}: missing keys {sorted(set(CAPSULE_KEYS) - set(capsule))}: a capsule has a, b and radius, "
                  "a box has box = {center, size, rpy}")
         d_start = w.get("d_start")
-        if d_start is not None and not (_number(d_start) and d_start > 0):
-            fail(f"{where}: d_start must be a number > 0 (m), got {d_start!r}")
+        if d_start is not None and not (_number(d_start) and in_range(d_start, MAX_D_START)):
+            fail(f"{where}: d_start must be a number > 0 (m), at most {MAX_D_START:g}, got {d_start!r}")
         pairs = w.get("pairs")
         if pairs is not None and not (isinstance(pairs, list) and all(isinstance(n, str) for n in pairs)):
             fail(f"{where}: pairs must be a list of the robot's segment names, got {pairs!r}")
@@ -130,8 +131,8 @@ def _world(raw, fail) -> list[tuple[str, list, list[str] | None]]:
             for key in ("a", "b"):
                 if not _triple(w[key]):
                     fail(f"{where}: {key} must be 3 numbers [x, y, z] (m), got {w[key]!r}")
-            if not (_number(w["radius"]) and w["radius"] > 0):
-                fail(f"{where}: radius must be a number > 0 (m), got {w['radius']!r}")
+            if not (_number(w["radius"]) and in_range(w["radius"], MAX_RADIUS)):
+                fail(f"{where}: radius must be a number > 0 (m), at most {MAX_RADIUS:g}, got {w['radius']!r}")
             externals = [External(w["name"], w["a"], w["b"], float(w["radius"]), d_start=d_start, static=True)]
         out.append((where, externals, pairs))
     return out

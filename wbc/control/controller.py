@@ -13,6 +13,7 @@ from wbc.checks import choice, positive, read_only, same_sizes, scalar
 from wbc.collision.config import PairConfig
 from wbc.collision.repulsion import smoothstep
 from wbc.control.diagnostics import Diagnostics
+from wbc.control.plausibility import Held, Plausibility, compile_hold, q_bounds, symmetric
 from wbc.control.priority import primary_jacobian, prioritised_torque, resolve_levels
 from wbc.control.saturation import saturate
 from wbc.control.task import Task
@@ -24,7 +25,7 @@ from wbc.state import State
 
 MODES = ("sum", "qp")
 
-__all__ = ["MODES", "Controller", "Diagnostics"]
+__all__ = ["MODES", "Controller", "Diagnostics", "Plausibility"]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -81,6 +82,11 @@ class Controller:
             (:mod:`wbc.control.saturation`: the unprotected tasks are scaled down before the
             protected ones are touched); None: the robot's effort limits (``robot.torque_limit``);
             False: no saturation. The QP mode has the torque limits as hard bounds.
+        plausibility: the bounds of a plausible sample of q, v and tau_ext
+            (:class:`wbc.control.plausibility.Plausibility`; None: its defaults, q within the limits
+            +- max(0.2, 10 % of the range), |v| within 3x the speed limits, |tau_ext| within 3x the
+            effort limits). An implausible entry is held (:mod:`wbc.control.plausibility`), named in
+            ``diagnostics.implausible`` and the fallback, and counted in ``ctrl.implausible_count``.
 
     Building the controller calls every task once, on the State at the neutral posture, so that
     no tick compiles. ``compute(q, v, t)`` returns tau (nv,) and keeps the tick's :class:`Diagnostics` in
@@ -93,7 +99,8 @@ class Controller:
     def __init__(self, robot: Robot, tasks: Sequence, mode: str = "sum", levels: Sequence[Sequence] | None = None,
                  backend: str = "analytic", qp_solver: str | Solver = "proxqp", qp_settings: QPSettings | None = None,
                  blend_time: float = 0.2, constraints: Sequence[Constraint] = (), period: float = 1e-3,
-                 delay: float = 0.0, velocity_cutoff: float | None = None, torque_limit=None):
+                 delay: float = 0.0, velocity_cutoff: float | None = None, torque_limit=None,
+                 plausibility: Plausibility | None = None):
         self.robot = robot = check_robot(robot)
         try:
             self.tasks = list(tasks)
@@ -140,6 +147,7 @@ class Controller:
             for frame in task.frames:
                 self.state.track(frame)
         self._names = self.state.pairs.names
+        self._q_names = _q_names(robot)
         self.qp = TorqueQP(robot, self.pair_config, qp_solver, qp_settings, constraints)
         #: the avoidance task whose active pairs the diagnostics record, if any
         self._first_avoidance = self.tasks[self._avoidance[0]] if self._avoidance else None
@@ -150,6 +158,7 @@ class Controller:
         self._tau_ext = np.zeros(robot.nv)
         self._protected = np.array([bool(t.protected) for t in self.tasks], dtype=np.bool_)
         self.torque_limit = torque_limit
+        self.plausibility = plausibility
         self.diagnostics: Diagnostics | None = None
         self._warm_tick()
         if self._mode == "qp":
@@ -191,6 +200,36 @@ class Controller:
         self._torque_limit_view = read_only(lim)  # the kernels read lim
 
     @property
+    def plausibility(self) -> Plausibility:
+        """The bounds of a plausible sample (:class:`wbc.control.plausibility.Plausibility`). Set a
+        Plausibility, or None for the defaults; the held samples and the counts start again."""
+        return self._plausibility
+
+    @plausibility.setter
+    def plausibility(self, value: Plausibility | None) -> None:
+        if value is None:
+            value = Plausibility()
+        if not isinstance(value, Plausibility):
+            raise ValueError(f"plausibility must be a wbc.control.plausibility.Plausibility or None, got {value!r}")
+        r = self.robot
+        self._plausibility = value
+        self._held_q = Held("q", *q_bounds(r.lower, r.upper, value), r.neutral(),
+                            f"beyond the joint limits by more than max({value.q_margin:g}, "
+                            f"{value.q_margin_fraction:g} x range)")
+        self._held_v = Held("v", *symmetric(r.speed_limit, value.v_ratio), np.zeros(r.nv),
+                            f"beyond {value.v_ratio:g}x the speed limits")
+        self._held_tau_ext = Held("tau_ext", *symmetric(r.torque_limit, value.tau_ext_ratio),
+                                  np.zeros(r.nv), f"beyond {value.tau_ext_ratio:g}x the effort limits")
+        self._held = (self._held_q, self._held_v, self._held_tau_ext)
+        compile_hold()
+
+    @property
+    def implausible_count(self) -> dict[str, int]:
+        """{"q", "v", "tau_ext": the ticks since the last reset whose sample of it had an implausible
+        entry, held (:mod:`wbc.control.plausibility`)}."""
+        return {h.name: h.count for h in self._held}
+
+    @property
     def state_is_measurement(self) -> bool:
         """Whether ctrl.state holds the measured state as given (no prediction over a delay, no
         velocity filter): a simulator may then share it as the plant's."""
@@ -224,7 +263,12 @@ class Controller:
 
         tau_ext: the external joint torque (nv,) N m as the joint torque sensors estimate it; the
         QP mode uses it to predict the acceleration its barrier rows bound (the sum mode ignores it,
-        but checks its shape); a tick whose tau_ext is not finite predicts with none (a fallback).
+        but checks it); a tick whose tau_ext is not finite predicts with none (a fallback).
+
+        A wrong shape or type, or a non-finite q or v, raises ValueError naming the argument. A
+        finite but implausible entry of q, v or tau_ext (``ctrl.plausibility``) is held: the last
+        plausible sample's is used, in the velocity filter and the prediction too (a fallback,
+        named in ``diagnostics.implausible``, counted in ``ctrl.implausible_count``).
         """
         if not isinstance(t, int | float | np.integer | np.floating) or isinstance(t, bool) or not np.isfinite(t):
             raise ValueError(f"t must be a finite number (s), got {t!r}")
@@ -239,8 +283,12 @@ class Controller:
             raise ValueError(f"t must not go backwards: got t = {t!r} s after a tick at {self._t_last!r} s; "
                              "call ctrl.reset() before a new run")
         st = self.state
+        q, held_q = self._sample(self._held_q, q, self.robot.check_configuration)
+        v, held_v = self._sample(self._held_v, v, self.robot.check_velocity)
+        held_tau_ext = 0
+        if tau_ext is not None:
+            tau_ext, held_tau_ext = self._sample_tau_ext(tau_ext)
         if self._alpha < 1.0:  # the filtered velocity is the one the State sees
-            v = self.robot.check_velocity(v, "v")
             vf = self._v_filtered
             if vf is None:
                 vf = self._v_filtered = v.copy()
@@ -295,6 +343,13 @@ class Controller:
             tau = blend * tau_sum + (1.0 - blend) * tau_qp
         else:
             tau = tau_sum
+        implausible = ()
+        if held_q > 0 or held_v > 0 or held_tau_ext > 0:
+            held = [h for h, k in zip(self._held, (held_q, held_v, held_tau_ext), strict=True) if k > 0]
+            implausible = tuple(h.name for h in held)
+            names = self.robot.v_names
+            why = "; ".join(h.describe(self._q_names if h is self._held_q else names) for h in held)
+            fallback = why if fallback is None else f"{why}; {fallback}"
         k = st.min_pair
         sca = self._first_avoidance
         self.diagnostics = Diagnostics(
@@ -302,7 +357,8 @@ class Controller:
             active_mask=self._no_pairs if sca is None else sca.active.copy(),
             min_clearance=st.pairs.clearance[k] if k >= 0 else np.inf,
             min_pair=self._names[k] if k >= 0 else ("", ""), T=st.T, avoidance=self._avoidance,
-            pair_names=self._names, fallback=fallback, qp=info, blend=blend, saturation=alpha, clipped=clipped)
+            pair_names=self._names, fallback=fallback, qp=info, blend=blend, saturation=alpha, clipped=clipped,
+            implausible=implausible)
         if self._inflight.maxlen:
             lim = self._torque_limit
             self._inflight.append(tau.copy() if lim is None else np.clip(tau, -lim, lim))
@@ -318,6 +374,37 @@ class Controller:
         self._v_filtered = None
         self._inflight.clear()
         self.qp.reset()
+        for held in self._held:
+            held.reset()
+
+    def _sample(self, held: Held, x, convert) -> tuple[np.ndarray, int]:
+        """This tick's sample of q or v: the held one (:mod:`wbc.control.plausibility`) and how
+        many entries were held; convert (robot.check_configuration or check_velocity) converts a
+        sample that is not a float64 array and raises the ValueError naming a wrong one."""
+        try:
+            k = held.check(x)
+        except TypeError:  # not a contiguous float64 array: hold compiles for no other types
+            x = convert(x, held.name)
+            k = held.check(x)
+        if k < 0:
+            convert(x, held.name)  # raises the error that names the argument
+            raise ValueError(f"{held.name} must have shape ({held.last.size},) and be finite, got {x!r}")
+        return held.last, k
+
+    def _sample_tau_ext(self, tau_ext) -> tuple[np.ndarray, int]:
+        """This tick's tau_ext (its shape checked): the held one and how many entries were held, or
+        the sample as given (converted) if an entry is not finite (the fallbacks of compute)."""
+        held = self._held_tau_ext
+        try:
+            k = held.check(tau_ext)
+        except TypeError:  # not a contiguous float64 array
+            try:
+                np.copyto(self._tau_ext, tau_ext)
+            except (TypeError, ValueError):
+                raise ValueError(f"tau_ext must be {self._shape[1]} numbers (N m), got {tau_ext!r}") from None
+            tau_ext = self._tau_ext
+            k = held.check(tau_ext)
+        return (tau_ext, 0) if k < 0 else (held.last, k)
 
     def _predict(self, q: np.ndarray, v: np.ndarray, t: float, tau_ext) -> bool:
         """Move the State from the measurement (q, v) at t to the prediction at t + delay: the
@@ -338,6 +425,15 @@ class Controller:
             qh = self.robot.integrate(qh, dt * vh)
         st.update(qh, vh, t + dt * len(self._inflight))
         return ignored
+
+
+def _q_names(robot: Robot) -> list[str]:
+    """(nq,) a name for each coordinate of q: its joint's, with [k] for joints of several."""
+    out = []
+    for j in robot.joint_names:
+        n = robot.model.joints[robot.model.getJointId(j)].nq
+        out += [j] if n == 1 else [f"{j}[{k}]" for k in range(n)]
+    return out
 
 
 def _check_task_robot(k: int, task: Task, robot: Robot) -> None:

@@ -32,6 +32,8 @@ class Diagnostics:
         saturation: alpha, the scale of the unprotected tasks' torque that kept the sum mode's
             torque within the drives' limits (1: not saturated; :mod:`wbc.control.saturation`).
         clipped: the protected tasks' torque alone exceeded a limit and was clipped.
+        implausible: the arguments ("q", "v", "tau_ext") whose sample had an implausible entry
+            this tick, held (:mod:`wbc.control.plausibility`; the fallback says which entries).
     Derived: U_c, the total repulsion potential U_c,tot (J); V = T + sum of the potentials, the
     storage function (paper II-D); task_torques, active, active_names.
     """
@@ -53,6 +55,7 @@ class Diagnostics:
     blend: float = 1.0
     saturation: float = 1.0
     clipped: bool = False
+    implausible: tuple[str, ...] = ()
 
     @property
     def U_c(self) -> float:

@@ -141,7 +141,8 @@ class Robot:
     not positive semi-definite, or a mass matrix that is not positive definite at the neutral
     posture; coupling, arms and neutral entries that name unknown joints or frames or give values
     that are not finite numbers (bools are not numbers), a neutral value outside its joint's
-    limits; a source that is not valid (:func:`wbc.model.urdf.check_source`) or not the model's;
+    limits; two arms that list the same joint, a tcp that none of its arm's joints moves (on the
+    root body); a source that is not valid (:func:`wbc.model.urdf.check_source`) or not the model's;
     and a skeleton pair whose capsules overlap at the neutral posture (exclude it, or change the
     radii or the neutral posture). A skeleton without pairs is accepted and works end to end
     (nothing to avoid).
@@ -282,8 +283,14 @@ class Robot:
         self.skeleton: Skeleton = build_skeleton(model, segments, pairs, exclude)
         self._in_use = False  # set when a pair evaluator is built on the skeleton (add_external refuses then)
         self.arms: dict[str, Arm] = {}
+        owner: dict[int, str] = {}  # v index -> the arm that lists the joint
         for arm, spec in arm_specs(arms).items():
             self.arms[arm] = self._arm(arm, spec)
+            shared = [self.v_names[k] for k in self.arms[arm].joints if k in owner]
+            if shared:
+                raise ValueError(f"arms[{arm!r}]: joints {shared} belong to arm {owner[self._v_col[shared[0]]]!r} "
+                                 "too; an arm's joints must be its own (list a shared torso in neither arm)")
+            owner.update(dict.fromkeys(self.arms[arm].joints, arm))
         self._neutral = self.reduce(pin.neutral(model))
         for j, value in _mapping("neutral", neutral).items():
             if j not in self._q_col or not _scalar_joint(model, jid[j]):
@@ -341,6 +348,11 @@ class Robot:
         tcp = spec["tcp"]
         if not isinstance(tcp, str) or not self.model.existFrame(tcp):
             raise ValueError(f"{where}: tcp must be a frame of the model, got {tcp!r}")
+        parent = self.model.frames[self.model.getFrameId(tcp)].parentJoint
+        if not self.support[parent][self._v_index[joints]].any():
+            raise ValueError(f"{where}: tcp {tcp!r} is on link {_link_of(self.model, parent)!r}, which none of the "
+                             f"arm's joints {list(spec['joints'])} moves; the tcp must be a frame at the arm's end "
+                             "(not on the root body or another chain)")
         return Arm(arm, tuple(joints), tcp)
 
     def _check_dynamics(self) -> None:

@@ -8,11 +8,12 @@ URDF's ancestor folders are always searched); ``lock`` ({joint or glob pattern: 
 removed from the model at that value, e.g. fingers, legs, wheels); ``base`` ("fixed", default,
 "planar" for a mobile base, or "free"); ``unbounded`` (continuous joints that are controlled as
 unbounded joints; any other continuous joint must be locked); ``d_start`` (the avoidance distance
-(m) the pairs were chosen for); ``effort`` ({joint: limit (N m or N)} replacing the URDF's effort
-limits, e.g. where a spring the URDF leaves out carries an arm); ``coupling`` ({coupled joint:
-{joint: coefficient}}); ``arms`` ({arm: {joints = [joint names], tcp = frame}}); ``neutral``
-({joint: value}, within the joint's limits); ``segments`` (a list of {name, frame, a = [x, y, z], b
-= [x, y, z], radius > 0, allow_point = true/false}); ``pairs`` and ``exclude`` (lists of two segment
+(m) the pairs were chosen for, at most 2); ``effort`` ({joint: limit (N m or N), at most 1e5}
+replacing the URDF's effort limits, e.g. where a spring the URDF leaves out carries an arm);
+``coupling`` ({coupled joint: {joint: coefficient}}); ``arms`` ({arm: {joints = [joint names], tcp =
+frame}}, no joint in two arms); ``neutral`` ({joint: value}, within the joint's limits);
+``segments`` (a list of {name, frame, a = [x, y, z], b = [x, y, z], 0 < radius <= 2, allow_point =
+true/false}); ``pairs`` and ``exclude`` (lists of two segment
 names); ``world`` (an array of tables ``[[world]]``, the static environment: each a ``name`` and
 either a capsule ``a = [x, y, z]``, ``b = [x, y, z]``, ``radius`` or a ``box = {center = [x, y, z],
 size = [lx, ly, lz], rpy = [r, p, y]}`` (rpy optional, rad), world frame (m), with an optional
@@ -31,6 +32,8 @@ import re
 import tomllib
 from pathlib import Path
 
+from wbc.geometry import POINT_EPS
+from wbc.model.bounds import MAX_D_START, MAX_EFFORT, MAX_RADIUS, MAX_SPEED, in_range
 from wbc.model.robot import Robot
 from wbc.model.skeleton import Segment, SkeletonError
 from wbc.model.urdf import BASES, build, package_share, source_of
@@ -113,8 +116,8 @@ def read_spec(path: str | Path) -> tuple[Robot, list]:
     if not isinstance(unbounded, list) or not all(isinstance(j, str) for j in unbounded):
         fail(f"unbounded must be a list of continuous joint names, got {unbounded!r}")
     d_start = spec.get("d_start")
-    if d_start is not None and not (_number(d_start) and d_start > 0):
-        fail(f"d_start must be a number > 0 (m), got {d_start!r}")
+    if d_start is not None and not (_number(d_start) and in_range(d_start, MAX_D_START)):
+        fail(f"d_start must be a number > 0 (m), at most {MAX_D_START:g}, got {d_start!r}")
 
     def table(key: str) -> dict:
         value = spec.get(key, {})
@@ -125,8 +128,8 @@ def read_spec(path: str | Path) -> tuple[Robot, list]:
     lock = table("lock")
     effort = table("effort")
     for j, value in effort.items():
-        if not (_number(value) and value > 0):
-            fail(f"effort.{j} must be a torque or force limit > 0 (N m or N), got {value!r}")
+        if not (_number(value) and in_range(value, MAX_EFFORT)):
+            fail(f"effort.{j} must be a torque or force limit > 0 (N m or N), at most {MAX_EFFORT:g}, got {value!r}")
     coupling = table("coupling")
     for cj, terms in coupling.items():
         if not isinstance(terms, dict) or not all(_number(c) for c in terms.values()):
@@ -165,10 +168,12 @@ def read_spec(path: str | Path) -> tuple[Robot, list]:
         for key in ("a", "b"):
             if not (isinstance(s[key], list) and len(s[key]) == 3 and all(_number(x) for x in s[key])):
                 fail(f"{where}: {key} must be three numbers [x, y, z] (m), got {s[key]!r}")
-        if not (_number(s["radius"]) and s["radius"] > 0):
-            fail(f"{where}: radius must be a number > 0 (m), got {s['radius']!r}")
+        if not (_number(s["radius"]) and in_range(s["radius"], MAX_RADIUS)):
+            fail(f"{where}: radius must be a number > 0 (m), at most {MAX_RADIUS:g}, got {s['radius']!r}")
         if not isinstance(s.get("allow_point", False), bool):
             fail(f"{where}: allow_point must be true or false, got {s['allow_point']!r}")
+        if sum((x - y) ** 2 for x, y in zip(s["a"], s["b"], strict=True)) <= POINT_EPS and not s.get("allow_point"):
+            fail(f"{where}: zero-length segment (a == b); add `allow_point = true` to the entry for a sphere")
         segments.append(Segment(s["name"], s["frame"], tuple(s["a"]), tuple(s["b"]), float(s["radius"]),
                                 s.get("allow_point", False)))
 
@@ -192,6 +197,7 @@ def read_spec(path: str | Path) -> tuple[Robot, list]:
             if not model.existJointName(j) or model.joints[model.getJointId(j)].nv != 1:
                 fail(f"effort: {j!r} is not a 1-DoF joint of the model")
             model.effortLimit[model.joints[model.getJointId(j)].idx_v] = float(value)
+        _check_limits(model)
         robot = Robot(model, segments, pairs=pairs, exclude=exclude, coupling=mimic | coupling, coupling_offset=offset,
                       arms=arms, neutral=neutral, name=name, source=source, d_start=d_start)
     except SkeletonError as exc:
@@ -216,6 +222,22 @@ def _location(value, key: str, spec: Path, fail) -> Path:
                  + (": pip install -e '.[robots]'" if value["package"] == "example-robot-data" else "") + ")")
         return share / value["path"]
     fail(f"{key} must be a path (a string) or {{package = name, path = path}}, got {value!r}")
+
+
+def _check_limits(model) -> None:
+    """Every 1-DoF joint's effort and velocity limits (the URDF's, or the spec's effort) must be
+    physically plausible: at most MAX_EFFORT N m or N and MAX_SPEED rad/s or m/s (:class:`wbc.Robot`
+    refuses those <= 0)."""
+    for j in range(1, model.njoints):
+        if model.joints[j].nv != 1:
+            continue
+        k = model.joints[j].idx_v
+        for what, x, upper, unit in (("effort", model.effortLimit[k], MAX_EFFORT, "N m or N"),
+                                     ("velocity", model.velocityLimit[k], MAX_SPEED, "rad/s or m/s")):
+            if x > upper:
+                raise ValueError(f"joint {model.names[j]!r}: {what} limit {x:g} ({unit}) must be > 0, at most "
+                                 f"{upper:g}: give the joint's real limit in the URDF (<limit {what}=...>)"
+                                 + (" or in the spec's [effort] table" if what == "effort" else ""))
 
 
 def _check_continuous(model, unbounded: list[str]) -> None:

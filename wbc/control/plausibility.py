@@ -1,0 +1,134 @@
+"""Per-sample plausibility of the controller's measurements (docs/robustness.md, "Plausibility").
+
+A sensor glitch is a finite number far outside what the robot can do: an encoder's q past its joint
+limits, a velocity of 1e155 rad/s, a torque estimate of 1e300 N m. Such a sample, filtered or
+integrated over the delay, would steer the torque for hundreds of ticks. Each sample of q, v and
+tau_ext is checked entry by entry against :class:`Plausibility`'s bounds; an implausible entry is
+HELD: the quantity's last plausible value of that entry is used instead (at the first tick of a
+run: the neutral posture, zero velocity, zero external torque), so the velocity filter and the
+prediction over the delay never see the glitch. The controller flags and counts it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from wbc.checks import numbers
+
+Q_MARGIN = 0.2  #: rad or m: q may lie this far beyond a joint's limits ...
+Q_MARGIN_FRACTION = 0.1  #: ... or this fraction of its range, whichever is larger
+V_RATIO = 3.0  #: |v| may reach this multiple of each joint's speed limit
+TAU_EXT_RATIO = 3.0  #: |tau_ext| may reach this multiple of each joint's effort limit
+
+
+@dataclass(frozen=True, slots=True)
+class Plausibility:
+    """The bounds of a plausible sample (the controller's ``plausibility``); inf turns a check off.
+
+    Attributes:
+        q_margin: q (rad or m) may lie up to max(q_margin, q_margin_fraction x range) beyond a
+            1-DoF joint's limits; >= 0. Coordinates without limits are only checked to be finite.
+        q_margin_fraction: see q_margin; >= 0.
+        v_ratio: |v_i| may reach v_ratio x joint i's speed limit; >= 1.
+        tau_ext_ratio: |tau_ext_i| may reach tau_ext_ratio x joint i's effort limit; >= 1.
+    """
+
+    q_margin: float = Q_MARGIN
+    q_margin_fraction: float = Q_MARGIN_FRACTION
+    v_ratio: float = V_RATIO
+    tau_ext_ratio: float = TAU_EXT_RATIO
+
+    def __post_init__(self):
+        for name, low in (("q_margin", 0.0), ("q_margin_fraction", 0.0), ("v_ratio", 1.0), ("tau_ext_ratio", 1.0)):
+            value = getattr(self, name)
+            arr = numbers(name, value, f"a number >= {low:g} or inf")
+            if arr.ndim != 0 or not float(arr) >= low:  # NaN fails too
+                raise ValueError(f"{name} must be a single number >= {low:g} (inf: no check), got {value!r}")
+            object.__setattr__(self, name, float(arr))
+
+
+@numba.njit(cache=True)
+def hold(x, lower, upper, last, bad):  # pragma: no cover - compiled
+    """The check of one sample x (n,): -1 (nothing written) if x's shape is not (n,) or an entry is
+    not finite; else the number of entries outside [lower, upper], bad[i] set for those, and
+    last[i] = x[i] for the others (the held sample is ``last``)."""
+    n = last.shape[0]
+    if x.shape[0] != n:
+        return -1
+    for i in range(n):
+        if not np.isfinite(x[i]):
+            return -1
+    count = 0
+    for i in range(n):
+        if lower[i] <= x[i] <= upper[i]:
+            last[i] = x[i]
+            bad[i] = False
+        else:
+            bad[i] = True
+            count += 1
+    return count
+
+
+class Held:
+    """The last plausible sample (n,) of one measured quantity, and its bounds.
+
+    Args:
+        name: the argument's name ("q", "v", "tau_ext").
+        lower, upper: (n,) the plausible range of each entry.
+        first: (n,) the value held before any plausible sample (neutral posture, zeros).
+        what: the rule the bounds express, for the fallback text.
+    """
+
+    def __init__(self, name: str, lower: np.ndarray, upper: np.ndarray, first: np.ndarray, what: str):
+        self.name, self.what = name, what
+        self.lower, self.upper = np.array(lower, dtype=float), np.array(upper, dtype=float)
+        self.first = np.array(first, dtype=float)
+        self.last = self.first.copy()  #: the held sample: this tick's plausible entries, the older ones elsewhere
+        self.bad = np.zeros(self.last.shape, dtype=np.bool_)  #: the entries held at the last check
+        self.count = 0  #: checks that held an entry since the last reset
+
+    def check(self, x: np.ndarray) -> int:
+        """:func:`hold` on x, a float64 contiguous array (numba raises TypeError for others)."""
+        k = hold(x, self.lower, self.upper, self.last, self.bad)
+        if k > 0:
+            self.count += 1
+        return k
+
+    def reset(self) -> None:
+        """A new run: hold the first value again until a plausible sample comes; the count restarts."""
+        self.last[:] = self.first
+        self.bad[:] = False
+        self.count = 0
+
+    def describe(self, names: list[str]) -> str:
+        """The fallback text of the last check that held entries (names: one per entry)."""
+        held = [names[i] for i in np.flatnonzero(self.bad)]
+        return f"{self.name} implausible at {held} ({self.what}): the last plausible sample held"
+
+
+def q_bounds(lower: np.ndarray, upper: np.ndarray, p: Plausibility) -> tuple[np.ndarray, np.ndarray]:
+    """The plausible range (nq,) of q: the limits widened by max(q_margin, q_margin_fraction x range);
+    -inf/inf where a coordinate has no limits."""
+    with np.errstate(invalid="ignore"):  # inf - inf for coordinates without limits
+        margin = np.maximum(p.q_margin, p.q_margin_fraction * (upper - lower))
+    margin = np.where(np.isfinite(lower) & np.isfinite(upper), margin, np.inf)
+    return lower - margin, upper + margin
+
+
+def symmetric(limit: np.ndarray, ratio: float) -> tuple[np.ndarray, np.ndarray]:
+    """The range (-ratio x limit, ratio x limit) (n,); inf where the limit is none."""
+    with np.errstate(over="ignore", invalid="ignore"):  # 3 x pinocchio's 1.8e308 "none"; inf x ratio
+        hi = np.where(np.isfinite(limit), ratio * np.asarray(limit, dtype=float), np.inf)
+    hi = np.where(np.isnan(hi), np.inf, hi)
+    return -hi, hi
+
+
+def compile_hold() -> None:
+    """Compile :func:`hold` (or load it from numba's cache) for float64 arrays, then refuse other
+    types with TypeError, so that the caller converts them (as :meth:`wbc.state.State.update` does)."""
+    x = np.zeros(1)
+    hold(x, x, x, x.copy(), np.zeros(1, dtype=np.bool_))
+    hold.disable_compile()
