@@ -1,6 +1,6 @@
 """The shipped real robots: each loads on a fresh machine from example-robot-data, its capsules
 enclose every vertex of its meshes, nothing touches at neutral, its spec is what the generator
-writes, and the push scenario stays contact free in both modes."""
+writes, and the push scenario brings the arms inside d_start and stays contact free in both modes."""
 
 import numpy as np
 import pytest
@@ -8,6 +8,7 @@ import pytest
 import wbc
 from wbc.model.generate import enclosure
 from wbc.model.urdf import example_robot_data
+from wbc.sim.scenarios import arm_pairs
 
 REAL = ["baxter", "talos", "g1", "tiago", "pr2", "icub", "dual_panda"]
 
@@ -40,8 +41,14 @@ def test_capsules_enclose_every_mesh_vertex(robot):
 
 @pytest.mark.parametrize("mode", ["sum", "qp"])
 def test_push_through_the_other_arm_and_into_the_torso_is_contact_free(robot, mode):
+    """The hand dragged through the other arm's nearest capsule brings pairs of the two arms that
+    start beyond d_start inside it, and nothing touches (G1's shoulder, 2 cm from its torso at
+    neutral, is what holds its hand back: 4 mm inside)."""
     log = wbc.scenarios.arm_push(robot, mode, progress=False)
     assert np.all(np.isfinite(log.tau))
+    cross = log.clearance[:, arm_pairs(robot, "right", "left")]
+    entered = (cross[0] >= robot.d_start) & (cross.min(axis=0) < robot.d_start)
+    assert entered.any() and cross[:, entered].min() < robot.d_start
     assert log.clearance.min() > 0.0
     assert log.peaks.fallbacks == 0
 

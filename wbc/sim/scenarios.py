@@ -314,6 +314,16 @@ def arm_segments(robot: Robot, arm: str) -> np.ndarray:
     return np.any(moved[:, cols] != 0, axis=1) & ~robot.skeleton.external
 
 
+def arm_pairs(robot: Robot, arm: str, other: str | None = None) -> np.ndarray:
+    """(pairs,) bool: the skeleton's pairs of a segment arm moves with a segment it does not move
+    that arm ``other`` moves (None: any segment arm does not move, the other arms', the torso's and
+    external capsules)."""
+    own = arm_segments(robot, arm)
+    rest = ~own if other is None else arm_segments(robot, other) & ~own
+    i, k = robot.skeleton.pair_index.T
+    return (own[i] & rest[k]) | (own[k] & rest[i])
+
+
 def arm_drag(robot: Robot, pushed: str | None = None) -> ArmDrag:
     """The drag of :func:`arm_push` through another arm (:class:`ArmDrag`) for the pushed arm
     (default "right", else the first arm) at ``robot.neutral()``. Raises a ValueError when the robot
