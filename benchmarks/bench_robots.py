@@ -1,6 +1,7 @@
 """The shipped real robots: per robot the skeleton's size, the push scenario's smallest clearance
-and the control tick in both modes, replayed along that scenario (wbc.scenarios.arm_push) as
-simulated in the same mode. Run: .venv/bin/python benchmarks/bench_robots.py [robot ...]"""
+(over all pairs, the pushed arm's, the pushed arm to the other arm: "a2a") and the control tick in
+both modes, replayed along that scenario (wbc.scenarios.arm_push) as simulated in the same mode.
+Run: .venv/bin/python benchmarks/bench_robots.py [robot ...]"""
 
 from __future__ import annotations
 
@@ -14,18 +15,9 @@ from common import sample, stats, ticker  # noqa: E402
 
 import wbc  # noqa: E402
 from wbc.model.generate import enclosure  # noqa: E402
-from wbc.sim.scenarios import arm_stack  # noqa: E402
+from wbc.sim.scenarios import arm_drag, arm_pairs, push_stack  # noqa: E402
 
 ROBOTS = ("justin", "baxter", "talos", "g1", "tiago", "pr2", "icub", "dual_panda")
-
-
-def cross_pairs(robot: wbc.Robot, arm: str) -> np.ndarray:
-    """(pairs,) bool: the pairs with one segment the arm moves and one it does not (the pushed arm
-    against the other arm and the torso)."""
-    sk, cols = robot.skeleton, list(robot.arms[arm].joints)
-    moved = np.array([np.any((robot.support[int(j)] @ robot.coupling)[cols] != 0) for j in sk.joint])
-    i, k = sk.pair_index.T
-    return moved[i] != moved[k]
 
 
 def run_robot(name: str, min_ticks: int = 5000) -> dict:
@@ -35,14 +27,16 @@ def run_robot(name: str, min_ticks: int = 5000) -> dict:
            "pairs": len(robot.skeleton.pairs)}
     if robot.source is not None and name != "justin":
         out["worst_enclosure"] = min(r.enclosed for r in enclosure(robot, configurations=2))
+    drag = arm_drag(robot)
     for mode in ("sum", "qp"):
         log = wbc.scenarios.arm_push(robot, mode, progress=False)
         states = [(q.copy(), v.copy(), t) for q, v, t in zip(log.q, log.v, log.t, strict=True)]
-        ctrl = arm_stack(robot, mode, tcp_stiffness={"right": 50.0})
+        ctrl = push_stack(robot, mode)
         repeat = max(1, -(-min_ticks // len(states)))
         out[mode] = {**stats(sample(ticker(ctrl), states, repeat=repeat)),
                      "min_clearance": float(log.clearance.min()),
-                     "pushed_arm_clearance": float(log.clearance[:, cross_pairs(robot, "right")].min()),
+                     "pushed_arm_clearance": float(log.clearance[:, arm_pairs(robot, drag.pushed)].min()),
+                     "arm_to_arm_clearance": float(log.clearance[:, arm_pairs(robot, drag.pushed, drag.other)].min()),
                      "active_pairs": float(np.mean((log.clearance < (robot.d_start or 0.30)).sum(axis=1)))}
     return out
 
@@ -53,13 +47,14 @@ def run(names=ROBOTS) -> list[dict]:
 
 def report(res: list[dict]) -> str:
     rows = [f"{'robot':<11}{'nv':>4}{'segs':>6}{'pairs':>7}{'enclosed':>10}{'clear sum':>11}{'clear qp':>10}"
-            f"{'arm sum':>9}{'arm qp':>8}"
+            f"{'arm sum':>9}{'arm qp':>8}{'a2a sum':>9}{'a2a qp':>8}"
             f"{'sum med':>9}{'sum p99':>9}{'qp med':>9}{'qp p99':>9}  (m, us)"]
     for r in res:
         enc = f"{100 * r['worst_enclosure']:.2f}%" if "worst_enclosure" in r else "-"
         rows.append(f"{r['robot']:<11}{r['nv']:>4}{r['segments']:>6}{r['pairs']:>7}{enc:>10}"
                     f"{r['sum']['min_clearance']:>11.3f}{r['qp']['min_clearance']:>10.3f}"
                     f"{r['sum']['pushed_arm_clearance']:>9.3f}{r['qp']['pushed_arm_clearance']:>8.3f}"
+                    f"{r['sum']['arm_to_arm_clearance']:>9.3f}{r['qp']['arm_to_arm_clearance']:>8.3f}"
                     f"{r['sum']['median_us']:>9.1f}{r['sum']['p99_us']:>9.1f}"
                     f"{r['qp']['median_us']:>9.1f}{r['qp']['p99_us']:>9.1f}")
     return "\n".join(rows)
