@@ -25,7 +25,7 @@ from wbc.model.fit import (
     geometry_points,
     hull_volume,
 )
-from wbc.model.urdf import example_robot_data
+from wbc.model.urdf import example_robot_data, geometry, load_urdf
 
 SETTINGS = settings(max_examples=50, deadline=None)
 ROBOTS = {"baxter": "baxter_description/urdf/baxter.urdf", "talos": "talos_data/robots/talos_reduced.urdf",
@@ -538,3 +538,48 @@ def test_bad_inputs(small_robot):
                                                coal.Box(0.1, 0.1, 0.1)))
     with pytest.raises(ValueError, match="collision: geometry object 'box'.*parentFrame 'arm'"):
         fit_capsules(model, wrong)
+
+
+MESH_URDF = """<?xml version="1.0"?><robot name="m">
+<link name="base"><collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link>
+<link name="arm"><collision><geometry><mesh filename="{mesh}" scale="{scale}"/></geometry></collision></link>
+<joint name="j" type="revolute"><parent link="base"/><child link="arm"/><origin xyz="0 0 0.5"/><axis xyz="0 1 0"/>
+<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"""
+
+
+@pytest.mark.parametrize("mesh, scale, message", [
+    ("nan.stl", "1 1 1", r"collision: geometry object 'arm_0' of link 'arm' \(mesh '.*nan\.stl'\): 1 of its 9 "
+                         r"vertices are not finite"),
+    ("empty.stl", "1 1 1", r"link 'arm': its collision mesh '.*empty\.stl' cannot be read from '.*empty\.stl' "
+                           r"\(Mesh with invalid primitive type: e\)"),
+    ("garbage.stl", "1 1 1", r"link 'arm': its collision mesh '.*garbage\.stl' cannot be read .*STL storage"),
+    ("none.stl", "1 1 1", r"link 'arm': its collision mesh '.*none\.stl' cannot be read .*Unable to open file"),
+    ("cube.stl", "1e30 1e30 1e30", r"link 'arm': its collision mesh '.*cube\.stl' has scale '1e30 1e30 1e30'; a "
+                                   r"scale is 3 numbers whose magnitudes are in \[1e-06, 1000\]"),
+    ("cube.stl", "0 1 1", r"link 'arm': its collision mesh '.*cube\.stl' has scale '0 1 1'"),
+    ("cube.stl", "nan 1 1", r"link 'arm': its collision mesh '.*cube\.stl' has scale 'nan 1 1'"),  # urdfdom drops it
+])
+def test_mesh_problems_name_the_file_and_the_link(tmp_path, mesh, scale, message):
+    (tmp_path / "cube.stl").write_text(cube_stl())
+    (tmp_path / "nan.stl").write_text(cube_stl().replace("vertex 0.5 0.5 0.5", "vertex nan 0.5 0.5", 1))
+    (tmp_path / "empty.stl").write_text("solid e\nendsolid e\n")
+    (tmp_path / "garbage.stl").write_text("hello world\n")
+    urdf = tmp_path / "robot.urdf"
+    urdf.write_text(MESH_URDF.format(mesh=tmp_path / mesh, scale=scale))
+    model = load_urdf(urdf)[0]
+    with pytest.raises(ValueError, match=message):
+        fit_capsules(model, geometry(model, urdf, "collision"))
+
+
+def test_mesh_scale_of_a_geometry_model_is_checked(small_robot):
+    model, collision, visual = small_robot
+    mirrored = collision.copy()
+    cube = mirrored.geometryObjects[mirrored.getGeometryId(next(g.name for g in collision.geometryObjects
+                                                                    if g.name.startswith("cube")))]
+    cube.meshScale = np.array([-1.0, 1.0, 1.0])  # a mirror is a scale of magnitude 1: accepted
+    fit_capsules(model, mirrored, visual)
+    cube.meshScale = np.array([1e4, 1.0, 1.0])
+    with pytest.raises(ValueError, match=r"geometry object 'cube_0' of link 'cube' \(mesh '.*cube\.stl'\): mesh "
+                                         r"scale \[10000\.0, 1\.0, 1\.0\] is outside the accepted range: each "
+                                         r"factor's magnitude in \[1e-06, 1000\]"):
+        fit_capsules(model, mirrored, visual)

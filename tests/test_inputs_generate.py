@@ -5,7 +5,7 @@ Every bad input named; the rows' rules and helpers: tests/inputs.py."""
 from __future__ import annotations
 
 import pytest
-from inputs import DATA, INF, NAN, Table, check_row, write
+from inputs import DATA, INF, NAN, TINY_URDF, Table, check_row, write
 
 import wbc
 from wbc.model.generate import arm_chain, detect_arms, enclosure, skeleton_from_urdf
@@ -85,6 +85,16 @@ rows("skeleton_from_urdf",
      ("margin a string", lambda c: skel(c, margin="0.02"), ValueError, r"margin must be a number"),
      ("name 5", lambda c: skel(c, name=5), ValueError, r"name must be a non-empty string, got 5"),
      ("name empty", lambda c: skel(c, name=""), ValueError, r"name must be a non-empty string, got ''"),
+     ("allow_no_pairs 1", lambda c: skel(c, allow_no_pairs=1), ValueError, r"allow_no_pairs must be True or False"),
+     ("no pair left (the arm's links have no shape)", lambda c: skel(c), ValueError,
+      r"the skeleton has no pair to check: 2 segments .* pass allow_no_pairs=True \(--allow-no-pairs\)"),
+     ("a capsule of 23 m", lambda c: skel(c, urdf=write(c, "big.urdf", TINY_URDF.replace(
+         '<cylinder radius="0.05" length="0.4"/>', '<box size="30 30 30"/>'))), ValueError,
+      r"segment 'base' .*capsule radius 23\.2 m is outside the accepted range \[0, 10\] m"),
+     ("a mesh scaled by 1e30", lambda c: skel(c, urdf=write(c, "scaled.urdf", TINY_URDF.replace(
+         '<cylinder radius="0.05" length="0.4"/>', '<mesh filename="cube.stl" scale="1e30 1e30 1e30"/>'))),
+      ValueError, r"link 'base': its collision mesh 'cube\.stl' has scale '1e30 1e30 1e30'; a scale is 3 numbers whose "
+                  r"magnitudes are in \[1e-06, 1000\]"),
      )
 
 rows("detect_arms",

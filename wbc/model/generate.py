@@ -25,7 +25,7 @@ import pinocchio as pin
 
 from wbc.checks import check_model, integer, positive, scalar, string
 from wbc.model.fit import CapsuleFit, fit_capsules, shape_points
-from wbc.model.matrix import Exclusion, collision_matrix, endpoints, pair_clearance, sample_pairs
+from wbc.model.matrix import REASONS, Exclusion, collision_matrix, endpoints, pair_clearance, sample_pairs
 from wbc.model.neutral import Neutral, check_targets, find_neutral
 from wbc.model.robot import Robot, arm_specs, check_robot
 from wbc.model.skeleton import Segment
@@ -33,6 +33,10 @@ from wbc.model.spec import DIGITS, toml_key, toml_number, toml_str
 from wbc.model.urdf import UrdfSource, build, default_package_dirs, geometry, package_share, source_of
 
 MIN_ARM_JOINTS = 3  #: a leaf chain of at least this many joints is taken for an arm
+LEG_WORDS = ("foot", "ankle", "sole", "toe", "contact")  #: a chain with a joint or TCP so named is a leg
+HEAD_WORDS = ("head", "neck", "gaze")  #: and one so named (not a leg) is a head
+MAX_CAPSULE = 10.0  #: m: the largest radius or length of a fitted capsule
+LOWEST = 0.01  #: m: a chain reaching this close to the model's lowest frame at q = 0 is a leg (with another)
 
 
 @dataclass
@@ -83,42 +87,158 @@ def arm_chain(model: pin.Model, frame: str) -> list[str]:
     check_model(model)
     if not isinstance(frame, str) or not model.existFrame(frame):
         raise ValueError(f"frame: unknown frame {frame!r}; the model's frames are {[f.name for f in model.frames]}")
+    return [model.names[j] for j in _chain_ids(model, model.frames[model.getFrameId(frame)].parentJoint)
+            if model.joints[j].nv == 1]
+
+
+def _chain_ids(model: pin.Model, joint: int) -> list[int]:
+    """The joints from the first one below a branching (a joint with another moving child) down to joint."""
     children: dict[int, list[int]] = {}
     for j in range(1, model.njoints):
         children.setdefault(model.parents[j], []).append(j)
-    j = model.frames[model.getFrameId(frame)].parentJoint
     chain = []
-    while j > 0:
-        chain.append(j)
-        parent = model.parents[j]
+    while joint > 0:
+        chain.append(joint)
+        parent = model.parents[joint]
         if len(children.get(parent, [])) > 1:
             break
-        j = parent
-    return [model.names[j] for j in reversed(chain) if model.joints[j].nv == 1]
+        joint = parent
+    return chain[::-1]
+
+
+@dataclass(frozen=True)
+class LeafChain:
+    """A chain of the kinematic tree that ends at a body without moving children.
+
+    Attributes:
+        tcp: the deepest frame on its last body.
+        joints: its 1-DoF joints, from the first branching above it (:func:`arm_chain`).
+        role: "arm"; "short" (fewer than MIN_ARM_JOINTS joints: a finger, a wheel); "leg" (a joint or
+            the TCP named like LEG_WORDS, or, with another such chain, a frame of it at the lowest
+            height of the model's frames at q = 0, within LOWEST); "head" (named like HEAD_WORDS).
+        wrist: for a short chain, the deepest frame of the body it hangs from when that body ends a
+            chain of MIN_ARM_JOINTS or more joints (a gripper's arm: a candidate TCP), else None.
+    """
+
+    tcp: str
+    joints: tuple[str, ...]
+    role: str
+    wrist: str | None = None
+
+
+def _named(names, words) -> bool:
+    return any(w in n.lower() for n in names for w in words)
+
+
+def leaf_chains(model: pin.Model) -> list[LeafChain]:
+    """The tree's leaf chains in model joint order, each with its role (:class:`LeafChain`)."""
+    check_model(model)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    height = np.array([data.oMf[i].translation[2] for i in range(model.nframes)])
+    has_child = {model.parents[j] for j in range(1, model.njoints)}
+    leaves = [j for j in range(1, model.njoints) if j not in has_child]
+    chains = {leaf: _chain_ids(model, leaf) for leaf in leaves}
+    lowest = {leaf: min(height[i] for i, f in enumerate(model.frames) if f.parentJoint in chain)
+              for leaf, chain in chains.items()}
+    at_floor = [leaf for leaf in leaves if lowest[leaf] <= height.min() + LOWEST]
+    out = []
+    for leaf in leaves:
+        tcp = [f.name for f in model.frames if f.parentJoint == leaf][-1]
+        joints = tuple(model.names[j] for j in chains[leaf] if model.joints[j].nv == 1)
+        names = (tcp, *joints)
+        wrist = None
+        if len(joints) < MIN_ARM_JOINTS:
+            role = "short"
+            parent = model.parents[chains[leaf][0]]
+            above = [f.name for f in model.frames if f.parentJoint == parent] if parent > 0 else []
+            if above and len(arm_chain(model, above[-1])) >= MIN_ARM_JOINTS:
+                wrist = above[-1]
+        elif _named(names, LEG_WORDS) or (len(at_floor) > 1 and leaf in at_floor):
+            role = "leg"
+        elif _named(names, HEAD_WORDS):
+            role = "head"
+        else:
+            role = "arm"
+        out.append(LeafChain(tcp, joints, role, wrist))
+    return out
 
 
 def detect_arms(model: pin.Model) -> dict[str, dict]:
-    """Arms guessed from the tree: every leaf chain of >= MIN_ARM_JOINTS 1-DoF joints, its TCP the
-    deepest frame on its last body; named "left"/"right" when the TCP's name says so."""
-    check_model(model)
-    has_child = {model.parents[j] for j in range(1, model.njoints)}
+    """Arms guessed from the tree: the leaf chains whose role is "arm" (:func:`leaf_chains`: at least
+    MIN_ARM_JOINTS 1-DoF joints, neither a leg nor a head), their TCP the deepest frame on their last
+    body; named "left"/"right" when the TCP's name says so, else arm0, arm1, ..."""
     arms: dict[str, dict] = {}
-    for leaf in (j for j in range(1, model.njoints) if j not in has_child):
-        frames = [f for f in model.frames if f.parentJoint == leaf]
-        tcp = frames[-1].name
-        joints = arm_chain(model, tcp)
-        if len(joints) < MIN_ARM_JOINTS:
+    for chain in leaf_chains(model):
+        if chain.role != "arm":
             continue
+        tcp = chain.tcp
         side = next((s for s in ("left", "right") if re.search(rf"(^|_){s[0]}(_|$)|{s}", tcp.lower())), None)
         name = side if side and side not in arms else f"arm{len(arms)}"
-        arms[name] = {"joints": joints, "tcp": tcp}
+        arms[name] = {"joints": list(chain.joints), "tcp": tcp}
     return arms
+
+
+def no_arms_message(model: pin.Model) -> str:
+    """Why no arm was found, with the tree's leaf chains and how to name the arms."""
+    chains = leaf_chains(model)
+    long = [f"{c.tcp!r} ({len(c.joints)} joints, a {c.role})" for c in chains if c.role != "short"]
+    short = [c.tcp for c in chains if c.role == "short"]
+    wrists = list(dict.fromkeys(c.wrist for c in chains if c.wrist))
+    rows = long + ([f"{len(short)} chains of fewer than {MIN_ARM_JOINTS} joints (fingers, wheels, ...: "
+                    f"{', '.join(map(repr, short[:4]))}{', ...' if len(short) > 4 else ''})"] if short else [])
+    hint = f"; candidate TCPs at the bodies the short chains hang from: {wrists}" if wrists else ""
+    example = (wrists or [c.tcp for c in chains] or ["TCP_FRAME"])[0]
+    return (f"no arm found among the tree's leaf chains: {', '.join(rows) or 'none'}{hint}. Name each arm by "
+            f"its TCP frame: --arm NAME=TCP (e.g. --arm left={example}; in Python arms={{'left': {{'joints': "
+            f"arm_chain(model, {example!r}), 'tcp': {example!r}}}}}), or lock the grippers' and fingers' joints "
+            "(--lock 'gripper_*=0') so that the arms end at leaves; arms={} builds a skeleton without arms")
 
 
 def _segments(fits: Sequence[CapsuleFit]) -> list[Segment]:
     return [Segment(f.name, f.frame, tuple(float(x) for x in f.capsule.a), tuple(float(x) for x in f.capsule.b),
-                    float(f.capsule.radius), allow_point=bool(np.allclose(f.capsule.a, f.capsule.b)))
+                    float(f.capsule.radius), allow_point=_point(f.capsule))
             for f in fits]
+
+
+def _point(capsule) -> bool:
+    """Whether a fitted capsule is a sphere, as fitted or as written (its endpoints rounded to DIGITS
+    decimals may coincide: the written one is then a sphere, still enclosing, see _radius)."""
+    return bool(np.allclose(capsule.a, capsule.b)) or [toml_number(x) for x in capsule.a] == [
+        toml_number(x) for x in capsule.b]
+
+
+def _check_sizes(fits: Sequence[CapsuleFit]) -> None:
+    """Every fitted capsule's radius and length must be <= MAX_CAPSULE (m): a larger one comes from a
+    mesh in other units or a wrong scale, not from a robot."""
+    for f in fits:
+        for what, x in (("radius", f.capsule.radius), ("length", f.capsule.length)):
+            if not x <= MAX_CAPSULE:
+                raise ValueError(f"segment {f.name!r} (links {list(f.links)}, {f.source} shapes): capsule {what} "
+                                 f"{x:.3g} m is outside the accepted range [0, {MAX_CAPSULE:g}] m; check the links' "
+                                 "mesh scales and units (a mesh in mm needs scale=\"0.001 0.001 0.001\")")
+
+
+def _check_unique(model: pin.Model, frames: Sequence[str]) -> None:
+    """Every frame a spec would name must be the only frame of the model with that name."""
+    for name in dict.fromkeys(frames):
+        kinds = [str(f.type).rsplit(".", 1)[-1] for f in model.frames if f.name == name]
+        if len(kinds) > 1:
+            raise ValueError(f"frame {name!r}: {len(kinds)} frames of the model have this name ({', '.join(kinds)}), "
+                             "and a spec names frames; rename the URDF's joint or link so that the names differ")
+
+
+def _no_pairs_message(model: pin.Model, fits: Sequence[CapsuleFit], exclusions: Sequence[Exclusion]) -> str:
+    """Why the skeleton has no pair, with the bodies that got no capsule and the way to accept it."""
+    fitted = {link for f in fits for link in f.links}
+    bare = [model.names[j] for j in range(1, model.njoints)
+            if not any(f.parentJoint == j and f.type == pin.FrameType.BODY and f.name in fitted for f in model.frames)]
+    counts = ", ".join(f"{sum(e.reason == r for e in exclusions)} {r}" for r in REASONS)
+    return (f"the skeleton has no pair to check: {len(fits)} segments {[f.name for f in fits]}, every pair excluded "
+            f"({counts}), so nothing is protected" + (f"; the bodies of joints {bare} have no collision or visual "
+                                                      "shape and get no capsule" if bare else "")
+            + ". Give those links shapes, lower d_start or draw more samples; pass allow_no_pairs=True "
+            "(--allow-no-pairs) to accept a skeleton without pairs")
 
 
 def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] = (),
@@ -126,7 +246,8 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
                        arms: Mapping[str, Mapping] | None = None,
                        targets: Mapping[str, Sequence[float]] | None = None, d_start: float = 0.10,
                        samples: int = 2000, seed: int = 0, margin: float = 0.02, name: str | None = None,
-                       merge_below: float = 0.03, split_above: float = 2.5) -> GeneratedSkeleton:
+                       merge_below: float = 0.03, split_above: float = 2.5,
+                       allow_no_pairs: bool = False) -> GeneratedSkeleton:
     """Build a skeleton spec for a URDF (module docstring).
 
     Args:
@@ -134,7 +255,9 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
         package_dirs: folders where its package:// URIs are resolved (its ancestor folders are tried too).
         lock: {joint or glob pattern: value} joints removed from the model (fingers, legs, wheels).
         base: "fixed", "planar" (a mobile base) or "free".
-        arms: {arm: {"joints": [...], "tcp": frame}}; None guesses them (:func:`detect_arms`).
+        arms: {arm: {"joints": [...], "tcp": frame}}; None guesses them (:func:`detect_arms`: legs and
+            heads are not arms), and finding none is an error that lists the tree's leaf chains; {} is
+            a skeleton without arms.
         targets: {TCP frame: world position (m)} for the neutral posture; None: the joints' midpoints.
         d_start: the avoidance distance (m): pairs never closer than it are excluded.
         samples: random configurations for the collision matrix.
@@ -142,6 +265,12 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
         margin: the clearance (m) the neutral posture keeps between the pairs it can move apart.
         name: the robot's name (default: the URDF file's stem).
         merge_below, split_above: see :func:`wbc.model.fit.fit_capsules`.
+        allow_no_pairs: accept a skeleton whose pairs are all excluded (it protects nothing); else
+            that is an error naming the bodies without shapes.
+
+    Raises:
+        ValueError: for a bad argument, a URDF or mesh that cannot be read (naming the file and the
+            link), a capsule larger than MAX_CAPSULE, no arm found, or no pair left.
     """
     d_start = positive("d_start", d_start)
     samples = integer("samples", samples, minimum=1)
@@ -151,6 +280,8 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     check_targets(targets)
     if name is not None:
         string("name", name)
+    if not isinstance(allow_no_pairs, bool):
+        raise ValueError(f"allow_no_pairs must be True or False, got {allow_no_pairs!r}")
     source = source_of(urdf, package_dirs, lock, base)
     name = source.path.stem if name is None else name
     model, mimic, offset = build(source)
@@ -159,8 +290,13 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     fits = fit_capsules(model, collision, visual, merge_below=merge_below, split_above=split_above)
     if not fits:
         raise ValueError(f"urdf {str(source.path)!r}: no link has a collision or visual shape to fit capsules to")
+    _check_sizes(fits)
     segments = _segments(fits)
-    arms = detect_arms(model) if arms is None else arms
+    if arms is None:
+        arms = detect_arms(model)
+        if not arms:
+            raise ValueError(f"urdf {str(source.path)!r}: {no_arms_message(model)}")
+    _check_unique(model, [f.frame for f in fits] + [a["tcp"] for a in arms.values()])
     unbounded = _continuous(model)
     bare = Robot(model, segments, pairs=[], coupling=mimic, coupling_offset=offset, arms=arms, name=name,
                  source=source)
@@ -169,6 +305,8 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     neutral = find_neutral(bare, segments, candidates, targets=targets, margin=margin)
     at_neutral = pair_clearance(bare, segments, sampled.names, neutral.q)
     pairs, exclusions = collision_matrix(sampled, at_neutral, d_start)
+    if not pairs and not allow_no_pairs:
+        raise ValueError(f"urdf {str(source.path)!r}: {_no_pairs_message(model, fits, exclusions)}")
     excluded = [(e.a, e.b) for e in exclusions if e.reason != "adjacent"]
     robot = Robot(model, segments, exclude=excluded, coupling=mimic, coupling_offset=offset, arms=arms,
                   neutral=neutral.values, name=name, source=source, d_start=d_start)
@@ -245,7 +383,7 @@ def spec_text(gen: GeneratedSkeleton, spec_path: str | Path | None = None, name:
         lines.append(f"a = {_vec(c.a)}")
         lines.append(f"b = {_vec(c.b)}")
         lines.append(f"radius = {_radius(c.radius)}")
-        if np.allclose(c.a, c.b):
+        if _point(c):
             lines.append("allow_point = true")
     return "\n".join(lines) + "\n"
 

@@ -29,6 +29,7 @@ from wbc.checks import check_model, finite
 
 BASES = ("fixed", "planar", "free")  #: how the URDF's root link is attached to the world
 GEOMETRY_KINDS = ("visual", "collision")
+MIN_SCALE, MAX_SCALE = 1e-6, 1e3  #: the accepted magnitudes of a mesh's scale factors
 
 
 @dataclass(frozen=True)
@@ -240,13 +241,40 @@ def geometry(model: pin.Model, urdf: str | Path, kind: str = "visual",
     try:
         return pin.buildGeomFromUrdf(model, str(urdf), gtype, package_dirs=[str(d) for d in dirs])
     except (RuntimeError, ValueError, OSError) as exc:
-        raise ValueError(f"urdf {str(urdf)!r}: its {kind} shapes cannot be loaded ({exc}); list the folders that "
-                         "hold the packages its package:// URIs name in package_dirs") from None
+        raise ValueError(_unreadable(urdf, kind, str(exc))) from None
+
+
+def _unreadable(urdf, kind: str, error: str) -> str:
+    """One line for pinocchio's error loading the URDF's shapes: the mesh file and its link when the
+    error names a file (coal's "Could not load resource <path>"), with the loader's reason."""
+    lines = [line.strip() for line in error.splitlines() if line.strip()]
+    found = next((k for k, line in enumerate(lines) if "Could not load resource" in line), None)
+    if found is None:
+        return (f"urdf {str(urdf)!r}: its {kind} shapes cannot be loaded ({' '.join(lines)}); list the folders "
+                "that hold the packages its package:// URIs name in package_dirs")
+    path = lines[found].split("Could not load resource", 1)[1].strip()
+    reason = lines[found + 1] if found + 1 < len(lines) and not lines[found + 1].startswith("Hint") else "unreadable"
+    links = [(link, mesh) for link, mesh in _meshes(urdf, kind) if Path(mesh.split("://")[-1]).name == Path(path).name]
+    where = f"link {links[0][0]!r}: its {kind} mesh {links[0][1]!r}" if links else f"a {kind} mesh"
+    return (f"urdf {str(urdf)!r}: {where} cannot be read from {path!r} ({reason.rstrip('.')}); fix or replace the "
+            "file, or list the folders that hold the packages its package:// URIs name in package_dirs")
+
+
+def _meshes(urdf, kind: str) -> list[tuple[str, str]]:
+    """(link, mesh filename) of every mesh of the kind in the URDF; [] if it does not parse."""
+    try:
+        root = ET.parse(str(urdf)).getroot()
+    except (ET.ParseError, OSError):
+        return []
+    return [(str(link.get("name")), str(mesh.get("filename")))
+            for link in root.iter("link") for shape in link.findall(kind) for mesh in shape.iter("mesh")]
 
 
 def _check_links(model: pin.Model, urdf, kind: str) -> None:
     """Every link of the URDF with shapes of the kind must be a frame of the model (a model built
-    from another URDF has other links); a URDF that does not parse is left to pinocchio."""
+    from another URDF has other links), and every mesh scale 3 numbers with magnitudes in
+    [MIN_SCALE, MAX_SCALE] (urdfdom drops a shape whose scale does not parse, without an error);
+    a URDF that does not parse is left to pinocchio."""
     try:
         root = ET.parse(str(urdf)).getroot()
     except (ET.ParseError, OSError):
@@ -256,6 +284,18 @@ def _check_links(model: pin.Model, urdf, kind: str) -> None:
     if missing:
         raise ValueError(f"model does not match urdf {str(urdf)!r}: its links {missing} with {kind} shapes are not "
                          "frames of the model; pass the model built from this URDF (load_urdf)")
+    for link in root.iter("link"):
+        for mesh in (m for shape in link.findall(kind) for m in shape.iter("mesh")):
+            text = mesh.get("scale", "1 1 1")
+            try:
+                scale = [abs(float(x)) for x in text.split()]
+            except ValueError:
+                scale = []
+            if len(scale) != 3 or not all(MIN_SCALE <= x <= MAX_SCALE for x in scale):
+                raise ValueError(f"urdf {str(urdf)!r}: link {link.get('name')!r}: its {kind} mesh "
+                                 f"{mesh.get('filename')!r} has scale {text!r}; a scale is 3 numbers whose "
+                                 f"magnitudes are in [{MIN_SCALE:g}, {MAX_SCALE:g}] (a mesh in mm: \"0.001 0.001 "
+                                 "0.001\")")
 
 
 def load_urdf(urdf: str | Path, package_dirs: Sequence[str | Path] = (), lock: Mapping[str, float] | None = None,

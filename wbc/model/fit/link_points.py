@@ -15,6 +15,7 @@ import pinocchio as pin
 from scipy.spatial import ConvexHull
 
 from wbc.model.fit.capsule import _fibonacci, _hull_vertices, _vector
+from wbc.model.urdf import MAX_SCALE, MIN_SCALE
 
 CIRCLE_SIDES = 32  # sides of the polygons circumscribing the circles of cylinders and cones
 BALL_POINTS = 100  # points of the polyhedron circumscribing a sphere
@@ -123,10 +124,20 @@ def _geometry_units(model: pin.Model, geometry: pin.GeometryModel, what: str, li
                              f"{model.names[frame.parentJoint]!r}, its parentJoint is {model.names[go.parentJoint]!r}")
         if links is not None and frame.name not in links:
             continue
+        where = f"{what}: geometry object {go.name!r} of link {frame.name!r}" + (
+            f" (mesh {go.meshPath!r})" if isinstance(go.geometry, coal.BVHModelBase | coal.ConvexBase) else "")
         try:
             raw = shape_points(go.geometry)
         except ValueError as exc:
-            raise ValueError(f"{what}: geometry object {go.name!r}: {exc}") from None
+            raise ValueError(f"{where}: {exc}") from None
+        bad = int((~np.isfinite(raw).all(axis=1)).sum())
+        if bad:
+            raise ValueError(f"{where}: {bad} of its {len(raw)} vertices are not finite (NaN or inf); repair or "
+                             "re-export the mesh")
+        scale = np.abs(np.asarray(go.meshScale, dtype=float))
+        if not np.all((scale >= MIN_SCALE) & (scale <= MAX_SCALE)):
+            raise ValueError(f"{where}: mesh scale {np.asarray(go.meshScale).tolist()} is outside the accepted "
+                             f"range: each factor's magnitude in [{MIN_SCALE:g}, {MAX_SCALE:g}]")
         to_body = model.frames[_body_frame(model, go.parentJoint)].placement.inverse() * go.placement
         raw = _act(to_body, raw)
         units.setdefault(go.parentJoint, []).append(_Unit((frame.name,), frozenset([what]), _hull_vertices(raw), raw))
