@@ -12,7 +12,7 @@ from wbc.collision.pairs import PairEvaluator
 from wbc.geometry import closest_points
 from wbc.model.urdf import example_robot_data
 from wbc.sim import report
-from wbc.sim.scenarios import D_START, DRAG_PAST, arm_drag, arm_pairs, arm_segments
+from wbc.sim.scenarios import D_START, DRAG_PAST, arm_drag, arm_pairs, arm_segments, push_stack
 
 ARMS = {side: {"joints": [f"{side}_arm_{k}" for k in range(1, 8)], "tcp": f"{side}_tcp"} for side in ("left", "right")}
 
@@ -228,3 +228,26 @@ def test_fig6_of_a_run_where_nothing_came_near(justin):
     ax = report.fig6a(log, justin, 0.01).axes[0]
     assert [line.get_label() for line in ax.lines] == ["d_start"]
     assert "no pair came within d_start = 0.01 m" in ax.texts[0].get_text()
+
+
+def test_the_push_helpers_name_their_arguments(justin):
+    with pytest.raises(ValueError, match=r"arm must be one of \('left', 'right'\), got 'middle'"):
+        arm_segments(justin, "middle")
+    with pytest.raises(ValueError, match=r"other must be one of \('left', 'right'\), got 'middle'"):
+        arm_pairs(justin, "right", "middle")
+    with pytest.raises(ValueError, match=r"pushed must be one of \('left', 'right'\), got 'middle'"):
+        push_stack(justin, "sum", "middle")
+    cross = arm_pairs(justin, "right", "left")
+    names = [tuple(sorted((p.a, p.b))) for p, c in zip(justin.skeleton.pairs, cross, strict=True) if c]
+    assert len(names) == 9 and all(a.startswith("left") and b.startswith("right") for a, b in names)
+    torso = arm_pairs(justin, "right") & ~cross  # the right arm to the torso (the chest is its upper arm's neighbour)
+    assert [(p.a, p.b) for p, c in zip(justin.skeleton.pairs, torso, strict=True) if c] == [
+        ("abdomen", "right_upper"), ("abdomen", "right_fore"), ("abdomen", "right_hand"), ("chest", "right_fore"),
+        ("chest", "right_hand")]
+
+
+def test_fig6_needs_the_clearance(justin):
+    log = wbc.Simulator(justin, wbc.scenarios.justin_stack(justin)).run(0.01, record=("q",))
+    with pytest.raises(ValueError, match=r"the log has no clearance: run the simulation with record including "
+                                         r"'clearance'"):
+        report.near_pairs(log, justin, D_START)

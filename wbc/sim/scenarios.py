@@ -319,6 +319,8 @@ def arm_pairs(robot: Robot, arm: str, other: str | None = None) -> np.ndarray:
     that arm ``other`` moves (None: any segment arm does not move, the other arms', the torso's and
     external capsules)."""
     own = arm_segments(robot, arm)
+    if other is not None:
+        choice("other", other, tuple(robot.arms))
     rest = ~own if other is None else arm_segments(robot, other) & ~own
     i, k = robot.skeleton.pair_index.T
     return (own[i] & rest[k]) | (own[k] & rest[i])
