@@ -144,6 +144,26 @@ def test_tau_ext_glitch_is_held_in_qp_mode(justin, tasks):
     assert ctrl.diagnostics.implausible == ()
 
 
+def test_a_lasting_implausible_entry_is_taken_after_max_held_ticks(justin, tasks):
+    """A speed beyond the bound that lasts is no glitch (a loop gone unstable): held for
+    max_held_ticks ticks in a row, then taken as measured, flagged and counted every tick."""
+    ctrl = wbc.Controller(justin, tasks, plausibility=Plausibility(max_held_ticks=3))
+    i = justin.joint_index("right_arm_7")
+    fast = np.zeros(justin.nv)
+    fast[i] = 5.0 * justin.speed_limit[i]
+    ctrl.reset()
+    seen = []
+    for k in range(5):
+        ctrl.compute(justin.neutral(), fast, k * 1e-3)
+        seen.append(ctrl.state.v[i])
+    assert seen == [0.0, 0.0, 0.0, fast[i], fast[i]]
+    assert "for more than 3 ticks in a row: taken as measured" in ctrl.diagnostics.fallback
+    assert ctrl.diagnostics.implausible == ("v",) and ctrl.implausible_count["v"] == 5
+    ctrl.compute(justin.neutral(), np.zeros(justin.nv), 5e-3)  # plausible again: the run restarts
+    ctrl.compute(justin.neutral(), fast, 6e-3)
+    assert ctrl.state.v[i] == 0.0
+
+
 def test_wrong_shapes_still_raise_naming_the_argument(justin, tasks):
     ctrl = wbc.Controller(justin, tasks)
     with pytest.raises(ValueError, match=r"v must have shape \(17,\)"):
@@ -172,6 +192,8 @@ def test_counts_and_held_samples_restart_with_reset(justin, tasks):
     ({"v_ratio": "3"}, r"v_ratio must be a number >= 1"),
     ({"tau_ext_ratio": True}, r"tau_ext_ratio must be a number >= 1"),
     ({"tau_ext_ratio": [3.0, 3.0]}, r"tau_ext_ratio must be a single number >= 1"),
+    ({"max_held_ticks": -1}, r"max_held_ticks must be an integer >= 0"),
+    ({"max_held_ticks": 2.5}, r"max_held_ticks must be an integer >= 0"),
 ])
 def test_thresholds_are_validated(kwargs, match):
     with pytest.raises(ValueError, match=match):

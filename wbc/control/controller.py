@@ -85,8 +85,9 @@ class Controller:
         plausibility: the bounds of a plausible sample of q, v and tau_ext
             (:class:`wbc.control.plausibility.Plausibility`; None: its defaults, q within the limits
             +- max(0.2, 10 % of the range), |v| within 3x the speed limits, |tau_ext| within 3x the
-            effort limits). An implausible entry is held (:mod:`wbc.control.plausibility`), named in
-            ``diagnostics.implausible`` and the fallback, and counted in ``ctrl.implausible_count``.
+            effort limits). An implausible entry is held (:mod:`wbc.control.plausibility`; for at
+            most 2 ticks in a row, then taken as measured), named in ``diagnostics.implausible``
+            and the fallback, and counted in ``ctrl.implausible_count``.
 
     Building the controller calls every task once, on the State at the neutral posture, so that
     no tick compiles. ``compute(q, v, t)`` returns tau (nv,) and keeps the tick's :class:`Diagnostics` in
@@ -215,11 +216,12 @@ class Controller:
         self._plausibility = value
         self._held_q = Held("q", *q_bounds(r.lower, r.upper, value), r.neutral(),
                             f"beyond the joint limits by more than max({value.q_margin:g}, "
-                            f"{value.q_margin_fraction:g} x range)")
+                            f"{value.q_margin_fraction:g} x range)", value.max_held_ticks)
         self._held_v = Held("v", *symmetric(r.speed_limit, value.v_ratio), np.zeros(r.nv),
-                            f"beyond {value.v_ratio:g}x the speed limits")
+                            f"beyond {value.v_ratio:g}x the speed limits", value.max_held_ticks)
         self._held_tau_ext = Held("tau_ext", *symmetric(r.torque_limit, value.tau_ext_ratio),
-                                  np.zeros(r.nv), f"beyond {value.tau_ext_ratio:g}x the effort limits")
+                                  np.zeros(r.nv), f"beyond {value.tau_ext_ratio:g}x the effort limits",
+                                  value.max_held_ticks)
         self._held = (self._held_q, self._held_v, self._held_tau_ext)
         compile_hold()
 

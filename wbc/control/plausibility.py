@@ -6,7 +6,10 @@ integrated over the delay, would steer the torque for hundreds of ticks. Each sa
 tau_ext is checked entry by entry against :class:`Plausibility`'s bounds; an implausible entry is
 HELD: the quantity's last plausible value of that entry is used instead (at the first tick of a
 run: the neutral posture, zero velocity, zero external torque), so the velocity filter and the
-prediction over the delay never see the glitch. The controller flags and counts it.
+prediction over the delay never see the glitch. The controller flags and counts it. An entry that
+stays implausible for more than ``max_held_ticks`` ticks in a row is no glitch: it is then TAKEN
+as measured (flagged and counted too), so that a real motion beyond the bounds (a loop gone
+unstable) is not hidden from the controller for ever.
 """
 
 from __future__ import annotations
@@ -16,12 +19,14 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from wbc.checks import numbers
+from wbc.checks import integer, numbers
 
 Q_MARGIN = 0.2  #: rad or m: q may lie this far beyond a joint's limits ...
 Q_MARGIN_FRACTION = 0.1  #: ... or this fraction of its range, whichever is larger
 V_RATIO = 3.0  #: |v| may reach this multiple of each joint's speed limit
 TAU_EXT_RATIO = 3.0  #: |tau_ext| may reach this multiple of each joint's effort limit
+MAX_HELD_TICKS = 2  #: an entry is held for at most this many ticks in a row, then taken as measured
+HELD, TAKEN = 1, 2  #: the codes of :attr:`Held.bad`: held this tick; implausible but taken (held too long)
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,14 +39,18 @@ class Plausibility:
         q_margin_fraction: see q_margin; >= 0.
         v_ratio: |v_i| may reach v_ratio x joint i's speed limit; >= 1.
         tau_ext_ratio: |tau_ext_i| may reach tau_ext_ratio x joint i's effort limit; >= 1.
+        max_held_ticks: an implausible entry is held for at most this many ticks in a row, then
+            taken as measured (an integer >= 0; 0 flags and counts without holding).
     """
 
     q_margin: float = Q_MARGIN
     q_margin_fraction: float = Q_MARGIN_FRACTION
     v_ratio: float = V_RATIO
     tau_ext_ratio: float = TAU_EXT_RATIO
+    max_held_ticks: int = MAX_HELD_TICKS
 
     def __post_init__(self):
+        integer("max_held_ticks", self.max_held_ticks)
         for name, low in (("q_margin", 0.0), ("q_margin_fraction", 0.0), ("v_ratio", 1.0), ("tau_ext_ratio", 1.0)):
             value = getattr(self, name)
             arr = numbers(name, value, f"a number >= {low:g} or inf")
@@ -51,10 +60,12 @@ class Plausibility:
 
 
 @numba.njit(cache=True)
-def hold(x, lower, upper, last, bad):  # pragma: no cover - compiled
+def hold(x, lower, upper, last, bad, run, max_run):  # pragma: no cover - compiled
     """The check of one sample x (n,): -1 (nothing written) if x's shape is not (n,) or an entry is
-    not finite; else the number of entries outside [lower, upper], bad[i] set for those, and
-    last[i] = x[i] for the others (the held sample is ``last``)."""
+    not finite; else the number of entries outside [lower, upper]. Such an entry is held (bad[i] =
+    HELD, last[i] kept) while run[i], its implausible ticks in a row, is at most max_run, and taken
+    after that (bad[i] = TAKEN); every other entry is taken (last[i] = x[i]; bad[i], run[i] = 0).
+    The sample to use is ``last``."""
     n = last.shape[0]
     if x.shape[0] != n:
         return -1
@@ -65,10 +76,16 @@ def hold(x, lower, upper, last, bad):  # pragma: no cover - compiled
     for i in range(n):
         if lower[i] <= x[i] <= upper[i]:
             last[i] = x[i]
-            bad[i] = False
+            bad[i] = 0
+            run[i] = 0
         else:
-            bad[i] = True
             count += 1
+            run[i] += 1
+            if run[i] > max_run:
+                last[i] = x[i]
+                bad[i] = 2
+            else:
+                bad[i] = 1
     return count
 
 
@@ -80,19 +97,23 @@ class Held:
         lower, upper: (n,) the plausible range of each entry.
         first: (n,) the value held before any plausible sample (neutral posture, zeros).
         what: the rule the bounds express, for the fallback text.
+        max_held_ticks: the most ticks in a row an entry is held (:class:`Plausibility`).
     """
 
-    def __init__(self, name: str, lower: np.ndarray, upper: np.ndarray, first: np.ndarray, what: str):
+    def __init__(self, name: str, lower: np.ndarray, upper: np.ndarray, first: np.ndarray, what: str,
+                 max_held_ticks: int = MAX_HELD_TICKS):
         self.name, self.what = name, what
         self.lower, self.upper = np.array(lower, dtype=float), np.array(upper, dtype=float)
         self.first = np.array(first, dtype=float)
-        self.last = self.first.copy()  #: the held sample: this tick's plausible entries, the older ones elsewhere
-        self.bad = np.zeros(self.last.shape, dtype=np.bool_)  #: the entries held at the last check
-        self.count = 0  #: checks that held an entry since the last reset
+        self.last = self.first.copy()  #: the sample to use: this tick's plausible entries, held ones elsewhere
+        self.bad = np.zeros(self.last.shape, dtype=np.int64)  #: per entry at the last check: 0, HELD or TAKEN
+        self.run = np.zeros(self.last.shape, dtype=np.int64)  #: per entry: implausible ticks in a row
+        self.max_run = max_held_ticks
+        self.count = 0  #: checks that found an implausible entry since the last reset
 
     def check(self, x: np.ndarray) -> int:
         """:func:`hold` on x, a float64 contiguous array (numba raises TypeError for others)."""
-        k = hold(x, self.lower, self.upper, self.last, self.bad)
+        k = hold(x, self.lower, self.upper, self.last, self.bad, self.run, self.max_run)
         if k > 0:
             self.count += 1
         return k
@@ -100,13 +121,21 @@ class Held:
     def reset(self) -> None:
         """A new run: hold the first value again until a plausible sample comes; the count restarts."""
         self.last[:] = self.first
-        self.bad[:] = False
+        self.bad[:] = 0
+        self.run[:] = 0
         self.count = 0
 
     def describe(self, names: list[str]) -> str:
         """The fallback text of the last check that held entries (names: one per entry)."""
-        held = [names[i] for i in np.flatnonzero(self.bad)]
-        return f"{self.name} implausible at {held} ({self.what}): the last plausible sample held"
+        held = [names[i] for i in np.flatnonzero(self.bad == HELD)]
+        taken = [names[i] for i in np.flatnonzero(self.bad == TAKEN)]
+        out = []
+        if held:
+            out.append(f"{self.name} implausible at {held} ({self.what}): the last plausible sample held")
+        if taken:
+            out.append(f"{self.name} implausible at {taken} ({self.what}) for more than {self.max_run} ticks in a "
+                       "row: taken as measured")
+        return "; ".join(out)
 
 
 def q_bounds(lower: np.ndarray, upper: np.ndarray, p: Plausibility) -> tuple[np.ndarray, np.ndarray]:
@@ -129,6 +158,6 @@ def symmetric(limit: np.ndarray, ratio: float) -> tuple[np.ndarray, np.ndarray]:
 def compile_hold() -> None:
     """Compile :func:`hold` (or load it from numba's cache) for float64 arrays, then refuse other
     types with TypeError, so that the caller converts them (as :meth:`wbc.state.State.update` does)."""
-    x = np.zeros(1)
-    hold(x, x, x, x.copy(), np.zeros(1, dtype=np.bool_))
+    x, i = np.zeros(1), np.zeros(1, dtype=np.int64)
+    hold(x, x, x, x.copy(), i, i.copy(), 0)
     hold.disable_compile()
