@@ -52,7 +52,7 @@ from wbc.collision.config import PairConfig
 from wbc.kinematic.active_set import ActiveSetGuess
 from wbc.kinematic.avoidance import SkeletonDamper, SkeletonRepulsion
 from wbc.kinematic.constraints import DamperRows
-from wbc.kinematic.kernels import accumulate
+from wbc.kinematic.kernels import accumulate, all_finite
 from wbc.kinematic.limits import VelocityLimits
 from wbc.kinematic.state import KinematicState
 from wbc.kinematic.tasks import KinematicTask
@@ -239,24 +239,13 @@ class KinematicController:
         st.update(q)
         dt = self.dt
         H, g = self._H, self._g
-        H[:] = self._H0
-        g[:] = 0.0
-        d.fallback, d.slacks, d.iterations, d.clipped, d.task_scale = None, _NO_SLACK, 0, 0, 1.0
-        weight = 1.0
-        for t in self.tasks:
-            weight = max(weight, float(t.weights.max(initial=0.0)))
-        v_max, bound = self.limits.v_max, 0.0 if self.task_rate_bound is None else self.task_rate_bound
-        for t in self.tasks:
-            A, e = t.residual(st)
-            clipped = accumulate(H, g, A, e, t.weights, t.gain / dt, 1.0 / weight, v_max, bound)
-            if clipped < 0:
-                self._fall_back(f"task {t.name!r}: residual not finite, dropped this tick")
-            else:
-                d.clipped += clipped
+        d.fallback, d.slacks, d.iterations, d.task_scale = None, _NO_SLACK, 0, 1.0
+        if not self._normal_equations(st, 1.0):  # a weight above 1: normalised by the largest
+            self._normal_equations(st, 1.0 / max(float(t.weights.max(initial=0.0)) for t in self.tasks))
         lb, ub = self.limits.bounds(st.q, dt)
         np.negative(g, out=self._b)
         v_ls = self._v_ls
-        if not solve_spd(H, self._b, self._L, v_ls) or not np.isfinite(v_ls).all():
+        if not solve_spd(H, self._b, self._L, v_ls) or not all_finite(v_ls):
             H[:] = self._H0  # damping > 0 keeps H positive definite: only overflowing tasks get here
             g[:] = 0.0
             v_ls[:] = 0.0
@@ -273,7 +262,7 @@ class KinematicController:
                 d.scaled += d.task_scale < 1.0
         else:
             v = self._solve(st, H, g, lb, ub, v_ls)
-        if not np.isfinite(v).all():
+        if not all_finite(v):
             v = np.clip(np.zeros(self.robot.nv), lb, ub)
             self._fall_back("velocity not finite: zero velocity, clipped to the limits")
         d.fallbacks += d.fallback is not None
@@ -281,6 +270,27 @@ class KinematicController:
         d.min_clearance = float(st.pairs.clearance[st.min_pair]) if st.min_pair >= 0 else np.inf
         self.v[:] = v
         return v.copy()
+
+    def _normal_equations(self, st, inv_weight: float) -> bool:
+        """H, g of the tasks at this state, their weights times inv_weight (module docstring);
+        False (H, g incomplete) if a weight times inv_weight is above 1."""
+        d, dt, H, g = self.diagnostics, self.dt, self._H, self._g
+        H[:] = self._H0
+        g[:] = 0.0
+        d.clipped, dropped = 0, []
+        v_max, bound = self.limits.v_max, 0.0 if self.task_rate_bound is None else self.task_rate_bound
+        for t in self.tasks:
+            A, e = t.residual(st)
+            clipped = accumulate(H, g, A, e, t.weights, t.gain / dt, inv_weight, v_max, bound)
+            if clipped == -2:
+                return False
+            if clipped == -1:
+                dropped.append(t.name)
+            else:
+                d.clipped += clipped
+        for name in dropped:
+            self._fall_back(f"task {name!r}: residual not finite, dropped this tick")
+        return True
 
     def _fall_back(self, why: str) -> None:
         """Record a fallback of this tick (several are joined by "; ")."""

@@ -51,11 +51,14 @@ def accumulate(H, g, A, e, w, scale, inv_weight, v_max, bound):  # pragma: no co
     min |A v - r|^2_w' (A (m, n), e and w (m,), H (n, n), g (n,)), with w' = w inv_weight and the
     asked rates r = scale e, each clipped to +-bound sum_j |A[r, j]| v_max[j] (the fastest row r
     can move with v in the box |v| <= v_max, times bound; bound <= 0: no clipping). Returns the
-    number of rows clipped, or -1 (nothing accumulated) if a weighted row of A or e is not finite."""
+    number of rows clipped; nothing accumulated: -1 if a weighted row of A or e is not finite, -2
+    if a weight w' is above 1 (+ 1e-9: the caller normalises by the largest weight)."""
     m, n = A.shape
     for r in range(m):
         if w[r] == 0.0:
             continue
+        if w[r] * inv_weight > 1.0 + 1e-9:
+            return -2
         if not np.isfinite(e[r]):
             return -1
         for i in range(n):
@@ -184,5 +187,15 @@ def _holds(v, clearance, grad, rate, active, dt, d_s):  # pragma: no cover - com
         for j in range(v.shape[0]):
             c += dt * grad[p, j] * v[j]
         if c < min(d_s, clearance[p]):
+            return False
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def all_finite(x):  # pragma: no cover - compiled
+    """Whether every entry of x (n,) is finite (a compiled loop: numpy's isfinite().all() costs
+    about 3 us per call here)."""
+    for i in range(x.shape[0]):
+        if not np.isfinite(x[i]):
             return False
     return True
