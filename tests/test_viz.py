@@ -1,10 +1,9 @@
 """The meshcat scene: objects, per-frame updates (colours by clearance, points and arrows of active
-pairs), the HTML replay, the live viewer on 127.0.0.1, and the command line."""
+pairs), the HTML replay, the live viewer and its server on 127.0.0.1 (stopped with its program)."""
 
 import base64
-import os
 import re
-import socket
+import signal
 import subprocess
 import sys
 import time
@@ -15,9 +14,10 @@ from urllib.parse import urlparse
 import numpy as np
 import pytest
 import umsgpack
+from sockets import HAS_PROC_NET, gone, listening, ports_free, tcp_listeners
 
 import wbc
-from wbc import cli, viz
+from wbc import viz
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -87,50 +87,17 @@ def test_replay_html_is_self_contained(justin, short_log, tmp_path):
     assert any(p.startswith("/targets/impedance_left_tcp") for p in paths)
 
 
-def tcp_listeners() -> dict[int, tuple[str, int]]:
-    """{socket inode: (address, port)} of every TCP socket in LISTEN state, IPv4 and IPv6, read
-    from /proc/net/tcp and /proc/net/tcp6 (addresses are 32-bit words in host byte order)."""
-    out = {}
-    for name, family in (("tcp", socket.AF_INET), ("tcp6", socket.AF_INET6)):
-        table = Path("/proc/net") / name
-        if not table.exists():
-            continue
-        for line in table.read_text().splitlines()[1:]:
-            fields = line.split()
-            if fields[3] != "0A":  # TCP_LISTEN
-                continue
-            address, port = fields[1].split(":")
-            raw = bytes.fromhex(address)
-            raw = b"".join(raw[i:i + 4][::-1] for i in range(0, len(raw), 4))
-            out[int(fields[9])] = (socket.inet_ntop(family, raw), int(port, 16))
-    return out
-
-
-def socket_inodes(pid: int) -> set[int]:
-    """Inodes of the sockets a process holds open (its threads share them)."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            target = os.readlink(fd)
-        except OSError:
-            continue
-        if target.startswith("socket:["):
-            inodes.add(int(target[8:-1]))
-    return inodes
-
-
-@pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="reads the listening sockets from Linux's /proc")
+@pytest.mark.skipif(not HAS_PROC_NET, reason="reads the listening sockets from Linux's /proc")
 def test_live_viewer_server_listens_on_127_0_0_1_only_and_stops(justin):
     with viz.LiveViewer(justin, rate=50.0) as viewer:
         proc = viewer.server_proc
         assert proc is not None and proc.poll() is None
         assert viewer.url.startswith("http://127.0.0.1:") and viewer.zmq_url.startswith("tcp://127.0.0.1:")
         web, zmq_port = urlparse(viewer.url).port, int(viewer.zmq_url.rsplit(":", 1)[1])
-        listeners = tcp_listeners()
-        own = [listeners[i] for i in socket_inodes(proc.pid) if i in listeners]
+        own = listening(proc.pid)
         assert sorted(port for _, port in own) == sorted([web, zmq_port])  # the web and zmq ports, nothing else
         assert {address for address, _ in own} == {"127.0.0.1"}  # no 0.0.0.0, no ::
-        assert {address for address, port in listeners.values() if port in (web, zmq_port)} == {"127.0.0.1"}
+        assert {address for address, port in tcp_listeners().values() if port in (web, zmq_port)} == {"127.0.0.1"}
         with urllib.request.urlopen(viewer.url, timeout=30) as page:  # and it serves the viewer there
             assert page.status == 200 and b"meshcat" in page.read().lower()
         q = close_configuration(justin)
@@ -166,27 +133,39 @@ def test_simulator_feeds_a_viewer_without_waiting_for_it(justin):
     assert rec.n == 50
 
 
-def test_cli_sim_writes_replay_and_plots(tmp_path, capsys):
-    assert cli.main(["sim", "experiment2", "--duration", "1.0", "--html", str(tmp_path / "e.html"),
-                     "--plot", str(tmp_path / "e.png")]) == 0
-    out = capsys.readouterr().out
-    assert "capsules touched: no" in out and (tmp_path / "e.html").stat().st_size > 100_000
-    assert (tmp_path / "e_fig6a_distances.png").exists() and (tmp_path / "e_fig6b_torques.png").exists()
+SERVER_SCRIPT = """
+import signal, sys
+from wbc import viz
+
+if sys.argv[1] == "own":
+    def own(signum, frame):
+        print("own handler", flush=True)
+        sys.exit(3)
+    signal.signal(signal.SIGTERM, own)
+proc, zmq_url, web_url = viz.start_server()
+print(proc.pid, zmq_url, web_url, flush=True)
+signal.pause()
+"""
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["sim", "experiment3"], "invalid choice: 'experiment3' (choose from 'experiment1', 'experiment2'"),
-    (["sim", "experiment1", "--mode", "lqr"], "invalid choice: 'lqr' (choose from 'sum', 'qp')"),
-    (["view", "nao"], "robot 'nao' is neither a shipped robot"),
-    (["sim", "experiment1", "--duration", "-2"], "must be > 0"),
-])
-def test_cli_errors_list_the_valid_values(argv, message, capsys):
-    with pytest.raises(SystemExit) as exit_:
-        cli.main(argv)
-    assert message in capsys.readouterr().err + str(exit_.value.code)
-
-
-def test_cli_view_prints_its_url():
-    out = subprocess.run([sys.executable, "-m", "wbc.cli", "view", "justin", "--seconds", "1"], capture_output=True,
-                         text=True, timeout=60, check=True).stdout
-    assert "meshcat viewer: http://127.0.0.1:" in out
+@pytest.mark.skipif(not HAS_PROC_NET, reason="reads the listening sockets from Linux's /proc")
+@pytest.mark.parametrize("handler", ["default", "own"])
+def test_a_server_stops_when_its_program_gets_sigterm(handler):
+    # a program that started a server and is terminated: the server goes first, then the signal
+    # does what it did before (end the program, or call the program's own handler)
+    prog = subprocess.Popen([sys.executable, "-c", SERVER_SCRIPT, handler], stdout=subprocess.PIPE, text=True)
+    try:
+        pid, zmq_url, web_url = prog.stdout.readline().split()
+        pid, ports = int(pid), {urlparse(web_url).port, int(zmq_url.rsplit(":", 1)[1])}
+        assert {port for _, port in listening(pid)} == ports
+        prog.send_signal(signal.SIGTERM)
+        code = prog.wait(timeout=30)
+    finally:
+        if prog.poll() is None:
+            prog.kill()
+            prog.wait()
+    assert gone(pid, timeout=0) and ports_free(ports, timeout=10)  # stopped before the program ended
+    if handler == "own":
+        assert code == 3 and prog.stdout.read() == "own handler\n"
+    else:
+        assert code == -signal.SIGTERM

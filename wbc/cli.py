@@ -1,10 +1,17 @@
 """The ``wbc`` command line: ``wbc demo``, ``wbc sim <scenario>``, ``wbc view <robot>``,
-``wbc skeleton <URDF>``. A robot is a shipped name (``wbc.robots.available()``) or a robot.toml path."""
+``wbc skeleton <URDF>``. A robot is a shipped name (``wbc.robots.available()``) or a robot.toml path.
+
+A bad input (an argument argparse refuses, or a ValueError, SkeletonError or OSError such as
+FileNotFoundError from the command) prints one line ``wbc <cmd>: error: <message>`` to stderr and
+exits with status 2; ``wbc --debug <cmd> ...`` shows the traceback instead."""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -14,6 +21,7 @@ from wbc.model import generate
 from wbc.model.urdf import build, source_of
 from wbc.sim import report
 
+INPUT_ERRORS = (ValueError, OSError)  #: a bad input: SkeletonError and TOMLDecodeError are ValueErrors
 SCENARIOS = ("experiment1", "experiment2", "master_slave_left", "master_slave_right", "arm_push", "human_reach")
 
 
@@ -26,23 +34,55 @@ def _run_scenario(name: str, mode: str, duration: float | None, robot):
     return getattr(wbc.sim.scenarios, name)(mode, robot=robot, **kwargs)
 
 
+class UsageError(Exception):
+    """An argument the parser prog (``wbc`` or ``wbc <cmd>``) refused, with argparse's message."""
+
+    def __init__(self, prog: str, message: str):
+        super().__init__(message)
+        self.prog = prog
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser, raising UsageError where argparse prints the usage and exits."""
+
+    def error(self, message: str):
+        raise UsageError(self.prog, message)
+
+
 def _robot(name: str):
     """A shipped robot by name, or the robot of a robot.toml path."""
     if name in wbc.robots.available():
         return wbc.robots.load(name)
     if Path(name).is_file():
         return wbc.robots.load_spec(name)
-    raise SystemExit(f"wbc: robot {name!r} is neither a shipped robot {wbc.robots.available()} nor a robot.toml file")
+    raise ValueError(f"robot {name!r} is neither a shipped robot ({', '.join(wbc.robots.available())}) nor a "
+                     "robot.toml file: give one of those names or the path of a robot.toml")
+
+
+def _output(option: str, value: str | None) -> None:
+    """Refuse, before a run, an output path that cannot be written: a folder, or under a file."""
+    if value is None:
+        return
+    path = Path(value)
+    if path.is_dir():
+        raise ValueError(f"{option} must be a file to write, got the folder {value!r}: add a file name")
+    parent = next((p for p in path.parents if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        raise ValueError(f"{option}: {str(parent)!r} is a file, not a folder, so {value!r} cannot be written")
 
 
 def cmd_demo(args) -> int:
     """``wbc demo``: the paper's experiments headless (see :mod:`wbc.demo`)."""
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise ValueError(f"--out must be a folder (made if missing), got the file {args.out!r}")
     demo.main(["--out", args.out, "--mode", args.mode])
     return 0
 
 
 def cmd_sim(args) -> int:
     """``wbc sim``: simulate a scenario, print its summary, write a replay and plots if asked."""
+    _output("--html", args.html)
+    _output("--plot", args.plot)
     robot = _robot(args.robot)
     log = _run_scenario(args.scenario, args.mode, args.duration, robot)
     d_start = log.d_start or 0.30
@@ -59,10 +99,12 @@ def cmd_sim(args) -> int:
 
 
 def cmd_view(args) -> int:
-    """``wbc view``: the robot and its skeleton in the live viewer, until Ctrl-C or --seconds."""
+    """``wbc view``: the robot and its skeleton in the live viewer, until Ctrl-C (SIGINT), SIGTERM or
+    --seconds; the viewer's meshcat server stops with it (:mod:`wbc.viz.server`)."""
     robot = _robot(args.robot)
-    with viz.LiveViewer(robot) as viewer:
+    with _interruptible(), viz.LiveViewer(robot) as viewer:
         print(f"meshcat viewer: {viewer.url}", flush=True)
+        print(f"meshcat server: {viewer.zmq_url} (stop with Ctrl-C)", flush=True)
         viewer.update(robot.neutral())
         try:
             end = time.monotonic() + args.seconds if args.seconds else None
@@ -73,8 +115,24 @@ def cmd_view(args) -> int:
     return 0
 
 
+@contextlib.contextmanager
+def _interruptible():
+    """SIGINT raises KeyboardInterrupt inside the block, even in a process started with it ignored
+    (a shell's background job); the main thread's handler is restored after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def cmd_skeleton(args) -> int:
     """``wbc skeleton``: fit a skeleton to a URDF and write its spec, or report on a robot's skeleton."""
+    _output("--html", args.html)
+    _output("--output", args.output)
     if not args.robot.lower().endswith(".urdf"):
         robot = _robot(args.robot)
         print(generate.enclosure_text(robot))
@@ -88,8 +146,8 @@ def cmd_skeleton(args) -> int:
         try:
             lock[joint] = float(value)
         except ValueError:
-            raise SystemExit(f"wbc skeleton: --lock must be JOINT=VALUE (a glob pattern may name joints), "
-                             f"got {item!r}") from None
+            raise ValueError(f"--lock must be JOINT=VALUE with VALUE a number (a glob pattern may name joints, "
+                             f"e.g. --lock 'finger_*=0'), got {item!r}") from None
     arms = None
     if args.arm:
         model = build(source_of(args.robot, args.package_dir, lock, args.base))[0]
@@ -97,7 +155,7 @@ def cmd_skeleton(args) -> int:
         for item in args.arm:
             arm, _, tcp = item.partition("=")
             if not arm or not model.existFrame(tcp):
-                raise SystemExit(f"wbc skeleton: --arm must be NAME=TCP_FRAME with a frame of the URDF, got {item!r}")
+                raise ValueError(f"--arm must be NAME=TCP_FRAME with a frame of the URDF, got {item!r}")
             arms[arm] = {"joints": generate.arm_chain(model, tcp), "tcp": tcp}
     targets = {}
     for item in args.target:
@@ -107,13 +165,12 @@ def cmd_skeleton(args) -> int:
         except ValueError:
             targets[frame] = []
         if not frame or len(targets[frame]) != 3:
-            raise SystemExit(f"wbc skeleton: --target must be FRAME=X,Y,Z (world, m), got {item!r}")
-    try:
-        gen = generate.skeleton_from_urdf(args.robot, package_dirs=args.package_dir, lock=lock, base=args.base,
-                                          arms=arms, targets=targets or None, d_start=args.d_start,
-                                          samples=args.samples, seed=args.seed)
-    except ValueError as exc:
-        raise SystemExit(f"wbc skeleton: {exc}") from None
+            raise ValueError(f"--target must be FRAME=X,Y,Z (world, m), e.g. --target left_tcp=0.4,0.3,1.0, "
+                             f"got {item!r}")
+    gen = generate.skeleton_from_urdf(args.robot, package_dirs=args.package_dir, lock=lock, base=args.base,
+                                      arms=arms, targets=targets or None, d_start=args.d_start,
+                                      samples=args.samples, seed=args.seed,
+                                      allow_no_pairs=args.allow_no_pairs)
     print(gen.report())
     text = gen.toml(args.output)
     if args.output:
@@ -139,12 +196,15 @@ def _positive(text: str) -> float:
 
 
 def parser() -> argparse.ArgumentParser:
-    """The argument parser of ``wbc`` and its three subcommands."""
-    p = argparse.ArgumentParser(prog="wbc", description="Whole-body control with the skeleton algorithm.")
+    """The argument parser of ``wbc`` and its four subcommands; a refused argument raises UsageError."""
+    p = _Parser(prog="wbc", description="Whole-body control with the skeleton algorithm.")
+    debug = "show the traceback of an error instead of its one-line message"
+    p.add_argument("--debug", action="store_true", help=debug)
     sub = p.add_subparsers(dest="command", required=True, metavar="{demo,sim,view,skeleton}")
     d = sub.add_parser("demo", help="run the paper's experiments headless, write figures and replays")
     d.add_argument("--out", default="out", help="output folder (default: out)")
     d.add_argument("--mode", default="sum", choices=wbc.control.controller.MODES, help="controller mode")
+    d.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
     d.set_defaults(func=cmd_demo)
     s = sub.add_parser("sim", help="simulate a scenario and print its summary")
     s.add_argument("scenario", choices=SCENARIOS, help="scenario to run")
@@ -154,10 +214,12 @@ def parser() -> argparse.ArgumentParser:
                    help="simulated time (s); the scenario's default if left out")
     s.add_argument("--html", default=None, help="write a self-contained HTML replay here")
     s.add_argument("--plot", default=None, help="write the Fig. 6 plots next to this path (<stem>_fig6a/b)")
+    s.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
     s.set_defaults(func=cmd_sim)
     v = sub.add_parser("view", help="show a robot and its skeleton in the live meshcat viewer")
     v.add_argument("robot", help=f"a shipped robot ({', '.join(wbc.robots.available())}) or a robot.toml")
     v.add_argument("--seconds", type=_positive, default=None, help="close after this long (default: until Ctrl-C)")
+    v.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
     v.set_defaults(func=cmd_view)
     k = sub.add_parser("skeleton", help="fit a skeleton to a URDF and write its spec (or report on a robot's)")
     k.add_argument("robot", help="a URDF file; or a shipped robot or robot.toml to report on")
@@ -174,14 +236,39 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--d-start", type=_positive, default=0.10, help="avoidance distance (m) for the pairs")
     k.add_argument("--samples", type=int, default=2000, help="random configurations for the collision matrix")
     k.add_argument("--seed", type=int, default=0, help="their random seed")
+    k.add_argument("--allow-no-pairs", action="store_true",
+                   help="accept a skeleton whose pairs are all excluded (it protects nothing)")
+    k.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
     k.set_defaults(func=cmd_skeleton)
     return p
 
 
+def _fail(prog: str, message: str) -> int:
+    print(f"{prog}: error: {' '.join(message.split())}", file=sys.stderr)
+    return 2
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``wbc`` console script; returns the exit status."""
-    args = parser().parse_args(argv)
-    return args.func(args)
+    """Entry point of the ``wbc`` console script; returns the exit status: 0, 2 after a bad input
+    (one line on stderr; the traceback with ``--debug``), 130 after Ctrl-C."""
+    try:
+        args, extra = parser().parse_known_args(argv)
+        if extra:
+            raise UsageError(f"wbc {args.command}", f"unrecognized arguments: {' '.join(extra)}")
+    except UsageError as exc:
+        return _fail(exc.prog, f"{exc}; see '{exc.prog} --help'")
+    prog = f"wbc {args.command}"
+    try:
+        return args.func(args)
+    except INPUT_ERRORS as exc:
+        if args.debug:
+            raise
+        return _fail(prog, str(exc))
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

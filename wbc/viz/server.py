@@ -1,15 +1,23 @@
 """The meshcat server of a live view: meshcat's ZMQWebSocketBridge in a subprocess whose web (HTTP and
-WebSocket) and ZeroMQ ports listen on one address only, 127.0.0.1 by default; every server started
-here is stopped, by :func:`stop_server` or when Python exits."""
+WebSocket) and ZeroMQ ports listen on one address only, 127.0.0.1 by default.
+
+Every server started here is stopped: by :func:`stop_server`; when Python exits; on SIGTERM and
+SIGHUP, by a handler that stops the servers and then lets the signal do what it did before (end
+the process, or call the handler it replaced); on Ctrl-C (SIGINT), by the KeyboardInterrupt that
+Python raises, which leaves ``with LiveViewer(...)`` blocks and ends the program (a program that
+catches it keeps its viewer); and, whatever kills the process (SIGKILL too), by the server itself,
+which exits within a second of its parent's death."""
 
 from __future__ import annotations
 
 import atexit
 import os
 import select
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 from wbc.checks import positive
@@ -18,10 +26,20 @@ HOST = "127.0.0.1"  #: the only address the LiveViewer's meshcat server listens 
 
 
 _SERVER = """
-import os, sys
+import os, sys, threading, time
 from meshcat.servers import zmqserver
 
-host = sys.argv[1]
+host, parent = sys.argv[1], int(sys.argv[2])
+
+
+def orphaned():
+    # the parent died without stopping this server (SIGKILL, a crash): exit, freeing the ports
+    while os.getppid() == parent:
+        time.sleep(0.25)
+    os._exit(0)
+
+
+threading.Thread(target=orphaned, daemon=True).start()
 
 
 class Bridge(zmqserver.ZMQWebSocketBridge):
@@ -48,11 +66,14 @@ except KeyboardInterrupt:
 def start_server(host: str = HOST, timeout: float = 60.0) -> tuple[subprocess.Popen, str, str]:
     """Start a meshcat server (meshcat's ZMQWebSocketBridge) in a subprocess whose ZeroMQ port
     (6000 or the next free one) and web port (HTTP and WebSocket, 7000 or the next free one) both
-    listen on host only; (process, zmq_url, web_url). Stop it with :func:`stop_server`."""
+    listen on host only; (process, zmq_url, web_url). Stop it with :func:`stop_server`; it also
+    stops when Python exits or is stopped by a signal (see the module's docstring)."""
     timeout = positive("timeout", timeout)
+    _handle_signals()
     with tempfile.TemporaryFile() as err:  # the server's stderr, read if it does not start
-        proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER, host], stdin=subprocess.DEVNULL,
-                                stdout=subprocess.PIPE, stderr=err, start_new_session=True)
+        proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER, host, str(os.getpid())],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=err, start_new_session=True)
+        _SERVERS.add(proc)  # from now on: a signal while it starts stops it too
         out, deadline = b"", time.monotonic() + timeout
         fd = proc.stdout.fileno()
         while out.count(b"\n") < 2:
@@ -74,7 +95,6 @@ def start_server(host: str = HOST, timeout: float = 60.0) -> tuple[subprocess.Po
             out += chunk
     proc.stdout.close()
     urls = dict(line.split("=", 1) for line in out.decode().split() if "=" in line)
-    _SERVERS.add(proc)
     return proc, urls["zmq_url"], urls["web_url"]
 
 
@@ -93,9 +113,36 @@ def stop_server(proc: subprocess.Popen) -> None:
 
 
 _SERVERS: set[subprocess.Popen] = set()  # started and not stopped yet: stopped when Python exits
+#: signals on which every server is stopped first (SIGHUP: not on Windows)
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+_PREVIOUS: dict[int, object] = {}  # signal: the handler _on_signal replaced
 
 
 @atexit.register
 def _stop_servers() -> None:
     for proc in list(_SERVERS):
         stop_server(proc)
+
+
+def _handle_signals() -> None:
+    """Install _on_signal for STOP_SIGNALS, once, where Python allows it (in the main thread) and
+    where the signal is not ignored."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for sig in STOP_SIGNALS:
+        current = signal.getsignal(sig)
+        if current not in (_on_signal, signal.SIG_IGN, None):
+            _PREVIOUS[sig] = current
+            signal.signal(sig, _on_signal)
+
+
+def _on_signal(signum: int, frame) -> None:
+    """Stop every server, then do what the signal did before: call the handler replaced, or end
+    the process by the signal (its exit status says which)."""
+    _stop_servers()
+    previous = _PREVIOUS.get(signum, signal.SIG_DFL)
+    if callable(previous):
+        previous(signum, frame)
+        return
+    signal.signal(signum, signal.SIG_DFL)
+    os.kill(os.getpid(), signum)
