@@ -211,9 +211,24 @@ def test_thresholds_are_settable(justin, tasks):
     ctrl = wbc.Controller(justin, tasks)
     ctrl.compute(justin.neutral(), v, 0.0)
     assert ctrl.diagnostics.implausible == ()
-    ctrl.plausibility = Plausibility(v_ratio=1.5)
+    ctrl.plausibility = Plausibility(v_ratio=1.5, v_floor=0.0)
     ctrl.compute(justin.neutral(), v, 1e-3)
-    assert ctrl.diagnostics.implausible == ("v",) and "beyond 1.5x the speed limits" in ctrl.diagnostics.fallback
+    assert ctrl.diagnostics.implausible == ("v",)
+    assert "beyond max(1.5x the speed limits, 0)" in ctrl.diagnostics.fallback
+
+
+def test_the_floor_takes_speeds_a_tiny_limit_would_hold(justin, tasks):
+    """Below v_floor a speed is plausible whatever the joint's limit (PR2's torso lift: 0.013 m/s);
+    above it, 3x the limit applies as before."""
+    ctrl = wbc.Controller(justin, tasks, plausibility=Plausibility(v_ratio=1.0, v_floor=1.9))
+    v = np.zeros(justin.nv)
+    v[0] = 1.8  # above joint 0's speed limit (1.5 rad/s): held without the floor
+    assert justin.speed_limit[0] < 1.8
+    ctrl.compute(justin.neutral(), v, 0.0)
+    assert ctrl.diagnostics.implausible == ()
+    v[0] = 1.9 + 1e-6
+    ctrl.compute(justin.neutral(), v, 1e-3)
+    assert ctrl.diagnostics.implausible == ("v",)
 
 
 # ---------------------------------------------------------------- External motion

@@ -217,11 +217,12 @@ class Controller:
         self._held_q = Held("q", *q_bounds(r.lower, r.upper, value), r.neutral(),
                             f"beyond the joint limits by more than max({value.q_margin:g}, "
                             f"{value.q_margin_fraction:g} x range)", value.max_held_ticks)
-        self._held_v = Held("v", *symmetric(r.speed_limit, value.v_ratio), np.zeros(r.nv),
-                            f"beyond {value.v_ratio:g}x the speed limits", value.max_held_ticks)
-        self._held_tau_ext = Held("tau_ext", *symmetric(r.torque_limit, value.tau_ext_ratio),
-                                  np.zeros(r.nv), f"beyond {value.tau_ext_ratio:g}x the effort limits",
-                                  value.max_held_ticks)
+        self._held_v = Held("v", *symmetric(r.speed_limit, value.v_ratio, value.v_floor), np.zeros(r.nv),
+                            f"beyond max({value.v_ratio:g}x the speed limits, {value.v_floor:g})",
+                            value.max_held_ticks)
+        self._held_tau_ext = Held("tau_ext", *symmetric(r.torque_limit, value.tau_ext_ratio, value.tau_ext_floor),
+                                  np.zeros(r.nv), f"beyond max({value.tau_ext_ratio:g}x the effort limits, "
+                                  f"{value.tau_ext_floor:g})", value.max_held_ticks)
         self._held = (self._held_q, self._held_v, self._held_tau_ext)
         compile_hold()
 

@@ -23,8 +23,10 @@ from wbc.checks import integer, numbers
 
 Q_MARGIN = 0.2  #: rad or m: q may lie this far beyond a joint's limits ...
 Q_MARGIN_FRACTION = 0.1  #: ... or this fraction of its range, whichever is larger
-V_RATIO = 3.0  #: |v| may reach this multiple of each joint's speed limit
-TAU_EXT_RATIO = 3.0  #: |tau_ext| may reach this multiple of each joint's effort limit
+V_RATIO = 3.0  #: |v| may reach this multiple of each joint's speed limit ...
+V_FLOOR = 2.0  #: ... or this speed (rad/s or m/s), whichever is larger (PR2's torso lift: 0.013 m/s)
+TAU_EXT_RATIO = 3.0  #: |tau_ext| may reach this multiple of each joint's effort limit ...
+TAU_EXT_FLOOR = 10.0  #: ... or this torque (N m or N), whichever is larger
 MAX_HELD_TICKS = 2  #: an entry is held for at most this many ticks in a row, then taken as measured
 HELD, TAKEN = 1, 2  #: the codes of :attr:`Held.bad`: held this tick; implausible but taken (held too long)
 
@@ -37,8 +39,13 @@ class Plausibility:
         q_margin: q (rad or m) may lie up to max(q_margin, q_margin_fraction x range) beyond a
             1-DoF joint's limits; >= 0. Coordinates without limits are only checked to be finite.
         q_margin_fraction: see q_margin; >= 0.
-        v_ratio: |v_i| may reach v_ratio x joint i's speed limit; >= 1.
-        tau_ext_ratio: |tau_ext_i| may reach tau_ext_ratio x joint i's effort limit; >= 1.
+        v_ratio: |v_i| may reach max(v_ratio x joint i's speed limit, v_floor); >= 1. A URDF's
+            speed limit can be far below what the joint does when pushed or when it settles under
+            gravity (PR2's torso lift: 0.013 m/s), hence the floor.
+        v_floor: rad/s or m/s, >= 0; see v_ratio.
+        tau_ext_ratio: |tau_ext_i| may reach max(tau_ext_ratio x joint i's effort limit,
+            tau_ext_floor); >= 1.
+        tau_ext_floor: N m or N, >= 0; see tau_ext_ratio.
         max_held_ticks: an implausible entry is held for at most this many ticks in a row, then
             taken as measured (an integer >= 0; 0 flags and counts without holding).
     """
@@ -46,12 +53,15 @@ class Plausibility:
     q_margin: float = Q_MARGIN
     q_margin_fraction: float = Q_MARGIN_FRACTION
     v_ratio: float = V_RATIO
+    v_floor: float = V_FLOOR
     tau_ext_ratio: float = TAU_EXT_RATIO
+    tau_ext_floor: float = TAU_EXT_FLOOR
     max_held_ticks: int = MAX_HELD_TICKS
 
     def __post_init__(self):
         integer("max_held_ticks", self.max_held_ticks)
-        for name, low in (("q_margin", 0.0), ("q_margin_fraction", 0.0), ("v_ratio", 1.0), ("tau_ext_ratio", 1.0)):
+        for name, low in (("q_margin", 0.0), ("q_margin_fraction", 0.0), ("v_ratio", 1.0), ("v_floor", 0.0),
+                          ("tau_ext_ratio", 1.0), ("tau_ext_floor", 0.0)):
             value = getattr(self, name)
             arr = numbers(name, value, f"a number >= {low:g} or inf")
             if arr.ndim != 0 or not float(arr) >= low:  # NaN fails too
@@ -147,10 +157,10 @@ def q_bounds(lower: np.ndarray, upper: np.ndarray, p: Plausibility) -> tuple[np.
     return lower - margin, upper + margin
 
 
-def symmetric(limit: np.ndarray, ratio: float) -> tuple[np.ndarray, np.ndarray]:
-    """The range (-ratio x limit, ratio x limit) (n,); inf where the limit is none."""
+def symmetric(limit: np.ndarray, ratio: float, floor: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The range +-max(ratio x limit, floor) (n,); inf where the limit is none."""
     with np.errstate(over="ignore", invalid="ignore"):  # 3 x pinocchio's 1.8e308 "none"; inf x ratio
-        hi = np.where(np.isfinite(limit), ratio * np.asarray(limit, dtype=float), np.inf)
+        hi = np.where(np.isfinite(limit), np.maximum(ratio * np.asarray(limit, dtype=float), floor), np.inf)
     hi = np.where(np.isnan(hi), np.inf, hi)
     return -hi, hi
 
