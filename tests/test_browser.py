@@ -1,13 +1,17 @@
 """A real browser opens the HTML replay: headless Chromium renders it with WebGL (SwiftShader) and
-the screenshot shows the robot, not an empty scene.
+the screenshot shows the robot, not an empty scene, and the legend; the closest pair's clearance
+follows the animation as it plays.
 
 Set WBC_SCREENSHOTS=1 to also write the screenshot to docs/img/replay.png (docs/visualisation.md).
 """
 
+import json
 import os
+import re
 import shutil
 import signal
 import subprocess
+from html import unescape
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +48,15 @@ def screenshot(html: Path, png: Path, profile: Path, budget_ms: int, attempts: i
     raise AssertionError(f"Chromium wrote no screenshot of {html.name} in {attempts} attempts")
 
 
+def dom(html: Path, profile: Path, budget_ms: int) -> str:
+    """The page's DOM after Chromium ran its scripts for budget_ms of virtual time."""
+    profile.mkdir()
+    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
+           "--use-angle=swiftshader", "--no-first-run", "--disable-background-networking", "--disable-dev-shm-usage",
+           f"--user-data-dir={profile}", f"--virtual-time-budget={budget_ms}", "--dump-dom", html.as_uri()]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=120, start_new_session=True).stdout
+
+
 def test_replay_shows_the_robot(justin, tmp_path):
     log = wbc.scenarios.experiment2("sum", duration=3.0, robot=justin)
     replay = tmp_path / "replay.html"
@@ -53,6 +66,14 @@ def test_replay_shows_the_robot(justin, tmp_path):
     shot = screenshot(replay, tmp_path / "replay.png", tmp_path / "p1", 2500)
     blank = screenshot(empty, tmp_path / "empty.png", tmp_path / "p2", 1500)
     assert shot.shape == blank.shape
+    # the legend: a light box in the bottom-left corner, over the dark lower sky of a page without it
+    corner = (slice(-40, -12), slice(12, 300))
+    assert shot[corner].mean() > 0.7 and blank[corner].mean() < 0.4
+    # the closest pair's clearance follows meshcat's animation clock: past the first frame once played
+    frames = json.loads(re.search(r'<script id="wbc-clearance-frames" type="application/json">(.*?)</script>',
+                                  replay.read_text()).group(1))["text"]
+    shown = re.search(r'<div id="wbc-clearance"[^>]*>(.*?)</div>', dom(replay, tmp_path / "p_dom", 2500)).group(1)
+    assert unescape(shown) in [unescape(text) for text in frames[1:]], shown
     differs = np.abs(shot - blank).max(axis=2) > 0.08
     assert differs.mean() > 0.03  # the robot covers a good part of the view
     # robot and capsule colours: grey links, orange links, and a capsule tinted by its clearance
@@ -70,6 +91,8 @@ def test_replay_shows_the_robot(justin, tmp_path):
         pictures[name] = screenshot(page, tmp_path / f"{name}.png", tmp_path / f"p_{name}", 1500)
 
     def arrows(img):
+        img = img.copy()
+        img[-200:, :480] = 0.0  # not the legend's swatches (bottom left)
         red = (img[..., 0] > 0.7) & (img[..., 1] < 0.3) & (img[..., 2] < 0.3)
         magenta = (img[..., 0] > 0.7) & (img[..., 1] < 0.4) & (img[..., 2] > 0.6)
         return red.sum(), magenta.sum()

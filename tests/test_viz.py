@@ -2,18 +2,22 @@
 pairs), the HTML replay, the live viewer and its server on 127.0.0.1 (stopped with its program)."""
 
 import base64
+import dataclasses
+import json
 import re
 import signal
 import subprocess
 import sys
 import time
 import urllib.request
+from html import unescape
 from pathlib import Path
 from urllib.parse import urlparse
 
 import numpy as np
 import pytest
 import umsgpack
+from meshcat.commands import SetTransform
 from sockets import HAS_PROC_NET, gone, listening, ports_free, tcp_listeners
 
 import wbc
@@ -109,6 +113,65 @@ def test_live_viewer_server_listens_on_127_0_0_1_only_and_stops(justin):
     assert proc.poll() is not None and not Path(f"/proc/{proc.pid}").exists()  # the server is gone
     assert not [a for a in tcp_listeners().values() if a[1] in (web, zmq_port)]  # and its ports are free
     viewer.close()  # closing again does nothing
+
+
+def test_the_replay_explains_itself(justin, short_log):
+    html = viz.replay_html(short_log, justin)
+    legend = unescape(re.search(r'<div id="wbc-legend".*?</div>\n', html, re.S).group(0))
+    for text in ("capsule, clearance \u2265 0.3 m (d_start)", "clearance < 0.3 m", "clearance < 0.2 m",
+                 "clearance < 0.1 m", "collision points", "repulsion force, 1 cm per N", "TCP impedance target",
+                 "human push", "grid: 0.5 m squares, at z = 0 m"):
+        assert text in legend, text
+    for colour in viz.scene.LEVEL_COLOURS + (viz.scene.FORCE_COLOUR, viz.scene.PUSH_COLOUR):
+        assert f"#{colour:06x}" in legend
+    assert "static environment" not in legend  # Justin alone: no externals to explain
+    # the closest pair per animation frame, as the page's script reads it with meshcat's clock
+    frames = json.loads(re.search(r'<script id="wbc-clearance-frames" type="application/json">(.*?)</script>',
+                                  html).group(1))
+    ticks = np.arange(0, len(short_log.t), 33)  # 1 kHz at 30 frames per second
+    assert frames["fps"] == 30.0 and len(frames["text"]) == len(ticks) == len(frames["colour"])
+    C = short_log.clearance[ticks]
+    for k in (0, len(ticks) // 2, len(ticks) - 1):
+        j = int(np.argmin(C[k]))
+        a, b = short_log.pair_names[j]
+        assert frames["text"][k] == (f"t = {short_log.t[ticks[k]]:.2f} s &middot; closest pair {a} \u2013 {b}: "
+                                     f"clearance {C[k, j]:.3f} m")
+        assert frames["colour"][k] == f"#{viz.scene.LEVEL_COLOURS[viz.clearance_level(C[k, j], 0.3)]:06x}"
+    assert "viewer.animator.time * frames.fps" in html
+    assert '<div id="wbc-clearance"' in html and frames["text"][0] in html.split('id="wbc-clearance"')[1]
+
+
+def test_a_snapshot_names_its_closest_pair_and_a_preview_has_the_legend(justin, short_log):
+    html = viz.snapshot_html(short_log, justin, -1)
+    j = int(np.argmin(short_log.clearance[-1]))
+    assert f"clearance {short_log.clearance[-1, j]:.3f} m" in html and "wbc-clearance-frames" not in html
+    assert 'id="wbc-legend"' in html
+    preview = viz.preview_html(justin)
+    assert 'id="wbc-legend"' in preview and 'id="wbc-clearance"' not in preview
+
+
+def test_a_log_without_clearances_says_so(justin, short_log):
+    log = dataclasses.replace(short_log, clearance=None)
+    assert "closest pair: not recorded in this log" in viz.replay_html(log, justin)
+
+
+def grid_height(scene) -> float:
+    """World z (m) of the floor grid in the scene's commands (its transform less the scene's shift)."""
+    (grid,) = [c for c in scene.objects() if isinstance(c, SetTransform) and c.path.lower() == "/Grid"]
+    return float(grid.matrix[2, 3] - scene.world_shift[2, 3])
+
+
+def test_the_grid_is_at_the_floor(justin, baxter):
+    # Justin stands on the ground at z = 0; Baxter's model is rooted at its torso, its pedestal below
+    assert viz.SceneBuilder(justin).floor == 0.0 and grid_height(viz.SceneBuilder(justin)) == 0.0
+    scene = viz.SceneBuilder(baxter)
+    assert scene.floor < -0.1  # below its root: not the root's height
+    assert grid_height(scene) == pytest.approx(scene.floor, abs=1e-12)
+    assert scene.floor == pytest.approx(scene.bounds[0][2], abs=1e-12)  # its lowest point at the neutral
+    assert "at the robot's lowest point at its neutral posture, z = " in viz.legend_html(scene)
+    for c in scene.objects():  # every other group only shifted
+        if isinstance(c, SetTransform) and c.path.lower() in [f"/{g}" for g in viz.scene.SCENE_GROUPS if g != "Grid"]:
+            np.testing.assert_array_equal(c.matrix, scene.world_shift)
 
 
 def test_a_server_that_cannot_start_says_why():

@@ -211,8 +211,10 @@ def camera_of(scene) -> tuple[np.ndarray, np.ndarray]:
     x, y, z = cmds[1]["value"]
     offset = np.array([x, -z, y])  # meshcat's "rotated" node turns Y-up into Z-up (Rx(pi/2))
     shifts = {c["path"]: np.reshape(c["matrix"], (4, 4)).T for c in cmds if c["type"] == "set_transform"
-              and c["path"] in ("/robot", "/skeleton", "/Grid")}
+              and c["path"] in ("/robot", "/skeleton", "/Axes", "/Grid")}
+    grid = shifts.pop("/Grid")  # shifted too, from the floor's height
     assert len(shifts) == 3 and all(np.allclose(T, shifts["/robot"]) for T in shifts.values())
+    np.testing.assert_allclose(grid[:3, 3], shifts["/robot"][:3, 3] + [0.0, 0.0, scene.floor], atol=1e-12)
     target = -shifts["/robot"][:3, 3]
     return target, target + offset
 

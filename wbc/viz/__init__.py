@@ -9,12 +9,12 @@ need no server), :mod:`wbc.viz.server` (the meshcat server subprocess, listening
 and :mod:`wbc.viz.live` (:class:`LiveViewer`: the scene sent to a server from a thread of its own).
 """
 
-from .html import preview_html, replay_html, snapshot_html, static_html
+from .html import legend_html, preview_html, replay_html, snapshot_html, static_html
 from .live import LiveViewer
 from .meshes import decimate_mesh
 from .scene import FORCE_SCALE, Overlay, SceneBuilder, Update, clearance_level, overlay_from_log
 from .server import start_server, stop_server
 
 __all__ = ["FORCE_SCALE", "LiveViewer", "Overlay", "SceneBuilder", "Update", "clearance_level", "decimate_mesh",
-           "overlay_from_log", "preview_html", "replay_html", "snapshot_html", "start_server", "static_html",
-           "stop_server"]
+           "legend_html", "overlay_from_log", "preview_html", "replay_html", "snapshot_html", "start_server",
+           "static_html", "stop_server"]

@@ -20,6 +20,11 @@ The camera looks at the centre of the bounding box of the robot at its neutral p
 capsules and the visual shapes) and of the static environment's capsules, from the front (+x) and
 the right (-y), a little above, at the distance where the box's circumscribed sphere fills
 meshcat's vertical field of view (CAMERA_FOV, meshcat's default camera).
+
+meshcat's grid (20 m, 0.5 m squares) lies on the floor: z = 0 (world) for a robot standing on the
+ground (no point of it at its neutral posture below its root's z = 0, e.g. Justin), else the lowest
+point of the robot at its neutral posture (a robot rooted at its torso or pelvis, legs or pedestal
+hanging below: Baxter, Talos, G1) (``SceneBuilder.floor``).
 """
 
 from __future__ import annotations
@@ -49,6 +54,7 @@ MOVING_COLOUR = 0xFF8C1A  #: colour of the moving external capsules
 CAMERA_FOV = 75.0  #: vertical field of view of meshcat's default camera (deg)
 CAMERA_DIRECTION = (0.82, -0.44, 0.37)  #: from the box centre towards the camera (front, right, above)
 SCENE_GROUPS = ("Grid", "Axes", "robot", "skeleton", "externals", "points", "forces", "targets", "pushes")  #: shifted
+GRID_SQUARE = 0.5  #: side of meshcat's grid squares (m; a 20 m grid of 40 x 40)
 
 _Y = np.array([0.0, 1.0, 0.0])
 
@@ -67,6 +73,13 @@ def _level(c: float, d_start: float) -> int:
     if c >= d_start / 3.0:
         return 2
     return 3
+
+
+def _bounds(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(lo (3,), hi (3,)) of points (n, 3); the box [-0.5, 0.5]^3 for none."""
+    if len(points) == 0:
+        return np.full(3, -0.5), np.full(3, 0.5)
+    return points.min(axis=0), points.max(axis=0)
 
 
 def _align_y(direction: np.ndarray) -> np.ndarray:
@@ -154,6 +167,8 @@ class SceneBuilder:
         drawn: names of the visual shapes that are drawn, each at ``robot/<name>/shape``.
         bounds: (lo (3,), hi (3,)) of the bounding box of the robot at its neutral posture and of
             the static external capsules (m).
+        floor: height of the floor grid (world z, m): the lowest point of the robot at its neutral
+            posture (its capsules and visual shapes), or 0 if none is below 0 (a robot on the ground).
         camera_target, camera_position: where the camera looks and where it is (world, m).
         world_shift: the transform (4, 4) of the scene's top-level groups, see :meth:`objects`.
     """
@@ -187,7 +202,9 @@ class SceneBuilder:
         self._pair_index = robot.skeleton.pair_index
         self._shapes = self._build_shapes()
         self.drawn = [self.visual.geometryObjects[i].name for i, *_ in self._shapes]
-        self.bounds = self._neutral_bounds()
+        robot_points, static_points = self._neutral_points()
+        self.floor = min(0.0, float(robot_points[:, 2].min())) if len(robot_points) else 0.0
+        self.bounds = _bounds(np.vstack([robot_points, static_points]))
         self.camera_target, self.camera_position = _fit_camera(*self.bounds)
         self.world_shift = _pose(np.eye(3), -self.camera_target)  #: see objects()
 
@@ -224,26 +241,27 @@ class SceneBuilder:
                 self.skipped.append((go.name, f"{type(exc).__name__}: {exc}"))
         return shapes
 
-    def _neutral_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+    def _neutral_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """The finite corner points (n, 3) (world, m) of the robot at its neutral posture (its
+        capsules' ends plus radius, its visual shapes' boxes) and of the static external capsules."""
         robot = self.robot
         qm = robot.full(robot.neutral())
         self.pairs.evaluate_model(qm, copy=False)
-        keep = np.ones(len(robot.skeleton.segments), dtype=bool)
-        keep[self._ext[self._moving]] = False
-        r = robot.skeleton.radius[keep, None]
-        A, B = self.pairs.end_a[keep], self.pairs.end_b[keep]
-        points = [A - r, A + r, B - r, B + r]
+        r = robot.skeleton.radius[:, None]
+        A, B = self.pairs.end_a, self.pairs.end_b
+        ends = np.stack([A - r, A + r, B - r, B + r], axis=1)  # (segments, 4, 3)
+        static = np.zeros(len(robot.skeleton.segments), dtype=bool)
+        static[self._ext[~self._moving]] = True
+        own = ~robot.skeleton.external
+        points = [ends[own].reshape(-1, 3)]
         pin.forwardKinematics(robot.model, self.data, qm)
         pin.updateGeometryPlacements(robot.model, self.data, self.visual, self.gdata)
         for i, _, _, _, local in self._shapes:
             corners = local_box(self.visual.geometryObjects[i], local)
             M = self.gdata.oMg[i]
             points.append(corners @ M.rotation.T + M.translation)
-        P = np.vstack(points)
-        P = P[np.isfinite(P).all(axis=1)]
-        if len(P) == 0:
-            return np.full(3, -0.5), np.full(3, 0.5)
-        return P.min(axis=0), P.max(axis=0)
+        P, S = np.vstack(points), ends[static].reshape(-1, 3)
+        return P[np.isfinite(P).all(axis=1)], S[np.isfinite(S).all(axis=1)]
 
     def objects(self) -> list:
         """meshcat commands that aim the camera (the first two), shift the scene so that the
@@ -251,13 +269,16 @@ class SceneBuilder:
 
         meshcat's orbit controls turn about the origin of /Cameras/default but look at the world
         origin, so the camera stays at the origin and the scene moves instead: every top-level group
-        of ours and meshcat's grid and axes get the transform ``world_shift`` (a translation by
-        -camera_target); the paths' own poses stay in the robot's world coordinates."""
+        of ours and meshcat's axes get the transform ``world_shift`` (a translation by
+        -camera_target), the grid that transform from the floor's height; the paths' own poses stay
+        in the robot's world coordinates."""
         d = self.camera_position - self.camera_target  # the camera sits in meshcat's Y-up "rotated" frame
         cmds = [SetTransform(np.eye(4), MPath(("Cameras", "default"))),
                 SetProperty("position", [float(d[0]), float(d[2]), float(-d[1])],
                             MPath(("Cameras", "default", "rotated", "<object>")))]
-        cmds += [SetTransform(self.world_shift, MPath((group,))) for group in SCENE_GROUPS]
+        floor = _pose(np.eye(3), [0.0, 0.0, self.floor])
+        cmds += [SetTransform(self.world_shift @ floor if group == "Grid" else self.world_shift, MPath((group,)))
+                 for group in SCENE_GROUPS]
         for i, shape, fix, material, _ in self._shapes:
             path = MPath(("robot", self.visual.geometryObjects[i].name, "shape"))
             cmds.append(SetObject(shape, material, path))
