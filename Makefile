@@ -15,7 +15,7 @@ test: .venv
 	$(PY) -m pytest
 
 test-slow: .venv
-	$(PY) -m pytest -m slow -s tests/test_campaign.py
+	$(PY) -m pytest -m slow -s
 
 bench: .venv
 	$(PY) benchmarks/run.py
