@@ -13,7 +13,7 @@ from inputs import DATA, SPEC_TEXT, URDF_TEXT, write
 from wbc.tasks import SkeletonAvoidance
 
 import wbc
-from wbc.control.plausibility import Plausibility
+from wbc.control.plausibility import TAU_EXT_RATIO, V_RATIO, Plausibility
 from wbc.sim.scenarios import justin_stack
 
 OFF = Plausibility(q_margin=math.inf, v_ratio=math.inf, tau_ext_ratio=math.inf)  # the checks turned off
@@ -91,7 +91,7 @@ def test_a_1e3_glitch_costs_one_tick(justin, tasks):
 
 
 @pytest.mark.parametrize("which, value, entry", [
-    ("q", 1e10, "left_arm_1"), ("q", -5.0, "left_arm_1"), ("v", 1e300, "torso_2"), ("v", -1e3, "torso_2")])
+    ("q", 1e10, "left_arm_1"), ("q", -9.0, "left_arm_1"), ("v", 1e300, "torso_2"), ("v", -1e3, "torso_2")])
 def test_implausible_q_and_v_are_held_at_the_first_tick(justin, tasks, which, value, entry):
     """At the first tick of a run nothing plausible came yet: q is held at the neutral posture, v
     at zero; only the implausible entry is held."""
@@ -116,13 +116,13 @@ def test_q_within_the_margin_is_taken(justin, tasks):
     ctrl = wbc.Controller(justin, tasks)
     i = justin.joint_index("left_arm_6")
     q = justin.neutral()
-    q[i] = justin.upper[i] + 0.21  # within max(0.2, 10 % of its range of 2.181 rad)
+    q[i] = justin.upper[i] + 1.09  # within max(1, 50 % of its range of 2.181 rad)
     ctrl.reset()
     ctrl.compute(q, np.zeros(justin.nv), 0.0)
     assert ctrl.state.q[i] == q[i] and ctrl.diagnostics.implausible == ()
-    q[i] = justin.upper[i] + 0.22
+    q[i] = justin.upper[i] + 1.10
     ctrl.compute(q, np.zeros(justin.nv), 1e-3)
-    assert ctrl.state.q[i] == justin.upper[i] + 0.21 and ctrl.diagnostics.implausible == ("q",)
+    assert ctrl.state.q[i] == justin.upper[i] + 1.09 and ctrl.diagnostics.implausible == ("q",)
 
 
 def test_tau_ext_glitch_is_held_in_qp_mode(justin, tasks):
@@ -133,7 +133,7 @@ def test_tau_ext_glitch_is_held_in_qp_mode(justin, tasks):
     ref = ticks(ctrl, samples, ext)
     bad = ext.copy()
     bad[2, 5] = 1e300
-    bad[2, 6] = -4.0 * justin.torque_limit[6]
+    bad[2, 6] = -(TAU_EXT_RATIO + 1.0) * justin.torque_limit[6]
     tau = ticks(ctrl, samples[:3], bad)
     assert ctrl.diagnostics.implausible == ("tau_ext",) and ctrl.implausible_count["tau_ext"] == 1
     assert "tau_ext implausible at ['left_arm_3', 'left_arm_4']" in ctrl.diagnostics.fallback
@@ -150,7 +150,7 @@ def test_a_lasting_implausible_entry_is_taken_after_max_held_ticks(justin, tasks
     ctrl = wbc.Controller(justin, tasks, plausibility=Plausibility(max_held_ticks=3))
     i = justin.joint_index("right_arm_7")
     fast = np.zeros(justin.nv)
-    fast[i] = 5.0 * justin.speed_limit[i]
+    fast[i] = (V_RATIO + 2.0) * justin.speed_limit[i]
     ctrl.reset()
     seen = []
     for k in range(5):

@@ -84,8 +84,8 @@ class Controller:
             False: no saturation. The QP mode has the torque limits as hard bounds.
         plausibility: the bounds of a plausible sample of q, v and tau_ext
             (:class:`wbc.control.plausibility.Plausibility`; None: its defaults, q within the limits
-            +- max(0.2, 10 % of the range), |v| within 3x the speed limits, |tau_ext| within 3x the
-            effort limits). An implausible entry is held (:mod:`wbc.control.plausibility`; for at
+            +- max(1, 50 % of the range), |v| within max(100x the speed limits, 10), |tau_ext| within
+            max(10x the effort limits, 10)). An implausible entry is held (:mod:`wbc.control.plausibility`; for at
             most 2 ticks in a row, then taken as measured), named in ``diagnostics.implausible``
             and the fallback, and counted in ``ctrl.implausible_count``.
 

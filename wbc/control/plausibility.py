@@ -21,11 +21,17 @@ import numpy as np
 
 from wbc.checks import integer, numbers
 
-Q_MARGIN = 0.2  #: rad or m: q may lie this far beyond a joint's limits ...
-Q_MARGIN_FRACTION = 0.1  #: ... or this fraction of its range, whichever is larger
-V_RATIO = 3.0  #: |v| may reach this multiple of each joint's speed limit ...
-V_FLOOR = 2.0  #: ... or this speed (rad/s or m/s), whichever is larger (PR2's torso lift: 0.013 m/s)
-TAU_EXT_RATIO = 3.0  #: |tau_ext| may reach this multiple of each joint's effort limit ...
+#: rad or m: q may lie this far beyond a joint's limits ... (the limits are soft in simulation:
+#: the master/slave experiment's yielding wrist goes 0.8 rad past its limit in sum mode)
+Q_MARGIN = 1.0
+Q_MARGIN_FRACTION = 0.5  #: ... or this fraction of its range, whichever is larger
+#: |v| may reach this multiple of each joint's speed limit ... (a glitch detector, not a speed limit:
+#: simulated runs of the test suite reach 13x Justin's URDF limits undamped, 9x at the start of the
+#: master/slave experiment and 25x for two ticks with a biased tau_ext; holding such real samples
+#: feeds the damping a wrong velocity, and that run then diverged)
+V_RATIO = 100.0
+V_FLOOR = 10.0  #: ... or this speed (rad/s or m/s), whichever is larger (PR2's torso lift: 0.013 m/s)
+TAU_EXT_RATIO = 10.0  #: |tau_ext| may reach this multiple of each joint's effort limit (an impact can exceed it) ...
 TAU_EXT_FLOOR = 10.0  #: ... or this torque (N m or N), whichever is larger
 MAX_HELD_TICKS = 2  #: an entry is held for at most this many ticks in a row, then taken as measured
 HELD, TAKEN = 1, 2  #: the codes of :attr:`Held.bad`: held this tick; implausible but taken (held too long)
