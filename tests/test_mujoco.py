@@ -13,7 +13,7 @@ from wbc.sim.report import limit_use
 from wbc.sim.scenarios import HumanPush, justin_stack
 
 mujoco = pytest.importorskip("mujoco")
-from wbc.sim.mujoco_plant import MujocoPlant  # noqa: E402
+from wbc.sim.mujoco_plant import Divergence, MujocoPlant  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -164,3 +164,22 @@ def test_real_robots_push_is_contact_free_in_mujoco(name, mode):
     robot = wbc.robots.load(name)
     log = wbc.scenarios.arm_push(robot, mode, progress=False, engine="mujoco")
     assert np.all(np.isfinite(log.tau)) and log.clearance.min() > 0.0
+
+
+def test_divergence_raises_naming_the_joint_and_the_time(justin):
+    """A torque MuJoCo cannot integrate (1e12 N m on one joint) makes it reset its state with a
+    warning: the plant raises Divergence naming the joint and the step's time instead of going on
+    from the reset state; the steps before it, and a plant reset afterwards, run as usual."""
+    plant = MujocoPlant(justin, 1e-3)
+    plant.reset(justin.neutral(), np.zeros(justin.nv))
+    zero = np.zeros(justin.nv)
+    for _ in range(3):
+        plant.step(zero, zero)
+    tau = zero.copy()
+    tau[justin.joint_index("left_arm_1")] = 1e12
+    with pytest.raises(Divergence, match=r"MuJoCo diverged at t = 0\.0030 s: .* at joint '[\w]+'") as err:
+        plant.step(tau, zero)
+    assert err.value.t == pytest.approx(3e-3)
+    plant.reset(justin.neutral(), np.zeros(justin.nv))
+    q, _ = plant.step(zero, zero)
+    assert np.all(np.isfinite(q)) and plant.time == pytest.approx(1e-3)

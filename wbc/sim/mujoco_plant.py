@@ -36,6 +36,19 @@ from wbc.model.robot import Robot
 from wbc.model.urdf import locked_joints
 
 INERTIA = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+
+
+class Divergence(RuntimeError):
+    """MuJoCo found a non-finite or huge acceleration in a step (its "Nan, Inf or huge value in QACC"
+    warning) and reset its state to the model's initial one: the run is over. ``joint`` names the
+    joint of the degree of freedom it reported and ``t`` (s) the plant's time at the start of that
+    step, counted from the last :meth:`MujocoPlant.reset`."""
+
+    def __init__(self, joint: str, t: float):
+        self.joint, self.t = joint, t
+        super().__init__(f"MuJoCo diverged at t = {t:.4f} s: a non-finite or huge acceleration at joint {joint!r} "
+                         "(its state was reset, so the run cannot go on); lower the gains or the step, or check "
+                         "the torques given to the plant")
 _INDEX = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
 
 
@@ -114,6 +127,7 @@ class MujocoPlant:
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         self._mj = mujoco
+        self.time = 0.0  #: the plant's time (s) since the last reset
         m = self.model
         names = [model.names[j] for j in range(1, model.njoints)]
         missing = [n for n in names if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) < 0]
@@ -186,16 +200,26 @@ class MujocoPlant:
             d.qpos[adr] = value
         d.qvel[self.dof] = self.robot.full_velocity(v)
         d.qacc_warmstart[:] = 0.0
+        d.warning[self._mj.mjtWarning.mjWARN_BADQACC].number = 0
+        self.time = 0.0
         self._mj.mj_forward(self.model, self.data)
 
     def step(self, tau: np.ndarray, tau_ext: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Apply tau + tau_ext (nv,) N m on the independent joints for one step; the new (q, v)."""
+        """Apply tau + tau_ext (nv,) N m on the independent joints for one step; the new (q, v).
+        Raises :class:`Divergence` (joint, time) when MuJoCo reports a bad acceleration, instead
+        of going on from the state MuJoCo reset to."""
         d = self.data
         full = np.zeros(self.robot.model.nv)
         full[self.robot._v_index] = tau + tau_ext
         d.qfrc_applied[:] = 0.0
         d.qfrc_applied[self.dof] = full
         self._mj.mj_step(self.model, d)
+        bad = d.warning[self._mj.mjtWarning.mjWARN_BADQACC]
+        if bad.number:
+            m = self.model
+            raise Divergence(self._mj.mj_id2name(m, self._mj.mjtObj.mjOBJ_JOINT, int(m.dof_jntid[bad.lastinfo])),
+                             self.time)
+        self.time += self.dt
         return self.state()
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
