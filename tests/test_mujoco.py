@@ -166,10 +166,12 @@ def test_real_robots_push_is_contact_free_in_mujoco(name, mode):
     assert np.all(np.isfinite(log.tau)) and log.clearance.min() > 0.0
 
 
-def test_divergence_raises_naming_the_joint_and_the_time(justin):
+def test_divergence_raises_naming_the_joint_and_the_time(justin, tmp_path, monkeypatch):
     """A torque MuJoCo cannot integrate (1e12 N m on one joint) makes it reset its state with a
     warning: the plant raises Divergence naming the joint and the step's time instead of going on
-    from the reset state; the steps before it, and a plant reset afterwards, run as usual."""
+    from the reset state; the steps before it, and a plant reset afterwards, run as usual. (MuJoCo
+    writes its warning to MUJOCO_LOG.TXT in the working directory: here a temporary one.)"""
+    monkeypatch.chdir(tmp_path)
     plant = MujocoPlant(justin, 1e-3)
     plant.reset(justin.neutral(), np.zeros(justin.nv))
     zero = np.zeros(justin.nv)
@@ -183,3 +185,4 @@ def test_divergence_raises_naming_the_joint_and_the_time(justin):
     plant.reset(justin.neutral(), np.zeros(justin.nv))
     q, _ = plant.step(zero, zero)
     assert np.all(np.isfinite(q)) and plant.time == pytest.approx(1e-3)
+    assert (tmp_path / "MUJOCO_LOG.TXT").exists()
