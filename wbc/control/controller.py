@@ -148,7 +148,6 @@ class Controller:
             for frame in task.frames:
                 self.state.track(frame)
         self._names = self.state.pairs.names
-        self._q_names = _q_names(robot)
         self.qp = TorqueQP(robot, self.pair_config, qp_solver, qp_settings, constraints)
         #: the avoidance task whose active pairs the diagnostics record, if any
         self._first_avoidance = self.tasks[self._avoidance[0]] if self._avoidance else None
@@ -316,16 +315,10 @@ class Controller:
         if self._torque_limit is not None:  # the sum mode's torque, and the QP's fallback
             tau_sum = np.empty_like(tau)
             alpha, clipped = saturate(tau, rows, self._protected, self._torque_limit, tau_sum)
-        if need_qp and tau_ext is not None:
-            ext = self._tau_ext
-            try:
-                np.copyto(ext, tau_ext)
-            except (TypeError, ValueError):
-                raise ValueError(f"tau_ext must be {self._shape[1]} numbers (N m), got {tau_ext!r}") from None
-            if not np.all(np.isfinite(ext)):
-                ext[:] = 0.0
-                fallback = "tau_ext not finite: ignored this tick (the QP predicts with no external torque)"
-            tau_ext = ext
+        if need_qp and held_tau_ext < 0:  # not finite (its shape and type are checked)
+            tau_ext = self._tau_ext
+            tau_ext[:] = 0.0
+            fallback = "tau_ext not finite: ignored this tick (the QP predicts with no external torque)"
         if need_qp:
             primary = None
             if self.levels is not None and self._avoidance:
@@ -350,8 +343,8 @@ class Controller:
         if held_q > 0 or held_v > 0 or held_tau_ext > 0:
             held = [h for h, k in zip(self._held, (held_q, held_v, held_tau_ext), strict=True) if k > 0]
             implausible = tuple(h.name for h in held)
-            names = self.robot.v_names
-            why = "; ".join(h.describe(self._q_names if h is self._held_q else names) for h in held)
+            r = self.robot
+            why = "; ".join(h.describe(r.q_names if h is self._held_q else r.v_names) for h in held)
             fallback = why if fallback is None else f"{why}; {fallback}"
         k = st.min_pair
         sca = self._first_avoidance
@@ -396,7 +389,7 @@ class Controller:
 
     def _sample_tau_ext(self, tau_ext) -> tuple[np.ndarray, int]:
         """This tick's tau_ext (its shape checked): the held one and how many entries were held, or
-        the sample as given (converted) if an entry is not finite (the fallbacks of compute)."""
+        the sample as given (converted) and -1 if an entry is not finite (the fallbacks of compute)."""
         held = self._held_tau_ext
         try:
             k = held.check(tau_ext)
@@ -407,7 +400,7 @@ class Controller:
                 raise ValueError(f"tau_ext must be {self._shape[1]} numbers (N m), got {tau_ext!r}") from None
             tau_ext = self._tau_ext
             k = held.check(tau_ext)
-        return (tau_ext, 0) if k < 0 else (held.last, k)
+        return (tau_ext, k) if k < 0 else (held.last, k)
 
     def _predict(self, q: np.ndarray, v: np.ndarray, t: float, tau_ext) -> bool:
         """Move the State from the measurement (q, v) at t to the prediction at t + delay: the
@@ -428,15 +421,6 @@ class Controller:
             qh = self.robot.integrate(qh, dt * vh)
         st.update(qh, vh, t + dt * len(self._inflight))
         return ignored
-
-
-def _q_names(robot: Robot) -> list[str]:
-    """(nq,) a name for each coordinate of q: its joint's, with [k] for joints of several."""
-    out = []
-    for j in robot.joint_names:
-        n = robot.model.joints[robot.model.getJointId(j)].nq
-        out += [j] if n == 1 else [f"{j}[{k}]" for k in range(n)]
-    return out
 
 
 def _check_task_robot(k: int, task: Task, robot: Robot) -> None:

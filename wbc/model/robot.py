@@ -264,12 +264,14 @@ class Robot:
                     raise ValueError(f"joint {j!r}: {what} limit {x.tolist()} ({unit}) must be > 0: give the joint's "
                                      f"real limit in the URDF (<limit {what}=...>), or set model.{what}Limit to inf "
                                      "for none")
-        #: (nv,) the name of each velocity coordinate: its joint's, with [k] for joints of several
-        self.v_names = [""] * self.nv
+        #: (nq,) and (nv,) the name of each configuration and velocity coordinate: its joint's, with
+        #: [k] for joints of several
+        self.q_names, self.v_names = [""] * self.nq, [""] * self.nv
         for j in self.joint_names:
-            n = model.joints[jid[j]].nv
-            for k in range(n):
-                self.v_names[self._v_col[j] + k] = j if n == 1 else f"{j}[{k}]"
+            for names, col, n in ((self.q_names, self._q_col[j], model.joints[jid[j]].nq),
+                                  (self.v_names, self._v_col[j], model.joints[jid[j]].nv)):
+                for k in range(n):
+                    names[col + k] = j if n == 1 else f"{j}[{k}]"
         #: (nv,) the position limits of each velocity coordinate (rad or m), -inf/inf where it has none
         self.lower_v = np.where(self.limited, self.lower[self.q_index_of_v], -np.inf)
         self.upper_v = np.where(self.limited, self.upper[self.q_index_of_v], np.inf)
