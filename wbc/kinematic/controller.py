@@ -194,8 +194,8 @@ class KinematicController:
                             for c, ctx in zip(self.constraints, lay.contexts, strict=True)
                             for sl in (lay.row_slices[c.name],) if c.rows]
             self._bounded = [c for c in self.constraints if type(c).bounds is not Constraint.bounds]
-            self._slack_items = [(name, cols.start, cols.stop) for name, cols in lay.slack_columns.items()]
-            self._no_slack = MappingProxyType(dict.fromkeys(lay.slack_columns, 0.0))
+            self._layout = lay
+            self._no_slack = lay.no_slacks
             first = ProxQP(eps_abs, integer("max_iter", max_iter, 1), integer("max_iter_in", max_iter_in, 1)) \
                 if solver == "proxqp" else make_solver(solver)
             self.chain = RescueChain(first, None if rescue is None else make_solver(rescue), ticks=0,
@@ -323,7 +323,7 @@ class KinematicController:
             self._start[:nv] = v_ls
             which = guess.solve(*args, self._keys, self._start)
             if which is not None:
-                d.status, d.iterations, d.slacks = f"active set ({which})", 0, self._slacks(guess.x)
+                d.status, d.iterations, d.slacks = f"active set ({which})", 0, self._layout.slacks(guess.x)
                 return np.clip(guess.x[:nv], lb, ub)
         r = self.chain.solve("kinematic", *args)
         d.status, d.iterations = r.status, r.iterations
@@ -336,12 +336,9 @@ class KinematicController:
             return np.clip(v_ls, lb, ub)
         if guess is not None and guess.polish(x, *args, self._keys, 10 * self._eps_abs):
             x = guess.x  # the solver's active set, solved exactly
-        d.slacks = self._slacks(x)
+        d.slacks = self._layout.slacks(x)
         return np.clip(x[:nv], lb, ub)
 
-    def _slacks(self, x: np.ndarray) -> dict[str, float]:
-        """The largest slack of each constraint that owns one, from a solution x."""
-        return {name: float(x[a]) if b == a + 1 else float(x[a:b].max()) for name, a, b in self._slack_items}
 
     def step(self, q: np.ndarray) -> np.ndarray:
         """The next configuration: q integrated with :meth:`compute`'s v over dt (pinocchio's integrate)."""

@@ -33,7 +33,6 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from types import MappingProxyType
 
 import numba
 import numpy as np
@@ -241,9 +240,8 @@ class TorqueQP:
         self.row_slices: dict[str, slice] = lay.row_slices  #: the row range of each constraint in C, by name
         self.slack_columns: dict[str, slice] = lay.slack_columns  #: each constraint's slack columns in x, by name
         self._slack_col = lay.contexts[0].slack  # the pair barriers'
-        self._no_slack = MappingProxyType(dict.fromkeys(lay.slack_columns, 0.0))
-        # each constraint's slack columns as positions in x[nv:] (a list per solved tick is cheaper than numpy's max)
-        self._slack_ranges = [(name, c.start - robot.nv, c.stop - robot.nv) for name, c in lay.slack_columns.items()]
+        self._layout = lay
+        self._no_slack = lay.no_slacks
         self._h_eff, self._rhs, self._qdd0, self._no_ext = np.zeros(nv), np.zeros(nv), np.zeros(nv), np.zeros(nv)
         self._blocks = [(c, ctx, self.G[sl], self.lq[sl], self.uq[sl]) for c, ctx in zip(self.constraints, lay.contexts,
                                                                                       strict=True)
@@ -356,9 +354,8 @@ class TorqueQP:
         rows = self.C[:P, :nv] @ tau + x[self._slack_col] - self.l[:P]
         chosen = self.pairs.chosen
         binding = chosen[(chosen >= 0) & (rows < 1e-6 * (1.0 + np.abs(self.l[:P])))]
-        xs = x[nv:].tolist()
-        relaxed = bool(max(xs, default=0.0) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
-        slacks = {name: max(xs[a:b]) for name, a, b in self._slack_ranges}
+        slacks = self._layout.slacks(x)  # every column after tau is some constraint's slack
+        relaxed = bool(max(slacks.values(), default=0.0) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
         return tau, QPInfo(status=status, iterations=iters, slacks=slacks, relaxed=relaxed, binding=binding,
                            limit_joints=limits, fallback=note, time=elapsed, over_budget=over)
 

@@ -16,8 +16,9 @@ by 0, so that relaxing one constraint's rows relaxes no other's.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 
@@ -92,6 +93,17 @@ class Layout:
     slack_columns: dict[str, slice]
     contexts: tuple[QPContext, ...]
     weights: np.ndarray
+
+    @property
+    def no_slacks(self) -> Mapping[str, float]:
+        """Every slack-owning constraint's slack 0, by name (read-only): a tick without a solve."""
+        return MappingProxyType(dict.fromkeys(self.slack_columns, 0.0))
+
+    def slacks(self, x: np.ndarray) -> dict[str, float]:
+        """The largest slack of each constraint that owns some, by name, at x (n,) (one list of x:
+        cheaper per solved tick than numpy's max per constraint)."""
+        xs = x.tolist()
+        return {name: max(xs[c.start:c.stop]) for name, c in self.slack_columns.items()}
 
 
 def user_constraints(constraints) -> list[Constraint]:
