@@ -63,7 +63,7 @@ rows("load_spec",
      ("urdf link of mass 0", lambda c: spec(c, urdf_path=urdf(c, MASS, '<mass value="0"/>', 4)), SE,
       r"robot\.toml: link 'l_upper' \(moved by joint 'l1'\): mass 0\.0 kg"),
      ("urdf velocity 0", lambda c: spec(c, urdf_path=urdf(c, 'velocity="2"', 'velocity="0"', 4)), SE,
-      r"robot\.toml: joint 'l1': velocity limit \[0\.0\]"),
+      r"robot\.toml: joint 'l1': velocity limit 0 \(rad/s or m/s\) must be > 0, at most 1000: .*\[speed\] table"),
      ("urdf mimic multiplier text", lambda c: spec(c, urdf_path=urdf(c, '<parent link="r_upper"/>', '<parent link='
                                                                     '"r_upper"/><mimic joint="l2" multiplier="two"/>')),
       SE, r"joint 'r2': <mimic multiplier> must be a finite number"),

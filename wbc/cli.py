@@ -140,14 +140,9 @@ def cmd_skeleton(args) -> int:
             viz.preview_html(robot, path=args.html)
             print(f"wrote {args.html}")
         return 0
-    lock = {}
-    for item in args.lock:
-        joint, _, value = item.partition("=")
-        try:
-            lock[joint] = float(value)
-        except ValueError:
-            raise ValueError(f"--lock must be JOINT=VALUE with VALUE a number (a glob pattern may name joints, "
-                             f"e.g. --lock 'finger_*=0'), got {item!r}") from None
+    lock = _assignments("--lock", args.lock, "finger_*=0")
+    effort = _assignments("--effort", args.effort, "r_shoulder_*=30")
+    speed = _assignments("--speed", args.speed, "torso_*=2")
     arms = None
     if args.arm:
         model = build(source_of(args.robot, args.package_dir, lock, args.base))[0]
@@ -170,7 +165,7 @@ def cmd_skeleton(args) -> int:
     gen = generate.skeleton_from_urdf(args.robot, package_dirs=args.package_dir, lock=lock, base=args.base,
                                       arms=arms, targets=targets or None, d_start=args.d_start,
                                       samples=args.samples, seed=args.seed,
-                                      allow_no_pairs=args.allow_no_pairs)
+                                      allow_no_pairs=args.allow_no_pairs, effort=effort, speed=speed)
     print(gen.report())
     text = gen.toml(args.output)
     if args.output:
@@ -183,6 +178,19 @@ def cmd_skeleton(args) -> int:
         viz.preview_html(gen.robot, path=args.html)
         print(f"wrote {args.html}")
     return 0
+
+
+def _assignments(option: str, items: list[str], example: str) -> dict[str, float]:
+    """{joint or pattern: number} of repeated ``option JOINT=VALUE`` arguments."""
+    out = {}
+    for item in items:
+        joint, _, value = item.partition("=")
+        try:
+            out[joint] = float(value)
+        except ValueError:
+            raise ValueError(f"{option} must be JOINT=VALUE with VALUE a number (a glob pattern may name joints, "
+                             f"e.g. {option} '{example}'), got {item!r}") from None
+    return out
 
 
 def _positive(text: str) -> float:
@@ -227,6 +235,12 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--html", default=None, help="write a self-contained HTML preview of the capsules here")
     k.add_argument("--lock", action="append", default=[], metavar="JOINT=VALUE",
                    help="lock joints (glob patterns allowed), e.g. --lock 'finger_*=0'")
+    k.add_argument("--effort", action="append", default=[], metavar="JOINT=VALUE",
+                   help="an effort limit (N m or N) replacing the URDF's (glob patterns allowed), "
+                        "e.g. --effort 'r_shoulder_*=30'")
+    k.add_argument("--speed", action="append", default=[], metavar="JOINT=VALUE",
+                   help="a velocity limit (rad/s or m/s) replacing the URDF's (glob patterns allowed), "
+                        "e.g. --speed 'torso_*=2'")
     k.add_argument("--base", default="fixed", choices=("fixed", "planar", "free"), help="the root link's joint")
     k.add_argument("--arm", action="append", default=[], metavar="NAME=TCP",
                    help="an arm and its TCP frame (default: guessed from the tree's leaf chains)")

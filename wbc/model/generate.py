@@ -3,7 +3,10 @@ posture; written as an editable robot.toml with a report (``wbc skeleton URDF``)
 
 The steps (docs/bring_your_robot.md):
 
-1. the model: pinocchio's, with the locked joints removed (:mod:`wbc.model.urdf`);
+1. the model: pinocchio's, with the locked joints removed (:mod:`wbc.model.urdf`), the effort and
+   speed limits given replacing the URDF's, and every limit checked as a spec checks it
+   (:func:`wbc.model.spec.limit_violations`: a URDF's placeholder limits are an error listing the
+   joints, before anything is fitted or written);
 2. the capsules: one per body, fitted to its links' collision shapes (visual ones where a link has
    none), tiny bodies merged into their parent, bulky ones split (:func:`wbc.model.fit.fit_capsules`);
 3. the pairs: every pair that is not adjacent, never within d_start over the random samples,
@@ -14,10 +17,11 @@ The steps (docs/bring_your_robot.md):
 
 from __future__ import annotations
 
+import fnmatch
 import os
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -29,8 +33,17 @@ from wbc.model.matrix import REASONS, Exclusion, collision_matrix, endpoints, pa
 from wbc.model.neutral import Neutral, check_targets, find_neutral
 from wbc.model.robot import Robot, arm_specs, check_robot
 from wbc.model.skeleton import Segment
-from wbc.model.spec import DIGITS, toml_key, toml_number, toml_str
-from wbc.model.urdf import UrdfSource, build, default_package_dirs, geometry, package_share, source_of
+from wbc.model.spec import (
+    DIGITS,
+    LIMIT_TABLES,
+    limit_values,
+    limit_violations,
+    set_limits,
+    toml_key,
+    toml_number,
+    toml_str,
+)
+from wbc.model.urdf import UrdfSource, build, default_package_dirs, geometry, locked_joints, package_share, source_of
 
 MIN_ARM_JOINTS = 3  #: a leaf chain of at least this many joints is taken for an arm
 LEG_WORDS = ("foot", "ankle", "sole", "toe", "contact")  #: a chain with a joint or TCP so named is a leg
@@ -54,6 +67,8 @@ class GeneratedSkeleton:
         unbounded: continuous joints left in the model.
         d_start: the avoidance distance (m) the pairs were chosen for.
         samples: the number of random configurations drawn.
+        effort: {joint: limit (N m or N)} replacing the URDF's, the spec's ``[effort]`` table.
+        speed: {joint: limit (rad/s or m/s)} replacing the URDF's, the spec's ``[speed]`` table.
     """
 
     robot: Robot
@@ -66,6 +81,8 @@ class GeneratedSkeleton:
     unbounded: list[str]
     d_start: float
     samples: int
+    effort: dict[str, float] = field(default_factory=dict)
+    speed: dict[str, float] = field(default_factory=dict)
 
     def toml(self, spec_path: str | Path | None = None, name: str | None = None) -> str:
         """The spec as robot.toml text; the URDF is written as an installed package's file when it is
@@ -241,13 +258,81 @@ def _no_pairs_message(model: pin.Model, fits: Sequence[CapsuleFit], exclusions: 
             "(--allow-no-pairs) to accept a skeleton without pairs")
 
 
+LIMIT_OPTIONS = {"effort": "EFFORT", "speed": "SPEED"}  #: the placeholder of each limit in a hint
+
+
+def expand_limits(model: pin.Model, key: str, patterns: Mapping[str, float] | None,
+                  source: UrdfSource | None = None) -> dict[str, float]:
+    """{joint: limit} from {joint name or glob pattern: limit} (``key`` "effort" or "speed"): the values
+    checked as a spec's table (:func:`wbc.model.spec.limit_values`), every pattern matching at least
+    one 1-DoF joint of the model; a joint several patterns match takes the last one's value. With
+    the source, a pattern that matches only locked joints says so."""
+    values = limit_values(key, {} if patterns is None else patterns)
+    names = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nv == 1]
+    out: dict[str, float] = {}
+    for pattern, value in values.items():
+        matched = [n for n in names if fnmatch.fnmatchcase(n, pattern)]
+        if not matched:
+            locked = [] if source is None else [n for n in locked_joints(source) if fnmatch.fnmatchcase(n, pattern)]
+            if locked:
+                raise ValueError(f"{key}: {pattern!r} matches only locked joints {locked}, which have no limits "
+                                 "in the model; leave it out")
+            raise ValueError(f"{key}: {pattern!r} matches no 1-DoF joint of the model; they are {names}")
+        out.update(dict.fromkeys(matched, value))
+    return {n: out[n] for n in names if n in out}  # in model order
+
+
+def _compact(group: Sequence[str], names: Sequence[str]) -> list[str]:
+    """The joints of group as glob patterns ``prefix_*`` and names: for each joint the broadest
+    pattern (its name's words before an underscore, fewest first) that matches two or more of
+    names, all of them in group; else its name."""
+    out: list[str] = []
+    for n in group:
+        words = n.split("_")
+        item = n
+        for k in range(1, len(words)):
+            pattern = "_".join(words[:k]) + "_*"
+            matched = [m for m in names if fnmatch.fnmatchcase(m, pattern)]
+            if len(matched) > 1 and set(matched) <= set(group):
+                item = pattern
+                break
+        if item not in out:
+            out.append(item)
+    return out
+
+
+def limits_message(model: pin.Model, bad: Sequence[tuple[str, str, float]]) -> str:
+    """Which joints have limits a spec refuses (:func:`wbc.model.spec.limit_violations`), grouped by
+    limit and value, and the fix as ``--speed 'torso_*=SPEED'`` options (and in Python)."""
+    names = [model.names[j] for j in range(1, model.njoints) if model.joints[j].nv == 1]
+    groups: dict[tuple[str, float], list[str]] = {}
+    for joint, key, x in bad:
+        groups.setdefault((key, x), []).append(joint)
+    rows, fixes = [], {key: [] for key in LIMIT_TABLES}
+    for (key, x), joints in groups.items():
+        limit, _, unit, upper = LIMIT_TABLES[key]
+        items = _compact(joints, names)
+        counted = [f"{i} ({sum(fnmatch.fnmatchcase(j, i) for j in joints)} joints)" if "*" in i else i for i in items]
+        rows.append(f"{limit} {x:g} {unit} on {', '.join(counted)} (must be > 0, at most {upper:g})")
+        fixes[key] += [i for i in items if i not in fixes[key]]
+    options = " ".join(f"--{key} '{i}={LIMIT_OPTIONS[key]}'" for key, items in fixes.items() for i in items)
+    python = ", ".join(f"{key}={{{items[0]!r}: {LIMIT_OPTIONS[key]}{', ...' if len(items) > 1 else ''}}}"
+                       for key, items in fixes.items() if items)
+    units = "; ".join(f"{LIMIT_OPTIONS[key]} in {LIMIT_TABLES[key][2]}" for key, items in fixes.items() if items)
+    count = len({joint for joint, _, _ in bad})
+    return (f"{count} joint{'s' if count > 1 else ''} of the model have limits a spec refuses (placeholders?): "
+            f"{'; '.join(rows)}. Give their real limits: {options} ({units}; in Python {python}), or correct the "
+            "URDF's <limit>")
+
+
 def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] = (),
                        lock: Mapping[str, float] | None = None, base: str = "fixed",
                        arms: Mapping[str, Mapping] | None = None,
                        targets: Mapping[str, Sequence[float]] | None = None, d_start: float = 0.10,
                        samples: int = 2000, seed: int = 0, margin: float = 0.02, name: str | None = None,
                        merge_below: float = 0.03, split_above: float = 2.5,
-                       allow_no_pairs: bool = False) -> GeneratedSkeleton:
+                       allow_no_pairs: bool = False, effort: Mapping[str, float] | None = None,
+                       speed: Mapping[str, float] | None = None) -> GeneratedSkeleton:
     """Build a skeleton spec for a URDF (module docstring).
 
     Args:
@@ -267,10 +352,16 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
         merge_below, split_above: see :func:`wbc.model.fit.fit_capsules`.
         allow_no_pairs: accept a skeleton whose pairs are all excluded (it protects nothing); else
             that is an error naming the bodies without shapes.
+        effort: {joint or glob pattern: limit (N m or N), > 0, at most MAX_EFFORT} replacing the
+            URDF's effort limits; written as the spec's ``[effort]`` table, one entry per joint.
+        speed: {joint or glob pattern: limit (rad/s or m/s), > 0, at most MAX_SPEED} replacing the
+            URDF's velocity limits; written as the spec's ``[speed]`` table.
 
     Raises:
         ValueError: for a bad argument, a URDF or mesh that cannot be read (naming the file and the
-            link), a capsule larger than MAX_CAPSULE, no arm found, or no pair left.
+            link), a joint's effort or velocity limit (after effort and speed) that a spec refuses
+            (:func:`limits_message`: the joints and the --effort/--speed options to give), a capsule
+            larger than MAX_CAPSULE, no arm found, or no pair left.
     """
     d_start = positive("d_start", d_start)
     samples = integer("samples", samples, minimum=1)
@@ -285,6 +376,12 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     source = source_of(urdf, package_dirs, lock, base)
     name = source.path.stem if name is None else name
     model, mimic, offset = build(source)
+    limits = {"effort": expand_limits(model, "effort", effort, source),
+              "speed": expand_limits(model, "speed", speed, source)}
+    set_limits(model, limits)
+    bad = limit_violations(model)
+    if bad:
+        raise ValueError(f"urdf {str(source.path)!r}: {limits_message(model, bad)}")
     collision = geometry(model, source.path, "collision", source.package_dirs)
     visual = geometry(model, source.path, "visual", source.package_dirs)
     fits = fit_capsules(model, collision, visual, merge_below=merge_below, split_above=split_above)
@@ -310,7 +407,8 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     excluded = [(e.a, e.b) for e in exclusions if e.reason != "adjacent"]
     robot = Robot(model, segments, exclude=excluded, coupling=mimic, coupling_offset=offset, arms=arms,
                   neutral=neutral.values, name=name, source=source, d_start=d_start)
-    return GeneratedSkeleton(robot, source, list(fits), pairs, exclusions, neutral, arms, unbounded, d_start, samples)
+    return GeneratedSkeleton(robot, source, list(fits), pairs, exclusions, neutral, arms, unbounded, d_start, samples,
+                             limits["effort"], limits["speed"])
 
 
 def _location(path: Path, spec_path: Path | None) -> str:
@@ -361,6 +459,12 @@ def spec_text(gen: GeneratedSkeleton, spec_path: str | Path | None = None, name:
         lines.append("")
         lines.append("[lock]")
         lines += [f"{toml_key(j)} = {toml_number(v)}" for j, v in src.lock.items()]
+    for key, values in (("effort", gen.effort), ("speed", gen.speed)):
+        if values:
+            lines.append("")
+            lines.append(f"# {LIMIT_TABLES[key][0]} limits ({LIMIT_TABLES[key][2]}) replacing the URDF's (--{key})")
+            lines.append(f"[{key}]")
+            lines += [f"{toml_key(j)} = {float(v)!r}" for j, v in values.items()]
     for arm, spec in gen.arms.items():
         lines.append("")
         lines.append(f"[arms.{toml_key(arm)}]")

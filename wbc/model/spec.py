@@ -8,8 +8,10 @@ URDF's ancestor folders are always searched); ``lock`` ({joint or glob pattern: 
 removed from the model at that value, e.g. fingers, legs, wheels); ``base`` ("fixed", default,
 "planar" for a mobile base, or "free"); ``unbounded`` (continuous joints that are controlled as
 unbounded joints; any other continuous joint must be locked); ``d_start`` (the avoidance distance
-(m) the pairs were chosen for, at most 2); ``effort`` ({joint: limit (N m or N), at most 1e5}
+(m) the pairs were chosen for, at most 2); ``effort`` ({joint: limit (N m or N), > 0, at most 1e5}
 replacing the URDF's effort limits, e.g. where a spring the URDF leaves out carries an arm);
+``speed`` ({joint: limit (rad/s or m/s), > 0, at most 1e3} replacing the URDF's velocity limits,
+e.g. where the URDF has placeholders such as iCub's ``velocity="50000"``);
 ``coupling`` ({coupled joint: {joint: coefficient}}); ``arms`` ({arm: {joints = [joint names], tcp =
 frame}}, no joint in two arms); ``neutral`` ({joint: value}, within the joint's limits);
 ``segments`` (a list of {name, frame, a = [x, y, z], b = [x, y, z], 0 < radius <= 2, allow_point =
@@ -30,6 +32,7 @@ from __future__ import annotations
 import os
 import re
 import tomllib
+from collections.abc import Mapping
 from pathlib import Path
 
 from wbc.geometry import POINT_EPS
@@ -38,10 +41,13 @@ from wbc.model.robot import Robot
 from wbc.model.skeleton import Segment, SkeletonError
 from wbc.model.urdf import BASES, build, package_share, source_of
 
-SPEC_KEYS = {"name", "urdf", "package_dirs", "lock", "base", "unbounded", "d_start", "effort", "coupling", "arms",
-             "neutral", "segments", "pairs", "exclude", "world"}
+SPEC_KEYS = {"name", "urdf", "package_dirs", "lock", "base", "unbounded", "d_start", "effort", "speed", "coupling",
+             "arms", "neutral", "segments", "pairs", "exclude", "world"}
 SEGMENT_KEYS = {"name", "frame", "a", "b", "radius", "allow_point"}
 ARM_KEYS = {"joints", "tcp"}
+#: the limit tables of a spec: {key: (pinocchio's limit, what a value is, its unit, its upper bound)}
+LIMIT_TABLES = {"effort": ("effort", "a torque or force limit", "N m or N", MAX_EFFORT),
+                "speed": ("velocity", "a speed limit", "rad/s or m/s", MAX_SPEED)}
 
 
 DIGITS = 4  #: decimals of the numbers a generated spec writes (0.1 mm, 0.1 mrad)
@@ -126,10 +132,12 @@ def read_spec(path: str | Path) -> tuple[Robot, list]:
         return value
 
     lock = table("lock")
-    effort = table("effort")
-    for j, value in effort.items():
-        if not (_number(value) and in_range(value, MAX_EFFORT)):
-            fail(f"effort.{j} must be a torque or force limit > 0 (N m or N), at most {MAX_EFFORT:g}, got {value!r}")
+    limits = {}
+    for key in LIMIT_TABLES:
+        try:
+            limits[key] = limit_values(key, table(key))
+        except ValueError as exc:
+            fail(str(exc))
     coupling = table("coupling")
     for cj, terms in coupling.items():
         if not isinstance(terms, dict) or not all(_number(c) for c in terms.values()):
@@ -193,10 +201,7 @@ def read_spec(path: str | Path) -> tuple[Robot, list]:
         source = source_of(urdf, package_dirs, lock, base)
         model, mimic, offset = build(source)
         _check_continuous(model, unbounded)
-        for j, value in effort.items():
-            if not model.existJointName(j) or model.joints[model.getJointId(j)].nv != 1:
-                fail(f"effort: {j!r} is not a 1-DoF joint of the model")
-            model.effortLimit[model.joints[model.getJointId(j)].idx_v] = float(value)
+        set_limits(model, limits)
         _check_limits(model)
         robot = Robot(model, segments, pairs=pairs, exclude=exclude, coupling=mimic | coupling, coupling_offset=offset,
                       arms=arms, neutral=neutral, name=name, source=source, d_start=d_start)
@@ -224,20 +229,63 @@ def _location(value, key: str, spec: Path, fail) -> Path:
     fail(f"{key} must be a path (a string) or {{package = name, path = path}}, got {value!r}")
 
 
-def _check_limits(model) -> None:
-    """Every 1-DoF joint's effort and velocity limits (the URDF's, or the spec's effort) must be
-    physically plausible: at most MAX_EFFORT N m or N and MAX_SPEED rad/s or m/s (:class:`wbc.Robot`
-    refuses those <= 0)."""
+def limit_values(key: str, values) -> dict[str, float]:
+    """{joint: limit as a float} of a limit table (``key`` "effort" or "speed", :data:`LIMIT_TABLES`),
+    each value a number in (0, MAX_EFFORT] N m or N, or (0, MAX_SPEED] rad/s or m/s; a ValueError
+    "<key>.<joint> must be ... > 0 (<unit>), at most <upper>, got ..." otherwise. The keys are not
+    checked against a model here (:func:`set_limits` does)."""
+    _, what, unit, upper = LIMIT_TABLES[key]
+    if not isinstance(values, Mapping):
+        raise ValueError(f"{key} must be a table {{joint = limit ({unit})}}, got {values!r}")
+    out = {}
+    for j, value in values.items():
+        if not isinstance(j, str):
+            raise ValueError(f"{key}: keys must be joint names, got {j!r}")
+        if not in_range(value, upper):  # a number, not a bool, NaN fails too
+            raise ValueError(f"{key}.{j} must be {what} > 0 ({unit}), at most {upper:g}, got {value!r}")
+        out[j] = float(value)
+    return out
+
+
+def set_limits(model, limits: Mapping[str, Mapping[str, float]]) -> None:
+    """Write {"effort": {joint: limit}, "speed": {joint: limit}} (values checked by
+    :func:`limit_values`) into the model's effortLimit and velocityLimit; every joint must be a
+    1-DoF joint of the model (a ValueError "<key>: 'j' is not a 1-DoF joint of the model")."""
+    for key, values in limits.items():
+        array = getattr(model, f"{LIMIT_TABLES[key][0]}Limit")
+        for j, value in values.items():
+            if not model.existJointName(j) or model.joints[model.getJointId(j)].nv != 1:
+                raise ValueError(f"{key}: {j!r} is not a 1-DoF joint of the model")
+            array[model.joints[model.getJointId(j)].idx_v] = float(value)  # in place: pinocchio's own vector
+
+
+def limit_violations(model) -> list[tuple[str, str, float]]:
+    """(joint, table key "effort" or "speed", value) of every 1-DoF joint whose effort or velocity
+    limit is not physically plausible: outside (0, MAX_EFFORT] N m or N, (0, MAX_SPEED] rad/s or m/s
+    (NaN too), in model order, effort before speed. The one rule a spec (:func:`read_spec`) and
+    the generator (:func:`wbc.model.generate.skeleton_from_urdf`) apply to the model's limits."""
+    out = []
     for j in range(1, model.njoints):
         if model.joints[j].nv != 1:
             continue
         k = model.joints[j].idx_v
-        for what, x, upper, unit in (("effort", model.effortLimit[k], MAX_EFFORT, "N m or N"),
-                                     ("velocity", model.velocityLimit[k], MAX_SPEED, "rad/s or m/s")):
-            if x > upper:
-                raise ValueError(f"joint {model.names[j]!r}: {what} limit {x:g} ({unit}) must be > 0, at most "
-                                 f"{upper:g}: give the joint's real limit in the URDF (<limit {what}=...>)"
-                                 + (" or in the spec's [effort] table" if what == "effort" else ""))
+        for key, (limit, _, _, upper) in LIMIT_TABLES.items():
+            x = float(getattr(model, f"{limit}Limit")[k])
+            if not in_range(x, upper):
+                out.append((model.names[j], key, x))
+    return out
+
+
+def _check_limits(model) -> None:
+    """Every 1-DoF joint's effort and velocity limits (the URDF's, or the spec's effort and speed)
+    must be physically plausible (:func:`limit_violations`); the first that is not is a ValueError
+    naming the joint, the range and the fix."""
+    bad = limit_violations(model)
+    if bad:
+        joint, key, x = bad[0]
+        limit, _, unit, upper = LIMIT_TABLES[key]
+        raise ValueError(f"joint {joint!r}: {limit} limit {x:g} ({unit}) must be > 0, at most {upper:g}: give the "
+                         f"joint's real limit in the URDF (<limit {limit}=...>) or in the spec's [{key}] table")
 
 
 def _check_continuous(model, unbounded: list[str]) -> None:
