@@ -148,7 +148,7 @@ class JointLimitAvoidance(Task):
         """The limits' torque (nv,) N m into out; returns their potential (J)."""
         return limit_torque(state.q, self.robot.q_index_of_v, state.v, self._lower, self._upper, self._vmax,
                             self._code, self._k, self._band, self._tmax, self._csat, self._zeta, self._von,
-                            self._gamma, state.Minv_diag, state.damping_rate, out, self.h)
+                            self._gamma, state.Minv_diag, state.loop_rates, out, self.h)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -156,7 +156,7 @@ def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, 
                  rate, out, h):  # pragma: no cover - compiled
     """out = the limits' torque (see :class:`JointLimitAvoidance`); h (2, nv) the (upper, lower)
     repulsions; minv_diag = diag(M^-1), so m_i = 1 / minv_diag[i]; a joint's damping (band and
-    speed terms) capped at rate[0] m_i (rate: State.damping_rate; gamma < 0: gamma = rate[0], or
+    speed terms) capped at rate[0] m_i (rate: State.loop_rates; gamma < 0: gamma = rate[0], or
     DEFAULT_RATE when the State has no bound). Returns the potential (J)."""
     nv = v.shape[0]
     d1 = band / 3.0

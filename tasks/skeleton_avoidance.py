@@ -305,7 +305,7 @@ class SkeletonAvoidance(Task):
         if self._bound is not state:  # a State's arrays keep their identity: bind them once
             self._bound, ev = state, state.evaluator
             self._head = (ev.scalars, ev.points, ev.jacobians, ev.pair_index, state.v, state.L, state.L_inv_diag,
-                          state.damping_rate, *self._constants)
+                          state.loop_rates, *self._constants)
         return self._avoidance(*self._head, out, *self._outputs)
 
     def evaluate(self, q: np.ndarray) -> PairResult:

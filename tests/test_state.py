@@ -264,13 +264,19 @@ def test_the_inverse_mass_diagonal_is_numpys(justin):
         np.testing.assert_allclose(st.Minv_diag, np.diag(np.linalg.inv(st.M)), rtol=1e-10)
 
 
-def test_damping_rate_is_the_bound_as_the_kernels_read_it(justin):
-    """state.damping_rate: one (1,) array, bound once by the task kernels, that holds max_damping_rate."""
+def test_loop_rates_are_the_bounds_as_the_kernels_read_them(justin):
+    """state.loop_rates: one (2,) array, bound once by the task kernels, that holds max_damping_rate
+    and max_stiffness_rate; each setter refuses a bound <= 0 naming it."""
     st = wbc.State(justin)
-    rate = st.damping_rate
-    assert rate.shape == (1,) and rate[0] == np.inf
-    st.max_damping_rate = 500.0
-    assert st.damping_rate is rate and rate[0] == 500.0 == st.max_damping_rate
+    rates = st.loop_rates
+    assert rates.shape == (2,) and np.all(rates == np.inf)
+    st.max_damping_rate, st.max_stiffness_rate = 500.0, 9e4
+    assert st.loop_rates is rates and rates[0] == 500.0 == st.max_damping_rate
+    assert rates[1] == 9e4 == st.max_stiffness_rate
+    for name in ("max_damping_rate", "max_stiffness_rate"):
+        for bad in (0.0, -1.0, float("nan"), "x"):
+            with pytest.raises(ValueError, match=name):
+                setattr(st, name, bad)
 
 
 def test_the_state_takes_the_pair_configuration(justin):

@@ -153,7 +153,10 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
     and a robot point facing a moving obstacle is damped on their relative velocity). c_a is
     `damping` (N s/m) if >= 0, else 2 zeta sqrt(kappa m_a) with m_a = 1 / (n^T J_a M^-1 J_a^T n)
     the effective mass along the normal (M = L L^T, Ld = 1 / diag(L)), either capped at rate[0]
-    m_a (State.max_damping_rate); times smoothstep((d_start - c) / ramp) so that it fades in
+    m_a (State.max_damping_rate); h, U and kappa scaled down where kappa exceeds rate[1] m_rel
+    (State.max_stiffness_rate; 1 / m_rel = (J_a - J_b)^T M^-1 (J_a - J_b) along n, the pair's
+    relative inverse mass), so that no pair's spring outruns the loop; the damping times
+    smoothstep((d_start - c) / ramp) so that it fades in
     continuously, and times up to `extra` on every collision point that is not the closest one of
     its segment (paper II-C): the factor is 1 + (extra - 1) smoothstep((c - c_min) / extra_band),
     c_min the smallest active clearance on that segment, so it too changes continuously when the
@@ -200,8 +203,6 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
             h, U, kappa = given[0, p], given[1, p], given[2, p]
         else:
             h, U, kappa = shape_value(code[p], c, k, d_start, d1, max_force, c_sat)
-        U_tot += U
-        h_out[p] = h
         n0, n1, n2 = normal[p, 0], normal[p, 1], normal[p, 2]
         witness_velocity(seg_vel, pair_a[p], sa_[p], wa)
         witness_velocity(seg_vel, pair_b[p], sb_[p], wb)
@@ -215,6 +216,15 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
         w = smoothstep((d_start - c) / ramp)
         ma_inv = inverse_quadratic(L, Ld, ja, y)
         mb_inv = inverse_quadratic(L, Ld, jb, y)
+        if kappa > 0.0 and rate[1] < np.inf:  # the pair's spring at most rate[1] times its relative mass
+            for j in range(nv):
+                y[j] = ja[j] - jb[j]
+            rel_inv = inverse_quadratic(L, Ld, y, y)  # in place: x[i] is read before y[i] is written
+            if kappa * rel_inv > rate[1]:
+                scale = rate[1] / (kappa * rel_inv)
+                h, U, kappa = h * scale, U * scale, kappa * scale
+        U_tot += U
+        h_out[p] = h
         ca = 0.0  # a point the joints cannot move along n (an external's) gets no damping
         cb = 0.0
         if ma_inv > 1e-12:

@@ -13,6 +13,7 @@ from wbc.checks import choice, positive, read_only, same_sizes, scalar
 from wbc.collision.config import PairConfig
 from wbc.collision.repulsion import smoothstep
 from wbc.control.diagnostics import Diagnostics
+from wbc.control.loop import DELAY_MARGIN, EXT_CUTOFF, loop_rates
 from wbc.control.plausibility import Held, Plausibility, compile_hold, q_bounds, symmetric
 from wbc.control.priority import primary_jacobian, prioritised_torque, resolve_levels
 from wbc.control.saturation import saturate
@@ -73,11 +74,18 @@ class Controller:
             the ramp around where it stands.
         period: the control period (s).
         delay: the time (s) from measurement to torque beyond one period, if known (sensor
-            filtering, bus, drive latency). With the period it bounds every task's damping:
-            ``state.max_damping_rate`` = pi / (4 (period + delay)) (docs/theory.md, "Delay").
+            filtering, bus, drive latency): the controller predicts the state over it. The period,
+            the filter's lag and delay_margin bound every task's damping and stiffness
+            (``state.max_damping_rate``, ``state.max_stiffness_rate``,
+            :func:`wbc.control.loop.loop_rates`; docs/theory.md, "Delay").
         velocity_cutoff: None, or the cut-off frequency (Hz) of a first-order low-pass filter on the
             measured v (for velocities differentiated from encoders); its lag 1 / (2 pi f_c) counts
             as delay in the damping bound.
+        delay_margin: a delay (s) beyond ``delay`` that the gains tolerate without being told of
+            it (a loop slower than its owner thinks); it enters the damping and stiffness bounds,
+            not the prediction. None: 3 ms (:data:`wbc.control.loop.DELAY_MARGIN`) when no delay is
+            told, 0 when one is (it was measured, and the prediction covers it; a guess 2 ms off
+            is held). 0 gives the gains of a loop whose delay is known exactly.
         torque_limit: the drives' limits (nv,) N m that the sum mode's torque keeps, safety first
             (:mod:`wbc.control.saturation`: the unprotected tasks are scaled down before the
             protected ones are touched); None: the robot's effort limits (``robot.torque_limit``);
@@ -100,7 +108,8 @@ class Controller:
     def __init__(self, robot: Robot, tasks: Sequence, mode: str = "sum", levels: Sequence[Sequence] | None = None,
                  backend: str = "analytic", qp_solver: str | Solver = "proxqp", qp_settings: QPSettings | None = None,
                  blend_time: float = 0.2, constraints: Sequence[Constraint] = (), period: float = 1e-3,
-                 delay: float = 0.0, velocity_cutoff: float | None = None, torque_limit=None,
+                 delay: float = 0.0, velocity_cutoff: float | None = None, delay_margin: float | None = None,
+                 torque_limit=None,
                  plausibility: Plausibility | None = None):
         self.robot = robot = check_robot(robot)
         try:
@@ -137,10 +146,18 @@ class Controller:
         self.period, self.delay = positive("period", period), scalar("delay", delay)
         self.velocity_cutoff = None if velocity_cutoff is None else positive("velocity_cutoff", velocity_cutoff)
         lag = 0.0 if velocity_cutoff is None else 1.0 / (2.0 * np.pi * self.velocity_cutoff)
-        self.state.max_damping_rate = np.pi / (4.0 * (self.period + self.delay + lag))
+        if delay_margin is None:
+            delay_margin = DELAY_MARGIN if self.delay == 0.0 else 0.0
+        self.delay_margin = scalar("delay_margin", delay_margin)
+        self.state.max_damping_rate, self.state.max_stiffness_rate = loop_rates(
+            self.period, self.delay, lag, self.delay_margin)
         # the filter's weight per tick, and its state (None until the first tick)
         self._alpha = 1.0 if velocity_cutoff is None else 1.0 - np.exp(-2.0 * np.pi * self.velocity_cutoff * period)
         self._v_filtered: np.ndarray | None = None
+        # tau_ext low-passed for the prediction and for the QP (EXT_CUTOFF, docs/theory.md "Delay"),
+        # NaN until the first tick with one, and the filters' weights per tick
+        self._ext_filtered = np.full((2, robot.nv), np.nan)
+        self._ext_alpha = 1.0 - np.exp(-2.0 * np.pi * np.array(EXT_CUTOFF) * period)
         self._t_last = -np.inf
         #: the torques of the last delay / period ticks, for the prediction over the delay
         self._inflight: deque = deque(maxlen=int(round(self.delay / self.period)))
@@ -299,7 +316,11 @@ class Controller:
             v = vf.copy()
         st.update(q, v, t)  # checks q and v
         self._t_last = float(t)
-        ignored = self._predict(q, v, t, tau_ext) if self._inflight else False
+        ignored = bool(self._inflight) and tau_ext is not None and held_tau_ext < 0
+        if tau_ext is not None and held_tau_ext >= 0:
+            _low_pass(self._ext_filtered, tau_ext, self._ext_alpha)
+        if self._inflight:
+            self._predict(q, v, t, None if tau_ext is None or held_tau_ext < 0 else self._ext_filtered[0])
         rows = np.empty(self._shape)  # this tick's own: the diagnostics keep it
         U = np.array([compute(st, out) for compute, out in zip(self._calls, rows, strict=True)])
         tau = np.empty(self._shape[1])
@@ -319,6 +340,8 @@ class Controller:
             tau_ext = self._tau_ext
             tau_ext[:] = 0.0
             fallback = "tau_ext not finite: ignored this tick (the QP predicts with no external torque)"
+        elif tau_ext is not None:
+            tau_ext = self._ext_filtered[1]
         if need_qp:
             primary = None
             if self.levels is not None and self._avoidance:
@@ -362,12 +385,14 @@ class Controller:
 
     def reset(self) -> None:
         """Start a new run: time may start again from any value, a mode switch in progress is
-        completed (the current mode applies at once), the velocity filter, the prediction's
-        torques and the QP's rescue counters are cleared. :meth:`wbc.Simulator.run` calls it."""
+        completed (the current mode applies at once), the velocity and external-torque filters,
+        the prediction's torques and the QP's rescue counters are cleared. :meth:`wbc.Simulator.run`
+        calls it."""
         self._t_last = -np.inf
         self._blend_from, self._blend_start = None, None
         self._blend_x, self._blend_carry = 1.0, 0.0
         self._v_filtered = None
+        self._ext_filtered[:] = np.nan
         self._inflight.clear()
         self.qp.reset()
         for held in self._held:
@@ -402,25 +427,30 @@ class Controller:
             k = held.check(tau_ext)
         return (tau_ext, k) if k < 0 else (held.last, k)
 
-    def _predict(self, q: np.ndarray, v: np.ndarray, t: float, tau_ext) -> bool:
+    def _predict(self, q: np.ndarray, v: np.ndarray, t: float, ext: np.ndarray | None) -> None:
         """Move the State from the measurement (q, v) at t to the prediction at t + delay: the
         torques commanded during the last delay / period ticks, still on their way to (or
         through) the plant, integrated with the measured state's M and h (semi-implicit Euler,
-        as :class:`wbc.Simulator` steps) and tau_ext. Model errors and unmeasured forces stay
-        uncompensated. Returns whether a non-finite tau_ext was ignored (taken as zero)."""
+        as :class:`wbc.Simulator` steps) and the external torque ext (tau_ext low-passed at
+        EXT_CUTOFF[0] Hz, so that the estimate's noise averages out before it is integrated;
+        None: none). Model errors and unmeasured forces stay uncompensated."""
         st, dt = self.state, self.period
-        ext, ignored = 0.0, False
-        if tau_ext is not None:
-            ext = np.asarray(tau_ext, dtype=float)
-            if not np.all(np.isfinite(ext)):
-                ext, ignored = 0.0, True
-        bias = st.nle - ext
+        bias = st.nle if ext is None else st.nle - ext
         qh, vh = q, np.array(v, dtype=float)
         for tau in self._inflight:
             vh = vh + dt * st.solve(tau - bias)
             qh = self.robot.integrate(qh, dt * vh)
         st.update(qh, vh, t + dt * len(self._inflight))
-        return ignored
+
+
+def _low_pass(filtered: np.ndarray, x: np.ndarray, alpha: np.ndarray) -> None:
+    """filtered (k, n) <- filtered + alpha_k (x - filtered), first-order low-passes of x (n,); a
+    NaN row (no sample yet) starts at x."""
+    for row, a in zip(filtered, alpha, strict=True):
+        if np.isnan(row[0]):
+            row[:] = x
+        else:
+            row += a * (x - row)
 
 
 def _check_task_robot(k: int, task: Task, robot: Robot) -> None:

@@ -58,9 +58,10 @@ class State:
             closest pair (-1 without pairs); evaluator: the :class:`wbc.collision.pairs.PairEvaluator`
             that fills it (its end_a, end_b are the segments' world endpoints; its config the
             :class:`wbc.collision.config.PairConfig` given).
-        damping_rate: (1,) ``[max_damping_rate]`` (1/s), the form the tasks' compiled kernels read
-            (an array bound once, so a change of the bound reaches them; writable, as numba types a
-            read-only array on a slower path: set max_damping_rate, which validates, not this).
+        loop_rates: (2,) ``[max_damping_rate, max_stiffness_rate]`` (1/s, 1/s^2), the form the
+            tasks' compiled kernels read (an array bound once, so a change of a bound reaches them;
+            writable, as numba types a read-only array on a slower path: set the two properties,
+            which validate, not this).
     On first use in the tick: ``Minv`` (nv, nv); ``nle`` (nv,) nonlinear effects
     S^T (C(q, v) v + g(q)) (N m) and with it ``body_motions`` (the bodies' velocities and bias
     accelerations); ``dJ_model`` (6, model.nv), the time derivative of J_model (a view of
@@ -96,7 +97,7 @@ class State:
         (self.M, self.L), (self.g, self.L_inv_diag) = self._ML, self._gLd
         self.T = 0.0
         self.min_pair = -1
-        self.damping_rate = np.array([np.inf])
+        self.loop_rates = np.array([np.inf, np.inf])
         self._Minv, self._Minv_work, self._nle = np.zeros((nv, nv)), np.zeros((nv, nv)), np.zeros(nv)
         self._tick = 0
         self._lazy = {"Minv": -1, "Minv_diag": -1, "nle": -1, "dJ": -1}
@@ -122,17 +123,25 @@ class State:
     @property
     def max_damping_rate(self) -> float:
         """The largest rate c / m (1/s) that one damping term of a task may have: c its damping
-        coefficient along a direction, m the robot's inertia along it. The controller sets it to
-        pi / (4 (period + delay)) so that the sampled, delayed loop keeps 45 degrees of phase
-        margin on every term (docs/theory.md, "Delay"); inf (a State of its own) means no bound."""
-        return float(self.damping_rate[0])
+        coefficient along a direction, m the robot's inertia along it. The controller sets it from
+        its loop (:func:`wbc.control.loop.loop_rates`, docs/theory.md, "Delay"); inf (a State of its
+        own) means no bound."""
+        return float(self.loop_rates[0])
 
     @max_damping_rate.setter
     def max_damping_rate(self, value: float) -> None:
-        x = float(value)
-        if not x > 0:
-            raise ValueError(f"max_damping_rate must be > 0 (1/s) or inf, got {value!r}")
-        self.damping_rate[0] = x
+        self.loop_rates[0] = _rate("max_damping_rate", value, "1/s")
+
+    @property
+    def max_stiffness_rate(self) -> float:
+        """The largest k / m (1/s^2) that one spring term of a task may have, k its stiffness along
+        a direction, m the robot's inertia along it: the square of the highest natural frequency
+        the loop holds (:func:`wbc.control.loop.loop_rates`); inf means no bound."""
+        return float(self.loop_rates[1])
+
+    @max_stiffness_rate.setter
+    def max_stiffness_rate(self, value: float) -> None:
+        self.loop_rates[1] = _rate("max_stiffness_rate", value, "1/s^2")
 
     def _build_frames(self) -> None:
         model, F, nv = self.model, len(self._tracked), self.robot.nv
@@ -269,3 +278,14 @@ class State:
                                      *self._S, fs.R, fs.p, fs.J)
             entry[0] = self._tick
         return entry[1]
+
+
+def _rate(name: str, value, unit: str) -> float:
+    """value as a float > 0 (or inf), else ValueError naming the bound."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        x = float("nan")
+    if not x > 0:
+        raise ValueError(f"{name} must be > 0 ({unit}) or inf, got {value!r}")
+    return x

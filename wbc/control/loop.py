@@ -1,0 +1,39 @@
+"""The bounds the control loop puts on every task's gains (docs/theory.md, "Delay, noise and the
+damping bound").
+
+A term of a task with damping c and stiffness k along a direction in which the robot shows the
+inertia m meets the plant through the loop's latency tau: the period (computation and zero-order
+hold), the delay the controller is told, the velocity filter's lag, and a margin for the delay it
+is not told. With a = (c / m) tau and w = sqrt(k / m) tau, the loop m s^2 + (c s + k) e^(-s tau)
+keeps a phase margin of 30 degrees or more for w <= 0.4 and 0.4 <= a <= 0.8 (the table in
+docs/theory.md); a delayed damper alone keeps 45 degrees at a = pi / 4. Several terms act along one
+direction (a wrist is damped by the posture, three rotation axes of its impedance, the joint limits
+and the repulsion): their rates add, so each term gets a share of the damping budget.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: the number of damping terms at their cap that may act along one direction together and keep 45
+#: degrees of phase margin between them
+DAMPING_SHARE = 2.0
+#: the largest sqrt(k / m) tau of one spring term (30 degrees of phase margin with its damping)
+STIFFNESS_MARGIN = 0.4
+#: the delay (s) beyond the one it is told that a controller's gains tolerate by default
+DELAY_MARGIN = 3e-3
+#: the cut-offs (Hz) of the low-passes on the external-torque estimate: what the prediction over a
+#: told delay integrates (noise integrated over the delay becomes a velocity the robot does not
+#: have), and what the QP reads (this tick's acceleration, where lag costs more)
+EXT_CUTOFF = (5.0, 20.0)
+
+
+def loop_rates(period: float, delay: float, lag: float, margin: float) -> tuple[float, float]:
+    """(max_damping_rate 1/s, max_stiffness_rate 1/s^2) for a loop of this period, told delay,
+    velocity-filter lag and untold-delay margin (all s): pi / (4 DAMPING_SHARE (period + delay +
+    lag + margin)) and (STIFFNESS_MARGIN / (period + lag + margin))^2. The told delay is left out of
+    the stiffness bound: the controller predicts the state over it, which takes the delayed
+    spring's phase lag out of the loop as far as the model is right; the damping bound keeps it
+    (measured: without it, told 5 ms, Justin's wrists reach 1.3x their speed limits)."""
+    damping = np.pi / (4.0 * DAMPING_SHARE * (period + delay + lag + margin))
+    return float(damping), float((STIFFNESS_MARGIN / (period + lag + margin)) ** 2)
