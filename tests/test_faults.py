@@ -121,11 +121,40 @@ def test_three_ms_the_controller_is_not_told_are_held_by_default(justin, mode):
 @pytest.mark.parametrize("mode", ["sum", "qp"])
 def test_a_noisy_estimate_with_a_told_delay_keeps_the_robot_still(justin, mode):
     """Told 2 ms, at rest, tau_ext with 1 N m of zero-mean noise: <= 1.0x the speed limits (measured
-    before the prediction and the QP low-passed tau_ext: 5.4x in sum mode, 7.6x in qp mode). A bias
-    is not covered: docs/robustness.md, "Known weakness"."""
+    5.4x in sum mode and 7.6x in qp mode before the prediction low-passed tau_ext)."""
     rest = wbc.Simulator(justin, controller(justin, mode, delay=2e-3),
                          faults=Faults(delay=2e-3, tau_ext_noise=1.0, seed=1)).run(2.0, record=("v",))
     assert limit_use(rest, justin)["speed"] <= 1.0
+
+
+@pytest.mark.parametrize("mode", ["sum", "qp"])
+def test_a_biased_noisy_estimate_with_a_told_delay_keeps_the_speed_limits(justin, mode):
+    """Told 2 ms, tau_ext with a 2 N m bias on every joint and 1 N m of noise, under the 100 N
+    push: <= 1.5x the speed limits, contact free (measured 3.2x in sum mode and 31x in qp mode with
+    the filters alone; the observer of the estimate's error takes the bias out)."""
+    ctrl = controller(justin, mode, delay=2e-3)
+    log = run(justin, ctrl, Faults(delay=2e-3, tau_ext_bias=2.0, tau_ext_noise=1.0, seed=1))
+    assert limit_use(log, justin)["speed"] <= 1.5 and log.min_clearance > 0.1
+    np.testing.assert_allclose(ctrl.estimate_error.value, -2.0, atol=0.5)  # the bias, observed
+
+
+def test_the_estimate_error_is_the_bias_of_a_still_robot(justin):
+    """EstimateError on a robot held still by gravity compensation: the residual M dv / T - (tau +
+    tau_ext - h) is -bias exactly, and the low-pass reaches 1 - exp(-2 pi f_c k T) of it after k
+    ticks (independently: the measured motion is zero, the applied torque is g)."""
+    from wbc.control.observer import EstimateError
+
+    st = wbc.State(justin)
+    q, v = justin.neutral(), np.zeros(justin.nv)
+    st.update(q, v)
+    bias = np.linspace(-1.0, 2.0, justin.nv)
+    obs = EstimateError(justin.nv, 1e-3, 2.0)
+    obs.update(st.M, st.nle, v, None, bias)  # the first measurement: nothing to compare with
+    for _ in range(100):
+        est = obs.update(st.M, st.nle, v, st.g, bias)
+    np.testing.assert_allclose(est, -bias * (1.0 - np.exp(-2 * np.pi * 2.0 * 100 * 1e-3)), rtol=1e-9)
+    obs.reset()
+    assert not obs.value.any()
 
 
 def test_the_damping_bound_follows_period_and_delay(justin):

@@ -13,7 +13,8 @@ from wbc.checks import choice, positive, read_only, same_sizes, scalar
 from wbc.collision.config import PairConfig
 from wbc.collision.repulsion import smoothstep
 from wbc.control.diagnostics import Diagnostics
-from wbc.control.loop import DELAY_MARGIN, EXT_CUTOFF, loop_rates
+from wbc.control.loop import DELAY_MARGIN, EXT_CUTOFF, OBSERVER_CUTOFF, loop_rates
+from wbc.control.observer import EstimateError
 from wbc.control.plausibility import Held, Plausibility, compile_hold, q_bounds, symmetric
 from wbc.control.priority import primary_jacobian, prioritised_torque, resolve_levels
 from wbc.control.saturation import saturate
@@ -155,9 +156,14 @@ class Controller:
         self._alpha = 1.0 if velocity_cutoff is None else 1.0 - np.exp(-2.0 * np.pi * self.velocity_cutoff * period)
         self._v_filtered: np.ndarray | None = None
         # tau_ext low-passed for the prediction and for the QP (EXT_CUTOFF, docs/theory.md "Delay"),
-        # NaN until the first tick with one, and the filters' weights per tick
-        self._ext_filtered = np.full((2, robot.nv), np.nan)
+        # from zero (the observer of the estimate's error starts from zero too), and their weights per tick
+        self._ext_filtered = np.zeros((2, robot.nv))
         self._ext_alpha = 1.0 - np.exp(-2.0 * np.pi * np.array(EXT_CUTOFF) * period)
+        self._ext_used = np.zeros((2, robot.nv))
+        #: the observed error of the tau_ext estimate (:class:`wbc.control.observer.EstimateError`),
+        #: added to it where a controller told its delay predicts with it
+        self.estimate_error = EstimateError(robot.nv, period, OBSERVER_CUTOFF)
+        self._applied: np.ndarray | None = None  # the torque applied between the last two measurements
         self._t_last = -np.inf
         #: the torques of the last delay / period ticks, for the prediction over the delay
         self._inflight: deque = deque(maxlen=int(round(self.delay / self.period)))
@@ -307,6 +313,7 @@ class Controller:
         held_tau_ext = 0
         if tau_ext is not None:
             tau_ext, held_tau_ext = self._sample_tau_ext(tau_ext)
+        v_measured = v
         if self._alpha < 1.0:  # the filtered velocity is the one the State sees
             vf = self._v_filtered
             if vf is None:
@@ -317,10 +324,11 @@ class Controller:
         st.update(q, v, t)  # checks q and v
         self._t_last = float(t)
         ignored = bool(self._inflight) and tau_ext is not None and held_tau_ext < 0
+        ext = None  # the prediction's and the QP's external torques, rows of self._ext_used
         if tau_ext is not None and held_tau_ext >= 0:
-            _low_pass(self._ext_filtered, tau_ext, self._ext_alpha)
+            ext = self._external_torque(tau_ext, v_measured)
         if self._inflight:
-            self._predict(q, v, t, None if tau_ext is None or held_tau_ext < 0 else self._ext_filtered[0])
+            self._predict(q, v, t, None if ext is None else ext[0])
         rows = np.empty(self._shape)  # this tick's own: the diagnostics keep it
         U = np.array([compute(st, out) for compute, out in zip(self._calls, rows, strict=True)])
         tau = np.empty(self._shape[1])
@@ -340,8 +348,8 @@ class Controller:
             tau_ext = self._tau_ext
             tau_ext[:] = 0.0
             fallback = "tau_ext not finite: ignored this tick (the QP predicts with no external torque)"
-        elif tau_ext is not None:
-            tau_ext = self._ext_filtered[1]
+        elif ext is not None:
+            tau_ext = ext[1]
         if need_qp:
             primary = None
             if self.levels is not None and self._avoidance:
@@ -380,6 +388,8 @@ class Controller:
             implausible=implausible)
         if self._inflight.maxlen:
             lim = self._torque_limit
+            if len(self._inflight) == self._inflight.maxlen:
+                self._applied = self._inflight[0]  # over the period between the next two measurements
             self._inflight.append(tau.copy() if lim is None else np.clip(tau, -lim, lim))
         return tau
 
@@ -392,8 +402,10 @@ class Controller:
         self._blend_from, self._blend_start = None, None
         self._blend_x, self._blend_carry = 1.0, 0.0
         self._v_filtered = None
-        self._ext_filtered[:] = np.nan
+        self._ext_filtered[:] = 0.0
         self._inflight.clear()
+        self._applied = None
+        self.estimate_error.reset()
         self.qp.reset()
         for held in self._held:
             held.reset()
@@ -427,12 +439,26 @@ class Controller:
             k = held.check(tau_ext)
         return (tau_ext, k) if k < 0 else (held.last, k)
 
+    def _external_torque(self, tau_ext: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(2, nv) N m: the external torque the prediction over the delay integrates and the one
+        the QP reads: the sample tau_ext low-passed at EXT_CUTOFF (5 and 20 Hz: noise integrated
+        over the delay becomes a velocity the robot does not have; the QP acts on this tick's
+        acceleration, where lag costs more) plus, for a controller told its delay, the observed
+        error of the estimate (:attr:`estimate_error`, from the measured v (nv,) and the torque
+        applied since the last measurement), which takes a bias out (docs/theory.md, "Delay")."""
+        _low_pass(self._ext_filtered, tau_ext, self._ext_alpha)
+        used = self._ext_used
+        used[:] = self._ext_filtered
+        if self._inflight.maxlen:
+            st = self.state
+            used += self.estimate_error.update(st.M, st.nle, v, self._applied, tau_ext)
+        return used
+
     def _predict(self, q: np.ndarray, v: np.ndarray, t: float, ext: np.ndarray | None) -> None:
         """Move the State from the measurement (q, v) at t to the prediction at t + delay: the
         torques commanded during the last delay / period ticks, still on their way to (or
         through) the plant, integrated with the measured state's M and h (semi-implicit Euler,
-        as :class:`wbc.Simulator` steps) and the external torque ext (tau_ext low-passed at
-        EXT_CUTOFF[0] Hz, so that the estimate's noise averages out before it is integrated;
+        as :class:`wbc.Simulator` steps) and the external torque ext (:meth:`_external_torque`;
         None: none). Model errors and unmeasured forces stay uncompensated."""
         st, dt = self.state, self.period
         bias = st.nle if ext is None else st.nle - ext
@@ -444,13 +470,9 @@ class Controller:
 
 
 def _low_pass(filtered: np.ndarray, x: np.ndarray, alpha: np.ndarray) -> None:
-    """filtered (k, n) <- filtered + alpha_k (x - filtered), first-order low-passes of x (n,); a
-    NaN row (no sample yet) starts at x."""
+    """filtered (k, n) <- filtered + alpha_k (x - filtered), first-order low-passes of x (n,)."""
     for row, a in zip(filtered, alpha, strict=True):
-        if np.isnan(row[0]):
-            row[:] = x
-        else:
-            row += a * (x - row)
+        row += a * (x - row)
 
 
 def _check_task_robot(k: int, task: Task, robot: Robot) -> None:

@@ -26,6 +26,8 @@ DELAY_MARGIN = 3e-3
 #: told delay integrates (noise integrated over the delay becomes a velocity the robot does not
 #: have), and what the QP reads (this tick's acceleration, where lag costs more)
 EXT_CUTOFF = (5.0, 20.0)
+#: the cut-off (Hz) of the observer of the external-torque estimate's error (wbc.control.observer)
+OBSERVER_CUTOFF = 2.0
 
 
 def loop_rates(period: float, delay: float, lag: float, margin: float) -> tuple[float, float]:
