@@ -5,7 +5,7 @@ PY := .venv/bin/python
 .venv: pyproject.toml setup.py
 	python3 -m venv .venv
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[dev,docs,robots]"
+	$(PY) -m pip install --quiet -e ".[dev,docs,robots,campaign]"
 	touch .venv
 
 demo: .venv

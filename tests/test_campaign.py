@@ -2,12 +2,30 @@
 into the torso, elbow into the torso, in both modes, on Justin (40-200 N) and on Baxter from
 example-robot-data (10-50 N: its shoulders give 50 N m, a 200 N push at the gripper overpowers
 them). A subset always runs; `make test-slow` runs the full set (500 per mode on Justin, 100 per
-mode on Baxter) and prints the figures. Each run's seed is in its outcome."""
+mode on Baxter) and prints the figures. Each run's seed is in its outcome. The resist rule (which pushes
+the drives can hold) and the outcome records are checked here too; running at scale is
+tests/test_campaign_scale.py, the report tests/test_campaign_report.py."""
 
+import dataclasses
+import json
+
+import numpy as np
 import pytest
+import wbc.robots
 from conftest import build_baxter
 
-from wbc.sim.campaign import KINDS, draw_pushes, run_push, summary
+import wbc
+from wbc.sim.campaign import (
+    GROUPS,
+    KINDS,
+    Outcome,
+    draw_pushes,
+    resist_group,
+    resist_ratio,
+    run_push,
+    summaries,
+    summary,
+)
 from wbc.sim.scenarios import D_START
 
 FULL = {"justin": 500, "baxter": 100}
@@ -75,3 +93,51 @@ def test_the_full_campaign(justin, baxter, name, mode):
     outcomes = [run_push(robot, p, mode) for p in draw_pushes(robot, FULL[name], seed=0, forces=FORCES[name])]
     s = check(outcomes, name, mode)
     assert s["runs"] == FULL[name]
+
+
+def test_the_resist_rule_is_the_static_torque_against_the_effort_limits(justin):
+    """resist_ratio = max_i (|J_f^T F|_i + |g_i|) / effort_i at the neutral posture, F along the direction
+    from the pushed frame to the target; checked against the State's Jacobian and gravity torque."""
+    st = wbc.State(justin)
+    st.update(justin.neutral(), np.zeros(justin.nv))
+    for p in draw_pushes(justin, 6, seed=5):
+        fs = st.frame(p.frame)
+        u = (np.asarray(p.target) - fs.p) / np.linalg.norm(np.asarray(p.target) - fs.p)
+        want = np.max((np.abs(fs.J[:3].T @ (p.force * u)) + np.abs(st.g)) / justin.torque_limit)
+        assert resist_ratio(justin, p) == pytest.approx(want, rel=1e-12) and p.resist_ratio == resist_ratio(justin, p)
+    p = draw_pushes(justin, 1)[0]
+    still = dataclasses.replace(p, force=0.0)
+    assert resist_ratio(justin, still) == pytest.approx(np.max(np.abs(st.g) / justin.torque_limit))
+    assert resist_ratio(justin, dataclasses.replace(p, force=2 * p.force)) > resist_ratio(justin, p)
+    assert (resist_group(1.0), resist_group(1.0 + 1e-9), resist_group(np.nan)) == ("resistible", "overpowering",
+                                                                                     "unrated")
+
+
+def test_pushes_within_and_beyond_the_drives_are_summarised_apart():
+    """The shipped Baxter's drives hold some pushes of 10-200 N and not others (its shoulders give 50 N m);
+    summary counts them, summaries keeps them apart."""
+    baxter = wbc.robots.load("baxter")
+    pushes = draw_pushes(baxter, 6, seed=0, forces=(10.0, 200.0))
+    assert {p.group for p in pushes} == set(GROUPS)
+    fields = dict(min_clearance=0.1, contact=False, contact_force=np.nan, speed=0.5, torque=0.5, beyond=0.0,
+                  fallbacks=0, robot="baxter")
+    outcomes = [Outcome(p, "sum", **fields) for p in pushes]
+    s = summary(outcomes)
+    assert s["resistible"] + s["overpowering"] == 6 and s["resistible"] == sum(p.resist_ratio <= 1 for p in pushes)
+    apart = summaries(outcomes)
+    assert set(apart) == {("baxter", "sum", "resistible"), ("baxter", "sum", "overpowering")}
+    assert apart["baxter", "sum", "overpowering"]["runs"] == s["overpowering"]
+
+
+def test_an_outcome_record_reads_back_equal(justin):
+    """Outcome.to_dict is strict JSON (nan as null, inf as "inf") and from_dict reads it back equal."""
+    o = dataclasses.replace(run_push(justin, draw_pushes(justin, 1)[0], "qp", duration=0.4), min_clearance=np.inf)
+    assert o.robot == "justin" and o.d_start == D_START and o.duration == 0.4 and np.isnan(o.contact_force)
+    line = json.dumps(o.to_dict(), allow_nan=False)
+    assert '"contact_force": null' in line and '"min_clearance": "inf"' in line
+    back = Outcome.from_dict(json.loads(line))
+    assert back.same(o) and back.push == o.push and not o.same(dataclasses.replace(o, speed=o.speed + 1e-16 + 1e-12))
+    record = o.to_dict()
+    del record["seed"]
+    with pytest.raises(ValueError, match="no field 'seed'"):
+        Outcome.from_dict(record)

@@ -29,6 +29,7 @@ LAYERS = [
 #: imports allowed inside a function: optional dependencies, imported where used, each with its reason
 OPTIONAL = {
     "mujoco": "the MuJoCo plant's engine, a dev extra (Simulator(engine='mujoco'))",
+    "distributed": "Dask's distributed scheduler for campaigns on a cluster, the extra 'campaign' (run_campaign)",
 }
 
 

@@ -1,5 +1,6 @@
 """The ``wbc`` command line: ``wbc demo``, ``wbc sim <scenario>``, ``wbc view <robot>``,
-``wbc skeleton <URDF>``. A robot is a shipped name (``wbc.robots.available()``) or a robot.toml path.
+``wbc skeleton <URDF>``, ``wbc campaign <robot>``. A robot is a shipped name (``wbc.robots.available()``)
+or a robot.toml path.
 
 A bad input (an argument argparse refuses, or a ValueError, SkeletonError or OSError such as
 FileNotFoundError from the command) prints one line ``wbc <cmd>: error: <message>`` to stderr and
@@ -19,7 +20,7 @@ import wbc
 from wbc import demo, viz
 from wbc.model import generate
 from wbc.model.urdf import build, source_of
-from wbc.sim import report
+from wbc.sim import campaign, campaign_report, report
 
 INPUT_ERRORS = (ValueError, OSError)  #: a bad input: SkeletonError and TOMLDecodeError are ValueErrors
 SCENARIOS = ("experiment1", "experiment2", "master_slave_left", "master_slave_right", "arm_push", "human_reach")
@@ -180,6 +181,31 @@ def cmd_skeleton(args) -> int:
     return 0
 
 
+def cmd_campaign(args) -> int:
+    """``wbc campaign``: a push campaign (:func:`wbc.sim.campaign.run_campaign`), its robot x mode
+    table printed; outcomes appended to --jsonl (and resumed from it), the report written to --report."""
+    _output("--jsonl", args.jsonl)
+    if args.report and Path(args.report).exists() and not Path(args.report).is_dir():
+        raise ValueError(f"--report must be a folder (made if missing), got the file {args.report!r}")
+    outcomes = campaign.run_campaign(args.robot, args.n, tuple(args.modes), args.duration, seed=args.seed,
+                                     forces=tuple(args.forces), jsonl=args.jsonl, scheduler=args.scheduler,
+                                     workers=args.workers, progress=not args.no_progress)
+    print(campaign_report.table_text(outcomes))
+    for path in campaign_report.campaign_report(outcomes, args.report).values() if args.report else ():
+        print(f"wrote {path}")
+    return 0
+
+
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
+    return n
+
+
 def _assignments(option: str, items: list[str], example: str) -> dict[str, float]:
     """{joint or pattern: number} of repeated ``option JOINT=VALUE`` arguments."""
     out = {}
@@ -204,11 +230,11 @@ def _positive(text: str) -> float:
 
 
 def parser() -> argparse.ArgumentParser:
-    """The argument parser of ``wbc`` and its four subcommands; a refused argument raises UsageError."""
+    """The argument parser of ``wbc`` and its five subcommands; a refused argument raises UsageError."""
     p = _Parser(prog="wbc", description="Whole-body control with the skeleton algorithm.")
     debug = "show the traceback of an error instead of its one-line message"
     p.add_argument("--debug", action="store_true", help=debug)
-    sub = p.add_subparsers(dest="command", required=True, metavar="{demo,sim,view,skeleton}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{demo,sim,view,skeleton,campaign}")
     d = sub.add_parser("demo", help="run the paper's experiments headless, write figures and replays")
     d.add_argument("--out", default="out", help="output folder (default: out)")
     d.add_argument("--mode", default="sum", choices=wbc.control.controller.MODES, help="controller mode")
@@ -254,6 +280,24 @@ def parser() -> argparse.ArgumentParser:
                    help="accept a skeleton whose pairs are all excluded (it protects nothing)")
     k.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
     k.set_defaults(func=cmd_skeleton)
+    c = sub.add_parser("campaign", help="run a push campaign on a robot, print its table, write its report")
+    c.add_argument("robot", help="a shipped robot or a robot.toml")
+    c.add_argument("--n", type=_count, default=8, help="pushes to draw, each run in every mode (default: 8)")
+    c.add_argument("--seed", type=int, default=0, help="seed of the first push; push k is drawn from seed + k")
+    c.add_argument("--forces", type=float, nargs=2, default=(40.0, 200.0), metavar=("LOW", "HIGH"),
+                   help="bounds of the push forces (N; default: 40 200)")
+    c.add_argument("--modes", nargs="+", default=list(wbc.control.controller.MODES),
+                   choices=wbc.control.controller.MODES, help="controller modes (default: sum qp)")
+    c.add_argument("--duration", type=_positive, default=1.5, help="simulated time of each run (s; default: 1.5)")
+    c.add_argument("--jsonl", default=None, help="append each outcome here; runs already in the file are not run again")
+    c.add_argument("--report", default=None, help="write report.html and clearance.png into this folder")
+    c.add_argument("--scheduler", default=None, help="'local' for a Dask LocalCluster, or a Dask scheduler's address "
+                   "tcp://host:port (default: local processes)")
+    c.add_argument("--workers", type=_count, default=None,
+                   help="worker processes (default: the CPU count; 1 runs the campaign in this process)")
+    c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
+    c.set_defaults(func=cmd_campaign)
     return p
 
 
