@@ -251,3 +251,66 @@ def test_fig6_needs_the_clearance(justin):
     with pytest.raises(ValueError, match=r"the log has no clearance: run the simulation with record including "
                                          r"'clearance'"):
         report.near_pairs(log, justin, D_START)
+
+
+# ---------------------------------------------------------------- both hands pushed together (issue 21)
+
+@pytest.fixture(scope="module")
+def talos():
+    if example_robot_data() is None:
+        pytest.skip("example-robot-data is not installed (pip install -e '.[robots]')")
+    return wbc.robots.load("talos")
+
+
+@pytest.mark.parametrize("name", ["justin", "talos"])
+def test_hands_together_brings_a_pair_of_the_two_arms_inside_d_start(justin, talos, name):
+    robot = {"justin": justin, "talos": talos}[name]
+    d_start = robot.d_start or D_START
+    log = wbc.scenarios.hands_together(robot, "sum", duration=2.0, progress=False)
+    inside = entered(log.clearance, d_start, arm_pairs(robot, "left", "right"))
+    assert inside.any()
+    assert log.min_clearance > 0.0 and log.peaks.fallbacks == 0
+    forces = wbc.scenarios.hands_forces(robot)
+    assert forces == {"left": pytest.approx(100.0 if name == "justin" else 23.9, abs=0.05),
+                      "right": pytest.approx(forces["left"])}
+    np.testing.assert_allclose(np.linalg.norm(log.forces["push_left"], axis=1).max(), forces["left"], rtol=1e-9)
+
+
+def test_hands_together_pulls_each_hand_past_the_mid_point(justin):
+    log = wbc.scenarios.hands_together(justin, "sum", duration=1.1, force=10.0, progress=False)
+    left, right = log.force_targets["push_left"], log.force_targets["push_right"]
+    np.testing.assert_allclose(left, [0.606, -0.10, 1.15], atol=2e-3)  # Justin's TCPs at y = +-0.321 m
+    np.testing.assert_allclose(right, left * [1, -1, 1], atol=1e-9)
+    assert np.linalg.norm(log.forces["push_left"], axis=1).max() <= 10.0 + 1e-9
+    assert np.all(log.forces["push_left"][log.t < 0.5] == 0.0) and np.all(log.forces["push_left"][log.t > 0.601] == 0.0)
+    ctrl = wbc.scenarios.hands_stack(justin, "qp", force=50.0, delay=2e-3)
+    assert ctrl.delay == 2e-3 and ctrl.mode == "qp"
+    np.testing.assert_allclose(ctrl.tasks[1].Kp, 200.0)  # 50 N / 0.25 m
+
+
+def test_hands_together_names_its_bad_arguments(justin):
+    with pytest.raises(ValueError, match=r"mode must be one of"):
+        wbc.scenarios.hands_together(justin, "pid")
+    with pytest.raises(ValueError, match=r"duration must be > 1 s \(the push lasts from 0\.5 s to duration - 0\.5 s\), "
+                                         r"got 1\.0"):
+        wbc.scenarios.hands_together(justin, duration=1.0)
+    with pytest.raises(ValueError, match=r"duration must be finite and > 0"):
+        wbc.scenarios.hands_together(justin, duration=-1.0)
+    with pytest.raises(ValueError, match=r"force \(N\) must be finite and > 0"):
+        wbc.scenarios.hands_together(justin, force=0.0)
+    with pytest.raises(ValueError, match=r"engine must be one of \('own', 'mujoco'\)"):
+        wbc.scenarios.hands_together(justin, engine="bullet")
+    with pytest.raises(ValueError, match=r"faults must be a wbc\.sim\.faults\.Faults or None"):
+        wbc.scenarios.hands_together(justin, faults={"delay": 1e-3})
+    with pytest.raises(ValueError, match=r"progress must be True or False or None"):
+        wbc.scenarios.hands_together(justin, progress="no")
+    with pytest.raises(ValueError, match=r"controller must be None or a callable \(robot, mode\) -> wbc\.Controller"):
+        wbc.scenarios.hands_together(justin, controller="arm_stack")
+    with pytest.raises(ValueError, match=r"arms must be two distinct arm names \(a, b\) of the robot"):
+        wbc.scenarios.hands_together(justin, arms=("left", "left"))
+    with pytest.raises(ValueError, match=r"controller must be a wbc\.Controller"):
+        wbc.scenarios.hands_together(justin, duration=1.1, controller=lambda r, m: None)
+    one = wbc.Robot(justin.model, segments=justin.skeleton.segments, arms={"right": ARMS["right"]},
+                    neutral=dict(zip(justin.joint_names, justin.neutral(), strict=True)))
+    with pytest.raises(ValueError, match=r"robot 'robot' has arms \['right'\]; hands_together pushes two hands"):
+        wbc.scenarios.hands_together(one)

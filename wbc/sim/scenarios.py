@@ -451,3 +451,98 @@ def human_reach(mode: str = "sum", duration: float | None = None, robot: Robot |
     ctrl = arm_stack(robot, mode, avoidance={"slaves": tuple(robot.arms)}, delay=delay)
     return Simulator(robot, ctrl, faults=faults, engine=engine).run(duration, motion=recording.drive(human),
                                                                    progress=progress, viewer=viewer)
+
+
+HANDS_PAST = 0.10  #: how far past the mid-point between the hands each hand is pulled (m)
+HANDS_YIELD = 0.25  #: how far a TCP impedance of hands_stack yields to its push (m): Justin's 400 N/m to 100 N
+
+
+def _hands_arms(robot: Robot, arms) -> tuple[str, str]:
+    """hands_together's arms: default ("left", "right") when the robot has both, else its first two."""
+    if arms is None:
+        names = list(robot.arms)
+        if len(names) < 2:
+            raise ValueError(f"robot {robot.name!r} has arms {names}; hands_together pushes two hands together")
+        arms = ARMS if all(a in robot.arms for a in ARMS) else tuple(names[:2])
+    return experiment_arms(robot, arms)
+
+
+def hands_forces(robot: Robot, force: float | None = None, arms: tuple[str, str] | None = None) -> dict[str, float]:
+    """{arm: pull (N)} of :func:`hands_together`'s two hands: force for both when given, else for
+    each arm :func:`resistible_force` at neutral with share 0.5 and cap 100 N (the push its drives
+    can resist)."""
+    check_robot(robot)
+    arms = _hands_arms(robot, arms)
+    if force is not None:
+        force = positive("force (N)", force)
+        return {arm: force for arm in arms}
+    q0 = robot.neutral()
+    return {arm: resistible_force(robot, arm, q0, share=0.5, cap=100.0) for arm in arms}
+
+
+def hands_stack(robot: Robot, mode: str = "sum", force: float | None = None, arms: tuple[str, str] | None = None,
+                delay: float = 0.0) -> Controller:
+    """:func:`hands_together`'s controller: :func:`arm_stack` (robot.d_start, told ``delay`` s) with
+    each pushed arm's TCP impedance min(400, f / HANDS_YIELD) N/m, f its pull (:func:`hands_forces`),
+    so that every robot's hands yield up to 0.25 m to their pushes, as Justin's 400 N/m TCPs do to
+    100 N in experiment 2 (at 400 N/m TALOS's 23.9 N would move its hands by 6 cm, and no pair of the
+    two arms would come near)."""
+    check_robot(robot)
+    choice("mode", mode, MODES)
+    forces = hands_forces(robot, force, arms)
+    return arm_stack(robot, mode, tcp_stiffness={arm: min(400.0, f / HANDS_YIELD) for arm, f in forces.items()},
+                     delay=delay)
+
+
+def hands_together(robot: Robot, mode: str = "sum", duration: float = 3.0, force: float | None = None,
+                   arms: tuple[str, str] | None = None, faults: Faults | None = None, engine: str = "own",
+                   progress: bool | None = None, controller=None) -> Log:
+    """Experiment 2 for any robot with two arms: both hands pushed together.
+
+    Two virtual hands (:class:`HumanPush`, 400 N/m, 10 N s/m) pull the TCPs of ``arms`` (a, b)
+    towards the mid-point m between them at ``robot.neutral()`` and HANDS_PAST (0.10 m) past it,
+    each towards the other's side (a to m + 0.10 u, b to m - 0.10 u, u the unit vector from a's TCP
+    to b's), from 0.5 s to duration - 0.5 s (0.3 s ramps inside that window). arms: default
+    ("left", "right") when the robot has both, else its first two arms (:func:`experiment_arms`).
+
+    force: the pull of each hand (N). By default, for every robot, the push its drives can resist
+    (:func:`hands_forces`): :func:`resistible_force` of that arm at neutral with share 0.5 and cap
+    100 N, the largest force whose torque stays within half of every one of the arm's joint torque
+    limits in any direction, at most 100 N (Justin's arms get 100 N, TALOS's 23.9 N, G1's 28.6 N).
+    A force given is used for both arms.
+
+    The controller is :func:`hands_stack` (robot, mode, force, arms): :func:`arm_stack` with TCP
+    impedances that yield 0.25 m to the pushes (Justin's 400 N/m), or ``controller(robot, mode)``
+    when a callable is given (e.g. ``lambda r, m: hands_stack(r, m, delay=2e-3)``, told a delay).
+    faults: :class:`wbc.sim.faults.Faults` of the run; engine: the plant, "own" or "mujoco"
+    (:class:`wbc.Simulator`). duration must be > 1 s (the push lasts duration - 1 s).
+    """
+    from wbc.sim.simulator import ENGINES
+
+    check_robot(robot)
+    choice("mode", mode, MODES)
+    duration = positive("duration", duration)
+    if duration <= 1.0:
+        raise ValueError(f"duration must be > 1 s (the push lasts from 0.5 s to duration - 0.5 s), got {duration!r}")
+    faults = _faults(faults)
+    choice("engine", engine, ENGINES)
+    progress = flag("progress", progress, none=True)
+    if controller is not None and not callable(controller):
+        raise ValueError(f"controller must be None or a callable (robot, mode) -> wbc.Controller, got {controller!r}")
+    arms = _hands_arms(robot, arms)
+    forces = hands_forces(robot, force, arms)
+    q0 = robot.neutral()
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.full(q0))
+    tcp = [data.oMf[robot.frame_id(robot.arms[a].tcp)].translation.copy() for a in arms]
+    gap = tcp[1] - tcp[0]
+    if np.linalg.norm(gap) < 1e-6:
+        raise ValueError(f"robot {robot.name!r}: the TCPs of arms {arms} coincide at neutral; hands_together pushes "
+                         "them together from apart")
+    u = gap / np.linalg.norm(gap)
+    mid = 0.5 * (tcp[0] + tcp[1])
+    ctrl = hands_stack(robot, mode, force, arms) if controller is None else controller(robot, mode)
+    pushes = [HumanPush(robot.arms[arm].tcp, target=mid + side * HANDS_PAST * u, stiffness=400.0,
+                        max_force=forces[arm], start=0.5, duration=duration - 1.0, damping=10.0, name=f"push_{arm}")
+              for arm, side in zip(arms, (1.0, -1.0), strict=True)]
+    return Simulator(robot, ctrl, faults=faults, engine=engine).run(duration, disturbance=pushes, progress=progress)
