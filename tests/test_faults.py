@@ -100,8 +100,8 @@ def test_five_ms_delay_is_held_when_the_controller_is_told(justin, mode):
     assert use["speed"] <= 1.2 and use["beyond"] == 0.0 and told.min_clearance > 0.1
     for guess in (0.003, 0.007):
         assert limit_use(run(justin, controller(justin, mode, delay=guess), faults), justin)["speed"] <= 1.2
-    if mode == "sum":
-        untold = run(justin, controller(justin, mode), faults)
+    if mode == "sum":  # untold, without the oscillation watch (which saves it: test below)
+        untold = run(justin, controller(justin, mode, oscillation_watch=False), faults)
         assert limit_use(untold, justin)["speed"] > 5.0
 
 
@@ -308,3 +308,51 @@ def test_the_plant_moves_correctly_through_lost_commands(justin):
         st.update(q, v)
         v = v + 1e-3 * st.solve(log.tau[k] - st.nle)
         q = justin.integrate(q, 1e-3 * v)
+
+
+# --- the oscillation watch -----------------------------------------------------------------------
+
+
+def test_the_watch_finds_a_fast_oscillation_and_nothing_a_task_or_noise_does():
+    """OscillationWatch: a 60 Hz oscillation of 0.3x the speed limit is found within 60 ms; a 2 Hz
+    swing at the full speed limit, a constant acceleration of 50 v_max per second and white noise of
+    0.01 rad/s are not (independently of the controller: sampled signals at 1 kHz)."""
+    from wbc.control.oscillation import OscillationWatch
+
+    vmax, T = np.array([2.0, 1.0]), 1e-3
+    t = np.arange(2000) * T
+
+    def first(signal):
+        w = OscillationWatch(vmax, T)
+        hits = [k for k, v in enumerate(signal) if w.update(np.ascontiguousarray(v)) >= 0]
+        return hits[0] if hits else None
+
+    osc = 0.3 * vmax * np.sin(2 * np.pi * 60.0 * t)[:, None]
+    assert first(osc) is not None and first(osc) * T <= 0.06
+    assert first(vmax * np.sin(2 * np.pi * 2.0 * t)[:, None]) is None
+    assert first(np.outer(t, 50.0 * vmax)) is None
+    assert first(0.01 * np.random.default_rng(0).standard_normal((2000, 2))) is None
+
+
+def test_the_watch_lowers_the_gains_of_a_loop_slower_than_its_margin(justin):
+    """Untold 5 ms, beyond the 3 ms margin: without the watch the sum mode's wrists oscillate far
+    past their speed limits (measured 235x); with it, the gain bounds are lowered (as for a loop
+    2^n times slower, said in a fallback) and the run stays within 2.5x, contact free. With no
+    delay the watch never fires on the same pushes; untold 3 ms (within the margin) at most once
+    (measured: once in sum mode, on the ringing of a wrist at the push's start)."""
+    from wbc.control.oscillation import MAX_REDUCTIONS
+
+    faults = Faults(delay=5e-3)
+    assert limit_use(run(justin, controller(justin, "sum", oscillation_watch=False), faults), justin)["speed"] > 5.0
+    ctrl = controller(justin, "sum")
+    log = run(justin, ctrl, faults)
+    assert limit_use(log, justin)["speed"] <= 2.5 and log.min_clearance > 0.1
+    assert 1 <= ctrl.gain_reductions <= MAX_REDUCTIONS and log.peaks.fallbacks >= ctrl.gain_reductions
+    assert ctrl.state.max_damping_rate == pytest.approx(ctrl.loop_rates[0] / 2 ** ctrl.gain_reductions)
+    ctrl.reset()
+    assert ctrl.gain_reductions == 0 and ctrl.state.max_damping_rate == ctrl.loop_rates[0]
+    for mode in ("sum", "qp"):
+        for delay in (0.0, 3e-3):
+            calm = controller(justin, mode)
+            run(justin, calm, Faults(delay=delay))
+            assert calm.gain_reductions <= (delay > 0), (mode, delay)

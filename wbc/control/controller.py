@@ -9,12 +9,13 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from wbc.checks import choice, positive, read_only, same_sizes, scalar
+from wbc.checks import choice, flag, positive, read_only, same_sizes, scalar
 from wbc.collision.config import PairConfig
 from wbc.collision.repulsion import smoothstep
 from wbc.control.diagnostics import Diagnostics
 from wbc.control.loop import DELAY_MARGIN, EXT_CUTOFF, OBSERVER_CUTOFF, loop_rates
 from wbc.control.observer import EstimateError
+from wbc.control.oscillation import HOLD_OFF, MAX_REDUCTIONS, OscillationWatch
 from wbc.control.plausibility import Held, Plausibility, compile_hold, q_bounds, symmetric
 from wbc.control.priority import primary_jacobian, prioritised_torque, resolve_levels
 from wbc.control.saturation import saturate
@@ -87,6 +88,11 @@ class Controller:
             not the prediction. None: 3 ms (:data:`wbc.control.loop.DELAY_MARGIN`) when no delay is
             told, 0 when one is (it was measured, and the prediction covers it; a guess 2 ms off
             is held). 0 gives the gains of a loop whose delay is known exactly.
+        oscillation_watch: watch the measured velocity for the 40-80 Hz oscillation of a loop
+            slower than the bounds assume (:mod:`wbc.control.oscillation`); when a joint
+            oscillates, halve the damping bound and quarter the stiffness bound (as for a loop twice
+            as slow), at most MAX_REDUCTIONS (3) times a run and once per HOLD_OFF s, said in the
+            tick's fallback and counted in ``ctrl.gain_reductions``; ``reset`` restores them.
         torque_limit: the drives' limits (nv,) N m that the sum mode's torque keeps, safety first
             (:mod:`wbc.control.saturation`: the unprotected tasks are scaled down before the
             protected ones are touched); None: the robot's effort limits (``robot.torque_limit``);
@@ -110,7 +116,7 @@ class Controller:
                  backend: str = "analytic", qp_solver: str | Solver = "proxqp", qp_settings: QPSettings | None = None,
                  blend_time: float = 0.2, constraints: Sequence[Constraint] = (), period: float = 1e-3,
                  delay: float = 0.0, velocity_cutoff: float | None = None, delay_margin: float | None = None,
-                 torque_limit=None,
+                 oscillation_watch: bool = True, torque_limit=None,
                  plausibility: Plausibility | None = None):
         self.robot = robot = check_robot(robot)
         try:
@@ -150,8 +156,14 @@ class Controller:
         if delay_margin is None:
             delay_margin = DELAY_MARGIN if self.delay == 0.0 else 0.0
         self.delay_margin = scalar("delay_margin", delay_margin)
-        self.state.max_damping_rate, self.state.max_stiffness_rate = loop_rates(
-            self.period, self.delay, lag, self.delay_margin)
+        #: the gain bounds the loop allows, before any lowering by the oscillation watch
+        self.loop_rates = loop_rates(self.period, self.delay, lag, self.delay_margin)
+        self.state.max_damping_rate, self.state.max_stiffness_rate = self.loop_rates
+        self._watch = OscillationWatch(robot.speed_limit, period) if flag("oscillation_watch", oscillation_watch) \
+            else None
+        #: how many times the oscillation watch halved the loop's bounds in this run (each as for a loop
+        #: twice as slow), and the time of the last
+        self.gain_reductions, self._lowered_at = 0, -np.inf
         # the filter's weight per tick, and its state (None until the first tick)
         self._alpha = 1.0 if velocity_cutoff is None else 1.0 - np.exp(-2.0 * np.pi * self.velocity_cutoff * period)
         self._v_filtered: np.ndarray | None = None
@@ -323,6 +335,7 @@ class Controller:
             v = vf.copy()
         st.update(q, v, t)  # checks q and v
         self._t_last = float(t)
+        lowered = self._watch_oscillation(v_measured, t) if self._watch is not None else None
         ignored = bool(self._inflight) and tau_ext is not None and held_tau_ext < 0
         ext = None  # the prediction's and the QP's external torques, rows of self._ext_used
         if tau_ext is not None and held_tau_ext >= 0:
@@ -332,7 +345,7 @@ class Controller:
         rows = np.empty(self._shape)  # this tick's own: the diagnostics keep it
         U = np.array([compute(st, out) for compute, out in zip(self._calls, rows, strict=True)])
         tau = np.empty(self._shape[1])
-        fallback = "tau_ext not finite: the prediction over the delay ignored it this tick" if ignored else None
+        fallback = "tau_ext not finite: the prediction over the delay ignored it this tick" if ignored else lowered
         if not _sum_rows(rows, U, tau, self._bad):
             bad = [n for n, b in zip(self.task_names, self._bad, strict=True) if b]
             fallback = f"non-finite output from {bad}: dropped this tick"
@@ -406,6 +419,10 @@ class Controller:
         self._inflight.clear()
         self._applied = None
         self.estimate_error.reset()
+        if self._watch is not None:
+            self._watch.reset()
+        self.state.max_damping_rate, self.state.max_stiffness_rate = self.loop_rates
+        self.gain_reductions, self._lowered_at = 0, -np.inf
         self.qp.reset()
         for held in self._held:
             held.reset()
@@ -438,6 +455,20 @@ class Controller:
             tau_ext = self._tau_ext
             k = held.check(tau_ext)
         return (tau_ext, k) if k < 0 else (held.last, k)
+
+    def _watch_oscillation(self, v: np.ndarray, t: float) -> str | None:
+        """Feed the measured v (nv,) to the oscillation watch; when a joint oscillates (and the
+        last lowering is HOLD_OFF s old, fewer than MAX_REDUCTIONS so far), halve the State's
+        damping bound and quarter its stiffness bound. Returns the fallback text, or None."""
+        joint = self._watch.update(v)
+        if joint < 0 or self.gain_reductions >= MAX_REDUCTIONS or t - self._lowered_at < HOLD_OFF:
+            return None
+        self.gain_reductions += 1
+        self._lowered_at = t
+        st = self.state
+        st.max_damping_rate, st.max_stiffness_rate = st.max_damping_rate / 2.0, st.max_stiffness_rate / 4.0
+        return (f"{self.robot.v_names[joint]} oscillates: the gain bounds lowered as for a loop "
+                f"{2 ** self.gain_reductions}x slower (damping rate {st.max_damping_rate:.3g} 1/s)")
 
     def _external_torque(self, tau_ext: np.ndarray, v: np.ndarray) -> np.ndarray:
         """(2, nv) N m: the external torque the prediction over the delay integrates and the one
