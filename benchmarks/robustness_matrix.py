@@ -261,6 +261,33 @@ def table(res: dict) -> str:
     return "\n".join(lines)
 
 
+def compact(res: dict) -> str:
+    """One row per robot and case, one column per mode and plant: the peak |v| / vmax outside the
+    transients (ERR for a failed run, "C" after a run with contact), with the smallest clearance
+    and the fallback ticks over those runs."""
+    rows = res["rows"]
+    combos = list(dict.fromkeys((r["mode"], r["engine"]) for r in rows))
+    lines = ["| robot | case | F (N) | limit | " + " | ".join(f"{m} {e}" for m, e in combos)
+             + " | min clear (m) | fallb. |", "|---|---|---|---|" + "---|" * len(combos) + "---|---|"]
+    for robot, case in dict.fromkeys((r["robot"], r["case"]) for r in rows):
+        mine = {(r["mode"], r["engine"]): r for r in rows if r["robot"] == robot and r["case"] == case}
+        cells, clear, fallbacks = [], [], 0
+        for combo in combos:
+            r = mine.get(combo)
+            if r is None:
+                cells.append("")
+            elif r["error"]:
+                cells.append("ERR")
+            else:
+                cells.append(f"{r['outside_speed']:.2f}" + (" C" if r["contact"] else ""))
+                clear.append(r["min_clearance"])
+                fallbacks += r["fallbacks"]
+        force = next((r["force"] for r in mine.values() if r["force"] is not None), None)
+        lines.append(f"| {robot} | {case} | {_f(force, '.1f')} | {_f(ALL_CASES[case].limit, '.1f')} | "
+                     + " | ".join(cells) + f" | {_f(min(clear) if clear else None, '.3f')} | {fallbacks} |")
+    return "\n".join(lines)
+
+
 def tick_summary(res: dict) -> str:
     """Per robot, over all its runs: the worst run's p99.9 and the max tick (µs), wall and CPU, and
     how many ticks took over 1 ms."""
@@ -295,6 +322,8 @@ def main(argv: list[str] | None = None) -> dict:
 
     res = run(args.robots, args.modes, args.engines, args.cases, args.extra, args.extra_cases, args.duration, echo)
     print(table(res))
+    print()
+    print(compact(res))
     print()
     print(tick_summary(res))
     if args.json is not None:

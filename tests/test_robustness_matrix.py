@@ -42,6 +42,10 @@ def test_one_short_case_through_the_harness(justin):
     assert "| justin | 100.0 | sum | own | none |" in text and "ERR: ValueError: duration must be" in text
     assert len({line.count("|") for line in text.splitlines() if line.startswith("|")}) == 1  # one column count
     assert "| justin | 1 | 1200 |" in rm.tick_summary(res)  # the failed run had no tick
+    compact = rm.compact(res).splitlines()
+    assert compact[0] == "| robot | case | F (N) | limit | sum own | qp own | min clear (m) | fallb. |"
+    assert compact[2].startswith(f"| justin | none | 100.0 | 1.5 | {row['outside_speed']:.2f} |  |")
+    assert compact[3] == "| justin | arm_push | 50.0 | - |  | ERR | - | 0 |"  # arm_push: resistible_force, cap 50 N
 
 
 def test_the_transients_are_left_out_after_each_push_starts_and_stops():
