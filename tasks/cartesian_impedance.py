@@ -33,8 +33,7 @@ class CartesianImpedance(Task):
     m_i = 1 / (J M^-1 J^T)_ii is the inertia the robot shows along that axis when the others are
     free. This is critical damping of each axis for zeta = 1, always positive, and needs no matrix
     square root; it ignores the coupling between axes in the Cartesian inertia (docs/theory.md).
-    D_i is capped at r m_i, r = ``State.max_damping_rate``, what the delayed loop holds, and K_i at
-    s m_i, s = ``State.max_stiffness_rate`` (K_r at s times the smallest rotational m_i).
+    D_i is capped at r m_i, r = ``State.max_damping_rate``, what the delayed loop holds.
 
     Args:
         robot: the robot.
@@ -165,35 +164,28 @@ def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau):  # pragma
     """tau = J^T (f, m) of :class:`CartesianImpedance` (written into tau) from the frame's pose
     (R, p), its Jacobian J (6, nv), the target position pd, the orientation error eo = log3(R_d^T R)
     and Jl = Jlog3(R_d^T R), the gains (Kp (3), Kr (3), zeta), with M = L L^T (Ld = 1 / diag(L));
-    each axis's stiffness is at most rate[1] m_i (a rotational one: m_i the smallest of the three
-    rotation axes') and its damping at most rate[0] m_i (rate: State.loop_rates). Returns U (J) of
-    the capped springs."""
+    each axis's damping is at most rate[0] m_i (rate: State.loop_rates). Returns U (J)."""
     nv = v.shape[0]
     zeta = gains[6]  # Kp = gains[0:3], Kr = gains[3:6]
-    y = np.empty(nv)
-    inv_mass = np.empty(6)
-    for i in range(6):
-        inv_mass[i] = max(inverse_quadratic(L, Ld, J[i], y), 1e-12)
-    k = np.empty(6)  # the gains capped at rate[1] m_i; a rotational one at the lightest rotation axis's
-    rot_inv = max(inv_mass[3], inv_mass[4], inv_mass[5])
-    for i in range(6):
-        k[i] = min(gains[i], rate[1] / (inv_mass[i] if i < 3 else rot_inv))
     w = np.empty(6)  # the wrench (f, m), world axes, before damping
     for i in range(3):
-        w[i] = -k[i] * (p[i] - pd[i])
+        w[i] = -gains[i] * (p[i] - pd[i])
     m0 = m1 = m2 = 0.0  # -Jlog3^T Kr e, in the frame's axes
     for j in range(3):
-        kre = k[3 + j] * eo[j]
+        kre = gains[3 + j] * eo[j]
         m0 -= Jl[j, 0] * kre
         m1 -= Jl[j, 1] * kre
         m2 -= Jl[j, 2] * kre
     for i in range(3):
         w[3 + i] = R[i, 0] * m0 + R[i, 1] * m1 + R[i, 2] * m2
+    y = np.empty(nv)
     for i in range(6):
+        inv_mass = inverse_quadratic(L, Ld, J[i], y)
         twist = 0.0
         for a in range(nv):
             twist += J[i, a] * v[a]
-        w[i] -= min(2.0 * zeta * np.sqrt(k[i] / inv_mass[i]), rate[0] / inv_mass[i]) * twist
+        inv_mass = max(inv_mass, 1e-12)
+        w[i] -= min(2.0 * zeta * np.sqrt(gains[i] / inv_mass), rate[0] / inv_mass) * twist
     for a in range(nv):
         s = 0.0
         for i in range(6):
@@ -201,5 +193,5 @@ def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau):  # pragma
         tau[a] = s
     U = 0.0
     for i in range(3):
-        U += 0.5 * (k[i] * (p[i] - pd[i]) ** 2 + k[3 + i] * eo[i] * eo[i])
+        U += 0.5 * (gains[i] * (p[i] - pd[i]) ** 2 + gains[3 + i] * eo[i] * eo[i])
     return U

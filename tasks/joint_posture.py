@@ -25,8 +25,7 @@ class JointPosture(Task):
         stiffness: K (N m/rad), a number or one per chosen joint.
         damping: D (N m s/rad), a number or one per chosen joint; None means critical damping
             with respect to the mass matrix diagonal at each tick, D_i = 2 sqrt(K_i M_ii). Either is
-            capped at r / (M^-1)_ii, r = ``State.max_damping_rate``, what the delayed loop holds;
-            K_i likewise at s / (M^-1)_ii, s = ``State.max_stiffness_rate``.
+            capped at r / (M^-1)_ii, r = ``State.max_damping_rate``, what the delayed loop holds.
         joints: joint names (all velocity coordinates of each) or indices into v to act on;
             None means all.
     Potential: 1/2 sum K_i e_i^2.
@@ -113,18 +112,15 @@ class JointPosture(Task):
 @numba.njit(cache=True, error_model="numpy")
 def posture_torque(q, q_ref, v, joints, K, D, critical, M, minv_diag, rate, out):  # pragma: no cover - compiled
     """out = -K e - D v on the joints with e = q - q_ref (nv,) (D_i = 2 sqrt(K_i M_ii) if critical),
-    K_i capped at rate[1] / (M^-1)_ii and D_i at rate[0] / (M^-1)_ii (minv_diag = diag(M^-1); rate:
-    State.loop_rates); returns U of the capped springs."""
+    D_i capped at rate[0] / (M^-1)_ii (minv_diag = diag(M^-1); rate: State.loop_rates); returns U."""
     out[:] = 0.0
     U = 0.0
     for n in range(joints.shape[0]):
         i = joints[n]
         ei = q[i] - q_ref[i]
-        m_inv = max(minv_diag[i], 1e-12)
-        k = min(K[n], rate[1] / m_inv)
-        d = 2.0 * np.sqrt(k * M[i, i]) if critical else D[n]
+        d = 2.0 * np.sqrt(K[n] * M[i, i]) if critical else D[n]
         if rate[0] < np.inf:
-            d = min(d, rate[0] / m_inv)
-        out[i] = -k * ei - d * v[i]
-        U += 0.5 * k * ei * ei
+            d = min(d, rate[0] / max(minv_diag[i], 1e-12))
+        out[i] = -K[n] * ei - d * v[i]
+        U += 0.5 * K[n] * ei * ei
     return U

@@ -18,6 +18,7 @@ def test_tau_is_the_sum_of_task_torques(justin):
     v = np.random.default_rng(0).normal(size=justin.nv) * 0.3
     tau = ctrl.compute(q, v, 0.0)
     ref = wbc.State(justin)
+    ref.loop_rates[:] = ctrl.state.loop_rates  # the controller's bounds on the tasks' gains
     ref.update(q, v, 0.0)
     parts = [task.torque(ref) for task in ctrl.tasks]
     np.testing.assert_allclose(tau, np.sum(parts, axis=0), atol=1e-10)

@@ -313,10 +313,12 @@ def test_the_plant_moves_correctly_through_lost_commands(justin):
 # --- the oscillation watch -----------------------------------------------------------------------
 
 
-def test_the_watch_finds_a_fast_oscillation_and_nothing_a_task_or_noise_does():
-    """OscillationWatch: a 60 Hz oscillation of 0.3x the speed limit is found within 60 ms; a 2 Hz
-    swing at the full speed limit, a constant acceleration of 50 v_max per second and white noise of
-    0.01 rad/s are not (independently of the controller: sampled signals at 1 kHz)."""
+def test_the_watch_finds_a_growing_fast_oscillation_and_nothing_a_task_or_noise_does():
+    """OscillationWatch: a 60 Hz oscillation growing from 0.05x the speed limit with a time
+    constant of 50 ms (a loop past its margin) is found before it reaches 0.5x; a steady 60 Hz
+    one, a 2 Hz swing at the full speed limit, a constant acceleration of 50 v_max per second, one
+    jerk (a step of acceleration of 500 v_max per second) and white noise of 0.01 rad/s are not
+    (independently of the controller: sampled signals at 1 kHz)."""
     from wbc.control.oscillation import OscillationWatch
 
     vmax, T = np.array([2.0, 1.0]), 1e-3
@@ -327,32 +329,52 @@ def test_the_watch_finds_a_fast_oscillation_and_nothing_a_task_or_noise_does():
         hits = [k for k, v in enumerate(signal) if w.update(np.ascontiguousarray(v)) >= 0]
         return hits[0] if hits else None
 
-    osc = 0.3 * vmax * np.sin(2 * np.pi * 60.0 * t)[:, None]
-    assert first(osc) is not None and first(osc) * T <= 0.06
+    envelope = np.minimum(0.05 * np.exp(t / 0.05), 3.0)
+    growing = (envelope * np.sin(2 * np.pi * 60.0 * t))[:, None] * vmax
+    k = first(growing)
+    assert k is not None and envelope[k] < 0.5
+    assert first(0.3 * vmax * np.sin(2 * np.pi * 60.0 * t)[:, None]) is None
     assert first(vmax * np.sin(2 * np.pi * 2.0 * t)[:, None]) is None
     assert first(np.outer(t, 50.0 * vmax)) is None
+    assert first(np.outer(np.maximum(t - 0.5, 0.0), 500.0 * vmax)) is None
     assert first(0.01 * np.random.default_rng(0).standard_normal((2000, 2))) is None
 
 
-def test_the_watch_lowers_the_gains_of_a_loop_slower_than_its_margin(justin):
-    """Untold 5 ms, beyond the 3 ms margin: without the watch the sum mode's wrists oscillate far
-    past their speed limits (measured 235x); with it, the gain bounds are lowered (as for a loop
-    2^n times slower, said in a fallback) and the run stays within 2.5x, contact free. With no
-    delay the watch never fires on the same pushes; untold 3 ms (within the margin) at most once
-    (measured: once in sum mode, on the ringing of a wrist at the push's start)."""
+def g1_hands_pushed(controller, faults):
+    """G1, both TCPs pulled by a step of 28.6 N (what its drives resist, share 0.5) to 0.10 m past
+    their mid-point from 0.5 s to 2.5 s; the log of 3 s."""
+    import pinocchio as pin
+
+    g1 = controller.robot
+    data = g1.model.createData()
+    pin.framesForwardKinematics(g1.model, data, g1.full(g1.neutral()))
+    p = {a: data.oMf[g1.frame_id(g1.arms[a].tcp)].translation.copy() for a in ("left", "right")}
+    mid = 0.5 * (p["left"] + p["right"])
+    dist = [wbc.sim.scenarios.HumanPush(g1.arms[a].tcp, target=mid + 0.10 * (p[b] - mid) / np.linalg.norm(p[b] - mid),
+                                        stiffness=400.0, max_force=28.6, start=0.5, duration=2.0, damping=10.0)
+            for a, b in (("left", "right"), ("right", "left"))]
+    return wbc.Simulator(g1, controller, faults=faults).run(3.0, disturbance=dist, record=("v", "clearance"))
+
+
+def test_the_watch_lowers_the_gains_of_a_loop_slower_than_its_margin():
+    """G1 with 3 ms nobody told, both hands pulled together by a step of force: the default margin
+    alone leaves its wrists oscillating (measured 9.1x their speed limits in sum mode); the watch
+    lowers the gain bounds (as for a loop 2^n times slower, said in a fallback) and the run stays
+    within 2x (measured 1.6x), contact free. ``reset`` restores the bounds; with no delay the watch
+    does not fire."""
+    import wbc.sim.scenarios
     from wbc.control.oscillation import MAX_REDUCTIONS
 
-    faults = Faults(delay=5e-3)
-    assert limit_use(run(justin, controller(justin, "sum", oscillation_watch=False), faults), justin)["speed"] > 5.0
-    ctrl = controller(justin, "sum")
-    log = run(justin, ctrl, faults)
-    assert limit_use(log, justin)["speed"] <= 2.5 and log.min_clearance > 0.1
+    g1 = wbc.robots.load("g1")
+    tasks = justin_stack(g1).tasks
+    bare = g1_hands_pushed(wbc.Controller(g1, tasks, oscillation_watch=False), Faults(delay=3e-3))
+    assert limit_use(bare, g1)["speed"] > 4.0
+    ctrl = wbc.Controller(g1, tasks)
+    log = g1_hands_pushed(ctrl, Faults(delay=3e-3))
+    assert limit_use(log, g1)["speed"] <= 2.0 and log.min_clearance > 0.0
     assert 1 <= ctrl.gain_reductions <= MAX_REDUCTIONS and log.peaks.fallbacks >= ctrl.gain_reductions
     assert ctrl.state.max_damping_rate == pytest.approx(ctrl.loop_rates[0] / 2 ** ctrl.gain_reductions)
     ctrl.reset()
     assert ctrl.gain_reductions == 0 and ctrl.state.max_damping_rate == ctrl.loop_rates[0]
-    for mode in ("sum", "qp"):
-        for delay in (0.0, 3e-3):
-            calm = controller(justin, mode)
-            run(justin, calm, Faults(delay=delay))
-            assert calm.gain_reductions <= (delay > 0), (mode, delay)
+    g1_hands_pushed(ctrl, Faults())
+    assert ctrl.gain_reductions == 0

@@ -55,16 +55,17 @@ def close_configuration(justin):
 # --- posture: K_i <= s / (M^-1)_ii ----------------------------------------------------------------
 
 
-def test_posture_stiffness_is_capped_per_joint(justin):
+def test_posture_keeps_its_stiffness_under_a_stiffness_bound(justin):
     """At q = q_ref and v = 0, the stiffness matrix -d tau / d q (central differences) is diagonal
-    with entries min(K_i, s / (M^-1)_ii), s chosen so that the cap binds on some joints only."""
+    with entries K_i, even where K_i > s / (M^-1)_ii: springs the user tunes per joint keep their
+    potential, so the stack stays passive (only the repulsion's spring is capped)."""
     q = justin.neutral()
     q[justin.joint_index("left_arm_4")] += 0.4
     K = np.linspace(20.0, 80.0, justin.nv)
     task = JointPosture(justin, q_ref=q, stiffness=K)
     minv = np.diag(np.linalg.inv(fresh_state(justin, q).M))
     s = between(K * minv, "rates K_i (M^-1)_ii")  # binds where K_i (M^-1)_ii > s
-    expected = np.minimum(K, s / minv)
+    expected = K
     binds = K > s / minv
     assert 0 < binds.sum() < justin.nv
     st = fresh_state(justin, q, s)
@@ -77,14 +78,11 @@ def test_posture_stiffness_is_capped_per_joint(justin):
     np.testing.assert_allclose(np.diag(stiffness), expected, rtol=1e-5)
     off = stiffness - np.diag(np.diag(stiffness))
     assert np.abs(off).max() <= 1e-5 * expected.max()
-    # unbounded, the same State gives the uncapped K
-    st.max_stiffness_rate = np.inf
-    np.testing.assert_allclose(np.diag(-jacobian(torque, justin, q)), K, rtol=1e-5)
 
 
-def test_posture_potential_uses_the_capped_stiffness(justin):
-    """Away from q_ref: U = 1/2 sum k_i e_i^2 and tau = -k e with k_i = min(K_i, s / (M^-1)_ii)
-    of the current M."""
+def test_posture_potential_is_the_uncapped_one(justin):
+    """Away from q_ref, with a stiffness bound below some K_i (M^-1)_ii: U = 1/2 sum K_i e_i^2
+    and tau = -K e."""
     q_ref = justin.neutral()
     e = np.random.default_rng(7).uniform(-0.1, 0.1, justin.nv)
     q = justin.integrate(q_ref, e)
@@ -92,17 +90,16 @@ def test_posture_potential_uses_the_capped_stiffness(justin):
     task = JointPosture(justin, q_ref=q_ref, stiffness=K)
     minv = np.diag(np.linalg.inv(fresh_state(justin, q).M))
     s = between(K * minv, "rates K_i (M^-1)_ii")
-    k = np.minimum(K, s / minv)
-    assert np.any(k < K) and np.any(k == K)
+    assert np.any(K > s / minv)
+    k = K
     st = fresh_state(justin, q, s)
     out = np.zeros(justin.nv)
     U = task.compute(st, out)
     np.testing.assert_allclose(out, -k * e, rtol=1e-9, atol=1e-12)
     assert U == pytest.approx(0.5 * np.sum(k * e**2), rel=1e-9)
-    assert U < 0.5 * np.sum(K * e**2)
 
 
-# --- Cartesian impedance: K_i <= s m_i, K_r <= s min(m_rot) ---------------------------------------
+# --- Cartesian impedance: its stiffness whatever the bound ----------------------------------------
 
 
 def impedance_setup(justin):
@@ -116,14 +113,15 @@ def impedance_setup(justin):
 
 @pytest.mark.parametrize("axis", [0, 1, 2], ids=["x", "y", "z"])
 @pytest.mark.parametrize("binding", [True, False], ids=["capped", "free"])
-def test_impedance_translational_stiffness_is_capped_at_s_m(justin, axis, binding):
-    """Target displaced by d along one world axis, rotation equal, v = 0: U = 1/2 min(K, s m_axis) d^2
-    with m_axis = 1 / (J M^-1 J^T)_axis,axis from numpy, and tau = J^T (k d e_axis, 0)."""
+def test_impedance_translational_stiffness_is_not_capped(justin, axis, binding):
+    """Target displaced by d along one world axis, rotation equal, v = 0, a stiffness bound s m_axis
+    below or above K (m_axis = 1 / (J M^-1 J^T)_axis,axis from numpy): U = 1/2 K d^2 and tau =
+    J^T (K d e_axis, 0), the impedance keeps its potential (passivity)."""
     q, R, p, J, m = impedance_setup(justin)
     K, d = 400.0, 0.02
     s = K / (m[axis] * (2.0 if binding else 0.5))  # s m_axis = K / 2 or 2 K
-    k = min(K, s * m[axis])
-    assert (k < K) == binding
+    assert (s * m[axis] < K) == binding
+    k = K
     target = p.copy()
     target[axis] += d
     task = CartesianImpedance(justin, FRAME, target=pin.SE3(R, target), stiffness=K, rotational_stiffness=0.0)
@@ -138,20 +136,20 @@ def test_impedance_translational_stiffness_is_capped_at_s_m(justin, axis, bindin
 
 @pytest.mark.parametrize("axis", [0, 1, 2], ids=["x", "y", "z"])
 @pytest.mark.parametrize("binding", [True, False], ids=["capped", "free"])
-def test_impedance_rotational_stiffness_is_capped_at_the_lightest_rotation_axis(justin, axis, binding):
-    """Target turned by theta about one of the frame's axes, position equal, v = 0, isotropic K_r:
-    every rotation axis is capped at s times the smallest of the three rotational m_i (not its
-    own): U = 1/2 k theta^2 and tau = J^T (0, -k theta R e_axis) (scipy's rotation vector)."""
+def test_impedance_rotational_stiffness_is_not_capped(justin, axis, binding):
+    """Target turned by theta about one of the frame's axes, position equal, v = 0, isotropic K_r,
+    a stiffness bound below or above K_r / m_i: U = 1/2 K_r theta^2 and tau = J^T (0, -K_r theta R
+    e_axis) (scipy's rotation vector)."""
     q, R, p, J, m = impedance_setup(justin)
     m_rot = np.sort(m[3:])
     assert m_rot[1] > 4.0 * m_rot[0]  # the axes differ enough for 'the smallest' to be tested
     Kr, theta = 4.0, 0.3
     if binding:  # between the lightest and the second lightest axis: only the lightest's m caps it
         s = Kr / np.sqrt(m_rot[0] * m_rot[1])
-        k = s * m_rot[0]
-        assert k < Kr < s * m_rot[1]
+        assert s * m_rot[0] < Kr < s * m_rot[1]
     else:
-        s, k = 2.0 * Kr / m_rot[0], Kr
+        s = 2.0 * Kr / m_rot[0]
+    k = Kr
     Rd = R @ Rotation.from_rotvec(-theta * np.eye(3)[axis]).as_matrix()
     task = CartesianImpedance(justin, FRAME, target=pin.SE3(Rd, p), stiffness=0.0, rotational_stiffness=Kr)
     st = fresh_state(justin, q, s, frame=FRAME)
@@ -287,15 +285,6 @@ def test_a_damper_alone_keeps_pi_2_minus_a():
         assert phase_margin(a, 0.0) == pytest.approx(np.degrees(np.pi / 2 - a), abs=1e-6)
 
 
-@pytest.mark.xfail(strict=True, reason="wbc/control/loop.py's module docstring says 30 degrees or more for "
-                   "w <= 0.4 and 0.4 <= a <= 0.8; the docs' table itself has 22.7 at (w, a) = (0.4, 0.4) "
-                   "and brentq 29.2 at (0.4, 0.8): at w = 0.4 it holds for 0.570 <= a <= 0.756 only")
-def test_the_loop_docstring_margin_claim():
-    for w in (0.1, 0.2, 0.3, 0.4):
-        for a in np.linspace(0.4, 0.8, 9):
-            assert phase_margin(a, w) >= 30.0, (w, a, phase_margin(a, w))
-
-
 def test_stiffness_margin_keeps_30_degrees_near_a_0_6():
     """The docs' reading of the table: w = STIFFNESS_MARGIN = 0.4 keeps about 30 degrees with its
     damping near a = 0.6 (30.5 at 0.6, >= 29.5 over 0.55 ... 0.8)."""
@@ -348,23 +337,3 @@ def test_the_controller_state_carries_the_loop_rates(justin, kwargs, tau_d, tau_
     assert ctrl.state.max_damping_rate == pytest.approx(r, rel=1e-12)
     assert ctrl.state.max_stiffness_rate == pytest.approx(s, rel=1e-12)
     np.testing.assert_allclose(ctrl.state.loop_rates, [r, s], rtol=1e-12)
-
-
-def test_where_the_stiffness_bound_binds_on_justins_stack(justin):
-    """The docs: on Justin's stack at 1 kHz (s = 1e4 with the default margin) the stiffness cap
-    binds only on the wrists' rotational impedance and posture springs (here at the neutral
-    posture): posture K = 5 > s / (M^-1)_ii on left_arm_7 and right_arm_7 only; the TCPs'
-    translational K = 400 below s m_i on every axis, K_r = 4 above s min(m_rot)."""
-    ctrl = justin_stack(justin)
-    s = ctrl.state.max_stiffness_rate
-    assert s == pytest.approx(1e4)
-    st = fresh_state(justin, justin.neutral())
-    Minv = np.linalg.inv(st.M)
-    posture = next(t for t in ctrl.tasks if isinstance(t, JointPosture))
-    binds = posture.stiffness > s / np.diag(Minv)[posture.joints]
-    assert [justin.v_names[i] for i in posture.joints[binds]] == ["left_arm_7", "right_arm_7"]
-    for task in (t for t in ctrl.tasks if isinstance(t, CartesianImpedance)):
-        J = st.frame(task.frame).J
-        m = 1.0 / np.diag(J @ Minv @ J.T)
-        assert np.all(task.Kp < s * m[:3]), task.name
-        assert np.all(task.Kr > s * m[3:].min()), task.name

@@ -120,11 +120,13 @@ def test_levels_are_checked_and_named(justin):
 
 
 def test_one_level_is_the_sum_and_levels_accept_names(justin):
-    """All tasks in one level: no projection, the summation torque; names and objects mix."""
+    """All tasks in one level: no projection, the summation torque; names and objects mix. (The
+    same gain bounds on both: a levelled controller keeps no margin for an untold delay by default.)"""
     st = close_state(justin)
-    flat = justin_stack(justin)
+    flat = wbc.Controller(justin, justin_stack(justin).tasks, delay_margin=0.0)
     one = wbc.Controller(justin, flat.tasks, levels=[["gravity", flat.tasks[1], "impedance_right_tcp", "posture",
                                                       "joint_limits", "skeleton"]])
+    assert one.delay_margin == 0.0 and one.state.loop_rates.tolist() == flat.state.loop_rates.tolist()
     np.testing.assert_allclose(one.compute(st.q, st.v), flat.compute(st.q, st.v), rtol=0, atol=1e-12)
 
 

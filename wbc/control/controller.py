@@ -86,12 +86,17 @@ class Controller:
         delay_margin: a delay (s) beyond ``delay`` that the gains tolerate without being told of
             it (a loop slower than its owner thinks); it enters the damping and stiffness bounds,
             not the prediction. None: 3 ms (:data:`wbc.control.loop.DELAY_MARGIN`) when no delay is
-            told, 0 when one is (it was measured, and the prediction covers it; a guess 2 ms off
-            is held). 0 gives the gains of a loop whose delay is known exactly.
-        oscillation_watch: watch the measured velocity for the 40-80 Hz oscillation of a loop
-            slower than the bounds assume (:mod:`wbc.control.oscillation`); when a joint
-            oscillates, halve the damping bound and quarter the stiffness bound (as for a loop twice
-            as slow), at most MAX_REDUCTIONS (3) times a run and once per HOLD_OFF s, said in the
+            told and the tasks are summed, 0 when a delay is told (it was measured, and the
+            prediction covers it; a guess 2 ms off is held) or with priority levels (their
+            null-space motion needs the full damping bound: with a 1 ms margin the master/slave
+            experiment's slave arm oscillated at up to 12 rad/s; tell a levelled controller its
+            delay). 0 gives the gains of a loop whose delay is known exactly.
+        oscillation_watch: watch the measured velocity for the growing 40-80 Hz oscillation of a
+            loop slower than the bounds assume (:mod:`wbc.control.oscillation`); None: on when the
+            tasks are summed, off with priority levels (the master/slave experiment's null-space
+            motion set it off with no delay, and lower damping made that motion worse). When a
+            joint oscillates, halve the damping bound and quarter the stiffness bound (as for a
+            loop twice as slow), at most MAX_REDUCTIONS (3) times a run and once per HOLD_OFF s, said in the
             tick's fallback and counted in ``ctrl.gain_reductions``; ``reset`` restores them.
         torque_limit: the drives' limits (nv,) N m that the sum mode's torque keeps, safety first
             (:mod:`wbc.control.saturation`: the unprotected tasks are scaled down before the
@@ -116,7 +121,7 @@ class Controller:
                  backend: str = "analytic", qp_solver: str | Solver = "proxqp", qp_settings: QPSettings | None = None,
                  blend_time: float = 0.2, constraints: Sequence[Constraint] = (), period: float = 1e-3,
                  delay: float = 0.0, velocity_cutoff: float | None = None, delay_margin: float | None = None,
-                 oscillation_watch: bool = True, torque_limit=None,
+                 oscillation_watch: bool | None = None, torque_limit=None,
                  plausibility: Plausibility | None = None):
         self.robot = robot = check_robot(robot)
         try:
@@ -154,13 +159,14 @@ class Controller:
         self.velocity_cutoff = None if velocity_cutoff is None else positive("velocity_cutoff", velocity_cutoff)
         lag = 0.0 if velocity_cutoff is None else 1.0 / (2.0 * np.pi * self.velocity_cutoff)
         if delay_margin is None:
-            delay_margin = DELAY_MARGIN if self.delay == 0.0 else 0.0
+            delay_margin = DELAY_MARGIN if self.delay == 0.0 and self.levels is None else 0.0
         self.delay_margin = scalar("delay_margin", delay_margin)
         #: the gain bounds the loop allows, before any lowering by the oscillation watch
         self.loop_rates = loop_rates(self.period, self.delay, lag, self.delay_margin)
         self.state.max_damping_rate, self.state.max_stiffness_rate = self.loop_rates
-        self._watch = OscillationWatch(robot.speed_limit, period) if flag("oscillation_watch", oscillation_watch) \
-            else None
+        watching = flag("oscillation_watch", oscillation_watch, none=True)
+        self._watch = OscillationWatch(robot.speed_limit, period) \
+            if (self.levels is None if watching is None else watching) else None
         #: how many times the oscillation watch halved the loop's bounds in this run (each as for a loop
         #: twice as slow), and the time of the last
         self.gain_reductions, self._lowered_at = 0, -np.inf
@@ -472,17 +478,20 @@ class Controller:
 
     def _external_torque(self, tau_ext: np.ndarray, v: np.ndarray) -> np.ndarray:
         """(2, nv) N m: the external torque the prediction over the delay integrates and the one
-        the QP reads: the sample tau_ext low-passed at EXT_CUTOFF (5 and 20 Hz: noise integrated
-        over the delay becomes a velocity the robot does not have; the QP acts on this tick's
-        acceleration, where lag costs more) plus, for a controller told its delay, the observed
-        error of the estimate (:attr:`estimate_error`, from the measured v (nv,) and the torque
-        applied since the last measurement), which takes a bias out (docs/theory.md, "Delay")."""
-        _low_pass(self._ext_filtered, tau_ext, self._ext_alpha)
+        the QP reads. Told no delay, both are the sample tau_ext. Told one, the sample low-passed
+        at EXT_CUTOFF (5 and 20 Hz: noise integrated over the delay becomes a velocity the robot
+        does not have; the QP acts on this tick's acceleration, where lag costs more), both
+        filters from zero, plus the observed error of the estimate (:attr:`estimate_error`, from
+        the measured v (nv,) and the torque applied since the last measurement), which takes a
+        bias out (docs/theory.md, "Delay")."""
         used = self._ext_used
+        if not self._inflight.maxlen:
+            used[:] = tau_ext
+            return used
+        _low_pass(self._ext_filtered, tau_ext, self._ext_alpha)
         used[:] = self._ext_filtered
-        if self._inflight.maxlen:
-            st = self.state
-            used += self.estimate_error.update(st.M, st.nle, v, self._applied, tau_ext)
+        st = self.state
+        used += self.estimate_error.update(st.M, st.nle, v, self._applied, tau_ext)
         return used
 
     def _predict(self, q: np.ndarray, v: np.ndarray, t: float, ext: np.ndarray | None) -> None:

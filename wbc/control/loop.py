@@ -1,14 +1,17 @@
-"""The bounds the control loop puts on every task's gains (docs/theory.md, "Delay, noise and the
+"""The bounds the control loop puts on the tasks' gains (docs/theory.md, "Delay, noise and the
 damping bound").
 
 A term of a task with damping c and stiffness k along a direction in which the robot shows the
 inertia m meets the plant through the loop's latency tau: the period (computation and zero-order
 hold), the delay the controller is told, the velocity filter's lag, and a margin for the delay it
-is not told. With a = (c / m) tau and w = sqrt(k / m) tau, the loop m s^2 + (c s + k) e^(-s tau)
-keeps a phase margin of 30 degrees or more for w <= 0.4 and 0.4 <= a <= 0.8 (the table in
-docs/theory.md); a delayed damper alone keeps 45 degrees at a = pi / 4. Several terms act along one
-direction (a wrist is damped by the posture, three rotation axes of its impedance, the joint limits
-and the repulsion): their rates add, so each term gets a share of the damping budget.
+is not told. With a = (c / m) tau and w = sqrt(k / m) tau, a delayed damper alone keeps
+pi / 2 - a of phase margin (45 degrees at a = pi / 4); a spring costs more: at w = 0.4 the loop
+m s^2 + (c s + k) e^(-s tau) keeps about 30 degrees for 0.57 <= a <= 0.76 (the table in
+docs/theory.md). Several terms act along one direction (a wrist is damped by the posture, the rotation
+axes of its impedance, the joint limits and the repulsion): their rates add, so each damping term
+gets a share of the budget. Every task caps its damping at max_damping_rate m; the repulsion, whose
+effective mass at a light link can be tiny, also caps its spring at max_stiffness_rate m (the tasks
+whose springs the user tunes keep them, and with them their potential: the stack stays passive).
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import numpy as np
 #: the number of damping terms at their cap that may act along one direction together and keep 45
 #: degrees of phase margin between them
 DAMPING_SHARE = 2.0
-#: the largest sqrt(k / m) tau of one spring term (30 degrees of phase margin with its damping)
+#: the largest sqrt(k / m) tau of the repulsion's spring (about 30 degrees of phase margin with its damping)
 STIFFNESS_MARGIN = 0.4
 #: the delay (s) beyond the one it is told that a controller's gains tolerate by default
 DELAY_MARGIN = 3e-3

@@ -10,7 +10,8 @@ motion at ω with the gain (2 sin(STEP ωT / 2))^2 (STEP = 3 at 1 kHz: 1.14 at 6
 sigma gives sqrt(6) sigma. A joint oscillates when the root of that mean exceeds THRESHOLD times its
 speed limit (a 60 Hz oscillation of 0.1 of the speed limit, a 40 Hz one of 0.2; a 10 Hz swing at the
 full speed limit reads 0.025, 0.01 rad/s of noise 0.025 rad/s) and grows: GROWTH times its energy one
-time constant earlier, so that the ringing of a well-damped joint after a push does not count.
+time constant earlier, when it was already half the threshold's amplitude, so that neither the
+ringing of a well-damped joint after a push nor the one-off spike of a jerk counts.
 """
 
 from __future__ import annotations
@@ -75,8 +76,9 @@ class OscillationWatch:
         self._ticks = 0
 
     def update(self, v: np.ndarray) -> int:
-        """One measurement v (nv,): the joint that oscillates (its d2 energy above the threshold
-        and GROWTH times what it was one time constant ago), or -1."""
+        """One measurement v (nv,): the joint that oscillates (its d2 energy above the threshold,
+        GROWTH times what it was one time constant ago, and then already above a quarter of the
+        threshold's energy), or -1."""
         n = self._history.shape[0]
         k = self._ticks % n
         self._ticks += 1
@@ -84,7 +86,10 @@ class OscillationWatch:
             self._history[k] = v
             return -1
         joint = int(watch(v, self._history, k, self._energy, self.alpha, self._limit2))
-        grown = joint >= 0 and self._energy[joint] > GROWTH * self._snapshot[joint]
+        snap = self._snapshot[joint] if joint >= 0 else 0.0
+        # growing from a level already a quarter of the limit's energy (half its amplitude): a
+        # jerk's one-off spike, from nothing, is not an oscillation
+        grown = joint >= 0 and self._energy[joint] > GROWTH * snap and snap > 0.25 * self._limit2[joint]
         if self._ticks % self._every == 0:
             self._snapshot[:] = self._energy
         return joint if grown else -1

@@ -134,9 +134,10 @@ class State:
 
     @property
     def max_stiffness_rate(self) -> float:
-        """The largest k / m (1/s^2) that one spring term of a task may have, k its stiffness along
-        a direction, m the robot's inertia along it: the square of the highest natural frequency
-        the loop holds (:func:`wbc.control.loop.loop_rates`); inf means no bound."""
+        """The largest k / m (1/s^2) that the repulsion's spring may have, k its stiffness along a
+        pair's normal, m the pair's relative inertia along it: the square of the highest natural
+        frequency the loop holds (:func:`wbc.control.loop.loop_rates`); inf means no bound. The
+        posture and impedance springs are not capped (their potential, and passivity, stay)."""
         return float(self.loop_rates[1])
 
     @max_stiffness_rate.setter
