@@ -141,3 +141,23 @@ def test_an_outcome_record_reads_back_equal(justin):
     del record["seed"]
     with pytest.raises(ValueError, match="no field 'seed'"):
         Outcome.from_dict(record)
+
+
+def test_pushes_within_the_drives_are_capped_at_a_resist_ratio_of_one():
+    """draw_pushes(within=True): each force min(drawn, the largest the drives resist), so every
+    push is resistible; a capped push sits at ratio 1 (the ratio is affine in the force), an
+    uncapped one keeps its drawn force. TALOS (wrists of 3 N m) is capped on every push of 40-200 N."""
+    from wbc.sim.campaign import resist_ratio, within_drives
+
+    talos = wbc.robots.load("talos")
+    drawn, capped = draw_pushes(talos, 6, seed=2), draw_pushes(talos, 6, seed=2, within=True)
+    for d, c in zip(drawn, capped, strict=True):
+        assert c.force <= d.force and c.resist_ratio <= 1.0 + 1e-9
+        assert c.resist_ratio == pytest.approx(resist_ratio(talos, c))
+        if c.force < d.force:
+            assert c.resist_ratio == pytest.approx(1.0, abs=1e-9)
+        else:
+            assert d.resist_ratio <= 1.0
+    assert all(c.force < d.force for d, c in zip(drawn, capped, strict=True))
+    light = dataclasses.replace(drawn[0], force=1.0)
+    assert within_drives(talos, light).force == 1.0

@@ -188,8 +188,9 @@ def cmd_campaign(args) -> int:
     if args.report and Path(args.report).exists() and not Path(args.report).is_dir():
         raise ValueError(f"--report must be a folder (made if missing), got the file {args.report!r}")
     outcomes = campaign.run_campaign(args.robot, args.n, tuple(args.modes), args.duration, seed=args.seed,
-                                     forces=tuple(args.forces), jsonl=args.jsonl, scheduler=args.scheduler,
-                                     workers=args.workers, progress=not args.no_progress)
+                                     forces=tuple(args.forces), within=args.within_drives, jsonl=args.jsonl,
+                                     scheduler=args.scheduler, workers=args.workers, progress=not args.no_progress,
+                                     engine=args.engine)
     print(campaign_report.table_text(outcomes))
     for path in campaign_report.campaign_report(outcomes, args.report).values() if args.report else ():
         print(f"wrote {path}")
@@ -286,6 +287,9 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--seed", type=int, default=0, help="seed of the first push; push k is drawn from seed + k")
     c.add_argument("--forces", type=float, nargs=2, default=(40.0, 200.0), metavar=("LOW", "HIGH"),
                    help="bounds of the push forces (N; default: 40 200)")
+    c.add_argument("--within-drives", action="store_true",
+                   help="cap each push's force at what the robot's drives resist (resist ratio 1)")
+    c.add_argument("--engine", choices=("own", "mujoco"), default="own", help="the plant (default: own)")
     c.add_argument("--modes", nargs="+", default=list(wbc.control.controller.MODES),
                    choices=wbc.control.controller.MODES, help="controller modes (default: sum qp)")
     c.add_argument("--duration", type=_positive, default=1.5, help="simulated time of each run (s; default: 1.5)")

@@ -43,7 +43,7 @@ import pinocchio as pin
 from tqdm import tqdm
 
 import wbc.robots
-from wbc.checks import choice, integer, output_file, positive
+from wbc.checks import choice, flag, integer, output_file, positive
 from wbc.control.controller import MODES, Controller
 from wbc.control.priority import segment_arms
 from wbc.model.robot import Robot
@@ -154,15 +154,10 @@ def resist_group(ratio: float) -> str:
     return "unrated" if math.isnan(ratio) else GROUPS[0] if ratio <= 1.0 else GROUPS[1]
 
 
-def resist_ratio(robot: Robot, push: Push) -> float:
-    """Whether the robot's drives can resist the push: the rule of the campaigns.
-
-    At the neutral posture q0, with F = force * u, u the unit vector from the pushed frame's origin
-    to the target (world axes), J_f the frame's linear Jacobian (3, nv; world axes, the robot's
-    independent coordinates) and g the gravity torque (nv,), the static torque joint i must give to
-    hold the push is |J_f^T F|_i + |g_i|, and the ratio is max_i (|J_f^T F|_i + |g_i|) / effort_i
-    over the joints with an effort limit. The push is *within what the drives can resist*
-    (resistible) when the ratio is <= 1, *beyond it* (overpowering) when > 1."""
+def _holding_torques(robot: Robot, push: Push) -> tuple[np.ndarray, np.ndarray]:
+    """(a, b) (nv,): at the neutral posture, |J_f^T u|, the static torque per newton of the push
+    along u, the unit vector from the pushed frame's origin to the target, and |g|, the gravity
+    torque (see :func:`resist_ratio`)."""
     model, data = robot.model, robot.model.createData()
     q = robot.full(robot.neutral())
     pin.computeJointJacobians(model, data, q)
@@ -172,9 +167,34 @@ def resist_ratio(robot: Robot, push: Push) -> float:
     g = robot.coupling.T @ pin.computeGeneralizedGravity(model, data, q)
     d = np.asarray(push.target, dtype=float) - data.oMf[fid].translation
     n = np.linalg.norm(d)
-    F = push.force * d / n if n > 0 else np.zeros(3)
-    need = np.abs(J.T @ F) + np.abs(g)
-    return float(np.max(need / robot.torque_limit)) if robot.nv else 0.0
+    u = d / n if n > 0 else np.zeros(3)
+    return np.abs(J.T @ u), np.abs(g)
+
+
+def resist_ratio(robot: Robot, push: Push) -> float:
+    """Whether the robot's drives can resist the push: the rule of the campaigns.
+
+    At the neutral posture q0, with F = force * u, u the unit vector from the pushed frame's origin
+    to the target (world axes), J_f the frame's linear Jacobian (3, nv; world axes, the robot's
+    independent coordinates) and g the gravity torque (nv,), the static torque joint i must give to
+    hold the push is |J_f^T F|_i + |g_i|, and the ratio is max_i (|J_f^T F|_i + |g_i|) / effort_i
+    over the joints with an effort limit. The push is *within what the drives can resist*
+    (resistible) when the ratio is <= 1, *beyond it* (overpowering) when > 1."""
+    if not robot.nv:
+        return 0.0
+    a, b = _holding_torques(robot, push)
+    return float(np.max((push.force * a + b) / robot.torque_limit))
+
+
+def within_drives(robot: Robot, push: Push) -> Push:
+    """The push with its force capped at the largest the drives resist (:func:`resist_ratio` 1):
+    min_i (effort_i - |g_i|) / |J_f^T u|_i over the joints the push loads; 0 N where gravity alone
+    takes a joint's whole effort. Its resist ratio is recorded."""
+    a, b = _holding_torques(robot, push)
+    loaded = a > 1e-12
+    largest = float(np.min((robot.torque_limit[loaded] - b[loaded]) / a[loaded])) if loaded.any() else np.inf
+    capped = dataclasses.replace(push, force=float(min(push.force, max(largest, 0.0))))
+    return dataclasses.replace(capped, resist_ratio=resist_ratio(robot, capped))
 
 
 def _points(robot: Robot) -> tuple[dict[str, np.ndarray], np.ndarray, dict[str, str], dict[str, np.ndarray]]:
@@ -203,10 +223,11 @@ def _points(robot: Robot) -> tuple[dict[str, np.ndarray], np.ndarray, dict[str, 
 
 
 def draw_pushes(robot: Robot, n: int, seed: int = 0, forces: tuple[float, float] = (40.0, 200.0),
-                kinds: tuple[str, ...] = KINDS, spread: float = 0.05) -> list[Push]:
+                kinds: tuple[str, ...] = KINDS, spread: float = 0.05, within: bool = False) -> list[Push]:
     """n pushes, kinds in turn, arms alternating; push k is drawn from seed + k (force uniform
     in ``forces`` N, target displaced uniformly by up to ``spread`` m per axis); each with its
-    resist ratio (:func:`resist_ratio`)."""
+    resist ratio (:func:`resist_ratio`). within: each force capped at what the drives resist
+    (:func:`within_drives`), so that every push is resistible."""
     if len(robot.arms) < 2:
         raise ValueError(f"robot must have two arms for the campaign's pushes, has {list(robot.arms)}")
     for kind in kinds:
@@ -231,7 +252,8 @@ def draw_pushes(robot: Robot, n: int, seed: int = 0, forces: tuple[float, float]
             frame, target = elbow[arm], torso
         target = target + rng.uniform(-spread, spread, 3)
         push = Push(kind, frame, tuple(float(x) for x in target), float(rng.uniform(lo, hi)), seed + k)
-        out.append(dataclasses.replace(push, resist_ratio=resist_ratio(robot, push)))
+        rated = dataclasses.replace(push, resist_ratio=resist_ratio(robot, push))
+        out.append(within_drives(robot, push) if within else rated)
     return out
 
 
@@ -525,7 +547,8 @@ def _check_scheduler(scheduler) -> None:
 
 def run_campaign(robot: RobotSpec, pushes: int | Sequence[Push], modes: Sequence[str] = MODES,
                  duration: float = 1.5, *, seed: int = 0, forces: tuple[float, float] = (40.0, 200.0),
-                 jsonl: str | os.PathLike | None = None, scheduler=None, workers: int | None = None,
+                 within: bool = False, jsonl: str | os.PathLike | None = None, scheduler=None,
+                 workers: int | None = None,
                  progress: bool = True, make_controller: Callable[[Robot, str], Controller] = justin_stack,
                  key: str | None = None, **sim) -> list[Outcome]:
     """Every push under every mode (``len(pushes) * len(modes)`` runs of :func:`run_push`), in
@@ -533,7 +556,8 @@ def run_campaign(robot: RobotSpec, pushes: int | Sequence[Push], modes: Sequence
 
     robot: a shipped robot's name or a robot.toml path; each worker loads it once (robots are not
     shipped to workers). pushes: the pushes, or a number n of them to draw
-    (:func:`draw_pushes` with ``seed`` and ``forces`` N), each rated (:func:`resist_ratio`).
+    (:func:`draw_pushes` with ``seed``, ``forces`` N and ``within``: forces capped at what the
+    drives resist), each rated (:func:`resist_ratio`).
     duration: simulated time of each run (s). sim: further :class:`wbc.Simulator` arguments.
 
     Where the runs go: ``scheduler=None`` local processes ("spawn"), ``workers`` of them (default:
@@ -561,7 +585,8 @@ def run_campaign(robot: RobotSpec, pushes: int | Sequence[Push], modes: Sequence
         integer("workers", workers, 1)
     base = load_robot(spec)
     if isinstance(pushes, int | np.integer) and not isinstance(pushes, bool):
-        pushes = draw_pushes(base, integer("pushes", pushes, 1), seed=seed, forces=forces)
+        pushes = draw_pushes(base, integer("pushes", pushes, 1), seed=seed, forces=forces,
+                             within=flag("within", within))
     else:
         pushes = [p if not math.isnan(p.resist_ratio) else dataclasses.replace(p, resist_ratio=resist_ratio(base, p))
                   for p in _pushes(pushes)]
