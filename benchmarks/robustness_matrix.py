@@ -21,7 +21,8 @@ latter, the fallback and saturated ticks, the largest joint drift from neutral, 
 and its first line), and the time of every ``Controller.compute`` (median, p99.9, max), which the
 harness measures around each call: wall time (time.perf_counter) and the thread's CPU time
 (time.thread_time; a loaded machine preempts the process for ~4 ms now and then, which only the
-wall time shows). ``ok`` applies the issue's done-when limits (each case's ``limit``: contact free
+wall time shows); a few untimed ticks per robot and mode first take numba's compilation out of the
+first run's figures. ``ok`` applies the issue's done-when limits (each case's ``limit``: contact free
 and the peak outside the transients within the limit; arm_push: contact free) and, separately,
 ``tick_ok``: no tick over 1 ms of wall time.
 
@@ -204,6 +205,7 @@ def run(robots=ROBOTS, modes=MODES, engines=ENGINES, cases=tuple(CASES), extra=(
         for name in names:
             label, robot = load_robot(name)
             for mode in modes:
+                warm_up(robot, mode)
                 for engine in engines:
                     for case in chosen:
                         row = run_case(robot, mode, engine, case, duration=duration, label=label)
@@ -212,6 +214,15 @@ def run(robots=ROBOTS, modes=MODES, engines=ENGINES, cases=tuple(CASES), extra=(
                             echo(row)
     meta["loadavg_end"] = os.getloadavg()
     return {"meta": meta, "rows": rows}
+
+
+def warm_up(robot: wbc.Robot, mode: str) -> None:
+    """A few ticks of the mode's stack, untimed: the first tick of a process compiles what numba has
+    not cached (0.3 s on Justin in a fresh checkout), which is no tick of the loop."""
+    ctrl = arm_stack(robot, mode, delay=2e-3)
+    q, v = robot.neutral(), np.zeros(robot.nv)
+    for k in range(3):
+        ctrl.compute(q, v, k * 1e-3, np.zeros(robot.nv))
 
 
 def commit() -> str:
