@@ -45,7 +45,9 @@ def conservative_stack(justin):
         if task.name == "joint_limits":
             task.damping_ratio = 0.0
             task.speed_gain = 0.0
-    return ctrl
+    # undamped, the stiff joint-limit springs ring at high frequency and the oscillation watch would
+    # lower the repulsion's stiffness bound, which then depends on M(q): not the potential tested here
+    return wbc.Controller(justin, ctrl.tasks, oscillation_watch=False)
 
 
 def test_without_damping_V_is_conserved_to_first_order(justin, start):

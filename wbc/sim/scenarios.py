@@ -21,7 +21,7 @@ from wbc.geometry import closest_points
 from wbc.model.robot import Robot, check_robot
 from wbc.sim.faults import Faults
 from wbc.sim.human import Human, HumanMotion, human_reach_path
-from wbc.sim.simulator import Log, Simulator
+from wbc.sim.simulator import ENGINES, Log, Simulator
 from wbc.state import State
 from wbc.tasks import CartesianImpedance, GravityCompensation, JointLimitAvoidance, JointPosture, SkeletonAvoidance
 
@@ -517,8 +517,6 @@ def hands_together(robot: Robot, mode: str = "sum", duration: float = 3.0, force
     faults: :class:`wbc.sim.faults.Faults` of the run; engine: the plant, "own" or "mujoco"
     (:class:`wbc.Simulator`). duration must be > 1 s (the push lasts duration - 1 s).
     """
-    from wbc.sim.simulator import ENGINES
-
     check_robot(robot)
     choice("mode", mode, MODES)
     duration = positive("duration", duration)
