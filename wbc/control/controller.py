@@ -96,7 +96,7 @@ class Controller:
             tasks are summed, off with priority levels (the master/slave experiment's null-space
             motion set it off with no delay, and lower damping made that motion worse). When a
             joint oscillates, halve the damping bound and quarter the stiffness bound (as for a
-            loop twice as slow), at most MAX_REDUCTIONS (3) times a run and once per HOLD_OFF s, said in the
+            loop twice as slow), at most MAX_REDUCTIONS (2) times a run and once per HOLD_OFF s, said in the
             tick's fallback and counted in ``ctrl.gain_reductions``; ``reset`` restores them.
         torque_limit: the drives' limits (nv,) N m that the sum mode's torque keeps, safety first
             (:mod:`wbc.control.saturation`: the unprotected tasks are scaled down before the

@@ -28,32 +28,47 @@ TIME_CONSTANT = 0.03
 #: an oscillation grows: its energy is this many times what it was one time constant before (a
 #: ringing that decays after a push is not one)
 GROWTH = 2.0
-#: the controller lowers its gain bounds at most this many times a run (to a loop 8x slower) ...
-MAX_REDUCTIONS = 3
+#: the controller lowers its gain bounds at most this many times a run (to a loop 4x slower: a third
+#: halving left G1's wrists under-damped against their springs, 19x their speed limits where two
+#: held 1.6x) ...
+MAX_REDUCTIONS = 2
 #: ... and at most once in this time (s), so that the lowered gains can take effect first
 HOLD_OFF = 0.04
 
 
 @numba.njit(cache=True, error_model="numpy")
-def watch(v, history, k, energy, alpha, limit2):  # pragma: no cover - compiled
-    """One tick: history (2 STEP, nv) the last 2 STEP v, a ring whose oldest row is k (overwritten
-    with v), energy (nv,) the low-passed d2^2 (updated), limit2 (nv,) (THRESHOLD v_max)^2. Returns
-    the joint whose energy is above its limit by the largest factor, or -1."""
+def watch(v, history, ticks, energy, snapshot, alpha, limit2):  # pragma: no cover - compiled
+    """One tick: history (2 STEP, nv) a ring of the last 2 STEP v, ticks (2,) int64 [ticks seen,
+    ticks per snapshot], energy (nv,) the low-passed d2^2, snapshot (nv,) the energy at the last
+    snapshot, limit2 (nv,) (THRESHOLD v_max)^2; all updated. Returns the joint whose energy is
+    above its limit by the largest factor and has grown GROWTH-fold since a snapshot that was above
+    a quarter of the limit, or -1 (also while the ring fills)."""
     n = history.shape[0]
+    k = ticks[0] % n
+    ticks[0] += 1
+    if ticks[0] <= n:  # the ring fills first
+        for i in range(v.shape[0]):
+            history[k, i] = v[i]
+        return -1
     mid = (k + n // 2) % n
     worst, joint = 1.0, -1
     for i in range(v.shape[0]):
         d2 = v[i] - 2.0 * history[mid, i] + history[k, i]
         energy[i] += alpha * (d2 * d2 - energy[i])
         history[k, i] = v[i]
-        if energy[i] > worst * limit2[i]:
+        # growing from a level already a quarter of the limit's energy (half its amplitude): a
+        # jerk's one-off spike, from nothing, is not an oscillation
+        if energy[i] > worst * limit2[i] and energy[i] > GROWTH * snapshot[i] and snapshot[i] > 0.25 * limit2[i]:
             worst, joint = energy[i] / limit2[i], i
+    if ticks[0] % ticks[1] == 0:
+        for i in range(v.shape[0]):
+            snapshot[i] = energy[i]
     return joint
 
 
 class OscillationWatch:
     """The watch of one controller: ``update(v)`` with each measured v (nv,) returns the joint
-    found oscillating, or -1 (none, or within the first two ticks).
+    found oscillating, or -1 (none, or while its first 2 STEP measurements fill the ring).
 
     Args:
         speed_limit: (nv,) the joints' speed limits (rad/s or m/s; inf: not watched).
@@ -63,33 +78,19 @@ class OscillationWatch:
     def __init__(self, speed_limit: np.ndarray, period: float):
         nv = speed_limit.shape[0]
         self.alpha = 1.0 - np.exp(-period / TIME_CONSTANT)
-        self._limit2 = (THRESHOLD * np.asarray(speed_limit, dtype=float)) ** 2
-        self._history, self._energy = np.zeros((2 * STEP, nv)), np.zeros(nv)
-        self._snapshot = np.zeros(nv)  # the energy one time constant ago
-        self._every = max(1, int(round(TIME_CONSTANT / period)))
-        self._ticks = 0
+        self._ticks = np.array([0, max(1, int(round(TIME_CONSTANT / period)))], dtype=np.int64)
+        self._energy, self._snapshot = np.zeros(nv), np.zeros(nv)
+        self._args = (np.zeros((2 * STEP, nv)), self._ticks, self._energy, self._snapshot, self.alpha,
+                      (THRESHOLD * np.asarray(speed_limit, dtype=float)) ** 2)
 
     def reset(self) -> None:
         """Forget the measurements."""
         self._energy[:] = 0.0
         self._snapshot[:] = 0.0
-        self._ticks = 0
+        self._ticks[0] = 0
 
     def update(self, v: np.ndarray) -> int:
         """One measurement v (nv,): the joint that oscillates (its d2 energy above the threshold,
         GROWTH times what it was one time constant ago, and then already above a quarter of the
         threshold's energy), or -1."""
-        n = self._history.shape[0]
-        k = self._ticks % n
-        self._ticks += 1
-        if self._ticks <= n:  # the ring fills first
-            self._history[k] = v
-            return -1
-        joint = int(watch(v, self._history, k, self._energy, self.alpha, self._limit2))
-        snap = self._snapshot[joint] if joint >= 0 else 0.0
-        # growing from a level already a quarter of the limit's energy (half its amplitude): a
-        # jerk's one-off spike, from nothing, is not an oscillation
-        grown = joint >= 0 and self._energy[joint] > GROWTH * snap and snap > 0.25 * self._limit2[joint]
-        if self._ticks % self._every == 0:
-            self._snapshot[:] = self._energy
-        return joint if grown else -1
+        return watch(v, *self._args)
