@@ -143,21 +143,27 @@ def test_an_outcome_record_reads_back_equal(justin):
         Outcome.from_dict(record)
 
 
-def test_pushes_within_the_drives_are_capped_at_a_resist_ratio_of_one():
-    """draw_pushes(within=True): each force min(drawn, the largest the drives resist), so every
-    push is resistible; a capped push sits at ratio 1 (the ratio is affine in the force), an
-    uncapped one keeps its drawn force. TALOS (wrists of 3 N m) is capped on every push of 40-200 N."""
-    from wbc.sim.campaign import resist_ratio, within_drives
+def test_pushes_within_the_drives_are_capped_at_their_share():
+    """draw_pushes(within=share): each force min(drawn, share min_i (effort_i - |g_i|) / |J^T u|_i),
+    the largest whose holding torque takes that share of what each loaded drive has left after
+    gravity; share 1 is a resist ratio of exactly 1 where capped; an uncapped push keeps its drawn
+    force. TALOS (wrists of 3 N m) is capped on every push of 40-200 N."""
+    from wbc.sim.campaign import _holding_torques, resist_ratio, within_drives
 
     talos = wbc.robots.load("talos")
-    drawn, capped = draw_pushes(talos, 6, seed=2), draw_pushes(talos, 6, seed=2, within=True)
-    for d, c in zip(drawn, capped, strict=True):
-        assert c.force <= d.force and c.resist_ratio <= 1.0 + 1e-9
-        assert c.resist_ratio == pytest.approx(resist_ratio(talos, c))
-        if c.force < d.force:
-            assert c.resist_ratio == pytest.approx(1.0, abs=1e-9)
-        else:
-            assert d.resist_ratio <= 1.0
-    assert all(c.force < d.force for d, c in zip(drawn, capped, strict=True))
+    drawn = draw_pushes(talos, 6, seed=2)
+    for share in (1.0, 0.5):
+        capped = draw_pushes(talos, 6, seed=2, within=share)
+        for d, c in zip(drawn, capped, strict=True):
+            a, b = _holding_torques(talos, c)
+            loaded = a > 1e-12
+            assert c.force <= d.force and c.resist_ratio <= 1.0 + 1e-9
+            assert c.resist_ratio == pytest.approx(resist_ratio(talos, c))
+            assert np.all(c.force * a[loaded] <= share * (talos.torque_limit - b)[loaded] + 1e-9)
+            if share == 1.0 and 0 < c.force < d.force:
+                assert c.resist_ratio == pytest.approx(1.0, abs=1e-9)
+        assert all(c.force < d.force for d, c in zip(drawn, capped, strict=True))
     light = dataclasses.replace(drawn[0], force=1.0)
     assert within_drives(talos, light).force == 1.0
+    with pytest.raises(ValueError, match="share must be in"):
+        within_drives(talos, light, 1.5)

@@ -287,8 +287,9 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--seed", type=int, default=0, help="seed of the first push; push k is drawn from seed + k")
     c.add_argument("--forces", type=float, nargs=2, default=(40.0, 200.0), metavar=("LOW", "HIGH"),
                    help="bounds of the push forces (N; default: 40 200)")
-    c.add_argument("--within-drives", action="store_true",
-                   help="cap each push's force at what the robot's drives resist (resist ratio 1)")
+    c.add_argument("--within-drives", type=float, nargs="?", const=0.5, default=None, metavar="SHARE",
+                   help="cap each push's force so that holding it takes at most SHARE of what every drive "
+                   "has left after gravity (default 0.5 when given)")
     c.add_argument("--engine", choices=("own", "mujoco"), default="own", help="the plant (default: own)")
     c.add_argument("--modes", nargs="+", default=list(wbc.control.controller.MODES),
                    choices=wbc.control.controller.MODES, help="controller modes (default: sum qp)")

@@ -43,7 +43,7 @@ import pinocchio as pin
 from tqdm import tqdm
 
 import wbc.robots
-from wbc.checks import choice, flag, integer, output_file, positive
+from wbc.checks import choice, finite, integer, output_file, positive
 from wbc.control.controller import MODES, Controller
 from wbc.control.priority import segment_arms
 from wbc.model.robot import Robot
@@ -186,13 +186,19 @@ def resist_ratio(robot: Robot, push: Push) -> float:
     return float(np.max((push.force * a + b) / robot.torque_limit))
 
 
-def within_drives(robot: Robot, push: Push) -> Push:
-    """The push with its force capped at the largest the drives resist (:func:`resist_ratio` 1):
-    min_i (effort_i - |g_i|) / |J_f^T u|_i over the joints the push loads; 0 N where gravity alone
-    takes a joint's whole effort. Its resist ratio is recorded."""
+def within_drives(robot: Robot, push: Push, share: float = 1.0) -> Push:
+    """The push with its force capped so that holding it takes at most share of what every drive
+    has left after gravity: min_i share (effort_i - |g_i|) / |J_f^T u|_i over the joints the push
+    loads (:func:`resist_ratio`'s terms; share 1 caps at a resist ratio of 1); 0 N where gravity
+    alone takes a loaded joint's whole effort. share 0.5 leaves half of it to the avoidance, as
+    :func:`wbc.sim.scenarios.resistible_force` does. Its resist ratio is recorded (<= 1)."""
+    share = finite("share", share)
+    if not 0.0 < share <= 1.0:
+        raise ValueError(f"share must be in (0, 1] (of the drives' effort left after gravity), got {share!r}")
     a, b = _holding_torques(robot, push)
     loaded = a > 1e-12
-    largest = float(np.min((robot.torque_limit[loaded] - b[loaded]) / a[loaded])) if loaded.any() else np.inf
+    spare = share * (robot.torque_limit - b)
+    largest = float(np.min(spare[loaded] / a[loaded])) if loaded.any() else np.inf
     capped = dataclasses.replace(push, force=float(min(push.force, max(largest, 0.0))))
     return dataclasses.replace(capped, resist_ratio=resist_ratio(robot, capped))
 
@@ -223,11 +229,12 @@ def _points(robot: Robot) -> tuple[dict[str, np.ndarray], np.ndarray, dict[str, 
 
 
 def draw_pushes(robot: Robot, n: int, seed: int = 0, forces: tuple[float, float] = (40.0, 200.0),
-                kinds: tuple[str, ...] = KINDS, spread: float = 0.05, within: bool = False) -> list[Push]:
+                kinds: tuple[str, ...] = KINDS, spread: float = 0.05, within: float | None = None) -> list[Push]:
     """n pushes, kinds in turn, arms alternating; push k is drawn from seed + k (force uniform
     in ``forces`` N, target displaced uniformly by up to ``spread`` m per axis); each with its
-    resist ratio (:func:`resist_ratio`). within: each force capped at what the drives resist
-    (:func:`within_drives`), so that every push is resistible."""
+    resist ratio (:func:`resist_ratio`). within: None, or a share in (0, 1]: each force capped so
+    that holding it takes at most that share of what every drive has left after gravity
+    (:func:`within_drives`; 0.5 leaves half of it to the avoidance)."""
     if len(robot.arms) < 2:
         raise ValueError(f"robot must have two arms for the campaign's pushes, has {list(robot.arms)}")
     for kind in kinds:
@@ -253,7 +260,7 @@ def draw_pushes(robot: Robot, n: int, seed: int = 0, forces: tuple[float, float]
         target = target + rng.uniform(-spread, spread, 3)
         push = Push(kind, frame, tuple(float(x) for x in target), float(rng.uniform(lo, hi)), seed + k)
         rated = dataclasses.replace(push, resist_ratio=resist_ratio(robot, push))
-        out.append(within_drives(robot, push) if within else rated)
+        out.append(rated if within is None else within_drives(robot, push, within))
     return out
 
 
@@ -547,7 +554,7 @@ def _check_scheduler(scheduler) -> None:
 
 def run_campaign(robot: RobotSpec, pushes: int | Sequence[Push], modes: Sequence[str] = MODES,
                  duration: float = 1.5, *, seed: int = 0, forces: tuple[float, float] = (40.0, 200.0),
-                 within: bool = False, jsonl: str | os.PathLike | None = None, scheduler=None,
+                 within: float | None = None, jsonl: str | os.PathLike | None = None, scheduler=None,
                  workers: int | None = None,
                  progress: bool = True, make_controller: Callable[[Robot, str], Controller] = justin_stack,
                  key: str | None = None, **sim) -> list[Outcome]:
@@ -556,8 +563,8 @@ def run_campaign(robot: RobotSpec, pushes: int | Sequence[Push], modes: Sequence
 
     robot: a shipped robot's name or a robot.toml path; each worker loads it once (robots are not
     shipped to workers). pushes: the pushes, or a number n of them to draw
-    (:func:`draw_pushes` with ``seed``, ``forces`` N and ``within``: forces capped at what the
-    drives resist), each rated (:func:`resist_ratio`).
+    (:func:`draw_pushes` with ``seed``, ``forces`` N and ``within``: None, or forces capped at
+    that share of what the drives resist), each rated (:func:`resist_ratio`).
     duration: simulated time of each run (s). sim: further :class:`wbc.Simulator` arguments.
 
     Where the runs go: ``scheduler=None`` local processes ("spawn"), ``workers`` of them (default:
@@ -585,8 +592,7 @@ def run_campaign(robot: RobotSpec, pushes: int | Sequence[Push], modes: Sequence
         integer("workers", workers, 1)
     base = load_robot(spec)
     if isinstance(pushes, int | np.integer) and not isinstance(pushes, bool):
-        pushes = draw_pushes(base, integer("pushes", pushes, 1), seed=seed, forces=forces,
-                             within=flag("within", within))
+        pushes = draw_pushes(base, integer("pushes", pushes, 1), seed=seed, forces=forces, within=within)
     else:
         pushes = [p if not math.isnan(p.resist_ratio) else dataclasses.replace(p, resist_ratio=resist_ratio(base, p))
                   for p in _pushes(pushes)]
