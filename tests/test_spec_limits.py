@@ -10,6 +10,7 @@ import re
 import tomllib
 
 import pytest
+from inputs import PRIM_SPEC, PRIM_URDF_LINE
 from primitive_robot import primitive_urdf
 from wbc.robots import load_spec
 
@@ -19,19 +20,8 @@ from wbc.model.generate import expand_limits, skeleton_from_urdf
 from wbc.model.spec import limit_violations
 from wbc.model.urdf import load_urdf
 
-SPEC = """name = "prim"
-urdf = "prim.urdf"
-{top}
-[lock]
-wheel_joint = 0.0
-
-[[segments]]
-name = "torso"
-frame = "torso"
-a = [0.0, 0.0, 0.0]
-b = [0.0, 0.0, 0.5]
-radius = 0.1
-"""
+#: the primitive robot's spec (tests/inputs.py) with a place for top-level keys after its urdf line
+SPEC = PRIM_SPEC.replace(PRIM_URDF_LINE, PRIM_URDF_LINE + "\n{top}", 1)
 ARM = ("shoulder_pitch", "shoulder_yaw", "elbow", "wrist_roll", "hand_pitch")
 
 
