@@ -15,6 +15,8 @@ from .base import Task
 
 #: the speed damping's rate (1/s) on a State without a loop bound: a 1 kHz loop, pi / (4 * 1 ms)
 DEFAULT_RATE = np.pi / 4e-3
+#: the largest share of a coordinate's range its band may take (a short range's band)
+BAND_SHARE = 0.25
 
 
 class JointLimitAvoidance(Task):
@@ -33,10 +35,13 @@ class JointLimitAvoidance(Task):
 
     Args:
         robot: the robot; its position limits (coordinates of 1-DoF joints) and speed limits.
-        band: gap (rad or m) below which a position limit repels.
+        band: gap (rad or m) below which a position limit repels; a coordinate whose range is
+            narrower than band / BAND_SHARE gets BAND_SHARE of its range instead (``bands``), so
+            that no limit repels across most of a short range (PR2's 0.31 m torso lift sat 0.107 m
+            from its upper limit at neutral, inside a 0.2 m band, pushed down by 4.7 kN).
         shape: "linear", "hyperbolic" or "exponential" (as :class:`SkeletonAvoidance`).
-        stiffness: k (N m/rad), a number or one per coordinate; None: max_torque / (0.5 band), so
-            the linear shape saturates half-way into the band.
+        stiffness: k (N m/rad), a number or one per coordinate; None: max_torque / (0.5 band_i),
+            so the linear shape saturates half-way into the coordinate's band.
         max_torque: h's saturation (N m), a number or one per coordinate; None: half the effort limit.
         damping_ratio: zeta of the damping in the band.
         speed_on: v_on, the fraction of the speed limit where the speed damping starts, in [0, 1).
@@ -57,6 +62,9 @@ class JointLimitAvoidance(Task):
         self.robot = robot
         self.name = name
         self._band = positive("band", band)
+        span = robot.upper_v - robot.lower_v
+        #: each coordinate's band (nv,) rad or m: band, or BAND_SHARE of a shorter range
+        self.bands = read_only(np.where(np.isfinite(span), np.minimum(self._band, BAND_SHARE * span), self._band))
         if shape not in SHAPES:
             raise ValueError(f"shape must be one of {SHAPES}, got {shape!r}")
         self._code = SHAPES.index(shape)
@@ -106,13 +114,12 @@ class JointLimitAvoidance(Task):
 
     def _refresh(self) -> None:
         if self._given_k is None:
-            self._k[:] = self._tmax / (0.5 * self._band)
+            self._k[:] = self._tmax / (0.5 * self.bands)
         else:
             self._k[:] = self._given_k
-        d1 = self._band / 3
         for i in range(self.robot.nv):
-            k, tmax = self._k[i], self._tmax[i]
-            self._csat[i] = saturation_clearance(self._code, k, self._band, d1, tmax) if k > 0 else -np.inf
+            k, tmax, band = self._k[i], self._tmax[i], self.bands[i]
+            self._csat[i] = saturation_clearance(self._code, k, band, band / 3, tmax) if k > 0 else -np.inf
 
     @property
     def damping_ratio(self) -> float:
@@ -147,7 +154,7 @@ class JointLimitAvoidance(Task):
     def compute(self, state: State, out: np.ndarray) -> float:
         """The limits' torque (nv,) N m into out; returns their potential (J)."""
         return limit_torque(state.q, self.robot.q_index_of_v, state.v, self._lower, self._upper, self._vmax,
-                            self._code, self._k, self._band, self._tmax, self._csat, self._zeta, self._von,
+                            self._code, self._k, self.bands, self._tmax, self._csat, self._zeta, self._von,
                             self._gamma, state.Minv_diag, state.loop_rates, out, self.h)
 
 
@@ -155,11 +162,10 @@ class JointLimitAvoidance(Task):
 def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, csat, zeta, v_on, gamma, minv_diag,
                  rate, out, h):  # pragma: no cover - compiled
     """out = the limits' torque (see :class:`JointLimitAvoidance`); h (2, nv) the (upper, lower)
-    repulsions; minv_diag = diag(M^-1), so m_i = 1 / minv_diag[i]; a joint's damping (band and
-    speed terms) capped at rate[0] m_i (rate: State.loop_rates; gamma < 0: gamma = rate[0], or
-    DEFAULT_RATE when the State has no bound). Returns the potential (J)."""
+    repulsions; band (nv,) each coordinate's band; minv_diag = diag(M^-1), so m_i = 1 / minv_diag[i];
+    a joint's damping (band and speed terms) capped at rate[0] m_i (rate: State.loop_rates; gamma <
+    0: gamma = rate[0], or DEFAULT_RATE when the State has no bound). Returns the potential (J)."""
     nv = v.shape[0]
-    d1 = band / 3.0
     U = 0.0
     for i in range(nv):
         out[i] = 0.0
@@ -174,10 +180,10 @@ def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, 
         if np.isfinite(upper[i] - lower[i]) and k[i] > 0.0:
             for side in range(2):
                 gap = upper[i] - q if side == 0 else q - lower[i]
-                hs, Us, kappa = shape_value(code, gap, k[i], band, d1, tmax[i], csat[i])
+                hs, Us, kappa = shape_value(code, gap, k[i], band[i], band[i] / 3.0, tmax[i], csat[i])
                 h[side, i] = hs
                 U += Us
-                c += 2.0 * zeta * np.sqrt(kappa * m) * smoothstep((band - gap) / band)
+                c += 2.0 * zeta * np.sqrt(kappa * m) * smoothstep((band[i] - gap) / band[i])
                 out[i] += -hs if side == 0 else hs
         if np.isfinite(vmax[i]):
             w = smoothstep((abs(v[i]) / vmax[i] - v_on) / (1.0 - v_on))

@@ -383,20 +383,25 @@ def test_unlimited_coordinates_get_no_position_torque(mobile_arm):
 
 
 def test_baxter_fingers_narrower_than_the_band(baxter):
-    """Baxter's finger joints (range 0.021 m < band) feel both limits at once: tau = -dU/dq there
-    and elsewhere at random configurations, finite, within max_torque."""
+    """Baxter's finger joints (range 0.021 m < band) get a quarter of their range as their band, so
+    that near either limit only that limit repels: tau = -dU/dq there and elsewhere at random
+    configurations, finite, within max_torque."""
+    from wbc.tasks.joint_limits import BAND_SHARE
+
     r = baxter
     fingers = [i for i, n in enumerate(r.v_names) if "finger" in n]
-    assert fingers and np.all(r.upper_v[fingers] - r.lower_v[fingers] < BAND)
+    span = r.upper_v[fingers] - r.lower_v[fingers]
+    assert fingers and np.all(span < BAND)
     st_ = wbc.State(r)
     rng = np.random.default_rng(6)
     for shape in SHAPES:
         task = JointLimitAvoidance(r, shape=shape, damping_ratio=0.0, speed_gain=0.0)
+        np.testing.assert_allclose(task.bands[fingers], BAND_SHARE * span)
         for _ in range(3):
             q = r.random_configuration(rng)
             st_.update(q, np.zeros(r.nv), 0.0)
             tau = task.torque(st_)
-            assert np.all(task.h[:, fingers] > 0.0)
+            assert not np.any((task.h[0, fingers] > 0.0) & (task.h[1, fingers] > 0.0))  # never both
             assert np.all(np.abs(tau) <= task.max_torque)
             np.testing.assert_allclose(tau, fd_torque(task, st_, q), rtol=0, atol=1e-4)
 
@@ -476,3 +481,27 @@ def test_experiment1_stays_below_the_speed_limits(justin):
     use = limit_use(log, justin)
     assert use["speed"] <= 1.0, use
     assert use["beyond"] == 0.0, use
+
+
+def test_a_short_range_gets_a_share_of_it_as_its_band():
+    """A coordinate whose range is shorter than band / BAND_SHARE gets BAND_SHARE of it as its band:
+    PR2's 0.31 m torso lift 0.0775 m, the other joints the 0.2 given. At PR2's neutral (0.107 m
+    below the upper limit) the limit no longer pushes the torso down (it gave -4655 N with a 0.2 m
+    band); within the band it repels, and the stiffness saturates half-way into it."""
+    from wbc.tasks.joint_limits import BAND_SHARE
+
+    pr2 = wbc.robots.load("pr2")
+    task = JointLimitAvoidance(pr2)
+    i = pr2.v_names.index("torso_lift_joint")
+    span = pr2.upper_v[i] - pr2.lower_v[i]
+    assert task.bands[i] == pytest.approx(BAND_SHARE * span) and task.bands[i] < task.band
+    others = [k for k in range(pr2.nv) if k != i and np.isfinite(pr2.upper_v[k] - pr2.lower_v[k])]
+    assert all(task.bands[k] == task.band for k in others if pr2.upper_v[k] - pr2.lower_v[k] >= task.band / BAND_SHARE)
+    assert task.stiffness[i] == pytest.approx(task.max_torque[i] / (0.5 * task.bands[i]))
+    st = wbc.State(pr2)
+    q = pr2.neutral()
+    st.update(q, np.zeros(pr2.nv))
+    assert task.torque(st)[i] == 0.0
+    q[pr2.q_index_of_v[i]] = pr2.upper_v[i] - 0.5 * task.bands[i]
+    st.update(q, np.zeros(pr2.nv))
+    assert task.torque(st)[i] < 0.0

@@ -80,8 +80,9 @@ class OscillationWatch:
         self.alpha = 1.0 - np.exp(-period / TIME_CONSTANT)
         self._ticks = np.array([0, max(1, int(round(TIME_CONSTANT / period)))], dtype=np.int64)
         self._energy, self._snapshot = np.zeros(nv), np.zeros(nv)
-        self._args = (np.zeros((2 * STEP, nv)), self._ticks, self._energy, self._snapshot, self.alpha,
-                      (THRESHOLD * np.asarray(speed_limit, dtype=float)) ** 2)
+        with np.errstate(over="ignore"):  # a speed limit beyond 1e154 is not watched (inf)
+            limit2 = (THRESHOLD * np.asarray(speed_limit, dtype=float)) ** 2
+        self._args = (np.zeros((2 * STEP, nv)), self._ticks, self._energy, self._snapshot, self.alpha, limit2)
 
     def reset(self) -> None:
         """Forget the measurements."""
