@@ -16,7 +16,7 @@ from wbc.sim.campaign import (
     read_outcomes,
     run_campaign,
 )
-from wbc.sim.scenarios import justin_stack
+from wbc.sim.scenarios import arm_stack, justin_stack
 
 N, MODES, DURATION = 4, ("sum", "qp"), 0.6  #: 4 pushes x 2 modes, 0.6 s each: 8 short runs
 
@@ -70,7 +70,7 @@ def test_outcomes_are_appended_as_named_records(tmp_path, straight):
     path = tmp_path / "c.jsonl"
     run_campaign("justin", 2, MODES, DURATION, workers=1, progress=False, jsonl=path)
     lines = [json.loads(line) for line in path.read_text().splitlines()]
-    key = campaign_key("justin", DURATION, justin_stack)
+    key = campaign_key("justin", DURATION, arm_stack)  # the default controller
     assert len(lines) == 4 and all(r["campaign"] == key for r in lines)
     assert {"robot", "mode", "seed", "kind", "frame", "target", "force", "resist_ratio", "min_clearance", "contact",
             "contact_force", "speed", "torque", "beyond", "fallbacks", "d_start", "duration"} <= set(lines[0])

@@ -47,7 +47,7 @@ from wbc.checks import choice, finite, integer, output_file, positive
 from wbc.control.controller import MODES, Controller
 from wbc.control.priority import segment_arms
 from wbc.model.robot import Robot
-from wbc.sim.scenarios import HumanPush, justin_stack
+from wbc.sim.scenarios import HumanPush, arm_stack
 from wbc.sim.simulator import Log, Simulator
 
 KINDS = ("tcp_through_arm", "hand_into_torso", "elbow_into_torso")
@@ -291,9 +291,11 @@ def _simulate(robot: Robot, push: Push, mode: str, duration: float,
 
 
 def run_push(robot: Robot, push: Push, mode: str = "sum", duration: float = 1.5,
-             make_controller: Callable[[Robot, str], Controller] = justin_stack, **sim) -> Outcome:
+             make_controller: Callable[[Robot, str], Controller] = arm_stack, **sim) -> Outcome:
     """Simulate one push (ramp 0.2 s from t = 0.1 s, held to duration - 0.2 s) under
-    ``make_controller(robot, mode)`` (default: :func:`wbc.sim.scenarios.justin_stack`); ``sim``:
+    ``make_controller(robot, mode)`` (default: :func:`wbc.sim.scenarios.arm_stack`, the robot's own
+    d_start: the paper's 0.30 m on a robot as small as iCub put every pair of its arms within reach
+    of the repulsion at rest, and its qp mode diverged); ``sim``:
     further :class:`wbc.Simulator` arguments (faults, ...)."""
     log, watch = _simulate(robot, push, mode, duration, make_controller, (), sim)
     pk = log.peaks
@@ -303,7 +305,7 @@ def run_push(robot: Robot, push: Push, mode: str = "sum", duration: float = 1.5,
 
 
 def push_log(robot: Robot, push: Push, mode: str = "sum", duration: float = 1.5,
-             make_controller: Callable[[Robot, str], Controller] = justin_stack, record: Sequence[str] | None = None,
+             make_controller: Callable[[Robot, str], Controller] = arm_stack, record: Sequence[str] | None = None,
              **sim) -> Log:
     """The :class:`wbc.Log` of the run :func:`run_push` makes of a push (to replay it, e.g. with
     :func:`wbc.viz.replay_html`); record: the fields to keep (:meth:`wbc.Simulator.run`), None for all."""
@@ -393,7 +395,7 @@ def _canonical(value):
     return text
 
 
-def campaign_key(robot: RobotSpec, duration: float, make_controller=justin_stack, **sim) -> str:
+def campaign_key(robot: RobotSpec, duration: float, make_controller=arm_stack, **sim) -> str:
     """The key (16 hex digits) a campaign's JSONL lines carry: a hash of the robot spec, the
     duration (s), the controller factory and the Simulator arguments, so that lines of another
     campaign in the same file are never taken for this one's."""
@@ -556,7 +558,7 @@ def run_campaign(robot: RobotSpec, pushes: int | Sequence[Push], modes: Sequence
                  duration: float = 1.5, *, seed: int = 0, forces: tuple[float, float] = (40.0, 200.0),
                  within: float | None = None, jsonl: str | os.PathLike | None = None, scheduler=None,
                  workers: int | None = None,
-                 progress: bool = True, make_controller: Callable[[Robot, str], Controller] = justin_stack,
+                 progress: bool = True, make_controller: Callable[[Robot, str], Controller] = arm_stack,
                  key: str | None = None, **sim) -> list[Outcome]:
     """Every push under every mode (``len(pushes) * len(modes)`` runs of :func:`run_push`), in
     parallel; the outcomes in the order push by push, mode by mode, each with ``robot`` the spec.
