@@ -185,7 +185,8 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
     U_tot = 0.0
     ja = np.empty(nv)
     jb = np.empty(nv)
-    y = np.empty(nv)
+    ya = np.empty(nv)  # L^-1 ja and L^-1 jb
+    yb = np.empty(nv)
     wa = np.empty(3)
     wb = np.empty(3)
     for p in range(P):
@@ -214,12 +215,12 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
             va += ja[j] * v[j]
             vb += jb[j] * v[j]
         w = smoothstep((d_start - c) / ramp)
-        ma_inv = inverse_quadratic(L, Ld, ja, y)
-        mb_inv = inverse_quadratic(L, Ld, jb, y)
+        ma_inv = inverse_quadratic(L, Ld, ja, ya)
+        mb_inv = inverse_quadratic(L, Ld, jb, yb)
         if kappa > 0.0 and rate[1] < np.inf:  # the pair's spring at most rate[1] times its relative mass
+            rel_inv = 0.0  # |L^-1 (ja - jb)|^2 from the two solves above
             for j in range(nv):
-                y[j] = ja[j] - jb[j]
-            rel_inv = inverse_quadratic(L, Ld, y, y)  # in place: x[i] is read before y[i] is written
+                rel_inv += (ya[j] - yb[j]) ** 2
             if kappa * rel_inv > rate[1]:
                 scale = rate[1] / (kappa * rel_inv)
                 h, U, kappa = h * scale, U * scale, kappa * scale
