@@ -96,8 +96,9 @@ class Controller:
             tasks are summed, off with priority levels (the master/slave experiment's null-space
             motion set it off with no delay, and lower damping made that motion worse). When a
             joint oscillates, halve the damping bound and quarter the stiffness bound (as for a
-            loop twice as slow), at most MAX_REDUCTIONS (2) times a run and once per HOLD_OFF s, said in the
-            tick's fallback and counted in ``ctrl.gain_reductions``; ``reset`` restores them.
+            loop twice as slow), at most MAX_REDUCTIONS (2) times a run and once per HOLD_OFF s,
+            said in the tick's fallback and counted in ``ctrl.gain_reductions``; ``reset``
+            restores them.
         torque_limit: the drives' limits (nv,) N m that the sum mode's torque keeps, safety first
             (:mod:`wbc.control.saturation`: the unprotected tasks are scaled down before the
             protected ones are touched); None: the robot's effort limits (``robot.torque_limit``);
@@ -343,8 +344,8 @@ class Controller:
         self._t_last = float(t)
         lowered = self._watch_oscillation(v_measured, t) if self._watch is not None else None
         ignored = bool(self._inflight) and tau_ext is not None and held_tau_ext < 0
-        ext = None  # the prediction's and the QP's external torques, rows of self._ext_used
-        if tau_ext is not None and held_tau_ext >= 0:
+        ext = None  # told a delay: the prediction's and the QP's external torques, rows of self._ext_used
+        if self._inflight.maxlen and tau_ext is not None and held_tau_ext >= 0:
             ext = self._external_torque(tau_ext, v_measured)
         if self._inflight:
             self._predict(q, v, t, None if ext is None else ext[0])
@@ -477,17 +478,14 @@ class Controller:
                 f"{2 ** self.gain_reductions}x slower (damping rate {st.max_damping_rate:.3g} 1/s)")
 
     def _external_torque(self, tau_ext: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """(2, nv) N m: the external torque the prediction over the delay integrates and the one
-        the QP reads. Told no delay, both are the sample tau_ext. Told one, the sample low-passed
-        at EXT_CUTOFF (5 and 20 Hz: noise integrated over the delay becomes a velocity the robot
-        does not have; the QP acts on this tick's acceleration, where lag costs more), both
-        filters from zero, plus the observed error of the estimate (:attr:`estimate_error`, from
-        the measured v (nv,) and the torque applied since the last measurement), which takes a
-        bias out (docs/theory.md, "Delay")."""
+        """(2, nv) N m, for a controller told its delay (told none, both read the sample tau_ext):
+        the external torque the prediction over the delay integrates and the one the QP reads, the
+        sample low-passed at EXT_CUTOFF (5 and 20 Hz: noise integrated over the delay becomes a
+        velocity the robot does not have; the QP acts on this tick's acceleration, where lag costs
+        more), both filters from zero, plus the observed error of the estimate
+        (:attr:`estimate_error`, from the measured v (nv,) and the torque applied since the last
+        measurement), which takes a bias out (docs/theory.md, "Delay")."""
         used = self._ext_used
-        if not self._inflight.maxlen:
-            used[:] = tau_ext
-            return used
         _low_pass(self._ext_filtered, tau_ext, self._ext_alpha)
         used[:] = self._ext_filtered
         st = self.state
