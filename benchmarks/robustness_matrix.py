@@ -98,21 +98,43 @@ def load_robot(name: str) -> tuple[str, wbc.Robot]:
     return label, wbc.robots.load_spec(path)
 
 
+class TickTimes:
+    """The wall and thread CPU times (s) of timed ticks, written into preallocated float arrays:
+    a tuple or float object kept per tick would itself feed Python's cyclic garbage collector, whose
+    collections (1-2.5 ms once some thousands of such objects have piled up) then land inside
+    the ticks being timed. Grows by doubling, outside the timed call."""
+
+    def __init__(self, capacity: int = 1 << 14):
+        self._buf = np.empty((capacity, 2))
+        self.count = 0
+
+    def add(self, wall: float, cpu: float) -> None:
+        if self.count == len(self._buf):
+            self._buf = np.concatenate([self._buf, np.empty_like(self._buf)])
+        self._buf[self.count, 0] = wall
+        self._buf[self.count, 1] = cpu
+        self.count += 1
+
+    def array(self) -> np.ndarray:
+        """(n, 2): wall, CPU time (s) per tick."""
+        return self._buf[: self.count].copy()
+
+
 @contextlib.contextmanager
 def timed_compute():
     """Collects the wall time and the thread's CPU time (s) of every Controller.compute call inside
-    the block, as (wall, cpu) pairs, into the list it yields (the class's method wrapped with
+    the block into the :class:`TickTimes` it yields (the class's method wrapped with
     time.perf_counter and time.thread_time, restored afterwards). On a loaded machine the wall time
     includes the ticks where the scheduler ran another process (about 4 ms each); the CPU time does
     not."""
-    times: list[tuple[float, float]] = []
+    times = TickTimes()
     original = Controller.compute
     clock, cpu = time.perf_counter, time.thread_time
 
     def compute(self, *args, **kwargs):
         t0, c0 = clock(), cpu()
         out = original(self, *args, **kwargs)
-        times.append((clock() - t0, cpu() - c0))
+        times.add(clock() - t0, cpu() - c0)
         return out
 
     Controller.compute = compute
@@ -164,7 +186,7 @@ def run_case(robot: wbc.Robot, mode: str, engine: str, case: str, duration: floa
             row["error"] = f"{type(err).__name__}: {first}"
             row["traceback"] = traceback.format_exc(limit=3)
             log = None
-    ticks = np.asarray(times).reshape(-1, 2)
+    ticks = times.array()
     if len(ticks):
         wall, cpu = ticks.T * 1e6
         row.update(tick_median_us=float(np.median(wall)), tick_p999_us=float(np.percentile(wall, 99.9)),

@@ -48,6 +48,34 @@ def test_one_short_case_through_the_harness(justin):
     assert compact[3] == "| justin | arm_push | 50.0 | - |  | ERR | - | 0 |"  # arm_push: resistible_force, cap 50 N
 
 
+def test_tick_times_grow_past_their_capacity_in_order():
+    times = rm.TickTimes(capacity=4)
+    for k in range(11):
+        times.add(float(k), -float(k))
+    got = times.array()
+    assert got.shape == (11, 2) and np.array_equal(got[:, 0], np.arange(11.0)) and np.array_equal(got[:, 1], -got[:, 0])
+
+
+@pytest.mark.parametrize("mode", ["sum", "qp"])
+def test_a_tick_leaves_nothing_for_the_cyclic_collector(justin, mode):
+    """Controller.compute keeps no new container object from one tick to the next, so Python's
+    cyclic collector (whose collections took 1.4-2.4 ms inside a tick when the timing harness kept a
+    tuple per tick) is not driven by the controller: over 400 ticks the tracked objects grow by a
+    handful (the last diagnostics record and what it holds), not by hundreds."""
+    import gc
+
+    ctrl = rm.arm_stack(justin, mode)
+    q, v = justin.neutral(), np.zeros(justin.nv)
+    for k in range(5):
+        ctrl.compute(q, v, k * 1e-3, np.zeros(justin.nv))
+    gc.collect()
+    before = len(gc.get_objects())
+    for k in range(5, 405):
+        ctrl.compute(q, v, k * 1e-3, np.zeros(justin.nv))
+    gc.collect()
+    assert len(gc.get_objects()) - before < 20
+
+
 def test_the_transients_are_left_out_after_each_push_starts_and_stops():
     assert rm.push_windows("untold3", 3.0) == [(0.5, 2.5)]
     assert rm.push_windows("rest_noise", 2.0) == []
