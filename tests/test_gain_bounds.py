@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from fd import jacobian
+from scipy.integrate import quad
 from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 from wbc.tasks import CartesianImpedance, GravityCompensation, JointPosture, SkeletonAvoidance
@@ -166,17 +167,42 @@ def test_impedance_rotational_stiffness_is_not_capped(justin, axis, binding):
 # --- repulsion: kappa <= s m_rel of the pair ------------------------------------------------------
 
 
+def capped_reference(shape: str, k: float, d: float, c: np.ndarray, kappa_max: np.ndarray, max_force: float):
+    """(h, U) of the linear or hyperbolic shape with its stiffness capped at kappa_max (closed
+    form): unchanged above c* (where -dh/dc = kappa_max: d for linear k > kappa_max, sqrt(k /
+    kappa_max) for hyperbolic), h(c*) + kappa_max (c* - c) below, h saturated at max_force; U the
+    integral of that h from c to d, by quadrature."""
+
+    def raw(x):
+        if shape == "linear":
+            return k * (d - x), 0.5 * k * (d - x) ** 2
+        return k * (1 / x - 1 / d), k * (np.log(d / x) - (d - x) / d)
+
+    def h_of(x, km):
+        star = d if shape == "linear" and k > km else (min(d, np.sqrt(k / km)) if shape == "hyperbolic" else -np.inf)
+        if x >= star:
+            return min(raw(x)[0], max_force)
+        return min((raw(star)[0] if star < d else 0.0) + km * (star - x), max_force)
+
+    h = np.array([h_of(x, km) for x, km in zip(c, kappa_max, strict=True)])
+    U = np.array([quad(lambda y, km=km: h_of(y, km), x, d, limit=200, points=[min(d, np.sqrt(k / km))])[0]
+                  for x, km in zip(c, kappa_max, strict=True)])
+    return h, U
+
+
 @pytest.mark.parametrize("shape,stiffness", [("linear", 200.0), ("hyperbolic", 2.0)])
-def test_repulsion_spring_scales_by_the_pair_relative_mass(justin, shape, stiffness):
-    """At v = 0 (robot pairs: no damping), an active pair's h, U and force scale by
-    min(1, s / (kappa rel_inv)), rel_inv = g^T M^-1 g with g = n^T (J_a - J_b) from the State's
-    PairResult and numpy's M^-1, kappa = -dh/dc by central differences of the shape; s chosen so
-    that some pairs are capped and others not; the torque is sum scale h g."""
+def test_repulsion_stiffness_is_capped_by_the_pair_relative_mass(justin, shape, stiffness):
+    """At v = 0 (robot pairs: no damping), an active pair's stiffness is capped at
+    kappa_max = s / rel_inv, rel_inv = g^T M^-1 g with g = n^T (J_a - J_b) from the State's
+    PairResult and numpy's M^-1: h follows the shape down to where -dh/dc = kappa_max and a line of
+    slope kappa_max below it (closed form, :func:`capped_reference`; for the linear shape that is
+    h min(1, s / (k rel_inv))), U its integral (quadrature); s chosen so that some pairs are
+    capped and others not; the torque is sum h g."""
     q = close_configuration(justin)
     task = SkeletonAvoidance(justin, d_start=0.30, shape=shape, stiffness=stiffness)
     free = fresh_state(justin, q)
     tau_free = task.torque(free)
-    h_free, fa_free, U_free = task.h.copy(), task.fa.copy(), task.compute(free, np.zeros(justin.nv))
+    h_free, U_free = task.h.copy(), task.compute(free, np.zeros(justin.nv))
     P = free.pairs
     active = np.flatnonzero(P.clearance < 0.30)
     assert active.size >= 4 and np.array_equal(np.flatnonzero(task.active), active)
@@ -193,17 +219,20 @@ def test_repulsion_spring_scales_by_the_pair_relative_mass(justin, shape, stiffn
     np.testing.assert_allclose(h_free[active], h0[active], rtol=1e-12)
     np.testing.assert_allclose(tau_free, g.T @ h0[active], rtol=1e-9, atol=1e-9 * np.abs(tau_free).max())
     s = between(kappa * rel_inv, "pair rates kappa rel_inv")
-    scale = np.minimum(1.0, s / (kappa * rel_inv))
-    assert np.any(scale < 1.0) and np.any(scale == 1.0)
+    capped_pairs = kappa * rel_inv > s
+    assert np.any(capped_pairs) and np.any(~capped_pairs)
 
+    h_ref, U_ref = capped_reference(shape, stiffness, 0.30, c, s / rel_inv, task.max_force)
+    if shape == "linear":
+        np.testing.assert_allclose(h_ref, np.minimum(1.0, s / (kappa * rel_inv)) * h0[active], rtol=1e-9)
+    np.testing.assert_allclose(h_ref[~capped_pairs], h0[active][~capped_pairs], rtol=1e-9)
     capped = fresh_state(justin, q, s)
     out = np.zeros(justin.nv)
     U = task.compute(capped, out)
-    np.testing.assert_allclose(task.h[active], scale * h_free[active], rtol=1e-6)
-    np.testing.assert_allclose(task.fa[active], scale[:, None] * fa_free[active], rtol=1e-6, atol=1e-12)
-    ref = g.T @ (scale * h0[active])
+    np.testing.assert_allclose(task.h[active], h_ref, rtol=1e-6)
+    ref = g.T @ h_ref
     np.testing.assert_allclose(out, ref, rtol=1e-6, atol=1e-6 * np.abs(ref).max())
-    assert U == pytest.approx(np.sum(scale * U0[active]), rel=1e-6)
+    assert U == pytest.approx(np.sum(U_ref), rel=1e-6)
     assert U < U_free and np.linalg.norm(out) < np.linalg.norm(tau_free)
 
 

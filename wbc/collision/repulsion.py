@@ -122,6 +122,50 @@ def shape_value(code, c, k, d_start, d1, max_force, c_sat):  # pragma: no cover 
     return max_force, U_s + max_force * (c_sat - c), kappa_s
 
 
+#: bisection steps of :func:`capped_value` (the cap's corner c* to 2^-48 d_start)
+CAP_STEPS = 48
+
+
+@numba.njit(cache=True, error_model="numpy")
+def capped_value(code, c, k, d_start, d1, max_force, c_sat, kappa_max):  # pragma: no cover - compiled
+    """:func:`shape_value` of the shape whose stiffness -dh/dc is capped at kappa_max (N/m): the
+    same h and U down to the clearance c* where the unsaturated shape's stiffness reaches
+    kappa_max, below it h(c*) + kappa_max (c* - c) and the matching potential, then saturated at
+    max_force. The force stays continuous, nonincreasing in c and the integral of h is still U
+    (scaling h by kappa_max / kappa(c), as before, made a hyperbolic barrier's force fall to zero
+    at contact). Exact for shapes whose stiffness does not grow with the clearance (every built-in
+    one); c* is found by bisection (:data:`CAP_STEPS`)."""
+    if c >= d_start:
+        return 0.0, 0.0, 0.0
+    x0 = max(c, c_sat)  # below c_sat the shape is flat at max_force
+    if shape_value(code, x0, k, d_start, d1, np.inf, -np.inf)[2] <= kappa_max:
+        return shape_value(code, c, k, d_start, d1, max_force, c_sat)
+    lo, hi = x0, d_start  # kappa(lo) > kappa_max; c* in [lo, hi]
+    edge = shape_value(code, d_start - 1e-12 * d_start, k, d_start, d1, np.inf, -np.inf)[2]
+    if edge > kappa_max:
+        lo = d_start
+    else:
+        for _ in range(CAP_STEPS):
+            mid = 0.5 * (lo + hi)
+            if shape_value(code, mid, k, d_start, d1, np.inf, -np.inf)[2] > kappa_max:
+                lo = mid
+            else:
+                hi = mid
+    star = lo
+    if star >= d_start:
+        h_s, U_s = 0.0, 0.0
+    else:
+        h_s, U_s, _ = shape_value(code, star, k, d_start, d1, np.inf, -np.inf)
+    if h_s >= max_force:  # saturated above c*, where the shape is not capped
+        return shape_value(code, c, k, d_start, d1, max_force, c_sat)
+    x = star - c
+    h = h_s + kappa_max * x
+    if h <= max_force:
+        return h, U_s + h_s * x + 0.5 * kappa_max * x * x, kappa_max
+    xs = (max_force - h_s) / kappa_max  # the capped line meets max_force at c* - xs
+    return max_force, U_s + h_s * xs + 0.5 * kappa_max * xs * xs + max_force * (x - xs), kappa_max
+
+
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def smoothstep(x):  # pragma: no cover - compiled
     """0 for x <= 0, 1 for x >= 1, C1 in between (compiled callers; ``smoothstep.py_func`` from Python)."""
@@ -153,9 +197,10 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
     and a robot point facing a moving obstacle is damped on their relative velocity). c_a is
     `damping` (N s/m) if >= 0, else 2 zeta sqrt(kappa m_a) with m_a = 1 / (n^T J_a M^-1 J_a^T n)
     the effective mass along the normal (M = L L^T, Ld = 1 / diag(L)), either capped at rate[0]
-    m_a (State.max_damping_rate); h, U and kappa scaled down where kappa exceeds rate[1] m_rel
+    m_a (State.max_damping_rate); the shape's stiffness capped at rate[1] m_rel
     (State.max_stiffness_rate; 1 / m_rel = (J_a - J_b)^T M^-1 (J_a - J_b) along n, the pair's
-    relative inverse mass), so that no pair's spring outruns the loop; the damping times
+    relative inverse mass; :func:`capped_value`, a CustomShape's h, U, kappa scaled instead), so
+    that no pair's spring outruns the loop; the damping times
     smoothstep((d_start - c) / ramp) so that it fades in
     continuously, and times up to `extra` on every collision point that is not the closest one of
     its segment (paper II-C): the factor is 1 + (extra - 1) smoothstep((c - c_min) / extra_band),
@@ -200,10 +245,6 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
         damping, zeta, extra = params[p, DAMPING], params[p, ZETA], params[p, EXTRA]
         extra_band, ramp = params[p, EXTRA_BAND], params[p, RAMP]
         c = clearance[p]
-        if code[p] == CUSTOM:
-            h, U, kappa = given[0, p], given[1, p], given[2, p]
-        else:
-            h, U, kappa = shape_value(code[p], c, k, d_start, d1, max_force, c_sat)
         n0, n1, n2 = normal[p, 0], normal[p, 1], normal[p, 2]
         witness_velocity(seg_vel, pair_a[p], sa_[p], wa)
         witness_velocity(seg_vel, pair_b[p], sb_[p], wb)
@@ -217,13 +258,25 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
         w = smoothstep((d_start - c) / ramp)
         ma_inv = inverse_quadratic(L, Ld, ja, ya)
         mb_inv = inverse_quadratic(L, Ld, jb, yb)
-        if kappa > 0.0 and rate[1] < np.inf:  # the pair's spring at most rate[1] times its relative mass
-            rel_inv = 0.0  # |L^-1 (ja - jb)|^2 from the two solves above
+        kappa_max = np.inf  # the pair's spring at most rate[1] times its relative mass
+        rel_inv = 0.0
+        if rate[1] < np.inf:  # rel_inv = |L^-1 (ja - jb)|^2 from the two solves above
             for j in range(nv):
                 rel_inv += (ya[j] - yb[j]) ** 2
+            if rel_inv > 0.0:
+                kappa_max = rate[1] / rel_inv
+        if code[p] == CUSTOM:
+            h, U, kappa = given[0, p], given[1, p], given[2, p]
+            if kappa > kappa_max:  # a Python shape cannot be evaluated at c*: scaled instead
+                scale = kappa_max / kappa
+                h, U, kappa = h * scale, U * scale, kappa_max
+        elif code[p] == LINEAR and c >= c_sat:  # a line capped is a line scaled: as before, to the last bit
+            h, U, kappa = shape_value(LINEAR, c, k, d_start, d1, max_force, c_sat)
             if kappa * rel_inv > rate[1]:
                 scale = rate[1] / (kappa * rel_inv)
                 h, U, kappa = h * scale, U * scale, kappa * scale
+        else:
+            h, U, kappa = capped_value(code[p], c, k, d_start, d1, max_force, c_sat, kappa_max)
         U_tot += U
         h_out[p] = h
         ca = 0.0  # a point the joints cannot move along n (an external's) gets no damping
@@ -306,4 +359,6 @@ def kernels(user: tuple[shapes.Shape, ...] = ()) -> tuple[Callable, Callable, Ca
     value = shape_value
     for shape in user:
         value = _link(value, shape)
-    return tuple(shapes.recompiled(k, shape_value=value) for k in (avoidance, pair_values, shape_values))
+    capped = shapes.recompiled(capped_value, shape_value=value)
+    return tuple(shapes.recompiled(k, shape_value=value, capped_value=capped)
+                 for k in (avoidance, pair_values, shape_values))

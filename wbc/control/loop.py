@@ -10,7 +10,8 @@ m s^2 + (c s + k) e^(-s tau) keeps about 30 degrees for 0.57 <= a <= 0.76 (the t
 docs/theory.md). Several terms act along one direction (a wrist is damped by the posture, the rotation
 axes of its impedance, the joint limits and the repulsion): their rates add, so each damping term
 gets a share of the budget. Every task caps its damping at max_damping_rate m; the repulsion, whose
-effective mass at a light link can be tiny, also caps its spring at max_stiffness_rate m (the tasks
+effective mass at a light link can be tiny, also caps its spring's slope at max_stiffness_rate m
+(wbc.collision.repulsion.capped_value; the tasks
 whose springs the user tunes keep them, and with them their potential: the stack stays passive).
 """
 
