@@ -10,6 +10,7 @@ import dataclasses
 import json
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import wbc.robots
 from conftest import build_baxter
@@ -20,11 +21,13 @@ from wbc.sim.campaign import (
     KINDS,
     Outcome,
     draw_pushes,
+    push_log,
     resist_group,
     resist_ratio,
     run_push,
     summaries,
     summary,
+    within_drives,
 )
 from wbc.sim.scenarios import D_START
 
@@ -117,18 +120,24 @@ def test_the_resist_rule_is_the_static_torque_against_the_effort_limits(justin):
 
 
 def test_pushes_within_and_beyond_the_drives_are_summarised_apart():
-    """The shipped Baxter's drives hold some pushes of 10-200 N and not others (its shoulders give 50 N m);
-    summary counts them, summaries keeps them apart."""
+    """The shipped Baxter's drives hold some pushes of 10-200 N at neutral and not others (its
+    shoulders give 50 N m); a run whose path ratio exceeds 1 is beyond the drives on the way. summary
+    counts the three groups, summaries keeps them apart."""
     baxter = wbc.robots.load("baxter")
     pushes = draw_pushes(baxter, 6, seed=0, forces=(10.0, 200.0))
-    assert {p.group for p in pushes} == set(GROUPS)
+    assert {p.group for p in pushes} == {"resistible", "overpowering"}
     fields = dict(min_clearance=0.1, contact=False, contact_force=np.nan, speed=0.5, torque=0.5, beyond=0.0,
                   fallbacks=0, robot="baxter")
-    outcomes = [Outcome(p, "sum", **fields) for p in pushes]
+    within = [p for p in pushes if p.resist_ratio <= 1]
+    path = {within[0].seed: 1.5}  # one resistible push that went beyond the drives on its way
+    outcomes = [Outcome(p, "sum", **fields, path_ratio=path.get(p.seed, 0.9)) for p in pushes]
+    assert outcomes[pushes.index(within[0])].group == "overpowering_on_the_way"
+    assert dataclasses.replace(outcomes[0], path_ratio=np.nan).group == pushes[0].group  # not measured: the push's
     s = summary(outcomes)
-    assert s["resistible"] + s["overpowering"] == 6 and s["resistible"] == sum(p.resist_ratio <= 1 for p in pushes)
+    assert s["resistible"] == len(within) - 1 and s["overpowering_on_the_way"] == 1
+    assert s["overpowering"] == 6 - len(within) and sum(s[g] for g in GROUPS) == 6
     apart = summaries(outcomes)
-    assert set(apart) == {("baxter", "sum", "resistible"), ("baxter", "sum", "overpowering")}
+    assert set(apart) == {("baxter", "sum", g) for g in GROUPS}
     assert apart["baxter", "sum", "overpowering"]["runs"] == s["overpowering"]
 
 
@@ -170,3 +179,29 @@ def test_pushes_within_the_drives_are_capped_at_their_share():
     assert within_drives(talos, light).force == 1.0
     with pytest.raises(ValueError, match="share must be in"):
         within_drives(talos, light, 1.5)
+
+
+def test_the_path_ratio_is_the_resist_ratio_at_every_tick_of_the_run():
+    """Outcome.path_ratio against pinocchio on the run's own log: max over the ticks (none touches
+    here) of max_i (|J_f(q)^T f|_i + |g_i(q)|) / effort_i with the push's recorded force f and the
+    recorded q; at least the neutral ratio of the force actually applied there."""
+    talos = wbc.robots.load("talos")
+    push = within_drives(talos, draw_pushes(talos, 3, seed=4)[2], 0.5)
+    out = run_push(talos, push, "sum", duration=0.6)
+    log = push_log(talos, push, "sum", duration=0.6)
+    assert not out.contact and out.min_clearance == log.min_clearance
+    model, data = talos.model, talos.model.createData()
+    fid = talos.frame_id(push.frame)
+    f_all = log.forces[f"push_{push.frame}"]
+    worst = 0.0
+    for q, f in zip(log.q, f_all, strict=True):
+        if not f.any():
+            continue
+        qm = talos.full(q)
+        pin.computeJointJacobians(model, data, qm)
+        pin.updateFramePlacements(model, data)
+        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3] @ talos.coupling
+        g = talos.coupling.T @ pin.computeGeneralizedGravity(model, data, qm)
+        worst = max(worst, float(np.max((np.abs(J.T @ f) + np.abs(g)) / talos.torque_limit)))
+    assert out.path_ratio == pytest.approx(worst, rel=1e-9)
+    assert 0.0 < out.path_ratio < 1.0 and out.group == "resistible"

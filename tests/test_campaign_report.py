@@ -7,7 +7,7 @@ import re
 import pytest
 
 from wbc import cli
-from wbc.sim.campaign import read_outcomes, run_campaign, summaries
+from wbc.sim.campaign import GROUPS, read_outcomes, run_campaign, summaries
 from wbc.sim.campaign_report import campaign_report, replay_code, table, table_text, worst_runs
 
 
@@ -22,7 +22,8 @@ def outcomes():
 def test_the_table_keeps_pushes_within_and_beyond_the_drives_apart(outcomes):
     rows = table(outcomes)
     keys = [(r["robot"], r["mode"], r["group"]) for r in rows]
-    assert keys == sorted(summaries(outcomes), key=lambda k: (k[0], k[1], k[2] != "resistible"))
+    order = {g: k for k, g in enumerate((*GROUPS, "unrated"))}
+    assert keys == sorted(summaries(outcomes), key=lambda k: (k[0], k[1], order[k[2]]))
     assert ("baxter", "sum", "resistible") in keys and ("baxter", "sum", "overpowering") in keys
     assert sum(r["runs"] for r in rows) == len(outcomes) == 12
     text = table_text(outcomes)
@@ -36,7 +37,8 @@ def test_the_report_is_written_with_the_table_figures(outcomes, tmp_path):
     assert paths["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     page = paths["html"].read_text()
     assert "data:image/png;base64," in page and "<script" not in page  # self-contained, no viewer
-    assert "within the drives (ratio &lt;= 1)" in page and "beyond the drives (ratio &gt; 1)" in page
+    assert "within the drives (ratio &lt;= 1 at neutral and on the way)" in page
+    assert "beyond the drives (ratio &gt; 1 at neutral)" in page and "Outcome.path_ratio" in page
     assert "|J_f^T F|_i + |g_i|" in page  # the rule is stated
     for row in table(outcomes):  # each row's figures are on the page
         cells = f"<td>{row['robot']}</td><td>{row['mode']}</td>"

@@ -14,9 +14,13 @@ The torso point is the middle of the skeleton's segments that belong to no arm. 
 is recorded, so any run can be replayed alone (:func:`push_log`).
 
 Each push carries its *resist ratio* (:func:`resist_ratio`): whether the robot's drives can hold
-it at all. A push is **resistible** when ratio <= 1 and **overpowering** when ratio > 1; the
-summaries and the report (:mod:`wbc.sim.campaign_report`) keep the two groups apart, since no
-controller can keep an overpowering push from moving the robot.
+it at the neutral posture. A push is **resistible** when ratio <= 1 and **overpowering** when
+ratio > 1. Each run also measures the ratio along its way (:attr:`Outcome.path_ratio`: at every
+tick's configuration, with the push's force of that tick, up to the first contact): a push the
+drives hold at neutral can drag the arm where they no longer can (Baxter's elbow pulled down to
+its pedestal needs up to 1.9x the shoulder's effort there). The summaries and the report
+(:mod:`wbc.sim.campaign_report`) keep the three groups apart (:data:`GROUPS`), since no controller
+can keep a push the drives cannot hold from moving the robot.
 
 :func:`run_campaign` runs a campaign at scale: on local processes by default, or on a Dask
 cluster (``dask.distributed``, the optional extra ``campaign``); every outcome is appended to a
@@ -51,7 +55,9 @@ from wbc.sim.scenarios import HumanPush, arm_stack
 from wbc.sim.simulator import Log, Simulator
 
 KINDS = ("tcp_through_arm", "hand_into_torso", "elbow_into_torso")
-GROUPS = ("resistible", "overpowering")  #: resist ratio <= 1, > 1 (see :func:`resist_ratio`)
+#: resist ratio <= 1 at neutral and along the run; <= 1 at neutral but > 1 in a configuration the
+#: push took the arm to (:attr:`Outcome.path_ratio`); > 1 at neutral (see :func:`resist_ratio`)
+GROUPS = ("resistible", "overpowering_on_the_way", "overpowering")
 
 
 @dataclass(frozen=True)
@@ -79,7 +85,10 @@ class Outcome:
     nan; speed, torque: peak |v| / vmax and commanded |tau| / effort over the joints; beyond: the
     deepest excursion past a position limit (rad or m); fallbacks: ticks with a fallback; robot:
     the robot's name (or, from :func:`run_campaign`, the name or robot.toml path it was given);
-    d_start: the avoidance distance (m) of the controller, nan if none; duration: simulated (s)."""
+    d_start: the avoidance distance (m) of the controller, nan if none; duration: simulated (s);
+    path_ratio: the resist ratio along the run (:func:`resist_ratio`'s terms at every tick's
+    configuration with the push's force of that tick, up to the first contact), nan if not
+    measured."""
 
     push: Push
     mode: str
@@ -93,6 +102,7 @@ class Outcome:
     robot: str = ""
     d_start: float = math.nan
     duration: float = math.nan
+    path_ratio: float = math.nan
 
     @property
     def resist_ratio(self) -> float:
@@ -101,8 +111,12 @@ class Outcome:
 
     @property
     def group(self) -> str:
-        """The push's group: "resistible", "overpowering" or "unrated"."""
-        return self.push.group
+        """The run's group: the push's ("overpowering" or "unrated") when it is not resistible at
+        neutral, else "overpowering_on_the_way" when its path ratio exceeds 1, else "resistible"."""
+        group = self.push.group
+        if group == GROUPS[0] and self.path_ratio > 1.0:
+            return GROUPS[1]
+        return group
 
     def to_dict(self) -> dict:
         """A flat record of named fields (the push's and the outcome's), JSON-ready: nan is None,
@@ -110,7 +124,8 @@ class Outcome:
         p = self.push
         out = {"robot": self.robot, "mode": self.mode, "seed": p.seed, "kind": p.kind, "frame": p.frame,
                "target": [_out(x) for x in p.target], "force": _out(p.force), "resist_ratio": _out(p.resist_ratio)}
-        for name in ("min_clearance", "contact_force", "speed", "torque", "beyond", "d_start", "duration"):
+        for name in ("min_clearance", "contact_force", "speed", "torque", "beyond", "d_start", "duration",
+                     "path_ratio"):
             out[name] = _out(getattr(self, name))
         out["contact"], out["fallbacks"] = bool(self.contact), int(self.fallbacks)
         return out
@@ -125,7 +140,7 @@ class Outcome:
             return cls(push, str(record["mode"]), _in(record["min_clearance"]), bool(record["contact"]),
                        _in(record["contact_force"]), _in(record["speed"]), _in(record["torque"]),
                        _in(record["beyond"]), int(record["fallbacks"]), str(record.get("robot", "")),
-                       _in(record.get("d_start")), _in(record.get("duration")))
+                       _in(record.get("d_start")), _in(record.get("duration")), _in(record.get("path_ratio")))
         except KeyError as exc:
             raise ValueError(f"outcome record: no field {exc.args[0]!r}") from None
         except (TypeError, ValueError) as exc:
@@ -151,7 +166,7 @@ def _in(x) -> float:
 
 def resist_group(ratio: float) -> str:
     """"resistible" for a resist ratio <= 1, "overpowering" for > 1, "unrated" for nan."""
-    return "unrated" if math.isnan(ratio) else GROUPS[0] if ratio <= 1.0 else GROUPS[1]
+    return "unrated" if math.isnan(ratio) else GROUPS[0] if ratio <= 1.0 else GROUPS[2]
 
 
 def _holding_torques(robot: Robot, push: Push) -> tuple[np.ndarray, np.ndarray]:
@@ -265,16 +280,27 @@ def draw_pushes(robot: Robot, n: int, seed: int = 0, forces: tuple[float, float]
 
 
 class _ContactWatch:
-    """A zero disturbance that records the push's force at the first tick with a clearance <= 0."""
+    """A zero disturbance that records the push's force at the first tick with a clearance <= 0,
+    and the resist ratio along the run up to that tick (:attr:`Outcome.path_ratio`): max_i
+    (|J_f^T f|_i + |g_i|) / effort_i at the tick's configuration with the push's force f of the
+    tick (the push runs before the watch)."""
 
     name = "contact_watch"
 
-    def __init__(self, push: HumanPush, nv: int):
-        self.push, self.force, self._zero = push, np.nan, np.zeros(nv)
+    def __init__(self, push: HumanPush, robot: Robot):
+        self.push, self.force, self.path_ratio = push, np.nan, 0.0
+        self._zero = np.zeros(robot.nv)
+        self._limited = np.isfinite(robot.torque_limit) & (robot.torque_limit > 0)
+        self._effort = robot.torque_limit[self._limited]
 
     def __call__(self, t: float, state) -> np.ndarray:
-        if np.isnan(self.force) and state.pairs.clearance.min() <= 0.0:
-            self.force = float(np.linalg.norm(self.push.last_force))
+        if np.isnan(self.force):
+            f = self.push.last_force
+            if f.any():
+                load = np.abs(state.frame(self.push.frame).J[:3].T @ f) + np.abs(state.g)
+                self.path_ratio = max(self.path_ratio, float(np.max(load[self._limited] / self._effort, initial=0.0)))
+            if state.pairs.clearance.min() <= 0.0:
+                self.force = float(np.linalg.norm(f))
         return self._zero
 
 
@@ -285,7 +311,7 @@ def _simulate(robot: Robot, push: Push, mode: str, duration: float,
     duration = positive("duration", duration)
     hp = HumanPush(push.frame, push.target, stiffness=2000.0, max_force=push.force, start=0.1,
                    duration=max(duration - 0.3, 0.2), damping=20.0, ramp=0.2)
-    watch = _ContactWatch(hp, robot.nv)
+    watch = _ContactWatch(hp, robot)
     ctrl = make_controller(robot, mode)
     return Simulator(robot, ctrl, **sim).run(duration, disturbance=[hp, watch], record=record), watch
 
@@ -301,7 +327,7 @@ def run_push(robot: Robot, push: Push, mode: str = "sum", duration: float = 1.5,
     pk = log.peaks
     return Outcome(push, mode, log.min_clearance, log.min_clearance <= 0.0, watch.force, float(pk.speed.max()),
                    float(pk.command.max()), float(pk.beyond.max()), pk.fallbacks, robot.name,
-                   math.nan if log.d_start is None else float(log.d_start), float(duration))
+                   math.nan if log.d_start is None else float(log.d_start), float(duration), watch.path_ratio)
 
 
 def push_log(robot: Robot, push: Push, mode: str = "sum", duration: float = 1.5,
@@ -314,8 +340,8 @@ def push_log(robot: Robot, push: Push, mode: str = "sum", duration: float = 1.5,
 
 def summary(outcomes: list[Outcome]) -> dict:
     """Runs, contacts, worst clearance (m) and its seed, the smallest force at first contact (N),
-    peak speed and torque ratios, the deepest excursion past a limit, and how many of the pushes
-    were resistible and overpowering (:func:`resist_ratio`), over the outcomes."""
+    peak speed and torque ratios, the deepest excursion past a limit, and how many runs fell in
+    each group (:data:`GROUPS`), over the outcomes."""
     if not outcomes:
         raise ValueError("outcomes must not be empty")
     worst = min(outcomes, key=lambda o: o.min_clearance)
@@ -325,13 +351,12 @@ def summary(outcomes: list[Outcome]) -> dict:
             "first_contact_force": min(forces) if forces else None,
             "speed": max(o.speed for o in outcomes), "torque": max(o.torque for o in outcomes),
             "beyond": max(o.beyond for o in outcomes), "fallback_ticks": sum(o.fallbacks for o in outcomes),
-            "resistible": sum(o.group == GROUPS[0] for o in outcomes),
-            "overpowering": sum(o.group == GROUPS[1] for o in outcomes)}
+            **{group: sum(o.group == group for o in outcomes) for group in GROUPS}}
 
 
 def summaries(outcomes: Sequence[Outcome]) -> dict[tuple[str, str, str], dict]:
-    """:func:`summary` of each (robot, mode, group) apart, group "resistible" or "overpowering"
-    (or "unrated"), in the order they first appear."""
+    """:func:`summary` of each (robot, mode, group) apart (:attr:`Outcome.group`: a group of
+    :data:`GROUPS` or "unrated"), in the order they first appear."""
     groups: dict[tuple[str, str, str], list[Outcome]] = {}
     for o in outcomes:
         groups.setdefault((o.robot, o.mode, o.group), []).append(o)

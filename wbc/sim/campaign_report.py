@@ -1,8 +1,8 @@
 """The report of a push campaign (:mod:`wbc.sim.campaign`): a table per robot and mode with the
-resistible and the overpowering pushes apart (runs, contacts, worst clearance and its seed, the
-force at first contact, peak speed and torque ratios), the worst runs with their seeds and the
-code that replays each, and a histogram of the runs' smallest clearances
-(:func:`campaign_report` writes ``report.html``, self-contained, and ``clearance.png``)."""
+resistible pushes, those beyond the drives on the way and the overpowering ones apart (runs,
+contacts, worst clearance and its seed, the force at first contact, peak speed and torque
+ratios), the worst runs with their seeds and the code that replays each, and a histogram of the
+runs' smallest clearances (:func:`campaign_report` writes ``report.html``, self-contained, and ``clearance.png``)."""
 
 from __future__ import annotations
 
@@ -26,13 +26,18 @@ COLUMNS = (("runs", "runs", "{}"), ("contacts", "contacts", "{}"), ("worst clear
            ("worst seed", "worst_seed", "{}"), ("first contact force (N)", "first_contact_force", "{:.0f}"),
            ("peak speed / limit", "speed", "{:.2f}"), ("peak torque / limit", "torque", "{:.2f}"),
            ("fallback ticks", "fallback_ticks", "{}"))
-GROUP_TEXT = {"resistible": "within the drives (ratio <= 1)", "overpowering": "beyond the drives (ratio > 1)",
-              "unrated": "not rated"}
-COLOURS = {"resistible": "tab:blue", "overpowering": "tab:red", "unrated": "tab:grey"}
+GROUP_TEXT = {"resistible": "within the drives (ratio <= 1 at neutral and on the way)",
+              "overpowering_on_the_way": "beyond the drives on the way (ratio <= 1 at neutral, > 1 later)",
+              "overpowering": "beyond the drives (ratio > 1 at neutral)", "unrated": "not rated"}
+COLOURS = {"resistible": "tab:blue", "overpowering_on_the_way": "tab:orange", "overpowering": "tab:red",
+           "unrated": "tab:grey"}
 RULE = ("A push is within what the robot's drives can resist when, at the neutral posture, the static torque "
         "it needs plus the gravity torque stays within every joint's effort limit: "
         "max_i (|J_f^T F|_i + |g_i|) / effort_i <= 1, with F the push's force along the direction from the "
-        "pushed frame to its target and J_f the frame's linear Jacobian (wbc.sim.campaign.resist_ratio).")
+        "pushed frame to its target and J_f the frame's linear Jacobian (wbc.sim.campaign.resist_ratio). "
+        "The same ratio is measured along each run, at every tick's configuration with the push's force of "
+        "that tick, up to the first contact (Outcome.path_ratio): a push within the drives at neutral whose "
+        "ratio exceeds 1 on the way is reported apart, as beyond the drives on the way.")
 
 
 def _check(outcomes: Sequence[Outcome]) -> list[Outcome]:
@@ -83,8 +88,8 @@ def worst_runs(outcomes: Sequence[Outcome], n: int = 10) -> list[Outcome]:
 
 
 def clearance_figure(outcomes: Sequence[Outcome]) -> Figure:
-    """Histograms of the runs' smallest clearance (m), one panel per robot and mode, resistible and
-    overpowering pushes stacked in their colours; d_start and contact (0) marked."""
+    """Histograms of the runs' smallest clearance (m), one panel per robot and mode, the groups
+    (:data:`wbc.sim.campaign.GROUPS`) stacked in their colours; d_start and contact (0) marked."""
     outcomes = _check(outcomes)
     panels = sorted({(o.robot, o.mode) for o in outcomes})
     cols = min(2, len(panels))
@@ -125,12 +130,13 @@ def _table_html(rows: list[dict]) -> str:
 
 
 def _worst_html(worst: list[Outcome]) -> str:
-    heads = ("robot", "mode", "seed", "kind", "frame", "force (N)", "resist ratio", "pushes", "min clearance (m)",
-             "contact", "replay")
+    heads = ("robot", "mode", "seed", "kind", "frame", "force (N)", "resist ratio", "on the way", "pushes",
+             "min clearance (m)", "contact", "replay")
     rows = []
     for o in worst:
         cells = [robot_label(o.robot), o.mode, str(o.push.seed), o.push.kind, o.push.frame, f"{o.push.force:.1f}",
-                 _cell("{:.2f}", o.resist_ratio), o.group, f"{o.min_clearance:.4f}", "yes" if o.contact else "no"]
+                 _cell("{:.2f}", o.resist_ratio), _cell("{:.2f}", o.path_ratio), o.group, f"{o.min_clearance:.4f}",
+                 "yes" if o.contact else "no"]
         rows.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells)
                     + f"<td><code>{html.escape(replay_code(o))}</code></td></tr>")
     head = "".join(f"<th>{h}</th>" for h in heads)
@@ -139,13 +145,14 @@ def _worst_html(worst: list[Outcome]) -> str:
 
 STYLE = """body{font-family:sans-serif;margin:1.5em;max-width:80em}table{border-collapse:collapse;margin:1em 0}
 td,th{border:1px solid #bbb;padding:.25em .5em;font-size:.9em}td{text-align:right}th{background:#eee}
-tr.overpowering td{background:#fdecec}code{font-size:.8em;white-space:pre-wrap;text-align:left;display:block}
+tr.overpowering td{background:#fdecec}tr.overpowering_on_the_way td{background:#fff3e0}
+code{font-size:.8em;white-space:pre-wrap;text-align:left;display:block}
 img{max-width:100%}"""
 
 
 def campaign_report(outcomes: Sequence[Outcome], out_dir: str | os.PathLike, worst: int = 10) -> dict[str, Path]:
-    """Write ``report.html`` (self-contained: the robot x mode table with resistible and
-    overpowering pushes apart, the ``worst`` runs with their seeds and replay code, the clearance
+    """Write ``report.html`` (self-contained: the robot x mode table with the groups
+    apart, the ``worst`` runs with their seeds and replay code, the clearance
     histograms inline) and ``clearance.png`` into out_dir (made if missing); their paths
     {"html": ..., "png": ...}."""
     outcomes, worst = _check(outcomes), integer("worst", worst, 1)
