@@ -167,7 +167,7 @@ def barrier_prediction(robot, q, v):
     ev = st.evaluator
     pair_rows(ev.ends, ev.points, ev.scalars, pr.grad, ev.pair_index, ja, jb, st.placements, *st.body_motions,
               robot.model.gravity.linear.copy(), st.v, sk.velocity, np.zeros(P), 0.0, 0.0, 0.0, np.full(P, D_START),
-              1e-9, 0.0, G, l, u, nv, np.arange(P), active)
+              np.full(P, 1e-9), 0.0, G, l, u, nv, np.arange(P), active)
     return pr, -l, active, G, u
 
 
@@ -285,10 +285,11 @@ def test_clearance_second_derivative(justin, close_arms, seed, speed):
     assert np.all((c2 - f2)[active] <= 1e-5)  # and never positive: the clearance is a minimum
 
 
-@pytest.mark.parametrize("seed", range(2))
-def test_pair_barriers_fill_is_the_barrier_function(justin, close_arms, seed):
+@pytest.mark.parametrize("seed,d_start", [(0, D_START), (1, D_START), (0, 0.24)])
+def test_pair_barriers_fill_is_the_barrier_function(justin, close_arms, seed, d_start):
     """PairBarriers.fill with its own gains: for an acceleration qdd, the active row's G (qdd, 0, 0)
-    - l is the barrier function cddot + k1 cdot + k2 (c - margin) + (1 - w(c)) a_relax, with cddot
+    - l is the barrier function cddot + k1 cdot + k2 (c - margin) + (1 - w(c)) a_relax, with
+    w = smoothstep((d_start - c) / band), band = min(0.10, d_start / 3) (0.08 m at d_start 0.24), cddot
     and cdot the central differences of the clearance along q + v t + qdd t^2/2; the slack column
     is +1, the next column (the joint rows' slack) 0; inactive rows are empty with l = -inf. Tolerance 1e-5 m/s^2 (the
     central differences' error, cdot's times k1 = 12)."""
@@ -297,19 +298,19 @@ def test_pair_barriers_fill_is_the_barrier_function(justin, close_arms, seed):
     v, qdd = motion(robot, seed)
     st = wbc.State(robot)
     st.update(q, v)
-    pairs = PairConfig.from_distances(len(robot.skeleton.pairs), [D_START])
+    pairs = PairConfig.from_distances(len(robot.skeleton.pairs), [d_start])
     pb = PairBarriers(robot, pairs, k1=k1, k2=k2, margin=margin, band=band, a_relax=a_relax)
     P = pb.rows
     G, l, u = np.full((P, nv + 2), np.nan), np.full(P, np.nan), np.full(P, np.nan)
     pb.fill(st, QPContext(nv, nv, 1), G, l, u)
     c = st.pairs.clearance.copy()
-    active = c < D_START
+    active = c < d_start
     np.testing.assert_array_equal(pb.active, active)
-    assert active.sum() >= 5 and (~active).sum() >= 1
+    assert active.sum() >= 3 and (~active).sum() >= 1
     assert np.all(G[~active] == 0.0) and np.all(l[~active] == -np.inf) and np.all(u == np.inf)
     assert np.all(G[active, nv] == 1.0) and np.all(G[active, nv + 1] == 0.0)
     c1, c2 = clearance_derivatives(robot, q, v, qdd)
-    w = np.array([smoothstep((D_START - ck) / band) for ck in c])
+    w = np.array([smoothstep((d_start - ck) / min(band, d_start / 3)) for ck in c])
     barrier = c2 + k1 * c1 + k2 * (c - margin) + (1.0 - w) * a_relax
     np.testing.assert_allclose((G[:, :nv] @ qdd - l)[active], barrier[active], rtol=0, atol=1e-5)
     assert np.any((w > 0) & (w < 1) & active)  # the relaxation band is exercised

@@ -56,9 +56,9 @@ class QPSettings:
 
     k1 (1/s), k2 (1/s^2): barrier gains, cddot + k1 cdot + k2 (c - margin) >= 0;
     margin (m): the clearance the barrier keeps; band (m), a_relax (m/s^2): the barrier is relaxed by
-    (1 - smoothstep((d_start - c)/band)) a_relax so it switches on continuously
-    (:class:`~wbc.qp.constraints.PairBarriers`); slack_weight: w_s > 0; relaxed_above: slack
-    (m/s^2, rad/s^2) above which a row counts as given up; kq1, kq2, T_v: joint-limit barrier gains
+    (1 - smoothstep((d_start - c)/band)) a_relax so it switches on continuously, band at most a
+    third of each pair's d_start (:class:`~wbc.qp.constraints.PairBarriers`); slack_weight: w_s > 0;
+    relaxed_above: slack (m/s^2, rad/s^2) above which a row counts as given up; kq1, kq2, T_v: joint-limit barrier gains
     (1/s, 1/s^2) and velocity-limit horizon (s); q_band (rad), a_relax_q (rad/s^2): the joint rows'
     smooth switch-on; joint_rows: None (every joint with a limit has its rows) or K, how many
     joints get them, the nearest their limits (:class:`~wbc.qp.constraints.JointLimits`); pair_rows:

@@ -11,8 +11,11 @@ pinocchio's nonLinearEffects computes anyway) of the two body-fixed collision po
 the turning of the normal with the tangential relative velocity v_t, plus the sliding of the
 witness points along the segments (:func:`sliding_correction`). w(c) = smoothstep((d_start - c) /
 band) relaxes the row by a_relax (m/s^2) where it switches on, so that it never binds at
-c = d_start and the torque stays continuous when a pair becomes active. The rows share one slack,
-the constraint's own.
+c = d_start and the torque stays continuous when a pair becomes active; each pair's band is at most
+:data:`BAND_SHARE` of its d_start, so that the barrier is whole well before contact (with the
+default 0.10 m band and the generated robots' 0.10 m d_start it reached full strength only at
+c = 0, and iCub's forearm was pushed into its torso in 14 of 200 pushes its drives resist). The
+rows share one slack, the constraint's own.
 """
 from __future__ import annotations
 
@@ -24,6 +27,9 @@ from wbc.collision.config import PairConfig
 from wbc.collision.layout import CLEARANCE, DISTANCE, NORMAL, PA, PB, SA, SB, SIDE_A, SIDE_B
 from wbc.collision.repulsion import smoothstep, witness_velocity
 from wbc.qp.constraints.base import Constraint
+
+#: the largest share of a pair's d_start that its switch-on band may take
+BAND_SHARE = 1.0 / 3.0
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
@@ -174,7 +180,7 @@ def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, A
         cdot = n0 * (ext_a[0] - ext_b[0]) + n1 * (ext_a[1] - ext_b[1]) + n2 * (ext_a[2] - ext_b[2])
         for j in range(nv):
             cdot += grad[p, j] * v[j]
-        w = smoothstep((d_start[p] - c) / band)
+        w = smoothstep((d_start[p] - c) / band[p])
         b = -drift - k1 * cdot - k2 * (c - margin) - (1.0 - w) * a_relax
         for j in range(nv):
             G[r, j] = grad[p, j]
@@ -245,6 +251,8 @@ class PairBarriers(Constraint):
         self._d_max = float(d.max()) if P else 0.0
         self.k1, self.k2 = positive("k1", k1), positive("k2", k2)
         self.margin, self.band = scalar("margin", margin), positive("band", band)
+        #: (pairs,) each pair's switch-on band (m): band, or BAND_SHARE of a shorter d_start
+        self.bands = np.minimum(self.band, BAND_SHARE * d)
         self.a_relax = scalar("a_relax", a_relax)
         self._joint_a = sk.joint[sk.pair_index[:, 0]].copy()
         self._joint_b = sk.joint[sk.pair_index[:, 1]].copy()
@@ -278,5 +286,5 @@ class PairBarriers(Constraint):
         ev, (V, Agf) = state.evaluator, state.body_motions
         return (ev.ends, ev.points, ev.scalars, state.pairs.grad, ev.pair_index, self._joint_a, self._joint_b,
                 state.placements, V, Agf, self._gravity, state.v, self.robot.skeleton.velocity, self.a_obstacle,
-                self.k1, self.k2, self.margin, self.d_start, self.band, self.a_relax, G, l, u, ctx.slack, self.chosen,
+                self.k1, self.k2, self.margin, self.d_start, self.bands, self.a_relax, G, l, u, ctx.slack, self.chosen,
                 self.active)
