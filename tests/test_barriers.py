@@ -166,8 +166,8 @@ def barrier_prediction(robot, q, v):
     active = np.zeros(P, dtype=np.bool_)
     ev = st.evaluator
     pair_rows(ev.ends, ev.points, ev.scalars, pr.grad, ev.pair_index, ja, jb, st.placements, *st.body_motions,
-              robot.model.gravity.linear.copy(), st.v, sk.velocity, np.zeros(P), 0.0, 0.0, 0.0, np.full(P, D_START),
-              np.full(P, 1e-9), 0.0, G, l, u, nv, np.arange(P), active)
+              robot.model.gravity.linear.copy(), st.v, sk.velocity, np.zeros(P), 0.0, 0.0, np.zeros(P),
+              np.full(P, D_START), np.full(P, 1e-9), 0.0, G, l, u, nv, np.arange(P), active)
     return pr, -l, active, G, u
 
 
@@ -314,3 +314,17 @@ def test_pair_barriers_fill_is_the_barrier_function(justin, close_arms, seed, d_
     barrier = c2 + k1 * c1 + k2 * (c - margin) + (1.0 - w) * a_relax
     np.testing.assert_allclose((G[:, :nv] @ qdd - l)[active], barrier[active], rtol=0, atol=1e-5)
     assert np.any((w > 0) & (w < 1) & active)  # the relaxation band is exercised
+
+
+def test_a_pair_resting_inside_the_margin_keeps_half_its_neutral_clearance():
+    """dual Panda's wrist links rest 12 mm apart, inside the 20 mm margin: their rows keep half the
+    neutral clearance (from a State of its own at the neutral posture), every other pair the margin,
+    so that at rest no row asks a pair to separate (k2 (c - margin_p) > 0 at neutral)."""
+    robot = wbc.robots.load("dual_panda")
+    P = len(robot.skeleton.pairs)
+    pb = PairBarriers(robot, PairConfig.from_distances(P, [robot.d_start]), margin=0.02)
+    st = wbc.State(robot)
+    st.update(robot.neutral(), np.zeros(robot.nv))
+    c = st.pairs.clearance
+    np.testing.assert_allclose(pb.margins, np.minimum(0.02, 0.5 * c), rtol=1e-12)
+    assert np.sum(pb.margins < 0.02) >= 2 and np.all(c - pb.margins > 0.0)

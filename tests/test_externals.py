@@ -244,7 +244,7 @@ def rows(robot, q, v, k1, a_obs=None):
     ja, jb = sk.joint[sk.pair_index[:, 0]].copy(), sk.joint[sk.pair_index[:, 1]].copy()
     pair_constraint.pair_rows(ev.ends, ev.points, ev.scalars, pr.grad, ev.pair_index, ja, jb, state.placements,
                               *state.body_motions,
-                              robot.model.gravity.linear.copy(), state.v, sk.velocity, a_obs, k1, 0.0, 0.0,
+                              robot.model.gravity.linear.copy(), state.v, sk.velocity, a_obs, k1, 0.0, np.zeros(P),
                               np.full(P, D_START), np.full(P, 1e-9), 0.0, G, l, u, nv, np.arange(P), active)
     return pr, l, active
 

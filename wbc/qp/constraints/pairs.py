@@ -11,7 +11,10 @@ pinocchio's nonLinearEffects computes anyway) of the two body-fixed collision po
 the turning of the normal with the tangential relative velocity v_t, plus the sliding of the
 witness points along the segments (:func:`sliding_correction`). w(c) = smoothstep((d_start - c) /
 band) relaxes the row by a_relax (m/s^2) where it switches on, so that it never binds at
-c = d_start and the torque stays continuous when a pair becomes active; each pair's band is at most
+c = d_start and the torque stays continuous when a pair becomes active. A robot pair that rests
+closer than twice the margin at the neutral posture keeps :data:`MARGIN_SHARE` of its neutral
+clearance instead (dual Panda's wrist links rest 12 mm apart: a 20 mm margin pushed them apart from
+the first tick, and the oscillation watch took it for an oscillation). Each pair's band is at most
 :data:`BAND_SHARE` of its d_start, so that the barrier is whole well before contact (with the
 default 0.10 m band and the generated robots' 0.10 m d_start it reached full strength only at
 c = 0, and iCub's forearm was pushed into its torso in 14 of 200 pushes its drives resist). The
@@ -27,9 +30,12 @@ from wbc.collision.config import PairConfig
 from wbc.collision.layout import CLEARANCE, DISTANCE, NORMAL, PA, PB, SA, SB, SIDE_A, SIDE_B
 from wbc.collision.repulsion import smoothstep, witness_velocity
 from wbc.qp.constraints.base import Constraint
+from wbc.state import State
 
 #: the largest share of a pair's d_start that its switch-on band may take
 BAND_SHARE = 1.0 / 3.0
+#: the largest share of a robot pair's clearance at the neutral posture that its margin may take
+MARGIN_SHARE = 0.5
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
@@ -181,7 +187,7 @@ def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, A
         for j in range(nv):
             cdot += grad[p, j] * v[j]
         w = smoothstep((d_start[p] - c) / band[p])
-        b = -drift - k1 * cdot - k2 * (c - margin) - (1.0 - w) * a_relax
+        b = -drift - k1 * cdot - k2 * (c - margin[p]) - (1.0 - w) * a_relax
         for j in range(nv):
             G[r, j] = grad[p, j]
         G[r, slack_col] = 1.0
@@ -251,6 +257,15 @@ class PairBarriers(Constraint):
         self._d_max = float(d.max()) if P else 0.0
         self.k1, self.k2 = positive("k1", k1), positive("k2", k2)
         self.margin, self.band = scalar("margin", margin), positive("band", band)
+        #: (pairs,) each pair's margin (m): margin, or MARGIN_SHARE of a robot pair's neutral clearance
+        self.margins = np.full(P, self.margin)
+        if P:
+            rest = State(robot, pairs=pairs)
+            rest.update(robot.neutral(), np.zeros(robot.nv))
+            own = np.ones(P, dtype=bool)
+            for p, _ in sk.pair_externals():
+                own[p] = False
+            self.margins[own] = np.minimum(self.margin, MARGIN_SHARE * np.maximum(rest.pairs.clearance[own], 0.0))
         #: (pairs,) each pair's switch-on band (m): band, or BAND_SHARE of a shorter d_start
         self.bands = np.minimum(self.band, BAND_SHARE * d)
         self.a_relax = scalar("a_relax", a_relax)
@@ -286,5 +301,5 @@ class PairBarriers(Constraint):
         ev, (V, Agf) = state.evaluator, state.body_motions
         return (ev.ends, ev.points, ev.scalars, state.pairs.grad, ev.pair_index, self._joint_a, self._joint_b,
                 state.placements, V, Agf, self._gravity, state.v, self.robot.skeleton.velocity, self.a_obstacle,
-                self.k1, self.k2, self.margin, self.d_start, self.bands, self.a_relax, G, l, u, ctx.slack, self.chosen,
+                self.k1, self.k2, self.margins, self.d_start, self.bands, self.a_relax, G, l, u, ctx.slack, self.chosen,
                 self.active)
