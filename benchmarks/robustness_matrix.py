@@ -100,11 +100,13 @@ def load_robot(name: str) -> tuple[str, wbc.Robot]:
 
 class TickTimes:
     """The wall and thread CPU times (s) of timed ticks, written into preallocated float arrays:
-    a tuple or float object kept per tick would itself feed Python's cyclic garbage collector, whose
+    a tuple kept per tick would itself feed Python's cyclic garbage collector, whose
     collections (1-2.5 ms once some thousands of such objects have piled up) then land inside
     the ticks being timed. Grows by doubling, outside the timed call."""
 
     def __init__(self, capacity: int = 1 << 14):
+        if capacity < 1:
+            raise ValueError(f"capacity must be >= 1 ticks, got {capacity!r}")
         self._buf = np.empty((capacity, 2))
         self.count = 0
 

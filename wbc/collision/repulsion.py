@@ -134,30 +134,37 @@ def capped_value(code, c, k, d_start, d1, max_force, c_sat, kappa_max):  # pragm
     max_force. The force stays continuous, nonincreasing in c and the integral of h is still U
     (scaling h by kappa_max / kappa(c), as before, made a hyperbolic barrier's force fall to zero
     at contact). Exact for shapes whose stiffness does not grow with the clearance (every built-in
-    one); c* is found by bisection (:data:`CAP_STEPS`)."""
+    one, and what :meth:`wbc.collision.shapes.Shape.check` asks of a registered one); c* in closed
+    form for the built-in shapes, by bisection (:data:`CAP_STEPS`) for a registered one."""
     if c >= d_start:
         return 0.0, 0.0, 0.0
     x0 = max(c, c_sat)  # below c_sat the shape is flat at max_force
     if shape_value(code, x0, k, d_start, d1, np.inf, -np.inf)[2] <= kappa_max:
         return shape_value(code, c, k, d_start, d1, max_force, c_sat)
-    lo, hi = x0, d_start  # kappa(lo) > kappa_max; c* in [lo, hi]
     edge = shape_value(code, d_start - 1e-12 * d_start, k, d_start, d1, np.inf, -np.inf)[2]
-    if edge > kappa_max:
-        lo = d_start
-    else:
+    if edge > kappa_max:  # stiffer than kappa_max up to d_start: the whole shape is the line
+        star = d_start
+    elif code == HYPERBOLIC:  # kappa = k / c^2
+        star = np.sqrt(k / kappa_max)
+    elif code == EXPONENTIAL:  # kappa = k exp((d1 - c) / L) below d1, k (<= kappa_max here) above
+        star = d1 - (d_start - d1) * np.log(kappa_max / k)
+    else:  # a registered shape: bisection, kappa(lo) > kappa_max >= kappa(hi)
+        lo, hi = x0, d_start
         for _ in range(CAP_STEPS):
             mid = 0.5 * (lo + hi)
             if shape_value(code, mid, k, d_start, d1, np.inf, -np.inf)[2] > kappa_max:
                 lo = mid
             else:
                 hi = mid
-    star = lo
+        star = lo
+    star = max(star, x0)
     if star >= d_start:
         h_s, U_s = 0.0, 0.0
     else:
         h_s, U_s, _ = shape_value(code, star, k, d_start, d1, np.inf, -np.inf)
     if h_s >= max_force:  # saturated above c*, where the shape is not capped
-        return shape_value(code, c, k, d_start, d1, max_force, c_sat)
+        h, U, kappa = shape_value(code, c, k, d_start, d1, max_force, c_sat)
+        return h, U, min(kappa, kappa_max)
     x = star - c
     h = h_s + kappa_max * x
     if h <= max_force:

@@ -139,7 +139,8 @@ class Shape:
 
     def check(self, k: float, d_start: float, d1: float, name: str = "shape") -> None:
         """Raise ValueError, naming the argument, unless the torque shape's h and kappa are finite
-        and >= 0 on (0, d_start), h and U vanish at d_start and -dU/dc matches h (eq. 14)."""
+        and >= 0 on (0, d_start), h and U vanish at d_start, -dU/dc matches h (eq. 14) and kappa
+        matches -dh/dc without growing with the clearance."""
         c = np.linspace(0.05, 0.95, 19) * d_start
         try:
             h, U, kappa = self.values(c, k, d_start, d1)
@@ -156,6 +157,12 @@ class Shape:
             raise ValueError(f"{name}: shape {self.name!r}: h and U must vanish at c = d_start = {d_start}")
         if not np.allclose(-dU, h, rtol=1e-4, atol=1e-6 * max(1.0, float(np.max(h)))):
             raise ValueError(f"{name}: shape {self.name!r}: U is not the integral of h (-dU/dc differs from h)")
+        dh = (self.values(c + eps, k, d_start, d1)[0] - self.values(c - eps, k, d_start, d1)[0]) / (2 * eps)
+        scale = 1e-6 * max(1.0, float(np.max(kappa)))
+        if not np.allclose(kappa, -dh, rtol=1e-3, atol=scale) or np.any(np.diff(kappa) > scale):
+            raise ValueError(f"{name}: shape {self.name!r}: kappa must be -dh/dc and must not grow with the clearance "
+                             "(the loop's stiffness cap bends the shape where kappa reaches it, "
+                             "wbc.collision.repulsion.capped_value)")
 
 
 _REGISTRY: dict[str, dict[str, Shape]] = {mode: {} for mode in MODES}

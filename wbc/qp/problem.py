@@ -55,7 +55,8 @@ class QPSettings:
     """Parameters of the library's constraints and of the problem.
 
     k1 (1/s), k2 (1/s^2): barrier gains, cddot + k1 cdot + k2 (c - margin) >= 0;
-    margin (m): the clearance the barrier keeps; band (m), a_relax (m/s^2): the barrier is relaxed by
+    margin (m): the clearance the barrier keeps (a pair that rests closer than twice it at the
+    neutral posture keeps half its neutral clearance); band (m), a_relax (m/s^2): the barrier is relaxed by
     (1 - smoothstep((d_start - c)/band)) a_relax so it switches on continuously, band at most a
     third of each pair's d_start (:class:`~wbc.qp.constraints.PairBarriers`); slack_weight: w_s > 0;
     relaxed_above: slack (m/s^2, rad/s^2) above which a row counts as given up; kq1, kq2, T_v: joint-limit barrier gains

@@ -288,7 +288,7 @@ class _ContactWatch:
     name = "contact_watch"
 
     def __init__(self, push: HumanPush, robot: Robot):
-        self.push, self.force, self.path_ratio = push, np.nan, 0.0
+        self.push, self.force, self.path_ratio = push, np.nan, np.nan
         self._zero = np.zeros(robot.nv)
         self._limited = np.isfinite(robot.torque_limit) & (robot.torque_limit > 0)
         self._effort = robot.torque_limit[self._limited]
@@ -298,7 +298,8 @@ class _ContactWatch:
             f = self.push.last_force
             if f.any():
                 load = np.abs(state.frame(self.push.frame).J[:3].T @ f) + np.abs(state.g)
-                self.path_ratio = max(self.path_ratio, float(np.max(load[self._limited] / self._effort, initial=0.0)))
+                ratio = float(np.max(load[self._limited] / self._effort, initial=0.0))
+                self.path_ratio = ratio if np.isnan(self.path_ratio) else max(self.path_ratio, ratio)
             if state.pairs.clearance.min() <= 0.0:
                 self.force = float(np.linalg.norm(f))
         return self._zero
@@ -420,11 +421,15 @@ def _canonical(value):
     return text
 
 
+#: the version of an outcome's record: 2 added path_ratio (lines of version 1 are not resumed)
+RECORD_VERSION = 2
+
+
 def campaign_key(robot: RobotSpec, duration: float, make_controller=arm_stack, **sim) -> str:
     """The key (16 hex digits) a campaign's JSONL lines carry: a hash of the robot spec, the
-    duration (s), the controller factory and the Simulator arguments, so that lines of another
-    campaign in the same file are never taken for this one's."""
-    settings = {"robot": robot_spec(robot), "duration": float(duration),
+    duration (s), the controller factory, the Simulator arguments and :data:`RECORD_VERSION`, so
+    that lines of another campaign in the same file are never taken for this one's."""
+    settings = {"robot": robot_spec(robot), "duration": float(duration), "record": RECORD_VERSION,
                 "controller": _canonical(make_controller), "sim": _canonical(sim)}
     return hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()[:16]
 

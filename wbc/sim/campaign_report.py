@@ -29,7 +29,7 @@ COLUMNS = (("runs", "runs", "{}"), ("contacts", "contacts", "{}"), ("worst clear
 GROUP_TEXT = {"resistible": "within the drives (ratio <= 1 at neutral and on the way)",
               "overpowering_on_the_way": "beyond the drives on the way (ratio <= 1 at neutral, > 1 later)",
               "overpowering": "beyond the drives (ratio > 1 at neutral)", "unrated": "not rated"}
-COLOURS = {"resistible": "tab:blue", "overpowering_on_the_way": "tab:orange", "overpowering": "tab:red",
+COLOURS = {"resistible": "tab:blue", "overpowering_on_the_way": "tab:purple", "overpowering": "tab:red",
            "unrated": "tab:grey"}
 RULE = ("A push is within what the robot's drives can resist when, at the neutral posture, the static torque "
         "it needs plus the gravity torque stays within every joint's effort limit: "

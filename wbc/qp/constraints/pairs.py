@@ -256,18 +256,18 @@ class PairBarriers(Constraint):
         self.d_start = d  #: (pairs,) the clearance (m) below which each pair has its row
         self._d_max = float(d.max()) if P else 0.0
         self.k1, self.k2 = positive("k1", k1), positive("k2", k2)
-        self.margin, self.band = scalar("margin", margin), positive("band", band)
+        margin, band = scalar("margin", margin), positive("band", band)
         #: (pairs,) each pair's margin (m): margin, or MARGIN_SHARE of a robot pair's neutral clearance
-        self.margins = np.full(P, self.margin)
+        self.margins = np.full(P, margin)
         if P:
             rest = State(robot, pairs=pairs)
             rest.update(robot.neutral(), np.zeros(robot.nv))
             own = np.ones(P, dtype=bool)
             for p, _ in sk.pair_externals():
                 own[p] = False
-            self.margins[own] = np.minimum(self.margin, MARGIN_SHARE * np.maximum(rest.pairs.clearance[own], 0.0))
+            self.margins[own] = np.minimum(margin, MARGIN_SHARE * np.maximum(rest.pairs.clearance[own], 0.0))
         #: (pairs,) each pair's switch-on band (m): band, or BAND_SHARE of a shorter d_start
-        self.bands = np.minimum(self.band, BAND_SHARE * d)
+        self.bands = np.minimum(band, BAND_SHARE * d)
         self.a_relax = scalar("a_relax", a_relax)
         self._joint_a = sk.joint[sk.pair_index[:, 0]].copy()
         self._joint_b = sk.joint[sk.pair_index[:, 1]].copy()
