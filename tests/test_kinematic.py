@@ -14,6 +14,7 @@ from fd import directional
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from wbc.collision.config import PairConfig
 from wbc.kinematic import (
     FrameTask,
     KinematicController,
@@ -660,3 +661,21 @@ def test_closed_loop_without_avoidance_collides(justin):
     worst, _, _, err = through_the_left_arm(justin, None, "qp", 0.02)
     print(f"no avoidance, task gain 0.02: min clearance {worst:.4f} m")
     assert worst < 0.0
+
+
+def test_a_pair_resting_inside_d_security_is_not_pushed_apart_at_rest():
+    """The dual Panda's wrist links rest 12 mm apart, inside the damper's 20 mm d_security: their
+    rows keep half the neutral clearance as d_s (a KinematicState of its own at neutral), so at rest
+    no row asks a pair to separate (l <= 0); every other pair keeps 20 mm."""
+    robot = wbc.robots.load("dual_panda")
+    damper = SkeletonDamper(robot, d_influence=0.10, d_security=0.02, max_rows=None)
+    s = KinematicState(robot, pairs=PairConfig.from_distances(len(robot.skeleton.pairs), [damper.pair_d_start]))
+    s.update(robot.neutral())
+    c = s.pairs.clearance
+    np.testing.assert_allclose(damper.pair_security, np.minimum(0.02, 0.5 * c), rtol=1e-12)
+    assert np.sum(damper.pair_security < 0.02) >= 2
+    G, l = np.zeros((damper.rows, robot.nv)), np.zeros(damper.rows)
+    k = damper.fill(s, G, l)
+    assert k >= 2 and np.all(l[:k] <= 0.0)
+    np.testing.assert_allclose(l[:k], damper.bound(c[damper.chosen[:k]], 0.10, damper.pair_security[damper.chosen[:k]]),
+                               rtol=1e-14)

@@ -34,7 +34,9 @@ from wbc.checks import choice, integer, numbers, positive
 from wbc.collision import shapes
 from wbc.collision.shapes import hyperbolic_rate, linear_rate
 from wbc.kinematic.kernels import damper_rows, prevail
+from wbc.kinematic.state import KinematicState
 from wbc.model.robot import check_robot
+from wbc.qp.constraints.pairs import MARGIN_SHARE
 
 
 def pair_distances(robot, default: float) -> np.ndarray:
@@ -189,15 +191,26 @@ class SkeletonDamper:
             raise ValueError(f"external capsules {names} set d_start <= d_security = {self.d_security} (m): "
                              f"give them a d_start above d_security or lower d_security")
         P = len(robot.skeleton.pairs)
+        #: (pairs,) d_s of each pair (m): d_security, or MARGIN_SHARE of a robot pair's clearance at
+        #: the neutral posture where that is less (a pair resting inside d_s is not pushed apart)
+        self.pair_security = np.full(P, self.d_security)
+        if P:
+            rest = KinematicState(robot)
+            rest.update(robot.neutral())
+            own = ~robot.skeleton.external_pairs
+            self.pair_security[own] = np.minimum(self.d_security,
+                                                 MARGIN_SHARE * np.maximum(rest.pairs.clearance[own], 0.0))
         self.rows = P if max_rows is None else min(P, integer("max_rows", max_rows, 0))
         self.active = np.zeros(P, dtype=bool)  #: last tick: pairs with a row
         self.chosen = np.full(self.rows, -1, dtype=np.int64)  #: last tick: the pair of each row (-1: none)
 
-    def bound(self, clearance: np.ndarray, d_influence=None) -> np.ndarray:
+    def bound(self, clearance: np.ndarray, d_influence=None, d_security=None) -> np.ndarray:
         """-xi (c - d_s) / (d_i - d_s): the least clearance rate (m/s) allowed at clearances c (m)
-        (d_influence: d_i, default the damper's; a pair's is pair_d_start[p])."""
+        (d_influence: d_i, default the damper's, a pair's is pair_d_start[p]; d_security: d_s,
+        default the damper's, a pair's is pair_security[p])."""
         d_i = self.d_influence if d_influence is None else np.asarray(d_influence, dtype=float)
-        return -self.xi * (np.asarray(clearance, dtype=float) - self.d_security) / (d_i - self.d_security)
+        d_s = self.d_security if d_security is None else np.asarray(d_security, dtype=float)
+        return -self.xi * (np.asarray(clearance, dtype=float) - d_s) / (d_i - d_s)
 
     def fill(self, state, G: np.ndarray, l: np.ndarray) -> int:
         """Rows G (rows, nv) and lower bounds l (rows,) over v at this state:
@@ -205,4 +218,4 @@ class SkeletonDamper:
         or the rows of smallest clearance); the other rows empty with l = -1e20. Returns the
         number of rows filled."""
         return int(damper_rows(state.pairs.clearance, state.pairs.grad, state.obstacle_rate, self.pair_d_start,
-                               self.d_security, self.xi, G, l, self.chosen, self.active))
+                               self.pair_security, self.xi, G, l, self.chosen, self.active))

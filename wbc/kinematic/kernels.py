@@ -108,7 +108,7 @@ def box(q, q_index, lower, upper, limited, v_max, gain, dt, lb, ub):  # pragma: 
 def damper_rows(clearance, grad, rate, d_i, d_s, xi, G, l, chosen, active):  # pragma: no cover - compiled
     """The velocity-damper rows (:class:`wbc.kinematic.SkeletonDamper`): for the pairs with
     clearance c < d_i[p] (all of them in index order if there are at most rows = G.shape[0], else
-    the rows of smallest clearance) G[r] = grad[p], l[r] = -xi (c - d_s) / (d_i[p] - d_s) - rate[p]
+    the rows of smallest clearance) G[r] = grad[p], l[r] = -xi (c - d_s[p]) / (d_i[p] - d_s[p]) - rate[p]
     (rate (pairs,): the obstacles' share of c-dot, :func:`obstacle_rates`); the other rows empty
     with l = -1e20; chosen (rows,) the pair of each row (-1: none), active (pairs,)."""
     K = G.shape[0]
@@ -135,7 +135,7 @@ def damper_rows(clearance, grad, rate, d_i, d_s, xi, G, l, chosen, active):  # p
             chosen[r] = p
             for j in range(grad.shape[1]):
                 G[r, j] = grad[p, j]
-            l[r] = -xi * (clearance[p] - d_s) / (d_i[p] - d_s) - rate[p]
+            l[r] = -xi * (clearance[p] - d_s[p]) / (d_i[p] - d_s[p]) - rate[p]
         else:  # always: the caller's buffers may hold anything in the unused rows
             chosen[r] = -1
             for j in range(grad.shape[1]):
