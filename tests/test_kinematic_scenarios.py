@@ -41,11 +41,14 @@ def test_the_targets_are_tracked_when_reachable():
 @pytest.mark.parametrize("name", ["talos", "dual_panda"])
 def test_experiment1_on_shipped_robots(name, mode):
     """The same drag on two generated skeletons (the dual Panda starts with its wrist pairs at
-    0.0116 m, inside d_s): contact free, within the limits, the QP never closer than it started."""
+    0.0116 m, inside d_s, which they keep half of: SkeletonDamper.pair_security): contact free,
+    within the limits, the QP keeps every pair above its own d_s (to 1 mm)."""
     import wbc
+    from wbc.kinematic import SkeletonDamper
 
-    log = scenarios.experiment1(mode, robot=wbc.robots.load(name))
-    start = log.clearance[0].min()
+    robot = wbc.robots.load(name)
+    log = scenarios.experiment1(mode, robot=robot)
     assert log.min_clearance > 0.0 and log.limit_excess == 0.0 and log.fallbacks == 0
     if mode == "qp":
-        assert log.min_clearance > min(start, scenarios.D_SECURITY) - 1e-3
+        d_s = SkeletonDamper(robot, scenarios.D_INFLUENCE, scenarios.D_SECURITY, scenarios.XI).pair_security
+        assert np.min(log.clearance - d_s) > -1e-3
