@@ -48,6 +48,7 @@ import numpy as np
 
 import wbc
 from wbc.control.controller import Controller
+from wbc.sim.campaign import robot_label
 from wbc.sim.faults import Faults
 from wbc.sim.scenarios import arm_stack, hands_forces, hands_stack, hands_together, resistible_force
 
@@ -94,8 +95,7 @@ def load_robot(name: str) -> tuple[str, wbc.Robot]:
     if not path.is_file():
         raise SystemExit(f"--robots/--extra: {name!r} is neither a shipped robot {wbc.robots.available()} "
                          "nor a robot.toml file")
-    label = path.parent.name if path.stem == "robot" else path.stem
-    return label, wbc.robots.load_spec(path)
+    return robot_label(str(path.resolve())), wbc.robots.load_spec(path)
 
 
 class TickTimes:

@@ -7,7 +7,7 @@ import re
 import pytest
 
 from wbc import cli
-from wbc.sim.campaign import GROUPS, read_outcomes, run_campaign, summaries
+from wbc.sim.campaign import GROUPS, read_outcomes, robot_label, run_campaign, summaries
 from wbc.sim.campaign_report import campaign_report, replay_code, table, table_text, worst_runs
 
 
@@ -92,3 +92,9 @@ def test_a_bad_campaign_input_is_one_line(argv, message, tmp_path, capsys):
     assert cli.main([a.format(d=tmp_path) for a in argv]) == 2
     err = capsys.readouterr().err
     assert len(err.splitlines()) == 1 and re.search(message, err), err
+
+
+def test_a_robot_is_labelled_by_its_name_folder_or_file():
+    assert robot_label("justin") == "justin"
+    assert robot_label("/specs/tiago_pro/robot.toml") == "tiago_pro"
+    assert robot_label("/work/scratch/icub04.toml") == "icub04"  # not "scratch"

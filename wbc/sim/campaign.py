@@ -478,8 +478,12 @@ def _drop_cut_line(path: Path) -> None:
 
 
 def robot_label(spec: str) -> str:
-    """How a robot spec is shown: a shipped robot's name, or a robot.toml's folder name."""
-    return spec if os.sep not in spec and "/" not in spec else Path(spec).parent.name
+    """How a robot spec is shown: a shipped robot's name, a robot.toml's folder name, or another
+    spec file's stem (``icub04.toml`` -> ``icub04``)."""
+    if os.sep not in spec and "/" not in spec:
+        return spec
+    path = Path(spec)
+    return path.parent.name if path.stem == "robot" else path.stem
 
 
 def _executor(runs: list[tuple[Push, str]], spec: str, duration: float, make_controller, sim: dict,
