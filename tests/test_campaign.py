@@ -50,18 +50,21 @@ def robots(justin, baxter):
     return {"justin": justin, "baxter": baxter}
 
 
-#: contacts allowed in the full campaign: none, except Baxter in qp mode, where the QP's soft barrier
-#: gives way to the torque limits of its 50 N m shoulders under a 50 N push of the hand into the
-#: torso (measured: 2 of 100, 3.6 cm deep at most, 3 and 2.9 cm before the gain bounds of issue 21;
-#: the sum mode, protecting the avoidance torque first, has none) -- a known limitation, not a target
+#: contacts allowed in the full campaign, all of them among the pushes beyond the drives: none, except
+#: Baxter in qp mode, where the QP's soft barrier gives way to the torque limits of its 50 N m
+#: shoulders under pushes of up to 50 N its drives cannot hold (measured: 2 of 100, 3.6 cm deep at
+#: most, seed 60 at resist ratio 1.13; the sum mode, protecting the avoidance torque first, has none)
 CONTACTS = {("baxter", "qp"): (3, 0.04)}
 
 
 def check(outcomes, name, mode):
-    """No contact (see CONTACTS), |v| within SPEED of the speed limits (1.8x on Justin under pushes
+    """No contact among the pushes within the drives (at neutral and on the way) and at most
+    CONTACTS among the others, |v| within SPEED of the speed limits (1.8x on Justin under pushes
     up to 200 N), no joint past its position limits, the commanded torque within the effort limits."""
     s = summary(outcomes)
     print(f"\n{name} {mode}: {s}")
+    within = [o for o in outcomes if o.group == "resistible"]
+    assert not any(o.contact for o in within), [o for o in within if o.contact][:3]
     allowed, depth = CONTACTS.get((name, mode), (0, 0.0))
     assert s["contacts"] <= allowed and s["worst_clearance"] > -depth, [o for o in outcomes if o.contact][:3]
     assert s["speed"] <= SPEED[name], max(outcomes, key=lambda o: o.speed)
