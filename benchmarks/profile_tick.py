@@ -65,8 +65,9 @@ def run(states=None, mode: str = "sum") -> dict:
             else:
                 rec("QP: form and solve (solved ticks only, share of all)", 0.0)
         a = clock()
-        Diagnostics(t, mode, tau, rows, ctrl.task_names, U, ctrl.tasks[-1].active.copy(), st.pairs.clearance[0],
-                    ("", ""), st.T, [4], [], None, info, 1.0)
+        Diagnostics(t=t, mode=mode, tau=tau, torques=rows, task_names=ctrl.task_names, potentials=U,
+                    active_mask=ctrl.tasks[-1].active.copy(), min_clearance=st.pairs.clearance[0], min_pair=("", ""),
+                    T=st.T, avoidance=[4], pair_names=[], fallback=None, qp=info, blend=1.0)
         rec("diagnostics record", clock() - a)
         rec("total", clock() - t0)
     return {"mode": mode} | {k: float(np.mean(x) * 1e6) if "solved ticks" in k else float(np.median(x) * 1e6)
