@@ -265,20 +265,17 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
         w = smoothstep((d_start - c) / ramp)
         ma_inv = inverse_quadratic(L, Ld, ja, ya)
         mb_inv = inverse_quadratic(L, Ld, jb, yb)
-        kappa_max = np.inf  # the pair's spring at most rate[1] times its relative mass
-        rel_inv = 0.0
+        rel_inv = 0.0  # the pair's spring at most rate[1] times its relative mass
         if rate[1] < np.inf:  # rel_inv = |L^-1 (ja - jb)|^2 from the two solves above
             for j in range(nv):
                 rel_inv += (ya[j] - yb[j]) ** 2
-            if rel_inv > 0.0:
-                kappa_max = rate[1] / rel_inv
-        if code[p] == CUSTOM:
-            h, U, kappa = given[0, p], given[1, p], given[2, p]
-            if kappa > kappa_max:  # a Python shape cannot be evaluated at c*: scaled instead
-                scale = kappa_max / kappa
-                h, U, kappa = h * scale, U * scale, kappa_max
-        elif code[p] == LINEAR and c >= c_sat:  # a line capped is a line scaled: as before, to the last bit
-            h, U, kappa = shape_value(LINEAR, c, k, d_start, d1, max_force, c_sat)
+        kappa_max = rate[1] / rel_inv if rel_inv > 0.0 else np.inf
+        if code[p] == CUSTOM or (code[p] == LINEAR and c >= c_sat):
+            # scaled: a Python shape cannot be evaluated at c*, and a line capped is the line scaled
+            if code[p] == CUSTOM:
+                h, U, kappa = given[0, p], given[1, p], given[2, p]
+            else:
+                h, U, kappa = shape_value(LINEAR, c, k, d_start, d1, max_force, c_sat)
             if kappa * rel_inv > rate[1]:
                 scale = rate[1] / (kappa * rel_inv)
                 h, U, kappa = h * scale, U * scale, kappa * scale
