@@ -34,9 +34,8 @@ from wbc.checks import choice, integer, numbers, positive
 from wbc.collision import shapes
 from wbc.collision.shapes import hyperbolic_rate, linear_rate
 from wbc.kinematic.kernels import damper_rows, prevail
-from wbc.kinematic.state import KinematicState
 from wbc.model.robot import check_robot
-from wbc.qp.constraints.pairs import MARGIN_SHARE
+from wbc.qp.constraints.pairs import resting_margins
 
 
 def pair_distances(robot, default: float) -> np.ndarray:
@@ -193,13 +192,7 @@ class SkeletonDamper:
         P = len(robot.skeleton.pairs)
         #: (pairs,) d_s of each pair (m): d_security, or MARGIN_SHARE of a robot pair's clearance at
         #: the neutral posture where that is less (a pair resting inside d_s is not pushed apart)
-        self.pair_security = np.full(P, self.d_security)
-        if P:
-            rest = KinematicState(robot)
-            rest.update(robot.neutral())
-            own = ~robot.skeleton.external_pairs
-            self.pair_security[own] = np.minimum(self.d_security,
-                                                 MARGIN_SHARE * np.maximum(rest.pairs.clearance[own], 0.0))
+        self.pair_security = resting_margins(robot, self.d_security)
         self.rows = P if max_rows is None else min(P, integer("max_rows", max_rows, 0))
         self.active = np.zeros(P, dtype=bool)  #: last tick: pairs with a row
         self.chosen = np.full(self.rows, -1, dtype=np.int64)  #: last tick: the pair of each row (-1: none)

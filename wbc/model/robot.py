@@ -371,18 +371,23 @@ class Robot:
                              f"eigenvalue {w[0]:.3g}), along joint {self.v_names[k]!r}: the links it moves need "
                              "mass and inertia in the URDF")
 
-    def _check_clearance(self) -> None:
-        """No pair's capsules may overlap at the neutral posture: they would stay in contact."""
+    def neutral_clearance(self) -> np.ndarray:
+        """(pairs,) each skeleton pair's clearance d - r_a - r_b (m) at the neutral posture (an
+        external capsule where it is now)."""
         sk = self.skeleton
         if not sk.pairs:
-            return
+            return np.zeros(0)
         data = self.model.createData()
         pin.forwardKinematics(self.model, data, self.full(self._neutral))
         A = np.array([data.oMi[int(j)].act(a) for j, a in zip(sk.joint, sk.a_joint, strict=True)])
         B = np.array([data.oMi[int(j)].act(b) for j, b in zip(sk.joint, sk.b_joint, strict=True)])
         i, j = sk.pair_index.T
-        d = closest_points(A[i], B[i], A[j], B[j])[4]
-        clearance = d - sk.radius[i] - sk.radius[j]
+        return closest_points(A[i], B[i], A[j], B[j])[4] - sk.radius[i] - sk.radius[j]
+
+    def _check_clearance(self) -> None:
+        """No pair's capsules may overlap at the neutral posture: they would stay in contact."""
+        sk = self.skeleton
+        clearance = self.neutral_clearance()
         for k in np.flatnonzero(~(clearance > 0)):
             p = sk.pairs[k]
             raise SkeletonError(f"pair ({p.a!r}, {p.b!r}): the capsules overlap at the neutral posture (clearance "

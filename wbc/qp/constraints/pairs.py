@@ -30,12 +30,22 @@ from wbc.collision.config import PairConfig
 from wbc.collision.layout import CLEARANCE, DISTANCE, NORMAL, PA, PB, SA, SB, SIDE_A, SIDE_B
 from wbc.collision.repulsion import smoothstep, witness_velocity
 from wbc.qp.constraints.base import Constraint
-from wbc.state import State
 
 #: the largest share of a pair's d_start that its switch-on band may take
 BAND_SHARE = 1.0 / 3.0
 #: the largest share of a robot pair's clearance at the neutral posture that its margin may take
 MARGIN_SHARE = 0.5
+
+
+def resting_margins(robot, margin: float) -> np.ndarray:
+    """(pairs,) margin (m) for each skeleton pair, or MARGIN_SHARE of a robot pair's clearance at
+    the neutral posture where that is less (``robot.neutral_clearance()``): a pair that rests
+    inside the margin is not pushed apart at rest. The torque QP's margins and the velocity
+    damper's d_security per pair (:class:`wbc.kinematic.SkeletonDamper`)."""
+    out = np.full(len(robot.skeleton.pairs), float(margin))
+    own = ~robot.skeleton.external_pairs
+    out[own] = np.minimum(margin, MARGIN_SHARE * robot.neutral_clearance()[own])
+    return out
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
@@ -258,14 +268,7 @@ class PairBarriers(Constraint):
         self.k1, self.k2 = positive("k1", k1), positive("k2", k2)
         margin, band = scalar("margin", margin), positive("band", band)
         #: (pairs,) each pair's margin (m): margin, or MARGIN_SHARE of a robot pair's neutral clearance
-        self.margins = np.full(P, margin)
-        if P:
-            rest = State(robot, pairs=pairs)
-            rest.update(robot.neutral(), np.zeros(robot.nv))
-            own = np.ones(P, dtype=bool)
-            for p, _ in sk.pair_externals():
-                own[p] = False
-            self.margins[own] = np.minimum(margin, MARGIN_SHARE * np.maximum(rest.pairs.clearance[own], 0.0))
+        self.margins = resting_margins(robot, margin)
         #: (pairs,) each pair's switch-on band (m): band, or BAND_SHARE of a shorter d_start
         self.bands = np.minimum(band, BAND_SHARE * d)
         self.a_relax = scalar("a_relax", a_relax)
