@@ -198,7 +198,14 @@ def resist_ratio(robot: Robot, push: Push) -> float:
     if not robot.nv:
         return 0.0
     a, b = _holding_torques(robot, push)
-    return float(np.max((push.force * a + b) / robot.torque_limit))
+    return _holding_ratio(push.force * a, b, robot.torque_limit)
+
+
+def _holding_ratio(load: np.ndarray, gravity: np.ndarray, limit: np.ndarray) -> float:
+    """max_i (|load_i| + |gravity_i|) / limit_i: the share of its effort limit (nv,) the joint that
+    works hardest needs to hold a push whose static torque is load (nv,) N m against the gravity
+    torque (nv,) N m (the terms of :func:`resist_ratio` and of :attr:`Outcome.path_ratio`)."""
+    return float(np.max((np.abs(load) + np.abs(gravity)) / limit))
 
 
 def within_drives(robot: Robot, push: Push, share: float = 1.0) -> Push:
@@ -289,16 +296,13 @@ class _ContactWatch:
 
     def __init__(self, push: HumanPush, robot: Robot):
         self.push, self.force, self.path_ratio = push, np.nan, np.nan
-        self._zero = np.zeros(robot.nv)
-        self._limited = np.isfinite(robot.torque_limit) & (robot.torque_limit > 0)
-        self._effort = robot.torque_limit[self._limited]
+        self._zero, self._limit = np.zeros(robot.nv), robot.torque_limit
 
     def __call__(self, t: float, state) -> np.ndarray:
         if np.isnan(self.force):
             f = self.push.last_force
             if f.any():
-                load = np.abs(state.frame(self.push.frame).J[:3].T @ f) + np.abs(state.g)
-                ratio = float(np.max(load[self._limited] / self._effort, initial=0.0))
+                ratio = _holding_ratio(state.frame(self.push.frame).J[:3].T @ f, state.g, self._limit)
                 self.path_ratio = ratio if np.isnan(self.path_ratio) else max(self.path_ratio, ratio)
             if state.pairs.clearance.min() <= 0.0:
                 self.force = float(np.linalg.norm(f))
