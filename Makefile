@@ -6,6 +6,7 @@ PY := .venv/bin/python
 	python3 -m venv .venv
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[dev,docs,robots,campaign]"
+	$(PY) -m wbc.cli warmup
 	touch .venv
 
 demo: .venv

@@ -110,9 +110,9 @@ def _capsules(robot: wbc.Robot, placo_robot: placo.RobotWrapper) -> None:
 
 
 def build(robot: wbc.Robot, d_start: float = D_START, coupled: bool = True):
-    """(placo_robot, solver, to_placo): placo's robot and DynamicsSolver for justin_stack's
-    problem, and to_placo(q, v) -> (q_placo (25,), qd_placo (24,)) mapping our independent
-    coordinates to placo's state layout by joint name."""
+    """(placo_robot, solver, to_placo, frame_tasks): placo's robot and DynamicsSolver for
+    justin_stack's problem, to_placo(q, v) -> (q_placo (25,), qd_placo (24,)) mapping our
+    independent coordinates to placo's state layout by joint name, and the TCP frame tasks by arm."""
     placo_robot = placo.RobotWrapper(str(robot.urdf_path), placo.Flags.ignore_collisions)
     _capsules(robot, placo_robot)
     joints = list(robot.model.names)[1:]  # the URDF's 18 joints, in robot.full's order
@@ -137,8 +137,9 @@ def build(robot: wbc.Robot, d_start: float = D_START, coupled: bool = True):
     solver.enable_torque_limits(True)
     solver.enable_joint_limits(True)
     solver.enable_velocity_limits(True)
-    for arm in robot.arms.values():
-        task = solver.add_frame_task(arm.tcp, placo_robot.get_T_world_frame(arm.tcp))
+    frame_tasks = {}
+    for name, arm in robot.arms.items():
+        task = frame_tasks[name] = solver.add_frame_task(arm.tcp, placo_robot.get_T_world_frame(arm.tcp))
         task.configure(arm.tcp, "soft", 1.0, 1.0)
         task.position().kp = task.orientation().kp = FRAME_KP
     posture = solver.add_joints_task()
@@ -162,7 +163,7 @@ def build(robot: wbc.Robot, d_start: float = D_START, coupled: bool = True):
     collisions.configure("self_collisions", "hard")
     collisions.self_collisions_trigger = d_start
     collisions.self_collisions_margin = MARGIN
-    return placo_robot, solver, to_placo
+    return placo_robot, solver, to_placo, frame_tasks
 
 
 def make_tick(placo_robot: placo.RobotWrapper, solver: placo.DynamicsSolver):
@@ -188,7 +189,7 @@ def triggered(placo_robot: placo.RobotWrapper, d_start: float = D_START) -> int:
 def run(states, min_ticks: int = 20000, coupled: bool = True) -> dict:
     """placo's tick timed along `states` [(q, v, t)] (our coordinates), cycled until min_ticks."""
     robot = wbc.robots.load("justin")
-    placo_robot, solver, to_placo = build(robot, coupled=coupled)
+    placo_robot, solver, to_placo, _ = build(robot, coupled=coupled)
     pstates = [to_placo(q, v) for q, v, _ in states]
     tick = make_tick(placo_robot, solver)
     repeat = max(1, -(-min_ticks // len(pstates)))
@@ -243,7 +244,7 @@ def check_distances(robot: wbc.Robot, placo_robot: placo.RobotWrapper, to_placo,
 
 def sanity(robot: wbc.Robot, states) -> None:
     """Printed checks (not asserted) of placo's problem against ours."""
-    placo_robot, solver, to_placo = build(robot)
+    placo_robot, solver, to_placo, _ = build(robot)
     rng = np.random.default_rng(0)
     qs = [robot.neutral()] + [robot.random_configuration(rng) for _ in range(5)] + [s[0] for s in states[::2000]]
     err = check_distances(robot, placo_robot, to_placo, qs)

@@ -178,10 +178,12 @@ def markdown(res: dict) -> str:
 
         lines += [f"Our QP is solved on {100 * cmp_['solved_share']:.0f} % of these states; on the others the "
                   "summation torque meets every row and the solver is skipped.", "",
+                  "The rows \"moving targets\" set both TCP targets every tick (a 5 cm circle at 0.5 Hz), on "
+                  "both sides; their ratio is to placo with moving targets.", "",
                   "| controller | median (us) | p99 (us) | p99.9 (us) | / placo actuated torso_4 (median, p99) "
                   "| / placo coupled (median) |", "|---|---|---|---|---|---|"]
         for name, r in cmp_["controllers"].items():
-            f, c = r["ratio_placo_free"], r["ratio_placo"]
+            f, c = r["ratio_placo_moving" if "moving" in name else "ratio_placo_free"], r["ratio_placo"]
             lines.append(f"| {LABELS[name].strip()} | {r['median_us']:.1f} | {r['p99_us']:.1f} | {r['p999_us']:.1f} "
                          f"| {f['median_us']:.2f}, {f['p99_us']:.2f} | {c['median_us']:.2f} |")
         ctr = cmp_["controllers"]
@@ -192,7 +194,13 @@ def markdown(res: dict) -> str:
                   f"{q_ratio['median_us']:.2f}x and {q_ratio['p99_us']:.2f}x, "
                   f"{met(q_ratio['median_us'] <= 1.0 and q_ratio['p99_us'] <= 1.0)}; over the solved ticks: "
                   f"{ctr['qp_proxqp_solved']['ratio_placo_free']['median_us']:.2f}x (ProxQP), "
-                  f"{ctr['qp_daqp_solved']['ratio_placo_free']['median_us']:.2f}x (DAQP)."]
+                  f"{ctr['qp_daqp_solved']['ratio_placo_free']['median_us']:.2f}x (DAQP), at most 1.3x: "
+                  f"{met(ctr['qp_proxqp_solved']['ratio_placo_free']['median_us'] <= 1.3)}. With moving targets: "
+                  f"sum {ctr['sum_moving']['ratio_placo_moving']['median_us']:.2f}x, qp "
+                  f"{ctr['qp_moving']['ratio_placo_moving']['median_us']:.2f}x (median), "
+                  f"{ctr['qp_moving']['ratio_placo_moving']['p99_us']:.2f}x (p99).", "",
+                  "Who answered our QPs over the rounds (the active-set guesses, ProxQP, DAQP): "
+                  + "; ".join(f"{LABELS[k].strip()}: {v}" for k, v in cmp_.get("answered", {}).items()) + "."]
     else:
         lines += [cmp_.get("error", "")]
     lines += ["", "## Control tick along each mode's own trajectories", "",
@@ -401,7 +409,7 @@ def ik_markdown(ik: list[dict], date: str) -> list[str]:
              "least-squares velocity meets every row and bound solves no QP; on the others the active sets of the two "
              "previous ticks (or the rows the least-squares velocity violates) are tried first, solved exactly, "
              "repaired at most 16 times all at once and 16 times one constraint at a time, and kept only if they "
-             "pass the KKT conditions (`wbc.kinematic.active_set`); a problem ProxQP then does not solve "
+             "pass the KKT conditions (`wbc.qp.active_set`); a problem ProxQP then does not solve "
              "within its iteration cap goes to DAQP, then to ProxQP's last iterate, and only then to the "
              "least-squares answer clipped to the limits (\"fallback\").",
              "- **mink** (`CollisionAvoidanceLimit`): for each pair within its detection distance d_i, "

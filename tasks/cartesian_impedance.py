@@ -8,7 +8,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import check_same_robot, nonnegative, read_only, scalar, string
+from wbc.checks import check_same_robot, nonnegative, pose_into, read_only, scalar, string
 from wbc.control.priority import EPS
 from wbc.frame_error import orientation_error
 from wbc.linalg import inverse_quadratic
@@ -75,6 +75,7 @@ class CartesianImpedance(Task):
         self.damping_ratio = damping_ratio
         self._Rd, self._pd, self._Re = np.eye(3), np.zeros(3), np.zeros((3, 3))
         self._RdT = self._Rd.T  # a view: set_target writes _Rd in place
+        self._Rt, self._pt = np.eye(3), np.zeros(3)  # a callable target's pose at the tick
         if target is None:
             data = robot.model.createData()
             pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
@@ -111,9 +112,7 @@ class CartesianImpedance(Task):
     def set_target(self, target: Target) -> None:
         """A new target: pin.SE3 (world) or a callable t -> pin.SE3."""
         if isinstance(target, pin.SE3):
-            _check_pose("target", target)
-            self._Rd[:] = target.rotation
-            self._pd[:] = target.translation
+            pose_into("target", target, self._Rd, self._pd)
             self._target_fn = None
         elif callable(target):
             self._target_fn = target
@@ -121,15 +120,15 @@ class CartesianImpedance(Task):
             raise ValueError(f"target must be a pinocchio.SE3 or a callable t -> SE3, got {type(target).__name__}")
 
     def target_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """(R_d, p_d) at time t."""
+        """(R_d (3, 3), p_d (3,) m) at time t, world axes: the task's own arrays (copy them to keep them)."""
         if self._target_fn is None:
             return self._Rd, self._pd
         M = self._target_fn(t)
         if not isinstance(M, pin.SE3):
             raise ValueError(f"target of {self.name!r}: the callable returned {type(M).__name__} at t = {t!r}, "
                              "not a pinocchio.SE3")
-        _check_pose(f"target of {self.name!r} at t = {t!r}", M)
-        return np.ascontiguousarray(M.rotation), np.ascontiguousarray(M.translation)
+        pose_into(f"target of {self.name!r} at t = {t!r}", M, self._Rt, self._pt)
+        return self._Rt, self._pt
 
     def jacobian(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """The frame's Jacobian (6, nv) and the projectors' regularisation EPS per row."""
@@ -149,14 +148,6 @@ class CartesianImpedance(Task):
         eo, Jl = orientation_error(Re)
         return impedance_torque(fs.R, fs.p, fs.J, pd, eo, Jl, self._gains, state.L, state.L_inv_diag,
                                 state.v, state.loop_rates, out)
-
-
-def _check_pose(what: str, M: pin.SE3) -> None:
-    R, p = M.rotation, M.translation
-    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(p))):
-        raise ValueError(f"{what} must be finite, got {M!r}")
-    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
-        raise ValueError(f"{what}: the rotation must be orthonormal with determinant 1, got {R.tolist()}")
 
 
 @numba.njit(cache=True, error_model="numpy")

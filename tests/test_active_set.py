@@ -1,4 +1,4 @@
-"""wbc.kinematic.active_set against an independent solver: on random convex QPs of the velocity
+"""wbc.qp.active_set against an independent solver: on random convex QPs of the velocity
 QP's shape (x = (v, s), damper rows G v + s >= l, a box on v, s >= 0) the KKT point of the right
 active set is DAQP's optimum, a wrong guess is repaired or given up but never
 answers with anything else, and in the controller the answers with and without the guesses agree
@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 
 import wbc
 from wbc.kinematic import KinematicController
-from wbc.kinematic import active_set as AS
 from wbc.kinematic import scenarios as ik
 from wbc.linalg import cholesky, solve_spd
+from wbc.qp import active_set as AS
 from wbc.qp.solvers.daqp import DAQP
 
 QP = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -81,22 +81,30 @@ class GivesUp(ProxQP):
         return SolverResult(None, "PROXQP_MAX_ITER_REACHED", self.max_iterations)
 
 
+TICKS = 10  #: RescueChain.ticks of the rescue test
+
+
 def test_a_solver_that_gives_up_is_rescued(weak_baxter):
     """A solver that stops at its cap: the rescue solver (DAQP) answers the same problem, with no
-    fallback, and takes the next ticks first."""
+    fallback, and (with RescueChain.ticks > 0) takes the next ticks first."""
     ctrl = reaching_controller(weak_baxter, GivesUp())
+    ctrl.qp.path.active_set = False  # every constrained tick to the solver
+    ctrl.qp.chain.ticks = TICKS
     infos = run(weak_baxter, ctrl, ticks=50)
     solved = [info for info, _ in infos if info.status != "unconstrained"]
     assert solved and not any(i.fallback for i in solved)
     assert solved[0].status == "PROXQP_MAX_ITER_REACHED: daqp solved"
-    assert all(i.status == "daqp solved (after a rescue)" for i in solved[1:])
+    # the rescue takes the next TICKS problems first, then the solver gets one again
+    first = TICKS + 1
+    assert all(i.status == "daqp solved (after a rescue)" for i in solved[1:first])
+    assert all(i.status == "PROXQP_MAX_ITER_REACHED: daqp solved" for i in solved[first::first])
 
 
 def test_a_solver_that_gives_up_is_a_recorded_fallback(weak_baxter):
     """Without a rescue solver, a solver that stops at its cap (x None) leaves the tick with the
     saturated summation torque and the reason in the diagnostics; the next ticks go on."""
     ctrl = reaching_controller(weak_baxter, GivesUp())
-    ctrl.qp.rescue = None
+    ctrl.qp.rescue, ctrl.qp.path.active_set = None, False
     infos = run(weak_baxter, ctrl, ticks=50)
     gave_up = [info for info, _ in infos if info.status != "unconstrained"]
     assert gave_up and all(i.fallback and "PROXQP_MAX_ITER_REACHED" in i.fallback for i in gave_up)

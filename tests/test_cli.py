@@ -31,8 +31,9 @@ def files(tmp_path_factory):
 # (argv, what the one line must say); {d} is the folder of the bad input files
 BAD = [
     # the global parser
-    ([], r"^wbc: error: the following arguments are required: \{demo,sim,view,skeleton,campaign\}; see 'wbc --help'$"),
-    (["fly"], r"^wbc: error: argument \{demo,sim,view,skeleton,campaign\}: invalid choice: 'fly'"),
+    ([], r"^wbc: error: the following arguments are required: \{demo,sim,view,skeleton,campaign,warmup\}; "
+         r"see 'wbc --help'$"),
+    (["fly"], r"^wbc: error: argument \{demo,sim,view,skeleton,campaign,warmup\}: invalid choice: 'fly'"),
     # demo
     (["demo", "--mode", "lqr"], r"^wbc demo: error: argument --mode: invalid choice: 'lqr' \(choose from 'sum', 'qp'\)"
                                 r"; see 'wbc demo --help'$"),

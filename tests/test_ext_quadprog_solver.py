@@ -12,7 +12,7 @@ def test_torque_qp_matches_daqp_along_experiment_2(justin):
     """On the constrained ticks of experiment 2 (qp mode) QuadProg's torque is DAQP's."""
     log = wbc.scenarios.experiment2("qp", duration=3.0, robot=justin)
     ours = justin_stack(justin, "qp")
-    ours.qp.solver, ours.qp.rescue = QuadProg(), None
+    ours.qp.solver, ours.qp.rescue, ours.qp.path.active_set = QuadProg(), None, False
     ref = justin_stack(justin, "qp")
     ref.qp.solver, ref.qp.rescue = "daqp", None
     compared = 0
@@ -33,7 +33,7 @@ def test_velocity_qp_matches_daqp(justin):
     a = ks.stack(justin, "qp")
     b = ks.stack(justin, "qp")
     for ctrl, solver in ((a, QuadProg()), (b, "daqp")):
-        ctrl.solver, ctrl.rescue, ctrl._guess = wbc.qp.solvers.make_solver(solver), None, None
+        ctrl.solver, ctrl.rescue, ctrl.path.active_set = wbc.qp.solvers.make_solver(solver), None, False
     q = np.array([0.256, 0.13, 0.063, 0.814, 0.551, -0.136, 1.67, -1.783, 0.61, 0.14, -0.907, 0.682, 0.064,
                   1.674, 1.785, 0.575, 0.0])
     solved = 0

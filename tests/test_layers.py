@@ -24,7 +24,7 @@ LAYERS = [
     {"wbc.sim"},
     {"wbc.viz"},
     {"wbc"},  # the package's __init__: the public names of every layer below
-    {"wbc.cli", "wbc.demo"},  # on top: they may use the public names
+    {"wbc.cli", "wbc.demo", "wbc.warmup"},  # on top: they may use the public names
 ]
 #: imports allowed inside a function: optional dependencies, imported where used, each with its reason
 OPTIONAL = {
@@ -55,7 +55,7 @@ def layer_package(module: str) -> str:
     parts = module.split(".")
     if len(parts) == 1:
         return "wbc"
-    if (ROOT / "wbc" / parts[1]).is_dir() or parts[1] in ("tasks", "robots") or parts[1] in ("cli", "demo"):
+    if (ROOT / "wbc" / parts[1]).is_dir() or parts[1] in ("tasks", "robots") or parts[1] in ("cli", "demo", "warmup"):
         return ".".join(parts[:2])
     return GROUND
 
@@ -128,7 +128,7 @@ def find_cycle(graph: dict[str, dict[str, list[str]]]) -> list[str] | None:
 
 
 def test_the_sources_are_found():
-    assert {"wbc.linalg", "wbc.geometry", "wbc.checks", "wbc.kinematic.active_set", "wbc.tasks.base",
+    assert {"wbc.linalg", "wbc.geometry", "wbc.checks", "wbc.qp.active_set", "wbc.tasks.base",
             "wbc.robots"} <= set(MODULES)
     known = set().union(*LAYERS)
     assert {layer_package(m) for m in MODULES} <= known, "a package without a layer: add it to LAYERS"

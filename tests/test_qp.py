@@ -110,7 +110,7 @@ def test_qp_meets_its_rows_when_it_must_act(justin, closing):
     tau = ctrl.compute(q, v)
     d = ctrl.diagnostics
     qp, info, nv, P = ctrl.qp, d.qp, justin.nv, ctrl.qp.P
-    assert info.status in ("PROXQP_SOLVED", "PROXQP_MAX_ITER_REACHED: daqp solved")
+    assert info.status.startswith("active set") or info.status == "PROXQP_SOLVED"
     assert info.fallback is None and d.fallback is None
     active = qp.pairs.active.copy()
     np.testing.assert_array_equal(active, ctrl.state.pairs.clearance < D_START)
@@ -282,6 +282,7 @@ def test_solver_failure_falls_back_to_the_clipped_sum(justin, closing, monkeypat
     q, v, tau_sum, tau_ok, _, _ = closing
     ctrl = justin_stack(justin, "qp")
     rescue, ctrl.qp.rescue = ctrl.qp.rescue, None  # the fallback itself (the rescue solver would answer)
+    ctrl.qp.path.active_set = False  # the solver's failure (a guess would answer first)
     nan = SolverResult(np.full(justin.nv + 2, np.nan), "PROXQP_SOLVED", 3)
     # Solver.solve(key, H, g, C, l, u, lb, ub) is the one solver call of every backend and level; a
     # solver that raises breaks the Solver contract, and the QP must still fall back
@@ -303,7 +304,7 @@ def test_qpsolvers_failure_falls_back(justin, closing, monkeypatch):
     """qpsolvers returning None (its way to say "not solved") falls back as well."""
     q, v, tau_sum, _, _, _ = closing
     ctrl = wbc.Controller(justin, justin_stack(justin).tasks, mode="qp", qp_solver="qpsolvers:daqp")
-    ctrl.qp.rescue = None
+    ctrl.qp.rescue, ctrl.qp.path.active_set = None, False
     monkeypatch.setattr(wbc.qp.solvers.qpsolvers_backend.qpsolvers, "solve_qp", lambda *a, **k: None)
     tau = ctrl.compute(q, v)
     np.testing.assert_array_equal(tau, justin_stack(justin, "sum").compute(q, v))
@@ -340,7 +341,7 @@ def test_torque_qp_via_justin_stack(justin, closing):
     """Replacing ctrl.qp by a TorqueQP with another solver works like the constructor argument."""
     q, v, _, tau_ref, _, _ = closing
     ctrl = justin_stack(justin, "qp")
-    ctrl.qp = TorqueQP(justin, ctrl.pair_config, solver="qpsolvers:quadprog")
+    ctrl.qp = TorqueQP(justin, ctrl.pair_config, solver="qpsolvers:quadprog", settings=QPSettings(active_set=False))
     tau = ctrl.compute(q, v)
     assert ctrl.qp.solver.name == "qpsolvers:quadprog" and ctrl.diagnostics.qp.status == "solved"
     assert np.abs(tau - tau_ref).max() <= 1e-4 * np.abs(tau_ref).max()

@@ -21,6 +21,7 @@ from wbc import demo, viz
 from wbc.model import generate
 from wbc.model.urdf import build, source_of
 from wbc.sim import campaign, campaign_report, report
+from wbc.warmup import warmup
 
 INPUT_ERRORS = (ValueError, OSError)  #: a bad input: SkeletonError and TOMLDecodeError are ValueErrors
 SCENARIOS = ("experiment1", "experiment2", "master_slave_left", "master_slave_right", "arm_push", "human_reach")
@@ -230,12 +231,18 @@ def _positive(text: str) -> float:
     return x
 
 
+def cmd_warmup(args) -> int:
+    """``wbc warmup``: every kernel compiled into numba's cache (:func:`wbc.warmup.warmup`)."""
+    warmup()
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
-    """The argument parser of ``wbc`` and its five subcommands; a refused argument raises UsageError."""
+    """The argument parser of ``wbc`` and its six subcommands; a refused argument raises UsageError."""
     p = _Parser(prog="wbc", description="Whole-body control with the skeleton algorithm.")
     debug = "show the traceback of an error instead of its one-line message"
     p.add_argument("--debug", action="store_true", help=debug)
-    sub = p.add_subparsers(dest="command", required=True, metavar="{demo,sim,view,skeleton,campaign}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="{demo,sim,view,skeleton,campaign,warmup}")
     d = sub.add_parser("demo", help="run the paper's experiments headless, write figures and replays")
     d.add_argument("--out", default="out", help="output folder (default: out)")
     d.add_argument("--mode", default="sum", choices=wbc.control.controller.MODES, help="controller mode")
@@ -303,6 +310,9 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
     c.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
     c.set_defaults(func=cmd_campaign)
+    w = sub.add_parser("warmup", help="compile the library's numba kernels into numba's cache (once per install)")
+    w.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
+    w.set_defaults(func=cmd_warmup)
     return p
 
 

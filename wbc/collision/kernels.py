@@ -312,3 +312,17 @@ def closest_pair(clearance):  # pragma: no cover - compiled
         if k < 0 or clearance[p] < clearance[k]:
             k = p
     return k
+
+
+@numba.njit(cache=True, error_model="numpy")
+def fallback_normal_call(da0, da1, da2, db0, db1, db2):  # pragma: no cover - compiled
+    """:func:`fallback_normal` callable from Python (the coal backend's degenerate pairs)."""
+    return fallback_normal(da0, da1, da2, db0, db1, db2)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def pair_jacobians_call(J, ptr, kc, kv, columns, seg_joint, pair_a, pair_b, pa, pb, n, clearance, cutoff, Ja, Jb,
+                        grad, filled):  # pragma: no cover - compiled
+    """:func:`pair_jacobians` callable from Python (the coal backend), cached as every kernel."""
+    pair_jacobians(J, ptr, kc, kv, columns, seg_joint, pair_a, pair_b, pa, pb, n, clearance, cutoff, Ja, Jb, grad,
+                   filled)

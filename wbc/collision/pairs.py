@@ -19,26 +19,28 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import coal
-import numba
 import numpy as np
 import pinocchio as pin
 
 from wbc.collision.config import PairConfig
-from wbc.collision.kernels import DEGENERATE_DISTANCE, evaluate_pairs, fallback_normal, pair_jacobians, support_lists
+from wbc.collision.kernels import (
+    DEGENERATE_DISTANCE,
+    evaluate_pairs,
+    fallback_normal_call,
+    pair_jacobians_call,
+    support_lists,
+)
 from wbc.collision.layout import CLEARANCE, DISTANCE, NORMAL, PA, PB, SA, SB, SIDE_A, SIDE_B
 from wbc.model.robot import Robot
 from wbc.model.views import copy_placements, placements
 
 BACKENDS = ("analytic", "coal")
 
-# the kernels, compiled for compiled callers only, callable from Python for the coal backend
-_normal_kernel = numba.njit(fallback_normal.py_func)
-_pair_jacobians = numba.njit(pair_jacobians.py_func)
 
 
 def _fallback_normal(da: np.ndarray, db: np.ndarray) -> np.ndarray:
     """:func:`wbc.collision.kernels.fallback_normal` of the directions da, db (3,) as an array (3,)."""
-    return np.array(_normal_kernel(*da, *db))
+    return np.array(fallback_normal_call(*da, *db))
 
 
 @dataclass
@@ -217,8 +219,8 @@ class PairEvaluator:
         r.sb[:] = _param(A[ib], B[ib], r.pb)
         for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
             r.normal[k] = _fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
-        _pair_jacobians(data.J, *self.supports, sk.joint, ia, ib, r.pa, r.pb, r.normal,
-                       r.clearance, self.jacobian_cutoff, r.Ja, r.Jb, r.grad, self.filled)
+        pair_jacobians_call(data.J, *self.supports, sk.joint, ia, ib, r.pa, r.pb, r.normal,
+                            r.clearance, self.jacobian_cutoff, r.Ja, r.Jb, r.grad, self.filled)
         self.min_index = int(np.argmin(r.clearance)) if rows else -1
         return self.min_index
 

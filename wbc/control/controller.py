@@ -12,12 +12,13 @@ import numpy as np
 from wbc.checks import choice, flag, positive, read_only, same_sizes, scalar
 from wbc.collision.config import PairConfig
 from wbc.collision.repulsion import smoothstep
+from wbc.compiled import announcing
 from wbc.control.diagnostics import Diagnostics
 from wbc.control.loop import DELAY_MARGIN, EXT_CUTOFF, OBSERVER_CUTOFF, loop_rates
 from wbc.control.observer import EstimateError
 from wbc.control.oscillation import HOLD_OFF, MAX_REDUCTIONS, OscillationWatch
 from wbc.control.plausibility import Held, Plausibility, compile_hold, q_bounds, symmetric
-from wbc.control.priority import primary_jacobian, prioritised_torque, resolve_levels
+from wbc.control.priority import prioritised, prioritised_torque, qp_levels, resolve_levels
 from wbc.control.saturation import saturate
 from wbc.control.task import Task
 from wbc.model.robot import Robot, check_robot
@@ -118,6 +119,7 @@ class Controller:
     computes) and to the QP (its barrier rows).
     """
 
+    @announcing("the first controller")
     def __init__(self, robot: Robot, tasks: Sequence, mode: str = "sum", levels: Sequence[Sequence] | None = None,
                  backend: str = "analytic", qp_solver: str | Solver = "proxqp", qp_settings: QPSettings | None = None,
                  blend_time: float = 0.2, constraints: Sequence[Constraint] = (), period: float = 1e-3,
@@ -356,8 +358,9 @@ class Controller:
         if not _sum_rows(rows, U, tau, self._bad):
             bad = [n for n, b in zip(self.task_names, self._bad, strict=True) if b]
             fallback = f"non-finite output from {bad}: dropped this tick"
+        per_level = ()
         if self.levels is not None:
-            tau = prioritised_torque(st, rows, self.levels, self.tasks)
+            tau, per_level = prioritised(st, rows, self.levels, self.tasks)
         info = None
         need_qp = self._mode == "qp" or self._blend_from == "qp"
         alpha, clipped, tau_sum = 1.0, False, tau
@@ -371,10 +374,8 @@ class Controller:
         elif ext is not None:
             tau_ext = ext[1]
         if need_qp:
-            primary = None
-            if self.levels is not None and self._avoidance:
-                primary = primary_jacobian(st, self.levels, self.tasks, self._avoidance[0])
-            tau_qp, info = self.qp.solve(st, tau, tau_ext, primary, tau_sum)
+            levels = qp_levels(per_level, self.levels, self._avoidance) if per_level else ()
+            tau_qp, info = self.qp.solve(st, tau, tau_ext, levels, tau_sum)
             fallback = info.fallback or fallback
         blend = 1.0
         if self._blend_from is not None:

@@ -15,8 +15,10 @@ with their activation, so the torque stays continuous).
 The paper's master/slave case is three levels: ``[[gravity, master TCP], [avoidance], [slave TCP,
 posture]]``: the master arm's goal is primary, the avoidance acts in its null space, the slave's goal
 in the avoidance's null space. With a human arm as the master (pHRI) both robot arms are slaves:
-``[[gravity], [avoidance], [TCP tasks, posture]]``. In QP mode the levels above the avoidance's
-form the primary task of a two-level QP (:meth:`wbc.qp.TorqueQP.solve`).
+``[[gravity], [avoidance], [TCP tasks, posture]]``. In QP mode every level with a task space
+above the lowest, except the avoidance's (its pairs are the QP's barrier rows, above every level),
+is a strict priority level of the QP (:func:`qp_levels`, :meth:`wbc.qp.TorqueQP.solve`): any number
+of them, each optimal subject to the rows and to the levels above it.
 """
 
 from __future__ import annotations
@@ -85,8 +87,11 @@ def resolve_levels(tasks: Sequence, levels: Sequence[Sequence]) -> list[list[int
     return out
 
 
-def prioritised_torque(state, torques: np.ndarray, levels: list[list[int]], tasks: Sequence) -> np.ndarray:
-    """tau = sum_k N_k^T tau_k over the levels (module docstring).
+def prioritised(state, torques: np.ndarray, levels: list[list[int]],
+                tasks: Sequence) -> tuple[np.ndarray, list[tuple[np.ndarray | None, np.ndarray]]]:
+    """tau = sum_k N_k^T tau_k over the levels (module docstring), and per level its stacked task
+    Jacobian J_k (m_k, nv) (None: no task space) and the torque of the levels down to it,
+    sum_{j <= k} N_j^T tau_j (nv,), which depends on no level below k.
 
     Args:
         state: the tick's State.
@@ -98,25 +103,30 @@ def prioritised_torque(state, torques: np.ndarray, levels: list[list[int]], task
     tau = np.zeros(Minv.shape[0])
     Js: list[np.ndarray] = []
     Rs: list[np.ndarray] = []
+    per_level = []
     for level in levels:
         tau_k = torques[level].sum(axis=0)
-        tau += projector(np.vstack(Js), Minv, np.concatenate(Rs)) @ tau_k if Js else tau_k
+        tau = tau + (projector(np.vstack(Js), Minv, np.concatenate(Rs)) @ tau_k if Js else tau_k)
+        own = []
         for k in level:
             rows = tasks[k].jacobian(state)
             if rows is not None and rows[0].shape[0]:
-                Js.append(rows[0])
+                own.append(rows[0])
                 Rs.append(rows[1])
-    return tau
+        Js += own
+        per_level.append((np.vstack(own) if own else None, tau))
+    return tau, per_level
 
 
-def primary_jacobian(state, levels: list[list[int]], tasks: Sequence, avoidance: int) -> np.ndarray | None:
-    """The stacked Jacobians of the levels above the one holding task `avoidance`, or None."""
-    Js = []
-    for level in levels:
-        if avoidance in level:
-            break
-        for k in level:
-            rows = tasks[k].jacobian(state)
-            if rows is not None and rows[0].shape[0]:
-                Js.append(rows[0])
-    return np.vstack(Js) if Js else None
+def prioritised_torque(state, torques: np.ndarray, levels: list[list[int]], tasks: Sequence) -> np.ndarray:
+    """tau = sum_k N_k^T tau_k over the levels (:func:`prioritised`)."""
+    return prioritised(state, torques, levels, tasks)[0]
+
+
+def qp_levels(per_level: list[tuple[np.ndarray | None, np.ndarray]], levels: list[list[int]],
+              avoidance: Sequence[int]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The strict priority levels of the torque QP, highest first, each (J_k, tau0_k) from
+    :func:`prioritised`: every level above the lowest that has a task space and holds none of the
+    ``avoidance`` tasks (whose pairs are the QP's rows); the lowest level is the QP's own cost."""
+    return [(J, tau) for (J, tau), level in zip(per_level[:-1], levels[:-1], strict=True)
+            if J is not None and not any(k in avoidance for k in level)]

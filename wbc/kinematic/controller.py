@@ -23,7 +23,7 @@ Bounds and fallbacks (docs/position_controlled.md, "Bounds and fallbacks"):
   least-squares velocity already meets every row and bound it is the optimum and no QP is solved
   (status "unconstrained"); else, when the active set of the previous tick or of the one before
   it, or the rows and bounds the least-squares velocity violates, passes the KKT check of
-  :mod:`wbc.kinematic.active_set` (after at most a bounded number of repairs), its exact solution
+  :mod:`wbc.qp.active_set` (after at most a bounded number of repairs), its exact solution
   (status "active set (previous)", "(earlier)" or "(violated)"); else ProxQP (dense, built once
   with fixed dimensions and warm-started; :class:`wbc.qp.solvers.ProxQP`). The QP is over
   x = (v, s, slacks of the user's constraints) with the damper rows G v + s >= l (s >= 0 their
@@ -49,7 +49,7 @@ import numpy as np
 
 from wbc.checks import choice, flag, integer, positive
 from wbc.collision.config import PairConfig
-from wbc.kinematic.active_set import ActiveSetGuess
+from wbc.compiled import announcing
 from wbc.kinematic.avoidance import SkeletonDamper, SkeletonRepulsion
 from wbc.kinematic.constraints import DamperRows
 from wbc.kinematic.kernels import accumulate, all_finite
@@ -60,6 +60,7 @@ from wbc.linalg import solve_spd
 from wbc.model.robot import check_robot
 from wbc.qp.constraints import Constraint, layout, user_constraints
 from wbc.qp.feasibility import feasible
+from wbc.qp.path import SolvePath
 from wbc.qp.solvers import ProxQP, RescueChain, Solver, make_solver
 
 MODES = ("sum", "qp")
@@ -124,6 +125,7 @@ class KinematicController:
             docstring; default 10, above the 6.4 the velocity experiments ask), or None for no bound.
     """
 
+    @announcing("the first velocity controller")
     def __init__(self, robot, tasks: Sequence[KinematicTask], avoidance=None, dt: float = 1e-3, mode: str | None = None,
                  damping: float = 1e-6, limits: VelocityLimits | None = None, slack_weight: float = 1e4,
                  solver: str | Solver = "proxqp", rescue: str | Solver | None = "daqp", max_iter: int = 20,
@@ -200,6 +202,8 @@ class KinematicController:
                 if solver == "proxqp" else make_solver(solver)
             self.chain = RescueChain(first, None if rescue is None else make_solver(rescue), ticks=0,
                                      rescued="{first}, {rescue}: {status}")
+            #: the guesses, the chain and the polish of every solve (:mod:`wbc.qp.path`, as the torque QP's)
+            self.path = SolvePath(self.chain, active_set, 10 * eps_abs)
             # the guesses carry the active set over by key: the damper's rows by pair, the others by row
             R = self._damper.rows
             if rows == R:
@@ -207,7 +211,8 @@ class KinematicController:
             else:
                 self._keys = np.concatenate([np.full(R, -1), P + np.arange(rows - R)]).astype(np.int64)
                 self._pair_keys = self._keys[:R]
-            self._guess = ActiveSetGuess(n, rows, P + rows - R) if active_set else None
+            self._key_count = P + rows - R
+            self.path.guess("kinematic", n, rows, self._key_count)  # compiled (or loaded) now, not in a tick
             self._start = np.zeros(n)  # (v_ls, 0): the guess from what the least squares violate
 
     @property
@@ -308,24 +313,17 @@ class KinematicController:
         for c in self._bounded:
             c.bounds(st, self._lb, self._ub)
         lb, ub = self._lb[:nv], self._ub[:nv]
-        guess = self._guess
         d.slacks = self._no_slack
         # nothing binds: the least-squares velocity is the optimum
         if feasible(v_ls, v_ls, self._C, self._l, self._u, lb, ub):
             d.status, d.iterations = "unconstrained", 0
-            if guess is not None:
-                guess.forget()
+            self.path.forget()
             return v_ls.copy()
-        args = (self._Hx, self._gx, self._C, self._l, self._u, self._lb, self._ub)
         if self._pair_keys is not None:
             self._pair_keys[:] = self._damper.keys
-        if guess is not None:
-            self._start[:nv] = v_ls
-            which = guess.solve(*args, self._keys, self._start)
-            if which is not None:
-                d.status, d.iterations, d.slacks = f"active set ({which})", 0, self._layout.slacks(guess.x)
-                return np.clip(guess.x[:nv], lb, ub)
-        r = self.chain.solve("kinematic", *args)
+        self._start[:nv] = v_ls
+        r = self.path.solve("kinematic", self._Hx, self._gx, self._C, self._l, self._u, self._lb, self._ub,
+                            self._keys, self._start)
         d.status, d.iterations = r.status, r.iterations
         x = r.x
         if x is None and r.iterate is not None:
@@ -334,11 +332,8 @@ class KinematicController:
         if x is None:
             self._fall_back(f"QP not solved ({d.status}): the least-squares velocity, clipped to the limits")
             return np.clip(v_ls, lb, ub)
-        if guess is not None and guess.polish(x, *args, self._keys, 10 * self._eps_abs):
-            x = guess.x  # the solver's active set, solved exactly
         d.slacks = self._layout.slacks(x)
         return np.clip(x[:nv], lb, ub)
-
 
     def step(self, q: np.ndarray) -> np.ndarray:
         """The next configuration: q integrated with :meth:`compute`'s v over dt (pinocchio's integrate)."""

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import nonnegative, positive, string
+from wbc.checks import nonnegative, pose_into, positive, string
 from wbc.frame_error import orientation_error
 from wbc.model.robot import check_robot
 
@@ -23,19 +23,6 @@ def _gain(value) -> float:
     if g > 1.0:
         raise ValueError(f"gain must be in (0, 1] (the fraction of the error closed per tick), got {value!r}")
     return g
-
-
-def _se3(name: str, value) -> pin.SE3:
-    """value as a copy, if it is a pinocchio.SE3 with a finite translation and a rotation matrix
-    (orthonormal within 1e-6, det +1)."""
-    if not isinstance(value, pin.SE3):
-        raise ValueError(f"{name} must be a pinocchio.SE3, got {value!r}")
-    R, p = value.rotation, value.translation
-    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(R))):
-        raise ValueError(f"{name} must have a finite translation (m) and rotation, got {value!r}")
-    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0.0:
-        raise ValueError(f"{name}.rotation must be a rotation matrix (R^T R = I within 1e-6, det R = +1), got {R!r}")
-    return value.copy()
 
 
 def _skew(x: np.ndarray) -> np.ndarray:
@@ -130,12 +117,17 @@ class FrameTask(KinematicTask):
                                  3)
         self.gain = gain
         self._A, self._e = np.zeros((6, robot.nv)), np.zeros(6)
+        self._R_t, self._p_t = np.eye(3), np.zeros(3)
         self.set_target(target)
 
     def set_target(self, target: pin.SE3) -> None:
-        """The frame's new target pose (pinocchio.SE3, world)."""
-        self.target = _se3("target", target)
-        self._R_t, self._p_t = self.target.rotation.copy(), self.target.translation.copy()
+        """The frame's new target pose (pinocchio.SE3, world; about 1.4 us)."""
+        pose_into("target", target, self._R_t, self._p_t)
+
+    @property
+    def target(self) -> pin.SE3:
+        """The target pose (a new pinocchio.SE3, world); :meth:`set_target` changes it."""
+        return pin.SE3(self._R_t, self._p_t)
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(A (6, nv), e (6,)) at this state (class docstring); the arrays are reused."""
@@ -175,15 +167,21 @@ class RelativeFrameTask(KinematicTask):
             data = robot.model.createData()
             pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
             target = data.oMf[robot.frame_id(root)].actInv(data.oMf[robot.frame_id(frame)])
-        self.target = _se3("target", target)
         self.weights = np.repeat([_cost("position_cost", position_cost), _cost("orientation_cost", orientation_cost)],
                                  3)
         self.gain = gain
         self._A, self._e = np.zeros((6, robot.nv)), np.zeros(6)
+        self._R_t, self._p_t = np.eye(3), np.zeros(3)
+        self.set_target(target)
 
     def set_target(self, target: pin.SE3) -> None:
-        """The frame's new target pose in the root's frame (pinocchio.SE3)."""
-        self.target = _se3("target", target)
+        """The frame's new target pose in the root's frame (pinocchio.SE3; about 1.4 us)."""
+        pose_into("target", target, self._R_t, self._p_t)
+
+    @property
+    def target(self) -> pin.SE3:
+        """The target pose in the root's frame (a new pinocchio.SE3); :meth:`set_target` changes it."""
+        return pin.SE3(self._R_t, self._p_t)
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(A (6, nv), e (6,)) at this state (class docstring); the arrays are reused."""
@@ -191,8 +189,8 @@ class RelativeFrameTask(KinematicTask):
         x = f.p - r.p
         Rt = r.R.T
         R_rel = Rt @ f.R
-        E = self.target.rotation @ R_rel.T
-        self._e[:3] = self.target.translation - Rt @ x
+        E = self._R_t @ R_rel.T
+        self._e[:3] = self._p_t - Rt @ x
         self._e[3:], Jl = orientation_error(E)
         self._A[:3] = Rt @ (f.J[:3] - r.J[:3] + _skew(x) @ r.J[3:])
         self._A[3:] = Jl @ Rt @ (f.J[3:] - r.J[3:])

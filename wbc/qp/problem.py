@@ -37,12 +37,13 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from wbc.checks import integer, positive, scalar
+from wbc.checks import flag, integer, positive, scalar
 from wbc.collision.config import PairConfig
 from wbc.linalg import cholesky_solve
 from wbc.model.robot import Robot
 from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, TorqueBounds, layout, user_constraints
 from wbc.qp.feasibility import feasible
+from wbc.qp.path import SolvePath
 from wbc.qp.solvers import RescueChain, Solver, available_solvers, make_solver
 from wbc.qp.solvers.rescue import attempt
 from wbc.state import State
@@ -67,12 +68,16 @@ class QPSettings:
     closest pairs within their d_start (for skeletons with many pairs, e.g. with external capsules:
     the QP's size then follows the active pairs, not all pairs); budget
     (s): the wall time one tick's QP may take
-    before the diagnostics flag it.
+    before the diagnostics flag it; active_set: try the active-set guesses of :mod:`wbc.qp.path`
+    (the two previous solves' active sets, the rows tau0 violates; exact, KKT-checked) before the
+    solver, and solve the solver's answer again exactly on its active set (True), or ask the solver
+    on every constrained tick (False).
 
     Every field is validated when set (at construction or later), with a ValueError naming
     ``QPSettings.<field>``: k1, k2, band, slack_weight, kq1, kq2, T_v, q_band, a_relax_q and budget
     are finite numbers > 0; margin, a_relax and relaxed_above finite numbers >= 0; joint_rows and
-    pair_rows None or an integer >= 0. A controller reads its settings when it is built.
+    pair_rows None or an integer >= 0; active_set a bool. A controller reads its settings when it
+    is built.
     """
 
     k1: float = 12.0
@@ -90,6 +95,7 @@ class QPSettings:
     q_band: float = 0.3
     a_relax_q: float = 1000.0
     budget: float = 1e-3
+    active_set: bool = True
 
     def __setattr__(self, name: str, value) -> None:
         """Every field is checked when set, at construction and after it: a ValueError names
@@ -109,7 +115,7 @@ def _joint_rows(name: str, value) -> int | None:
 _SETTINGS_RULES = {"k1": positive, "k2": positive, "margin": scalar, "band": positive, "a_relax": scalar,
                    "slack_weight": positive, "relaxed_above": scalar, "joint_rows": _joint_rows,
                    "pair_rows": _joint_rows, "kq1": positive, "kq2": positive, "T_v": positive, "q_band": positive,
-                   "a_relax_q": positive, "budget": positive}
+                   "a_relax_q": positive, "budget": positive, "active_set": flag}
 
 
 @dataclass
@@ -193,8 +199,9 @@ def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut):  # pragma: no cover 
 _NONE = np.zeros(0, dtype=np.int64)
 _NONE.flags.writeable = False
 
-#: tolerance (m/s^2) within which level 2 keeps level 1's primary-task acceleration
-PRIORITY_TOL = 1e-4
+#: the weight of |tau - tau0_k|^2_{M^-1} beside a priority level's task term |J M^-1 (tau - tau0_k)|^2_Lambda
+#: (it keeps the level's Hessian positive definite and picks among the level's optima)
+LEVEL_REGULARISER = 0.1
 
 
 class TorqueQP:
@@ -209,18 +216,24 @@ class TorqueQP:
         constraints: further :class:`wbc.qp.constraints.Constraint` objects, after the library's.
         rescue: the solver (or its name) that gets a problem ``solver`` does not solve, or None
             (:class:`wbc.qp.solvers.RescueChain`, with ``RESCUE_TICKS``).
+
+    Every solve goes through :class:`wbc.qp.path.SolvePath` (``self.path``): the active-set guesses
+    (``QPSettings.active_set``), then the solver and the rescue; ``self.path.answered`` counts who
+    answered.
     """
 
     def __init__(self, robot: Robot, pairs: PairConfig, solver: str | Solver = "proxqp",
                  settings: QPSettings | None = None, constraints: Sequence[Constraint] = (),
                  rescue: str | Solver | None = "daqp"):
-        #: the solver and its rescue, with their rescue counters
-        self.chain = RescueChain(make_solver(solver), None if rescue is None else make_solver(rescue))
         self.robot = robot
         if settings is not None and not isinstance(settings, QPSettings):
             raise ValueError(f"settings (the controller's qp_settings) must be a wbc.qp.QPSettings or None, "
                              f"got {settings!r}")
         s = self.settings = settings or QPSettings()
+        #: the solver and its rescue, with their rescue counters
+        self.chain = RescueChain(make_solver(solver), None if rescue is None else make_solver(rescue))
+        #: the guesses, the chain and the polish of every solve, with the count of who answered
+        self.path = SolvePath(self.chain, s.active_set)
         self.pairs = PairBarriers(robot, pairs, s.k1, s.k2, s.margin, s.band, s.a_relax, s.pair_rows)
         self.pair_config = pairs  #: the pairs' d_start and Jacobian cut-off
         self.joints = JointLimits(robot, s.joint_rows, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q)
@@ -248,6 +261,15 @@ class TorqueQP:
                                                                                       strict=True)
                         for sl in (self.row_slices[c.name],)]
         self._x0 = np.zeros(n)
+        self._start = np.zeros(n)  # (tau0, 0): the point whose violated rows and bounds are a guess
+        # what each row stands for, so that an active set carries over by it: the pair rows by pair,
+        # the joint rows by joint and side, the user's rows by row
+        P_all, jr = len(robot.skeleton.pairs), self.row_slices[JointLimits.name]
+        self._keys = np.full(n_in, -1, dtype=np.int64)
+        self._keys[jr.stop:] = P_all + 2 * nv + np.arange(n_in - jr.stop)
+        self._key_count = P_all + 2 * nv + n_in - jr.stop
+        self._joint_keys = self._keys[jr]
+        self._stages: dict[tuple[int, int], tuple] = {}  # the buffers of each priority level's QP
         self._warm = False
         self.x = None  #: the last solution (tau, slacks), or the torque used on a fallback
 
@@ -270,8 +292,9 @@ class TorqueQP:
         self.chain.rescue = None if value is None else make_solver(value)
 
     def reset(self) -> None:
-        """Start a new run: the rescue counters cleared (every problem to the solver first)."""
-        self.chain.reset()
+        """Start a new run: the rescue counters cleared (every problem to the solver first) and no
+        active set carried over."""
+        self.path.reset()
 
     def warm(self, state: State) -> None:
         """Compile (or load) every kernel a QP tick may need, on this state, so that no tick of
@@ -287,6 +310,7 @@ class TorqueQP:
         for solver in (self.chain.solver, self.chain.rescue):
             if solver is not None:
                 attempt(solver, "single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub)
+        self.path.guess("single", *self.C.shape[::-1], self._key_count)
         self._warm = True
 
     def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> bool:
@@ -308,7 +332,8 @@ class TorqueQP:
         to_torque(self.G, self.lq, self.uq, state.Minv, self._h_eff, tau0, self.H, self.g, self.C, self.l, self.u)
 
     def solve(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None,
-              primary: np.ndarray | None = None, fallback: np.ndarray | None = None) -> tuple[np.ndarray, QPInfo]:
+              levels: Sequence[tuple[np.ndarray, np.ndarray]] = (),
+              fallback: np.ndarray | None = None) -> tuple[np.ndarray, QPInfo]:
         """The QP torque (nv,) and what happened. When the solver (and the rescue) stop at the
         work cap with a finite iterate (ProxQP's ``MAX_ITER_REACHED``) that meets every row and
         bound to ``QPSettings.relaxed_above``, that iterate is used, clipped to the torque bounds;
@@ -316,26 +341,38 @@ class TorqueQP:
         safety first) or else tau0, clipped to the torque bounds. Either way the reason
         is in info.fallback. Never raises for numerical reasons.
 
-        primary: (m, nv) Jacobian of a primary task (the master TCPs). The QP is then solved in two
-        levels with strict priority: level 1 keeps the primary task's acceleration J M^-1 tau
-        nearest to what tau0 commands, subject to every row; level 2 minimises the usual cost with
-        level 1's primary acceleration as an equality constraint.
+        levels: strict priority levels above the QP's own cost, highest first, each (J (m_k, nv),
+        tau0_k (nv,)): a task Jacobian and the torque the levels down to it command (summed with
+        their null-space projections, :func:`wbc.control.priority.prioritised_torque`). Level k's
+        QP minimises |J_k M^-1 (tau - tau0_k)|^2_Lambda_k + LEVEL_REGULARISER |tau - tau0_k|^2_M^-1
+        (Lambda_k = (J_k M^-1 J_k^T)^-1, the task's inertia) subject to every row and to the task
+        accelerations J_j M^-1 tau of the levels above at their optimal values (equality rows);
+        then the usual cost subject to all of them. A level depends on no level below it. If
+        level 1 fails the single-level QP answers; if a later one fails, the torque of the level
+        above it is used (named in the status).
         """
         start = time.perf_counter()
         nv = self.nv
         unconstrained = self.assemble(state, tau0, tau_ext)
         limits = self.joints.chosen.copy()
         if unconstrained:
+            self.path.forget()
             self.x = self._x0.copy()
             self.x[:nv] = tau0
             return tau0.copy(), QPInfo(status="unconstrained", iterations=0, slacks=self._no_slack, relaxed=False,
                                        binding=_NONE, limit_joints=limits, time=time.perf_counter() - start)
         self.to_torque(state, tau0)
-        if primary is None:
-            res = self.chain.solve("single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub)
-            x, status, iters, iterate = res.x, res.status, res.iterations, res.iterate
+        self._start[:nv] = tau0
+        keys = self._keys
+        keys[:self.P] = self.pairs.chosen
+        self._joint_keys[0::2] = self.pairs.d_start.shape[0] + 2 * self.joints.chosen
+        self._joint_keys[1::2] = self._joint_keys[0::2] + 1
+        if len(levels):
+            x, status, iters, iterate = self._solve_levels(state.Minv, levels, tau0)
         else:
-            x, status, iters, iterate = self._solve_levels(state.Minv, primary, tau0)
+            res = self.path.solve("single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub, keys,
+                                  self._start)
+            x, status, iters, iterate = res.x, res.status, res.iterations, res.iterate
         elapsed = time.perf_counter() - start
         over = elapsed > self.settings.budget
         lo, hi = self.lb[:nv], self.ub[:nv]
@@ -368,38 +405,56 @@ class TorqueQP:
         box = max(np.max(self.lb - x, initial=0.0), np.max(x - self.ub, initial=0.0))
         return float(max(lo, hi, box))
 
-    def _solve_levels(self, Minv: np.ndarray, primary: np.ndarray, tau0: np.ndarray):
-        """Level 1: min |J M^-1 (tau - tau0)|^2_Lambda + delta |tau - tau0|^2_M^-1 s.t. the rows,
-        Lambda = (J M^-1 J^T)^-1 the task's inertia and delta = 0.1 a regulariser that keeps the
-        Hessian well conditioned (it only picks among level-1 optima when a row conflicts with the
-        task); level 2: the usual cost s.t. the rows and J M^-1 tau within PRIORITY_TOL (m/s^2) of
-        level 1's. If level 1 fails the single-level QP answers; if level 2 fails, or level 1 used
-        half the iteration cap of the solver and the rescue together (a count, so that a run does
-        not depend on the machine's load), level 1's torque is used; all are reported in the status. Returns
-        (x or None, status, iterations, the last iterate of a capped solve or None)."""
-        nv = self.nv
-        JM = primary @ Minv
-        Lam = np.linalg.inv(JM @ primary.T + 1e-9 * np.eye(JM.shape[0]))
-        H1 = np.zeros_like(self.H)
-        H1[:nv, :nv] = JM.T @ Lam @ JM + 1e-1 * Minv
-        H1[nv:, nv:] = self.H[nv:, nv:]
-        g1 = np.zeros_like(self.g)
-        g1[:nv] = -H1[:nv, :nv] @ tau0
-        lb, ub, solve = self.lb, self.ub, self.chain.solve
-        r1 = solve("level1", H1, g1, self.C, self.l, self.u, lb, ub)
-        if r1.x is None:
-            r = solve("single", self.H, self.g, self.C, self.l, self.u, lb, ub)
-            return (r.x, f"level 1 {r1.status}: single-level QP {r.status}", r1.iterations + r.iterations,
-                    r.iterate if r.iterate is not None else r1.iterate)
-        if r1.iterations > 0.5 * self.chain.max_iterations > 0:
-            return r1.x, f"{r1.status}: level 2 skipped (iteration budget)", r1.iterations, None
-        a1 = JM @ r1.x[:nv]
-        C2 = np.zeros((self.C.shape[0] + JM.shape[0], self.C.shape[1]))
-        C2[: self.C.shape[0]] = self.C
-        C2[self.C.shape[0]:, :nv] = JM
-        l2 = np.concatenate([self.l, a1 - PRIORITY_TOL])
-        u2 = np.concatenate([self.u, a1 + PRIORITY_TOL])
-        r2 = solve("level2", self.H, self.g, C2, l2, u2, lb, ub)
-        if r2.x is None:
-            return r1.x, f"level 2 {r2.status}: level 1 torque used", r1.iterations + r2.iterations, None
-        return r2.x, r2.status, r1.iterations + r2.iterations, None
+    def _stage(self, k: int, rows: int) -> tuple:
+        """The buffers of level k's QP (k = len(levels): the last one, the usual cost) with ``rows``
+        equality rows of the levels above: H, g, C, l, u and the row keys, built once per shape."""
+        buf = self._stages.get((k, rows))
+        if buf is None:
+            n, m = self.H.shape[0], self.C.shape[0]
+            H = self.H.copy()
+            keys = np.concatenate([self._keys, self._key_count + np.arange(rows)])
+            buf = self._stages[(k, rows)] = (H, np.zeros(n), np.zeros((m + rows, n)), np.zeros(m + rows),
+                                             np.zeros(m + rows), keys)
+        return buf
+
+    def _solve_levels(self, Minv: np.ndarray, levels: Sequence[tuple[np.ndarray, np.ndarray]], tau0: np.ndarray):
+        """The levels' QPs in order, then the usual cost (see :meth:`solve`). Returns (x or None,
+        status, iterations, the last iterate of a capped solve or None)."""
+        nv, m = self.nv, self.C.shape[0]
+        done = 0  # equality rows of the levels solved so far
+        x_above, iters, JMs = None, 0, []
+        for k in range(len(levels) + 1):
+            H, g, C, l, u, keys = self._stage(k, done)
+            C[:m], l[:m], u[:m] = self.C, self.l, self.u
+            keys[:m] = self._keys
+            r = m
+            for JM in JMs:
+                C[r:r + JM.shape[0], :nv] = JM
+                l[r:r + JM.shape[0]] = u[r:r + JM.shape[0]] = JM @ x_above[:nv]
+                r += JM.shape[0]
+            if k < len(levels):
+                J, tau_k = levels[k]
+                JM = J @ Minv
+                Lam = np.linalg.inv(JM @ J.T + 1e-9 * np.eye(J.shape[0]))
+                H[:nv, :nv] = JM.T @ Lam @ JM + LEVEL_REGULARISER * Minv
+                g[:nv] = -H[:nv, :nv] @ tau_k
+                self._start[:nv] = tau_k
+            else:
+                H[:], g[:] = self.H, self.g
+                self._start[:nv] = tau0
+            res = self.path.solve(f"level {k + 1}" if k < len(levels) else f"levels {k}", H, g, C, l, u, self.lb,
+                                  self.ub, keys, self._start)
+            iters += res.iterations
+            if res.x is None:
+                if k == 0:
+                    self._start[:nv] = tau0
+                    r1 = self.path.solve("single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub,
+                                         self._keys, self._start)
+                    return (r1.x, f"level 1 {res.status}: single-level QP {r1.status}", iters + r1.iterations,
+                            r1.iterate if r1.iterate is not None else res.iterate)
+                return x_above, f"level {k + 1} {res.status}: level {k}'s torque used", iters, None
+            x_above = res.x
+            if k < len(levels):
+                JMs.append(JM)
+                done += JM.shape[0]
+        return x_above, res.status, iters, None

@@ -372,7 +372,8 @@ def push_stack(robot: Robot, mode: str = "sum", pushed: str | None = None) -> Co
 
 
 def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: float | None = None,
-             progress: bool | None = None, faults: Faults | None = None, engine: str = "own") -> Log:
+             progress: bool | None = None, faults: Faults | None = None, engine: str = "own",
+             controller: Controller | None = None) -> Log:
     """Experiment 1 for any robot with arms: from 0.5 s a virtual hand drags one TCP (arm "right",
     else the first arm) through the other arm's nearest capsule (:func:`arm_drag`: DRAG_PAST beyond
     the point of its axis nearest the TCP at neutral), so that the pushed arm's segments come inside
@@ -382,10 +383,15 @@ def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: 
     within half of every pushed-arm joint's torque limit in any direction, at most 50 N (the linear
     repulsion's 60 N at contact exceeds it). One-armed robots get the torso push only. duration must
     leave both pushes a time: > 0.7 / 0.55 s (1.273 s) with two arms, > 0.5 / 0.45 s with one.
-    engine: the plant, "own" or "mujoco" (:class:`wbc.Simulator`)."""
+    engine: the plant, "own" or "mujoco" (:class:`wbc.Simulator`). controller: the
+    :class:`wbc.Controller` to run instead of :func:`push_stack`'s (built for ``robot``, e.g. with
+    priority levels; its own mode applies and ``mode`` is ignored)."""
     check_robot(robot)
     choice("mode", mode, MODES)
     duration = positive("duration", duration)
+    if controller is not None and not (isinstance(controller, Controller) and controller.robot is robot):
+        raise ValueError(f"controller must be None or a wbc.Controller built for robot {robot.name!r}, "
+                         f"got {controller!r}")
     faults = _faults(faults)
     progress = flag("progress", progress, none=True)
     if not robot.arms:
@@ -402,7 +408,7 @@ def arm_push(robot: Robot, mode: str = "sum", duration: float = 7.0, max_force: 
     pin.framesForwardKinematics(robot.model, data, robot.full(q0))
     tcp = data.oMf[robot.frame_id(robot.arms[pushed].tcp)].translation.copy()
     max_force = resistible_force(robot, pushed, q0) if max_force is None else positive("max_force", max_force)
-    ctrl = push_stack(robot, mode, pushed)
+    ctrl = push_stack(robot, mode, pushed) if controller is None else controller
     pushes = []
     frame = robot.arms[pushed].tcp
     if two:

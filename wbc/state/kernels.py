@@ -105,6 +105,16 @@ def frame_kinematics(X, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out, p_o
 
 
 @numba.njit(cache=True, error_model="numpy")
+def frame_kinematics_call(X, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out, p_out,
+                          J_out):  # pragma: no cover - compiled
+    """:func:`frame_kinematics` callable from Python (that kernel has no CPython wrapper: the tick
+    calls it from compiled code), for a frame asked for outside the tracked ones; cached, as every
+    kernel (a twin compiled with ``numba.njit(kernel.py_func)`` was compiled again, 1.1 s, in every
+    process)."""
+    frame_kinematics(X, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out, p_out, J_out)
+
+
+@numba.njit(cache=True, error_model="numpy")
 def tick(X, J, Mm, gm, v, S_k, S_j, S_v, ML, gLd, support, seg_joint, pair_index, local_ends, r_sum, sup_ptr,
          sup_kc, sup_v, sup_columns, cutoff, ends,
          points, scalars, jacobians, grad, filled, f_joint, frame_R, frame_p, fJ):  # pragma: no cover - compiled

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 import pinocchio as pin
 
@@ -27,9 +26,6 @@ from wbc.model.views import copy_motions, copy_placements, motions, placements
 from wbc.state import kernels
 
 _crba, _gravity, _WORLD = pin.crba, pin.computeGeneralizedGravity, pin.Convention.WORLD
-# the kernel is compiled for the tick (no CPython wrapper); a frame asked for outside the tracked
-# ones runs the same code through this twin, compiled on first use
-_frame_kinematics = numba.njit(kernels.frame_kinematics.py_func)
 
 
 @dataclass
@@ -274,7 +270,7 @@ class State:
         if entry[0] is not None and entry[0] != self._tick:
             fs, f = entry[1], self.model.frames[self._frame_index(frame)]
             j = f.parentJoint
-            _frame_kinematics(self._X, self.J_model, self.robot.support[j], j,
+            kernels.frame_kinematics_call(self._X, self.J_model, self.robot.support[j], j,
                                      np.ascontiguousarray(f.placement.rotation), f.placement.translation.copy(),
                                      *self._S, fs.R, fs.p, fs.J)
             entry[0] = self._tick

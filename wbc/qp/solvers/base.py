@@ -12,12 +12,14 @@ import numpy as np
 class SolverResult:
     """x (n,) or None when the solver did not solve the problem; status: the solver's word;
     iterations: how many it took (0 where the solver does not say); iterate: when the solver
-    stopped at its work cap, its last iterate (finite) if it gives one, else None."""
+    stopped at its work cap, its last iterate (finite) if it gives one, else None; by: the name of
+    the solver that answered ("" when none did, or when a solver reports on itself)."""
 
     x: np.ndarray | None
     status: str
     iterations: int
     iterate: np.ndarray | None = None
+    by: str = ""
 
 
 class Solver:

@@ -1,5 +1,10 @@
 """ProxQP (proxsuite's dense solver), the default: built once per problem, warm-started.
 
+The dense backend that factors the primal-dual KKT system (``DenseBackend.PrimalDualLDLT``) is
+used: on the torque QPs recorded along the shipped robots' pushes and Justin's experiments it needs
+at most 10 outer iterations from the previous tick's primal and dual solution to eps_abs = 1e-6
+(the backend that factors H + C^T C took up to 374 on iCub's push), and each of them is cheaper.
+
 ProxQP's ``max_iter`` bounds its outer (augmented Lagrangian) iterations; each of them may run up
 to ``max_iter_in`` inner iterations, so ``max_iter`` alone does not bound the work (measured: 1.1 s
 and 300,200 iterations in one solve with max_iter = 200 when torque limits bind). Both are set
@@ -22,13 +27,15 @@ class ProxQP(Solver):
     """proxsuite.proxqp.dense, warm-started with the previous result of the same problem.
 
     Args:
-        eps_abs: absolute tolerance.
-        max_iter: outer iterations; max_iter_in: inner iterations per outer one.
+        eps_abs: absolute tolerance of the primal and dual residuals (the units of the rows and
+            of the cost's gradient), > 0.
+        max_iter: outer iterations; max_iter_in: inner iterations per outer one (defaults: at
+            most 15 x 4 = 60 inner iterations, against at most 10 outer ones measured warm).
     """
 
     name = "proxqp"
 
-    def __init__(self, eps_abs: float = 1e-7, max_iter: int = 2, max_iter_in: int = 3):
+    def __init__(self, eps_abs: float = 1e-6, max_iter: int = 15, max_iter_in: int = 3):
         self.max_iter, self.max_iter_in = integer("max_iter", max_iter, 1), integer("max_iter_in", max_iter_in, 1)
         self.eps_abs = positive("eps_abs", eps_abs)
         # each outer iteration runs up to max_iter_in inner ones and one more (measured: 1050
@@ -37,7 +44,8 @@ class ProxQP(Solver):
         self._qps: dict[str, proxsuite.proxqp.dense.QP] = {}
 
     def _build(self, n: int, n_in: int) -> proxsuite.proxqp.dense.QP:
-        qp = proxsuite.proxqp.dense.QP(n, 0, n_in, True)
+        dense = proxsuite.proxqp.dense
+        qp = dense.QP(n, 0, n_in, True, dense.HessianType.Dense, dense.DenseBackend.PrimalDualLDLT)
         s = qp.settings
         s.eps_abs, s.eps_rel = self.eps_abs, 0.0
         s.max_iter, s.max_iter_in = self.max_iter, self.max_iter_in

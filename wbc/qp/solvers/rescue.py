@@ -2,10 +2,12 @@
 and on a problem it does not solve (stopped at its iteration cap, reported the always feasible
 problem infeasible, raised, or returned a non-finite x) the rescue solver on the same problem.
 
-ProxQP's augmented Lagrangian needs thousands of iterations on problems whose rows need a large
-slack (measured: 10,000 from a cold start where DAQP's active set takes 4), so ProxQP's cap is
-small and DAQP finishes those. A hard stretch rarely lasts one tick: after a rescue, the next
-``ticks`` problems of the same key go to the rescue solver first (docs/theory.md, "The rescue").
+Warm-started ProxQP (:class:`~wbc.qp.solvers.ProxQP`) converged on all but 1 of 3,023 recorded
+torque QPs of Justin's experiments (a false report of infeasibility, which DAQP then solved), so
+by default every problem goes to the solver first (``RESCUE_TICKS = 0``). For a solver that fails
+on stretches of similar problems, ``ticks`` > 0 sends the next ``ticks`` problems of the same key
+to the rescue solver first after a rescue (docs/theory.md, "The rescue"): a hard stretch then costs
+one failed attempt, not one per tick.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from wbc.qp.solvers.base import Solver, SolverResult
 __all__ = ["RESCUE_TICKS", "RescueChain"]
 
 #: after a rescue, how many problems of the same key go to the rescue solver first (the torque QP's)
-RESCUE_TICKS = 100
+RESCUE_TICKS = 0
 
 
 def attempt(solver: Solver, key: str, H, g, C, l, u, lb, ub) -> SolverResult:
@@ -73,9 +75,11 @@ class RescueChain:
             self.left[key] -= 1
             res = attempt(rescue, key, H, g, C, l, u, lb, ub)
             if res.x is not None:
-                return SolverResult(res.x, f"{rescue.name} solved (after a rescue)", res.iterations)
+                return SolverResult(res.x, f"{rescue.name} solved (after a rescue)", res.iterations, by=rescue.name)
         res = attempt(self.solver, key, H, g, C, l, u, lb, ub)
-        if res.x is not None or rescue is None:
+        if res.x is not None:
+            return SolverResult(res.x, res.status, res.iterations, by=self.solver.name)
+        if rescue is None:
             return res
         again = attempt(rescue, key, H, g, C, l, u, lb, ub)
         iterations = res.iterations + again.iterations
@@ -84,4 +88,4 @@ class RescueChain:
         if self.ticks:
             self.left[key] = self.ticks
         return SolverResult(again.x, self.rescued.format(first=res.status, rescue=rescue.name, status=again.status),
-                            iterations)
+                            iterations, by=rescue.name)

@@ -1,5 +1,5 @@
-"""A QP's answer from a guessed active set, verified by its KKT conditions (used by the velocity
-mode's QP, :mod:`wbc.kinematic.controller`).
+"""A QP's answer from a guessed active set, verified by its KKT conditions (the first step of
+both QPs' solve, :mod:`wbc.qp.path`).
 
 Along a trajectory the rows (velocity dampers, barriers, joint rows) and bounds that bind change
 little from one tick to the next. Given a guess (which rows sit at their bound l or u, which
@@ -235,6 +235,7 @@ class ActiveSetGuess:
 
     def __init__(self, n: int, m: int, keys: int, tol: float = 1e-9, steps: int = 16):
         self.tol, self.steps = float(tol), int(steps)
+        self.n_keys = int(keys)  #: how many distinct row keys the guess carries over
         self.row_act = np.zeros(m, dtype=np.int64)
         self.box_act = np.zeros(n, dtype=np.int64)
         self._rows, self._box = np.zeros(m, dtype=np.int64), np.zeros(n, dtype=np.int64)
