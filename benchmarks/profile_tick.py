@@ -60,7 +60,7 @@ def run(states=None, mode: str = "sum") -> dict:
             rec("QP: nonlinear effects (pinocchio)", b - a)
             rec("QP: rows and the check of tau0", c - b)
             if not feasible:
-                tau, info = qp.solve(st, tau, None, None, tau_sat)
+                tau, info = qp.solve(st, tau, None, (), tau_sat)
                 rec("QP: form and solve (solved ticks only, share of all)", (clock() - c) * 1.0)
             else:
                 rec("QP: form and solve (solved ticks only, share of all)", 0.0)

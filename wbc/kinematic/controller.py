@@ -323,7 +323,7 @@ class KinematicController:
             self._pair_keys[:] = self._damper.keys
         self._start[:nv] = v_ls
         r = self.path.solve("kinematic", self._Hx, self._gx, self._C, self._l, self._u, self._lb, self._ub,
-                            self._keys, self._start)
+                            self._keys, self._key_count, self._start)
         d.status, d.iterations = r.status, r.iterations
         x = r.x
         if x is None and r.iterate is not None:

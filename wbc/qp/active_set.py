@@ -254,6 +254,8 @@ class ActiveSetGuess:
         active_of(x, C, l, u, lb, ub, 1e-9, rows, box)
         violated_by(x, C, l, u, lb, ub, rows, box)
         carry(rows, np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), box, box)
+        keep(np.zeros(1, dtype=np.int64), rows, box, rows.copy(), box.copy(), np.zeros(1, dtype=np.int64),
+             np.zeros(1, dtype=np.int64), box.copy())
 
     def solve(self, H, g, C, l, u, lb, ub, keys, start: np.ndarray) -> str | None:
         """self.x = the QP's optimum if the previous tick's active set, the one of the tick before
@@ -292,16 +294,26 @@ class ActiveSetGuess:
         return False
 
     def _keep(self, keys) -> None:
-        self._key_act2[:], self._box_act2[:] = self._key_act, self.box_act
-        self.row_act[:], self.box_act[:] = self._rows, self._box
-        self._key_act[:] = FREE
-        used = keys >= 0
-        self._key_act[keys[used]] = self.row_act[used]
+        keep(keys, self._rows, self._box, self.row_act, self.box_act, self._key_act, self._key_act2, self._box_act2)
         self.known = min(self.known + 1, 2)
 
     def forget(self) -> None:
         """No active set to carry over (the last tick had none)."""
         self.known = 0
+
+
+@numba.njit(cache=True, error_model="numpy")
+def keep(keys, rows, box, row_act, box_act, key_act, key_act2, box_act2):  # pragma: no cover - compiled
+    """The accepted guess (rows, box) becomes the last active set (row_act, box_act, and by key
+    key_act); the one before moves to key_act2, box_act2."""
+    key_act2[:] = key_act
+    box_act2[:] = box_act
+    row_act[:] = rows
+    box_act[:] = box
+    key_act[:] = FREE
+    for r in range(keys.shape[0]):
+        if keys[r] >= 0:
+            key_act[keys[r]] = rows[r]
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -53,13 +53,14 @@ class SolvePath:
             g = self._guesses[key] = ActiveSetGuess(n, m, keys)
         return g
 
-    def solve(self, key: str, H, g, C, l, u, lb, ub, keys: np.ndarray, start: np.ndarray) -> SolverResult:
+    def solve(self, key: str, H, g, C, l, u, lb, ub, keys: np.ndarray, key_count: int,
+              start: np.ndarray) -> SolverResult:
         """min 1/2 x^T H x + g^T x s.t. l <= C x <= u, lb <= x <= ub. keys (m,): what each row
-        stands for (-1: an empty row), so that an active set carries over when rows change places;
-        start (n,): the point whose violated rows and bounds are a guess. The result's status is
-        "active set (previous)", "(earlier)" or "(violated)" for a guess, else the chain's."""
-        n, m = H.shape[0], C.shape[0]
-        guess = self.guess(key, n, m, int(keys.max(initial=-1)) + 1)
+        stands for, in range(key_count) (-1: an empty row), so that an active set carries over when
+        rows change places; start (n,): the point whose violated rows and bounds are a guess. The
+        result's status is "active set (previous)", "(earlier)" or "(violated)" for a guess, else
+        the chain's."""
+        guess = self.guess(key, H.shape[0], C.shape[0], key_count)
         if guess is not None:
             which = guess.solve(H, g, C, l, u, lb, ub, keys, start)
             if which is not None:

@@ -196,6 +196,39 @@ def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut):  # pragma: no cover 
         ut[r] = u[r] + shift
 
 
+@numba.njit(cache=True, error_model="numpy")
+def row_keys(keys, pair_chosen, joint_chosen, joint_row0, pairs):  # pragma: no cover - compiled
+    """What each row stands for this tick, for the active-set guesses: pair row r the pair
+    pair_chosen[r] (-1: none), joint rows joint_row0 + 2r, + 1 the keys pairs + 2 joint_chosen[r]
+    (upper) and + 1 (lower); the other rows keep theirs."""
+    for r in range(pair_chosen.shape[0]):
+        keys[r] = pair_chosen[r]
+    for r in range(joint_chosen.shape[0]):
+        keys[joint_row0 + 2 * r] = pairs + 2 * joint_chosen[r]
+        keys[joint_row0 + 2 * r + 1] = pairs + 2 * joint_chosen[r] + 1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def finish(x, C, l, lb, ub, slack_col, chosen, tau, binding):  # pragma: no cover - compiled
+    """tau (nv,) = x's torque clipped to the box lb, ub, and the pairs whose barrier row binds at
+    it (row r of C, l for the pair chosen[r], with the pair slack x[slack_col]: within 1e-6
+    relative of its bound) written into binding; returns how many."""
+    nv = tau.shape[0]
+    for i in range(nv):
+        tau[i] = min(max(x[i], lb[i]), ub[i])
+    n = 0
+    for r in range(chosen.shape[0]):
+        if chosen[r] < 0 or l[r] == -np.inf:
+            continue
+        row = x[slack_col] - l[r]
+        for j in range(nv):
+            row += C[r, j] * tau[j]
+        if row < 1e-6 * (1.0 + abs(l[r])):
+            binding[n] = chosen[r]
+            n += 1
+    return n
+
+
 _NONE = np.zeros(0, dtype=np.int64)
 _NONE.flags.writeable = False
 
@@ -268,7 +301,8 @@ class TorqueQP:
         self._keys = np.full(n_in, -1, dtype=np.int64)
         self._keys[jr.stop:] = P_all + 2 * nv + np.arange(n_in - jr.stop)
         self._key_count = P_all + 2 * nv + n_in - jr.stop
-        self._joint_keys = self._keys[jr]
+        self._joint_row0 = jr.start
+        self._binding = np.zeros(self.P, dtype=np.int64)
         self._stages: dict[tuple[int, int], tuple] = {}  # the buffers of each priority level's QP
         self._warm = False
         self.x = None  #: the last solution (tau, slacks), or the torque used on a fallback
@@ -311,6 +345,9 @@ class TorqueQP:
             if solver is not None:
                 attempt(solver, "single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub)
         self.path.guess("single", *self.C.shape[::-1], self._key_count)
+        row_keys(self._keys, self.pairs.chosen, self.joints.chosen, self._joint_row0, self.pairs.d_start.shape[0])
+        finish(self._x0, self.C, self.l, self.lb[:self.nv], self.ub[:self.nv], self._slack_col, self.pairs.chosen,
+               np.empty(self.nv), self._binding)
         self._warm = True
 
     def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> bool:
@@ -364,14 +401,12 @@ class TorqueQP:
         self.to_torque(state, tau0)
         self._start[:nv] = tau0
         keys = self._keys
-        keys[:self.P] = self.pairs.chosen
-        self._joint_keys[0::2] = self.pairs.d_start.shape[0] + 2 * self.joints.chosen
-        self._joint_keys[1::2] = self._joint_keys[0::2] + 1
-        if len(levels):
+        row_keys(keys, self.pairs.chosen, self.joints.chosen, self._joint_row0, self.pairs.d_start.shape[0])
+        if levels:
             x, status, iters, iterate = self._solve_levels(state.Minv, levels, tau0)
         else:
             res = self.path.solve("single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub, keys,
-                                  self._start)
+                                  self._key_count, self._start)
             x, status, iters, iterate = res.x, res.status, res.iterations, res.iterate
         elapsed = time.perf_counter() - start
         over = elapsed > self.settings.budget
@@ -387,11 +422,9 @@ class TorqueQP:
                                fallback=f"QP not solved ({status}): summation torque used (saturated, safety first)",
                                time=elapsed, over_budget=over)
         self.x = x
-        tau = np.clip(x[:nv], lo, hi)
-        P = self.P
-        rows = self.C[:P, :nv] @ tau + x[self._slack_col] - self.l[:P]
-        chosen = self.pairs.chosen
-        binding = chosen[(chosen >= 0) & (rows < 1e-6 * (1.0 + np.abs(self.l[:P])))]
+        tau = np.empty(nv)
+        n = finish(x, self.C, self.l, lo, hi, self._slack_col, self.pairs.chosen, tau, self._binding)
+        binding = self._binding[:n].copy()
         slacks = self._layout.slacks(x)  # every column after tau is some constraint's slack
         relaxed = bool(max(slacks.values(), default=0.0) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
         return tau, QPInfo(status=status, iterations=iters, slacks=slacks, relaxed=relaxed, binding=binding,
@@ -443,13 +476,13 @@ class TorqueQP:
                 H[:], g[:] = self.H, self.g
                 self._start[:nv] = tau0
             res = self.path.solve(f"level {k + 1}" if k < len(levels) else f"levels {k}", H, g, C, l, u, self.lb,
-                                  self.ub, keys, self._start)
+                                  self.ub, keys, self._key_count + done, self._start)
             iters += res.iterations
             if res.x is None:
                 if k == 0:
                     self._start[:nv] = tau0
                     r1 = self.path.solve("single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub,
-                                         self._keys, self._start)
+                                         self._keys, self._key_count, self._start)
                     return (r1.x, f"level 1 {res.status}: single-level QP {r1.status}", iters + r1.iterations,
                             r1.iterate if r1.iterate is not None else res.iterate)
                 return x_above, f"level {k + 1} {res.status}: level {k}'s torque used", iters, None
