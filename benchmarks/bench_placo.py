@@ -90,9 +90,12 @@ TORQUE_LIMIT_ROWS = 2  #: inequality rows per joint of the torque limits
 
 
 def _capsules(robot: wbc.Robot, placo_robot: placo.RobotWrapper) -> None:
-    """Put the skeleton's capsules and pairs, and nothing else, in placo's collision model."""
+    """Put the skeleton's capsules and pairs, and nothing else, in placo's collision model (the
+    URDF's own collision meshes, if it has some, are removed)."""
     model, cm = placo_robot.model, placo_robot.collision_model
     cm.removeAllCollisionPairs()
+    for name in [g.name for g in cm.geometryObjects]:
+        cm.removeGeometryObject(name)
     if cm.ngeoms:
         raise RuntimeError(f"placo's collision model is not empty ({cm.ngeoms} objects from the URDF)")
     for seg in robot.skeleton.segments:

@@ -28,6 +28,10 @@ LAYERS = [
 ]
 #: imports allowed inside a function: optional dependencies, imported where used, each with its reason
 OPTIONAL = {
+    "scipy": "the convex hulls of the skeleton fit (wbc.model.fit, wbc skeleton): its import takes 0.3-0.4 s that "
+             "import wbc and the controllers do not need",
+    "qpsolvers": "the qpsolvers backends (QPSolversBackend, available_solvers): its import takes 0.3 s, imported "
+                 "on first use so that import wbc and the default solvers do not pay it",
     "mujoco": "the MuJoCo plant's engine, a dev extra (Simulator(engine='mujoco'))",
     "distributed": "Dask's distributed scheduler for campaigns on a cluster, the extra 'campaign' (run_campaign)",
 }

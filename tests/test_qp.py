@@ -305,7 +305,7 @@ def test_qpsolvers_failure_falls_back(justin, closing, monkeypatch):
     q, v, tau_sum, _, _, _ = closing
     ctrl = wbc.Controller(justin, justin_stack(justin).tasks, mode="qp", qp_solver="qpsolvers:daqp")
     ctrl.qp.rescue, ctrl.qp.path.active_set = None, False
-    monkeypatch.setattr(wbc.qp.solvers.qpsolvers_backend.qpsolvers, "solve_qp", lambda *a, **k: None)
+    monkeypatch.setattr(qpsolvers, "solve_qp", lambda *a, **k: None)
     tau = ctrl.compute(q, v)
     np.testing.assert_array_equal(tau, justin_stack(justin, "sum").compute(q, v))
     assert "QP not solved (failed)" in ctrl.diagnostics.fallback

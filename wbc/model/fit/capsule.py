@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from wbc.checks import integer, numbers, scalar, vector
 
@@ -78,6 +77,7 @@ def _points(name: str, value) -> np.ndarray:
 
 def _hull_vertices(points: np.ndarray) -> np.ndarray:
     """The vertices (m, 3) of the convex hull of points (n, 3); all distinct points if the set is flat."""
+    from scipy.spatial import ConvexHull, QhullError  # on first use (tests/test_layers.py, OPTIONAL)
     if len(points) > 4:
         for options in (None, "QJ"):
             try:
@@ -89,6 +89,7 @@ def _hull_vertices(points: np.ndarray) -> np.ndarray:
 
 def hull_volume(points) -> float:
     """Volume (m^3) of the convex hull of points (n, 3); 0 for a flat set (coplanar within rounding)."""
+    from scipy.spatial import ConvexHull, QhullError  # on first use (tests/test_layers.py, OPTIONAL)
     p = _points("points", points)
     if len(p) < 4:
         return 0.0

@@ -12,7 +12,6 @@ from functools import cache
 import coal
 import numpy as np
 import pinocchio as pin
-from scipy.spatial import ConvexHull
 
 from wbc.model.fit.capsule import _fibonacci, _hull_vertices, _vector
 from wbc.model.urdf import MAX_SCALE, MIN_SCALE
@@ -25,6 +24,7 @@ BALL_POINTS = 100  # points of the polyhedron circumscribing a sphere
 def _unit_ball() -> np.ndarray:
     """Points (BALL_POINTS, 3) whose convex hull contains the unit ball: a Fibonacci sphere pushed out
     so that the nearest facet plane of its hull is at distance 1."""
+    from scipy.spatial import ConvexHull  # on first use (tests/test_layers.py, OPTIONAL)
     sphere = _fibonacci(BALL_POINTS, hemisphere=False)
     nearest = float(-ConvexHull(sphere).equations[:, 3].max())
     return sphere / nearest

@@ -13,8 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.spatial import ConvexHull, QhullError
-from scipy.spatial.distance import pdist
 
 from wbc.checks import check_model, integer, positive, scalar
 from wbc.model.fit.capsule import Capsule, _enclose, _hull_vertices, _principal_axes, enclosed_fraction, hull_volume
@@ -74,6 +72,7 @@ class _Part:
 
 def _smaller(points: np.ndarray, extent: float) -> bool:
     """Whether the largest distance between two of points (n, 3) is < extent (m)."""
+    from scipy.spatial.distance import pdist  # on first use (tests/test_layers.py, OPTIONAL)
     if float(np.ptp(points, axis=0).max()) >= extent:
         return False
     return len(points) < 2 or float(pdist(points).max()) < extent
@@ -151,6 +150,7 @@ def _fit_part(units: tuple[_Unit, ...], directions: int, refine: bool) -> _Part:
 
 def _hull_edges(points: np.ndarray) -> np.ndarray:
     """Index pairs (E, 2) including every edge of the convex hull of points (n, 3)."""
+    from scipy.spatial import ConvexHull, QhullError  # on first use (tests/test_layers.py, OPTIONAL)
     if len(points) > _PAIRS_EDGES:
         for options in (None, "QJ"):
             try:

@@ -4,7 +4,6 @@ with the previous solution where the solver takes initial values."""
 from __future__ import annotations
 
 import numpy as np
-import qpsolvers
 
 from wbc.qp.solvers.base import Solver, SolverResult
 
@@ -20,10 +19,13 @@ class QPSolversBackend(Solver):
     """
 
     def __init__(self, solver: str):
+        import qpsolvers  # on first use (wbc.qp.solvers.available_solvers says why)
+
         if not isinstance(solver, str) or solver not in qpsolvers.available_solvers:
             raise ValueError(f"solver must be one of {qpsolvers.available_solvers}, got {solver!r}")
         self.name = f"qpsolvers:{solver}"
         self.solver = solver
+        self._qpsolvers = qpsolvers
         self._options = _CAPS.get(solver, {})
         self.max_iterations = next(iter(self._options.values()), 0)
         self._last: dict[str, np.ndarray] = {}
@@ -35,8 +37,8 @@ class QPSolversBackend(Solver):
         h = np.concatenate([u[upper], -l[lower]])
         big = 1e20  # some solvers take no infinite bounds
         try:
-            x = qpsolvers.solve_qp(H, g, G, h, lb=np.maximum(lb, -big), ub=np.minimum(ub, big), solver=self.solver,
-                                   initvals=self._last.get(key), **self._options)
+            x = self._qpsolvers.solve_qp(H, g, G, h, lb=np.maximum(lb, -big), ub=np.minimum(ub, big),
+                                         solver=self.solver, initvals=self._last.get(key), **self._options)
         except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
             return SolverResult(None, f"error: {type(exc).__name__}: {exc}", 0)
         if x is None or not np.all(np.isfinite(x)):
