@@ -99,3 +99,8 @@ def test_a_three_level_hierarchy_runs_every_push(name):
     log = arm_push(robot, "qp", controller=ctrl, progress=False)
     assert log.peaks.fallbacks == 0, list(log.fallback.items())[:3]
     assert log.clearance.min() > 0.0
+
+
+def test_arm_push_checks_its_controller(justin):
+    with pytest.raises(ValueError, match="controller must be None or a wbc.Controller built for robot 'justin'"):
+        arm_push(justin, "qp", controller="mine")

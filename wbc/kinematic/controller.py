@@ -5,9 +5,9 @@ joint velocities v (nv,) for one tick dt.
 
 Bounds and fallbacks (docs/position_controlled.md, "Bounds and fallbacks"):
 
-- each task row's asked rate gain e_r / dt is clipped to +-K sum_j |A_rj| v_max,j (K =
-  ``task_rate_bound``): no row asks more than K times what the joints' speed limits let it reach,
-  however far its target (``diagnostics.clipped`` counts the rows clipped);
+- each task's asked rates gain e / dt are scaled by one factor so that no row r asks more than
+  +-K sum_j |A_rj| v_max,j (K = ``task_rate_bound``), K times what the joints' speed limits let
+  it reach, however far its target (``diagnostics.clipped`` counts the rows above the bound);
 - the weights are divided by W = max(1, the largest task weight), so a huge cost leaves the
   damping and the QP's slack weights in charge of their rows (unchanged for weights <= 1);
 - a task whose weighted rows of A or e are not finite is dropped for the tick; normal equations
@@ -78,7 +78,7 @@ class KinematicDiagnostics:
     instead, and why: a QP not solved, a task dropped, a non-finite velocity replaced), slacks (the
     largest slack of each QP constraint that owns one, by name, m/s or rad/s; the damper rows' is
     ``slack``), rows (pairs with a damper row or within d_start), the smallest clearance (m) with
-    its pair index, clipped (task rows whose asked rate was clipped to the bound) and task_scale
+    its pair index, clipped (task rows whose asked rate was above the bound) and task_scale
     (mode "sum": the factor on the tasks' velocity for the repulsion's priority, 1 when it did not
     act, 0 tasks dropped, -1 the robot stopped). Counted since the controller was built: fallbacks
     (ticks with a fallback) and scaled (ticks with task_scale < 1)."""
@@ -121,8 +121,9 @@ class KinematicController:
         constraints: further :class:`wbc.qp.constraints.Constraint` objects of the QP (mode "qp"
             only), after the damper's rows: rows over x = (v, slacks) (m/s, rad/s) filled from the
             :class:`~wbc.kinematic.KinematicState`, each with its own slacks.
-        task_rate_bound: K, > 0: each task row asks at most K sum_j |A_rj| v_max,j (module
-            docstring; default 10, above the 6.4 the velocity experiments ask), or None for no bound.
+        task_rate_bound: K, > 0: each task row asks at most K sum_j |A_rj| v_max,j, the task's rows
+            scaled alike (module docstring; default 10, above the 6.4 the velocity experiments
+            ask), or None for no bound.
     """
 
     @announcing("the first velocity controller")

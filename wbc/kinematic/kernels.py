@@ -49,10 +49,14 @@ def obstacle_rates(scalars, points, pair_index, seg_vel, pairs, out):  # pragma:
 def accumulate(H, g, A, e, w, scale, inv_weight, v_max, bound):  # pragma: no cover - compiled
     """H += A^T diag(w') A and g -= A^T (w' r): one task's share of the normal equations of
     min |A v - r|^2_w' (A (m, n), e and w (m,), H (n, n), g (n,)), with w' = w inv_weight and the
-    asked rates r = scale e, each clipped to +-bound sum_j |A[r, j]| v_max[j] (the fastest row r
-    can move with v in the box |v| <= v_max, times bound; bound <= 0: no clipping). Returns the
-    number of rows clipped; nothing accumulated: -1 if a weighted row of A or e is not finite, -2
-    if a weight w' is above 1 (+ 1e-9: the caller normalises by the largest weight)."""
+    asked rates r = f scale e, f <= 1 the largest factor that keeps every row's rate within
+    +-bound sum_j |A[r, j]| v_max[j] (the fastest row r can move with v in the box |v| <= v_max,
+    times bound; bound <= 0: f = 1). One factor for the whole task keeps the direction it asks for
+    (clipping each row on its own turned TALOS's right-hand target into a motion that hit the
+    velocity box every sixth tick, where the velocity damper's linear prediction failed by 1 mm).
+    Returns the number of rows whose rate was above its bound; nothing accumulated: -1 if a weighted
+    row of A or e is not finite, -2 if a weight w' is above 1 (+ 1e-9: the caller normalises by the
+    largest weight)."""
     m, n = A.shape
     for r in range(m):
         if w[r] == 0.0:
@@ -65,19 +69,24 @@ def accumulate(H, g, A, e, w, scale, inv_weight, v_max, bound):  # pragma: no co
             if not np.isfinite(A[r, i]):
                 return -1
     clipped = 0
-    for r in range(m):
-        if w[r] == 0.0:
-            continue
-        wr = w[r] * inv_weight
-        we = wr * e[r] * scale
-        if bound > 0.0:
+    f = 1.0
+    if bound > 0.0:
+        for r in range(m):
+            if w[r] == 0.0:
+                continue
             top = 0.0
             for i in range(n):
                 top += abs(A[r, i]) * v_max[i]
             top *= bound
-            if abs(e[r] * scale) > top:
-                we = wr * (top if e[r] > 0.0 else -top)
+            asked = abs(e[r] * scale)
+            if asked > top:
                 clipped += 1
+                f = min(f, top / asked)
+    for r in range(m):
+        if w[r] == 0.0:
+            continue
+        wr = w[r] * inv_weight
+        we = wr * e[r] * scale * f
         for i in range(n):
             a = wr * A[r, i]
             if a == 0.0:
