@@ -454,13 +454,13 @@ def ik_markdown(ik: list[dict], date: str) -> list[str]:
         ratios = {lib: x["wbc"]["median_us"] / x[lib]["median_us"] for lib in ("mink", "pink")
                   if lib in x and "error" not in x[lib]}
         goal.append(f"{r['robot']}: " + ", ".join(f"{ratio:.2f}x {lib}'s" for lib, ratio in ratios.items())
-                    + (" (met)" if all(v <= 0.5 for v in ratios.values()) else " (not met)"))
+                    + (" (met)" if ratios.get("mink", 1.0) <= 0.25 else " (not met)"))
     paths = [f"{r['robot']}: {x['paths']['unconstrained']} unconstrained, {x['paths']['active set']} by an "
              f"active set, {x['paths']['solver']} by ProxQP/DAQP" for r in ik
              for x in [r["libraries"].get("wbc", {})] if "paths" in x]
     if paths:
         lines += ["", "How our ticks were answered (the first pass): " + "; ".join(paths) + "."]
-    lines += ["", "**Goal** our median tick ≤ 0.5x mink's and pink's: " + "; ".join(goal) + "."]
+    lines += ["", "**Goal** (issue 22) our median tick ≤ 0.25x mink's: " + "; ".join(goal) + "."]
     notes = []
     for r in ik:
         if r["pairs_within_d_s_neutral"]:
