@@ -76,6 +76,7 @@ class CartesianImpedance(Task):
         self._Rd, self._pd, self._Re = np.eye(3), np.zeros(3), np.zeros((3, 3))
         self._RdT = self._Rd.T  # a view: set_target writes _Rd in place
         self._Rt, self._pt = np.eye(3), np.zeros(3)  # a callable target's pose at the tick
+        pose_into("target", pin.SE3.Identity(), self._Rt, self._pt)  # its check compiled now, not in a tick
         if target is None:
             data = robot.model.createData()
             pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))

@@ -19,8 +19,8 @@ import bench_ik  # noqa: E402
 @given(st.integers(0, 10_000), st.floats(1e-3, 1e3))
 def test_a_bounded_task_keeps_its_direction(seed, far):
     """A task asking beyond the bound: its rates are those of the unbounded task times one factor
-    f in (0, 1], the largest that keeps every row within K sum_j |A_rj| v_max,j (an independent
-    computation of f), and the rows above the bound are counted."""
+    f = min(1, max_r top_r / max_r |ask_r|) with top_r = K sum_j |A_rj| v_max,j > 0 (an independent
+    computation of f), and the rows above their own bound are counted."""
     rng = np.random.default_rng(seed)
     m, n = 6, 7
     A, e, w = rng.normal(size=(m, n)), far * rng.normal(size=m), rng.uniform(0.1, 1.0, size=m)
@@ -31,10 +31,20 @@ def test_a_bounded_task_keeps_its_direction(seed, far):
     clipped = accumulate(H, g, A, e, w, scale, 1.0, v_max, K)
     top = K * np.abs(A) @ v_max
     asked = np.abs(scale * e)
-    f = min(1.0, float(np.min(top / asked)))
+    f = min(1.0, float(top.max() / asked.max()))  # every row of a random A moves
     np.testing.assert_allclose(H, H0)
     np.testing.assert_allclose(g, f * g0, rtol=1e-12, atol=1e-12 * np.abs(g0).max())
     assert clipped == int(np.sum(asked > top))
+
+
+def test_a_row_the_joints_cannot_move_does_not_stop_the_task():
+    """A zero row of A (a 6D target on an arm that cannot move along one axis) with an error: the
+    other rows still ask their rates (the task is not frozen)."""
+    A, e, w = np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([0.1, 0.5]), np.ones(2)
+    H, g = np.zeros((2, 2)), np.zeros(2)
+    clipped = accumulate(H, g, A, e, w, 1000.0, 1.0, np.ones(2), 10.0)
+    assert clipped == 2  # row 0 asks 100 > 10, row 1 asks 500 > 0
+    np.testing.assert_allclose(g, [-10.0, 0.0])  # f = 10 / 100 from row 0 alone: row 1 no joint moves
 
 
 def test_the_ik_benchmarks_talos_run_stays_clear():

@@ -417,8 +417,8 @@ class Controller:
     def reset(self) -> None:
         """Start a new run: time may start again from any value, a mode switch in progress is
         completed (the current mode applies at once), the velocity and external-torque filters,
-        the prediction's torques and the QP's rescue counters are cleared. :meth:`wbc.Simulator.run`
-        calls it."""
+        the prediction's torques, the QP's rescue counters and its carried-over active sets are
+        cleared. :meth:`wbc.Simulator.run` calls it."""
         self._t_last = -np.inf
         self._blend_from, self._blend_start = None, None
         self._blend_x, self._blend_carry = 1.0, 0.0

@@ -49,14 +49,17 @@ def obstacle_rates(scalars, points, pair_index, seg_vel, pairs, out):  # pragma:
 def accumulate(H, g, A, e, w, scale, inv_weight, v_max, bound):  # pragma: no cover - compiled
     """H += A^T diag(w') A and g -= A^T (w' r): one task's share of the normal equations of
     min |A v - r|^2_w' (A (m, n), e and w (m,), H (n, n), g (n,)), with w' = w inv_weight and the
-    asked rates r = f scale e, f <= 1 the largest factor that keeps every row's rate within
-    +-bound sum_j |A[r, j]| v_max[j] (the fastest row r can move with v in the box |v| <= v_max,
-    times bound; bound <= 0: f = 1). One factor for the whole task keeps the direction it asks for
-    (clipping each row on its own turned TALOS's right-hand target into a motion that hit the
-    velocity box every sixth tick, where the velocity damper's linear prediction failed by 1 mm).
-    Returns the number of rows whose rate was above its bound; nothing accumulated: -1 if a weighted
-    row of A or e is not finite, -2 if a weight w' is above 1 (+ 1e-9: the caller normalises by the
-    largest weight)."""
+    asked rates r = f scale e. With top_r = bound sum_j |A[r, j]| v_max[j] (bound times the fastest
+    row r can move with v in the box |v| <= v_max), f = min(1, max_r top_r / max_r |scale e_r|)
+    over the rows with top_r > 0:
+    one factor for the whole task, so that it keeps the direction it asks for and its largest ask
+    is at most its largest reachable rate (bound <= 0: f = 1). Clipping each row on its own turned
+    TALOS's right-hand target into a motion that hit the velocity box every sixth tick, where the
+    velocity damper's linear prediction failed by 1 mm; the smallest of the rows' ratios would let
+    one row the joints cannot move (a zero row of A, a singular direction) stop the whole task.
+    Returns the number of rows whose ask is above their own top_r; nothing accumulated: -1 if a
+    weighted row of A or e is not finite, -2 if a weight w' is above 1 (+ 1e-9: the caller
+    normalises by the largest weight)."""
     m, n = A.shape
     for r in range(m):
         if w[r] == 0.0:
@@ -71,6 +74,7 @@ def accumulate(H, g, A, e, w, scale, inv_weight, v_max, bound):  # pragma: no co
     clipped = 0
     f = 1.0
     if bound > 0.0:
+        top_max = asked_max = 0.0
         for r in range(m):
             if w[r] == 0.0:
                 continue
@@ -79,9 +83,12 @@ def accumulate(H, g, A, e, w, scale, inv_weight, v_max, bound):  # pragma: no co
                 top += abs(A[r, i]) * v_max[i]
             top *= bound
             asked = abs(e[r] * scale)
-            if asked > top:
-                clipped += 1
-                f = min(f, top / asked)
+            clipped += asked > top
+            if top > 0.0:  # a row no joint moves is left out: no v serves it
+                top_max = max(top_max, top)
+                asked_max = max(asked_max, asked)
+        if asked_max > top_max:
+            f = top_max / asked_max
     for r in range(m):
         if w[r] == 0.0:
             continue

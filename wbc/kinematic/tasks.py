@@ -126,8 +126,13 @@ class FrameTask(KinematicTask):
 
     @property
     def target(self) -> pin.SE3:
-        """The target pose (a new pinocchio.SE3, world); :meth:`set_target` changes it."""
+        """The target pose (pinocchio.SE3, world): a copy (editing it changes nothing); setting
+        the attribute is :meth:`set_target`."""
         return pin.SE3(self._R_t, self._p_t)
+
+    @target.setter
+    def target(self, value: pin.SE3) -> None:
+        self.set_target(value)
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(A (6, nv), e (6,)) at this state (class docstring); the arrays are reused."""
@@ -180,8 +185,13 @@ class RelativeFrameTask(KinematicTask):
 
     @property
     def target(self) -> pin.SE3:
-        """The target pose in the root's frame (a new pinocchio.SE3); :meth:`set_target` changes it."""
+        """The target pose in the root's frame (pinocchio.SE3): a copy (editing it changes nothing);
+        setting the attribute is :meth:`set_target`."""
         return pin.SE3(self._R_t, self._p_t)
+
+    @target.setter
+    def target(self, value: pin.SE3) -> None:
+        self.set_target(value)
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(A (6, nv), e (6,)) at this state (class docstring); the arrays are reused."""

@@ -63,13 +63,14 @@ class SolvePath:
         guess = self.guess(key, H.shape[0], C.shape[0], key_count)
         if guess is not None:
             which = guess.solve(H, g, C, l, u, lb, ub, keys, start)
-            if which is not None:
+            if which is not None and np.isfinite(guess.x).all():
                 self._count(GUESS)
                 return SolverResult(guess.x.copy(), f"{GUESS} ({which})", 0)
         res = self.chain.solve(key, H, g, C, l, u, lb, ub)
         self._count((res.by or NONE) if res.x is not None else NONE)
         if res.x is not None and guess is not None and guess.polish(res.x, H, g, C, l, u, lb, ub, keys,
-                                                                    self.polish_tol):
+                                                                    self.polish_tol) \
+                and np.isfinite(guess.x).all():
             res = SolverResult(guess.x.copy(), res.status, res.iterations, by=res.by)
         return res
 

@@ -389,6 +389,9 @@ class TorqueQP:
         above it is used (named in the status).
         """
         start = time.perf_counter()
+        if not isinstance(levels, Sequence):
+            raise ValueError(f"levels must be a sequence of (J (m, nv), tau0_k (nv,)) pairs, highest first, "
+                             f"got {type(levels).__name__}")
         nv = self.nv
         unconstrained = self.assemble(state, tau0, tau_ext)
         limits = self.joints.chosen.copy()
