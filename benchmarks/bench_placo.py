@@ -66,6 +66,7 @@ eiquadprog, integrating the state by dt). Ours is ``ctrl.compute(q, v, t)`` in s
 from __future__ import annotations
 
 import sys
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import coal
@@ -104,19 +105,43 @@ def _capsules(robot: wbc.Robot, placo_robot: placo.RobotWrapper) -> None:
         a, b = frame.placement.act(np.array(seg.a, float)), frame.placement.act(np.array(seg.b, float))
         axis = b - a
         length = float(np.linalg.norm(axis))
-        R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), axis / length).matrix()
-        cm.addGeometryObject(pin.GeometryObject(seg.name, int(frame.parentJoint), fid,
-                                                pin.SE3(R, 0.5 * (a + b)), coal.Capsule(seg.radius, length)))
+        if length < 1e-9:  # a sphere
+            shape, R = coal.Sphere(seg.radius), np.eye(3)
+        else:
+            shape = coal.Capsule(seg.radius, length)
+            R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), axis / length).matrix()
+        cm.addGeometryObject(pin.GeometryObject(seg.name, int(frame.parentJoint), fid, pin.SE3(R, 0.5 * (a + b)),
+                                                shape))
     names = robot.skeleton.names
     for p in robot.skeleton.pairs:
         cm.addCollisionPair(pin.CollisionPair(names.index(p.a), names.index(p.b)))
 
 
-def build(robot: wbc.Robot, d_start: float = D_START, coupled: bool = True):
+def reduced_urdf(robot: wbc.Robot, folder: Path) -> Path:
+    """The robot's URDF with every joint its spec locks made fixed (written into folder), so that
+    placo's model has the joints ours has: TALOS's legs, grippers and head, G1's legs. Only locks
+    at 0 are supported (a fixed joint keeps the zero position; ValueError otherwise)."""
+    lock = getattr(robot.source, "lock", None) or {}
+    if any(float(x) != 0.0 for x in lock.values()):
+        raise ValueError(f"reduced_urdf: robot {robot.name!r} locks joints at non-zero positions: {lock}")
+    tree = ET.parse(robot.urdf_path)
+    keep = set(robot.model.names)
+    for joint in tree.getroot().iter("joint"):
+        if joint.get("type") not in ("fixed", "floating") and joint.get("name") not in keep:
+            joint.set("type", "fixed")
+            for child in [c for c in joint if c.tag in ("mimic", "limit", "dynamics", "safety_controller")]:
+                joint.remove(child)
+    path = folder / f"{robot.name}_reduced.urdf"
+    tree.write(path)
+    return path
+
+
+def build(robot: wbc.Robot, d_start: float = D_START, coupled: bool = True, urdf: Path | None = None):
     """(placo_robot, solver, to_placo, frame_tasks): placo's robot and DynamicsSolver for
     justin_stack's problem, to_placo(q, v) -> (q_placo (25,), qd_placo (24,)) mapping our
-    independent coordinates to placo's state layout by joint name, and the TCP frame tasks by arm."""
-    placo_robot = placo.RobotWrapper(str(robot.urdf_path), placo.Flags.ignore_collisions)
+    independent coordinates to placo's state layout by joint name, and the TCP frame tasks by arm.
+    urdf: the URDF placo loads (default the robot's; :func:`reduced_urdf` for a robot with locks)."""
+    placo_robot = placo.RobotWrapper(str(robot.urdf_path if urdf is None else urdf), placo.Flags.ignore_collisions)
     _capsules(robot, placo_robot)
     joints = list(robot.model.names)[1:]  # the URDF's 18 joints, in robot.full's order
     iq = np.array([placo_robot.get_joint_offset(j) for j in joints])
@@ -234,7 +259,8 @@ def check_distances(robot: wbc.Robot, placo_robot: placo.RobotWrapper, to_placo,
     data, gdata = model.createData(), pin.GeometryData(cm)
     ev = PairEvaluator(robot)
     pairs = [(int(p.first), int(p.second)) for p in cm.collisionPairs]
-    if pairs != [tuple(int(i) for i in p) for p in robot.skeleton.pair_index] or cm.ngeoms != 8:
+    ours = [tuple(int(i) for i in p) for p in robot.skeleton.pair_index]
+    if pairs != ours or cm.ngeoms != len(robot.skeleton.segments):
         raise RuntimeError("placo's collision model does not hold exactly the skeleton's capsules and pairs")
     err = 0.0
     for q in qs:

@@ -4,6 +4,7 @@ docs/benchmarks.md, docs/img/benchmarks.png and benchmarks/results.json."""
 from __future__ import annotations
 
 import datetime
+import importlib
 import importlib.metadata as md
 import json
 import platform
@@ -48,14 +49,15 @@ def versions() -> dict[str, str]:
 
 def main(argv: list[str] | None = None) -> None:
     """All benchmarks; ``--only robots`` (the real robots), ``--only externals`` (the pair phase
-    with external capsules) or ``--only ik`` (the velocity mode against mink and pink) reruns that
+    with external capsules), ``--only ik`` (the velocity mode against mink and pink) or ``--only
+    placo_robots`` (TALOS and G1 against placo) reruns that
     section alone into the last results (the figure, drawn
     from the other sections, is left as it is)."""
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--only"]:
         if len(argv) != 2 or argv[1] not in ONLY:
             raise SystemExit(f"usage: run.py [--only {{{','.join(ONLY)}}}], got {argv}")
-        name, bench = argv[1], ONLY[argv[1]]
+        name, bench = argv[1], importlib.import_module(ONLY[argv[1]])
         results = json.loads((HERE / "results.json").read_text())
         results[name] = bench.run()
         results[f"{name}_date"] = datetime.datetime.now().isoformat(timespec="seconds")
@@ -79,6 +81,10 @@ def main(argv: list[str] | None = None) -> None:
     else:
         results["compare"] = bench_compare.run(states["sum"])
         print(bench_compare.report(results["compare"]), flush=True)
+    if "controllers" in results["compare"]:  # placo is there
+        bench_placo_robots = importlib.import_module("bench_placo_robots")
+        results["placo_robots"] = bench_placo_robots.run()
+        print(bench_placo_robots.report(results["placo_robots"]), flush=True)
     results["profile"] = {mode: profile_tick.run(states[mode], mode) for mode in ("sum", "qp")}
     for mode in ("sum", "qp"):
         print(profile_tick.report(results["profile"][mode]), flush=True)
@@ -100,7 +106,8 @@ def main(argv: list[str] | None = None) -> None:
 
 
 #: the sections ``--only`` reruns alone: their module (run() and report())
-ONLY = {"robots": bench_robots, "externals": bench_externals, "ik": bench_ik}
+ONLY = {"robots": "bench_robots", "externals": "bench_externals", "ik": "bench_ik",
+        "placo_robots": "bench_placo_robots"}
 
 
 def write(results: dict, figure: bool = True) -> None:
@@ -203,6 +210,24 @@ def markdown(res: dict) -> str:
                   + "; ".join(f"{LABELS[k].strip()}: {v}" for k, v in cmp_.get("answered", {}).items()) + "."]
     else:
         lines += [cmp_.get("error", "")]
+    pr = res.get("placo_robots")
+    if pr:
+        lines += ["", "## TALOS and G1 against placo, interleaved", "",
+                  "The same reduced model on both sides (the joints our specs lock made fixed in the URDF placo "
+                  "loads), the same capsules and pairs, two TCP frame tasks at their neutral poses, a weak posture, "
+                  "torque, joint and velocity limits, hard self-collision with the robot's d_start; ours is "
+                  "`wbc.scenarios.arm_stack` (`benchmarks/bench_placo_robots.py`). The states are every 4th tick of "
+                  "the robot's `arm_push` in sum mode.", "",
+                  "| robot | controller | median (us) | p99 (us) | / placo (median, p99) |", "|---|---|---|---|---|"]
+        for r in pr:
+            for k, c in r["controllers"].items():
+                f = c["ratio_placo"]
+                lines.append(f"| {r['robot']} ({r['pairs']} pairs) | {k} | {c['median_us']:.1f} | {c['p99_us']:.1f} "
+                             f"| {f['median_us']:.2f}, {f['p99_us']:.2f} |")
+        goal = "; ".join(f"{r['robot']} {r['controllers']['qp']['ratio_placo']['median_us']:.2f}x "
+                         f"({met(r['controllers']['qp']['ratio_placo']['median_us'] <= 0.8)}), QP solved on "
+                         f"{100 * r['solved_share']:.0f} % of the states, answered by {r['answered']}" for r in pr)
+        lines += ["", f"**Target** qp-mode median at most 0.8x placo's: {goal}."]
     lines += ["", "## Control tick along each mode's own trajectories", "",
               "One after the other, not interleaved; each mode replays the experiments simulated in that mode.", "",
               "| mode | median (us) | p99 (us) | p99.9 (us) | ticks | active pairs (mean, max) |",
