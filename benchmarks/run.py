@@ -217,7 +217,9 @@ def markdown(res: dict) -> str:
                   "loads), the same capsules and pairs, two TCP frame tasks at their neutral poses, a weak posture, "
                   "torque, joint and velocity limits, hard self-collision with the robot's d_start; ours is "
                   "`wbc.scenarios.arm_stack` (`benchmarks/bench_placo_robots.py`). The states are every 4th tick of "
-                  "the robot's `arm_push` in sum mode.", "",
+                  "the robot's `arm_push` in sum mode."
+                  + (f" Measured {res['placo_robots_date']} by `python benchmarks/run.py --only placo_robots`."
+                     if "placo_robots_date" in res else ""), "",
                   "| robot | controller | median (us) | p99 (us) | / placo (median, p99) |", "|---|---|---|---|---|"]
         for r in pr:
             for k, c in r["controllers"].items():
