@@ -162,7 +162,7 @@ class KinematicController:
             raise ValueError(f"limits must be a wbc.kinematic.VelocityLimits or None, got {limits!r}")
         self.limits = VelocityLimits(robot) if limits is None else limits
         self.slack_weight = positive("slack_weight", slack_weight)
-        self._eps_abs = eps_abs = positive("eps_abs", eps_abs)
+        eps_abs = positive("eps_abs", eps_abs)
         active_set = flag("active_set", active_set)
         user = user_constraints(constraints)
         if user and self.mode != "qp":

@@ -88,7 +88,29 @@ class KinematicTask:
         raise NotImplementedError
 
 
-class FrameTask(KinematicTask):
+class _PoseTarget(KinematicTask):
+    """A task with a target pose (FrameTask: in the world; RelativeFrameTask: in its root's frame),
+    kept as R_t (3, 3), p_t (3,)."""
+
+    _R_t: np.ndarray
+    _p_t: np.ndarray
+
+    def set_target(self, target: pin.SE3) -> None:
+        """The new target pose (pinocchio.SE3; about 1.4 us)."""
+        pose_into("target", target, self._R_t, self._p_t)
+
+    @property
+    def target(self) -> pin.SE3:
+        """The target pose (pinocchio.SE3): a copy (editing it changes nothing); setting the
+        attribute is :meth:`set_target`."""
+        return pin.SE3(self._R_t, self._p_t)
+
+    @target.setter
+    def target(self, value: pin.SE3) -> None:
+        self.set_target(value)
+
+
+class FrameTask(_PoseTarget):
     """A frame's pose: e = (p* - p, log3(R* R^T)) in world axes (m, rad); A = (J_lin, Jlog3(R* R^T)
     J_ang) with the frame's Jacobian J (linear over angular, world axes at its origin).
 
@@ -120,20 +142,6 @@ class FrameTask(KinematicTask):
         self._R_t, self._p_t = np.eye(3), np.zeros(3)
         self.set_target(target)
 
-    def set_target(self, target: pin.SE3) -> None:
-        """The frame's new target pose (pinocchio.SE3, world; about 1.4 us)."""
-        pose_into("target", target, self._R_t, self._p_t)
-
-    @property
-    def target(self) -> pin.SE3:
-        """The target pose (pinocchio.SE3, world): a copy (editing it changes nothing); setting
-        the attribute is :meth:`set_target`."""
-        return pin.SE3(self._R_t, self._p_t)
-
-    @target.setter
-    def target(self, value: pin.SE3) -> None:
-        self.set_target(value)
-
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(A (6, nv), e (6,)) at this state (class docstring); the arrays are reused."""
         fs = self._frame(state, self.frame)
@@ -145,7 +153,7 @@ class FrameTask(KinematicTask):
         return self._A, self._e
 
 
-class RelativeFrameTask(KinematicTask):
+class RelativeFrameTask(_PoseTarget):
     """A frame's pose relative to another (e.g. one TCP in the other's frame, for a two-handed
     hold): with R_r, p_r the root's and x = p - p_r, e = (p_rel* - R_r^T x, log3(R_rel* R_rel^T)) in
     the root's axes, R_rel = R_r^T R; A = (R_r^T (J_lin - J_r,lin + [x]x J_r,ang), Jlog3(.) R_r^T
@@ -178,20 +186,6 @@ class RelativeFrameTask(KinematicTask):
         self._A, self._e = np.zeros((6, robot.nv)), np.zeros(6)
         self._R_t, self._p_t = np.eye(3), np.zeros(3)
         self.set_target(target)
-
-    def set_target(self, target: pin.SE3) -> None:
-        """The frame's new target pose in the root's frame (pinocchio.SE3; about 1.4 us)."""
-        pose_into("target", target, self._R_t, self._p_t)
-
-    @property
-    def target(self) -> pin.SE3:
-        """The target pose in the root's frame (pinocchio.SE3): a copy (editing it changes nothing);
-        setting the attribute is :meth:`set_target`."""
-        return pin.SE3(self._R_t, self._p_t)
-
-    @target.setter
-    def target(self, value: pin.SE3) -> None:
-        self.set_target(value)
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(A (6, nv), e (6,)) at this state (class docstring); the arrays are reused."""

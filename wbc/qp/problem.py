@@ -303,7 +303,7 @@ class TorqueQP:
         self._key_count = P_all + 2 * nv + n_in - jr.stop
         self._joint_row0 = jr.start
         self._binding = np.zeros(self.P, dtype=np.int64)
-        self._stages: dict[tuple[int, int], tuple] = {}  # the buffers of each priority level's QP
+        self._stages: dict[tuple[int, int, bool], tuple] = {}  # the buffers of each priority level's QP
         self._warm = False
         self.x = None  #: the last solution (tau, slacks), or the torque used on a fallback
 
@@ -441,16 +441,17 @@ class TorqueQP:
         box = max(np.max(self.lb - x, initial=0.0), np.max(x - self.ub, initial=0.0))
         return float(max(lo, hi, box))
 
-    def _stage(self, k: int, rows: int) -> tuple:
-        """The buffers of level k's QP (k = len(levels): the last one, the usual cost) with ``rows``
-        equality rows of the levels above: H, g, C, l, u and the row keys, built once per shape."""
-        buf = self._stages.get((k, rows))
+    def _stage(self, k: int, rows: int, own_cost: bool) -> tuple:
+        """The buffers of level k's QP with ``rows`` equality rows of the levels above: H, g (its
+        own if own_cost, else the usual cost's, self.H and self.g), C, l, u and the row keys, built
+        once per shape."""
+        buf = self._stages.get((k, rows, own_cost))
         if buf is None:
             n, m = self.H.shape[0], self.C.shape[0]
-            H = self.H.copy()
+            H, g = (self.H.copy(), np.zeros(n)) if own_cost else (self.H, self.g)
             keys = np.concatenate([self._keys, self._key_count + np.arange(rows)])
-            buf = self._stages[(k, rows)] = (H, np.zeros(n), np.zeros((m + rows, n)), np.zeros(m + rows),
-                                             np.zeros(m + rows), keys)
+            buf = (H, g, np.zeros((m + rows, n)), np.zeros(m + rows), np.zeros(m + rows), keys)
+            self._stages[(k, rows, own_cost)] = buf
         return buf
 
     def _solve_levels(self, Minv: np.ndarray, levels: Sequence[tuple[np.ndarray, np.ndarray]], tau0: np.ndarray):
@@ -460,7 +461,7 @@ class TorqueQP:
         done = 0  # equality rows of the levels solved so far
         x_above, iters, JMs = None, 0, []
         for k in range(len(levels) + 1):
-            H, g, C, l, u, keys = self._stage(k, done)
+            H, g, C, l, u, keys = self._stage(k, done, k < len(levels))
             C[:m], l[:m], u[:m] = self.C, self.l, self.u
             keys[:m] = self._keys
             r = m
@@ -476,7 +477,6 @@ class TorqueQP:
                 g[:nv] = -H[:nv, :nv] @ tau_k
                 self._start[:nv] = tau_k
             else:
-                H[:], g[:] = self.H, self.g
                 self._start[:nv] = tau0
             res = self.path.solve(f"level {k + 1}" if k < len(levels) else f"levels {k}", H, g, C, l, u, self.lb,
                                   self.ub, keys, self._key_count + done, self._start)
