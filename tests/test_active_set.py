@@ -57,7 +57,7 @@ def test_the_right_active_set_gives_the_optimum_at_once(seed, bulk):
     rows, box = np.zeros(m, dtype=np.int64), np.zeros(n, dtype=np.int64)
     AS.active_of(x_ref, prob[2], prob[3], prob[4], prob[5], prob[6], 1e-7, rows, box)
     x = np.zeros(n)
-    steps = AS.refine(*prob, rows, box, 1e-9, x, 4, bulk)
+    steps = AS.refine(*prob, rows, box, 1e-9, x, 4, bulk, AS.workspace(n, m))
     assert steps >= 0, "the optimum's own active set was rejected"
     np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-6)
 
@@ -69,7 +69,7 @@ def test_a_wrong_guess_is_repaired_or_given_up_never_wrong(seed, flips, bulk):
     per repair, or all at once) either finds the optimum (then x is DAQP's) or says it did not."""
     prob, x_ref, rows, box = wrong_guess(np.random.default_rng(seed), flips)
     x = np.zeros(len(x_ref))
-    steps = AS.refine(*prob, rows, box, 1e-9, x, 16, bulk)
+    steps = AS.refine(*prob, rows, box, 1e-9, x, 16, bulk, AS.workspace(box.shape[0], rows.shape[0]))
     if steps >= 0:
         np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-6)
 
@@ -100,7 +100,7 @@ def test_most_wrong_guesses_are_repaired(bulk):
     for k in range(100):
         prob, x_ref, rows, box = wrong_guess(rng, 1 + k % 3)
         x = np.zeros(len(x_ref))
-        if AS.refine(*prob, rows, box, 1e-9, x, 16, bulk) >= 0:
+        if AS.refine(*prob, rows, box, 1e-9, x, 16, bulk, AS.workspace(box.shape[0], rows.shape[0])) >= 0:
             repaired += 1
             np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-6)
     assert repaired > 50, f"{repaired} of 100 wrong guesses repaired"

@@ -167,7 +167,8 @@ def barrier_prediction(robot, q, v):
     ev = st.evaluator
     pair_rows(ev.ends, ev.points, ev.scalars, pr.grad, ev.pair_index, ja, jb, st.placements, *st.body_motions,
               robot.model.gravity.linear.copy(), st.v, sk.velocity, np.zeros(P), 0.0, 0.0, np.zeros(P),
-              np.full(P, D_START), np.full(P, 1e-9), 0.0, G, l, u, nv, np.arange(P), active)
+              np.full(P, D_START), np.full(P, 1e-9), 0.0, G, l, u, nv, np.arange(P), active,
+              np.zeros((4, 3, 3)))
     return pr, -l, active, G, u
 
 

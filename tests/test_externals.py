@@ -245,7 +245,8 @@ def rows(robot, q, v, k1, a_obs=None):
     pair_constraint.pair_rows(ev.ends, ev.points, ev.scalars, pr.grad, ev.pair_index, ja, jb, state.placements,
                               *state.body_motions,
                               robot.model.gravity.linear.copy(), state.v, sk.velocity, a_obs, k1, 0.0, np.zeros(P),
-                              np.full(P, D_START), np.full(P, 1e-9), 0.0, G, l, u, nv, np.arange(P), active)
+                              np.full(P, D_START), np.full(P, 1e-9), 0.0, G, l, u, nv, np.arange(P), active,
+                              np.zeros((4, 3, 3)))
     return pr, l, active
 
 

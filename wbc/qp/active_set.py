@@ -36,7 +36,7 @@ OK, SINGULAR, CHANGED = 0, 1, 2  #: kkt_point's verdicts
 
 
 @numba.njit(cache=True, error_model="numpy")
-def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box, bulk):  # pragma: no cover - compiled
+def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box, bulk, iw, fw):  # pragma: no cover
     """x (n,): the KKT point of the guess (row_act (m,), box_act (n,): LOWER, FREE, UPPER), and
     its verdict (returned): OK (primal and dual feasible to tol: the QP's optimum), SINGULAR (more
     active rows than free variables, or H not positive definite on them), or CHANGED with the
@@ -45,9 +45,10 @@ def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box
     and bounds made active (bulk: all, else the most violated); else the constraints whose
     multiplier has the wrong sign freed (bulk: all, else the most wrong). A variable or row whose
     bounds coincide takes a multiplier of either sign. One function: numba compiles each
-    function in about 0.3 s, and this one in 4 s on an empty cache (0.2 s from the cache)."""
+    function in about 0.3 s, and this one in 4 s on an empty cache (0.2 s from the cache).
+    iw (n + m,) int and fw (5 n^2 + 6 n,) are scratch (:func:`workspace`): it allocates nothing."""
     n, m = H.shape[0], C.shape[0]
-    free = np.empty(n, dtype=np.int64)
+    free = iw[:n]
     nf = 0
     for i in range(n):
         if box_act[i] == LOWER:
@@ -57,7 +58,7 @@ def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box
         else:
             free[nf] = i
             nf += 1
-    act = np.empty(m, dtype=np.int64)
+    act = iw[n:n + m]
     k = 0
     for r in range(m):
         if row_act[r] != FREE:
@@ -65,8 +66,15 @@ def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box
             k += 1
     if k > nf:
         return SINGULAR
-    Hf = np.empty((nf, nf))
-    rf = np.empty(nf)  # g_f + H_fb x_b
+    nn = n * n
+    Hf = fw[:nf * nf].reshape((nf, nf))
+    L = fw[nn:nn + nf * nf].reshape((nf, nf))
+    W = fw[2 * nn:2 * nn + k * nf].reshape((k, nf))  # row c: H_ff^-1 C_f[c]^T
+    S = fw[3 * nn:3 * nn + k * k].reshape((k, k))
+    Ls = fw[4 * nn:4 * nn + k * k].reshape((k, k))
+    o = 5 * nn
+    rf, z, col, out = fw[o:o + nf], fw[o + n:o + n + nf], fw[o + 2 * n:o + 2 * n + nf], fw[o + 3 * n:o + 3 * n + nf]
+    rhs, lam = fw[o + 4 * n:o + 4 * n + k], fw[o + 5 * n:o + 5 * n + k]  # rf: g_f + H_fb x_b
     for a in range(nf):
         i = free[a]
         for b in range(nf):
@@ -76,14 +84,9 @@ def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box
             if box_act[j] != FREE:
                 s += H[i, j] * x[j]
         rf[a] = s
-    L = np.zeros((nf, nf))
-    z = np.empty(nf)
+    L[:] = 0.0
     if not solve_spd(Hf, rf, L, z):  # z = H_ff^-1 r_f
         return SINGULAR
-    W = np.empty((k, nf))  # row c: H_ff^-1 C_f[c]^T
-    col, out = np.empty(nf), np.empty(nf)
-    S = np.empty((k, k))
-    rhs = np.empty(k)
     for c in range(k):
         r = act[c]
         for a in range(nf):
@@ -103,9 +106,9 @@ def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box
             for a in range(nf):
                 s += C[act[c], free[a]] * W[d, a]
             S[c, d] = s
-    lam = np.zeros(k)
+    lam[:] = 0.0
     if k:
-        Ls = np.zeros((k, k))
+        Ls[:] = 0.0
         j = cholesky(S, Ls, 1e-12)  # a row that depends on the ones before it is dropped
         if j >= 0:
             new_rows[act[j]] = FREE
@@ -178,13 +181,15 @@ def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box
 
 
 @numba.njit(cache=True, error_model="numpy")
-def refine(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, steps, bulk):  # pragma: no cover - compiled
+def refine(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, steps, bulk, work):  # pragma: no cover - compiled
     """From the guess (row_act, box_act, changed in place), up to ``steps`` repairs of
-    :func:`kkt_point` until its KKT point is the optimum (then x holds it). Returns the repairs
-    made, -1 if none found it."""
-    new_rows, new_box = row_act.copy(), box_act.copy()
+    :func:`kkt_point` until its KKT point is the optimum (then x holds it), with the scratch
+    ``work`` of :func:`workspace`. Returns the repairs made, -1 if none found it."""
+    new_rows, new_box, iw, fw = work
+    new_rows[:] = row_act
+    new_box[:] = box_act
     for step in range(steps + 1):
-        verdict = kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box, bulk)
+        verdict = kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box, bulk, iw, fw)
         if verdict == OK:
             return step
         if verdict == SINGULAR:
@@ -192,6 +197,13 @@ def refine(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, steps, bulk):  # pra
         row_act[:] = new_rows
         box_act[:] = new_box
     return -1
+
+
+def workspace(n: int, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The scratch of :func:`refine` for n variables and m rows: the repaired guess (m,), (n,) and
+    kkt_point's integer (n + m,) and real (5 n^2 + 6 n,) buffers."""
+    return (np.zeros(m, dtype=np.int64), np.zeros(n, dtype=np.int64), np.zeros(n + m, dtype=np.int64),
+            np.zeros(5 * n * n + 6 * n))
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -243,6 +255,7 @@ class ActiveSetGuess:
         self._key_act2, self._box_act2 = self._key_act.copy(), self.box_act.copy()  # the tick before
         self.x = np.zeros(n)
         self.known = 0  #: how many previous active sets are held (0, 1 or 2)
+        self._work = workspace(n, m)
         self._compile()
 
     def _compile(self) -> None:
@@ -250,7 +263,7 @@ class ActiveSetGuess:
         H, g, C = np.eye(2), np.zeros(2), np.ones((1, 2))
         l, u, lb, ub = np.zeros(1), np.ones(1), -np.ones(2), np.ones(2)
         rows, box, x = np.zeros(1, dtype=np.int64), np.zeros(2, dtype=np.int64), np.zeros(2)
-        refine(H, g, C, l, u, lb, ub, rows, box, 1e-9, x, 1, False)
+        refine(H, g, C, l, u, lb, ub, rows, box, 1e-9, x, 1, False, workspace(2, 1))
         active_of(x, C, l, u, lb, ub, 1e-9, rows, box)
         violated_by(x, C, l, u, lb, ub, rows, box)
         carry(rows, np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), box, box)
@@ -275,7 +288,8 @@ class ActiveSetGuess:
                     carry(self._rows, keys, self._key_act2, self._box_act2, self._box)
                 else:
                     violated_by(start, C, l, u, lb, ub, self._rows, self._box)
-                if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, self.steps, bulk) >= 0:
+                if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, self.steps, bulk,
+                      self._work) >= 0:
                     self._keep(keys)
                     return which
         return None
@@ -286,7 +300,8 @@ class ActiveSetGuess:
         is kept as it is for the next tick."""
         for bulk in (True, False):
             active_of(x, C, l, u, lb, ub, tol, self._rows, self._box)
-            if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, self.steps, bulk) >= 0:
+            if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, self.steps, bulk,
+                      self._work) >= 0:
                 self._keep(keys)
                 return True
         active_of(x, C, l, u, lb, ub, tol, self._rows, self._box)

@@ -39,8 +39,8 @@ import numpy as np
 
 from wbc.checks import flag, integer, positive, scalar
 from wbc.collision.config import PairConfig
-from wbc.linalg import cholesky_solve
 from wbc.model.robot import Robot
+from wbc.qp.assembly import assemble, form, make
 from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, TorqueBounds, layout, user_constraints
 from wbc.qp.feasibility import feasible
 from wbc.qp.path import SolvePath
@@ -148,67 +148,6 @@ class QPInfo:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def predict(L, tau0, nle, tau_ext, h_eff, rhs, qdd0, lb, ub, lb0, ub0):  # pragma: no cover - compiled
-    """h_eff = h - tau_ext, qdd0 = M^-1 (tau0 - h_eff) (M = L L^T; rhs is scratch), and the box
-    bounds reset to lb0, ub0 (before the constraints tighten them)."""
-    for i in range(tau0.shape[0]):
-        h_eff[i] = nle[i] - tau_ext[i]
-        rhs[i] = tau0[i] - h_eff[i]
-    cholesky_solve(L, rhs, qdd0)
-    for i in range(lb.shape[0]):
-        lb[i] = lb0[i]
-        ub[i] = ub0[i]
-
-
-@numba.njit(cache=True, error_model="numpy")
-def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut):  # pragma: no cover - compiled
-    """The QP in x = (tau, slacks): H[:nv, :nv] = M^-1, g[:nv] = -M^-1 tau0, and with
-    qdd = M^-1 tau - M^-1 h_eff the rows C = [G_q M^-1, G_s], lt = l + G_q M^-1 h_eff (ut alike)."""
-    nv = tau0.shape[0]
-    Mh = np.empty(nv)
-    for i in range(nv):
-        s = 0.0
-        t = 0.0
-        for j in range(nv):
-            H[i, j] = Minv[i, j]
-            s += Minv[i, j] * tau0[j]
-            t += Minv[i, j] * h_eff[j]
-        g[i] = -s
-        Mh[i] = t
-    for r in range(G.shape[0]):
-        if l[r] == -np.inf and u[r] == np.inf:  # an inactive row: nothing to substitute
-            for j in range(G.shape[1]):
-                C[r, j] = 0.0
-            lt[r] = l[r]
-            ut[r] = u[r]
-            continue
-        shift = 0.0
-        for k in range(nv):
-            shift += G[r, k] * Mh[k]
-        for j in range(nv):
-            s = 0.0
-            for k in range(nv):
-                s += G[r, k] * Minv[k, j]
-            C[r, j] = s
-        for j in range(nv, G.shape[1]):
-            C[r, j] = G[r, j]
-        lt[r] = l[r] + shift
-        ut[r] = u[r] + shift
-
-
-@numba.njit(cache=True, error_model="numpy")
-def row_keys(keys, pair_chosen, joint_chosen, joint_row0, pairs):  # pragma: no cover - compiled
-    """What each row stands for this tick, for the active-set guesses: pair row r the pair
-    pair_chosen[r] (-1: none), joint rows joint_row0 + 2r, + 1 the keys pairs + 2 joint_chosen[r]
-    (upper) and + 1 (lower); the other rows keep theirs."""
-    for r in range(pair_chosen.shape[0]):
-        keys[r] = pair_chosen[r]
-    for r in range(joint_chosen.shape[0]):
-        keys[joint_row0 + 2 * r] = pairs + 2 * joint_chosen[r]
-        keys[joint_row0 + 2 * r + 1] = pairs + 2 * joint_chosen[r] + 1
-
-
-@numba.njit(cache=True, error_model="numpy")
 def finish(x, C, l, lb, ub, slack_col, chosen, tau, binding):  # pragma: no cover - compiled
     """tau (nv,) = x's torque clipped to the box lb, ub, and the pairs whose barrier row binds at
     it (row r of C, l for the pair chosen[r], with the pair slack x[slack_col]: within 1e-6
@@ -290,9 +229,11 @@ class TorqueQP:
         self._layout = lay
         self._no_slack = lay.no_slacks
         self._h_eff, self._rhs, self._qdd0, self._no_ext = np.zeros(nv), np.zeros(nv), np.zeros(nv), np.zeros(nv)
-        self._blocks = [(c, ctx, self.G[sl], self.lq[sl], self.uq[sl]) for c, ctx in zip(self.constraints, lay.contexts,
-                                                                                      strict=True)
-                        for sl in (self.row_slices[c.name],)]
+        #: the user's constraints' blocks (the library's rows are written by one compiled call, wbc.qp.assembly)
+        self._user = [(c, ctx, self.G[sl], self.lq[sl], self.uq[sl])
+                      for c, ctx in zip(self.constraints[3:], lay.contexts[3:], strict=True)
+                      for sl in (self.row_slices[c.name],)]
+        self._assembly, self._assembled_for = None, None  # the Assembly and the State it is bound to
         self._x0 = np.zeros(n)
         self._start = np.zeros(n)  # (tau0, 0): the point whose violated rows and bounds are a guess
         # what each row stands for, so that an active set carries over by it: the pair rows by pair,
@@ -345,19 +286,39 @@ class TorqueQP:
             if solver is not None:
                 attempt(solver, "single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub)
         self.path.guess("single", *self.C.shape[::-1], self._key_count)
-        row_keys(self._keys, self.pairs.chosen, self.joints.chosen, self._joint_row0, self.pairs.d_start.shape[0])
         finish(self._x0, self.C, self.l, self.lb[:self.nv], self.ub[:self.nv], self._slack_col, self.pairs.chosen,
                np.empty(self.nv), self._binding)
         self._warm = True
+
+    def _bound(self, state: State):
+        """The :class:`wbc.qp.assembly.Assembly` of this problem on ``state``, built on first use
+        (a State's arrays keep their identity, so one is built per State)."""
+        if self._assembled_for is not state:
+            jr, pr = self.row_slices[JointLimits.name], self.row_slices[PairBarriers.name]
+            pb, jl = self.pairs, self.joints
+            qp = (state.L, state.nle, self.lb, self.ub, self._lb0, self._ub0, self._h_eff, self._rhs, self._qdd0,
+                  self.G, self.lq, self.uq, self.H, self.g, self.C, self.l, self.u, self._keys, self._start)
+            ctx = self._layout.contexts
+            pairs = (pb.d_max, pb.rows < len(self.robot.skeleton.pairs), pb.written,
+                     *pb.arguments(state, ctx[0], self.G[pr], self.lq[pr], self.uq[pr]))
+            joints = jl.arguments(state, ctx[1], self.G[jr], self.lq[jr], self.uq[jr])
+            keyed = (pb.chosen, jl.chosen, self._joint_row0, len(self.robot.skeleton.pairs))
+            self._assembly = make(qp, pairs, joints, self.torque.limit, keyed, not self._user)
+            self._assembled_for = state
+        return self._assembly
 
     def assemble(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None) -> bool:
         """Fill the rows G, lq, uq over (qdd, slacks) and the box lb, ub for the state, and check
         the nominal torque tau0 (nv,) against them: tau_ext (nv,), the measured external joint
         torque, enters the predicted acceleration qdd0 = M^-1 (tau0 + tau_ext - h). Returns whether
-        tau0 meets every row and bound (it then solves the QP); :meth:`to_torque` forms the QP."""
-        predict(state.L, tau0, state.nle, self._no_ext if tau_ext is None else tau_ext, self._h_eff, self._rhs,
-                self._qdd0, self.lb, self.ub, self._lb0, self._ub0)
-        for c, ctx, G, l, u in self._blocks:
+        tau0 meets every row and bound (it then solves the QP); :meth:`to_torque` forms the QP. The
+        library's rows take one compiled call (:func:`wbc.qp.assembly.assemble`), the user's
+        constraints their own ``fill`` and ``bounds`` after it."""
+        _ = state.nle  # with the body motions the pair rows read
+        ok = assemble(self._bound(state), tau0, self._no_ext if tau_ext is None else tau_ext, state.min_pair)
+        if not self._user:
+            return ok
+        for c, ctx, G, l, u in self._user:
             if c.rows:
                 c.fill(state, ctx, G, l, u)
             c.bounds(state, self.lb, self.ub)
@@ -365,8 +326,8 @@ class TorqueQP:
 
     def to_torque(self, state: State, tau0: np.ndarray) -> None:
         """H, g and the rows C, l, u over x = (tau, slacks) from the assembled rows (M^-1 from
-        the State)."""
-        to_torque(self.G, self.lq, self.uq, state.Minv, self._h_eff, tau0, self.H, self.g, self.C, self.l, self.u)
+        the State), each row's key for the active-set guesses and their start point (tau0, 0)."""
+        form(self._bound(state), tau0, state.Minv)
 
     def solve(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None,
               levels: Sequence[tuple[np.ndarray, np.ndarray]] = (),
@@ -402,9 +363,7 @@ class TorqueQP:
             return tau0.copy(), QPInfo(status="unconstrained", iterations=0, slacks=self._no_slack, relaxed=False,
                                        binding=_NONE, limit_joints=limits, time=time.perf_counter() - start)
         self.to_torque(state, tau0)
-        self._start[:nv] = tau0
         keys = self._keys
-        row_keys(keys, self.pairs.chosen, self.joints.chosen, self._joint_row0, self.pairs.d_start.shape[0])
         if levels:
             x, status, iters, iterate = self._solve_levels(state.Minv, levels, tau0)
         else:

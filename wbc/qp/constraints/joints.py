@@ -24,7 +24,7 @@ from wbc.qp.constraints.base import Constraint
 
 @numba.njit(cache=True, error_model="numpy")
 def joint_rows(q_config, q_index, v, lower, upper, vmax, kq1, kq2, T_v, q_band, a_relax_q, G, l, u,
-               row0, K, sigma_col, candidates, chosen):  # pragma: no cover - compiled
+               row0, K, sigma_col, candidates, chosen, urgency, taken):  # pragma: no cover - compiled
     """Rows row0 + 2r (upper: qdd_i - sigma <= hi) and row0 + 2r + 1 (lower: qdd_i + sigma >= lo)
     of G (rows, n) over (qdd, s, sigma) for K of the candidate coordinates (those with a position
     or speed limit): all of them when K is their number, else the K nearest their limits; sigma
@@ -32,10 +32,10 @@ def joint_rows(q_config, q_index, v, lower, upper, vmax, kq1, kq2, T_v, q_band, 
     position limits and below 0.7 of its speed limit has both bounds fully relaxed: its rows are
     inactive (l = -inf, u = inf), as a pair's beyond d_start. q_config (nq,) is the configuration
     and q_index (nv,) the position of each velocity coordinate in it (any index where lower/upper
-    are infinite). Writes the coordinates given rows into chosen (K,)."""
+    are infinite). Writes the coordinates given rows into chosen (K,); urgency (candidates,) and
+    taken (candidates,) bool are scratch."""
     nc = candidates.shape[0]
     if K < nc:
-        urgency = np.empty(nc)
         for c in range(nc):
             i = candidates[c]
             q = q_config[q_index[i]]
@@ -43,7 +43,7 @@ def joint_rows(q_config, q_index, v, lower, upper, vmax, kq1, kq2, T_v, q_band, 
             if not np.isfinite(gap):  # no position limits: how near the speed limit, as a distance
                 gap = max(vmax[i] - abs(v[i]), 0.0)
             urgency[c] = gap / max(abs(v[i]), 0.1)
-        taken = np.zeros(nc, dtype=np.bool_)
+        taken[:] = False
         for r in range(K):  # the K smallest, in order (K is small: a selection, not a sort)
             best = -1
             for c in range(nc):
@@ -103,6 +103,7 @@ class JointLimits(Constraint):
         self.kq1, self.kq2, self.T_v = positive("kq1", kq1), positive("kq2", kq2), positive("T_v", T_v)
         self.q_band, self.a_relax_q = positive("q_band", q_band), positive("a_relax_q", a_relax_q)
         self.chosen = np.zeros(self.K, dtype=np.int64)  #: last tick: the coordinates with rows
+        self._urgency, self._taken = np.zeros(nc), np.zeros(nc, dtype=np.bool_)  # joint_rows' scratch
 
     def fill(self, state, ctx, G, l, u) -> None:
         """The rows of the coordinates with limits."""
@@ -114,4 +115,4 @@ class JointLimits(Constraint):
         """The arguments of :func:`joint_rows`."""
         return (state.q, self.robot.q_index_of_v, state.v, self._lower, self._upper, self._vmax, self.kq1, self.kq2,
                 self.T_v, self.q_band, self.a_relax_q, G, l, u, 0, self.K, ctx.slack, self._candidates,
-                self.chosen)
+                self.chosen, self._urgency, self._taken)

@@ -137,7 +137,7 @@ def _direction_rate(A, B, s, w, seg_vel, out):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, error_model="numpy")
 def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, Agf, gravity, v, seg_vel, a_obstacle,
-              k1, k2, margin, d_start, band, a_relax, G, l, u, slack_col, chosen, active):  # pragma: no cover
+              k1, k2, margin, d_start, band, a_relax, G, l, u, slack_col, chosen, active, work):  # pragma: no cover
     """Fill row r of G (rows, n) over (qdd, s, sigma) and its bounds l, u for the pair chosen[r]
     (rows,): grad . qdd + s >= b; a row whose pair is beyond its d_start (P,), or chosen[r] = -1,
     is empty with l = -inf. The shared slack variable (column slack_col) enters every active row
@@ -151,18 +151,14 @@ def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, A
     segments (m/s; zero for the robot's), whose witness points move with them (their part of
     c-dot and of the tangential velocity); a_obstacle (P,): the bound on an external's unknown
     acceleration along the normal (m/s^2; 0 for the robot's own pairs), taken at its worst,
-    towards the robot, in the drift."""
+    towards the robot, in the drift. work (4, 3, 3): scratch."""
     nv = v.shape[0]
     seg_A, seg_B = ends[SIDE_A], ends[SIDE_B]
     pa, pb, normal = points[PA], points[PB], points[NORMAL]
     sa, sb, d, clearance = scalars[SA], scalars[SB], scalars[DISTANCE], scalars[CLEARANCE]
     pair_a, pair_b = pair_index[SIDE_A], pair_index[SIDE_B]
-    kin_a = np.empty((3, 3))
-    kin_b = np.empty((3, 3))
-    ext_a = np.empty(3)
-    ext_b = np.empty(3)
-    rate_a = np.empty(3)
-    rate_b = np.empty(3)
+    kin_a, kin_b = work[0], work[1]
+    ext_a, ext_b, rate_a, rate_b = work[2, 0], work[2, 1], work[2, 2], work[3, 0]
     for r in range(chosen.shape[0]):
         p = chosen[r]
         if p < 0 or clearance[p] >= d_start[p]:
@@ -207,24 +203,59 @@ def pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, A
 @numba.njit(cache=True, error_model="numpy")
 def choose_pairs(clearance, d_start, chosen, active):  # pragma: no cover - compiled
     """chosen (K,) = the pairs within their d_start (P,), all of them in index order if there are
-    at most K, else the K of smallest clearance; -1 pads; active (P,) cleared."""
+    at most K, else the K of smallest clearance in order of clearance (ties by index); -1 pads;
+    active (P,) cleared. Allocates nothing: the K best so far are kept sorted in chosen."""
     K = chosen.shape[0]
     n = 0
     for p in range(clearance.shape[0]):
         active[p] = False
         if clearance[p] < d_start[p]:
             n += 1
-    idx = np.empty(n, dtype=np.int64)
-    k = 0
+    if K == 0:
+        return
+    if n <= K:
+        k = 0
+        for p in range(clearance.shape[0]):
+            if clearance[p] < d_start[p]:
+                chosen[k] = p
+                k += 1
+        for r in range(k, K):
+            chosen[r] = -1
+        return
+    k = 0  # the K smallest so far, sorted (insertion: K is small beside the pairs)
     for p in range(clearance.shape[0]):
-        if clearance[p] < d_start[p]:
-            idx[k] = p
+        c = clearance[p]
+        if not c < d_start[p] or (k == K and not c < clearance[chosen[K - 1]]):
+            continue
+        r = k if k < K else K - 1
+        while r > 0 and c < clearance[chosen[r - 1]]:
+            chosen[r] = chosen[r - 1]
+            r -= 1
+        chosen[r] = p
+        if k < K:
             k += 1
-    if n > K:
-        idx = idx[np.argsort(clearance[idx], kind="mergesort")[:K]]
-        n = K
-    for r in range(K):
-        chosen[r] = idx[r] if r < n else -1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def fill_pairs(min_pair, d_max, select, written, ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, Agf,
+               gravity, v, seg_vel, a_obstacle, k1, k2, margin, d_start, band, a_relax, G, l, u, slack_col, chosen,
+               active, work):  # pragma: no cover - compiled
+    """The pair rows of one tick: none within d_max (the largest d_start) of the closest pair
+    min_pair (-1: none), the rows emptied once (written[0] says whether they hold values); else
+    (with select: the closest pairs chosen, :func:`choose_pairs`) :func:`pair_rows`."""
+    if min_pair < 0 or scalars[CLEARANCE][min_pair] >= d_max:
+        if written[0]:
+            G[:] = 0.0
+            l[:] = -np.inf
+            u[:] = np.inf
+            active[:] = False
+            written[0] = False
+        return
+    written[0] = True
+    if select:
+        choose_pairs(scalars[CLEARANCE], d_start, chosen, active)
+    pair_rows(ends, points, scalars, grad, pair_index, joint_a, joint_b, X, V, Agf, gravity, v, seg_vel, a_obstacle, k1,
+              k2, margin, d_start, band, a_relax, G, l, u, slack_col, chosen, active, work)
 
 
 class PairBarriers(Constraint):
@@ -279,30 +310,25 @@ class PairBarriers(Constraint):
         for p, ext in sk.pair_externals():
             self.a_obstacle[p] = ext.max_acceleration
         self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with a row
-        self._written = True  # rows may hold values (cleared on the first tick without an active pair)
+        #: whether the rows hold values (cleared once on the first tick without an active pair)
+        self.written = np.ones(1, dtype=np.bool_)
         self._gravity = np.array(robot.model.gravity.linear, dtype=float)
+        self._work = np.zeros((4, 3, 3))  # pair_rows' scratch
+
+    @property
+    def d_max(self) -> float:
+        """The largest d_start (m): no row without a pair closer than that."""
+        return self._d_max
 
     def fill(self, state, ctx, G, l, u) -> None:
         """The pair rows at this state (see the module docstring), when a pair is within its d_start."""
-        k = state.min_pair
-        if k < 0 or state.pairs.clearance[k] >= self._d_max:
-            if self._written:
-                G[:] = 0.0
-                l[:] = -np.inf
-                u[:] = np.inf
-                self.active[:] = False
-                self._written = False
-            return
-        self._written = True
-        if self._select:
-            choose_pairs(state.pairs.clearance, self.d_start, self.chosen, self.active)
         _ = state.body_motions  # computed this tick (with h), into the arrays bound below
-        pair_rows(*self.bound_arguments(state, ctx, G, l, u))
+        fill_pairs(state.min_pair, self._d_max, self._select, self.written, *self.bound_arguments(state, ctx, G, l, u))
 
     def arguments(self, state, ctx, G, l, u) -> tuple:
-        """The arguments of :func:`pair_rows`."""
+        """The arguments of :func:`pair_rows` (the body motions those of this tick, with h)."""
         ev, (V, Agf) = state.evaluator, state.body_motions
         return (ev.ends, ev.points, ev.scalars, state.pairs.grad, ev.pair_index, self._joint_a, self._joint_b,
                 state.placements, V, Agf, self._gravity, state.v, self.robot.skeleton.velocity, self.a_obstacle,
                 self.k1, self.k2, self.margins, self.d_start, self.bands, self.a_relax, G, l, u, ctx.slack, self.chosen,
-                self.active)
+                self.active, self._work)

@@ -33,7 +33,8 @@ class TorqueBounds(Constraint):
 
     @property
     def limit(self) -> np.ndarray:
-        """The torque limits (nv,) N m, a read-only view: set the attribute (validated) to change them."""
+        """The torque limits (nv,) N m, a read-only view: set the attribute (validated) to change them
+        (in place: the view and the compiled assembly see the new limits)."""
         return self._view
 
     @limit.setter
@@ -46,6 +47,9 @@ class TorqueBounds(Constraint):
         if (lim is None or isinstance(value, bool | str) or lim.shape != (nv,) or np.any(np.isnan(lim))
                 or not np.all(lim > 0)):
             raise ValueError(f"limit must be ({nv},) torques > 0 N m (inf for none), one per joint, got {value!r}")
+        if hasattr(self, "_limit"):  # in place: the compiled assembly holds the array
+            self._limit[:] = lim
+            return
         self._limit = lim
         self._view = read_only(lim)
 

@@ -31,28 +31,34 @@ class DAQP(Solver):
         self.time_limit, self.primal_tol = positive("time_limit", time_limit), positive("primal_tol", primal_tol)
         self._daqp = daqp
         self.max_iterations = self.iter_limit
-        self._sense: dict[str, np.ndarray] = {}
+        self._buffers: dict[str, tuple[np.ndarray, ...]] = {}  # per problem: upper, lower bounds, active set, start
 
     def solve(self, key, H, g, C, l, u, lb, ub) -> SolverResult:
-        """One solve; x None unless DAQP reports an optimal solution."""
-        bu = np.clip(np.concatenate([ub, u]), -INF, INF)
-        bl = np.clip(np.concatenate([lb, l]), -INF, INF)
-        sense = self._sense.get(key)
-        if sense is None or sense.shape[0] != bu.shape[0]:
-            sense = np.zeros(bu.shape[0], dtype=np.int32)
+        """One solve; x None unless DAQP reports an optimal solution. The bounds are written into
+        buffers kept per problem (DAQP's infinity for inf), with the last active set."""
+        n, m = lb.shape[0], l.shape[0]
+        buf = self._buffers.get(key)
+        if buf is None or buf[0].shape[0] != n + m:
+            buf = self._buffers[key] = (np.zeros(n + m), np.zeros(n + m), np.zeros(n + m, dtype=np.int32),
+                                        np.zeros(n + m, dtype=np.int32))
+        bu, bl, sense, start = buf
+        np.clip(ub, -INF, INF, out=bu[:n])
+        np.clip(u, -INF, INF, out=bu[n:])
+        np.clip(lb, -INF, INF, out=bl[:n])
+        np.clip(l, -INF, INF, out=bl[n:])
+        start[:] = sense  # DAQP writes the final active set into the array it is given
         try:
-            x, _, exitflag, info = self._daqp.solve(H, g, C, bu, bl, sense.copy(), iter_limit=self.iter_limit,
+            x, _, exitflag, info = self._daqp.solve(H, g, C, bu, bl, start, iter_limit=self.iter_limit,
                                                     time_limit=self.time_limit, primal_tol=self.primal_tol)
         except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
-            self._sense.pop(key, None)
+            sense[:] = 0
             return SolverResult(None, f"error: {type(exc).__name__}: {exc}", 0)
         iters = int(info.get("iterations", 0))
         if exitflag != 1 or not np.all(np.isfinite(x)):
-            self._sense.pop(key, None)
+            sense[:] = 0
             return SolverResult(None, f"exitflag {exitflag}", iters)
         lam = np.asarray(info["lam"])
-        sense = np.zeros(bu.shape[0], dtype=np.int32)
+        sense[:] = 0
         sense[lam > 0] = _ACTIVE_UPPER
         sense[lam < 0] = _ACTIVE_LOWER
-        self._sense[key] = sense
         return SolverResult(np.array(x, dtype=float), "solved", iters)

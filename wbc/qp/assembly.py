@@ -1,0 +1,149 @@
+"""The torque QP's assembly in one compiled call per tick (docs/theory.md, "QP mode").
+
+:class:`Assembly` holds every array the library's rows are written from and into: the State's
+(Cholesky factor L, nle, q, v, the joint placements and body motions, the pair evaluator's arrays),
+the problem's buffers (rows over qdd and over tau, box bounds, H, g, row keys) and the built-in
+constraints' parameters (:class:`~wbc.qp.constraints.PairBarriers`,
+:class:`~wbc.qp.constraints.JointLimits`, :class:`~wbc.qp.constraints.TorqueBounds`). It is a numba
+structure built once per (State, problem), so a tick passes one handle instead of about sixty arrays
+(numba's dispatch costs about 0.07 us per array argument; the handle costs 0.7 us in all).
+
+:func:`assemble` writes the predicted acceleration qdd0 = M^-1 (tau0 + tau_ext - h), every pair
+and joint row and the torque bounds, and checks tau0 against them, in one call;
+:func:`form` writes the QP over x = (tau, slacks) and the rows' keys on the ticks where tau0 does
+not solve it. The kernels are those of the constraints themselves (:func:`fill_pairs`,
+:func:`joint_rows`, :func:`tighten`), so the rows are the same, bit for bit, as
+the constraints' own ``fill`` writes them.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba.core import types
+from numba.experimental import structref
+
+from wbc.linalg import cholesky_solve
+from wbc.qp.constraints.joints import joint_rows
+from wbc.qp.constraints.pairs import fill_pairs
+from wbc.qp.constraints.torque import tighten
+from wbc.qp.feasibility import feasible
+
+__all__ = ["Assembly", "assemble", "form", "make", "predict", "row_keys", "to_torque"]
+
+
+@structref.register
+class AssemblyType(types.StructRef):
+    """The numba type of :class:`Assembly`."""
+
+    def preprocess_fields(self, fields):
+        """The fields' types without literal values (one compiled kernel for every Assembly)."""
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class Assembly(structref.StructRefProxy):
+    """The arrays of one torque QP's assembly, grouped (see :func:`make`): ``qp`` (the State's L and
+    nle, then the problem's lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys and
+    start), ``pairs`` (the largest d_start, whether the closest pairs are chosen, the written flag,
+    then :meth:`PairBarriers.arguments <wbc.qp.constraints.PairBarriers.arguments>`), ``joints``
+    (:meth:`JointLimits.arguments <wbc.qp.constraints.JointLimits.arguments>`), ``limit`` (the
+    torque limits (nv,)), ``keyed`` (the pairs' and the joints' chosen rows, the first joint row,
+    the skeleton's pairs: :func:`row_keys`) and ``check`` (whether :func:`assemble` checks tau0)."""
+
+
+structref.define_proxy(Assembly, AssemblyType, ["qp", "pairs", "joints", "limit", "keyed", "check"])
+
+
+@numba.njit(cache=True)
+def make(qp, pairs, joints, limit, keyed, check):  # pragma: no cover - compiled
+    """An :class:`Assembly` of these groups (built in compiled code, so that its constructor is
+    loaded from numba's cache instead of compiled in every process)."""
+    return Assembly(qp, pairs, joints, limit, keyed, check)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def predict(L, tau0, nle, tau_ext, h_eff, rhs, qdd0, lb, ub, lb0, ub0):  # pragma: no cover - compiled
+    """h_eff = h - tau_ext, qdd0 = M^-1 (tau0 - h_eff) (M = L L^T; rhs is scratch), and the box
+    bounds reset to lb0, ub0 (before the constraints tighten them)."""
+    for i in range(tau0.shape[0]):
+        h_eff[i] = nle[i] - tau_ext[i]
+        rhs[i] = tau0[i] - h_eff[i]
+    cholesky_solve(L, rhs, qdd0)
+    for i in range(lb.shape[0]):
+        lb[i] = lb0[i]
+        ub[i] = ub0[i]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut, Mh):  # pragma: no cover - compiled
+    """The QP in x = (tau, slacks): H[:nv, :nv] = M^-1, g[:nv] = -M^-1 tau0, and with
+    qdd = M^-1 tau - M^-1 h_eff the rows C = [G_q M^-1, G_s], lt = l + G_q M^-1 h_eff (ut alike);
+    Mh (nv,) is scratch."""
+    nv = tau0.shape[0]
+    for i in range(nv):
+        s = 0.0
+        t = 0.0
+        for j in range(nv):
+            H[i, j] = Minv[i, j]
+            s += Minv[i, j] * tau0[j]
+            t += Minv[i, j] * h_eff[j]
+        g[i] = -s
+        Mh[i] = t
+    for r in range(G.shape[0]):
+        if l[r] == -np.inf and u[r] == np.inf:  # an inactive row: nothing to substitute
+            for j in range(G.shape[1]):
+                C[r, j] = 0.0
+            lt[r] = l[r]
+            ut[r] = u[r]
+            continue
+        shift = 0.0
+        for k in range(nv):
+            shift += G[r, k] * Mh[k]
+        for j in range(nv):
+            s = 0.0
+            for k in range(nv):
+                s += G[r, k] * Minv[k, j]
+            C[r, j] = s
+        for j in range(nv, G.shape[1]):
+            C[r, j] = G[r, j]
+        lt[r] = l[r] + shift
+        ut[r] = u[r] + shift
+
+
+@numba.njit(cache=True, error_model="numpy")
+def row_keys(keys, pair_chosen, joint_chosen, joint_row0, pairs):  # pragma: no cover - compiled
+    """What each row stands for this tick, for the active-set guesses: pair row r the pair
+    pair_chosen[r] (-1: none), joint rows joint_row0 + 2r, + 1 the keys pairs + 2 joint_chosen[r]
+    (upper) and + 1 (lower); the other rows keep theirs."""
+    for r in range(pair_chosen.shape[0]):
+        keys[r] = pair_chosen[r]
+    for r in range(joint_chosen.shape[0]):
+        keys[joint_row0 + 2 * r] = pairs + 2 * joint_chosen[r]
+        keys[joint_row0 + 2 * r + 1] = pairs + 2 * joint_chosen[r] + 1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def assemble(a, tau0, tau_ext, min_pair):  # pragma: no cover - compiled
+    """One tick's rows over (qdd, slacks) and box bounds for the state, with the nominal torque
+    tau0 (nv,) and the measured external torque tau_ext (nv,); min_pair: the State's closest pair
+    (-1: none). Returns whether tau0 meets every row and bound (True without the check, when the
+    caller checks after rows of its own)."""
+    L, nle, lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys, start = a.qp
+    predict(L, tau0, nle, tau_ext, h_eff, rhs, qdd0, lb, ub, lb0, ub0)
+    fill_pairs(min_pair, *a.pairs)
+    joint_rows(*a.joints)
+    tighten(lb, ub, a.limit)
+    if not a.check:
+        return True
+    return feasible(tau0, qdd0, G, lq, uq, lb, ub)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def form(a, tau0, Minv):  # pragma: no cover - compiled
+    """The QP over x = (tau, slacks) from the assembled rows (:func:`to_torque`, M^-1 (nv, nv)),
+    each row's key (:func:`row_keys`) and the guesses' start point (tau0, 0)."""
+    L, nle, lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys, start = a.qp
+    to_torque(G, lq, uq, Minv, h_eff, tau0, H, g, C, l, u, rhs)
+    row_keys(keys, *a.keyed)
+    for i in range(tau0.shape[0]):
+        start[i] = tau0[i]
