@@ -1,12 +1,12 @@
 """The torque QP's assembly in one compiled call per tick (docs/theory.md, "QP mode").
 
-:class:`Assembly` holds every array the library's rows are written from and into: the State's
-(Cholesky factor L, nle, q, v, the joint placements and body motions, the pair evaluator's arrays),
+A :class:`wbc.bound.Bound` of :func:`arguments` holds every array the library's rows are written
+from and into: the State's (Cholesky factor L, nle, q, v, the joint placements and body motions,
+the pair evaluator's arrays),
 the problem's buffers (rows over qdd and over tau, box bounds, H, g, row keys) and the built-in
 constraints' parameters (:class:`~wbc.qp.constraints.PairBarriers`,
-:class:`~wbc.qp.constraints.JointLimits`, :class:`~wbc.qp.constraints.TorqueBounds`). It is a numba
-structure built once per (State, problem), so a tick passes one handle instead of about sixty arrays
-(numba's dispatch costs about 0.07 us per array argument; the handle costs 0.7 us in all).
+:class:`~wbc.qp.constraints.JointLimits`, :class:`~wbc.qp.constraints.TorqueBounds`), bound once
+per (State, problem), so a tick passes one handle instead of about sixty arrays.
 
 :func:`assemble` writes the predicted acceleration qdd0 = M^-1 (tau0 + tau_ext - h), every pair
 and joint row and the torque bounds, and checks tau0 against them, in one call;
@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from numba.core import types
-from numba.experimental import structref
 
 from wbc.linalg import cholesky_solve
 from wbc.qp.constraints.joints import joint_rows
@@ -29,36 +27,19 @@ from wbc.qp.constraints.pairs import fill_pairs
 from wbc.qp.constraints.torque import tighten
 from wbc.qp.feasibility import feasible
 
-__all__ = ["Assembly", "assemble", "form", "make", "predict", "row_keys", "to_torque"]
+__all__ = ["arguments", "assemble", "form", "predict", "row_keys", "to_torque"]
 
 
-@structref.register
-class AssemblyType(types.StructRef):
-    """The numba type of :class:`Assembly`."""
-
-    def preprocess_fields(self, fields):
-        """The fields' types without literal values (one compiled kernel for every Assembly)."""
-        return tuple((name, types.unliteral(typ)) for name, typ in fields)
-
-
-class Assembly(structref.StructRefProxy):
-    """The arrays of one torque QP's assembly, grouped (see :func:`make`): ``qp`` (the State's L and
-    nle, then the problem's lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys and
-    start), ``pairs`` (the largest d_start, whether the closest pairs are chosen, the written flag,
-    then :meth:`PairBarriers.arguments <wbc.qp.constraints.PairBarriers.arguments>`), ``joints``
-    (:meth:`JointLimits.arguments <wbc.qp.constraints.JointLimits.arguments>`), ``limit`` (the
-    torque limits (nv,)), ``keyed`` (the pairs' and the joints' chosen rows, the first joint row,
-    the skeleton's pairs: :func:`row_keys`) and ``check`` (whether :func:`assemble` checks tau0)."""
-
-
-structref.define_proxy(Assembly, AssemblyType, ["qp", "pairs", "joints", "limit", "keyed", "check"])
-
-
-@numba.njit(cache=True)
-def make(qp, pairs, joints, limit, keyed, check):  # pragma: no cover - compiled
-    """An :class:`Assembly` of these groups (built in compiled code, so that its constructor is
-    loaded from numba's cache instead of compiled in every process)."""
-    return Assembly(qp, pairs, joints, limit, keyed, check)
+def arguments(qp, pairs, joints, limit, keyed, check) -> tuple:
+    """The arguments :func:`assemble` and :func:`form` read from their :class:`wbc.bound.Bound`,
+    in groups: ``qp`` (the State's L and nle, then the problem's lb, ub, lb0, ub0, h_eff, rhs,
+    qdd0, G, lq, uq, H, g, C, l, u, keys and start), ``pairs`` (the largest d_start, whether the
+    closest pairs are chosen, the written flag, then :meth:`PairBarriers.arguments
+    <wbc.qp.constraints.PairBarriers.arguments>`), ``joints`` (:meth:`JointLimits.arguments
+    <wbc.qp.constraints.JointLimits.arguments>`), ``limit`` (the torque limits (nv,)), ``keyed``
+    (the pairs' and the joints' chosen rows, the first joint row, the skeleton's pairs:
+    :func:`row_keys`) and ``check`` (whether :func:`assemble` checks tau0)."""
+    return qp, pairs, joints, limit, keyed, check
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -128,12 +109,13 @@ def assemble(a, tau0, tau_ext, min_pair):  # pragma: no cover - compiled
     tau0 (nv,) and the measured external torque tau_ext (nv,); min_pair: the State's closest pair
     (-1: none). Returns whether tau0 meets every row and bound (True without the check, when the
     caller checks after rows of its own)."""
-    L, nle, lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys, start = a.qp
+    qp, pairs, joints, limit, keyed, check = a.args
+    L, nle, lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys, start = qp
     predict(L, tau0, nle, tau_ext, h_eff, rhs, qdd0, lb, ub, lb0, ub0)
-    fill_pairs(min_pair, *a.pairs)
-    joint_rows(*a.joints)
-    tighten(lb, ub, a.limit)
-    if not a.check:
+    fill_pairs(min_pair, *pairs)
+    joint_rows(*joints)
+    tighten(lb, ub, limit)
+    if not check:
         return True
     return feasible(tau0, qdd0, G, lq, uq, lb, ub)
 
@@ -142,8 +124,9 @@ def assemble(a, tau0, tau_ext, min_pair):  # pragma: no cover - compiled
 def form(a, tau0, Minv):  # pragma: no cover - compiled
     """The QP over x = (tau, slacks) from the assembled rows (:func:`to_torque`, M^-1 (nv, nv)),
     each row's key (:func:`row_keys`) and the guesses' start point (tau0, 0)."""
-    L, nle, lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys, start = a.qp
+    qp, pairs, joints, limit, keyed, check = a.args
+    L, nle, lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys, start = qp
     to_torque(G, lq, uq, Minv, h_eff, tau0, H, g, C, l, u, rhs)
-    row_keys(keys, *a.keyed)
+    row_keys(keys, *keyed)
     for i in range(tau0.shape[0]):
         start[i] = tau0[i]

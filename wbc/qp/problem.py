@@ -37,10 +37,11 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from wbc.bound import bind
 from wbc.checks import flag, integer, positive, scalar
 from wbc.collision.config import PairConfig
 from wbc.model.robot import Robot
-from wbc.qp.assembly import assemble, form, make
+from wbc.qp.assembly import arguments, assemble, form
 from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, TorqueBounds, layout, user_constraints
 from wbc.qp.feasibility import feasible
 from wbc.qp.path import SolvePath
@@ -291,8 +292,9 @@ class TorqueQP:
         self._warm = True
 
     def _bound(self, state: State):
-        """The :class:`wbc.qp.assembly.Assembly` of this problem on ``state``, built on first use
-        (a State's arrays keep their identity, so one is built per State)."""
+        """The :class:`wbc.bound.Bound` of this problem's assembly on ``state``
+        (:func:`wbc.qp.assembly.arguments`), built on first use (a State's arrays keep their
+        identity, so one is built per State)."""
         if self._assembled_for is not state:
             jr, pr = self.row_slices[JointLimits.name], self.row_slices[PairBarriers.name]
             pb, jl = self.pairs, self.joints
@@ -303,7 +305,7 @@ class TorqueQP:
                      *pb.arguments(state, ctx[0], self.G[pr], self.lq[pr], self.uq[pr]))
             joints = jl.arguments(state, ctx[1], self.G[jr], self.lq[jr], self.uq[jr])
             keyed = (pb.chosen, jl.chosen, self._joint_row0, len(self.robot.skeleton.pairs))
-            self._assembly = make(qp, pairs, joints, self.torque.limit, keyed, not self._user)
+            self._assembly = bind(arguments(qp, pairs, joints, self.torque.limit, keyed, not self._user))
             self._assembled_for = state
         return self._assembly
 

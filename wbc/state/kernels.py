@@ -137,3 +137,16 @@ def tick(X, J, Mm, gm, v, S_k, S_j, S_v, ML, gLd, support, seg_joint, pair_index
         frame_kinematics(X, J, support[j], j, frame_R[0, f], frame_p[0, f], S_k, S_j, S_v, frame_R[1, f],
                          frame_p[1, f], fJ[f])
     return closest_pair(clearance), T
+
+
+@numba.njit(cache=True, error_model="numpy")
+def prepare_bound(q, v, b):  # pragma: no cover - compiled
+    """:func:`prepare` of q, v with the rest of its arguments bound in b (:func:`wbc.bound.bind`)."""
+    return prepare(q, v, *b.args)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def tick_bound(b):  # pragma: no cover - compiled
+    """:func:`tick` with its arguments bound in b (:func:`wbc.bound.bind`)."""
+    return tick(*b.args)
+

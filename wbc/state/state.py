@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from wbc.bound import bind
 from wbc.collision.config import PairConfig
 from wbc.collision.pairs import PairEvaluator, PairResult
 from wbc.linalg import cholesky_inverse, cholesky_solve, inverse_diagonal
@@ -88,7 +89,7 @@ class State:
         self._Sq = (Sq[0].astype(np.int64), Sq[1].astype(np.int64), robot.coupling_q[Sq].astype(float),
                     robot.coupling_offset)
         self._S = robot.coupling_triplets
-        self._prepare_args = (self.q, self.v, *self._Sq, *self._S, self.q_model, self.v_model)
+        self._prepare_args = bind((self.q, self.v, *self._Sq, *self._S, self.q_model, self.v_model))
         self._ML, self._gLd = np.zeros((2, nv, nv)), np.zeros((2, nv))  # grouped for the compiled tick
         (self.M, self.L), (self.g, self.L_inv_diag) = self._ML, self._gLd
         self.T = 0.0
@@ -114,7 +115,7 @@ class State:
         self._tracked: list[int] = []
         self._build_frames()
         self.update(self.q.copy(), self.v.copy(), 0.0)
-        kernels.prepare.disable_compile()  # other argument types raise TypeError: update converts them
+        kernels.prepare_bound.disable_compile()  # other argument types raise TypeError: update converts them
 
     @property
     def max_damping_rate(self) -> float:
@@ -151,11 +152,11 @@ class State:
             fs = self._frames[fid][1]
             fs.R, fs.p, fs.J = self._frame_R[1, k], self._frame_p[1, k], self._fJ[k]
         ev = self.evaluator
-        self._tick_args = (
+        self._tick_args = bind((
             self._X, self.J_model, self._Mm, self._gm, self.v, *self._S, self._ML, self._gLd, self.robot.support,
             *ev.kernel_args, ev.jacobian_cutoff if self._analytic else self._no_cutoff, *ev.kernel_outputs,
             self._f_joint,
-            self._frame_R, self._frame_p, self._fJ)
+            self._frame_R, self._frame_p, self._fJ))
 
     def track(self, frame: int | str) -> None:
         """Compute this frame (pinocchio frame id or URDF name) in every update, within the one
@@ -175,10 +176,10 @@ class State:
         (nv,) velocity (rad/s, m/s), t (s); a wrong shape or a non-finite entry raises ValueError
         naming q or v before anything is computed."""
         try:
-            status = kernels.prepare(q, v, *self._prepare_args)
+            status = kernels.prepare_bound(q, v, self._prepare_args)
         except TypeError:  # not contiguous float64 arrays: prepare compiles for no other types
             q, v = self.robot.check_configuration(q, "q"), self.robot.check_velocity(v, "v")
-            status = kernels.prepare(q, v, *self._prepare_args)
+            status = kernels.prepare_bound(q, v, self._prepare_args)
         if status < 0:
             self.robot.check_configuration(q, "q")  # raises the error that names q or v
             self.robot.check_velocity(v, "v")
@@ -188,7 +189,7 @@ class State:
         _gravity(model, data, qm)
         if self.placements_copied:
             copy_placements(data, self._X)
-        self.min_pair, self.T = kernels.tick(*self._tick_args)
+        self.min_pair, self.T = kernels.tick_bound(self._tick_args)
         if not self._analytic:
             self.min_pair = self.evaluator.evaluate_coal(data, self._X)
         self.t = t
