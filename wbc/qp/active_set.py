@@ -123,7 +123,7 @@ def kkt_point(H, g, C, l, u, lb, ub, row_act, box_act, tol, x, new_rows, new_box
     # else the multipliers of the wrong sign are freed (bulk: all, else the most wrong)
     worst, wr, wi, side, verdict = tol, -1, -1, FREE, OK
     for r in range(m):
-        if row_act[r] != FREE:
+        if row_act[r] != FREE or (l[r] == -np.inf and u[r] == np.inf):  # an empty row is never violated
             continue
         s = 0.0
         for j in range(n):
@@ -210,6 +210,9 @@ def workspace(n: int, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.nd
 def active_of(x, C, l, u, lb, ub, tol, row_act, box_act):  # pragma: no cover - compiled
     """The guess that x (n,) suggests: each row and variable at its bound (to tol) or free."""
     for r in range(C.shape[0]):
+        if l[r] == -np.inf and u[r] == np.inf:  # an empty row (a pair beyond d_start): free
+            row_act[r] = FREE
+            continue
         s = 0.0
         for j in range(x.shape[0]):
             s += C[r, j] * x[j]
@@ -223,6 +226,9 @@ def violated_by(x, C, l, u, lb, ub, row_act, box_act):  # pragma: no cover - com
     """The guess that a point outside the feasible set suggests: the rows and bounds it violates
     at the bound it violates, the rest free."""
     for r in range(C.shape[0]):
+        if l[r] == -np.inf and u[r] == np.inf:
+            row_act[r] = FREE
+            continue
         s = 0.0
         for j in range(x.shape[0]):
             s += C[r, j] * x[j]
