@@ -3,6 +3,7 @@ by priority levels (:mod:`wbc.control.priority`) and through the QP filter (:mod
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Sequence
 
@@ -214,12 +215,21 @@ class Controller:
         projection, so that the first tick of the control loop compiles nothing (it took 20 ms
         with a warm cache, seconds on an empty one)."""
         st, rows = self.state, np.empty(self._shape)
-        U = np.array([compute(st, out) for compute, out in zip(self._calls, rows, strict=True)])
+        U = self._task_torques(st, rows)
         tau = np.empty(self._shape[1])
         _sum_rows(rows, U, tau, self._bad)
         if self.levels is not None:
             tau = prioritised_torque(st, rows, self.levels, self.tasks)
         saturate(tau, rows, self._protected, self.robot.torque_limit, np.empty_like(tau))
+
+    def _task_torques(self, st: State, rows: np.ndarray) -> np.ndarray:
+        """Each task's torque into its row of rows (tasks, nv), N m; returns their potentials
+        (tasks,), J (a loop that writes each into its place: a list made into an array took 1.7 us
+        more for six tasks)."""
+        U = np.empty(rows.shape[0])
+        for k, compute in enumerate(self._calls):
+            U[k] = compute(st, rows[k])
+        return U
 
     @property
     def torque_limit(self) -> np.ndarray | None:
@@ -316,7 +326,8 @@ class Controller:
         plausible sample's is used, in the velocity filter and the prediction too (a fallback,
         named in ``diagnostics.implausible``, counted in ``ctrl.implausible_count``).
         """
-        if not isinstance(t, int | float | np.integer | np.floating) or isinstance(t, bool) or not np.isfinite(t):
+        if (type(t) is not float or not math.isfinite(t)) and (
+                not isinstance(t, int | float | np.integer | np.floating) or isinstance(t, bool) or not np.isfinite(t)):
             raise ValueError(f"t must be a finite number (s), got {t!r}")
         if tau_ext is not None:  # np.copyto below would broadcast a number or a (1,) silently
             try:
@@ -352,7 +363,7 @@ class Controller:
         if self._inflight:
             self._predict(q, v, t, None if ext is None else ext[0])
         rows = np.empty(self._shape)  # this tick's own: the diagnostics keep it
-        U = np.array([compute(st, out) for compute, out in zip(self._calls, rows, strict=True)])
+        U = self._task_torques(st, rows)
         tau = np.empty(self._shape[1])
         fallback = "tau_ext not finite: the prediction over the delay ignored it this tick" if ignored else lowered
         if not _sum_rows(rows, U, tau, self._bad):
