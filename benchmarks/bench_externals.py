@@ -14,8 +14,8 @@ of the pairs within their cut-off) after pinocchio's ``computeJointJacobians`` o
 region, and coal's ``computeDistances`` on the same capsules (the GeometryModel of a coal-backend
 PairEvaluator, placed by ``updateGeometryPlacements`` outside the timed region; distances only,
 no Jacobians). Then, in the same loop, the analytic kernel's stages alone through small compiled
-wrappers, and a prototype of a bounding-sphere cull in front of the closest-point stage (not in
-the package).
+wrappers: the closest points with the broadphase (the pairs whose bounding spheres are beyond their
+cut-off certified without their exact distance, as the package does) and without it.
 Run: .venv/bin/python benchmarks/bench_externals.py"""
 
 from __future__ import annotations
@@ -35,9 +35,7 @@ import wbc  # noqa: E402
 from wbc.collision.config import PairConfig  # noqa: E402
 from wbc.collision.kernels import (  # noqa: E402
     closest_all,
-    closest_of,
     closest_params,
-    inverse_square,
     pair_jacobians,
     point_jacobian,
     segment_endpoints,
@@ -160,9 +158,9 @@ def _stage_endpoints(X, seg_joint, local_ends, ends):
 
 
 @numba.njit
-def _stage_closest(ends, pair_index, r_sum, points, scalars):
+def _stage_closest(ends, pair_index, r_sum, points, scalars, cull, exact, seg):
     closest_all(ends[SIDE_A], ends[SIDE_B], pair_index[SIDE_A], pair_index[SIDE_B], r_sum, points[PA], points[PB],
-                scalars[SA], scalars[SB], scalars[DISTANCE], scalars[CLEARANCE], points[NORMAL])
+                scalars[SA], scalars[SB], scalars[DISTANCE], scalars[CLEARANCE], points[NORMAL], cull, exact, seg)
 
 
 @numba.njit
@@ -187,40 +185,6 @@ def _dense_jacobians(J, support, seg_joint, pair_index, points, filled, S_k, S_j
         for col in range(grad.shape[1]):
             grad[p, col] = (n[p, 0] * (Ja[p, 0, col] - Jb[p, 0, col]) + n[p, 1] * (Ja[p, 1, col] - Jb[p, 1, col])
                             + n[p, 2] * (Ja[p, 2, col] - Jb[p, 2, col]))
-
-
-@numba.njit
-def _culled_closest(ends, pair_index, r_sum, cutoff, sphere, pa, pb, bound):
-    """The prototype: a bounding sphere per segment (centre, half length), then the kernel's exact
-    closest points (closest_of) only for the pairs whose lower bound on the clearance,
-    |c_a - c_b| - h_a - h_b - r_a - r_b, is below their cut-off; bound (pairs,) gets that lower
-    bound for the others. Returns the number of pairs computed exactly."""
-    A, B = ends[SIDE_A], ends[SIDE_B]
-    for s in range(A.shape[0]):
-        hx, hy, hz = 0.5 * (B[s, 0] - A[s, 0]), 0.5 * (B[s, 1] - A[s, 1]), 0.5 * (B[s, 2] - A[s, 2])
-        sphere[s, 0], sphere[s, 1], sphere[s, 2] = A[s, 0] + hx, A[s, 1] + hy, A[s, 2] + hz
-        sphere[s, 3] = np.sqrt(hx * hx + hy * hy + hz * hz)
-    exact = 0
-    for p in range(pair_index.shape[1]):
-        i, j = pair_index[SIDE_A, p], pair_index[SIDE_B, p]
-        reach = cutoff[p] + r_sum[p] + sphere[i, 3] + sphere[j, 3]
-        ex, ey, ez = sphere[i, 0] - sphere[j, 0], sphere[i, 1] - sphere[j, 1], sphere[i, 2] - sphere[j, 2]
-        c2 = ex * ex + ey * ey + ez * ez
-        if c2 >= reach * reach:
-            bound[p] = np.sqrt(c2) - reach + cutoff[p]
-            continue
-        exact += 1
-        dax, day, daz = B[i, 0] - A[i, 0], B[i, 1] - A[i, 1], B[i, 2] - A[i, 2]
-        dbx, dby, dbz = B[j, 0] - A[j, 0], B[j, 1] - A[j, 1], B[j, 2] - A[j, 2]
-        aa, bb = dax * dax + day * day + daz * daz, dbx * dbx + dby * dby + dbz * dbz
-        s, t = closest_of(A[i, 0] - A[j, 0], A[i, 1] - A[j, 1], A[i, 2] - A[j, 2], dax, day, daz, dbx, dby, dbz,
-                          aa, bb, inverse_square(aa), inverse_square(bb))
-        for c in range(3):
-            pa[p, c] = A[i, c] + s * (B[i, c] - A[i, c])
-            pb[p, c] = A[j, c] + t * (B[j, c] - A[j, c])
-        bound[p] = np.sqrt((pa[p, 0] - pb[p, 0]) ** 2 + (pa[p, 1] - pb[p, 1]) ** 2 + (pa[p, 2] - pb[p, 2]) ** 2) \
-            - r_sum[p]
-    return exact
 
 
 def _cutoffs(robot: wbc.Robot, robot_d_start: float = D_START) -> np.ndarray:
@@ -262,7 +226,9 @@ def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_config
     ev.evaluate_kinematics(X, data.J)
     neutral_clearance = ev.result.clearance.copy()
 
-    sphere, pa2, pb2, bound = np.zeros((ns, 4)), np.zeros((P, 3)), np.zeros((P, 3)), np.zeros(P)
+    # the stage without the broadphase writes buffers of its own
+    points2, scalars2, exact2, seg2, no_cull = np.zeros_like(ev.points), np.zeros_like(ev.scalars), \
+        np.zeros(P, dtype=np.bool_), np.zeros((ns, 9)), np.full(P, np.inf)
     S_k, S_j, S_v = robot.coupling_triplets
     fns = {
         "analytic": lambda: ev.evaluate_kinematics(X, data.J),
@@ -271,10 +237,12 @@ def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_config
     # each stage rewrites the evaluator's own buffers as the whole call does
     stages = {
         "endpoints": lambda: _stage_endpoints(X, ev.seg_joint, ev.local_ends, ev.ends),
-        "closest": lambda: _stage_closest(ev.ends, ev.pair_index, ev.r_sum, ev.points, ev.scalars),
+        "closest": lambda: _stage_closest(ev.ends, ev.pair_index, ev.r_sum, ev.points, ev.scalars, ev.cull,
+                                          ev.result.exact, ev._seg),
+        "closest_full": lambda: _stage_closest(ev.ends, ev.pair_index, ev.r_sum, points2, scalars2, no_cull, exact2,
+                                               seg2),
         "jacobians": lambda: _stage_jacobians(data.J, *ev.supports, ev.seg_joint, ev.pair_index, ev.points,
                                               ev.scalars, cut, ev.jacobians, ev.result.grad, ev.filled),
-        "culled_closest": lambda: _culled_closest(ev.ends, ev.pair_index, ev.r_sum, cut, sphere, pa2, pb2, bound),
     }
     n = n_configs * repeat
     samples = {k: np.empty(n) for k in (*fns, *stages)}
@@ -308,15 +276,15 @@ def measure(name: str, robot: wbc.Robot, externals: list[wbc.External], n_config
             continue
         for key, t in times.items():
             samples[key][k] = t
-        exact[k] = returned["culled_closest"]
+        exact[k] = np.count_nonzero(ev.result.exact)
         filled = ev.filled
         active[k] = np.count_nonzero(filled & ~external_pair), np.count_nonzero(filled & external_pair)
-        if k % max(1, n // 20) == 0:  # the two backends agree, the support-only Jacobians are the dense ones,
-            c = np.array([res.min_distance for res in gdata.distanceResults])  # and the cull is conservative
-            clr = ev.result.clearance
-            both = (c > 1e-6) & (clr > 1e-6)
+        if k % max(1, n // 20) == 0:  # the two backends agree on the exact pairs, the certified ones are below
+            c = np.array([res.min_distance for res in gdata.distanceResults])  # coal's, and the support-only
+            clr, ex = ev.result.clearance, ev.result.exact  # Jacobians are the dense ones
+            both = (c > 1e-6) & (clr > 1e-6) & ex
             diff = max(diff, float(np.max(np.abs(c[both] - clr[both]), initial=0.0)))
-            cull_err = max(cull_err, float(np.max(bound - clr)))
+            cull_err = max(cull_err, float(np.max(clr[~ex] - c[~ex], initial=-np.inf)))
             ev.evaluate_kinematics(X, data.J)
             Ja2, Jb2, grad2 = np.zeros_like(ev.result.Ja), np.zeros_like(ev.result.Jb), np.zeros_like(ev.result.grad)
             _dense_jacobians(data.J, robot.support, ev.seg_joint, ev.pair_index, ev.points, ev.filled, S_k, S_j, S_v,
@@ -428,8 +396,9 @@ def report(results: list[dict]) -> str:
                      f"{tr['coal']['p99_us']:.1f} us; active {tr['active_mean']:.1f}; goal "
                      f"{'met' if r['trajectory_goal_met'] else 'not met'}")
         lines.append("    stages: " + ", ".join(f"{k} {r[k]['median_us']:.1f}, {r[k]['p99_us']:.1f} us" for k in
-                                                ("endpoints", "closest", "jacobians", "culled_closest"))
-                     + f"; cull leaves {r['cull_exact_mean']:.0f} of {r['pairs']} pairs exact; backends differ by "
+                                                ("endpoints", "closest", "closest_full", "jacobians"))
+                     + f"; the broadphase leaves {r['cull_exact_mean']:.0f} of {r['pairs']} pairs exact; backends "
+                     f"differ by "
                      f"{r['max_clearance_diff_m']:.1e} m at most, Jacobians from the dense ones by "
                      f"{r['dense_jacobian_diff']:.1e}")
     return "\n".join(lines)

@@ -22,6 +22,7 @@ import bench_pairs  # noqa: E402
 import bench_robots  # noqa: E402
 import bench_sim  # noqa: E402
 import bench_tick  # noqa: E402
+import bench_tsid  # noqa: E402
 import profile_tick  # noqa: E402
 
 import wbc  # noqa: E402
@@ -50,8 +51,8 @@ def versions() -> dict[str, str]:
 def main(argv: list[str] | None = None) -> None:
     """All benchmarks; ``--only robots`` (the real robots), ``--only externals`` (the pair phase
     with external capsules), ``--only ik`` (the velocity mode against mink and pink) or ``--only
-    placo_robots`` (TALOS and G1 against placo) reruns that
-    section alone into the last results (the figure, drawn
+    placo_robots`` (TALOS and G1 against placo) or ``--only tsid`` (the collision-free problem against
+    TSID, in its own venv) reruns that section alone into the last results (the figure, drawn
     from the other sections, is left as it is)."""
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--only"]:
@@ -85,6 +86,13 @@ def main(argv: list[str] | None = None) -> None:
         bench_placo_robots = importlib.import_module("bench_placo_robots")
         results["placo_robots"] = bench_placo_robots.run()
         print(bench_placo_robots.report(results["placo_robots"]), flush=True)
+    try:
+        results["tsid"] = bench_tsid.run(states["sum"])
+    except bench_tsid.TsidUnavailable as exc:  # its venv comes from PyPI: no network or no python3, no peer
+        results["tsid"] = {"error": f"TSID benchmark unavailable: {exc}"}
+        print(results["tsid"]["error"], flush=True)
+    else:
+        print(bench_tsid.report(results["tsid"]), flush=True)
     results["profile"] = {mode: profile_tick.run(states[mode], mode) for mode in ("sum", "qp")}
     for mode in ("sum", "qp"):
         print(profile_tick.report(results["profile"][mode]), flush=True)
@@ -107,7 +115,7 @@ def main(argv: list[str] | None = None) -> None:
 
 #: the sections ``--only`` reruns alone: their module (run() and report())
 ONLY = {"robots": "bench_robots", "externals": "bench_externals", "ik": "bench_ik",
-        "placo_robots": "bench_placo_robots"}
+        "placo_robots": "bench_placo_robots", "tsid": "bench_tsid"}
 
 
 def write(results: dict, figure: bool = True) -> None:
@@ -230,6 +238,8 @@ def markdown(res: dict) -> str:
                          f"({met(r['controllers']['qp']['ratio_placo']['median_us'] <= 0.8)}), QP solved on "
                          f"{100 * r['solved_share']:.0f} % of the states, answered by {r['answered']}" for r in pr)
         lines += ["", f"**Target** qp-mode median at most 0.8x placo's: {goal}."]
+    if "tsid" in res:
+        lines += tsid_markdown(res["tsid"], res.get("tsid_date", res["date"]))
     lines += ["", "## Control tick along each mode's own trajectories", "",
               "One after the other, not interleaved; each mode replays the experiments simulated in that mode.", "",
               "| mode | median (us) | p99 (us) | p99.9 (us) | ticks | active pairs (mean, max) |",
@@ -302,6 +312,38 @@ def markdown(res: dict) -> str:
     return "\n".join(lines)
 
 
+def tsid_markdown(ts: dict, date: str) -> list[str]:
+    """The section on the collision-free problem against TSID (:mod:`bench_tsid`)."""
+    lines = ["", "## Against TSID on the collision-free problem, interleaved", ""]
+    if "error" in ts:
+        return lines + [ts["error"]]
+    v, c, r, d = ts["tsid"]["versions"], ts["controllers"], ts["ratio"], ts["torque_difference"]
+    lines += [f"Measured {date} (`benchmarks/bench_tsid.py`; alone: `python benchmarks/run.py --only tsid`). "
+              f"TSID {v['tsid']} (pinocchio {v['pin']}, eiquadprog {v['eiquadprog']}) from PyPI in its own venv "
+              "(`build/tsid-venv`, built when missing), its `InverseDynamicsFormulationAccForce` solved by "
+              "`SolverHQuadProgFast` in a worker process that times itself (`computeProblemData`, the solve, "
+              "`getActuatorForces`) and answers over pipes; ours is `justin_stack(robot, \"qp\")` without the "
+              "skeleton avoidance, on the same 18-joint model (torso_4 actuated, no pairs). The same TCP targets "
+              "and posture reference, our gains converted to TSID's acceleration gains with the neutral "
+              "posture's inertias, the same torque, joint position and speed limits; the module docstring "
+              "gives every correspondence and difference. Our tick and TSID's alternate in "
+              f"{ts['rounds']} rounds on {ts['states']} states of the experiments (sum mode); our QP is "
+              f"solved on {100 * ts['solved_share']:.1f} % of them, TSID's on all.", "",
+              "| controller | median (us) | p99 (us) | p99.9 (us) |", "|---|---|---|---|"]
+    for name, label in (("ours", "wbc, qp mode, no collision rows"), ("tsid", "TSID (its own time)"),
+                        ("tsid_round_trip", "TSID with the pipe round trip (not compared)")):
+        x = c[name]
+        lines.append(f"| {label} | {x['median_us']:.1f} | {x['p99_us']:.1f} | {x['p999_us']:.1f} |")
+    lines += ["", f"**Target** our median at most {bench_tsid.TARGET}x TSID's: {r['median_us']:.2f}x, "
+              f"{met(ts['target_met'])} (p99 {r['p99_us']:.2f}x).", "",
+              f"Torques on every state: the largest |tau| / limit is {ts['max_torque_share']['ours']:.2f} (ours) and "
+              f"{ts['max_torque_share']['tsid']:.2f} (TSID), TSID's solver failed {ts['tsid_failures']} times; "
+              f"|tau_ours - tau_TSID| has median {d['median_nm']:.1f} N m ({100 * d['median_relative']:.0f} % of "
+              f"|tau_ours|), max {d['max_nm']:.1f} N m: the formulations differ (an acceleration least-squares "
+              "against the torque nearest the summation torque), so the torques are not expected to agree."]
+    return lines
+
+
 def externals_markdown(ext: list[dict], date: str) -> list[str]:
     """The section on the pair phase with external capsules (:mod:`bench_externals`)."""
     goal = bench_externals.GOAL_US
@@ -356,36 +398,36 @@ def externals_markdown(ext: list[dict], date: str) -> list[str]:
               "### Where the analytic pair phase goes", "",
               "Each stage of the kernel (`wbc.collision.kernels`: one clamped pass for the closest points of "
               "non-parallel segments, Jacobians over each joint's support columns only) alone through a small "
-              "compiled wrapper, after the whole call on the same inputs, and a prototype that lives only in the "
-              "benchmark: a bounding-sphere cull in front of the kernel's closest points (exact closest points "
-              "only for the pairs whose lower bound on the clearance is below their cut-off). The Jacobian stage "
+              "compiled wrapper, after the whole call on the same inputs: the closest points with the broadphase "
+              "(`PairEvaluator(broadphase=True)`, the default: a pair whose bounding spheres are beyond its "
+              "cut-off is certified without its exact distance, docs/theory.md) and without it. The Jacobian stage "
               "alone finds the pairs within their cut-off already marked (`filled`), so it does not zero the "
               "rows of the pairs that left their cut-off since the previous call; the whole call does.", "",
               "| stage | " + " | ".join(f"scene {label(r)} median, p99 (us)" for r in ext) + " |",
               "|---|" + "---|" * len(ext)]
     rows = [("endpoints", "segment end points (`segment_endpoints`)"),
-            ("closest", "closest points of every pair (`closest_all`)"),
-            ("jacobians", "collision-point Jacobians (`pair_jacobians`)"),
-            ("culled_closest", "prototype: sphere cull + the kernel's closest points")]
+            ("closest", "closest points, with the broadphase (`closest_all`)"),
+            ("closest_full", "closest points of every pair, without the broadphase"),
+            ("jacobians", "collision-point Jacobians (`pair_jacobians`)")]
     for key, name in rows:
         lines.append(f"| {name} | " + " | ".join(f"{r[key]['median_us']:.1f}, {r[key]['p99_us']:.1f}" for r in ext)
                      + " |")
     lines.append("| the whole call (`evaluate_kinematics`) | "
                  + " | ".join(f"{r['analytic']['median_us']:.1f}, {r['analytic']['p99_us']:.1f}" for r in ext) + " |")
-    lines += ["", "The cull leaves, on average, "
+    lines += ["", "The broadphase leaves, on average, "
               + "; ".join(f"{r['cull_exact_mean']:.0f} of {r['pairs']} pairs exact in scene {label(r)}" for r in ext)
               + ". Checks in the same run: coal and the kernel agree on every clearance to "
               + f"{max(r['max_clearance_diff_m'] for r in ext):.1e} m, the kernel's support-only Jacobians agree "
               + "with dense ones (every coupling triplet, `point_jacobian`) on every entry to "
-              + f"{max(r['dense_jacobian_diff'] for r in ext):.1e}, and the cull's bound exceeds no clearance by "
-              + f"more than {max(r['cull_bound_excess_m'] for r in ext):.1e} m."]
+              + f"{max(r['dense_jacobian_diff'] for r in ext):.1e}, and no certified pair's bound exceeds coal's "
+              + f"clearance by more than {max(r['cull_bound_excess_m'] for r in ext):.1e} m."]
     missed = [r for r in ext if not r["goal_met"]]
     if missed:
         parts = []
         for r in missed:
-            w = {k: r[k]["median_us"] for k in ("analytic", "endpoints", "closest", "jacobians", "culled_closest")}
-            parts.append(f"scene {label(r)}: the closest points of all {r['pairs']} pairs take {w['closest']:.0f} us "
-                         f"(the cull in front of them {w['culled_closest']:.0f} us), the Jacobians of the "
+            w = {k: r[k]["median_us"] for k in ("analytic", "endpoints", "closest", "jacobians", "closest_full")}
+            parts.append(f"scene {label(r)}: the closest points of its {r['pairs']} pairs take {w['closest']:.0f} us "
+                         f"({w['closest_full']:.0f} us without the broadphase), the Jacobians of the "
                          f"{r['active_mean']:.0f} pairs within their cut-off ({r['active_robot_mean']:.0f} of them the "
                          f"robot's own) {w['jacobians']:.0f} us, and "
                          f"{w['analytic'] - w['endpoints'] - w['closest'] - w['jacobians']:.0f} us of the "

@@ -15,7 +15,7 @@ import bench_externals  # noqa: E402
 
 from wbc.collision.pairs import PairEvaluator  # noqa: E402
 
-STAGES = ("analytic", "coal", "endpoints", "closest", "jacobians", "culled_closest")
+STAGES = ("analytic", "coal", "endpoints", "closest", "closest_full", "jacobians")
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +66,7 @@ def test_results_are_finite(results):
                       "cull_exact_mean"):
             assert math.isfinite(r[field]), (r["scene"], field)
         assert 0 <= r["cull_exact_mean"] <= r["pairs"]
-        # coal and the dense Jacobians agree with the kernel, and the cull is conservative
+        # coal and the dense Jacobians agree with the kernel, and the broadphase is conservative
         assert r["max_clearance_diff_m"] < 1e-9
         assert r["dense_jacobian_diff"] < 1e-12 and r["cull_bound_excess_m"] < 1e-12
     assert bench_externals.report(results)

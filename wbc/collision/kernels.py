@@ -156,36 +156,81 @@ def segment_endpoints(X, seg_joint, seg_a, seg_b, end_a, end_b):  # pragma: no c
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
-def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n):  # pragma: no cover
+def _closest_pair_exact(A, B, seg, i, j, r_sum, p, pa, pb, sa, sb, d, clearance, n):  # pragma: no cover
+    """The exact closest points, distance, clearance and normal of pair p (segments i, j; seg:
+    each segment's direction, squared length and its inverse, see :func:`closest_all`)."""
+    dax, day, daz = seg[i, 0], seg[i, 1], seg[i, 2]
+    dbx, dby, dbz = seg[j, 0], seg[j, 1], seg[j, 2]
+    rx, ry, rz = A[i, 0] - A[j, 0], A[i, 1] - A[j, 1], A[i, 2] - A[j, 2]
+    s, t = closest_of(rx, ry, rz, dax, day, daz, dbx, dby, dbz, seg[i, 3], seg[j, 3], seg[i, 4], seg[j, 4])
+    ex, ey, ez = rx + s * dax - t * dbx, ry + s * day - t * dby, rz + s * daz - t * dbz
+    pa[p, 0], pa[p, 1], pa[p, 2] = A[i, 0] + s * dax, A[i, 1] + s * day, A[i, 2] + s * daz
+    pb[p, 0], pb[p, 1], pb[p, 2] = A[j, 0] + t * dbx, A[j, 1] + t * dby, A[j, 2] + t * dbz
+    dist = np.sqrt(ex * ex + ey * ey + ez * ez)
+    sa[p] = s
+    sb[p] = t
+    d[p] = dist
+    clearance[p] = dist - r_sum
+    if dist > DEGENERATE_DISTANCE:
+        inv = 1.0 / dist
+        n[p, 0], n[p, 1], n[p, 2] = ex * inv, ey * inv, ez * inv
+    else:
+        n[p, 0], n[p, 1], n[p, 2] = fallback_normal(dax, day, daz, dbx, dby, dbz)
+    return clearance[p]
+
+
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n, cull, exact,
+                seg):  # pragma: no cover - compiled
     """Closest points, distance, clearance d - r_a - r_b and normal (b -> a) of every pair; A, B
     (segments, 3) the segments' world endpoints. Each segment's direction, squared length and its
-    inverse are formed once, not once per pair."""
+    inverse, and its bounding sphere (centre, half length), are formed once into seg (segments, 9),
+    not once per pair.
+
+    The broadphase (docs/theory.md, "Broadphase"): the segments lie within their spheres, so a
+    pair's clearance is at least |c_a - c_b| - h_a - h_b - r_a - r_b. A pair whose bound is at
+    least cull[p] (its Jacobian cut-off; inf: never) is certified beyond it without its exact
+    distance: exact[p] = False, clearance and d hold the bound, normal the direction from c_b to
+    c_a, pa, pb the centres, sa = sb = 0.5. Every other pair is exact, and so is the closest pair
+    (a certified pair whose bound is below the smallest exact clearance is computed exactly: its
+    clearance is at least its bound, so none left out can be closer)."""
     ns = A.shape[0]
-    seg = np.empty((ns, 5))  # direction (3), |direction|^2, its inverse
     for k in range(ns):
         x, y, z = B[k, 0] - A[k, 0], B[k, 1] - A[k, 1], B[k, 2] - A[k, 2]
         ll = x * x + y * y + z * z
         seg[k, 0], seg[k, 1], seg[k, 2], seg[k, 3], seg[k, 4] = x, y, z, ll, inverse_square(ll)
+        seg[k, 5], seg[k, 6], seg[k, 7] = A[k, 0] + 0.5 * x, A[k, 1] + 0.5 * y, A[k, 2] + 0.5 * z
+        seg[k, 8] = 0.5 * np.sqrt(ll)
+    best = np.inf
+    culled = 0
     for p in range(pair_a.shape[0]):
         i = pair_a[p]
         j = pair_b[p]
-        dax, day, daz = seg[i, 0], seg[i, 1], seg[i, 2]
-        dbx, dby, dbz = seg[j, 0], seg[j, 1], seg[j, 2]
-        rx, ry, rz = A[i, 0] - A[j, 0], A[i, 1] - A[j, 1], A[i, 2] - A[j, 2]
-        s, t = closest_of(rx, ry, rz, dax, day, daz, dbx, dby, dbz, seg[i, 3], seg[j, 3], seg[i, 4], seg[j, 4])
-        ex, ey, ez = rx + s * dax - t * dbx, ry + s * day - t * dby, rz + s * daz - t * dbz
-        pa[p, 0], pa[p, 1], pa[p, 2] = A[i, 0] + s * dax, A[i, 1] + s * day, A[i, 2] + s * daz
-        pb[p, 0], pb[p, 1], pb[p, 2] = A[j, 0] + t * dbx, A[j, 1] + t * dby, A[j, 2] + t * dbz
-        dist = np.sqrt(ex * ex + ey * ey + ez * ez)
-        sa[p] = s
-        sb[p] = t
-        d[p] = dist
-        clearance[p] = dist - r_sum[p]
-        if dist > DEGENERATE_DISTANCE:
-            inv = 1.0 / dist
-            n[p, 0], n[p, 1], n[p, 2] = ex * inv, ey * inv, ez * inv
-        else:
-            n[p, 0], n[p, 1], n[p, 2] = fallback_normal(dax, day, daz, dbx, dby, dbz)
+        reach = cull[p] + r_sum[p] + seg[i, 8] + seg[j, 8]
+        cx, cy, cz = seg[i, 5] - seg[j, 5], seg[i, 6] - seg[j, 6], seg[i, 7] - seg[j, 7]
+        c2 = cx * cx + cy * cy + cz * cz
+        if c2 >= reach * reach and reach > 0.0:  # certified: clearance >= bound >= cull[p]
+            dc = np.sqrt(c2)
+            exact[p] = False
+            d[p] = dc - seg[i, 8] - seg[j, 8]
+            clearance[p] = d[p] - r_sum[p]
+            n[p, 0], n[p, 1], n[p, 2] = cx / dc, cy / dc, cz / dc
+            for c in range(3):
+                pa[p, c] = seg[i, 5 + c]
+                pb[p, c] = seg[j, 5 + c]
+            sa[p] = 0.5
+            sb[p] = 0.5
+            culled += 1
+            continue
+        exact[p] = True
+        best = min(best, _closest_pair_exact(A, B, seg, i, j, r_sum[p], p, pa, pb, sa, sb, d, clearance, n))
+    if culled == 0:
+        return
+    for p in range(pair_a.shape[0]):  # the closest pair exact, even when every pair is beyond its cut-off
+        if not exact[p] and clearance[p] < best:
+            exact[p] = True
+            best = min(best, _closest_pair_exact(A, B, seg, pair_a[p], pair_b[p], r_sum[p], p, pa, pb, sa, sb, d,
+                                                 clearance, n))
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
@@ -287,17 +332,18 @@ def pair_jacobians(J, ptr, kc, kv, columns, seg_joint, pair_a, pair_b, pa, pb, n
 
 
 @numba.njit(cache=True, error_model="numpy")
-def evaluate_pairs(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_kc, sup_v, sup_columns, cutoff, ends,
-                   points, scalars, jacobians, grad, filled):  # pragma: no cover
+def evaluate_pairs(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_kc, sup_v, sup_columns, cull, cutoff,
+                   ends, points, scalars, jacobians, grad, filled, exact, seg):  # pragma: no cover
     """Everything of eq. (1)-(9) for all pairs, in one call, from pinocchio's placements X and
     joint Jacobians J, into the arrays of a :class:`wbc.collision.pairs.PairEvaluator` (grouped
     by shape, read through the names of :mod:`wbc.collision.layout`; sup_*: the joints' supports
     with the coupling, :func:`support_lists`; cutoff and filled (pairs,): see
-    :func:`pair_jacobians`); returns the index of the pair with the smallest clearance (-1
-    without pairs)."""
+    :func:`pair_jacobians`; cull (pairs,), exact (pairs,) and the scratch seg (segments, 9): see
+    :func:`closest_all`); returns the index of the pair with the smallest clearance (-1 without
+    pairs)."""
     segment_endpoints(X, seg_joint, local_ends[SIDE_A], local_ends[SIDE_B], ends[SIDE_A], ends[SIDE_B])
     closest_all(ends[SIDE_A], ends[SIDE_B], pair_index[SIDE_A], pair_index[SIDE_B], r_sum, points[PA], points[PB],
-                scalars[SA], scalars[SB], scalars[DISTANCE], scalars[CLEARANCE], points[NORMAL])
+                scalars[SA], scalars[SB], scalars[DISTANCE], scalars[CLEARANCE], points[NORMAL], cull, exact, seg)
     pair_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index[SIDE_A], pair_index[SIDE_B],
                    points[PA], points[PB], points[NORMAL], scalars[CLEARANCE], cutoff, jacobians[SIDE_A],
                    jacobians[SIDE_B], grad, filled)

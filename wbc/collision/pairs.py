@@ -22,6 +22,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from wbc.checks import flag
 from wbc.collision.config import PairConfig
 from wbc.collision.kernels import (
     DEGENERATE_DISTANCE,
@@ -58,6 +59,10 @@ class PairResult:
         Ja, Jb: (P, 3, nv) world linear Jacobians of the body-fixed points at pa and pb, eq. (9)
             (zero for pairs beyond their jacobian_cutoff, :class:`wbc.collision.config.PairConfig`).
         grad: (P, nv) gradient of d with respect to q, n^T (Ja - Jb).
+        exact: (P,) whether the pair's entries are exact; a pair certified beyond its
+            jacobian_cutoff by the broadphase (:func:`wbc.collision.kernels.closest_all`) is not:
+            its clearance and d are lower bounds (at least the cut-off), its normal the direction
+            between the segments' centres, pa and pb those centres. The closest pair is exact.
     """
 
     names: list[tuple[str, str]]
@@ -71,12 +76,14 @@ class PairResult:
     Ja: np.ndarray
     Jb: np.ndarray
     grad: np.ndarray
+    exact: np.ndarray
 
     def copy(self) -> PairResult:
         """A deep copy (arrays included)."""
         return PairResult(names=list(self.names), pa=self.pa.copy(), pb=self.pb.copy(), sa=self.sa.copy(),
                           sb=self.sb.copy(), d=self.d.copy(), clearance=self.clearance.copy(),
-                          normal=self.normal.copy(), Ja=self.Ja.copy(), Jb=self.Jb.copy(), grad=self.grad.copy())
+                          normal=self.normal.copy(), Ja=self.Ja.copy(), Jb=self.Jb.copy(), grad=self.grad.copy(),
+                          exact=self.exact.copy())
 
 
 class PairEvaluator:
@@ -91,9 +98,13 @@ class PairEvaluator:
         pairs: the :class:`wbc.collision.config.PairConfig` of the robot's pairs: Jacobians (Ja, Jb,
             grad) are computed for the pairs with clearance below its ``jacobian_cutoff`` and are
             zero for the others (a controller forms it from its avoidance tasks). None: every pair's.
+        broadphase: certify the pairs whose bounding spheres are beyond their jacobian_cutoff
+            without their exact distance (True; ``PairResult.exact``), or compute every pair
+            exactly (False).
     """
 
-    def __init__(self, robot: Robot, backend: str = "analytic", pairs: PairConfig | None = None):
+    def __init__(self, robot: Robot, backend: str = "analytic", pairs: PairConfig | None = None,
+                 broadphase: bool = True):
         if backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         P = len(robot.skeleton.pairs)
@@ -107,6 +118,9 @@ class PairEvaluator:
         #: types a read-only array on a slower path (about 0.04 us per argument per call)
         self.jacobian_cutoff = np.array(pairs.jacobian_cutoff)
         self.filled = np.zeros(P, dtype=np.bool_)  #: (pairs,) the pairs whose Jacobians are computed (nonzero)
+        self.broadphase = flag("broadphase", broadphase)
+        #: (pairs,) the clearance (m) from which the broadphase certifies a pair: the cut-off, or inf (off)
+        self.cull = self.jacobian_cutoff.copy() if self.broadphase else np.full(P, np.inf)
         self.robot = robot
         self.backend = backend
         robot._in_use = True
@@ -129,12 +143,14 @@ class PairEvaluator:
         pt, sc, jac = self.points, self.scalars, self.jacobians
         self.result = PairResult(names=[(p.a, p.b) for p in sk.pairs], pa=pt[PA], pb=pt[PB], sa=sc[SA], sb=sc[SB],
                                  d=sc[DISTANCE], clearance=sc[CLEARANCE], normal=pt[NORMAL], Ja=jac[SIDE_A],
-                                 Jb=jac[SIDE_B], grad=np.zeros((P, nv)))
+                                 Jb=jac[SIDE_B], grad=np.zeros((P, nv)), exact=np.ones(P, dtype=np.bool_))
+        self._seg = np.zeros((ns, 9))  # closest_all's per-segment scratch
         #: the joints' supports (:func:`wbc.collision.kernels.support_lists`)
         self.supports = support_lists(robot.support, *robot.coupling_triplets)
         #: the arguments of :func:`wbc.collision.kernels.evaluate_pairs` after X, J
-        self.kernel_args = (self.seg_joint, self.pair_index, self.local_ends, self.r_sum, *self.supports)
-        self.kernel_outputs = (self.ends, self.points, self.scalars, self.jacobians, self.result.grad, self.filled)
+        self.kernel_args = (self.seg_joint, self.pair_index, self.local_ends, self.r_sum, *self.supports, self.cull)
+        self.kernel_outputs = (self.ends, self.points, self.scalars, self.jacobians, self.result.grad, self.filled,
+                               self.result.exact, self._seg)
         self.min_index = -1  #: index of the pair with the smallest clearance at the last evaluation (-1: none)
         self._data = None  # the evaluator's own pinocchio Data, for evaluate(q)
         if backend == "coal":
@@ -219,6 +235,7 @@ class PairEvaluator:
         r.sb[:] = _param(A[ib], B[ib], r.pb)
         for k in np.flatnonzero(r.d <= DEGENERATE_DISTANCE):
             r.normal[k] = _fallback_normal(B[ia[k]] - A[ia[k]], B[ib[k]] - A[ib[k]])
+        r.exact[:] = True
         pair_jacobians_call(data.J, *self.supports, sk.joint, ia, ib, r.pa, r.pb, r.normal,
                             r.clearance, self.jacobian_cutoff, r.Ja, r.Jb, r.grad, self.filled)
         self.min_index = int(np.argmin(r.clearance)) if rows else -1

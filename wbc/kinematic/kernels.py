@@ -15,14 +15,14 @@ from wbc.state.kernels import frame_kinematics
 
 
 @numba.njit(cache=True, error_model="numpy")
-def pairs_and_frames(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_kc, sup_v, sup_columns, cutoff,
-                     ends, points, scalars, jacobians, grad, filled, support, f_joint, frame_R, frame_p, S_k, S_j,
-                     S_v, fR, fp, fJ):  # pragma: no cover - compiled
+def pairs_and_frames(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_kc, sup_v, sup_columns, cull,
+                     cutoff, ends, points, scalars, jacobians, grad, filled, exact, seg, support, f_joint, frame_R,
+                     frame_p, S_k, S_j, S_v, fR, fp, fJ):  # pragma: no cover - compiled
     """Every pair (:func:`wbc.collision.kernels.evaluate_pairs`) and every tracked frame f:
     frame_R[f], frame_p[f] its placement in its joint f_joint[f], fR, fp, fJ its world rotation,
     position and Jacobian (linear over angular, world axes). Returns the closest pair (-1: none)."""
-    k = evaluate_pairs(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_kc, sup_v, sup_columns, cutoff,
-                       ends, points, scalars, jacobians, grad, filled)
+    k = evaluate_pairs(X, J, seg_joint, pair_index, local_ends, r_sum, sup_ptr, sup_kc, sup_v, sup_columns, cull,
+                       cutoff, ends, points, scalars, jacobians, grad, filled, exact, seg)
     for f in range(f_joint.shape[0]):
         j = f_joint[f]
         frame_kinematics(X, J, support[j], j, frame_R[f], frame_p[f], S_k, S_j, S_v, fR[f], fp[f], fJ[f])

@@ -42,7 +42,8 @@ FIELDS = ("q", "v", "tau", "tau_ext", "clearance", "task_torques", "energy", "fo
 class Peaks:
     """Extremes over every tick of a run, recorded or not (nv joints, P pairs).
 
-    clearance (P,): smallest clearance of each pair (m); speed (nv,): largest |v_i| / vmax_i;
+    clearance (P,): smallest clearance of each pair (m; for a pair never within its cut-off, a lower
+    bound at least the cut-off, the broadphase's: PairResult.exact); speed (nv,): largest |v_i| / vmax_i;
     command (nv,): largest |tau_i| / effort_i the controller asked for, before the drives clipped;
     beyond (nv,): deepest excursion past a position limit (rad or m; 0 if none); dtau (nv,):
     largest per-tick change of the applied torque (N m); saturated, dropped, fallbacks: ticks
@@ -66,7 +67,8 @@ class Log:
     Attributes:
         t (N,) s; q, v, tau (N, nv): the plant's positions (rad), velocities (rad/s), applied
         torques (N m); tau_ext (N, nv): generalised external torque of the disturbances (N m);
-        clearance (N, P): clearance of every skeleton pair (m); pair_names (P,);
+        clearance (N, P): clearance of every skeleton pair (m; a pair beyond its cut-off may hold
+            the broadphase's lower bound, at least the cut-off: PairResult.exact); pair_names (P,);
         task_torques: {task name: (N, nv)}; V, U_c, T (N,): storage function, repulsion potential,
         kinetic energy (J) (the "energy" field); forces: {disturbance name: (N, 3)} the disturbance
         forces (N); saturated (N,) bool: the drives clipped the controller's torque;

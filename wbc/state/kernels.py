@@ -116,8 +116,8 @@ def frame_kinematics_call(X, J, support_row, joint, Rf, pf, S_k, S_j, S_v, R_out
 
 @numba.njit(cache=True, error_model="numpy")
 def tick(X, J, Mm, gm, v, S_k, S_j, S_v, ML, gLd, support, seg_joint, pair_index, local_ends, r_sum, sup_ptr,
-         sup_kc, sup_v, sup_columns, cutoff, ends,
-         points, scalars, jacobians, grad, filled, f_joint, frame_R, frame_p, fJ):  # pragma: no cover - compiled
+         sup_kc, sup_v, sup_columns, cull, cutoff, ends, points, scalars, jacobians, grad, filled, exact, seg, f_joint,
+         frame_R, frame_p, fJ):  # pragma: no cover - compiled
     """After pinocchio's crba and gravity: ML = (M, L), gLd = (g, 1/diag(L))
     (:func:`reduce_and_factor`), every pair (eq. 1-9, the stages of
     :func:`wbc.collision.kernels.evaluate_pairs`, written out here: a call to it costs 0.4 us more
@@ -128,7 +128,7 @@ def tick(X, J, Mm, gm, v, S_k, S_j, S_v, ML, gLd, support, seg_joint, pair_index
     clearance, normal = scalars[CLEARANCE], points[NORMAL]
     segment_endpoints(X, seg_joint, local_ends[SIDE_A], local_ends[SIDE_B], ends[SIDE_A], ends[SIDE_B])
     closest_all(ends[SIDE_A], ends[SIDE_B], pair_index[SIDE_A], pair_index[SIDE_B], r_sum, points[PA], points[PB],
-                scalars[SA], scalars[SB], scalars[DISTANCE], clearance, normal)
+                scalars[SA], scalars[SB], scalars[DISTANCE], clearance, normal, cull, exact, seg)
     pair_jacobians(J, sup_ptr, sup_kc, sup_v, sup_columns, seg_joint, pair_index[SIDE_A], pair_index[SIDE_B],
                    points[PA], points[PB], normal, clearance, cutoff, jacobians[SIDE_A], jacobians[SIDE_B], grad,
                    filled)
