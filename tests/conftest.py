@@ -15,8 +15,9 @@ from wbc.model.urdf import example_robot_data, load_urdf
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.append(str(ROOT))  # the extensions of docs/extending.md import as examples.extensions.<name>
 TWO_ARM = Path(__file__).parent / "data" / "two_arm" / "robot.toml"
-# folders and files that running Python, pytest, hypothesis, numba or ruff may create
-CACHES = {".git", ".venv", "__pycache__", ".pytest_cache", ".hypothesis", ".ruff_cache"}
+# folders and files that running Python, pytest, hypothesis, numba or ruff may create, and build/ (the
+# docs' site, TSID's venv: the make targets' outputs)
+CACHES = {".git", ".venv", "build", "__pycache__", ".pytest_cache", ".hypothesis", ".ruff_cache"}
 CACHE_SUFFIXES = (".pyc", ".nbi", ".nbc", ".egg-info")
 UNTRACKED = pytest.StashKey[set]()  # the untracked files when the session started
 pytest_plugins = ("inputs",)  # the bad-input tables' shared objects (fixture row_objects)
