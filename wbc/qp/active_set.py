@@ -27,12 +27,14 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from wbc.bound import bind
 from wbc.linalg import cholesky, cholesky_solve, solve_spd
 
 LOWER, FREE, UPPER = -1, 0, 1  #: the state of a row or variable in a guess
 
 
 OK, SINGULAR, CHANGED = 0, 1, 2  #: kkt_point's verdicts
+GUESSES = ("previous", "earlier", "violated")  #: the guesses in the order tried, by the index guesses returns
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -262,6 +264,8 @@ class ActiveSetGuess:
         self.x = np.zeros(n)
         self.known = 0  #: how many previous active sets are held (0, 1 or 2)
         self._work = workspace(n, m)
+        self._problem: tuple = ()  # the problem's arrays the bound arguments hold
+        self._bound = None
         self._compile()
 
     def _compile(self) -> None:
@@ -273,8 +277,10 @@ class ActiveSetGuess:
         active_of(x, C, l, u, lb, ub, 1e-9, rows, box)
         violated_by(x, C, l, u, lb, ub, rows, box)
         carry(rows, np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), box, box)
-        keep(np.zeros(1, dtype=np.int64), rows, box, rows.copy(), box.copy(), np.zeros(1, dtype=np.int64),
-             np.zeros(1, dtype=np.int64), box.copy())
+        keys = np.zeros(1, dtype=np.int64)
+        keep(keys, rows, box, rows.copy(), box.copy(), keys.copy(), keys.copy(), box.copy())
+        guesses_bound(bind((H, g, C, l, u, lb, ub, keys, x, rows.copy(), box.copy(), keys.copy(), keys.copy(),
+                            box.copy(), rows, box, x.copy(), 1e-9, 1, workspace(2, 1))), 2)
 
     def solve(self, H, g, C, l, u, lb, ub, keys, start: np.ndarray) -> str | None:
         """self.x = the QP's optimum if the previous tick's active set, the one of the tick before
@@ -283,22 +289,19 @@ class ActiveSetGuess:
         (n,) (a point outside the feasible set, e.g. the least-squares answer) violates, passes
         the KKT check after at most ``steps`` repairs of every constraint at once (the guesses in
         that order), or else after at most ``steps`` repairs one constraint at a time; returns
-        which guess ("previous", "earlier", "violated") or None (x undefined)."""
-        for bulk in (True, False):
-            for which in ("previous", "earlier", "violated"):
-                if (which == "previous" and self.known < 1) or (which == "earlier" and self.known < 2):
-                    continue
-                if which == "previous":
-                    carry(self._rows, keys, self._key_act, self.box_act, self._box)
-                elif which == "earlier":
-                    carry(self._rows, keys, self._key_act2, self._box_act2, self._box)
-                else:
-                    violated_by(start, C, l, u, lb, ub, self._rows, self._box)
-                if refine(H, g, C, l, u, lb, ub, self._rows, self._box, self.tol, self.x, self.steps, bulk,
-                      self._work) >= 0:
-                    self._keep(keys)
-                    return which
-        return None
+        which guess ("previous", "earlier", "violated") or None (x undefined); x is finite. One compiled call
+        (:func:`guesses`), its arguments bound once per problem (the arrays keep their identity)."""
+        p = self._problem
+        if not (p and p[0] is H and p[1] is g and p[2] is C and p[3] is l and p[4] is u and p[5] is lb
+                and p[6] is ub and p[7] is keys and p[8] is start):
+            problem = self._problem = (H, g, C, l, u, lb, ub, keys, start)
+            self._bound = bind((*problem, self.row_act, self.box_act, self._key_act, self._key_act2, self._box_act2,
+                                self._rows, self._box, self.x, self.tol, self.steps, self._work))
+        which = guesses_bound(self._bound, self.known)
+        if which < 0:
+            return None
+        self.known = min(self.known + 1, 2)
+        return GUESSES[which]
 
     def polish(self, x, H, g, C, l, u, lb, ub, keys, tol: float) -> bool:
         """From the active set of a solution x that a solver found to accuracy tol, the exact
@@ -344,3 +347,44 @@ def carry(rows, keys, key_act, box_prev, box):  # pragma: no cover - compiled
     for r in range(rows.shape[0]):
         rows[r] = key_act[keys[r]] if keys[r] >= 0 else FREE
     box[:] = box_prev
+
+
+@numba.njit(cache=True, error_model="numpy")
+def guesses(H, g, C, l, u, lb, ub, keys, start, row_act, box_act, key_act, key_act2, box_act2, rows, box, x, tol, steps,
+            work, known):  # pragma: no cover - compiled
+    """The guesses of :meth:`ActiveSetGuess.solve` in one call: with bulk repairs, then one at a
+    time, the previous active set (known >= 1), the earlier one (known >= 2), the rows start
+    violates, each :func:`refine`d; the first that reaches a finite optimum (x) is kept
+    (:func:`keep`). Returns its index in GUESSES, or -1."""
+    for bulk in (True, False):
+        for which in range(3):
+            if which == 0:
+                if known < 1:
+                    continue
+                carry(rows, keys, key_act, box_act, box)
+            elif which == 1:
+                if known < 2:
+                    continue
+                carry(rows, keys, key_act2, box_act2, box)
+            else:
+                violated_by(start, C, l, u, lb, ub, rows, box)
+            if refine(H, g, C, l, u, lb, ub, rows, box, tol, x, steps, bulk, work) >= 0 and finite(x):
+                keep(keys, rows, box, row_act, box_act, key_act, key_act2, box_act2)
+                return which
+    return -1
+
+
+@numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
+def finite(x):  # pragma: no cover - compiled
+    """Whether every entry of x is finite (a KKT check passes NaN: its comparisons are false)."""
+    for i in range(x.shape[0]):
+        if not np.isfinite(x[i]):
+            return False
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def guesses_bound(b, known):  # pragma: no cover - compiled
+    """:func:`guesses` with its arguments but ``known`` bound in b (:func:`wbc.bound.bind`)."""
+    return guesses(*b.args, known)
+

@@ -18,12 +18,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.qp.active_set import ActiveSetGuess
+from wbc.qp.active_set import GUESSES, ActiveSetGuess
 from wbc.qp.solvers import RescueChain, SolverResult
 
 __all__ = ["GUESS", "NONE", "SolvePath"]
 
 GUESS, NONE = "active set", "none"  #: the ``answered`` keys of a guess and of a solve nobody answered
+_STATUS = {which: f"{GUESS} ({which})" for which in GUESSES}  # a guess's status, formed once
 
 
 class SolvePath:
@@ -63,9 +64,9 @@ class SolvePath:
         guess = self.guess(key, H.shape[0], C.shape[0], key_count)
         if guess is not None:
             which = guess.solve(H, g, C, l, u, lb, ub, keys, start)
-            if which is not None and np.isfinite(guess.x).all():
+            if which is not None:
                 self._count(GUESS)
-                return SolverResult(guess.x.copy(), f"{GUESS} ({which})", 0)
+                return SolverResult(guess.x.copy(), _STATUS[which], 0)
         res = self.chain.solve(key, H, g, C, l, u, lb, ub)
         self._count((res.by or NONE) if res.x is not None else NONE)
         if res.x is not None and guess is not None and guess.polish(res.x, H, g, C, l, u, lb, ub, keys,
@@ -85,4 +86,5 @@ class SolvePath:
         self.forget()
 
     def _count(self, who: str) -> None:
-        self.answered[who] = self.answered.get(who, 0) + 1
+        a = self.answered
+        a[who] = a.get(who, 0) + 1

@@ -222,6 +222,7 @@ class TorqueQP:
         self.G, self.lq, self.uq = np.zeros((n_in, n)), np.zeros(n_in), np.zeros(n_in)
         self.C, self.l, self.u = np.zeros((n_in, n)), np.zeros(n_in), np.zeros(n_in)
         self.lb, self.ub = np.zeros(n), np.zeros(n)
+        self._lo, self._hi = self.lb[:nv], self.ub[:nv]  # the torque's box
         self._lb0 = np.concatenate([np.full(nv, -np.inf), np.zeros(n - nv)])  # before the constraints' bounds
         self._ub0 = np.full(n, np.inf)
         self.row_slices: dict[str, slice] = lay.row_slices  #: the row range of each constraint in C, by name
@@ -352,7 +353,7 @@ class TorqueQP:
         above it is used (named in the status).
         """
         start = time.perf_counter()
-        if not isinstance(levels, Sequence):
+        if type(levels) is not tuple and not isinstance(levels, Sequence):
             raise ValueError(f"levels must be a sequence of (J (m, nv), tau0_k (nv,)) pairs, highest first, "
                              f"got {type(levels).__name__}")
         nv = self.nv
@@ -374,7 +375,7 @@ class TorqueQP:
             x, status, iters, iterate = res.x, res.status, res.iterations, res.iterate
         elapsed = time.perf_counter() - start
         over = elapsed > self.settings.budget
-        lo, hi = self.lb[:nv], self.ub[:nv]
+        lo, hi = self._lo, self._hi
         note = None
         if x is None and iterate is not None and self._violation(iterate) <= self.settings.relaxed_above:
             x, note = iterate, f"QP not converged ({status}): its last iterate used (rows met)"
@@ -388,7 +389,7 @@ class TorqueQP:
         self.x = x
         tau = np.empty(nv)
         n = finish(x, self.C, self.l, lo, hi, self._slack_col, self.pairs.chosen, tau, self._binding)
-        binding = self._binding[:n].copy()
+        binding = self._binding[:n].copy() if n else _NONE
         slacks = self._layout.slacks(x)  # every column after tau is some constraint's slack
         relaxed = bool(max(slacks.values(), default=0.0) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
         return tau, QPInfo(status=status, iterations=iters, slacks=slacks, relaxed=relaxed, binding=binding,

@@ -85,6 +85,7 @@ class Layout:
         slack_columns: the slack columns of each constraint that owns some, by name.
         contexts: the :class:`QPContext` of each constraint, in order.
         weights: (n - nv,) the cost of each slack column.
+        spans: (name, first, end) of each slack-owning constraint's columns, slack_columns as tuples.
     """
 
     n: int
@@ -93,6 +94,7 @@ class Layout:
     slack_columns: dict[str, slice]
     contexts: tuple[QPContext, ...]
     weights: np.ndarray
+    spans: tuple[tuple[str, int, int], ...] = ()
 
     @property
     def no_slacks(self) -> Mapping[str, float]:
@@ -103,7 +105,7 @@ class Layout:
         """The largest slack of each constraint that owns some, by name, at x (n,) (one list of x:
         cheaper per solved tick than numpy's max per constraint)."""
         xs = x.tolist()
-        return {name: max(xs[c.start:c.stop]) for name, c in self.slack_columns.items()}
+        return {name: xs[a] if b == a + 1 else max(xs[a:b]) for name, a, b in self.spans}
 
 
 def user_constraints(constraints) -> list[Constraint]:
@@ -141,4 +143,5 @@ def layout(constraints: Sequence[Constraint], nv: int, slack_weight: float) -> L
         contexts.append(QPContext(nv, col if c.slacks else -1, c.slacks))
         col += c.slacks
         weights += [slack_weight if c.slack_weight is None else float(c.slack_weight)] * c.slacks
-    return Layout(col, r, row_slices, slack_columns, tuple(contexts), np.array(weights, dtype=float))
+    spans = tuple((name, c.start, c.stop) for name, c in slack_columns.items())
+    return Layout(col, r, row_slices, slack_columns, tuple(contexts), np.array(weights, dtype=float), spans)
