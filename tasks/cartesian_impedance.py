@@ -8,6 +8,7 @@ import numba
 import numpy as np
 import pinocchio as pin
 
+from wbc.bound import bind
 from wbc.checks import check_same_robot, nonnegative, pose_into, read_only, scalar, string
 from wbc.control.priority import EPS
 from wbc.frame_error import orientation_error
@@ -76,6 +77,7 @@ class CartesianImpedance(Task):
         self._Rd, self._pd, self._Re = np.eye(3), np.zeros(3), np.zeros((3, 3))
         self._RdT = self._Rd.T  # a view: set_target writes _Rd in place
         self._Rt, self._pt = np.eye(3), np.zeros(3)  # a callable target's pose at the tick
+        self._key, self._args = (None, None, None), None  # (State, frame R, target p) the bound arguments hold
         pose_into("target", pin.SE3.Identity(), self._Rt, self._pt)  # its check compiled now, not in a tick
         if target is None:
             data = robot.model.createData()
@@ -147,8 +149,12 @@ class CartesianImpedance(Task):
         fs = state.frame(self.frame_id)
         Re = np.dot(RdT, fs.R, out=self._Re)
         eo, Jl = orientation_error(Re)
-        return impedance_torque(fs.R, fs.p, fs.J, pd, eo, Jl, self._gains, state.L, state.L_inv_diag,
-                                state.v, state.loop_rates, out)
+        key = self._key  # the arrays keep their identity (a State's, a tracked frame's, the target's): bound once
+        if key[0] is not state or key[1] is not fs.R or key[2] is not pd:
+            self._key = (state, fs.R, pd)
+            self._args = bind((fs.R, fs.p, fs.J, pd, self._gains, state.L, state.L_inv_diag, state.v,
+                               state.loop_rates))
+        return impedance_bound(self._args, eo, Jl, out)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -187,3 +193,12 @@ def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau):  # pragma
     for i in range(3):
         U += 0.5 * (gains[i] * (p[i] - pd[i]) ** 2 + gains[3 + i] * eo[i] * eo[i])
     return U
+
+
+@numba.njit(cache=True, error_model="numpy")
+def impedance_bound(b, eo, Jl, tau):  # pragma: no cover - compiled
+    """:func:`impedance_torque` with the frame's pose and Jacobian, the target position, the gains,
+    L, 1 / diag(L), v and the loop rates bound in b (:func:`wbc.bound.bind`)."""
+    R, p, J, pd, gains, L, Ld, v, rate = b.args
+    return impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau)
+

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from wbc.bound import bind
 from wbc.checks import nonnegative, positive, read_only, scalar
 from wbc.collision.repulsion import SHAPES, saturation_clearance, shape_value, smoothstep
 from wbc.model.robot import Robot
@@ -86,6 +87,7 @@ class JointLimitAvoidance(Task):
         self.speed_on = speed_on
         self.speed_gain = speed_gain
         self.h = np.zeros((2, nv))  #: last tick: repulsion of the (upper, lower) limit per coordinate (N m)
+        self._bound, self._args = None, None  # the State whose arrays the bound kernel arguments hold
 
     @property
     def band(self) -> float:
@@ -153,9 +155,12 @@ class JointLimitAvoidance(Task):
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """The limits' torque (nv,) N m into out; returns their potential (J)."""
-        return limit_torque(state.q, self.robot.q_index_of_v, state.v, self._lower, self._upper, self._vmax,
-                            self._code, self._k, self.bands, self._tmax, self._csat, self._zeta, self._von,
-                            self._gamma, state.Minv_diag, state.loop_rates, out, self.h)
+        minv_diag = state.Minv_diag  # this tick's
+        if self._bound is not state:  # a State's arrays keep their identity: bind them once
+            self._bound = state
+            self._args = bind((state.q, self.robot.q_index_of_v, state.v, self._lower, self._upper, self._vmax,
+                               self._k, self.bands, self._tmax, self._csat, minv_diag, state.loop_rates, self.h))
+        return limit_bound(self._args, self._code, self._zeta, self._von, self._gamma, out)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -190,3 +195,12 @@ def limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, 
             c += w * (min(gamma, rate[0]) if gamma >= 0.0 else (rate[0] if np.isfinite(rate[0]) else DEFAULT_RATE)) * m
         out[i] -= min(c, rate[0] * m) * v[i]
     return U
+
+
+@numba.njit(cache=True, error_model="numpy")
+def limit_bound(b, code, zeta, v_on, gamma, out):  # pragma: no cover - compiled
+    """:func:`limit_torque` with its arrays but out bound in b (:func:`wbc.bound.bind`)."""
+    q_config, q_index, v, lower, upper, vmax, k, band, tmax, csat, minv_diag, rate, h = b.args
+    return limit_torque(q_config, q_index, v, lower, upper, vmax, code, k, band, tmax, csat, zeta, v_on, gamma,
+                        minv_diag, rate, out, h)
+

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
+from wbc.bound import bind
 from wbc.checks import check_same_robot, nonnegative, read_only, string
 from wbc.control.priority import EPS
 from wbc.model.robot import Robot, check_robot
@@ -79,6 +80,7 @@ class JointPosture(Task):
     def stiffness(self, value) -> None:
         self._K = nonnegative("stiffness", value, self.joints.size).copy()
         self._K_view = read_only(self._K)
+        self._bound = None
 
     @property
     def damping(self) -> np.ndarray | None:
@@ -92,6 +94,7 @@ class JointPosture(Task):
         D = np.zeros(n) if value is None else nonnegative("damping", value, n).copy()
         self._critical, self._D = value is None, D
         self._D_view = read_only(D)
+        self._bound = None
 
     def jacobian(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """The selection rows of the chosen coordinates (joints, nv) and EPS per row."""
@@ -101,12 +104,13 @@ class JointPosture(Task):
         """-K e - D v into out (N m), e = q (-) q_ref; returns 1/2 e^T K e (J)."""
         if state.robot is not self.robot:
             check_same_robot(self, state)
+        minv_diag = state.Minv_diag  # this tick's
+        if self._bound is not state:  # a State's arrays keep their identity: bind them once (and again when K or
+            self._bound = state  # D is set: their arrays are replaced)
+            self._args = bind((state.v, self.joints, self._K, self._D, state.M, minv_diag, state.loop_rates))
         if self.robot.euclidean:  # q (-) q_ref = q - q_ref, formed in the kernel
-            return posture_torque(state.q, self._q_ref, state.v, self.joints, self._K, self._D, self._critical,
-                                  state.M, state.Minv_diag, state.loop_rates, out)
-        e = self.robot.difference(self._q_ref, state.q)
-        return posture_torque(e, self._zero, state.v, self.joints, self._K, self._D, self._critical, state.M,
-                              state.Minv_diag, state.loop_rates, out)
+            return posture_bound(self._args, state.q, self._q_ref, self._critical, out)
+        return posture_bound(self._args, self.robot.difference(self._q_ref, state.q), self._zero, self._critical, out)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -124,3 +128,12 @@ def posture_torque(q, q_ref, v, joints, K, D, critical, M, minv_diag, rate, out)
         out[i] = -K[n] * ei - d * v[i]
         U += 0.5 * K[n] * ei * ei
     return U
+
+
+@numba.njit(cache=True, error_model="numpy")
+def posture_bound(b, q, q_ref, critical, out):  # pragma: no cover - compiled
+    """:func:`posture_torque` with v, joints, K, D, M, diag(M^-1) and the loop rates bound in b
+    (:func:`wbc.bound.bind`)."""
+    v, joints, K, D, M, minv_diag, rate = b.args
+    return posture_torque(q, q_ref, v, joints, K, D, critical, M, minv_diag, rate, out)
+

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from wbc.bound import bind
 from wbc.checks import check_same_robot, positive, scalar, string
 from wbc.collision import shapes
 from wbc.collision.layout import SIDE_A, SIDE_B
@@ -190,8 +191,8 @@ class SkeletonAvoidance(Task):
         self._constants = (self._pair_code, self._pair_params, self._given, np.zeros(len(sk.segments)), sk.velocity)
         self._outputs = (self.h, self.forces, self.active)
         self._evaluator: PairEvaluator | None = None
-        self._bound: State | None = None  # the State whose arrays _head holds
-        self._head: tuple = ()
+        self._bound: State | None = None  # the State whose arrays _args holds
+        self._args = None  # the avoidance kernel's arguments but tau, bound (wbc.bound)
 
     def _pair_shapes(self, sk) -> None:
         """Each pair's shape code, d_start, d1 and stiffness override: the task's, or for a pair
@@ -220,7 +221,7 @@ class SkeletonAvoidance(Task):
                                  f"the avoidance's {self._shape!r} ({self._unit}): give External(..., stiffness=...)")
         user = sorted({int(c) for c in self._pair_code if c != CUSTOM and not shapes.at(c).builtin})
         #: the compiled kernels for these pairs' shapes (the module's cached ones when all are built in)
-        self._avoidance, self._pair_kernel, self._shape_kernel = kernels(tuple(shapes.at(c) for c in user))
+        self._avoidance, _, self._pair_kernel, self._shape_kernel = kernels(tuple(shapes.at(c) for c in user))
 
     def _check_user_shapes(self) -> None:
         """Check every registered user shape of the pairs at its pair's k, d_start and d1."""
@@ -304,9 +305,9 @@ class SkeletonAvoidance(Task):
             self._given[:] = self.custom.evaluate(pairs.clearance, self._d_start)
         if self._bound is not state:  # a State's arrays keep their identity: bind them once
             self._bound, ev = state, state.evaluator
-            self._head = (ev.scalars, ev.points, ev.jacobians, ev.pair_index, state.v, state.L, state.L_inv_diag,
-                          state.loop_rates, *self._constants)
-        return self._avoidance(*self._head, out, *self._outputs)
+            self._args = bind(((ev.scalars, ev.points, ev.jacobians, ev.pair_index, state.v, state.L,
+                                state.L_inv_diag, state.loop_rates, *self._constants), self._outputs))
+        return self._avoidance(self._args, out)
 
     def evaluate(self, q: np.ndarray) -> PairResult:
         """Every pair at configuration q (nv,): names, witness points, d, clearance d - d0, ..."""

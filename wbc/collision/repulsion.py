@@ -352,17 +352,26 @@ def _link(previous, shape: shapes.Shape):
     return value
 
 
+@numba.njit(cache=True, error_model="numpy")
+def avoidance_bound(b, tau):  # pragma: no cover - compiled
+    """:func:`avoidance` into tau (nv,) with its other arguments bound in b (:func:`wbc.bound.bind`):
+    b.args = (the arguments before tau, those after it)."""
+    head, tail = b.args
+    return avoidance(*head, tau, *tail)
+
+
 @cache
-def kernels(user: tuple[shapes.Shape, ...] = ()) -> tuple[Callable, Callable, Callable]:
-    """(avoidance, pair_values, shape_values) for pairs whose codes include the registered shapes
-    ``user`` (:func:`wbc.collision.shapes.user_shapes`): the cached kernels of this module when
-    there are none, else the same code compiled once per process with those shapes' functions
-    inside (no Python between the kernel and a user's shape)."""
+def kernels(user: tuple[shapes.Shape, ...] = ()) -> tuple[Callable, Callable, Callable, Callable]:
+    """(avoidance_bound, avoidance, pair_values, shape_values) for pairs whose codes include the
+    registered shapes ``user`` (:func:`wbc.collision.shapes.user_shapes`): the cached kernels of
+    this module when there are none, else the same code compiled once per process with those
+    shapes' functions inside (no Python between the kernel and a user's shape)."""
     if not user:
-        return avoidance, pair_values, shape_values
+        return avoidance_bound, avoidance, pair_values, shape_values
     value = shape_value
     for shape in user:
         value = _link(value, shape)
     capped = shapes.recompiled(capped_value, shape_value=value)
-    return tuple(shapes.recompiled(k, shape_value=value, capped_value=capped)
-                 for k in (avoidance, pair_values, shape_values))
+    tick, pair, shape = (shapes.recompiled(k, shape_value=value, capped_value=capped)
+                         for k in (avoidance, pair_values, shape_values))
+    return shapes.recompiled(avoidance_bound, avoidance=tick), tick, pair, shape
