@@ -33,7 +33,8 @@ def test_certified_pairs_are_beyond_their_cut_off_and_the_rest_exact(robots, nam
     """At random configurations: a certified pair's clearance is a lower bound of the exact one and
     at least the cut-off; the other pairs' entries (points, parameters, distance, normal,
     Jacobians) equal the exact computation's bit for bit; the closest pair is exact (index and
-    clearance), even when every pair is beyond the cut-off."""
+    clearance), even when every pair is beyond the cut-off; PairEvaluator.clearances gives every
+    pair's exact clearance."""
     robot = robots[name]
     fast, full = evaluators(robot, cutoff)
     q = robot.random_configuration(np.random.default_rng(seed))
@@ -47,6 +48,7 @@ def test_certified_pairs_are_beyond_their_cut_off_and_the_rest_exact(robots, nam
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
     assert fast.min_index == full.min_index and ex[fast.min_index]
     assert np.all(ex[b.clearance < cutoff])
+    np.testing.assert_array_equal(fast.clearances(), b.clearance)  # the logs' exact clearances
 
 
 def test_the_broadphase_certifies_most_pairs_of_a_humanoid(robots):

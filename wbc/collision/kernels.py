@@ -233,6 +233,24 @@ def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n, cu
                                                  clearance, n))
 
 
+@numba.njit(cache=True, error_model="numpy")
+def exact_clearances(A, B, pair_a, pair_b, r_sum, clearance, exact, out):  # pragma: no cover - compiled
+    """out (P,) = every pair's exact clearance (m): clearance where exact, else computed now from
+    the segments' end points A, B (segments, 3) (the pairs :func:`closest_all` certified)."""
+    for p in range(pair_a.shape[0]):
+        if exact[p]:
+            out[p] = clearance[p]
+            continue
+        i, j = pair_a[p], pair_b[p]
+        dax, day, daz = B[i, 0] - A[i, 0], B[i, 1] - A[i, 1], B[i, 2] - A[i, 2]
+        dbx, dby, dbz = B[j, 0] - A[j, 0], B[j, 1] - A[j, 1], B[j, 2] - A[j, 2]
+        aa, bb = dax * dax + day * day + daz * daz, dbx * dbx + dby * dby + dbz * dbz
+        rx, ry, rz = A[i, 0] - A[j, 0], A[i, 1] - A[j, 1], A[i, 2] - A[j, 2]
+        s, t = closest_of(rx, ry, rz, dax, day, daz, dbx, dby, dbz, aa, bb, inverse_square(aa), inverse_square(bb))
+        ex, ey, ez = rx + s * dax - t * dbx, ry + s * day - t * dby, rz + s * daz - t * dbz
+        out[p] = np.sqrt(ex * ex + ey * ey + ez * ez) - r_sum[p]
+
+
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
 def point_jacobian(J, support_row, p, S_k, S_j, S_v, out):  # pragma: no cover - compiled
     """out (3, nv) = Jacobian of the world point p fixed on a joint with the given support row."""

@@ -27,6 +27,7 @@ from wbc.collision.config import PairConfig
 from wbc.collision.kernels import (
     DEGENERATE_DISTANCE,
     evaluate_pairs,
+    exact_clearances,
     fallback_normal_call,
     pair_jacobians_call,
     support_lists,
@@ -198,6 +199,16 @@ class PairEvaluator:
         else:
             self.evaluate_coal(self._data, self._X)
         return self.result.copy() if copy else self.result
+
+    def clearances(self, out: np.ndarray | None = None) -> np.ndarray:
+        """Every pair's exact clearance (P,) m at the last evaluation: ``result.clearance`` with the
+        pairs the broadphase certified (``result.exact`` False, their entry a lower bound) computed
+        now from the segments' end points (for logs and reports; the control loop needs only the
+        exact ones). Into out when given."""
+        out = np.empty(len(self.r_sum)) if out is None else out
+        r = self.result
+        exact_clearances(self.end_a, self.end_b, self.pair_a, self.pair_b, self.r_sum, r.clearance, r.exact, out)
+        return out
 
     def evaluate_kinematics(self, X: np.ndarray, J: np.ndarray) -> PairResult:
         """All pairs from pinocchio's joint placements X (njoints, 12, see

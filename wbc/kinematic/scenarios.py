@@ -91,7 +91,8 @@ def run(ctrl: KinematicController, duration: float, move: Callable[[float], None
             move(float(t))
         q_next = ctrl.step(q)
         st = ctrl.state
-        log.q[k], log.v[k], log.clearance[k] = st.q, ctrl.v, st.pairs.clearance
+        log.q[k], log.v[k] = st.q, ctrl.v
+        st.evaluator.clearances(log.clearance[k])  # exact, the broadphase's certified pairs too
         for name, task in frames.items():
             log.targets[name][k] = task.target.translation
             log.positions[name][k] = st.frame(task.frame).p

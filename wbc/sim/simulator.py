@@ -42,9 +42,9 @@ FIELDS = ("q", "v", "tau", "tau_ext", "clearance", "task_torques", "energy", "fo
 class Peaks:
     """Extremes over every tick of a run, recorded or not (nv joints, P pairs).
 
-    clearance (P,): smallest clearance of each pair (m; for a pair never within its cut-off, a lower
-    bound at least the cut-off, the broadphase's: PairResult.exact); speed (nv,): largest |v_i| / vmax_i;
-    command (nv,): largest |tau_i| / effort_i the controller asked for, before the drives clipped;
+    clearance (P,): smallest clearance of each pair (m, exact: PairEvaluator.clearances); speed
+    (nv,): largest |v_i| / vmax_i; command (nv,): largest |tau_i| / effort_i the controller asked
+    for, before the drives clipped;
     beyond (nv,): deepest excursion past a position limit (rad or m; 0 if none); dtau (nv,):
     largest per-tick change of the applied torque (N m); saturated, dropped, fallbacks: ticks
     where the drives clipped, where the command was lost, where the controller reported a fallback.
@@ -67,8 +67,8 @@ class Log:
     Attributes:
         t (N,) s; q, v, tau (N, nv): the plant's positions (rad), velocities (rad/s), applied
         torques (N m); tau_ext (N, nv): generalised external torque of the disturbances (N m);
-        clearance (N, P): clearance of every skeleton pair (m; a pair beyond its cut-off may hold
-            the broadphase's lower bound, at least the cut-off: PairResult.exact); pair_names (P,);
+        clearance (N, P): clearance of every skeleton pair (m, exact: PairEvaluator.clearances);
+            pair_names (P,);
         task_torques: {task name: (N, nv)}; V, U_c, T (N,): storage function, repulsion potential,
         kinetic energy (J) (the "energy" field); forces: {disturbance name: (N, 3)} the disturbance
         forces (N); saturated (N,) bool: the drives clipped the controller's torque;
@@ -255,6 +255,7 @@ class Simulator:
         speed_limit, limited = robot.speed_limit, robot.limited
         lower, upper, qi = robot.lower_v, robot.upper_v, robot.q_index_of_v
         pk = log.peaks
+        exact = np.empty(len(robot.skeleton.pairs))  # each tick's exact clearances
         tau_ext = np.zeros(nv)
         tau_prev = None
         shape, outs = (nv,), [None] * len(dists)
@@ -299,7 +300,8 @@ class Simulator:
                 if not np.isfinite(tau_ext).all():
                     bad = next((k for k, out in enumerate(outs) if not np.isfinite(out).all()), None)
                     raise _bad_disturbance(dists, bad, None if bad is None else outs[bad], t, nv)
-            np.minimum(pk.clearance, plant.pairs.clearance, out=pk.clearance)
+            clearance = plant.evaluator.clearances(exact)  # the broadphase's certified pairs exact too
+            np.minimum(pk.clearance, clearance, out=pk.clearance)
             np.maximum(pk.speed, np.abs(v) / speed_limit, out=pk.speed)
             qv = q[qi]
             np.maximum(pk.beyond, np.where(limited, np.maximum(qv - upper, lower - qv), 0.0), out=pk.beyond)
@@ -308,7 +310,7 @@ class Simulator:
                 if len(log.fallback) < 1000:
                     log.fallback[i] = diag.fallback
             if i % every == 0:
-                self._record(log, i // every, q, v, tau, tau_ext, plant, diag, dists, sca, imps, t, sat, ratio)
+                self._record(log, i // every, q, v, tau, tau_ext, clearance, diag, dists, sca, imps, t, sat, ratio)
                 log.externals[i // every] = ext_ends
                 if viewer is not None:
                     viewer.update_from_log(q, log, i // every)
@@ -321,11 +323,11 @@ class Simulator:
         return log
 
     @staticmethod
-    def _record(log: Log, r: int, q, v, tau, tau_ext, plant: State, diag, dists, sca, imps, t: float, sat: bool,
+    def _record(log: Log, r: int, q, v, tau, tau_ext, clearance, diag, dists, sca, imps, t: float, sat: bool,
                 ratio: np.ndarray) -> None:
-        """Row r of the recorded fields."""
+        """Row r of the recorded fields (clearance: every pair's exact clearance, (P,) m)."""
         for name, value in (("q", q), ("v", v), ("tau", tau), ("tau_ext", tau_ext),
-                            ("clearance", plant.pairs.clearance)):
+                            ("clearance", clearance)):
             a = getattr(log, name)
             if a is not None:
                 a[r] = value
