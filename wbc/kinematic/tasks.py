@@ -10,6 +10,7 @@ weight c^2 here."""
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -140,16 +141,15 @@ class FrameTask(_PoseTarget):
         self.gain = gain
         self._A, self._e = np.zeros((6, robot.nv)), np.zeros(6)
         self._R_t, self._p_t = np.eye(3), np.zeros(3)
+        self._E = np.zeros((3, 3))  # the rotation error R* R^T
         self.set_target(target)
 
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(A (6, nv), e (6,)) at this state (class docstring); the arrays are reused."""
         fs = self._frame(state, self.frame)
-        E = self._R_t @ fs.R.T
-        self._e[:3] = self._p_t - fs.p
-        self._e[3:], Jl = orientation_error(E)
-        self._A[:3] = fs.J[:3]
-        self._A[3:] = Jl @ fs.J[3:]
+        rotation_error(self._R_t, fs.R, self._p_t, fs.p, self._E, self._e)
+        eo, Jl = orientation_error(self._E)
+        frame_rows(fs.J, eo, Jl, self._A, self._e)
         return self._A, self._e
 
 
@@ -235,3 +235,26 @@ class PostureTask(KinematicTask):
     def residual(self, state) -> tuple[np.ndarray, np.ndarray]:
         """(I (nv, nv), q_ref (-) q (nv,)) at this state."""
         return self._A, self.robot.difference(state.q, self.q_ref)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def rotation_error(R_t, R, p_t, p, E, e):  # pragma: no cover - compiled
+    """E (3, 3) = R_t R^T, the rotation from the frame's orientation R to the target's R_t (world
+    axes), and e[:3] = p_t - p (m), for :class:`FrameTask`."""
+    for i in range(3):
+        e[i] = p_t[i] - p[i]
+        for j in range(3):
+            E[i, j] = R_t[i, 0] * R[j, 0] + R_t[i, 1] * R[j, 1] + R_t[i, 2] * R[j, 2]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def frame_rows(J, eo, Jl, A, e):  # pragma: no cover - compiled
+    """A (6, nv) = (J_lin, Jl J_ang) from the frame's Jacobian J (6, nv) and Jl = Jlog3(E), and
+    e[3:] = eo = log3(E) (rad), for :class:`FrameTask`."""
+    nv = J.shape[1]
+    for i in range(3):
+        e[3 + i] = eo[i]
+        for k in range(nv):
+            A[i, k] = J[i, k]
+            A[3 + i, k] = Jl[i, 0] * J[3, k] + Jl[i, 1] * J[4, k] + Jl[i, 2] * J[5, k]
+
