@@ -78,6 +78,7 @@ class CartesianImpedance(Task):
         self._RdT = self._Rd.T  # a view: set_target writes _Rd in place
         self._Rt, self._pt = np.eye(3), np.zeros(3)  # a callable target's pose at the tick
         self._key, self._args = (None, None, None), None  # (State, frame R, target p) the bound arguments hold
+        self._work = np.zeros(robot.nv + 6)  # impedance_torque's scratch
         pose_into("target", pin.SE3.Identity(), self._Rt, self._pt)  # its check compiled now, not in a tick
         if target is None:
             data = robot.model.createData()
@@ -153,19 +154,20 @@ class CartesianImpedance(Task):
         if key[0] is not state or key[1] is not fs.R or key[2] is not pd:
             self._key = (state, fs.R, pd)
             self._args = bind((fs.R, fs.p, fs.J, pd, self._gains, state.L, state.L_inv_diag, state.v,
-                               state.loop_rates))
+                               state.loop_rates, self._work))
         return impedance_bound(self._args, eo, Jl, out)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau):  # pragma: no cover - compiled
+def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau, work):  # pragma: no cover - compiled
     """tau = J^T (f, m) of :class:`CartesianImpedance` (written into tau) from the frame's pose
     (R, p), its Jacobian J (6, nv), the target position pd, the orientation error eo = log3(R_d^T R)
     and Jl = Jlog3(R_d^T R), the gains (Kp (3), Kr (3), zeta), with M = L L^T (Ld = 1 / diag(L));
-    each axis's damping is at most rate[0] m_i (rate: State.loop_rates). Returns U (J)."""
+    each axis's damping is at most rate[0] m_i (rate: State.loop_rates); work (nv + 6,) is scratch.
+    Returns U (J)."""
     nv = v.shape[0]
     zeta = gains[6]  # Kp = gains[0:3], Kr = gains[3:6]
-    w = np.empty(6)  # the wrench (f, m), world axes, before damping
+    w = work[:6]  # the wrench (f, m), world axes, before damping
     for i in range(3):
         w[i] = -gains[i] * (p[i] - pd[i])
     m0 = m1 = m2 = 0.0  # -Jlog3^T Kr e, in the frame's axes
@@ -176,7 +178,7 @@ def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau):  # pragma
         m2 -= Jl[j, 2] * kre
     for i in range(3):
         w[3 + i] = R[i, 0] * m0 + R[i, 1] * m1 + R[i, 2] * m2
-    y = np.empty(nv)
+    y = work[6:6 + nv]
     for i in range(6):
         inv_mass = inverse_quadratic(L, Ld, J[i], y)
         twist = 0.0
@@ -198,7 +200,7 @@ def impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau):  # pragma
 @numba.njit(cache=True, error_model="numpy")
 def impedance_bound(b, eo, Jl, tau):  # pragma: no cover - compiled
     """:func:`impedance_torque` with the frame's pose and Jacobian, the target position, the gains,
-    L, 1 / diag(L), v and the loop rates bound in b (:func:`wbc.bound.bind`)."""
-    R, p, J, pd, gains, L, Ld, v, rate = b.args
-    return impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau)
+    L, 1 / diag(L), v, the loop rates and the scratch bound in b (:func:`wbc.bound.bind`)."""
+    R, p, J, pd, gains, L, Ld, v, rate, work = b.args
+    return impedance_torque(R, p, J, pd, eo, Jl, gains, L, Ld, v, rate, tau, work)
 

@@ -189,7 +189,7 @@ class SkeletonAvoidance(Task):
         self.damping_ramp = 0.2 * self._d_start if damping_ramp is None else damping_ramp
         self._check_user_shapes()
         self._constants = (self._pair_code, self._pair_params, self._given, np.zeros(len(sk.segments)), sk.velocity)
-        self._outputs = (self.h, self.forces, self.active)
+        self._outputs = (self.h, self.forces, self.active, np.zeros((6, max(robot.nv, 3))))  # then the scratch
         self._evaluator: PairEvaluator | None = None
         self._bound: State | None = None  # the State whose arrays _args holds
         self._args = None  # the avoidance kernel's arguments but tau, bound (wbc.bound)
@@ -221,7 +221,7 @@ class SkeletonAvoidance(Task):
                                  f"the avoidance's {self._shape!r} ({self._unit}): give External(..., stiffness=...)")
         user = sorted({int(c) for c in self._pair_code if c != CUSTOM and not shapes.at(c).builtin})
         #: the compiled kernels for these pairs' shapes (the module's cached ones when all are built in)
-        self._avoidance, _, self._pair_kernel, self._shape_kernel = kernels(tuple(shapes.at(c) for c in user))
+        self._avoidance, self._pair_kernel, self._shape_kernel = kernels(tuple(shapes.at(c) for c in user))
 
     def _check_user_shapes(self) -> None:
         """Check every registered user shape of the pairs at its pair's k, d_start and d1."""

@@ -160,3 +160,30 @@ def test_no_allocation_per_tick_after_warm_up(justin, g1, name):
     assert assemble < CALL and form < CALL, (assemble, form)
     assert solve < 4096 < qp.C.nbytes, solve
     assert grown < 32 * 1024, grown  # less than 32 bytes a tick: not an array a tick (an nv vector is 250)
+
+
+def test_the_tick_kernels_and_tasks_allocate_nothing(justin):
+    """After a warm-up at a state where pairs are active: the State's compiled tick (every pair, the
+    frames, M's factor) and its input check, and the gravity, posture, joint-limit and skeleton
+    tasks, each peak below CALL bytes per call (no array). Left out: pinocchio's bindings, which
+    return copies (crba's M, 2.4 kB a tick on Justin; log3 and Jlog3 in the impedance)."""
+    from wbc.state import kernels
+
+    ctrl = justin_stack(justin, "sum")
+    q, v = closing_state(justin)
+    for k in range(50):
+        ctrl.compute(q + 0.001 * k * v, v, 0.001 * k)
+    state = ctrl.state
+    assert state.pairs.clearance.min() < 0.3
+    out = np.zeros(justin.nv)
+    tracemalloc.start()
+    try:
+        peaks = {"tick": max(peak(lambda: kernels.tick_bound(state._tick_args)) for _ in range(5)),
+                 "prepare": max(peak(lambda: kernels.prepare_bound(q, v, state._prepare_args)) for _ in range(5))}
+        for task in ctrl.tasks:
+            if not isinstance(task, wbc.tasks.CartesianImpedance):
+                peaks[task.name] = max(peak(lambda t=task: t.compute(state, out)) for _ in range(5))
+    finally:
+        tracemalloc.stop()
+    assert set(peaks) == {"tick", "prepare", "gravity", "posture", "joint_limits", "skeleton"}
+    assert max(peaks.values()) < CALL, peaks

@@ -156,7 +156,7 @@ def segment_endpoints(X, seg_joint, seg_a, seg_b, end_a, end_b):  # pragma: no c
 
 
 @numba.njit(cache=True, error_model="numpy", no_cpython_wrapper=True)
-def _closest_pair_exact(A, B, seg, i, j, r_sum, p, pa, pb, sa, sb, d, clearance, n):  # pragma: no cover
+def _closest_pair_exact(A, seg, i, j, r_sum, p, pa, pb, sa, sb, d, clearance, n):  # pragma: no cover
     """The exact closest points, distance, clearance and normal of pair p (segments i, j; seg:
     each segment's direction, squared length and its inverse, see :func:`closest_all`)."""
     dax, day, daz = seg[i, 0], seg[i, 1], seg[i, 2]
@@ -209,11 +209,15 @@ def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n, cu
         reach = cull[p] + r_sum[p] + seg[i, 8] + seg[j, 8]
         cx, cy, cz = seg[i, 5] - seg[j, 5], seg[i, 6] - seg[j, 6], seg[i, 7] - seg[j, 7]
         c2 = cx * cx + cy * cy + cz * cz
-        if c2 >= reach * reach and reach > 0.0:  # certified: clearance >= bound >= cull[p]
+        dc, bound, certified = 0.0, 0.0, False
+        if c2 >= reach * reach and reach > 0.0:  # then the bound is at least cull[p], up to one rounding
             dc = np.sqrt(c2)
+            bound = dc - seg[i, 8] - seg[j, 8] - r_sum[p]
+            certified = bound >= cull[p]
+        if certified:  # clearance >= bound >= cull[p]
             exact[p] = False
             d[p] = dc - seg[i, 8] - seg[j, 8]
-            clearance[p] = d[p] - r_sum[p]
+            clearance[p] = bound
             n[p, 0], n[p, 1], n[p, 2] = cx / dc, cy / dc, cz / dc
             for c in range(3):
                 pa[p, c] = seg[i, 5 + c]
@@ -223,13 +227,13 @@ def closest_all(A, B, pair_a, pair_b, r_sum, pa, pb, sa, sb, d, clearance, n, cu
             culled += 1
             continue
         exact[p] = True
-        best = min(best, _closest_pair_exact(A, B, seg, i, j, r_sum[p], p, pa, pb, sa, sb, d, clearance, n))
+        best = min(best, _closest_pair_exact(A, seg, i, j, r_sum[p], p, pa, pb, sa, sb, d, clearance, n))
     if culled == 0:
         return
     for p in range(pair_a.shape[0]):  # the closest pair exact, even when every pair is beyond its cut-off
-        if not exact[p] and clearance[p] < best:
+        if not exact[p] and clearance[p] <= best:  # a tie too: the pair named closest is exact
             exact[p] = True
-            best = min(best, _closest_pair_exact(A, B, seg, pair_a[p], pair_b[p], r_sum[p], p, pa, pb, sa, sb, d,
+            best = min(best, _closest_pair_exact(A, seg, pair_a[p], pair_b[p], r_sum[p], p, pa, pb, sa, sb, d,
                                                  clearance, n))
 
 

@@ -119,9 +119,9 @@ class PairEvaluator:
         #: types a read-only array on a slower path (about 0.04 us per argument per call)
         self.jacobian_cutoff = np.array(pairs.jacobian_cutoff)
         self.filled = np.zeros(P, dtype=np.bool_)  #: (pairs,) the pairs whose Jacobians are computed (nonzero)
-        self.broadphase = flag("broadphase", broadphase)
+        self._broadphase = flag("broadphase", broadphase)
         #: (pairs,) the clearance (m) from which the broadphase certifies a pair: the cut-off, or inf (off)
-        self.cull = self.jacobian_cutoff.copy() if self.broadphase else np.full(P, np.inf)
+        self.cull = self.jacobian_cutoff.copy() if broadphase else np.full(P, np.inf)
         self.robot = robot
         self.backend = backend
         robot._in_use = True
@@ -200,12 +200,23 @@ class PairEvaluator:
             self.evaluate_coal(self._data, self._X)
         return self.result.copy() if copy else self.result
 
+    @property
+    def broadphase(self) -> bool:
+        """Whether the broadphase certifies far pairs (fixed at construction: the compiled kernels
+        hold the evaluator's arrays)."""
+        return self._broadphase
+
     def clearances(self, out: np.ndarray | None = None) -> np.ndarray:
         """Every pair's exact clearance (P,) m at the last evaluation: ``result.clearance`` with the
         pairs the broadphase certified (``result.exact`` False, their entry a lower bound) computed
         now from the segments' end points (for logs and reports; the control loop needs only the
         exact ones). Into out when given."""
-        out = np.empty(len(self.r_sum)) if out is None else out
+        P = len(self.r_sum)
+        if out is None:
+            out = np.empty(P)
+        elif not (isinstance(out, np.ndarray) and out.shape == (P,) and out.dtype == np.float64
+                  and out.flags.c_contiguous and out.flags.writeable):
+            raise ValueError(f"out must be a writable contiguous float64 array of shape ({P},), got {out!r}")
         r = self.result
         exact_clearances(self.end_a, self.end_b, self.pair_a, self.pair_b, self.r_sum, r.clearance, r.exact, out)
         return out

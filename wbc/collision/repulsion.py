@@ -194,7 +194,7 @@ def witness_velocity(seg_vel, s, t, out):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, error_model="numpy")
 def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, params, given, seg_min, seg_vel, tau,
-              h_out, forces, active):  # pragma: no cover - compiled
+              h_out, forces, active, work):  # pragma: no cover - compiled
     """Repulsion and damping forces of every active pair (c < its d_start) and their joint torque.
 
     f_a = (h - c_a n^T (pdot_a - w_b)) n, f_b = (-h - c_b n^T (pdot_b - w_a)) n (eq. 12-13,
@@ -220,7 +220,8 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
     the evaluator's arrays grouped by shape (scalars: sa, sb, d, clearance; points: pa, pb, normal;
     jacobians: Ja, Jb; pair_index: pair_a, pair_b, see
     :func:`wbc.collision.kernels.evaluate_pairs`). Returns the total potential U_c,tot (J); writes
-    tau (nv,), h_out (P,), forces (2, P, 3) = (f_a, f_b) and active (P,).
+    tau (nv,), h_out (P,), forces (2, P, 3) = (f_a, f_b) and active (P,); work (6, max(nv, 3)) is
+    scratch.
     """
     sa_, sb_, clearance, normal = scalars[SA], scalars[SB], scalars[CLEARANCE], points[NORMAL]
     Ja, Jb, pair_a, pair_b = jacobians[SIDE_A], jacobians[SIDE_B], pair_index[SIDE_A], pair_index[SIDE_B]
@@ -235,12 +236,8 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
             seg_min[pair_a[p]] = min(seg_min[pair_a[p]], clearance[p])
             seg_min[pair_b[p]] = min(seg_min[pair_b[p]], clearance[p])
     U_tot = 0.0
-    ja = np.empty(nv)
-    jb = np.empty(nv)
-    ya = np.empty(nv)  # L^-1 ja and L^-1 jb
-    yb = np.empty(nv)
-    wa = np.empty(3)
-    wb = np.empty(3)
+    ja, jb, ya, yb = work[0, :nv], work[1, :nv], work[2, :nv], work[3, :nv]  # ya, yb: L^-1 ja and L^-1 jb
+    wa, wb = work[4, :3], work[5, :3]
     for p in range(P):
         if not active[p]:
             h_out[p] = 0.0
@@ -361,17 +358,17 @@ def avoidance_bound(b, tau):  # pragma: no cover - compiled
 
 
 @cache
-def kernels(user: tuple[shapes.Shape, ...] = ()) -> tuple[Callable, Callable, Callable, Callable]:
-    """(avoidance_bound, avoidance, pair_values, shape_values) for pairs whose codes include the
+def kernels(user: tuple[shapes.Shape, ...] = ()) -> tuple[Callable, Callable, Callable]:
+    """(avoidance_bound, pair_values, shape_values) for pairs whose codes include the
     registered shapes ``user`` (:func:`wbc.collision.shapes.user_shapes`): the cached kernels of
     this module when there are none, else the same code compiled once per process with those
     shapes' functions inside (no Python between the kernel and a user's shape)."""
     if not user:
-        return avoidance_bound, avoidance, pair_values, shape_values
+        return avoidance_bound, pair_values, shape_values
     value = shape_value
     for shape in user:
         value = _link(value, shape)
     capped = shapes.recompiled(capped_value, shape_value=value)
     tick, pair, shape = (shapes.recompiled(k, shape_value=value, capped_value=capped)
                          for k in (avoidance, pair_values, shape_values))
-    return shapes.recompiled(avoidance_bound, avoidance=tick), tick, pair, shape
+    return shapes.recompiled(avoidance_bound, avoidance=tick), pair, shape

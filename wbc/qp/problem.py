@@ -235,7 +235,7 @@ class TorqueQP:
         self._user = [(c, ctx, self.G[sl], self.lq[sl], self.uq[sl])
                       for c, ctx in zip(self.constraints[3:], lay.contexts[3:], strict=True)
                       for sl in (self.row_slices[c.name],)]
-        self._assembly, self._assembled_for = None, None  # the Assembly and the State it is bound to
+        self._assembly, self._assembled_for = None, None  # the bound assembly arguments and their State
         self._x0 = np.zeros(n)
         self._start = np.zeros(n)  # (tau0, 0): the point whose violated rows and bounds are a guess
         # what each row stands for, so that an active set carries over by it: the pair rows by pair,
