@@ -255,7 +255,7 @@ class Simulator:
         speed_limit, limited = robot.speed_limit, robot.limited
         lower, upper, qi = robot.lower_v, robot.upper_v, robot.q_index_of_v
         pk = log.peaks
-        exact = np.empty(len(robot.skeleton.pairs))  # each tick's exact clearances
+        exact_clearance = np.empty(len(robot.skeleton.pairs))  # each tick's, the certified pairs' too
         tau_ext = np.zeros(nv)
         tau_prev = None
         shape, outs = (nv,), [None] * len(dists)
@@ -300,7 +300,7 @@ class Simulator:
                 if not np.isfinite(tau_ext).all():
                     bad = next((k for k, out in enumerate(outs) if not np.isfinite(out).all()), None)
                     raise _bad_disturbance(dists, bad, None if bad is None else outs[bad], t, nv)
-            clearance = plant.evaluator.clearances(exact)  # the broadphase's certified pairs exact too
+            clearance = plant.evaluator.clearances(exact_clearance)
             np.minimum(pk.clearance, clearance, out=pk.clearance)
             np.maximum(pk.speed, np.abs(v) / speed_limit, out=pk.speed)
             qv = q[qi]

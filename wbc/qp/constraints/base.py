@@ -17,7 +17,7 @@ by 0, so that relaxing one constraint's rows relaxes no other's.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import numpy as np
@@ -85,7 +85,8 @@ class Layout:
         slack_columns: the slack columns of each constraint that owns some, by name.
         contexts: the :class:`QPContext` of each constraint, in order.
         weights: (n - nv,) the cost of each slack column.
-        spans: (name, first, end) of each slack-owning constraint's columns, slack_columns as tuples.
+        spans: (name, first, end) of each slack-owning constraint's columns: slack_columns as
+            tuples, derived from it.
     """
 
     n: int
@@ -94,7 +95,10 @@ class Layout:
     slack_columns: dict[str, slice]
     contexts: tuple[QPContext, ...]
     weights: np.ndarray
-    spans: tuple[tuple[str, int, int], ...] = ()
+    spans: tuple[tuple[str, int, int], ...] = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "spans", tuple((name, c.start, c.stop) for name, c in self.slack_columns.items()))
 
     @property
     def no_slacks(self) -> Mapping[str, float]:
@@ -143,5 +147,4 @@ def layout(constraints: Sequence[Constraint], nv: int, slack_weight: float) -> L
         contexts.append(QPContext(nv, col if c.slacks else -1, c.slacks))
         col += c.slacks
         weights += [slack_weight if c.slack_weight is None else float(c.slack_weight)] * c.slacks
-    spans = tuple((name, c.start, c.stop) for name, c in slack_columns.items())
-    return Layout(col, r, row_slices, slack_columns, tuple(contexts), np.array(weights, dtype=float), spans)
+    return Layout(col, r, row_slices, slack_columns, tuple(contexts), np.array(weights, dtype=float))
