@@ -187,3 +187,77 @@ def test_the_tick_kernels_and_tasks_allocate_nothing(justin):
         tracemalloc.stop()
     assert set(peaks) == {"tick", "prepare", "gravity", "posture", "joint_limits", "skeleton"}
     assert max(peaks.values()) < CALL, peaks
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 5).flatmap(lambda n: st.tuples(
+    st.lists(st.sampled_from([0.0, -2.0, -0.5, 0.5, 1.0, 3.0]), min_size=n, max_size=n),
+    st.lists(st.floats(-3.0, 3.0), min_size=n, max_size=n),
+    st.lists(st.floats(0.0, 4.0), min_size=n, max_size=n))),
+    st.floats(-20.0, 20.0), st.floats(0.0, 20.0))
+def test_a_row_is_redundant_exactly_when_every_vertex_of_the_box_meets_it(case, lo, width):
+    """redundant(c, lo, hi, lb, ub) against the brute force: c x over every vertex of the box
+    (a linear function's extremes over a box are at its vertices)."""
+    import itertools
+
+    from wbc.qp.assembly import redundant
+    c, lb, w = (np.array(x) for x in case)
+    ub, hi = lb + w, lo + width
+    values = [c @ np.where(np.array(corner), ub, lb) for corner in itertools.product([False, True], repeat=c.size)]
+    assert redundant(c, lo, hi, lb, ub) == (min(values) >= lo and max(values) <= hi)
+
+
+def test_redundant_reads_an_unbounded_slack_column():
+    """A slack column (0 <= s < inf) lifts a lower bound without limit but never lowers it; a zero
+    coefficient adds nothing however wide its column's box (no 0 * inf)."""
+    from wbc.qp.assembly import redundant
+    lb, ub = np.array([-1.0, 0.0, -np.inf]), np.array([1.0, np.inf, np.inf])
+    assert redundant(np.array([2.0, 1.0, 0.0]), -2.0, np.inf, lb, ub)  # least 2 * -1 + 0
+    assert not redundant(np.array([2.0, 1.0, 0.0]), -1.9, np.inf, lb, ub)
+    assert not redundant(np.array([2.0, -1.0, 0.0]), -2.0, np.inf, lb, ub)  # a negative slack term has no floor
+    assert not redundant(np.array([2.0, 1.0, 0.0]), -2.0, 5.0, lb, ub)  # nor a positive one a ceiling
+
+
+@pytest.mark.parametrize("name", ["talos", "g1"])
+def test_rows_no_torque_can_violate_are_left_out_and_the_optimum_is_the_same(name):
+    """At every 20th state of the robot.s arm_push (sum mode), every solved tick's QP (rows the
+    torque box makes redundant left empty, wbc.qp.assembly.to_torque) has DAQP's optimum of the
+    same QP formed without leaving any out (C = G_q M^-1 in numpy, from the rows over qdd), and
+    some ticks leave rows out (TALOS: most of its nonempty pair rows)."""
+    import qpsolvers
+
+    robot = wbc.robots.load(name)
+    log = wbc.scenarios.arm_push(robot, "sum", progress=False)
+    ctrl = arm_stack(robot, "qp")
+    qp, nv = ctrl.qp, robot.nv
+    left_out = solved = 0
+    for q, v, t in zip(log.q[::20], log.v[::20], log.t[::20], strict=True):
+        ctrl.compute(q, v, float(t))
+        if ctrl.diagnostics.qp.status == "unconstrained":
+            continue
+        solved += 1
+        Minv, h_eff = ctrl.state.Minv, qp._h_eff
+        full = ~((qp.lq == -np.inf) & (qp.uq == np.inf))
+        C = np.hstack([qp.G[full, :nv] @ Minv, qp.G[full, nv:]])
+        shift = qp.G[full, :nv] @ Minv @ h_eff
+        ours = ~((qp.l == -np.inf) & (qp.u == np.inf))
+        left_out += full.sum() - ours.sum()
+        assert not np.any(ours & ~full)
+        np.testing.assert_allclose(qp.C[ours], C[ours[full]], rtol=1e-12, atol=1e-12)
+        kept = ours[full]
+        out = C[~kept, :nv]  # each left-out row holds at its worst torque in the box
+        assert np.all((out * np.where(out > 0, qp.lb[:nv], qp.ub[:nv])).sum(axis=1)
+                      >= (qp.lq[full] + shift)[~kept] - 1e-9)
+        args = dict(P=qp.H, q=qp.g, lb=qp.lb, ub=qp.ub, solver="daqp")
+        lo_hi = (qp.lq[full] + shift, qp.uq[full] + shift)
+        pick = [np.isfinite(lo_hi[0]), np.isfinite(lo_hi[1])]
+        x_full = qpsolvers.solve_qp(G=np.vstack([-C[pick[0]], C[pick[1]]]),
+                                    h=np.concatenate([-lo_hi[0][pick[0]], lo_hi[1][pick[1]]]), **args)
+        ours_rows = qp.C[ours]
+        lo, hi = qp.l[ours], qp.u[ours]
+        x_ours = qpsolvers.solve_qp(G=np.vstack([-ours_rows[np.isfinite(lo)], ours_rows[np.isfinite(hi)]]),
+                                    h=np.concatenate([-lo[np.isfinite(lo)], hi[np.isfinite(hi)]]), **args)
+        np.testing.assert_allclose(x_ours[:nv], x_full[:nv], rtol=1e-9, atol=1e-9 * np.abs(x_full[:nv]).max())
+        np.testing.assert_allclose(ctrl.qp.x[:nv], x_full[:nv], rtol=1e-6, atol=1e-6 * np.abs(x_full[:nv]).max())
+    assert solved >= 5
+    assert left_out > (solved if name == "talos" else 0)

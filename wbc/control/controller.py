@@ -326,7 +326,7 @@ class Controller:
         plausible sample's is used, in the velocity filter and the prediction too (a fallback,
         named in ``diagnostics.implausible``, counted in ``ctrl.implausible_count``).
         """
-        if (type(t) is not float or not math.isfinite(t)) and (
+        if not (isinstance(t, float) and math.isfinite(t)) and (  # a float or np.float64 (a float subclass)
                 not isinstance(t, int | float | np.integer | np.floating) or isinstance(t, bool) or not np.isfinite(t)):
             raise ValueError(f"t must be a finite number (s), got {t!r}")
         if tau_ext is not None:  # np.copyto below would broadcast a number or a (1,) silently

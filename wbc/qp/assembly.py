@@ -27,7 +27,7 @@ from wbc.qp.constraints.pairs import fill_pairs
 from wbc.qp.constraints.torque import tighten
 from wbc.qp.feasibility import feasible
 
-__all__ = ["arguments", "assemble", "form", "predict", "row_keys", "to_torque"]
+__all__ = ["arguments", "assemble", "form", "predict", "redundant", "row_keys", "to_torque"]
 
 
 def arguments(qp, pairs, joints, limit, keyed, check) -> tuple:
@@ -56,10 +56,12 @@ def predict(L, tau0, nle, tau_ext, h_eff, rhs, qdd0, lb, ub, lb0, ub0):  # pragm
 
 
 @numba.njit(cache=True, error_model="numpy")
-def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut, Mh):  # pragma: no cover - compiled
+def to_torque(G, l, u, Minv, h_eff, tau0, lb, ub, H, g, C, lt, ut, Mh):  # pragma: no cover - compiled
     """The QP in x = (tau, slacks): H[:nv, :nv] = M^-1, g[:nv] = -M^-1 tau0, and with
     qdd = M^-1 tau - M^-1 h_eff the rows C = [G_q M^-1, G_s], lt = l + G_q M^-1 h_eff (ut alike);
-    Mh (nv,) is scratch."""
+    Mh (nv,) is scratch. A row that every x within the box lb <= x <= ub meets (:func:`redundant`:
+    no torque the drives can give reaches its bound this tick) is left empty (C = 0, lt = -inf,
+    ut = inf): the feasible set, and so the optimum, are the same without it."""
     nv = tau0.shape[0]
     for i in range(nv):
         s = 0.0
@@ -89,6 +91,29 @@ def to_torque(G, l, u, Minv, h_eff, tau0, H, g, C, lt, ut, Mh):  # pragma: no co
             C[r, j] = G[r, j]
         lt[r] = l[r] + shift
         ut[r] = u[r] + shift
+        if redundant(C[r], lt[r], ut[r], lb, ub):
+            for j in range(G.shape[1]):
+                C[r, j] = 0.0
+            lt[r] = -np.inf
+            ut[r] = np.inf
+
+
+@numba.njit(cache=True, error_model="numpy")
+def redundant(c, lo, hi, lb, ub):  # pragma: no cover - compiled
+    """Whether lo <= c x <= hi holds for every x in the box lb <= x <= ub (n,): the row's least and
+    largest value over the box, sum_j min and max of c_j lb_j and c_j ub_j (a zero c_j adds
+    nothing, whatever its bounds), lie within [lo, hi]."""
+    least = 0.0
+    most = 0.0
+    for j in range(c.shape[0]):
+        cj = c[j]
+        if cj > 0.0:
+            least += cj * lb[j]
+            most += cj * ub[j]
+        elif cj < 0.0:
+            least += cj * ub[j]
+            most += cj * lb[j]
+    return least >= lo and most <= hi
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -126,7 +151,7 @@ def form(a, tau0, Minv):  # pragma: no cover - compiled
     each row's key (:func:`row_keys`) and the guesses' start point (tau0, 0)."""
     qp, pairs, joints, limit, keyed, check = a.args
     L, nle, lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys, start = qp
-    to_torque(G, lq, uq, Minv, h_eff, tau0, H, g, C, l, u, rhs)
+    to_torque(G, lq, uq, Minv, h_eff, tau0, lb, ub, H, g, C, l, u, rhs)
     row_keys(keys, *keyed)
     for i in range(tau0.shape[0]):
         start[i] = tau0[i]
