@@ -18,7 +18,7 @@ from pathlib import Path
 
 import wbc
 from wbc import demo, viz
-from wbc.model import generate
+from wbc.model import export, generate, matrix
 from wbc.model.urdf import build, source_of
 from wbc.sim import campaign, campaign_report, report
 from wbc.warmup import warmup
@@ -133,10 +133,21 @@ def _interruptible():
 
 def cmd_skeleton(args) -> int:
     """``wbc skeleton``: fit a skeleton to a URDF and write its spec, or report on a robot's skeleton."""
-    _output("--html", args.html)
-    _output("--output", args.output)
+    for option in ("html", "output", "srdf", "urdf", "placo"):
+        _output(f"--{option}", getattr(args, option))
+    if args.srdf is not None and not args.srdf.endswith(".srdf"):
+        raise ValueError(f"--srdf must be a file name ending in .srdf (pinocchio reads no other), got {args.srdf!r}")
     if not args.robot.lower().endswith(".urdf"):
+        if args.from_srdf:
+            raise ValueError("--from-srdf needs a URDF to fit a skeleton to; a shipped robot or robot.toml has its "
+                             "pairs already")
         robot = _robot(args.robot)
+        if args.srdf or args.urdf or args.placo:  # the spec keeps its reasons as comments: sample them again
+            why = matrix.explain(robot, samples=args.samples, seed=args.seed)
+            export.write(robot, why, urdf=args.urdf, srdf=args.srdf, placo=args.placo, capsule=args.capsule,
+                         header=f"reasons sampled at {args.samples} random configurations (wbc.model.matrix.explain)")
+            _wrote(args)
+            return 0
         print(generate.enclosure_text(robot))
         if args.html:
             viz.preview_html(robot, path=args.html)
@@ -167,7 +178,8 @@ def cmd_skeleton(args) -> int:
     gen = generate.skeleton_from_urdf(args.robot, package_dirs=args.package_dir, lock=lock, base=args.base,
                                       arms=arms, targets=targets or None, d_start=args.d_start,
                                       samples=args.samples, seed=args.seed,
-                                      allow_no_pairs=args.allow_no_pairs, effort=effort, speed=speed)
+                                      allow_no_pairs=args.allow_no_pairs, effort=effort, speed=speed,
+                                      srdf=args.from_srdf)
     print(gen.report())
     text = gen.toml(args.output)
     if args.output:
@@ -179,7 +191,21 @@ def cmd_skeleton(args) -> int:
     if args.html:
         viz.preview_html(gen.robot, path=args.html)
         print(f"wrote {args.html}")
+    export.write(gen.robot, gen.exclusions, urdf=args.urdf, srdf=args.srdf, placo=args.placo, capsule=args.capsule,
+                 header=f"{gen.samples} random samples, d_start {gen.d_start:.2f} m")
+    _wrote(args)
     return 0
+
+
+def _wrote(args) -> None:
+    """Say which export files were written (the SRDF over the exported URDF's links when both)."""
+    if args.urdf:
+        print(f"wrote {args.urdf} (collision geometry: the skeleton's capsules)")
+    links = args.urdf if args.urdf else "the robot's URDF"
+    if args.srdf:
+        print(f"wrote {args.srdf} (MoveIt's disabled collisions over the links of {links})")
+    if args.placo:
+        print(f"wrote {args.placo} (placo's collision pairs over the links of {links})")
 
 
 def cmd_campaign(args) -> int:
@@ -286,6 +312,18 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--seed", type=int, default=0, help="their random seed")
     k.add_argument("--allow-no-pairs", action="store_true",
                    help="accept a skeleton whose pairs are all excluded (it protects nothing)")
+    k.add_argument("--srdf", default=None, metavar="FILE",
+                   help="write the collision matrix as MoveIt's SRDF disabled collisions (over --urdf's links "
+                        "when given, else the URDF's)")
+    k.add_argument("--urdf", default=None, metavar="FILE",
+                   help="write the URDF with the skeleton's capsules as its collision geometry")
+    k.add_argument("--placo", default=None, metavar="FILE",
+                   help="write placo's collision pairs (JSON, for RobotWrapper.load_collision_pairs or as "
+                        "collisions.json beside the URDF)")
+    k.add_argument("--capsule", default="cylinder", choices=("cylinder", "capsule"),
+                   help="how --urdf writes a capsule: a cylinder and two spheres (default), or URDF 1.1's <capsule>")
+    k.add_argument("--from-srdf", default=None, metavar="FILE",
+                   help="start from this SRDF's disabled collisions (the sampling only adds exclusions)")
     k.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
     k.set_defaults(func=cmd_skeleton)
     c = sub.add_parser("campaign", help="run a push campaign on a robot, print its table, write its report")

@@ -28,8 +28,17 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.checks import check_model, integer, positive, scalar, string
+from wbc.model.export import read_srdf, segment_links
 from wbc.model.fit import CapsuleFit, fit_capsules, shape_points
-from wbc.model.matrix import REASONS, Exclusion, collision_matrix, endpoints, pair_clearance, sample_pairs
+from wbc.model.matrix import (
+    REASONS,
+    Exclusion,
+    PairSamples,
+    collision_matrix,
+    endpoints,
+    pair_clearance,
+    sample_pairs,
+)
 from wbc.model.neutral import Neutral, check_targets, find_neutral
 from wbc.model.robot import Robot, arm_specs, check_robot
 from wbc.model.skeleton import Segment
@@ -69,6 +78,7 @@ class GeneratedSkeleton:
         samples: the number of random configurations drawn.
         effort: {joint: limit (N m or N)} replacing the URDF's, the spec's ``[effort]`` table.
         speed: {joint: limit (rad/s or m/s)} replacing the URDF's, the spec's ``[speed]`` table.
+        srdf: the SRDF whose disabled pairs it started from, or None.
     """
 
     robot: Robot
@@ -83,6 +93,7 @@ class GeneratedSkeleton:
     samples: int
     effort: dict[str, float] = field(default_factory=dict)
     speed: dict[str, float] = field(default_factory=dict)
+    srdf: Path | None = None
 
     def toml(self, spec_path: str | Path | None = None, name: str | None = None) -> str:
         """The spec as robot.toml text; the URDF is written as an installed package's file when it is
@@ -332,7 +343,8 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
                        samples: int = 2000, seed: int = 0, margin: float = 0.02, name: str | None = None,
                        merge_below: float = 0.03, split_above: float = 2.5,
                        allow_no_pairs: bool = False, effort: Mapping[str, float] | None = None,
-                       speed: Mapping[str, float] | None = None) -> GeneratedSkeleton:
+                       speed: Mapping[str, float] | None = None,
+                       srdf: str | Path | None = None) -> GeneratedSkeleton:
     """Build a skeleton spec for a URDF (module docstring).
 
     Args:
@@ -356,6 +368,9 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
             URDF's effort limits; written as the spec's ``[effort]`` table, one entry per joint.
         speed: {joint or glob pattern: limit (rad/s or m/s), > 0, at most MAX_SPEED} replacing the
             URDF's velocity limits; written as the spec's ``[speed]`` table.
+        srdf: an SRDF (MoveIt's) to start from: a pair of segments all of whose links' pairs it
+            disables (:func:`wbc.model.export.segment_links`) is excluded with reason "srdf" and
+            the SRDF's reason; the sampling's rules then exclude more, never fewer.
 
     Raises:
         ValueError: for a bad argument, a URDF or mesh that cannot be read (naming the file and the
@@ -398,17 +413,42 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     bare = Robot(model, segments, pairs=[], coupling=mimic, coupling_offset=offset, arms=arms, name=name,
                  source=source)
     sampled = sample_pairs(bare, segments, samples, seed)
+    imported = {} if srdf is None else srdf_exclusions(bare, sampled, srdf)
     candidates, _ = collision_matrix(sampled, np.ones(len(sampled.names)), d_start)
+    candidates = [p for p in candidates if frozenset(p) not in imported]
     neutral = find_neutral(bare, segments, candidates, targets=targets, margin=margin)
     at_neutral = pair_clearance(bare, segments, sampled.names, neutral.q)
     pairs, exclusions = collision_matrix(sampled, at_neutral, d_start)
+    if imported:
+        pairs = [p for p in pairs if frozenset(p) not in imported]
+        exclusions = [e for e in exclusions if frozenset((e.a, e.b)) not in imported] + list(imported.values())
     if not pairs and not allow_no_pairs:
         raise ValueError(f"urdf {str(source.path)!r}: {_no_pairs_message(model, fits, exclusions)}")
     excluded = [(e.a, e.b) for e in exclusions if e.reason != "adjacent"]
     robot = Robot(model, segments, exclude=excluded, coupling=mimic, coupling_offset=offset, arms=arms,
                   neutral=neutral.values, name=name, source=source, d_start=d_start)
     return GeneratedSkeleton(robot, source, list(fits), pairs, exclusions, neutral, arms, unbounded, d_start, samples,
-                             limits["effort"], limits["speed"])
+                             limits["effort"], limits["speed"], None if srdf is None else Path(srdf).resolve())
+
+
+def srdf_exclusions(robot: Robot, sampled: PairSamples, srdf: str | Path) -> dict[frozenset[str], Exclusion]:
+    """{pair of segment names: its "srdf" Exclusion} for every sampled pair whose links' pairs
+    (:func:`wbc.model.export.segment_links`, links of different bodies) the SRDF all disables;
+    the evidence is the samples'. An SRDF naming links the model does not have is an error."""
+    disabled = read_srdf(srdf, robot.model)
+    spans = segment_links(robot)
+    body = {f.name: f.parentJoint for f in robot.model.frames if f.type == pin.FrameType.BODY}
+    n = sampled.clearance.shape[0]
+    out = {}
+    for k, (a, b) in enumerate(sampled.names):
+        links = [frozenset((la, lb)) for la in spans[a] for lb in spans[b] if la != lb and body[la] != body[lb]]
+        if not links or not all(p in disabled for p in links):
+            continue
+        reasons = sorted({disabled[p] or "no reason given" for p in links})
+        c = sampled.clearance[:, k]
+        out[frozenset((a, b))] = Exclusion(a, b, "srdf", int((c <= 0.0).sum()), n, float(c.min()),
+                                           srdf_reason=f"{', '.join(reasons)} in {Path(srdf).name}")
+    return out
 
 
 def _location(path: Path, spec_path: Path | None) -> str:
@@ -449,7 +489,8 @@ def spec_text(gen: GeneratedSkeleton, spec_path: str | Path | None = None, name:
         lines.append("unbounded = [" + ", ".join(toml_str(j) for j in gen.unbounded) + "]")
     excl = gen.exclusions
     width = max([len(toml_str(e.a)) + len(toml_str(e.b)) for e in excl], default=0) + 5
-    lines.append("# Pairs left out, each with its reason (MoveIt's collision-matrix rules, wbc.model.matrix).")
+    lines.append("# Pairs left out, each with its reason (MoveIt's collision-matrix rules, wbc.model.matrix)"
+                 + (f"; reason srdf: from {gen.srdf.name}, the SRDF it started from." if gen.srdf else "."))
     lines.append("exclude = [")
     for e in excl:
         entry = f"[{toml_str(e.a)}, {toml_str(e.b)}],"
@@ -501,7 +542,8 @@ def report_text(gen: GeneratedSkeleton) -> str:
                     f"{f.volume_ratio:>7.2f}x  {', '.join(f.links)}" + (f" ({f.note})" if f.note else ""))
     worst = min(f.enclosed for f in gen.fits)
     ratios = [f.volume_ratio for f in gen.fits if np.isfinite(f.volume_ratio)]
-    counts = {r: sum(e.reason == r for e in gen.exclusions) for r in ("adjacent", "neutral", "always", "never")}
+    counts = {r: sum(e.reason == r for e in gen.exclusions)
+              for r in (*REASONS, *(("srdf",) if gen.srdf else ()))}
     rows.append("")
     rows.append(f"{len(gen.fits)} segments; worst enclosure {100 * worst:.2f} %; volume ratio median "
                 f"{np.median(ratios):.2f}x, max {max(ratios):.2f}x")

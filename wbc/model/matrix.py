@@ -40,10 +40,14 @@ class Exclusion:
 
     Attributes:
         a, b: segment names.
-        reason: one of REASONS.
+        reason: one of REASONS; or "srdf" (an SRDF imported with ``--from-srdf`` disables every pair
+            of the segments' links), or "user" (a spec excludes it, none of the sampled rules does:
+            :func:`explain`).
         contacts: in how many of the samples the capsules were in contact (within TOUCH for "always").
         samples: how many random configurations were drawn.
         min_clearance: the smallest clearance d - r_a - r_b over the samples (m).
+        srdf_reason: for "srdf", the SRDF's reason (MoveIt's: Adjacent, Never, Default, Always, User)
+            and the file, e.g. "Never in robot.srdf".
     """
 
     a: str
@@ -52,6 +56,7 @@ class Exclusion:
     contacts: int
     samples: int
     min_clearance: float
+    srdf_reason: str = ""
 
     def why(self, d_start: float) -> str:
         """One line that states the reason with its evidence."""
@@ -61,6 +66,12 @@ class Exclusion:
             return f"neutral: in contact at the neutral posture and in {self.contacts} of {self.samples} samples"
         if self.reason == "always":
             return f"always: in contact or within {TOUCH:.2f} m in {self.contacts} of {self.samples} samples"
+        if self.reason == "srdf":
+            return (f"srdf: disabled by the SRDF ({self.srdf_reason}); sampled: in contact in {self.contacts} of "
+                    f"{self.samples} samples, clearance >= {self.min_clearance:.3f} m")
+        if self.reason == "user":
+            return (f"user: excluded by the spec, no sampled rule excludes it (in contact in {self.contacts} of "
+                    f"{self.samples} samples, clearance >= {self.min_clearance:.3f} m)")
         return (f"never: clearance >= {self.min_clearance:.3f} m >= {NEVER_MARGIN} d_start ({d_start:.3f} m) in "
                 f"all {self.samples} samples")
 
@@ -193,3 +204,30 @@ def collision_matrix(sampled: PairSamples, neutral: np.ndarray, d_start: float,
         else:
             kept.append((a, b))
     return kept, out
+
+
+def explain(robot, samples: int = 2000, seed: int = 0, d_start: float | None = None) -> list[Exclusion]:
+    """Why each pair of the robot's segments that its skeleton does not check is left out, by the
+    rules of :func:`collision_matrix` over ``samples`` random configurations and the robot's
+    neutral posture at d_start (default ``robot.d_start``, else 0.10 m): adjacent, neutral, always
+    or never; "user" for a pair the spec excludes that no rule does (a spec edited by hand). For a
+    robot loaded from a spec, whose robot.toml keeps the reasons only as comments."""
+    check_robot(robot)
+    d_start = positive("d_start", robot.d_start or 0.10 if d_start is None else d_start)
+    segments = robot.skeleton.segments
+    sampled = sample_pairs(robot, segments, samples, seed)
+    _, rules = collision_matrix(sampled, pair_clearance(robot, segments, sampled.names, robot.neutral()), d_start)
+    by_pair = {frozenset((e.a, e.b)): e for e in rules}
+    kept = {frozenset((p.a, p.b)) for p in robot.skeleton.pairs}
+    n = sampled.clearance.shape[0]
+    out = []
+    for k, (a, b) in enumerate(sampled.names):
+        key = frozenset((a, b))
+        if key in kept:
+            continue
+        if key in by_pair:
+            out.append(by_pair[key])
+        else:
+            c = sampled.clearance[:, k]
+            out.append(Exclusion(a, b, "user", int((c <= 0.0).sum()), n, float(c.min())))
+    return [e for e in rules if e.reason == "adjacent" and frozenset((e.a, e.b)) not in kept] + out

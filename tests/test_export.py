@@ -1,0 +1,307 @@
+"""The skeleton out and in (wbc.model.export, ``wbc skeleton --srdf --urdf --placo --from-srdf``):
+pinocchio's removeCollisionPairs on the exported URDF and SRDF leaves exactly the skeleton's pairs
+and coal's distances on the exported capsules equal the controller's clearances, for every shipped
+robot; the SRDF alone is right for the robot's own URDF; pink and placo run on the exported files;
+an imported SRDF's disabled pairs are excluded."""
+
+from __future__ import annotations
+
+import json
+import os
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import wbc
+from wbc.cli import main
+from wbc.model import export
+from wbc.model.generate import skeleton_from_urdf
+from wbc.model.matrix import explain
+from wbc.model.urdf import UrdfSource, build, example_robot_data, geometry
+
+SAMPLES = 100  #: random configurations for the reasons (the pairs do not depend on them)
+GJK_TOLERANCE = 1e-10  #: coal's default 1e-6 leaves errors of 1e-6 m; 1e-14 made GJK fail on a cylinder pair
+
+
+def exported(robot, folder: Path, capsule: str = "cylinder"):
+    """(exported URDF's model, its collision model after the SRDF, {geometry name: segment}, Exported)."""
+    urdf, srdf = folder / f"{robot.name}.urdf", folder / f"{robot.name}.srdf"
+    out = export.write(robot, explain(robot, samples=SAMPLES), urdf=urdf, srdf=srdf, capsule=capsule)
+    src = robot.source
+    model = build(UrdfSource(urdf, src.package_dirs, src.lock, src.base))[0]
+    gm = geometry(model, urdf, "collision", src.package_dirs)
+    gm.addAllCollisionPairs()
+    pin.removeCollisionPairs(model, gm, str(srdf))
+    segment = {f"{link}_{k}": seg for link, parts in out.parts.items() for k, (seg, _) in enumerate(parts)}
+    return model, gm, segment, out
+
+
+def pair_of(gm, segment, cp) -> frozenset[str]:
+    return frozenset((segment[gm.geometryObjects[cp.first].name], segment[gm.geometryObjects[cp.second].name]))
+
+
+@pytest.mark.parametrize("name", wbc.robots.available())
+def test_the_exported_urdf_and_srdf_give_pinocchio_the_skeletons_pairs_and_clearances(name, tmp_path):
+    """Exactly the skeleton's pairs survive removeCollisionPairs, each as its 3 x 3 cylinder and
+    sphere pairs; at the neutral posture and 10 random configurations, the smallest of coal's
+    distances per pair equals PairEvaluator.clearances() to 1e-9 m wherever the capsules are apart
+    (coal's penetration depth of a union is not a capsule's signed distance)."""
+    robot = wbc.robots.load(name)
+    model, gm, segment, out = exported(robot, tmp_path)
+    pairs = [pair_of(gm, segment, cp) for cp in gm.collisionPairs]
+    want = {frozenset((p.a, p.b)) for p in robot.skeleton.pairs}
+    assert set(pairs) == want
+    parts = {s.name: 1 if s.length == 0.0 else 3 for s in robot.skeleton.segments}  # a sphere; a cylinder and 2
+    assert len(pairs) == sum(parts[p.a] * parts[p.b] for p in robot.skeleton.pairs)
+    data, gd = model.createData(), pin.GeometryData(gm)
+    for request in gd.distanceRequests:
+        request.gjk_tolerance = GJK_TOLERANCE
+    state = wbc.State(robot)
+    rng = np.random.default_rng(1)
+    compared = 0
+    for q in [robot.neutral()] + [robot.random_configuration(rng) for _ in range(10)]:
+        state.update(q, np.zeros(robot.nv))
+        ours = state.evaluator.clearances()
+        pin.computeDistances(model, data, gm, gd, robot.full(q))
+        coal_min: dict[frozenset[str], float] = {}
+        for k, key in enumerate(pairs):
+            coal_min[key] = min(coal_min.get(key, np.inf), gd.distanceResults[k].min_distance)
+        for k, p in enumerate(robot.skeleton.pairs):
+            if ours[k] > 0.0:
+                assert abs(coal_min[frozenset((p.a, p.b))] - ours[k]) < 1e-9, (p, ours[k])
+                compared += 1
+    assert compared > 5 * len(want)
+
+
+@pytest.mark.parametrize("name", ["g1", "icub"])
+def test_the_srdf_alone_is_for_the_robots_own_urdf(name, tmp_path):
+    """Written without --urdf, the SRDF names the robot's own links (G1's and iCub's split links,
+    several segments on one link, included): pinocchio on the URDF's own collision meshes keeps a
+    link pair exactly when some segment pair between the links is the skeleton's; a link pair
+    left checked that way says so in a comment."""
+    robot = wbc.robots.load(name)
+    srdf = tmp_path / "own.srdf"
+    export.write(robot, explain(robot, samples=SAMPLES), srdf=srdf)
+    gm = pin.GeometryModel(robot.geometry("collision"))
+    gm.addAllCollisionPairs()
+    pin.removeCollisionPairs(robot.model, gm, str(srdf))
+    frames = robot.model.frames
+    link = [frames[go.parentFrame].name for go in gm.geometryObjects]
+    left = {frozenset((link[cp.first], link[cp.second])) for cp in gm.collisionPairs}
+    lp = export.link_pairs(robot)
+    with_shapes = set(link)
+    for key in lp.joined:
+        if key[0] in with_shapes and key[1] in with_shapes:
+            assert (frozenset(key) in left) == lp.checked(key), key
+    for a, b in (tuple(x) for x in left):
+        assert (a, b) in lp.joined or (b, a) in lp.joined or a not in lp.order or b not in lp.order
+    text = srdf.read_text()
+    assert "stays checked" in text  # the split links' pairs that a link-level SRDF cannot drop
+    assert export.read_srdf(srdf, robot.model)  # it reads back, every link the URDF's
+
+
+def test_reasons_are_moveits_with_their_evidence(tmp_path):
+    """Every disable_collisions of a generated robot carries one of MoveIt's reasons and, in its
+    comment, the sample count; adjacent pairs are Adjacent, the spec's never pairs Never."""
+    robot = wbc.robots.load("talos")
+    srdf = tmp_path / "talos.srdf"
+    export.write(robot, explain(robot, samples=SAMPLES), srdf=srdf)
+    entries = list(ET.parse(srdf).getroot().iter("disable_collisions"))
+    reasons = {e.get("reason") for e in entries}
+    assert reasons <= set(export.MOVEIT_REASONS.values()) and {"Adjacent", "Never"} <= reasons
+    text = srdf.read_text()
+    assert f"in all {SAMPLES} samples" in text
+    lp = export.link_pairs(robot)
+    assert len(entries) == sum(not lp.checked(k) for k in lp.joined) + len(lp.fixed)
+
+
+def test_visuals_joints_and_inertias_are_untouched(tmp_path):
+    """The exported URDF differs from the robot's only in its collision elements (and the links it
+    adds for a second segment on a link); its model has the same joints, inertias and frames."""
+    robot = wbc.robots.load("g1")
+    model, _, _, out = exported(robot, tmp_path)
+    original, ours = ET.parse(robot.source.path).getroot(), ET.parse(tmp_path / "g1.urdf").getroot()
+    assert set(out.added) == {"left_wrist_yaw_link_2", "left_wrist_yaw_link_3", "right_wrist_yaw_link_2",
+                              "right_wrist_yaw_link_3"}
+
+    def without_collisions(root, skip=()):
+        items = []
+        for e in root:
+            if e.get("name") in skip or (e.tag == "joint" and e.get("name", "").removesuffix("_fixed") in skip):
+                continue
+            copy = ET.fromstring(ET.tostring(e))
+            for c in copy.findall("collision"):
+                copy.remove(c)
+            items.append(ET.tostring(copy).replace(b" ", b"").replace(b"\n", b""))
+        return items
+
+    assert without_collisions(original) == without_collisions(ours, out.added)
+    ref = robot.model
+    assert list(model.names) == list(ref.names)
+    for a, b in zip(model.inertias, ref.inertias, strict=True):
+        np.testing.assert_allclose(a.toDynamicParameters(), b.toDynamicParameters(), atol=1e-12)
+    assert {f.name for f in ref.frames} <= {f.name for f in model.frames}
+
+
+def test_urdf_11_capsules(tmp_path):
+    """capsule="capsule" writes one URDF 1.1 <capsule> per segment, its length |b - a| and its
+    radius the segment's, centred between the end points in the host link's coordinates."""
+    robot = wbc.robots.load("justin")
+    out = export.urdf_text(robot, tmp_path / "j.urdf", capsule="capsule")
+    root = ET.fromstring(out.text)
+    caps = {c.get("name"): c for link in root.findall("link") for c in link.findall("collision")}
+    assert set(caps) == set(robot.skeleton.names)
+    for s in robot.skeleton.segments:
+        el = caps[s.name].find("geometry/capsule")
+        assert float(el.get("radius")) == s.radius
+        assert float(el.get("length")) == pytest.approx(s.length, abs=1e-12)
+        host, placement = export.host_link(robot.model, s.frame)
+        mid = placement.act(0.5 * (np.array(s.a) + np.array(s.b)))
+        xyz = [float(x) for x in caps[s.name].find("origin").get("xyz").split()]
+        np.testing.assert_allclose(xyz, mid, atol=1e-12)
+    with pytest.raises(ValueError, match="capsule must be one of"):
+        export.urdf_text(robot, None, capsule="mesh")
+
+
+def test_relative_mesh_paths_still_point_at_the_meshes(tmp_path):
+    """The shipped robots' URDFs name meshes relative to their folder; written elsewhere, the
+    exported URDF's mesh paths are rewritten so that each still names an existing file."""
+    robot = wbc.robots.load("justin")
+    folder = tmp_path / "deep" / "er"
+    export.write(robot, explain(robot, samples=SAMPLES), urdf=folder / "j.urdf")
+    meshes = [m.get("filename") for m in ET.parse(folder / "j.urdf").getroot().iter("mesh")]
+    for m in meshes:
+        if "://" not in m:
+            assert (folder / m).resolve().is_file(), m
+
+
+def test_pink_runs_its_self_collision_barrier_on_the_exported_files(tmp_path):
+    """pink's SelfCollisionBarrier, on a Configuration built from the exported URDF and SRDF of
+    the dual Panda: its distances are our clearances (the closest pair's to 1e-9 m), and pink's IK
+    with a TCP task and the barrier returns a finite velocity step by step."""
+    import pink
+    from pink.barriers import SelfCollisionBarrier
+    from pink.tasks import FrameTask
+
+    robot = wbc.robots.load("dual_panda")
+    model, gm, _, _ = exported(robot, tmp_path)
+    data, gd = model.createData(), pin.GeometryData(gm)
+    for request in gd.distanceRequests:
+        request.gjk_tolerance = GJK_TOLERANCE
+    q = robot.full(robot.neutral())
+    config = pink.Configuration(model, data, q, collision_model=gm, collision_data=gd)
+    barrier = SelfCollisionBarrier(n_collision_pairs=len(gm.collisionPairs), d_min=0.005)
+    state = wbc.State(robot)
+    state.update(robot.neutral(), np.zeros(robot.nv))
+    assert barrier.compute_barrier(config).min() + 0.005 == pytest.approx(state.evaluator.clearances().min(), abs=1e-9)
+    tcp = robot.arms["left"].tcp
+    task = FrameTask(tcp, position_cost=1.0, orientation_cost=0.0)
+    target = config.get_transform_frame_to_world(tcp).copy()
+    target.translation[1] -= 0.4  # across to the other arm
+    task.set_target(target)
+    for _ in range(20):
+        v = pink.solve_ik(config, [task], 0.01, solver="daqp", barriers=[barrier], safety_break=False)
+        assert np.all(np.isfinite(v))
+        config.integrate_inplace(v, 0.01)
+
+
+def test_placo_loads_the_exported_urdf_with_its_collisions(tmp_path, monkeypatch):
+    """placo's RobotWrapper on the exported URDF, its collision pairs from the --placo JSON beside
+    it as collisions.json: 9 geometry pairs per skeleton pair, and placo's distances at the neutral
+    posture are our clearances."""
+    import placo
+
+    robot = wbc.robots.load("dual_panda")
+    monkeypatch.setenv("ROS_PACKAGE_PATH", os.pathsep.join(str(d) for d in robot.source.package_dirs))
+    urdf = tmp_path / "robot.urdf"
+    export.write(robot, explain(robot, samples=SAMPLES), urdf=urdf, placo=tmp_path / "collisions.json")
+    assert len(json.loads((tmp_path / "collisions.json").read_text())) == len(robot.skeleton.pairs)
+    wrapper = placo.RobotWrapper(str(urdf))
+    assert len(wrapper.collision_model.collisionPairs) == 9 * len(robot.skeleton.pairs)
+    q = robot.full(robot.neutral())
+    for j in range(1, robot.model.njoints):
+        wrapper.set_joint(robot.model.names[j], float(q[robot.model.joints[j].idx_q]))
+    wrapper.update_kinematics()
+    placo_min = min(d.min_distance for d in wrapper.distances())
+    state = wbc.State(robot)
+    state.update(robot.neutral(), np.zeros(robot.nv))
+    assert placo_min == pytest.approx(state.evaluator.clearances().min(), abs=1e-6)
+
+
+def test_read_srdf_refuses_what_it_cannot_use(tmp_path):
+    robot = wbc.robots.load("justin")
+    bad = tmp_path / "bad.srdf"
+    with pytest.raises(ValueError, match="no such file"):
+        export.read_srdf(tmp_path / "none.srdf")
+    bad.write_text("<robot><disable_collisions link1='a'/></robot>")
+    with pytest.raises(ValueError, match="needs link1 and link2"):
+        export.read_srdf(bad)
+    bad.write_text("<robot><disable_collisions link1='a' link2='b'/>")
+    with pytest.raises(ValueError, match="not XML"):
+        export.read_srdf(bad)
+    bad.write_text("<srdf/>")
+    with pytest.raises(ValueError, match="root element must be <robot>"):
+        export.read_srdf(bad)
+    link = next(f.name for f in robot.model.frames if f.type == pin.FrameType.BODY and f.name != "universe")
+    bad.write_text(f"<robot><disable_collisions link1='nose' link2='{link}' reason='Never'/></robot>")
+    with pytest.raises(ValueError, match=r"links \['nose'\] are not links of the URDF"):
+        export.read_srdf(bad, robot.model)
+    with pytest.raises(ValueError, match="srdf must be a file name ending in .srdf"):
+        export.write(robot, [], srdf=tmp_path / "x.xml")
+
+
+needs_erd = pytest.mark.skipif(example_robot_data() is None, reason="example-robot-data is not installed")
+
+
+@needs_erd
+def test_an_imported_srdf_is_respected_and_a_written_one_reads_back(tmp_path):
+    """A skeleton generated from the Z1's URDF, its SRDF written for that URDF, then generated again
+    from that SRDF: the same pairs, every non-adjacent exclusion now from the SRDF (with its reason)
+    and recorded so in robot.toml. An SRDF that also disables a pair the sampling keeps removes it."""
+    urdf = example_robot_data() / "z1_description" / "urdf" / "z1.urdf"
+    first = skeleton_from_urdf(urdf, samples=200)
+    srdf = tmp_path / "z1.srdf"
+    export.write(first.robot, first.exclusions, srdf=srdf)
+    again = skeleton_from_urdf(urdf, samples=200, srdf=srdf)
+    assert sorted(map(sorted, again.pairs)) == sorted(map(sorted, first.pairs))
+    imported = [e for e in again.exclusions if e.reason != "adjacent"]
+    assert imported and all(e.reason == "srdf" and e.srdf_reason.endswith("in z1.srdf") for e in imported)
+    assert {e.srdf_reason.split(" in ")[0] for e in imported} <= set(export.MOVEIT_REASONS.values())
+    toml = again.toml(tmp_path / "robot.toml")
+    assert "reason srdf: from z1.srdf" in toml and "# srdf: disabled by the SRDF (" in toml
+    a, b = first.pairs[0]
+    spans = export.segment_links(first.robot)
+    extra = "".join(f'<disable_collisions link1="{la}" link2="{lb}" reason="User"/>' for la in spans[a]
+                    for lb in spans[b])
+    srdf.write_text(srdf.read_text().replace("</robot>", extra + "</robot>"))
+    fewer = skeleton_from_urdf(urdf, samples=200, srdf=srdf)
+    assert sorted(map(sorted, fewer.pairs)) == sorted(sorted(p) for p in first.pairs if set(p) != {a, b})
+    assert next(e for e in fewer.exclusions if {e.a, e.b} == {a, b}).srdf_reason == "User in z1.srdf"
+
+
+@needs_erd
+def test_the_command_line_exports_and_imports(tmp_path, capsys):
+    """``wbc skeleton URDF --from-srdf IN -o robot.toml --srdf OUT --urdf OUT --placo OUT`` on the
+    UR5 with example-robot-data's own SRDF: every file written, the SRDF's disabled pair excluded;
+    a shipped robot exports too; the errors name the option."""
+    share = example_robot_data() / "ur_description"
+    out = tmp_path / "ur5"
+    assert main(["skeleton", str(share / "urdf" / "ur5_robot.urdf"), "--samples", "200", "--from-srdf",
+                 str(share / "srdf" / "ur5.srdf"), "-o", str(out / "robot.toml"), "--srdf", str(out / "ur5.srdf"),
+                 "--urdf", str(out / "ur5.urdf"), "--placo", str(out / "collisions.json")]) == 0
+    printed = capsys.readouterr().out
+    assert "1 srdf" in printed and f"wrote {out / 'ur5.srdf'}" in printed
+    robot = wbc.robots.load_spec(out / "robot.toml")
+    assert frozenset(("forearm_link", "wrist_2_link")) not in {frozenset((p.a, p.b)) for p in robot.skeleton.pairs}
+    assert frozenset(("forearm_link", "wrist_2_link")) in export.read_srdf(out / "ur5.srdf")
+    assert len(json.loads((out / "collisions.json").read_text())) == len(robot.skeleton.pairs)
+    assert main(["skeleton", "justin", "--samples", "50", "--srdf", str(tmp_path / "j.srdf")]) == 0
+    assert f"wrote {tmp_path / 'j.srdf'}" in capsys.readouterr().out
+    assert export.read_srdf(tmp_path / "j.srdf", wbc.robots.load("justin").model)
+    assert main(["skeleton", "justin", "--srdf", str(tmp_path / "j.xml")]) == 2
+    assert "--srdf must be a file name ending in .srdf" in capsys.readouterr().err
+    assert main(["skeleton", "justin", "--from-srdf", str(out / "ur5.srdf")]) == 2
+    assert "--from-srdf needs a URDF" in capsys.readouterr().err
