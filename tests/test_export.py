@@ -20,7 +20,7 @@ from wbc.cli import main
 from wbc.model import export
 from wbc.model.generate import skeleton_from_urdf
 from wbc.model.matrix import explain
-from wbc.model.urdf import UrdfSource, build, example_robot_data, geometry
+from wbc.model.urdf import example_robot_data
 
 SAMPLES = 100  #: random configurations for the reasons (the pairs do not depend on them)
 GJK_TOLERANCE = 1e-10  #: coal's default 1e-6 leaves errors of 1e-6 m; 1e-14 made GJK fail on a cylinder pair
@@ -30,11 +30,7 @@ def exported(robot, folder: Path, capsule: str = "cylinder"):
     """(exported URDF's model, its collision model after the SRDF, {geometry name: segment}, Exported)."""
     urdf, srdf = folder / f"{robot.name}.urdf", folder / f"{robot.name}.srdf"
     out = export.write(robot, explain(robot, samples=SAMPLES), urdf=urdf, srdf=srdf, capsule=capsule)
-    src = robot.source
-    model = build(UrdfSource(urdf, src.package_dirs, src.lock, src.base))[0]
-    gm = geometry(model, urdf, "collision", src.package_dirs)
-    gm.addAllCollisionPairs()
-    pin.removeCollisionPairs(model, gm, str(srdf))
+    model, gm = export.load(robot, urdf, srdf)
     segment = {f"{link}_{k}": seg for link, parts in out.parts.items() for k, (seg, _) in enumerate(parts)}
     return model, gm, segment, out
 

@@ -33,8 +33,9 @@ import pinocchio as pin
 
 from wbc.model.matrix import Exclusion
 from wbc.model.robot import Robot, check_robot
+from wbc.model.urdf import UrdfSource, build, geometry
 
-__all__ = ["MOVEIT_REASONS", "Exported", "LinkPairs", "host_link", "link_pairs", "placo_pairs", "read_srdf",
+__all__ = ["MOVEIT_REASONS", "Exported", "LinkPairs", "host_link", "link_pairs", "load", "placo_pairs", "read_srdf",
            "segment_links", "srdf_text", "urdf_text", "write"]
 
 #: MoveIt's name of each exclusion reason (wbc.model.matrix) in an SRDF; "srdf" keeps the imported one
@@ -366,3 +367,21 @@ def _write(path: str | Path, text: str) -> None:
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(text)
+
+
+def load(robot: Robot, urdf: str | Path, srdf: str | Path | None = None) -> tuple[pin.Model, pin.GeometryModel]:
+    """pinocchio's model of an exported URDF reduced as the robot's (its locked joints and base),
+    so that the robot's q (``robot.full(q)``) is its configuration, and its collision model with
+    every pair added and, with the SRDF, its disabled pairs removed (what MoveIt, pink and
+    placo check)."""
+    check_robot(robot)
+    if robot.source is None:
+        raise ValueError(f"robot {robot.name!r} was not built from a URDF")
+    src = robot.source
+    path = Path(urdf).resolve()
+    model = build(UrdfSource(path, src.package_dirs, src.lock, src.base))[0]
+    collision = geometry(model, path, "collision", src.package_dirs)
+    collision.addAllCollisionPairs()
+    if srdf is not None:
+        pin.removeCollisionPairs(model, collision, str(srdf))
+    return model, collision
