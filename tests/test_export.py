@@ -174,15 +174,17 @@ def test_relative_mesh_paths_still_point_at_the_meshes(tmp_path):
             assert (folder / m).resolve().is_file(), m
 
 
-def test_pink_runs_its_self_collision_barrier_on_the_exported_files(tmp_path):
-    """pink's SelfCollisionBarrier, on a Configuration built from the exported URDF and SRDF of
-    the dual Panda: its distances are our clearances (the closest pair's to 1e-9 m), and pink's IK
-    with a TCP task and the barrier returns a finite velocity step by step."""
+@pytest.mark.parametrize("name", wbc.robots.available())
+def test_pink_runs_its_self_collision_barrier_on_the_exported_files(name, tmp_path):
+    """pink's SelfCollisionBarrier, on a Configuration built from the exported URDF and SRDF: its
+    distances are our clearances (the closest pair's to 1e-9 m), and pink's IK with the barrier
+    returns finite velocities, step by step: on the dual Panda towards a left TCP target across the
+    other arm, on the others towards a posture."""
     import pink
     from pink.barriers import SelfCollisionBarrier
-    from pink.tasks import FrameTask
+    from pink.tasks import FrameTask, PostureTask
 
-    robot = wbc.robots.load("dual_panda")
+    robot = wbc.robots.load(name)
     model, gm, _, _ = exported(robot, tmp_path)
     data, gd = model.createData(), pin.GeometryData(gm)
     for request in gd.distanceRequests:
@@ -193,33 +195,40 @@ def test_pink_runs_its_self_collision_barrier_on_the_exported_files(tmp_path):
     state = wbc.State(robot)
     state.update(robot.neutral(), np.zeros(robot.nv))
     assert barrier.compute_barrier(config).min() + 0.005 == pytest.approx(state.evaluator.clearances().min(), abs=1e-9)
-    tcp = robot.arms["left"].tcp
-    task = FrameTask(tcp, position_cost=1.0, orientation_cost=0.0)
-    target = config.get_transform_frame_to_world(tcp).copy()
-    target.translation[1] -= 0.4  # across to the other arm
-    task.set_target(target)
-    for _ in range(20):
+    if name == "dual_panda":
+        tcp = robot.arms["left"].tcp
+        task = FrameTask(tcp, position_cost=1.0, orientation_cost=0.0)
+        target = config.get_transform_frame_to_world(tcp).copy()
+        target.translation[1] -= 0.4  # across to the other arm
+        task.set_target(target)
+    else:
+        task = PostureTask(cost=1.0)
+        task.set_target(robot.full(robot.random_configuration(np.random.default_rng(2))))
+    for _ in range(5 if name != "dual_panda" else 20):
         v = pink.solve_ik(config, [task], 0.01, solver="daqp", barriers=[barrier], safety_break=False)
         assert np.all(np.isfinite(v))
         config.integrate_inplace(v, 0.01)
 
 
-def test_placo_loads_the_exported_urdf_with_its_collisions(tmp_path, monkeypatch):
+@pytest.mark.parametrize("name", wbc.robots.available())
+def test_placo_loads_the_exported_urdf_with_its_collisions(name, tmp_path, monkeypatch):
     """placo's RobotWrapper on the exported URDF, its collision pairs from the --placo JSON beside
-    it as collisions.json: 9 geometry pairs per skeleton pair, and placo's distances at the neutral
-    posture are our clearances."""
+    it as collisions.json: the skeleton's pairs as geometry pairs (3 x 3 per pair of capsules), and
+    placo's distances at the neutral posture are our clearances (to placo's GJK tolerance)."""
     import placo
 
-    robot = wbc.robots.load("dual_panda")
+    robot = wbc.robots.load(name)
     monkeypatch.setenv("ROS_PACKAGE_PATH", os.pathsep.join(str(d) for d in robot.source.package_dirs))
     urdf = tmp_path / "robot.urdf"
     export.write(robot, explain(robot, samples=SAMPLES), urdf=urdf, placo=tmp_path / "collisions.json")
     assert len(json.loads((tmp_path / "collisions.json").read_text())) == len(robot.skeleton.pairs)
     wrapper = placo.RobotWrapper(str(urdf))
-    assert len(wrapper.collision_model.collisionPairs) == 9 * len(robot.skeleton.pairs)
+    parts = {s.name: 1 if s.length == 0.0 else 3 for s in robot.skeleton.segments}
+    assert len(wrapper.collision_model.collisionPairs) == sum(parts[p.a] * parts[p.b] for p in robot.skeleton.pairs)
     q = robot.full(robot.neutral())
     for j in range(1, robot.model.njoints):
-        wrapper.set_joint(robot.model.names[j], float(q[robot.model.joints[j].idx_q]))
+        if robot.model.joints[j].nq == 1:
+            wrapper.set_joint(robot.model.names[j], float(q[robot.model.joints[j].idx_q]))
     wrapper.update_kinematics()
     placo_min = min(d.min_distance for d in wrapper.distances())
     state = wbc.State(robot)
