@@ -284,7 +284,10 @@ def test_an_imported_srdf_is_respected_and_a_written_one_reads_back(tmp_path):
     srdf.write_text(srdf.read_text().replace("</robot>", extra + "</robot>"))
     fewer = skeleton_from_urdf(urdf, samples=200, srdf=srdf)
     assert sorted(map(sorted, fewer.pairs)) == sorted(sorted(p) for p in first.pairs if set(p) != {a, b})
-    assert next(e for e in fewer.exclusions if {e.a, e.b} == {a, b}).srdf_reason == "User in z1.srdf"
+    assert next(e for e in fewer.exclusions if {e.a, e.b} == {a, b}).srdf_reason == \
+        "User in z1.srdf; the sampled rules keep it"
+    assert "note: 1 pairs the SRDF disables are kept by the sampled rules" in fewer.report()
+    assert "note:" not in again.report()
 
 
 @needs_erd

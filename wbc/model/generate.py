@@ -21,7 +21,7 @@ import fnmatch
 import os
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -420,6 +420,11 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     at_neutral = pair_clearance(bare, segments, sampled.names, neutral.q)
     pairs, exclusions = collision_matrix(sampled, at_neutral, d_start)
     if imported:
+        for p in pairs:  # the SRDF overrides the samples
+            key = frozenset(p)
+            if key in imported:
+                e = imported[key]
+                imported[key] = replace(e, srdf_reason=f"{e.srdf_reason}; the sampled rules keep it")
         pairs = [p for p in pairs if frozenset(p) not in imported]
         exclusions = [e for e in exclusions if frozenset((e.a, e.b)) not in imported] + list(imported.values())
     if not pairs and not allow_no_pairs:
@@ -550,6 +555,11 @@ def report_text(gen: GeneratedSkeleton) -> str:
     rows.append(f"{len(gen.pairs)} pairs kept; excluded: " + ", ".join(f"{n} {r}" for r, n in counts.items())
                 + f" (of {gen.samples} samples, d_start {gen.d_start:.2f} m)")
     rows.append(f"neutral: smallest clearance {gen.neutral.min_clearance:.3f} m after {gen.neutral.iterations} steps")
+    near = [e for e in gen.exclusions if e.reason == "srdf" and e.srdf_reason.endswith("the sampled rules keep it")]
+    if near:  # MoveIt's "Never" means never in contact for the meshes, not never within d_start
+        rows.append(f"note: {len(near)} pairs the SRDF disables are kept by the sampled rules (they come within "
+                    "d_start, where the avoidance would act): " + ", ".join(f"{e.a} / {e.b} ({e.min_clearance:.3f} m)"
+                                                                            for e in near))
     return "\n".join(rows)
 
 
