@@ -146,6 +146,8 @@ def test_snippets_run(page, monkeypatch, tmp_path):
     matplotlib.use("Agg")
     (tmp_path / "tests").symlink_to(ROOT / "tests")
     monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("ROS_PACKAGE_PATH", "")  # a page sets it for placo's meshes: restored after the page
+    monkeypatch.delenv("ROS_PACKAGE_PATH")
     namespace: dict = {"__name__": "__docs__"}
     for k, code in enumerate(blocks(page)):
         where = f"{page.relative_to(ROOT)}, python block {k}"

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -20,7 +21,7 @@ from wbc.cli import main
 from wbc.model import export
 from wbc.model.generate import skeleton_from_urdf
 from wbc.model.matrix import explain
-from wbc.model.urdf import example_robot_data
+from wbc.model.urdf import example_robot_data, geometry
 
 SAMPLES = 100  #: random configurations for the reasons (the pairs do not depend on them)
 GJK_TOLERANCE = 1e-10  #: coal's default 1e-6 leaves errors of 1e-6 m; 1e-14 made GJK fail on a cylinder pair
@@ -146,32 +147,49 @@ def test_urdf_11_capsules(tmp_path):
     """capsule="capsule" writes one URDF 1.1 <capsule> per segment, its length |b - a| and its
     radius the segment's, centred between the end points in the host link's coordinates."""
     robot = wbc.robots.load("justin")
-    out = export.urdf_text(robot, tmp_path / "j.urdf", capsule="capsule")
+    out = export.urdf_text(robot, capsule="capsule")
     root = ET.fromstring(out.text)
     caps = {c.get("name"): c for link in root.findall("link") for c in link.findall("collision")}
     assert set(caps) == set(robot.skeleton.names)
+    assert root.get("version") == "1.1"  # urdfdom 5.1 reads <capsule> in a URDF 1.1 only
     for s in robot.skeleton.segments:
         el = caps[s.name].find("geometry/capsule")
         assert float(el.get("radius")) == s.radius
         assert float(el.get("length")) == pytest.approx(s.length, abs=1e-12)
         host, placement = export.host_link(robot.model, s.frame)
-        mid = placement.act(0.5 * (np.array(s.a) + np.array(s.b)))
-        xyz = [float(x) for x in caps[s.name].find("origin").get("xyz").split()]
-        np.testing.assert_allclose(xyz, mid, atol=1e-12)
+        a, b = placement.act(np.array(s.a, float)), placement.act(np.array(s.b, float))
+        origin = caps[s.name].find("origin")
+        np.testing.assert_allclose([float(x) for x in origin.get("xyz").split()], 0.5 * (a + b), atol=1e-12)
+        z = pin.rpy.rpyToMatrix(np.array([float(x) for x in origin.get("rpy").split()]))[:, 2]
+        np.testing.assert_allclose(z, (b - a) / np.linalg.norm(b - a), atol=1e-12)  # the axis along b - a
     with pytest.raises(ValueError, match="capsule must be one of"):
-        export.urdf_text(robot, None, capsule="mesh")
+        export.urdf_text(robot, capsule="mesh")
+    (tmp_path / "j.urdf").write_text(out.text)
+    with pytest.raises(ValueError, match="URDF 1.1 .* export with capsule='cylinder'"):
+        export.load(robot, tmp_path / "j.urdf")
 
 
-def test_relative_mesh_paths_still_point_at_the_meshes(tmp_path):
-    """The shipped robots' URDFs name meshes relative to their folder; written elsewhere, the
-    exported URDF's mesh paths are rewritten so that each still names an existing file."""
-    robot = wbc.robots.load("justin")
-    folder = tmp_path / "deep" / "er"
-    export.write(robot, explain(robot, samples=SAMPLES), urdf=folder / "j.urdf")
-    meshes = [m.get("filename") for m in ET.parse(folder / "j.urdf").getroot().iter("mesh")]
-    for m in meshes:
-        if "://" not in m:
-            assert (folder / m).resolve().is_file(), m
+@pytest.mark.skipif(example_robot_data() is None, reason="example-robot-data is not installed")
+@pytest.mark.parametrize("relative_to", ["urdf folder", "package root"])
+def test_relative_mesh_paths_still_point_at_the_meshes(relative_to, tmp_path):
+    """A URDF naming its meshes by relative paths (relative to its own folder, or to an ancestor
+    folder, which pinocchio searches as a package folder), exported to another folder: every mesh
+    path names an existing file and pinocchio loads as many visual shapes as from the source."""
+    erd = example_robot_data() / "z1_description"
+    pkg = tmp_path / "pkg"
+    (pkg / "urdf").mkdir(parents=True)
+    (pkg / "meshes").symlink_to(erd / "meshes")
+    prefix = "../" if relative_to == "urdf folder" else ""
+    text = (erd / "urdf" / "z1.urdf").read_text().replace("package://example-robot-data/robots/z1_description/",
+                                                          prefix)
+    (pkg / "urdf" / "z1.urdf").write_text(text)
+    gen = skeleton_from_urdf(pkg / "urdf" / "z1.urdf", samples=50)
+    out = tmp_path / "elsewhere" / "deeper" / "z1.urdf"
+    gen.export(urdf=out)
+    meshes = [m.get("filename") for m in ET.parse(out).getroot().iter("mesh")]
+    assert meshes and all((out.parent / m).resolve().is_file() for m in meshes)
+    visual = geometry(pin.buildModelFromUrdf(str(out)), out, "visual", [])
+    assert visual.ngeoms == gen.robot.geometry("visual").ngeoms > 0
 
 
 @pytest.mark.parametrize("name", wbc.robots.available())
@@ -286,7 +304,7 @@ def test_an_imported_srdf_is_respected_and_a_written_one_reads_back(tmp_path):
     assert sorted(map(sorted, fewer.pairs)) == sorted(sorted(p) for p in first.pairs if set(p) != {a, b})
     assert next(e for e in fewer.exclusions if {e.a, e.b} == {a, b}).srdf_reason == \
         "User in z1.srdf; the sampled rules keep it"
-    assert "note: 1 pairs the SRDF disables are kept by the sampled rules" in fewer.report()
+    assert "note: 1 pair the SRDF disables is kept by the sampled rules" in fewer.report()
     assert "note:" not in again.report()
 
 
@@ -301,7 +319,15 @@ def test_the_command_line_exports_and_imports(tmp_path, capsys):
                  str(share / "srdf" / "ur5.srdf"), "-o", str(out / "robot.toml"), "--srdf", str(out / "ur5.srdf"),
                  "--urdf", str(out / "ur5.urdf"), "--placo", str(out / "collisions.json")]) == 0
     printed = capsys.readouterr().out
-    assert "1 srdf" in printed and f"wrote {out / 'ur5.srdf'}" in printed
+    assert re.search(r"[1-9]\d* srdf", printed) and f"wrote {out / 'ur5.srdf'}" in printed
+    assert export.load(wbc.robots.load_spec(out / "robot.toml"), out / "ur5.urdf", out / "ur5.srdf")[1].ngeoms
+    assert main(["skeleton", str(out / "ur5.urdf"), "--urdf", str(out / "ur5.urdf")]) == 2
+    assert "--urdf" in capsys.readouterr().err and "would be overwritten"
+    assert main(["skeleton", "justin", "--capsule", "capsule", "--srdf", str(tmp_path / "j.srdf")]) == 2
+    assert "give --urdf FILE too" in capsys.readouterr().err
+    assert main(["skeleton", str(share / "urdf" / "ur5_robot.urdf"), "--from-srdf",
+                 str(share / "urdf" / "ur5_robot.urdf")]) == 2
+    assert "is a URDF (it defines links and joints), not an SRDF" in capsys.readouterr().err
     robot = wbc.robots.load_spec(out / "robot.toml")
     assert frozenset(("forearm_link", "wrist_2_link")) not in {frozenset((p.a, p.b)) for p in robot.skeleton.pairs}
     assert frozenset(("forearm_link", "wrist_2_link")) in export.read_srdf(out / "ur5.srdf")
@@ -313,3 +339,100 @@ def test_the_command_line_exports_and_imports(tmp_path, capsys):
     assert "--srdf must be a file name ending in .srdf" in capsys.readouterr().err
     assert main(["skeleton", "justin", "--from-srdf", str(out / "ur5.srdf")]) == 2
     assert "--from-srdf needs a URDF" in capsys.readouterr().err
+
+
+@needs_erd
+def test_an_srdf_names_only_links_with_shapes(tmp_path):
+    """The UR5's base segment is on its shapeless world link, fixed to base_link: an SRDF that
+    disables base_link / forearm_link (MoveIt names only links with collision geometry) excludes
+    that segment pair."""
+    urdf = example_robot_data() / "ur_description" / "urdf" / "ur5_robot.urdf"
+    first = skeleton_from_urdf(urdf, samples=100)
+    spans = export.segment_links(first.robot)
+    base = next(s for s, links in spans.items() if "base_link" in links)
+    assert "world" not in spans[base]
+    pair = next(p for p in first.pairs if base in p and "forearm_link" in p)
+    srdf = tmp_path / "ur5.srdf"
+    srdf.write_text('<robot name="ur5"><disable_collisions link1="base_link" link2="forearm_link" reason="Never"/>'
+                    "</robot>")
+    again = skeleton_from_urdf(urdf, samples=100, srdf=srdf)
+    assert set(pair) not in [set(p) for p in again.pairs]
+    assert next(e for e in again.exclusions if {e.a, e.b} == set(pair)).reason == "srdf"
+
+
+def test_links_a_spec_locks_together_are_left_to_moveit(tmp_path):
+    """G1's spec locks its legs into the pelvis's body, so the skeleton has one capsule over them;
+    the SRDF for G1's own URDF disables as fixed together only links the URDF itself fixes, never a
+    knee against the other knee."""
+    robot = wbc.robots.load("g1")
+    srdf = tmp_path / "g1.srdf"
+    export.write(robot, explain(robot, samples=SAMPLES), srdf=srdf)
+    src = robot.source
+    full = wbc.model.urdf.build(wbc.model.urdf.UrdfSource(src.path, src.package_dirs, {}, src.base))[0]
+    body = {f.name: f.parentJoint for f in full.frames if f.type == pin.FrameType.BODY}
+    fixed = [(e.get("link1"), e.get("link2")) for e in ET.parse(srdf).getroot().iter("disable_collisions")
+             if e.get("reason") == "Adjacent" and body[e.get("link1")] == body[e.get("link2")]]
+    adjacent = [(e.get("link1"), e.get("link2")) for e in ET.parse(srdf).getroot().iter("disable_collisions")
+                if e.get("reason") == "Adjacent"]
+    assert fixed and not any("knee" in a and "knee" in b for a, b in adjacent)
+    for a, b in adjacent:  # every other Adjacent is a pair of chain neighbours of the skeleton
+        assert body[a] == body[b] or full.parents[body[a]] == body[b] or full.parents[body[b]] == body[a] or \
+            robot.model.existBodyName(a)
+
+
+@needs_erd
+def test_an_srdf_started_from_stays_disabled_in_the_one_written(tmp_path):
+    """Generated from the Panda's URDF and its MoveIt SRDF, the SRDF written for the Panda's own URDF
+    disables every pair the input disabled (the capsule of link7 spans the hand and the fingers, so
+    the skeleton checks some of them at segment level: they keep the input's reason)."""
+    erd = example_robot_data() / "panda_description"
+    given = erd / "srdf" / "panda.srdf"
+    gen = skeleton_from_urdf(erd / "urdf" / "panda.urdf", lock={"panda_finger_joint*": 0.0}, samples=100,
+                             srdf=given)
+    out = tmp_path / "panda.srdf"
+    gen.export(srdf=out)
+    before, after = export.read_srdf(given), export.read_srdf(out)
+    assert before.keys() <= after.keys()
+    assert "as the SRDF it started from had it" in out.read_text()
+
+
+def test_names_are_escaped_in_the_srdf_and_the_urdf(tmp_path):
+    """A robot named 'R&D --v2-' whose segment is on a link named 'arm&hand': the SRDF and the URDF
+    are XML and name them exactly; no comment holds '--'."""
+    here = wbc.robots.HERE / "justin"
+    (tmp_path / "j.urdf").write_text((here / "justin.urdf").read_text().replace('"left_arm_link4"',
+                                                                                 '"arm&amp;hand"'))
+    spec = (here / "robot.toml").read_text().replace('urdf = "justin.urdf"', 'urdf = "j.urdf"')
+    spec = spec.replace('frame = "left_arm_link4"', 'frame = "arm&hand"').replace('name = "justin"',
+                                                                                 'name = "R&D --v2-"')
+    (tmp_path / "robot.toml").write_text(spec)
+    robot = wbc.robots.load_spec(tmp_path / "robot.toml")
+    export.write(robot, explain(robot, samples=20), urdf=tmp_path / "out.urdf", srdf=tmp_path / "out.srdf")
+    for name in ("out.urdf", "out.srdf"):
+        text = (tmp_path / name).read_text()
+        root = ET.fromstring(text)
+        assert root.get("name") == ("R&D --v2-" if name.endswith("srdf") else "justin")  # the URDF's own name
+        assert "arm&hand" in {e.get("name") for e in root.iter("link")} | {
+            e.get(k) for e in root.iter("disable_collisions") for k in ("link1", "link2")}
+        for comment in re.findall(r"<!--(.*?)-->", text, re.S):
+            assert "--" not in comment and not comment.endswith("-")
+
+
+def test_an_export_never_overwrites_the_robots_urdf(tmp_path):
+    robot = wbc.robots.load("justin")
+    with pytest.raises(ValueError, match="is the robot's own URDF"):
+        export.write(robot, [], urdf=robot.source.path)
+    with pytest.raises(ValueError, match="must be different files"):
+        export.write(robot, [], urdf=tmp_path / "a.srdf", srdf=tmp_path / "a.srdf")
+
+
+@pytest.mark.parametrize("name", ["talos", "pr2"])
+def test_the_urdfs_banner_and_namespaces_are_kept(name):
+    """The comments before the root element (xacro's banner) and the namespace prefixes (PR2's
+    controller:, interface:) are the source's."""
+    robot = wbc.robots.load(name)
+    text, source = export.urdf_text(robot).text, robot.source.path.read_text()
+    before = [re.findall(r"<!--.*?-->", t.split("<robot", 1)[0], re.S) for t in (source, text)]
+    assert before[0] and before[1][:len(before[0])] == before[0]
+    prefixes = {p for p in re.findall(r"<(\w+):", source)}
+    assert {p for p in re.findall(r"<(\w+):", text)} == prefixes and "ns0" not in prefixes

@@ -133,26 +133,32 @@ def _interruptible():
 
 def cmd_skeleton(args) -> int:
     """``wbc skeleton``: fit a skeleton to a URDF and write its spec, or report on a robot's skeleton."""
-    for option in ("html", "output", "srdf", "urdf", "placo"):
-        _output(f"--{option}", getattr(args, option))
+    outputs = {f"--{k}": getattr(args, k) for k in ("output", "html", "srdf", "urdf", "placo")}
+    for option, value in outputs.items():
+        _output(option, value)
+    _distinct(outputs, {"the URDF argument": args.robot, "--from-srdf": args.from_srdf})
     if args.srdf is not None and not args.srdf.endswith(".srdf"):
         raise ValueError(f"--srdf must be a file name ending in .srdf (pinocchio reads no other), got {args.srdf!r}")
+    if args.capsule is not None and args.urdf is None:
+        raise ValueError("--capsule says how --urdf writes the capsules: give --urdf FILE too")
+    capsule = args.capsule or "cylinder"
     if not args.robot.lower().endswith(".urdf"):
         if args.from_srdf:
             raise ValueError("--from-srdf needs a URDF to fit a skeleton to; a shipped robot or robot.toml has its "
                              "pairs already")
         robot = _robot(args.robot)
-        if args.srdf or args.urdf or args.placo:  # the spec keeps its reasons as comments: sample them again
-            why = matrix.explain(robot, samples=args.samples, seed=args.seed)
-            export.write(robot, why, urdf=args.urdf, srdf=args.srdf, placo=args.placo, capsule=args.capsule,
-                         header=f"reasons sampled at {args.samples} random configurations (wbc.model.matrix.explain)")
-            _wrote(args)
-            return 0
         print(generate.enclosure_text(robot))
         if args.html:
             viz.preview_html(robot, path=args.html)
             print(f"wrote {args.html}")
+        if args.srdf or args.urdf or args.placo:  # the spec keeps its reasons as comments: sample them again
+            why = matrix.explain(robot, samples=args.samples, seed=args.seed)
+            export.write(robot, why, urdf=args.urdf, srdf=args.srdf, placo=args.placo, capsule=capsule,
+                         header=f"reasons sampled at {args.samples} random configurations (wbc.model.matrix.explain)")
+            _wrote(args)
         return 0
+    if args.from_srdf:
+        export.read_srdf(args.from_srdf)  # a wrong file before the sampling
     lock = _assignments("--lock", args.lock, "finger_*=0")
     effort = _assignments("--effort", args.effort, "r_shoulder_*=30")
     speed = _assignments("--speed", args.speed, "torso_*=2")
@@ -191,10 +197,21 @@ def cmd_skeleton(args) -> int:
     if args.html:
         viz.preview_html(gen.robot, path=args.html)
         print(f"wrote {args.html}")
-    export.write(gen.robot, gen.exclusions, urdf=args.urdf, srdf=args.srdf, placo=args.placo, capsule=args.capsule,
-                 header=f"{gen.samples} random samples, d_start {gen.d_start:.2f} m")
+    gen.export(urdf=args.urdf, srdf=args.srdf, placo=args.placo, capsule=capsule)
     _wrote(args)
     return 0
+
+
+def _distinct(outputs: dict[str, str | None], inputs: dict[str, str | None]) -> None:
+    """Refuse an output path that is an input's or another output's."""
+    seen = {Path(v).resolve(): k for k, v in inputs.items() if v is not None and Path(v).exists()}
+    for option, value in outputs.items():
+        if value is None:
+            continue
+        path = Path(value).resolve()
+        if path in seen:
+            raise ValueError(f"{option} {value!r} is also {seen[path]}: it would be overwritten; write to another file")
+        seen[path] = option
 
 
 def _wrote(args) -> None:
@@ -320,7 +337,7 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--placo", default=None, metavar="FILE",
                    help="write placo's collision pairs (JSON, for RobotWrapper.load_collision_pairs or as "
                         "collisions.json beside the URDF)")
-    k.add_argument("--capsule", default="cylinder", choices=("cylinder", "capsule"),
+    k.add_argument("--capsule", default=None, choices=("cylinder", "capsule"),
                    help="how --urdf writes a capsule: a cylinder and two spheres (default), or URDF 1.1's <capsule>")
     k.add_argument("--from-srdf", default=None, metavar="FILE",
                    help="start from this SRDF's disabled collisions (the sampling only adds exclusions)")

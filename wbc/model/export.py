@@ -23,10 +23,12 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import pinocchio as pin
@@ -52,13 +54,14 @@ def host_link(model: pin.Model, frame: str) -> tuple[str, pin.SE3]:
     fid = model.getFrameId(frame)
     k = fid
     while model.frames[k].type != pin.FrameType.BODY:
-        children = [i for i, f in enumerate(model.frames) if f.previousFrame == k and f.type == pin.FrameType.BODY]
+        children = [i for i, f in enumerate(model.frames) if f.parentFrame == k and f.type == pin.FrameType.BODY]
         if children:
             k = children[0]
             break
         if k == 0:
-            raise ValueError(f"frame {frame!r}: no URDF link holds it")
-        k = model.frames[k].previousFrame
+            raise ValueError(f"frame {frame!r} is the world's, and no URDF link is fixed to the world (the base is "
+                             "free or planar): a segment on it is not part of the robot and cannot be exported")
+        k = model.frames[k].parentFrame
     link = model.frames[k]
     return link.name, link.placement.inverse() * model.frames[fid].placement
 
@@ -74,8 +77,10 @@ def _shaped_links(robot: Robot) -> set[str]:
 
 
 def segment_links(robot: Robot) -> dict[str, tuple[str, ...]]:
-    """{segment: the URDF links it stands for}: its frame's link first, then the links fixed to the
-    same body that have shapes and hold no segment (a small link a capsule was merged over)."""
+    """{segment: the URDF links it stands for}, the links with shapes (collision, else visual: the
+    ones an SRDF names) among its frame's link and the links of the same body (of the robot's
+    model: locked joints fixed) that hold no segment, such as a small link a capsule was merged over;
+    its frame's link alone when none has shapes."""
     check_robot(robot)
     model, sk = robot.model, robot.skeleton
     hosts = {s.name: host_link(model, s.frame)[0] for s in sk.segments}
@@ -84,13 +89,30 @@ def segment_links(robot: Robot) -> dict[str, tuple[str, ...]]:
     body = {f.name: f.parentJoint for f in model.frames if f.type == pin.FrameType.BODY}
     out = {}
     for s, j in zip(sk.segments, sk.joint, strict=True):
+        host = hosts[s.name]
         rest = sorted(n for n, pj in body.items() if pj == j and n in shaped and n not in held)
-        out[s.name] = (hosts[s.name], *rest)
+        links = ([host] if host in shaped else []) + rest
+        out[s.name] = tuple(links) or (host,)
     return out
 
 
+def _comment(text: str) -> str:
+    """text as an XML comment: no "--" inside (every "-" before another gets a space) and no
+    trailing "-"; whitespace runs, newlines included, as one space."""
+    text = re.sub(r"-(?=-)", "- ", " ".join(str(text).split()))
+    return f"<!-- {text}{' ' if text.endswith('-') else ''} -->"
+
+
 def _why(e: Exclusion, d_start: float) -> str:
-    return e.why(d_start).replace("--", "- -")  # "--" may not appear in an XML comment
+    return e.why(d_start)
+
+
+def _full_bodies(robot: Robot) -> dict[str, int]:
+    """{link: its body's joint} in the robot's URDF without the spec's locks: links fixed together
+    by the URDF itself share one."""
+    src = robot.source
+    model = build(UrdfSource(src.path, src.package_dirs, {}, src.base))[0]
+    return {f.name: f.parentJoint for f in model.frames if f.type == pin.FrameType.BODY}
 
 
 @dataclass(frozen=True)
@@ -100,7 +122,7 @@ class LinkPairs:
     Attributes:
         order: the links the segments stand for, in segment order.
         joined: {(link a, link b): the segment pairs between them}, over links of different bodies.
-        fixed: the pairs of links of one body (fixed together: never checked).
+        fixed: the pairs of links the URDF fixes together (one body: never checked).
         kept: the skeleton's pairs, as sets of two segment names.
     """
 
@@ -114,13 +136,19 @@ class LinkPairs:
         return any(frozenset(p) in self.kept for p in self.joined[key])
 
 
-def link_pairs(robot: Robot, links: Mapping[str, Sequence[str]] | None = None) -> LinkPairs:
+def link_pairs(robot: Robot, links: Mapping[str, Sequence[str]] | None = None,
+               hosts: Mapping[str, str] | None = None) -> LinkPairs:
     """The pairs of the links the segments stand for (links: {segment: its links}, default
-    :func:`segment_links`), each with the segment pairs between them."""
+    :func:`segment_links`), each with the segment pairs between them; hosts: {a link the export
+    added: the link it is fixed to} (:attr:`Exported.hosts`). Links on one body of the robot's
+    model that the URDF itself does not fix together (a locked joint between them) are in neither
+    ``joined`` nor ``fixed``: the skeleton has one capsule over them and says nothing of them."""
     check_robot(robot)
     sk = robot.skeleton
     names = sk.names
     spans = segment_links(robot) if links is None else {s: tuple(links[s]) for s in names}
+    urdf_body = _full_bodies(robot)
+    hosts = dict(hosts or {})
     body: dict[str, int] = {}
     for s, j in zip(names, sk.joint, strict=True):
         for link in spans[s]:
@@ -136,12 +164,24 @@ def link_pairs(robot: Robot, links: Mapping[str, Sequence[str]] | None = None) -
                         key = (la, lb) if rank[la] < rank[lb] else (lb, la)
                         joined.setdefault(key, []).append((a, b))
     joined = {k: joined[k] for k in sorted(joined, key=lambda k: (rank[k[0]], rank[k[1]]))}
-    fixed = [(la, lb) for i, la in enumerate(order) for lb in order[i + 1:] if body[la] == body[lb]]
+    own = {link: urdf_body[hosts.get(link, link)] for link in order}
+    fixed = [(la, lb) for i, la in enumerate(order) for lb in order[i + 1:] if own[la] == own[lb]]
     return LinkPairs(order, joined, fixed, {frozenset((p.a, p.b)) for p in sk.pairs})
 
 
+def _reason(text: str) -> str:
+    """MoveIt's reason that text (an SRDF's, or an Exclusion's srdf_reason) starts with, else User."""
+    return next((r for r in MOVEIT_REASONS.values() if text.startswith(r)), "User")
+
+
+def _disable(a: str, b: str, reason: str, note: str) -> str:
+    return (f"  <disable_collisions link1={quoteattr(a)} link2={quoteattr(b)} reason={quoteattr(reason)}/>  "
+            + _comment(note))
+
+
 def srdf_text(robot: Robot, exclusions: Sequence[Exclusion], links: Mapping[str, Sequence[str]] | None = None,
-              header: str = "") -> str:
+              header: str = "", hosts: Mapping[str, str] | None = None,
+              keep: Mapping[frozenset[str], str] | None = None) -> str:
     """The SRDF (MoveIt's format) of the robot's collision matrix: one ``disable_collisions`` per
     pair of links no checked segment pair joins, with MoveIt's reason (the first of adjacent,
     neutral, always, never, srdf, user among its segment pairs; "srdf" keeps the reason of the SRDF
@@ -152,49 +192,62 @@ def srdf_text(robot: Robot, exclusions: Sequence[Exclusion], links: Mapping[str,
         exclusions: why each excluded segment pair is excluded (every pair of segments that is not
             a pair of the skeleton needs one): :attr:`GeneratedSkeleton.exclusions
             <wbc.model.generate.GeneratedSkeleton>` or :func:`wbc.model.matrix.explain`.
-        links: {segment: its links}; default :func:`segment_links` (the robot's own URDF). Links of
-            one body are disabled among themselves as Adjacent (fixed together).
+        links: {segment: its links}; default :func:`segment_links` (the robot's own URDF). Links the
+            URDF fixes together are disabled among themselves as Adjacent.
         header: a line for the leading comment.
+        hosts: {link the export added: its host link} (:attr:`Exported.hosts`).
+        keep: {pair of links: reason} of an SRDF to start from (:func:`read_srdf`; the one a
+            skeleton was generated from): each stays disabled, with its reason, where the
+            skeleton would check it too (a link pair the skeleton's capsules span, with a comment).
     """
-    lp = link_pairs(robot, links)
+    lp = link_pairs(robot, links, hosts)
     why = {frozenset((e.a, e.b)): e for e in exclusions}
     missing = sorted({p for ps in lp.joined.values() for p in ps if frozenset(p) not in lp.kept | set(why)})
     if missing:
         raise ValueError(f"exclusions: no reason for the excluded pairs {missing[:6]}; give one Exclusion per pair "
                          "of segments the skeleton does not check (wbc.model.matrix.explain)")
+    keep = dict(keep or {})
     d_start = robot.d_start or 0.0
-    lines, checked = [], 0
+    lines, checked, written = [], 0, set()
     for key, pairs in lp.joined.items():
         off = [p for p in pairs if frozenset(p) not in lp.kept]
         if lp.checked(key):
-            checked += 1
             on = next(p for p in pairs if frozenset(p) in lp.kept)
+            if frozenset(key) in keep:
+                lines.append(_disable(*key, _reason(keep[frozenset(key)]), f"as the SRDF it started from had it; the "
+                                      f"skeleton checks the capsules of segments {on[0]} / {on[1]}"))
+                written.add(frozenset(key))
+                continue
+            checked += 1
             if off:
-                lines.append(f"  <!-- {key[0]} / {key[1]} stays checked: segments {on[0]} / {on[1]} are a pair; "
-                             + "; ".join(f"{a} / {b} excluded ({_why(why[frozenset((a, b))], d_start)})"
-                                         for a, b in off) + " -->")
+                lines.append("  " + _comment(
+                    f"{key[0]} / {key[1]} stays checked: segments {on[0]} / {on[1]} are a pair; "
+                    + "; ".join(f"{a} / {b} excluded ({_why(why[frozenset((a, b))], d_start)})" for a, b in off)))
             continue
         best = min((why[frozenset(p)] for p in pairs), key=lambda e: _RANK.index(e.reason))
-        reason = MOVEIT_REASONS[best.reason] if best.reason != "srdf" else next(
-            (r for r in MOVEIT_REASONS.values() if best.srdf_reason.startswith(r)), "User")  # what the SRDF said
-        evidence = "; ".join(f"{a} / {b}: {_why(why[frozenset((a, b))], d_start)}" for a, b in pairs)
-        lines.append(f'  <disable_collisions link1="{key[0]}" link2="{key[1]}" reason="{reason}"/>  '
-                     f"<!-- {evidence} -->")
-    lines += [f'  <disable_collisions link1="{la}" link2="{lb}" reason="Adjacent"/>  <!-- fixed to the same body -->'
-              for la, lb in lp.fixed]
-    disabled = len(lp.joined) - checked + len(lp.fixed)
-    head = [f"<!-- Generated by wbc from the skeleton of {robot.name!r}: {len(robot.skeleton.segments)} segments "
-            f"over {len(lp.order)} links, {len(lp.kept)} segment pairs checked; {disabled} link pairs disabled, "
-            f"{checked} checked. -->"]
+        reason = MOVEIT_REASONS[best.reason] if best.reason != "srdf" else _reason(best.srdf_reason)
+        lines.append(_disable(*key, reason, "; ".join(f"{a} / {b}: {_why(why[frozenset((a, b))], d_start)}"
+                                                      for a, b in pairs)))
+        written.add(frozenset(key))
+    for la, lb in lp.fixed:
+        lines.append(_disable(la, lb, "Adjacent", "fixed together in the URDF"))
+        written.add(frozenset((la, lb)))
+    rest = [k for k in keep if k not in written]
+    lines += [_disable(*sorted(k), _reason(keep[k]), "as the SRDF it started from had it") for k in rest]
+    disabled = len(written) + len(rest)
+    head = [_comment(f"Generated by wbc from the skeleton of {robot.name!r}: {len(robot.skeleton.segments)} segments "
+                     f"over {len(lp.order)} links, {len(lp.kept)} segment pairs checked; {disabled} link pairs "
+                     f"disabled, {checked} checked.")]
     if header:
-        head.append(f"<!-- {header.replace('--', '- -')} -->")
-    return "\n".join(['<?xml version="1.0" ?>', *head, f'<robot name="{robot.name}">', *lines, "</robot>", ""])
+        head.append(_comment(header))
+    return "\n".join(['<?xml version="1.0" ?>', *head, f"<robot name={quoteattr(robot.name)}>", *lines, "</robot>", ""])
 
 
-def placo_pairs(robot: Robot, links: Mapping[str, Sequence[str]] | None = None) -> list[list[str]]:
+def placo_pairs(robot: Robot, links: Mapping[str, Sequence[str]] | None = None,
+                hosts: Mapping[str, str] | None = None) -> list[list[str]]:
     """The checked link pairs (:func:`link_pairs`) as placo's ``collisions.json`` lists them
     (``RobotWrapper.load_collision_pairs``: [[link a, link b], ...], the pairs placo checks)."""
-    lp = link_pairs(robot, links)
+    lp = link_pairs(robot, links, hosts)
     return [list(key) for key in lp.joined if lp.checked(key)]
 
 
@@ -211,13 +264,15 @@ def read_srdf(path: str | Path, model: pin.Model | None = None) -> dict[frozense
         raise ValueError(f"srdf {str(p)!r}: not XML ({exc})") from None
     if root.tag != "robot":
         raise ValueError(f"srdf {str(p)!r}: its root element must be <robot>, got <{root.tag}>")
+    if root.find("link") is not None or root.find("joint/parent") is not None:
+        raise ValueError(f"srdf {str(p)!r} is a URDF (it defines links and joints), not an SRDF")
     out: dict[frozenset[str], str] = {}
     for k, e in enumerate(root.iter("disable_collisions")):
         a, b = e.get("link1"), e.get("link2")
         if not a or not b:
             raise ValueError(f"srdf {str(p)!r}: disable_collisions entry {k} needs link1 and link2, got {e.attrib}")
-        if a != b:
-            out[frozenset((a, b))] = e.get("reason", "")
+        if a != b:  # a reason's whitespace (newlines too) as single spaces: it is written into comments
+            out[frozenset((a, b))] = " ".join(e.get("reason", "").split())
     if model is not None:
         links = {f.name for f in model.frames if f.type == pin.FrameType.BODY}
         unknown = sorted({n for pair in out for n in pair} - links)
@@ -238,12 +293,14 @@ class Exported:
             "cylinder", "a" or "b" (the end spheres), "sphere" (a point segment) or "capsule"
             (pinocchio names them ``<link>_<index>``).
         added: the links added for second segments on a link (each on a fixed joint).
+        hosts: {added link: the link it is fixed to}.
     """
 
     text: str
     links: dict[str, tuple[str]]
     parts: dict[str, list[tuple[str, str]]]
     added: tuple[str, ...]
+    hosts: dict[str, str]
 
 
 def _xyz(x) -> str:
@@ -265,18 +322,21 @@ def _collision(link: ET.Element, name: str, xyz, rpy, shape: str, **size) -> Non
     ET.SubElement(g, shape, **{k: repr(float(v)) for k, v in size.items()})
 
 
-def urdf_text(robot: Robot, path: str | Path | None = None, capsule: str = "cylinder") -> Exported:
+def urdf_text(robot: Robot, capsule: str = "cylinder") -> Exported:
     """The robot's URDF with the skeleton's capsules as its only collision geometry (module
-    docstring); visuals, joints and inertias as they are, relative mesh file names rewritten
-    relative to ``path``'s folder (absolute without path). capsule: "cylinder" (a cylinder and two
-    spheres, what urdfdom before 5.1 reads) or "capsule" (URDF 1.1's element; length is the
-    distance between the end spheres' centres)."""
+    docstring); visuals, joints and inertias as they are, relative mesh and texture file names made
+    absolute (pinocchio looks for them in its package folders, other readers beside the URDF), the
+    comments before the root element and the namespace prefixes kept. capsule: "cylinder" (a
+    cylinder and two spheres, what urdfdom before 5.1 reads) or "capsule" (URDF 1.1's element, the
+    root marked version="1.1"; length is the distance between the end spheres' centres)."""
     check_robot(robot)
     if capsule not in CAPSULES:
         raise ValueError(f"capsule must be one of {list(CAPSULES)}, got {capsule!r}")
     if robot.source is None:
         raise ValueError(f"robot {robot.name!r} was not built from a URDF: there is no URDF to export")
     src = robot.source.path
+    for _, (prefix, uri) in ET.iterparse(src, events=("start-ns",)):  # keep the source's namespace prefixes
+        ET.register_namespace(prefix, uri)
     tree = ET.parse(src, parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True)))
     root = tree.getroot()
     elements = {e.get("name"): e for e in root.findall("link")}
@@ -284,15 +344,18 @@ def urdf_text(robot: Robot, path: str | Path | None = None, capsule: str = "cyli
     for link in elements.values():
         for c in link.findall("collision"):
             link.remove(c)
-    here = (Path(path).resolve().parent if path is not None else None)
-    for mesh in root.iter("mesh"):
-        name = mesh.get("filename", "")
-        if name and "://" not in name and not os.path.isabs(name):
-            full = (src.parent / name).resolve()
-            mesh.set("filename", str(full) if here is None else os.path.relpath(full, here))
+    folders = [src.parent, *robot.source.package_dirs]  # where a relative file name is found
+    for e in [*root.iter("mesh"), *root.iter("texture")]:
+        name = e.get("filename", "")
+        if name and "://" not in name and not os.path.isabs(name):  # absolute: readers resolve relative ones
+            full = next((os.path.abspath(d / name) for d in folders if (d / name).is_file()), None)  # differently
+            if full is not None:
+                e.set("filename", full)
+    if capsule == "capsule":
+        root.set("version", "1.1")  # urdfdom reads <capsule> in a URDF 1.1 only
     links: dict[str, tuple[str]] = {}
     parts: dict[str, list[tuple[str, str]]] = {}
-    added = []
+    added: dict[str, str] = {}
     for s in robot.skeleton.segments:
         host, placement = host_link(robot.model, s.frame)
         target = host
@@ -309,7 +372,7 @@ def urdf_text(robot: Robot, path: str | Path | None = None, capsule: str = "cyli
             ET.SubElement(j, "parent", link=host)
             ET.SubElement(j, "child", link=target)
             ET.SubElement(j, "origin", xyz="0 0 0", rpy="0 0 0")
-            added.append(target)
+            added[target] = host
         if target not in elements:
             raise ValueError(f"segment {s.name!r}: its frame {s.frame!r} is on link {host!r}, which the URDF "
                              f"{str(src)!r} does not define")
@@ -335,31 +398,47 @@ def urdf_text(robot: Robot, path: str | Path | None = None, capsule: str = "cyli
         mine += [(s.name, "cylinder"), (s.name, "a"), (s.name, "b")]
     ET.indent(tree, "  ")
     text = ET.tostring(root, encoding="unicode", xml_declaration=False)
-    note = (f"<!-- Collision geometry: the wbc skeleton of {robot.name!r} ({len(robot.skeleton.segments)} capsules"
-            f"{', as a cylinder and two spheres each' if capsule == 'cylinder' else ''}); the rest as in "
-            f"{src.name}. -->")
-    return Exported('<?xml version="1.0" ?>\n' + note + "\n" + text + "\n", links, parts, tuple(added))
+    note = _comment(f"Collision geometry: the wbc skeleton of {robot.name!r} ({len(robot.skeleton.segments)} capsules"
+                    f"{', as a cylinder and two spheres each' if capsule == 'cylinder' else ''}); the rest as in "
+                    f"{src.name}.")
+    return Exported('<?xml version="1.0" ?>\n' + _prolog(src) + note + "\n" + text + "\n", links, parts,
+                    tuple(added), added)
+
+
+def _prolog(path: Path) -> str:
+    """The comments before a URDF's root element (a generator's banner), one per line."""
+    head = path.read_text(errors="replace").split("<robot", 1)[0]
+    return "".join(f"{m}\n" for m in re.findall(r"<!--.*?-->", head, re.S))
 
 
 def write(robot: Robot, exclusions: Sequence[Exclusion], urdf: str | Path | None = None,
           srdf: str | Path | None = None, placo: str | Path | None = None, capsule: str = "cylinder",
-          header: str = "") -> Exported | None:
+          header: str = "", keep: Mapping[frozenset[str], str] | None = None) -> Exported | None:
     """Write the exported URDF (:func:`urdf_text`), the SRDF (:func:`srdf_text`) and placo's
     collision pairs (:func:`placo_pairs`, JSON); with the URDF, the SRDF and the pairs are over the
     exported URDF's links (exact: pinocchio's ``removeCollisionPairs`` on them leaves the
-    skeleton's pairs), without it over the robot's own URDF's. Returns what the URDF export placed,
-    or None."""
+    skeleton's pairs), without it over the robot's own URDF's, where ``keep``, the disabled pairs
+    of the SRDF the skeleton started from (:func:`read_srdf`), stay disabled. The files must differ
+    from each other and from the robot's URDF. Returns what the URDF export placed, or None."""
     if srdf is not None and not str(srdf).endswith(".srdf"):  # pinocchio refuses another extension
         raise ValueError(f"srdf must be a file name ending in .srdf, got {str(srdf)!r}")
+    outputs = {"urdf": urdf, "srdf": srdf, "placo": placo}
+    given = {k: Path(v).resolve() for k, v in outputs.items() if v is not None}
+    if robot.source is not None:
+        for k, v in given.items():
+            if v == robot.source.path.resolve():
+                raise ValueError(f"{k}: {str(v)!r} is the robot's own URDF; write the export to another file")
+    if len(set(given.values())) < len(given):
+        raise ValueError(f"urdf, srdf and placo must be different files, got {outputs}")
     exported = None
     if urdf is not None:
-        exported = urdf_text(robot, urdf, capsule)
+        exported = urdf_text(robot, capsule)
         _write(urdf, exported.text)
-    links = None if exported is None else exported.links
+    links, hosts = (None, None) if exported is None else (exported.links, exported.hosts)
     if srdf is not None:
-        _write(srdf, srdf_text(robot, exclusions, links, header))
+        _write(srdf, srdf_text(robot, exclusions, links, header, hosts, None if exported is not None else keep))
     if placo is not None:
-        _write(placo, json.dumps(placo_pairs(robot, links), indent=1) + "\n")
+        _write(placo, json.dumps(placo_pairs(robot, links, hosts), indent=1) + "\n")
     return exported
 
 
@@ -379,8 +458,14 @@ def load(robot: Robot, urdf: str | Path, srdf: str | Path | None = None) -> tupl
         raise ValueError(f"robot {robot.name!r} was not built from a URDF")
     src = robot.source
     path = Path(urdf).resolve()
+    if ET.parse(path).getroot().get("version") == "1.1":
+        raise ValueError(f"urdf {str(path)!r} is a URDF 1.1 (capsules), which pinocchio {pin.__version__}'s urdfdom "
+                         "does not read: export with capsule='cylinder' for it")
     model = build(UrdfSource(path, src.package_dirs, src.lock, src.base))[0]
     collision = geometry(model, path, "collision", src.package_dirs)
+    if collision.ngeoms < len(robot.skeleton.segments):  # urdfdom drops shapes it does not know, with a message
+        raise ValueError(f"urdf {str(path)!r}: pinocchio read {collision.ngeoms} collision shapes for the "
+                         f"{len(robot.skeleton.segments)} capsules: not a URDF that urdf_text wrote for this robot?")
     collision.addAllCollisionPairs()
     if srdf is not None:
         pin.removeCollisionPairs(model, collision, str(srdf))

@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.checks import check_model, integer, positive, scalar, string
-from wbc.model.export import read_srdf, segment_links
+from wbc.model.export import Exported, read_srdf, segment_links, write
 from wbc.model.fit import CapsuleFit, fit_capsules, shape_points
 from wbc.model.matrix import (
     REASONS,
@@ -103,6 +103,15 @@ class GeneratedSkeleton:
     def report(self) -> str:
         """Per capsule: links, points, enclosure and volume ratio; then the pair counts by reason."""
         return report_text(self)
+
+    def export(self, urdf: str | Path | None = None, srdf: str | Path | None = None,
+               placo: str | Path | None = None, capsule: str = "cylinder") -> Exported | None:
+        """Write the skeleton for other tools (:func:`wbc.model.export.write`): the URDF with the
+        capsules, MoveIt's SRDF with this generation's reasons, placo's collision pairs; an SRDF
+        written without the URDF keeps the pairs the SRDF it started from disabled."""
+        return write(self.robot, self.exclusions, urdf=urdf, srdf=srdf, placo=placo, capsule=capsule,
+                     header=f"{self.samples} random samples, d_start {self.d_start:.2f} m",
+                     keep=None if self.srdf is None else read_srdf(self.srdf))
 
 
 def _continuous(model: pin.Model) -> list[str]:
@@ -391,6 +400,8 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     source = source_of(urdf, package_dirs, lock, base)
     name = source.path.stem if name is None else name
     model, mimic, offset = build(source)
+    if srdf is not None:  # before the sampling: a wrong file is refused at once
+        read_srdf(srdf, model)
     limits = {"effort": expand_limits(model, "effort", effort, source),
               "speed": expand_limits(model, "speed", speed, source)}
     set_limits(model, limits)
@@ -499,7 +510,7 @@ def spec_text(gen: GeneratedSkeleton, spec_path: str | Path | None = None, name:
     lines.append("exclude = [")
     for e in excl:
         entry = f"[{toml_str(e.a)}, {toml_str(e.b)}],"
-        lines.append(f"  {entry:<{width}} # {e.why(gen.d_start)}")
+        lines.append(f"  {entry:<{width}} # {' '.join(e.why(gen.d_start).split())}")
     lines.append("]")
     if src.lock:
         lines.append("")
@@ -557,8 +568,9 @@ def report_text(gen: GeneratedSkeleton) -> str:
     rows.append(f"neutral: smallest clearance {gen.neutral.min_clearance:.3f} m after {gen.neutral.iterations} steps")
     near = [e for e in gen.exclusions if e.reason == "srdf" and e.srdf_reason.endswith("the sampled rules keep it")]
     if near:  # MoveIt's "Never" means never in contact for the meshes, not never within d_start
-        rows.append(f"note: {len(near)} pairs the SRDF disables are kept by the sampled rules (they come within "
-                    "d_start, where the avoidance would act): " + ", ".join(f"{e.a} / {e.b} ({e.min_clearance:.3f} m)"
+        rows.append(f"note: {len(near)} pair{'s' if len(near) > 1 else ''} the SRDF disables "
+                    f"{'are' if len(near) > 1 else 'is'} kept by the sampled rules (within d_start, where the "
+                    "avoidance would act): " + ", ".join(f"{e.a} / {e.b} ({e.min_clearance:.3f} m)"
                                                                             for e in near))
     return "\n".join(rows)
 
