@@ -119,11 +119,15 @@ def test_a_told_delay_holds_in_mujoco(justin, mode):
 
 
 def test_unsupported_joints_are_named():
-    """The mobile arm's planar base is not mapped to MuJoCo: a ValueError names the joint."""
-    from test_parity import build_mobile_arm
+    """A spherical joint (here the mobile arm's base) is not mapped to MuJoCo: a ValueError names
+    the joint; the same arm on its planar base is (tests/test_mujoco_base.py checks the base)."""
+    from test_parity import URDF, build_mobile_arm
 
-    robot = build_mobile_arm()
-    with pytest.raises(ValueError, match="engine 'mujoco': joint .* is not a 1-DoF"):
+    planar = build_mobile_arm()
+    assert MujocoPlant(planar, 1e-3).base == "planar"
+    model = pin.buildModelFromUrdf(str(URDF), pin.JointModelSpherical())
+    robot = wbc.Robot(model, [wbc.Segment("mast", "mast", (0.0, 0.0, 0.0), (0.0, 0.0, 0.6), 0.05)], urdf_path=URDF)
+    with pytest.raises(ValueError, match="engine 'mujoco': joint 'root_joint' .* is not a 1-DoF"):
         MujocoPlant(robot, 1e-3)
 
 

@@ -19,23 +19,56 @@ moments raised to 1e-6 of the largest (listed in ``MujocoPlant.inertia_fixed``).
 - the controller's torque on the independent joints as generalised forces (the coupled and locked
   joints get none).
 
-Supported: fixed-base robots whose joints are revolute, prismatic or continuous (MuJoCo's hinge
-and slide; a continuous joint's (cos, sin) is MuJoCo's angle). A planar or floating base raises a
-ValueError naming the joint.
+Joints: revolute, prismatic or continuous (MuJoCo's hinge and slide; a continuous joint's
+(cos, sin) is MuJoCo's angle), and a base (``robot.source.base``) that is fixed, planar or free:
+
+- a free base (pinocchio's free-flyer ``root_joint``, q = (p, quaternion x y z w), v = the root
+  link's linear and angular velocity in its own frame) is MuJoCo's free joint on the root link
+  (qpos = (p, quaternion w x y z), qvel = linear velocity in the world frame, angular in the
+  link's): v_lin = R^T qvel_lin, and a generalised force f on the base is R f on MuJoCo's. It is
+  not actuated: the controller's torque on its 6 coordinates is not applied (external forces are);
+- a planar base (q = (x, y, cos, sin), v = (v_x, v_y) in the base's frame and the yaw rate) is two
+  slides along the world's x and y and a hinge about z, and is actuated (a holonomic drive's
+  forces and yaw torque);
+- a floor (:class:`Floor`, by default under a free-base robot): a plane at ``height`` with
+  MuJoCo's friction, in contact with every skeleton capsule and with the URDF's primitive
+  collision shapes (spheres, boxes, cylinders: the corner spheres of G1's soles); meshes are not
+  loaded;
+- ``armature``: the drives' reflected rotor inertia (kg m^2, or kg for a prismatic joint) on each
+  1-DoF joint's diagonal, which URDFs leave out and the controller's model does not know.
 """
 
 from __future__ import annotations
 
 import tempfile
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
+from wbc.checks import finite, nonnegative
 from wbc.model.robot import Robot
 from wbc.model.urdf import locked_joints
 
 INERTIA = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
+PRIMITIVES = ("sphere", "box", "cylinder")  #: the URDF collision shapes kept for the floor's contacts
+
+
+@dataclass(frozen=True)
+class Floor:
+    """The ground of a MuJoCo plant: a plane at ``height`` (m, world z) with MuJoCo's friction
+    (sliding, torsional, rolling coefficients; MuJoCo's default 1, 0.005, 0.0001)."""
+
+    height: float = 0.0
+    friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
+
+    def __post_init__(self):
+        finite("height", self.height)
+        f = nonnegative("friction", self.friction, 3)
+        if not f[0] > 0:
+            raise ValueError(f"friction: the sliding coefficient must be > 0, got {self.friction!r}")
 
 
 class Divergence(RuntimeError):
@@ -52,15 +85,19 @@ class Divergence(RuntimeError):
 _INDEX = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
 
 
-def bare_urdf(path: str | Path) -> tuple[str, list[str]]:
-    """The URDF's text without visual and collision shapes, and with every inertia MuJoCo would refuse
-    replaced by the nearest accepted one; and the names of the links whose inertia was changed."""
+def bare_urdf(path: str | Path, primitives: bool = False) -> tuple[str, list[str]]:
+    """The URDF's text without visual and collision shapes (with primitives, its sphere, box and
+    cylinder collision shapes kept), and with every inertia MuJoCo would refuse replaced by the
+    nearest accepted one; and the names of the links whose inertia was changed."""
     root = ET.parse(str(path)).getroot()
     fixed = []
     for link in root.iter("link"):
         for tag in ("visual", "collision"):
             for el in link.findall(tag):
-                link.remove(el)
+                shape = el.find("geometry")
+                if not (primitives and tag == "collision" and shape is not None and len(shape)
+                        and shape[0].tag in PRIMITIVES):
+                    link.remove(el)
         inertia = link.find("inertial/inertia")
         if inertia is None:
             continue
@@ -87,23 +124,38 @@ class MujocoPlant:
         robot: the robot; it needs the URDF it was loaded from (``robot.urdf_path``).
         dt: the step (s).
         contacts: capsule contacts of the skeleton pairs.
+        floor: a :class:`Floor`; True (the default) gives a free-base robot ``Floor()`` and any
+            other none; None or False: no floor.
+        armature: the drives' reflected inertia on every 1-DoF joint of the model (a number, or
+            one per joint of ``robot.model`` after its base: kg m^2 or kg), >= 0.
     """
 
-    def __init__(self, robot: Robot, dt: float, contacts: bool = True):
+    def __init__(self, robot: Robot, dt: float, contacts: bool = True, floor: Floor | bool | None = True,
+                 armature=0.0):
         import mujoco
 
         if getattr(robot, "urdf_path", None) is None:
             raise ValueError("engine 'mujoco' needs the robot's URDF: build the Robot with urdf_path=...")
         self.robot, self.dt = robot, float(dt)
         model = robot.model
-        for j in range(1, model.njoints):
+        self.base = _base(model)  #: "fixed", "planar" or "free"
+        first = 1 if self.base == "fixed" else 2
+        for j in range(first, model.njoints):
             jm = model.joints[j]
             if jm.nv != 1 or jm.nq not in (1, 2):
                 raise ValueError(f"engine 'mujoco': joint {model.names[j]!r} ({jm.shortname()}) is not a 1-DoF "
-                                 "revolute, prismatic or continuous joint; only those are mapped to MuJoCo")
+                                 "revolute, prismatic or continuous joint; only those (and a planar or free "
+                                 "root_joint) are mapped to MuJoCo")
+        if floor is True:
+            floor = Floor() if self.base == "free" else None
+        if floor is not None and floor is not False and not isinstance(floor, Floor):
+            raise ValueError(f"floor must be a wbc.sim.mujoco_plant.Floor, True, False or None, got {floor!r}")
+        self.floor = floor or None  #: the Floor, or None
+        joints = [model.names[j] for j in range(first, model.njoints)]
+        armature = nonnegative("armature", armature, len(joints))
         #: {joint: value} of the joints the spec locks, held by equality constraints
         self.locked = locked_joints(robot.source) if robot.source is not None else {}
-        text, self.inertia_fixed = bare_urdf(robot.urdf_path)
+        text, self.inertia_fixed = bare_urdf(robot.urdf_path, primitives=self.floor is not None)
         with tempfile.TemporaryDirectory() as tmp:
             bare = Path(tmp) / Path(robot.urdf_path).name
             bare.write_text(text)
@@ -116,10 +168,19 @@ class MujocoPlant:
             jnt.armature, jnt.frictionloss = 0.0, 0.0
             jnt.damping = np.zeros(3)
             jnt.solref_limit = [2.0 * self.dt, 1.0]  # stops as stiff as the step allows
-        for geom in spec.geoms:
+        for name, value in zip(joints, armature, strict=True):
+            spec.joint(name).armature = float(value)
+        shapes = []  # the URDF's primitive collision shapes (none without a floor)
+        for k, geom in enumerate(spec.geoms):
             geom.contype, geom.conaffinity = 0, 0
+            geom.name = geom.name or f"wbc_urdf_shape_{k}"
+            shapes.append(geom.name)
+        self._add_base(spec, mujoco)
         if contacts:
             self._add_capsules(spec, mujoco)
+        if self.floor is not None:
+            capsules = [f"wbc_{seg.name}" for seg in robot.skeleton.segments] if contacts else []
+            self._add_floor(spec, mujoco, capsules + shapes)
         self._add_couplings(spec, mujoco)
         for name, value in self.locked.items():
             eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=name, data=np.r_[value, np.zeros(11)])
@@ -129,24 +190,60 @@ class MujocoPlant:
         self._mj = mujoco
         self.time = 0.0  #: the plant's time (s) since the last reset
         m = self.model
-        names = [model.names[j] for j in range(1, model.njoints)]
-        missing = [n for n in names if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) < 0]
+        missing = [n for n in joints if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) < 0]
         if missing:
             raise ValueError(f"engine 'mujoco': MuJoCo's model of the URDF has no joints {missing}")
-        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in names]
-        scalar = [k for k, j in enumerate(range(1, model.njoints)) if model.joints[j].nq == 1]
-        angle = [k for k, j in enumerate(range(1, model.njoints)) if model.joints[j].nq == 2]
+        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in joints]
+        js = list(range(first, model.njoints))
+        scalar = [k for k, j in enumerate(js) if model.joints[j].nq == 1]
+        angle = [k for k, j in enumerate(js) if model.joints[j].nq == 2]
         #: pinocchio model q index -> MuJoCo qpos index, for 1-coordinate joints and for continuous
         #: joints (their (cos, sin) at q index, q index + 1, MuJoCo's angle at qpos index)
-        self.qpos = np.array([model.idx_qs[k + 1] for k in scalar], dtype=np.int64), \
+        self.qpos = np.array([model.idx_qs[js[k]] for k in scalar], dtype=np.int64), \
             np.array([m.jnt_qposadr[ids[k]] for k in scalar], dtype=np.int64)
-        self.angle = np.array([model.idx_qs[k + 1] for k in angle], dtype=np.int64), \
+        self.angle = np.array([model.idx_qs[js[k]] for k in angle], dtype=np.int64), \
             np.array([m.jnt_qposadr[ids[k]] for k in angle], dtype=np.int64)
-        #: (model.nv,): MuJoCo's dof index of each pinocchio model velocity coordinate
+        #: (model.nv,): MuJoCo's dof index of each pinocchio model velocity coordinate (the base's: of
+        #: MuJoCo's base joint, in pinocchio's order)
         self.dof = np.empty(model.nv, dtype=np.int64)
-        self.dof[[model.idx_vs[j] for j in range(1, model.njoints)]] = [m.jnt_dofadr[i] for i in ids]
+        self.dof[[model.idx_vs[j] for j in js]] = [m.jnt_dofadr[i] for i in ids]
+        if self.base == "free":
+            free = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "root_joint")
+            self._base_qpos, self.dof[:6] = int(m.jnt_qposadr[free]), m.jnt_dofadr[free] + np.arange(6)
+        elif self.base == "planar":
+            axes = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"root_joint_{a}") for a in ("x", "y", "yaw")]
+            self._base_qpos = np.array([m.jnt_qposadr[i] for i in axes])
+            self.dof[:3] = [m.jnt_dofadr[i] for i in axes]
+        #: (robot.nv,) whether the controller's torque is applied on the coordinate (all but a free base's)
+        self.actuated = np.ones(robot.nv, dtype=bool)
+        if self.base == "free":
+            self.actuated[:6] = False
         self._locked_qpos = [(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)], v)
                              for n, v in self.locked.items()]
+
+    def _add_base(self, spec, mujoco) -> None:
+        """MuJoCo's joints of a free or planar base on the root link's body (the URDF's root link,
+        the world's first child)."""
+        if self.base == "fixed":
+            return
+        body = spec.worldbody.first_body()
+        if self.base == "free":
+            body.add_freejoint().name = "root_joint"
+            return
+        for axis, kind, direction in (("x", mujoco.mjtJoint.mjJNT_SLIDE, [1, 0, 0]),
+                                      ("y", mujoco.mjtJoint.mjJNT_SLIDE, [0, 1, 0]),
+                                      ("yaw", mujoco.mjtJoint.mjJNT_HINGE, [0, 0, 1])):
+            body.add_joint(name=f"root_joint_{axis}", type=kind, axis=direction)
+
+    def _add_floor(self, spec, mujoco, geoms: list[str]) -> None:
+        """The floor plane, in contact (sliding friction) with each of the named geoms."""
+        f = self.floor
+        spec.worldbody.add_geom(name="wbc_floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0],
+                                pos=[0.0, 0.0, f.height], contype=0, conaffinity=0)
+        slide, spin, roll = f.friction
+        for name in geoms:
+            spec.add_pair(geomname1="wbc_floor", geomname2=name, condim=3, friction=[slide, slide, spin, roll, roll],
+                          solref=[2.0 * self.dt, 1.0])
 
     def _add_capsules(self, spec, mujoco) -> None:
         """A capsule per segment, in the body of the segment's parent joint, and a pair per skeleton pair."""
@@ -157,6 +254,8 @@ class MujocoPlant:
             joint = frame.parentJoint
             if joint == 0:
                 body = spec.worldbody
+            elif joint == 1 and self.base != "fixed":
+                body = spec.worldbody.first_body()
             else:
                 body = spec.joint(model.names[joint]).parent
             X = frame.placement
@@ -198,7 +297,18 @@ class MujocoPlant:
         d.qpos[self.angle[1]] = np.arctan2(qm[self.angle[0] + 1], qm[self.angle[0]])
         for adr, value in self._locked_qpos:
             d.qpos[adr] = value
-        d.qvel[self.dof] = self.robot.full_velocity(v)
+        vm = self.robot.full_velocity(v)
+        if self.base != "fixed":
+            R = self._base_rotation(qm)
+            n = 3 if self.base == "free" else 2
+            vm[:n] = R[:n, :n] @ vm[:n]  # the base's linear velocity in the world frame
+            if self.base == "free":
+                a = self._base_qpos
+                d.qpos[a:a + 3] = qm[:3]
+                d.qpos[a + 3:a + 7] = qm[[6, 3, 4, 5]]  # quaternion w x y z
+            else:
+                d.qpos[self._base_qpos] = qm[0], qm[1], np.arctan2(qm[3], qm[2])
+        d.qvel[self.dof] = vm
         d.qacc_warmstart[:] = 0.0
         d.warning[self._mj.mjtWarning.mjWARN_BADQACC].number = 0
         self.time = 0.0
@@ -210,7 +320,10 @@ class MujocoPlant:
         of going on from the state MuJoCo reset to."""
         d = self.data
         full = np.zeros(self.robot.model.nv)
-        full[self.robot._v_index] = tau + tau_ext
+        full[self.robot._v_index] = np.where(self.actuated, tau, 0.0) + tau_ext
+        if self.base != "fixed":  # a force on the base in its frame, on MuJoCo's in the world's
+            n = 3 if self.base == "free" else 2
+            full[:n] = self._world_rotation()[:n, :n] @ full[:n]
         d.qfrc_applied[:] = 0.0
         d.qfrc_applied[self.dof] = full
         self._mj.mj_step(self.model, d)
@@ -229,5 +342,44 @@ class MujocoPlant:
         qm[self.qpos[0]] = d.qpos[self.qpos[1]]
         theta = d.qpos[self.angle[1]]
         qm[self.angle[0]], qm[self.angle[0] + 1] = np.cos(theta), np.sin(theta)
-        return self.robot.reduce(qm), self.robot.reduce_velocity(d.qvel[self.dof].copy())
+        vm = d.qvel[self.dof].copy()
+        if self.base == "free":
+            a = self._base_qpos
+            qm[:3] = d.qpos[a:a + 3]
+            w = d.qpos[a + 3:a + 7]
+            qm[3:7] = np.r_[w[1:], w[0]] / np.linalg.norm(w)  # x y z w
+        elif self.base == "planar":
+            x, y, yaw = d.qpos[self._base_qpos]
+            qm[:4] = x, y, np.cos(yaw), np.sin(yaw)
+        if self.base != "fixed":
+            n = 3 if self.base == "free" else 2
+            vm[:n] = self._base_rotation(qm)[:n, :n].T @ vm[:n]  # the base's linear velocity in its frame
+        return self.robot.reduce(qm), self.robot.reduce_velocity(vm)
 
+    def _base_rotation(self, qm: np.ndarray) -> np.ndarray:
+        """The base's orientation R (3, 3) in the world at the model configuration qm."""
+        if self.base == "free":
+            return pin.Quaternion(qm[6], qm[3], qm[4], qm[5]).normalized().toRotationMatrix()
+        c, s = qm[2], qm[3]
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def _world_rotation(self) -> np.ndarray:
+        """The base's orientation now, from MuJoCo's state."""
+        d = self.data
+        if self.base == "free":
+            w = d.qpos[self._base_qpos + 3:self._base_qpos + 7]
+            return pin.Quaternion(w[0], w[1], w[2], w[3]).normalized().toRotationMatrix()
+        yaw = d.qpos[self._base_qpos[2]]
+        return np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+
+
+
+def _base(model: pin.Model) -> str:
+    """"free", "planar" or "fixed": the model's first joint if it is a free-flyer or planar root_joint."""
+    if model.njoints > 1:
+        kind = model.joints[1].shortname()
+        if kind == "JointModelFreeFlyer":
+            return "free"
+        if kind == "JointModelPlanar":
+            return "planar"
+    return "fixed"

@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from wbc.checks import choice, integer, positive, same_sizes
 from wbc.control.controller import Controller
+from wbc.model.generate import leaf_chains
 from wbc.model.robot import Robot, check_robot
 from wbc.sim.faults import Faults, Sensors
 from wbc.sim.mujoco_plant import MujocoPlant
@@ -143,13 +144,16 @@ class Simulator:
         faults: :class:`wbc.sim.faults.Faults` between the plant and the controller: measurement
             delay, noise, torque-estimate errors, weak drives, lost commands.
         engine: "own" (the semi-implicit Euler step on the State's M and h, see the module
-            docstring) or "mujoco" (:class:`wbc.sim.mujoco_plant.MujocoPlant`: MuJoCo's own
-            dynamics of the URDF, with joint stops, capsule contacts and the couplings as tendon
-            equalities).
+            docstring; it has no ground, so a robot on a free base with legs is refused) or
+            "mujoco" (:class:`wbc.sim.mujoco_plant.MujocoPlant`: MuJoCo's own dynamics of the URDF,
+            with joint stops, capsule contacts, the couplings as tendon equalities, free and planar
+            bases, and a floor).
+        floor, armature: the MuJoCo plant's (:class:`~wbc.sim.mujoco_plant.MujocoPlant`); None
+            leaves its defaults (a floor under a free base; no armature).
     """
 
     def __init__(self, robot: Robot, controller: Controller, dt: float = 1e-3, torque_limits: bool = True,
-                 faults: Faults | None = None, engine: str = "own"):
+                 faults: Faults | None = None, engine: str = "own", floor=None, armature=None):
         self.robot = robot = check_robot(robot)
         if not isinstance(controller, Controller):
             raise ValueError(f"controller must be a wbc.Controller, got {controller!r}")
@@ -167,7 +171,16 @@ class Simulator:
         self.engine = choice("engine", engine, ENGINES)
         self._mujoco = None
         if self.engine == "mujoco":
-            self._mujoco = MujocoPlant(robot, self.dt)
+            options = {k: x for k, x in (("floor", floor), ("armature", armature)) if x is not None}
+            self._mujoco = MujocoPlant(robot, self.dt, **options)
+        else:
+            if floor is not None or armature is not None:
+                raise ValueError("floor and armature are the MuJoCo plant's: give engine='mujoco' with them")
+            legs = legged(robot)
+            if legs:
+                raise ValueError(f"robot {robot.name!r} stands on a free base with legs ({', '.join(legs)}), and the "
+                                 "own engine has no ground (it would float): simulate it with engine='mujoco', "
+                                 "whose floor it stands on")
 
     def run(self, duration: float, q0: np.ndarray | None = None, v0: np.ndarray | None = None,
             disturbance: Disturbance | Sequence[Disturbance] | None = None,
@@ -380,3 +393,12 @@ def _bad_disturbance(dists, k: int | None, out, t: float, nv: int) -> ValueError
         got = repr(out)
     return ValueError(f"disturbance[{k}] ({_name(dists[k], k)!r}) must return the external torque as {nv} finite "
                       f"numbers (N m), got {got} at t = {t:.6g} s")
+
+
+def legged(robot: Robot) -> list[str]:
+    """The TCP frames of the leg chains (:func:`wbc.model.generate.leaf_chains`) of a robot on a
+    free-flyer base; empty for any other robot."""
+    model = robot.model
+    if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
+        return []
+    return [c.tcp for c in leaf_chains(model) if c.role == "leg"]

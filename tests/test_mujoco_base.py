@@ -1,0 +1,172 @@
+"""MuJoCo's plant with a free or planar base, a floor and drive armature (wbc.sim.mujoco_plant):
+the base's coordinates mapped to pinocchio's (state, mass matrix, gravity and the accelerations
+under torques, against pinocchio's ABA), a free base not actuated, the floor holding a falling
+G1, the armature on the mass matrix's diagonal; the own engine refuses a legged robot on a free
+base."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from wbc.tasks import GravityCompensation
+
+import wbc
+from wbc.model.generate import skeleton_from_urdf
+from wbc.model.matrix import endpoints
+from wbc.model.urdf import example_robot_data
+
+mujoco = pytest.importorskip("mujoco")
+from wbc.sim.mujoco_plant import Floor, MujocoPlant  # noqa: E402
+
+pytestmark = pytest.mark.skipif(example_robot_data() is None, reason="example-robot-data is not installed")
+
+
+@pytest.fixture(scope="module", params=["free", "planar"])
+def g1_base(request):
+    """G1 29-DoF, every joint free, on a free or a planar base (a skeleton generated from its URDF)."""
+    urdf = example_robot_data() / "g1_description" / "urdf" / "g1_29dof_rev_1_0.urdf"
+    return skeleton_from_urdf(urdf, base=request.param, samples=100).robot
+
+
+def base_map(plant, qm):
+    """T (model.nv, model.nv) with MuJoCo's qvel = T v (the base's linear velocity rotated to the world)."""
+    T = np.eye(plant.robot.model.nv)
+    n = 3 if plant.base == "free" else 2
+    T[:n, :n] = plant._base_rotation(qm)[:n, :n]
+    return T
+
+
+def test_the_base_maps_to_mujocos_coordinates_and_dynamics(g1_base):
+    """At random states (capsule contacts off): reset then state gives q and v back; MuJoCo's mass
+    matrix and gravity in pinocchio's coordinates, T^T M T and T^T g, are pinocchio's; and with
+    v != 0 and torques on every coordinate, MuJoCo's accelerations, mapped (the base's linear one
+    rotated back and the rotating frame's omega x v removed), are pinocchio's ABA to 1e-10."""
+    assert_base_dynamics(g1_base)
+
+
+def test_a_planar_base_with_a_mimic_joint_maps_too():
+    """The mobile arm of tests/test_parity.py: a planar base and a mimic finger (a tendon in MuJoCo),
+    the same checks on its model's coordinates."""
+    from test_parity import build_mobile_arm
+
+    assert_base_dynamics(build_mobile_arm(), coupled=True)
+
+
+def assert_base_dynamics(robot, coupled: bool = False):
+    """The checks of test_the_base_maps_to_mujocos_coordinates_and_dynamics; coupled: the robot has
+    a coupling (a MuJoCo tendon equality), so only the state round trip and M are compared (the
+    coupling's constraint force enters MuJoCo's accelerations)."""
+    plant = MujocoPlant(robot, 1e-3, contacts=False, floor=None)
+    assert plant.base in ("free", "planar")
+    rng = np.random.default_rng(0)
+    data = robot.model.createData()
+    for _ in range(3):
+        q, v = robot.random_configuration(rng), rng.normal(size=robot.nv)
+        plant.reset(q, v)
+        q2, v2 = plant.state()
+        assert np.abs(robot.difference(q, q2)).max() < 1e-12 and np.abs(v2 - v).max() < 1e-12
+        qm, vm = robot.full(q), robot.full_velocity(v)
+        T = base_map(plant, qm)
+        plant.reset(q, np.zeros(robot.nv))
+        M = np.zeros((plant.model.nv, plant.model.nv))
+        mujoco.mj_fullM(plant.model, plant.data, M)
+        Mp = pin.crba(robot.model, data, qm)
+        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        np.testing.assert_allclose(T.T @ M[np.ix_(plant.dof, plant.dof)] @ T, Mp, atol=1e-12 * np.abs(Mp).max())
+        g = pin.computeGeneralizedGravity(robot.model, data, qm)
+        np.testing.assert_allclose(T.T @ plant.data.qfrc_bias[plant.dof], g, atol=1e-12 * np.abs(g).max())
+        if coupled:
+            continue
+        tau = 5.0 * rng.normal(size=robot.model.nv)
+        plant.reset(q, v)
+        plant.data.qfrc_applied[:] = 0.0
+        plant.data.qfrc_applied[plant.dof] = T @ tau  # tau's power, T^-T = T on the rotation block
+        mujoco.mj_forward(plant.model, plant.data)
+        acc = plant.data.qacc[plant.dof].copy()
+        n = 3 if plant.base == "free" else 2
+        w = vm[3:6] if plant.base == "free" else np.array([0.0, 0.0, vm[2]])
+        lin = np.r_[vm[:n], np.zeros(3 - n)]
+        acc[:n] = ((T[:3, :3] if n == 3 else np.pad(T[:2, :2], (0, 1))).T @ np.r_[acc[:n], np.zeros(3 - n)]
+                   - np.cross(w, lin))[:n]
+        expected = pin.aba(robot.model, data, qm, vm, tau)
+        np.testing.assert_allclose(acc, expected, atol=1e-10 * np.abs(expected).max())
+
+
+def test_a_free_base_is_not_actuated_a_planar_one_is(g1_base):
+    """A torque on the base's coordinates alone moves nothing on a free base (no drive acts there:
+    the step equals the unforced one); on a planar base it is the drive's force and moves it."""
+    robot = g1_base
+    plant = MujocoPlant(robot, 1e-3, contacts=False, floor=None)
+    q, v = robot.neutral(), np.zeros(robot.nv)
+    tau = np.zeros(robot.nv)
+    n = 6 if plant.base == "free" else 3
+    tau[:n] = 50.0
+    plant.reset(q, v)
+    pushed = plant.step(tau, np.zeros(robot.nv))
+    plant.reset(q, v)
+    unforced = plant.step(np.zeros(robot.nv), np.zeros(robot.nv))
+    moved = np.abs(pushed[1] - unforced[1]).max()
+    assert (moved == 0.0) if plant.base == "free" else (moved > 1e-3)
+    assert not plant.actuated[:n].any() if plant.base == "free" else plant.actuated.all()
+    ext = np.zeros(robot.nv)
+    ext[2 if plant.base == "free" else 0] = 200.0  # an external force on the base acts on either
+    plant.reset(q, v)
+    assert np.abs(plant.step(np.zeros(robot.nv), ext)[1] - unforced[1]).max() > 1e-3
+
+
+def lowest(robot, q) -> float:
+    """The lowest point of the robot's capsules at q (world z, m)."""
+    A, B = endpoints(robot, robot.skeleton, q)
+    return float(np.min(np.minimum(A[:, 2], B[:, 2]) - robot.skeleton.radius))
+
+
+def test_the_floor_holds_a_falling_g1_the_own_engine_refuses_it(g1_base):
+    """G1 on a free base, held only by gravity compensation (which no drive can apply to the base),
+    dropped 2 cm above the floor: in MuJoCo it falls onto the floor and stays on it (its capsules at
+    most 1 cm into it after 1.5 s); without a floor it falls through. The own engine, which has no
+    ground, refuses the robot, naming its feet and the MuJoCo engine."""
+    robot = g1_base
+    if robot.source.base != "free":
+        pytest.skip("the floor is a free base's")
+    q0 = robot.neutral()
+    q0[2] -= lowest(robot, q0) - 0.02
+    ctrl = wbc.Controller(robot, [GravityCompensation(robot)])
+    log = wbc.Simulator(robot, ctrl, engine="mujoco").run(1.5, q0=q0, record=("q",))
+    heights = [lowest(robot, q) for q in log.q[::50]]
+    assert log.q[-1][2] < q0[2] - 0.05  # it fell
+    assert min(heights) > -0.01
+    through = wbc.Simulator(robot, ctrl, engine="mujoco", floor=False).run(0.6, q0=q0, record=("q",))
+    assert lowest(robot, through.q[-1]) < -1.0
+    with pytest.raises(ValueError, match=r"free base with legs \(.*ankle.*\).*engine='mujoco'"):
+        wbc.Simulator(robot, ctrl)
+    with pytest.raises(ValueError, match="floor and armature are the MuJoCo plant's"):
+        wbc.Simulator(wbc.robots.load("justin"), wbc.scenarios.justin_stack(wbc.robots.load("justin")), floor=True)
+
+
+def test_armature_adds_to_the_mass_matrix_diagonal(justin):
+    """armature on every 1-DoF joint of the model: MuJoCo's mass matrix is pinocchio's plus it on
+    the joints' diagonal, and nothing else."""
+    plant = MujocoPlant(justin, 1e-3, armature=0.01)
+    bare = MujocoPlant(justin, 1e-3)
+    q = justin.random_configuration(np.random.default_rng(3))
+    mats = []
+    for p in (plant, bare):
+        p.reset(q, np.zeros(justin.nv))
+        M = np.zeros((p.model.nv, p.model.nv))
+        mujoco.mj_fullM(p.model, p.data, M)
+        mats.append(M[np.ix_(p.dof, p.dof)])
+    np.testing.assert_allclose(mats[0] - mats[1], 0.01 * np.eye(justin.model.nv), atol=1e-12)
+    with pytest.raises(ValueError, match="armature"):
+        MujocoPlant(justin, 1e-3, armature=-1.0)
+
+
+def test_floor_arguments_are_checked(justin):
+    with pytest.raises(ValueError, match="friction: the sliding coefficient must be > 0"):
+        Floor(friction=(0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="height"):
+        Floor(height=float("nan"))
+    with pytest.raises(ValueError, match="floor must be a wbc.sim.mujoco_plant.Floor"):
+        MujocoPlant(justin, 1e-3, floor="yes")
+    assert MujocoPlant(justin, 1e-3).floor is None  # a fixed base gets none by default
+    assert MujocoPlant(justin, 1e-3, floor=Floor(height=-0.5)).floor == Floor(height=-0.5)
