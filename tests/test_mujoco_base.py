@@ -17,7 +17,7 @@ from wbc.model.matrix import endpoints
 from wbc.model.urdf import example_robot_data
 
 mujoco = pytest.importorskip("mujoco")
-from wbc.sim.mujoco_plant import Floor, MujocoPlant  # noqa: E402
+from wbc.sim.mujoco_plant import PRIMITIVES, Floor, MujocoPlant  # noqa: E402
 
 pytestmark = pytest.mark.skipif(example_robot_data() is None, reason="example-robot-data is not installed")
 
@@ -94,11 +94,20 @@ def assert_base_dynamics(robot, coupled: bool = False):
 
 
 def test_a_free_base_is_not_actuated_a_planar_one_is(g1_base):
-    """A torque on the base's coordinates alone moves nothing on a free base (no drive acts there:
-    the step equals the unforced one); on a planar base it is the drive's force and moves it."""
+    """At a random, rotated base: a torque on the base's coordinates alone moves nothing on a free
+    base (no drive acts there: the step equals the unforced one), and on a planar base it is the
+    drive's force; an external force on the base, given in pinocchio's coordinates (the base's
+    frame), moves the robot exactly as the same force applied in the world by MuJoCo
+    (xfrc_applied on the root body, moved from its centre of mass to its origin)."""
     robot = g1_base
     plant = MujocoPlant(robot, 1e-3, contacts=False, floor=None)
-    q, v = robot.neutral(), np.zeros(robot.nv)
+    q, v = robot.random_configuration(np.random.default_rng(5)), np.zeros(robot.nv)
+    if plant.base == "free":  # a base turned about every axis
+        q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(0.3, -0.2, 0.8)).coeffs()
+    else:
+        q[2:4] = np.cos(0.8), np.sin(0.8)
+    R = plant._base_rotation(robot.full(q))
+    assert np.abs(R - np.eye(3)).max() > 0.1
     tau = np.zeros(robot.nv)
     n = 6 if plant.base == "free" else 3
     tau[:n] = 50.0
@@ -109,10 +118,19 @@ def test_a_free_base_is_not_actuated_a_planar_one_is(g1_base):
     moved = np.abs(pushed[1] - unforced[1]).max()
     assert (moved == 0.0) if plant.base == "free" else (moved > 1e-3)
     assert not plant.actuated[:n].any() if plant.base == "free" else plant.actuated.all()
+    F = np.array([150.0, -80.0, 0.0 if plant.base == "planar" else 120.0])  # world frame
     ext = np.zeros(robot.nv)
-    ext[2 if plant.base == "free" else 0] = 200.0  # an external force on the base acts on either
+    k = 3 if plant.base == "free" else 2
+    ext[:k] = (R.T @ F)[:k]  # the generalised force of F at the base's origin, in the base's frame
     plant.reset(q, v)
-    assert np.abs(plant.step(np.zeros(robot.nv), ext)[1] - unforced[1]).max() > 1e-3
+    ours = plant.step(np.zeros(robot.nv), ext)
+    plant.reset(q, v)
+    d = plant.data  # MuJoCo applies xfrc at the body's centre of mass: F at the origin adds a moment there
+    d.xfrc_applied[1] = np.r_[F, np.cross(d.xpos[1] - d.xipos[1], F)]  # the root link is MuJoCo's first body
+    theirs = plant.step(np.zeros(robot.nv), np.zeros(robot.nv))
+    plant.data.xfrc_applied[:] = 0.0
+    assert np.abs(ours[1] - unforced[1]).max() > 1e-3
+    np.testing.assert_allclose(ours[1], theirs[1], atol=1e-10)
 
 
 def lowest(robot, q) -> float:
@@ -121,27 +139,71 @@ def lowest(robot, q) -> float:
     return float(np.min(np.minimum(A[:, 2], B[:, 2]) - robot.skeleton.radius))
 
 
-def test_the_floor_holds_a_falling_g1_the_own_engine_refuses_it(g1_base):
-    """G1 on a free base, held only by gravity compensation (which no drive can apply to the base),
-    dropped 2 cm above the floor: in MuJoCo it falls onto the floor and stays on it (its capsules at
-    most 1 cm into it after 1.5 s); without a floor it falls through. The own engine, which has no
-    ground, refuses the robot, naming its feet and the MuJoCo engine."""
+@pytest.mark.parametrize("height", [0.0, 0.3])
+def test_the_floor_holds_a_falling_g1_the_own_engine_refuses_it(g1_base, height):
+    """G1 on a free base, held only by gravity compensation (which no drive can apply to the base:
+    the log records zero there), dropped 2 cm above a floor at `height`: in MuJoCo it falls onto the
+    floor and stays on it (its capsules at most 1 cm into it after 1.5 s); without a floor it falls
+    through. The floor touches every capsule and G1's sole spheres with its friction. A start
+    inside the floor is refused. The own engine, which has no ground, refuses the robot, naming its
+    feet and the MuJoCo engine."""
     robot = g1_base
     if robot.source.base != "free":
         pytest.skip("the floor is a free base's")
     q0 = robot.neutral()
-    q0[2] -= lowest(robot, q0) - 0.02
+    q0[2] -= lowest(robot, q0) - 0.02 - height
     ctrl = wbc.Controller(robot, [GravityCompensation(robot)])
-    log = wbc.Simulator(robot, ctrl, engine="mujoco").run(1.5, q0=q0, record=("q",))
+    floor = Floor(height=height, friction=0.8)
+    sim = wbc.Simulator(robot, ctrl, engine="mujoco", floor=floor)
+    m = sim._mujoco.model
+    on_floor = m.pair_geom1 == mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "wbc_floor")
+    import xml.etree.ElementTree as ET
+    shapes = [g[0].tag for g in ET.parse(robot.source.path).getroot().iter("geometry") if g[0].tag in PRIMITIVES]
+    assert shapes.count("sphere") >= 8  # the soles' 2 x 4 spheres among them (the URDF's visuals have none)
+    assert on_floor.sum() == len(robot.skeleton.segments) + len(shapes)  # the capsules and the URDF's primitives
+    assert np.all(m.pair_friction[on_floor, :2] == 0.8) and np.all(m.pair_friction[on_floor, 2:] == 0.0)
+    assert m.geom_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "wbc_floor"), 2] == height
+    log = sim.run(1.5, q0=q0, record=("q", "tau"))
     heights = [lowest(robot, q) for q in log.q[::50]]
     assert log.q[-1][2] < q0[2] - 0.05  # it fell
-    assert min(heights) > -0.01
+    assert min(heights) > height - 0.01
+    assert np.all(log.tau[:, :6] == 0.0) and np.abs(log.tau[:, 6:]).max() > 1.0
     through = wbc.Simulator(robot, ctrl, engine="mujoco", floor=False).run(0.6, q0=q0, record=("q",))
-    assert lowest(robot, through.q[-1]) < -1.0
+    assert lowest(robot, through.q[-1]) < height - 1.0
+    with pytest.raises(ValueError, match="inside the floor"):
+        sim.run(0.1)  # from robot.neutral(): the pelvis at the origin, the feet below the floor
     with pytest.raises(ValueError, match=r"free base with legs \(.*ankle.*\).*engine='mujoco'"):
         wbc.Simulator(robot, ctrl)
     with pytest.raises(ValueError, match="floor and armature are the MuJoCo plant's"):
         wbc.Simulator(wbc.robots.load("justin"), wbc.scenarios.justin_stack(wbc.robots.load("justin")), floor=True)
+
+
+def test_legs_of_two_joints_are_legs_too():
+    """Solo8's legs have two joints each (shorter than an arm chain), and are named like feet: its
+    free-base model is legged; the same robot on a planar base, and the shipped robots, are not."""
+    from wbc.sim.simulator import legged
+
+    urdf = example_robot_data() / "solo_description" / "robots" / "solo.urdf"
+    assert len(legged(skeleton_from_urdf(urdf, base="free", arms={}, samples=50).robot)) == 4
+    assert legged(skeleton_from_urdf(urdf, base="planar", arms={}, samples=50).robot) == []
+    assert not any(legged(wbc.robots.load(n)) for n in wbc.robots.available())
+
+
+def test_a_root_link_at_an_offset_from_the_world_is_refused(tmp_path):
+    """The mobile arm's URDF with a world link fixed to its base at an offset: a free base there would
+    lose the offset in MuJoCo, so the plant refuses it, naming the link."""
+    from test_parity import URDF
+
+    text = URDF.read_text()
+    root = text.index("<link")
+    text = (text[:root] + '<link name="world"/><joint name="mount" type="fixed"><parent link="world"/>'
+            '<child link="base"/><origin xyz="0.1 0 0.2" rpy="0 0 0.5"/></joint>' + text[root:])
+    (tmp_path / "arm.urdf").write_text(text)
+    model = pin.buildModelFromUrdf(str(tmp_path / "arm.urdf"), pin.JointModelFreeFlyer())
+    robot = wbc.Robot(model, [wbc.Segment("mast", "mast", (0.0, 0.0, 0.0), (0.0, 0.0, 0.6), 0.05)],
+                      urdf_path=tmp_path / "arm.urdf")
+    with pytest.raises(ValueError, match="root link is fixed to 'base' at an offset"):
+        MujocoPlant(robot, 1e-3, floor=None)
 
 
 def test_armature_adds_to_the_mass_matrix_diagonal(justin):
@@ -162,8 +224,8 @@ def test_armature_adds_to_the_mass_matrix_diagonal(justin):
 
 
 def test_floor_arguments_are_checked(justin):
-    with pytest.raises(ValueError, match="friction: the sliding coefficient must be > 0"):
-        Floor(friction=(0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="friction must be > 0"):
+        Floor(friction=0.0)
     with pytest.raises(ValueError, match="height"):
         Floor(height=float("nan"))
     with pytest.raises(ValueError, match="floor must be a wbc.sim.mujoco_plant.Floor"):

@@ -54,21 +54,22 @@ from wbc.model.urdf import locked_joints
 
 INERTIA = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
 PRIMITIVES = ("sphere", "box", "cylinder")  #: the URDF collision shapes kept for the floor's contacts
+START_DEPTH = 0.01  #: m: how far inside the floor a start state may be (a foot resting on it is a little)
 
 
 @dataclass(frozen=True)
 class Floor:
-    """The ground of a MuJoCo plant: a plane at ``height`` (m, world z) with MuJoCo's friction
-    (sliding, torsional, rolling coefficients; MuJoCo's default 1, 0.005, 0.0001)."""
+    """The ground of a MuJoCo plant: a plane at ``height`` (m, world z) with the sliding friction
+    coefficient ``friction`` (> 0; MuJoCo's contacts of three dimensions: no torsional or rolling
+    friction, a foot resists yaw through its corners' sliding friction)."""
 
     height: float = 0.0
-    friction: tuple[float, float, float] = (1.0, 0.005, 0.0001)
+    friction: float = 1.0
 
     def __post_init__(self):
         finite("height", self.height)
-        f = nonnegative("friction", self.friction, 3)
-        if not f[0] > 0:
-            raise ValueError(f"friction: the sliding coefficient must be > 0, got {self.friction!r}")
+        if not finite("friction", self.friction) > 0:
+            raise ValueError(f"friction must be > 0 (the sliding coefficient), got {self.friction!r}")
 
 
 class Divergence(RuntimeError):
@@ -173,6 +174,7 @@ class MujocoPlant:
         shapes = []  # the URDF's primitive collision shapes (none without a floor)
         for k, geom in enumerate(spec.geoms):
             geom.contype, geom.conaffinity = 0, 0
+            geom.mass, geom.density = 0.0, 0.0  # the URDF's inertias are the bodies' (a link without one stays light)
             geom.name = geom.name or f"wbc_urdf_shape_{k}"
             shapes.append(geom.name)
         self._add_base(spec, mujoco)
@@ -227,6 +229,10 @@ class MujocoPlant:
         if self.base == "fixed":
             return
         body = spec.worldbody.first_body()
+        if np.any(np.asarray(body.pos) != 0.0) or np.any(np.asarray(body.quat) != [1.0, 0.0, 0.0, 0.0]):
+            raise ValueError(f"engine 'mujoco': the URDF's root link is fixed to {body.name!r} at an offset (a 'world' "
+                             f"link?); a {self.base} base must be on the root link itself: make {body.name!r} the "
+                             "URDF's root")
         if self.base == "free":
             body.add_freejoint().name = "root_joint"
             return
@@ -238,11 +244,16 @@ class MujocoPlant:
     def _add_floor(self, spec, mujoco, geoms: list[str]) -> None:
         """The floor plane, in contact (sliding friction) with each of the named geoms."""
         f = self.floor
-        spec.worldbody.add_geom(name="wbc_floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0],
+        taken = {g.name for g in spec.geoms}
+        floor = "wbc_floor"
+        while floor in taken:  # a segment named "floor" has the capsule wbc_floor
+            floor += "_"
+        self._floor_geom = floor
+        spec.worldbody.add_geom(name=floor, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 1.0],
                                 pos=[0.0, 0.0, f.height], contype=0, conaffinity=0)
-        slide, spin, roll = f.friction
+        mu = float(f.friction)
         for name in geoms:
-            spec.add_pair(geomname1="wbc_floor", geomname2=name, condim=3, friction=[slide, slide, spin, roll, roll],
+            spec.add_pair(geomname1=floor, geomname2=name, condim=3, friction=[mu, mu, 0.0, 0.0, 0.0],
                           solref=[2.0 * self.dt, 1.0])
 
     def _add_capsules(self, spec, mujoco) -> None:
@@ -313,6 +324,22 @@ class MujocoPlant:
         d.warning[self._mj.mjtWarning.mjWARN_BADQACC].number = 0
         self.time = 0.0
         self._mj.mj_forward(self.model, self.data)
+        if self.floor is not None:
+            self._check_above_floor()
+
+    def _check_above_floor(self) -> None:
+        """Refuse a start state with a shape more than START_DEPTH inside the floor (the contact would
+        throw the robot up)."""
+        mj, m, d = self._mj, self.model, self.data
+        floor = mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, self._floor_geom)
+        depth, worst = 0.0, ""
+        for c in d.contact[:d.ncon]:
+            if floor in (c.geom1, c.geom2) and -c.dist > depth:
+                depth, worst = -c.dist, mj.mj_id2name(m, mj.mjtObj.mjOBJ_GEOM, int(c.geom2 if c.geom1 == floor
+                                                                                      else c.geom1))
+        if depth > START_DEPTH:
+            raise ValueError(f"engine 'mujoco': the start state is {depth:.3f} m inside the floor (geom {worst!r}); "
+                             "raise the base (q0[2], the free base's height) so that the feet stand on it")
 
     def step(self, tau: np.ndarray, tau_ext: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Apply tau + tau_ext (nv,) N m on the independent joints for one step; the new (q, v).

@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from wbc.checks import choice, integer, positive, same_sizes
 from wbc.control.controller import Controller
-from wbc.model.generate import leaf_chains
+from wbc.model.generate import LEG_WORDS, leaf_chains
 from wbc.model.robot import Robot, check_robot
 from wbc.sim.faults import Faults, Sensors
 from wbc.sim.mujoco_plant import MujocoPlant
@@ -272,6 +272,8 @@ class Simulator:
         tau_ext = np.zeros(nv)
         tau_prev = None
         shape, outs = (nv,), [None] * len(dists)
+        # a free base has no drive: its coordinates' torque is neither applied nor logged
+        unactuated = None if mj is None or mj.actuated.all() else ~mj.actuated
         for i in tqdm(range(n), disable=not progress, unit="tick", desc="simulating"):
             t = i * dt
             for f in motions:
@@ -285,6 +287,8 @@ class Simulator:
             else:
                 tau = ctrl.compute(qm, vm, tm, ext)
                 diag = ctrl.diagnostics
+                if unactuated is not None:
+                    tau = np.where(unactuated, 0.0, tau)
             if plant is not ctrl.state or diag is None:  # a lost command left ctrl.state at the last tick
                 plant.update(q, v, t)
             ratio = np.abs(tau) / robot.torque_limit
@@ -396,9 +400,11 @@ def _bad_disturbance(dists, k: int | None, out, t: float, nv: int) -> ValueError
 
 
 def legged(robot: Robot) -> list[str]:
-    """The TCP frames of the leg chains (:func:`wbc.model.generate.leaf_chains`) of a robot on a
-    free-flyer base; empty for any other robot."""
+    """The TCP frames of the leg chains of a robot on a free-flyer base (:func:`wbc.model.generate.leaf_chains`:
+    a chain of any length whose joints or TCP are named like a leg's, LEG_WORDS, or one of several
+    reaching the model's lowest frame); empty for any other robot."""
     model = robot.model
     if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
         return []
-    return [c.tcp for c in leaf_chains(model) if c.role == "leg"]
+    return [c.tcp for c in leaf_chains(model)
+            if c.role == "leg" or any(w in n.lower() for n in (c.tcp, *c.joints) for w in LEG_WORDS)]
