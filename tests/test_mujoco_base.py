@@ -145,7 +145,7 @@ def test_the_floor_holds_a_falling_g1_the_own_engine_refuses_it(g1_base, height)
     the log records zero there), dropped 2 cm above a floor at `height`: in MuJoCo it falls onto the
     floor and stays on it (its capsules at most 1 cm into it after 1.5 s); without a floor it falls
     through. The floor touches every capsule and G1's sole spheres with its friction. A start
-    inside the floor is refused. The own engine, which has no ground, refuses the robot, naming its
+    inside the floor is refused; the default start is the neutral posture standing on the floor. The own engine, which has no ground, refuses the robot, naming its
     feet and the MuJoCo engine."""
     robot = g1_base
     if robot.source.base != "free":
@@ -171,7 +171,10 @@ def test_the_floor_holds_a_falling_g1_the_own_engine_refuses_it(g1_base, height)
     through = wbc.Simulator(robot, ctrl, engine="mujoco", floor=False).run(0.6, q0=q0, record=("q",))
     assert lowest(robot, through.q[-1]) < height - 1.0
     with pytest.raises(ValueError, match="inside the floor"):
-        sim.run(0.1)  # from robot.neutral(): the pelvis at the origin, the feet below the floor
+        sim.run(0.1, q0=robot.neutral())  # the pelvis at the origin, the feet below the floor
+    start = sim.run(0.01, record=("q",)).q[0]  # by default: the neutral posture lowered onto the floor
+    assert np.abs(robot.difference(start, robot.neutral())[[0, 1, *range(3, robot.nv)]]).max() == 0.0
+    assert height - 1e-9 < lowest(robot, start) < height + 0.01  # a capsule or a sole sphere touches it
     with pytest.raises(ValueError, match=r"free base with legs \(.*ankle.*\).*engine='mujoco'"):
         wbc.Simulator(robot, ctrl)
     with pytest.raises(ValueError, match="floor and armature are the MuJoCo plant's"):

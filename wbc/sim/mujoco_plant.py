@@ -298,8 +298,9 @@ class MujocoPlant:
                                    data=np.r_[-robot.coupling_offset[k], np.zeros(11)])
             eq.solref = [2.0 * self.dt, 1.0]  # as stiff as the step allows: the coupling is a gear
 
-    def reset(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Set the state: q (nq,), v (nv,) in the robot's coordinates."""
+    def reset(self, q: np.ndarray, v: np.ndarray, check: bool = True) -> None:
+        """Set the state: q (nq,), v (nv,) in the robot's coordinates; with a floor, a state more
+        than START_DEPTH inside it is refused unless check is False."""
         d = self.data
         d.qpos[:] = 0.0
         d.qvel[:] = 0.0
@@ -324,8 +325,29 @@ class MujocoPlant:
         d.warning[self._mj.mjtWarning.mjWARN_BADQACC].number = 0
         self.time = 0.0
         self._mj.mj_forward(self.model, self.data)
-        if self.floor is not None:
+        if self.floor is not None and check:
             self._check_above_floor()
+
+    def on_floor(self, q: np.ndarray) -> np.ndarray:
+        """q (nq,) with a free base moved along the world's z so that the lowest shape in contact with
+        the floor (a capsule, a sole sphere) touches it: a standing start, the joints as in q."""
+        if self.base != "free" or self.floor is None:
+            raise ValueError(f"on_floor needs a free base and a floor (this plant: {self.base} base, floor "
+                             f"{self.floor})")
+        q = self.robot.check_configuration(q, "q").copy()
+        m, d, mj = self.model, self.data, self._mj
+        floor = mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, self._floor_geom)
+        on = m.pair_geom1 == floor
+        margin = m.pair_margin[on].copy()
+        m.pair_margin[on] = 1e3  # every floor pair a contact, with its signed distance
+        try:
+            self.reset(q, np.zeros(self.robot.nv), check=False)
+            lowest = min((c.dist for c in d.contact[:d.ncon] if floor in (c.geom1, c.geom2)), default=None)
+        finally:
+            m.pair_margin[on] = margin
+        if lowest is not None:
+            q[2] -= lowest
+        return q
 
     def _check_above_floor(self) -> None:
         """Refuse a start state with a shape more than START_DEPTH inside the floor (the contact would

@@ -186,7 +186,9 @@ class Simulator:
             disturbance: Disturbance | Sequence[Disturbance] | None = None,
             progress: bool | None = None, viewer=None, record: Sequence[str] | None = None,
             every: int = 1, motion: Motion | Sequence[Motion] | None = None) -> Log:
-        """Simulate for `duration` s from (q0, v0) (defaults: robot.neutral(), zeros).
+        """Simulate for `duration` s from (q0, v0) (defaults: robot.neutral(), zeros; in MuJoCo, a
+        free-base robot's neutral posture lowered or raised onto the floor, :meth:`MujocoPlant.on_floor
+        <wbc.sim.mujoco_plant.MujocoPlant.on_floor>`).
 
         disturbance: callables (t, state) -> generalised external torque (nv,), such as
         :class:`wbc.sim.scenarios.HumanPush`; they read the plant's state. progress: a tqdm bar;
@@ -207,6 +209,8 @@ class Simulator:
         if unknown:
             raise ValueError(f"record: unknown fields {unknown}; they are {FIELDS}")
         q = robot.neutral() if q0 is None else robot.check_configuration(q0, "q0").copy()
+        if q0 is None and self._mujoco is not None and self._mujoco.base == "free" and self._mujoco.floor is not None:
+            q = self._mujoco.on_floor(q)
         v = np.zeros(robot.nv) if v0 is None else robot.check_velocity(v0, "v0").copy()
         try:
             dists = [] if disturbance is None else ([disturbance] if callable(disturbance) else list(disturbance))
