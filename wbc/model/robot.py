@@ -108,6 +108,26 @@ def _check_inertias(model: pin.Model) -> None:
                              f"{I.tolist()} kg m^2 is not positive semi-definite; fix the link's <inertia> in the URDF")
 
 
+def _joint_configuration(model: pin.Model, j: int, value) -> np.ndarray:
+    """A joint of several coordinates' configuration from its list in pinocchio's convention (a
+    free-flyer's x y z qx qy qz qw, a planar joint's x y cos sin, a continuous joint's cos sin), its
+    unit part checked to 1e-6 and normalised, or a ValueError naming the joint."""
+    jm, name = model.joints[j], model.names[j]
+    try:
+        x = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        x = np.zeros(0)
+    if x.shape != (jm.nq,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"neutral of {name!r} ({jm.shortname()}) must be its {jm.nq} coordinates in pinocchio's "
+                         f"order (a free-flyer's x y z qx qy qz qw), got {value!r}")
+    q = pin.neutral(model)
+    q[jm.idx_q:jm.idx_q + jm.nq] = x
+    if not pin.isNormalized(model, q, 1e-6):
+        raise ValueError(f"neutral of {name!r}: its quaternion or (cos, sin) must have norm 1 (to 1e-6), got "
+                         f"{value!r}")
+    return pin.normalize(model, q)[jm.idx_q:jm.idx_q + jm.nq]
+
+
 def _scalar_joint(model: pin.Model, j: int) -> bool:
     """A joint with one coordinate and one velocity (revolute or prismatic with limits)."""
     return model.joints[j].nq == 1 and model.joints[j].nv == 1
@@ -123,8 +143,9 @@ class Robot:
             (+ coupling_offset); all of them 1-DoF joints.
         coupling_offset: {coupled joint: offset (rad or m)}, default 0.
         arms: {arm name: {"joints": [joint names], "tcp": frame name}}.
-        neutral: {joint name: value (rad or m)} for the home posture of 1-DoF joints; the others
-            and missing joints are at pinocchio's neutral configuration.
+        neutral: {joint name: value (rad or m)} for the home posture of 1-DoF joints, or the list
+            of a joint's coordinates for one of several (a free base's pose, x y z qx qy qz qw, for
+            a standing robot); missing joints are at pinocchio's neutral configuration.
         urdf_path: where the model came from, if from a file (it must exist).
         name: the robot's name.
         source: how the model was built from its URDF (package folders, locked joints, base), see
@@ -295,8 +316,13 @@ class Robot:
             owner.update(dict.fromkeys(self.arms[arm].joints, arm))
         self._neutral = self.reduce(pin.neutral(model))
         for j, value in _mapping("neutral", neutral).items():
+            if j in self._q_col and not _scalar_joint(model, jid[j]) and model.joints[jid[j]].nq > 1:
+                self._neutral[self._q_col[j]:self._q_col[j] + model.joints[jid[j]].nq] = \
+                    _joint_configuration(model, jid[j], value)
+                continue
             if j not in self._q_col or not _scalar_joint(model, jid[j]):
-                raise ValueError(f"neutral: {j!r} must be an independent 1-DoF joint; they are "
+                raise ValueError(f"neutral: {j!r} must be an independent 1-DoF joint, or a joint of several "
+                                 "coordinates given as their list; they are "
                                  f"{[n for n in self.joint_names if _scalar_joint(model, jid[n])]}")
             x = finite(f"neutral of {j!r}", value)
             lo, hi = self.lower[self._q_col[j]], self.upper[self._q_col[j]]

@@ -13,7 +13,8 @@ replacing the URDF's effort limits, e.g. where a spring the URDF leaves out carr
 ``speed`` ({joint: limit (rad/s or m/s), > 0, at most 1e3} replacing the URDF's velocity limits,
 e.g. where the URDF has placeholders such as iCub's ``velocity="50000"``);
 ``coupling`` ({coupled joint: {joint: coefficient}}); ``arms`` ({arm: {joints = [joint names], tcp =
-frame}}, no joint in two arms); ``neutral`` ({joint: value}, within the joint's limits);
+frame}}, no joint in two arms); ``neutral`` ({joint: value}, within the joint's limits; a joint of
+several coordinates as their list, e.g. a free base's ``root_joint = [x, y, z, qx, qy, qz, qw]``);
 ``segments`` (a list of {name, frame, a = [x, y, z], b = [x, y, z], 0 < radius <= 2, allow_point =
 true/false}); ``pairs`` and ``exclude`` (lists of two segment
 names); ``world`` (an array of tables ``[[world]]``, the static environment: each a ``name`` and
@@ -156,8 +157,9 @@ def read_spec(path: str | Path) -> tuple[Robot, list]:
             fail(f"arms.{arm}.tcp must be a frame name (a string), got {entry['tcp']!r}")
     neutral = table("neutral")
     for j, value in neutral.items():
-        if not _number(value):
-            fail(f"neutral.{j} must be a number (rad or m), got {value!r}")
+        if not _number(value) and not (isinstance(value, list) and value and all(_number(x) for x in value)):
+            fail(f"neutral.{j} must be a number (rad or m), or a list of numbers for a joint of several "
+                 f"coordinates (root_joint = [x, y, z, qx, qy, qz, qw] for a free base), got {value!r}")
     segments = []
     raw = spec.get("segments", [])
     if not isinstance(raw, list):
