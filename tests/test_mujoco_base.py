@@ -145,8 +145,8 @@ def test_the_floor_holds_a_falling_g1_the_own_engine_refuses_it(g1_base, height)
     the log records zero there), dropped 2 cm above a floor at `height`: in MuJoCo it falls onto the
     floor and stays on it (its capsules at most 1 cm into it after 1.5 s); without a floor it falls
     through. The floor touches every capsule and G1's sole spheres with its friction. A start
-    inside the floor is refused; the default start is the neutral posture standing on the floor. The own engine, which has no ground, refuses the robot, naming its
-    feet and the MuJoCo engine."""
+    inside the floor is refused; the default start is the neutral posture standing on the floor.
+    The own engine, which has no ground, refuses the robot, naming its feet and the MuJoCo engine."""
     robot = g1_base
     if robot.source.base != "free":
         pytest.skip("the floor is a free base's")

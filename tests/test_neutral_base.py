@@ -48,8 +48,8 @@ def test_a_bad_base_pose_is_named(value, match):
 def test_a_spec_places_its_free_base(tmp_path):
     """robot.toml: base = "free" and [neutral] root_joint = [...] load as the robot's neutral pose; a
     list that is not numbers is refused by the spec, naming the entry."""
-    spec = (wbc.robots.HERE / "justin" / "robot.toml").read_text().replace('urdf = "justin.urdf"',
-                                                                          f'urdf = "{wbc.robots.HERE / "justin" / "justin.urdf"}"')
+    here = wbc.robots.HERE / "justin"
+    spec = (here / "robot.toml").read_text().replace('urdf = "justin.urdf"', f'urdf = "{here / "justin.urdf"}"')
     spec = spec.replace('base = "fixed"', 'base = "free"') if 'base = "fixed"' in spec else 'base = "free"\n' + spec
     text = spec.replace("[neutral]\n", "[neutral]\nroot_joint = [0.0, 0.0, 1.2, 0.0, 0.0, 0.0, 1.0]\n", 1)
     (tmp_path / "robot.toml").write_text(text)
