@@ -37,8 +37,8 @@ from wbc.model.matrix import Exclusion
 from wbc.model.robot import Robot, check_robot
 from wbc.model.urdf import UrdfSource, build, geometry
 
-__all__ = ["MOVEIT_REASONS", "Exported", "LinkPairs", "host_link", "link_pairs", "load", "placo_pairs", "read_srdf",
-           "segment_links", "srdf_text", "urdf_text", "write"]
+__all__ = ["MOVEIT_REASONS", "Exported", "LinkPairs", "host_link", "link_bodies", "link_pairs", "load", "placo_pairs",
+           "read_srdf", "segment_links", "srdf_text", "urdf_text", "write"]
 
 #: MoveIt's name of each exclusion reason (wbc.model.matrix) in an SRDF; "srdf" keeps the imported one
 MOVEIT_REASONS = {"adjacent": "Adjacent", "neutral": "Default", "always": "Always", "never": "Never", "user": "User"}
@@ -86,7 +86,7 @@ def segment_links(robot: Robot) -> dict[str, tuple[str, ...]]:
     hosts = {s.name: host_link(model, s.frame)[0] for s in sk.segments}
     held = set(hosts.values())
     shaped = _shaped_links(robot)
-    body = {f.name: f.parentJoint for f in model.frames if f.type == pin.FrameType.BODY}
+    body = link_bodies(model)
     out = {}
     for s, j in zip(sk.segments, sk.joint, strict=True):
         host = hosts[s.name]
@@ -103,16 +103,16 @@ def _comment(text: str) -> str:
     return f"<!-- {text}{' ' if text.endswith('-') else ''} -->"
 
 
-def _why(e: Exclusion, d_start: float) -> str:
-    return e.why(d_start)
+def link_bodies(model: pin.Model) -> dict[str, int]:
+    """{URDF link: the joint whose body it is on} (links fixed together share one)."""
+    return {f.name: f.parentJoint for f in model.frames if f.type == pin.FrameType.BODY}
 
 
 def _full_bodies(robot: Robot) -> dict[str, int]:
-    """{link: its body's joint} in the robot's URDF without the spec's locks: links fixed together
-    by the URDF itself share one."""
+    """:func:`link_bodies` of the robot's URDF without the spec's locks: links fixed together by the
+    URDF itself share a body."""
     src = robot.source
-    model = build(UrdfSource(src.path, src.package_dirs, {}, src.base))[0]
-    return {f.name: f.parentJoint for f in model.frames if f.type == pin.FrameType.BODY}
+    return link_bodies(build(UrdfSource(src.path, src.package_dirs, {}, src.base))[0])
 
 
 @dataclass(frozen=True)
@@ -222,11 +222,11 @@ def srdf_text(robot: Robot, exclusions: Sequence[Exclusion], links: Mapping[str,
             if off:
                 lines.append("  " + _comment(
                     f"{key[0]} / {key[1]} stays checked: segments {on[0]} / {on[1]} are a pair; "
-                    + "; ".join(f"{a} / {b} excluded ({_why(why[frozenset((a, b))], d_start)})" for a, b in off)))
+                    + "; ".join(f"{a} / {b} excluded ({why[frozenset((a, b))].why(d_start)})" for a, b in off)))
             continue
         best = min((why[frozenset(p)] for p in pairs), key=lambda e: _RANK.index(e.reason))
         reason = MOVEIT_REASONS[best.reason] if best.reason != "srdf" else _reason(best.srdf_reason)
-        lines.append(_disable(*key, reason, "; ".join(f"{a} / {b}: {_why(why[frozenset((a, b))], d_start)}"
+        lines.append(_disable(*key, reason, "; ".join(f"{a} / {b}: {why[frozenset((a, b))].why(d_start)}"
                                                       for a, b in pairs)))
         written.add(frozenset(key))
     for la, lb in lp.fixed:

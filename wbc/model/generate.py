@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.checks import check_model, integer, positive, scalar, string
-from wbc.model.export import Exported, read_srdf, segment_links, write
+from wbc.model.export import Exported, link_bodies, read_srdf, segment_links, write
 from wbc.model.fit import CapsuleFit, fit_capsules, shape_points
 from wbc.model.matrix import (
     REASONS,
@@ -163,7 +163,8 @@ class LeafChain:
     wrist: str | None = None
 
 
-def _named(names, words) -> bool:
+def named_like(names, words) -> bool:
+    """Whether any of the names contains any of the words (case-insensitive)."""
     return any(w in n.lower() for n in names for w in words)
 
 
@@ -191,9 +192,9 @@ def leaf_chains(model: pin.Model) -> list[LeafChain]:
             above = [f.name for f in model.frames if f.parentJoint == parent] if parent > 0 else []
             if above and len(arm_chain(model, above[-1])) >= MIN_ARM_JOINTS:
                 wrist = above[-1]
-        elif _named(names, LEG_WORDS) or (len(at_floor) > 1 and leaf in at_floor):
+        elif named_like(names, LEG_WORDS) or (len(at_floor) > 1 and leaf in at_floor):
             role = "leg"
-        elif _named(names, HEAD_WORDS):
+        elif named_like(names, HEAD_WORDS):
             role = "head"
         else:
             role = "arm"
@@ -453,7 +454,7 @@ def srdf_exclusions(robot: Robot, sampled: PairSamples, srdf: str | Path) -> dic
     the evidence is the samples'. An SRDF naming links the model does not have is an error."""
     disabled = read_srdf(srdf, robot.model)
     spans = segment_links(robot)
-    body = {f.name: f.parentJoint for f in robot.model.frames if f.type == pin.FrameType.BODY}
+    body = link_bodies(robot.model)
     n = sampled.clearance.shape[0]
     out = {}
     for k, (a, b) in enumerate(sampled.names):

@@ -140,6 +140,7 @@ class MujocoPlant:
         self.robot, self.dt = robot, float(dt)
         model = robot.model
         self.base = _base(model)  #: "fixed", "planar" or "free"
+        self._linear = 3 if self.base == "free" else 2  # the base's linear velocity coordinates (planar: x, y)
         first = 1 if self.base == "fixed" else 2
         for j in range(first, model.njoints):
             jm = model.joints[j]
@@ -311,9 +312,8 @@ class MujocoPlant:
             d.qpos[adr] = value
         vm = self.robot.full_velocity(v)
         if self.base != "fixed":
-            R = self._base_rotation(qm)
-            n = 3 if self.base == "free" else 2
-            vm[:n] = R[:n, :n] @ vm[:n]  # the base's linear velocity in the world frame
+            n = self._linear
+            vm[:n] = self._base_rotation(qm)[:n, :n] @ vm[:n]  # the base's linear velocity in the world frame
             if self.base == "free":
                 a = self._base_qpos
                 d.qpos[a:a + 3] = qm[:3]
@@ -371,7 +371,7 @@ class MujocoPlant:
         full = np.zeros(self.robot.model.nv)
         full[self.robot._v_index] = np.where(self.actuated, tau, 0.0) + tau_ext
         if self.base != "fixed":  # a force on the base in its frame, on MuJoCo's in the world's
-            n = 3 if self.base == "free" else 2
+            n = self._linear
             full[:n] = self._world_rotation()[:n, :n] @ full[:n]
         d.qfrc_applied[:] = 0.0
         d.qfrc_applied[self.dof] = full
@@ -392,35 +392,35 @@ class MujocoPlant:
         theta = d.qpos[self.angle[1]]
         qm[self.angle[0]], qm[self.angle[0] + 1] = np.cos(theta), np.sin(theta)
         vm = d.qvel[self.dof].copy()
-        if self.base == "free":
-            a = self._base_qpos
-            qm[:3] = d.qpos[a:a + 3]
-            w = d.qpos[a + 3:a + 7]
-            qm[3:7] = np.r_[w[1:], w[0]] / np.linalg.norm(w)  # x y z w
-        elif self.base == "planar":
-            x, y, yaw = d.qpos[self._base_qpos]
-            qm[:4] = x, y, np.cos(yaw), np.sin(yaw)
         if self.base != "fixed":
-            n = 3 if self.base == "free" else 2
-            vm[:n] = self._base_rotation(qm)[:n, :n].T @ vm[:n]  # the base's linear velocity in its frame
+            qb = self._base_q()
+            qm[:qb.size] = qb
+            n = self._linear
+            vm[:n] = self._base_rotation(qb)[:n, :n].T @ vm[:n]  # the base's linear velocity in its frame
         return self.robot.reduce(qm), self.robot.reduce_velocity(vm)
 
-    def _base_rotation(self, qm: np.ndarray) -> np.ndarray:
-        """The base's orientation R (3, 3) in the world at the model configuration qm."""
+    def _base_q(self) -> np.ndarray:
+        """The base's coordinates now, from MuJoCo's state, in pinocchio's convention: a free base's
+        x y z qx qy qz qw (7,), a planar one's x y cos sin (4,)."""
+        q = self.data.qpos
         if self.base == "free":
-            return pin.Quaternion(qm[6], qm[3], qm[4], qm[5]).normalized().toRotationMatrix()
-        c, s = qm[2], qm[3]
+            a = self._base_qpos
+            w = q[a + 3:a + 7] / np.linalg.norm(q[a + 3:a + 7])  # MuJoCo's w x y z
+            return np.r_[q[a:a + 3], w[1:], w[0]]
+        x, y, yaw = q[self._base_qpos]
+        return np.array([x, y, np.cos(yaw), np.sin(yaw)])
+
+    def _base_rotation(self, qb: np.ndarray) -> np.ndarray:
+        """The base's orientation R (3, 3) in the world from its coordinates (the first of a model
+        configuration, qb[:7] or qb[:4], in pinocchio's convention)."""
+        if self.base == "free":
+            return pin.Quaternion(qb[6], qb[3], qb[4], qb[5]).normalized().toRotationMatrix()
+        c, s = qb[2], qb[3]
         return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
     def _world_rotation(self) -> np.ndarray:
         """The base's orientation now, from MuJoCo's state."""
-        d = self.data
-        if self.base == "free":
-            w = d.qpos[self._base_qpos + 3:self._base_qpos + 7]
-            return pin.Quaternion(w[0], w[1], w[2], w[3]).normalized().toRotationMatrix()
-        yaw = d.qpos[self._base_qpos[2]]
-        return np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
-
+        return self._base_rotation(self._base_q())
 
 
 def _base(model: pin.Model) -> str:

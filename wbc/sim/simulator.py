@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from wbc.checks import choice, integer, positive, same_sizes
 from wbc.control.controller import Controller
-from wbc.model.generate import LEG_WORDS, leaf_chains
+from wbc.model.generate import LEG_WORDS, leaf_chains, named_like
 from wbc.model.robot import Robot, check_robot
 from wbc.sim.faults import Faults, Sensors
 from wbc.sim.mujoco_plant import MujocoPlant
@@ -410,5 +410,4 @@ def legged(robot: Robot) -> list[str]:
     model = robot.model
     if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
         return []
-    return [c.tcp for c in leaf_chains(model)
-            if c.role == "leg" or any(w in n.lower() for n in (c.tcp, *c.joints) for w in LEG_WORDS)]
+    return [c.tcp for c in leaf_chains(model) if c.role == "leg" or named_like((c.tcp, *c.joints), LEG_WORDS)]
