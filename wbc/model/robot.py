@@ -40,6 +40,18 @@ from wbc.model.urdf import geometry as urdf_geometry
 
 
 @dataclass(frozen=True)
+class Sole:
+    """A foot's sole: a rectangle in the xy plane of its frame, normal along the frame's z axis
+    (pointing out of the ground into the foot). centre (3,) m, in the frame; size (2,) its length
+    along the frame's x and width along its y (m)."""
+
+    name: str
+    frame: str
+    centre: tuple[float, float, float]
+    size: tuple[float, float]
+
+
+@dataclass(frozen=True)
 class Arm:
     """A named arm: its joints' indices in the robot's v and its tool-centre-point frame."""
 
@@ -154,6 +166,11 @@ class Robot:
             looked up in the URDF's ancestor folders.
         d_start: the avoidance distance (m) the skeleton's pairs were chosen for (pairs that never
             come within it were excluded); ``robot.d_start``, None when not given.
+        unactuated: the independent joints without a drive (a humanoid's free-flyer base,
+            ``["root_joint"]``); the controller's torque has one entry per velocity coordinate of
+            the others, ``robot.actuated``, in v's order. Default: every joint has a drive.
+        soles: {name: {"frame": frame, "centre": [x, y, z], "size": [length, width]}}, the feet's
+            sole rectangles (:class:`Sole`) that contacts stand on (``robot.soles``).
 
     Raises ValueError (:class:`wbc.SkeletonError` for the skeleton) naming the entry for anything
     it cannot work with: a model that is not a pinocchio Model or has no joints; a 1-DoF joint
@@ -177,7 +194,8 @@ class Robot:
                  arms: Mapping[str, Mapping] | None = None,
                  neutral: Mapping[str, float] | None = None,
                  urdf_path: str | Path | None = None, name: str = "robot", source: UrdfSource | None = None,
-                 d_start: float | None = None):
+                 d_start: float | None = None, unactuated: Sequence[str] = (),
+                 soles: Mapping[str, Mapping] | None = None):
         check_model(model)
         if model.nv == 0:
             raise ValueError("model: has no moving joints")
@@ -303,6 +321,8 @@ class Robot:
         #: q is a vector space (every joint 1-DoF or translational): difference is q1 - q0
         self.euclidean = all(model.joints[jid[j]].nq == model.joints[jid[j]].nv and
                              model.joints[jid[j]].shortname() != "JointModelSphericalZYX" for j in model_joints)
+        self._actuation(unactuated)
+        self.soles: dict[str, Sole] = {name: self._sole(name, spec) for name, spec in _mapping("soles", soles).items()}
         self.skeleton: Skeleton = build_skeleton(model, segments, pairs, exclude)
         self._in_use = False  # set when a pair evaluator is built on the skeleton (add_external refuses then)
         self.arms: dict[str, Arm] = {}
@@ -364,6 +384,57 @@ class Robot:
             raise ValueError(f"pairs lists a segment twice: {list(pairs)}")
         self.skeleton = with_external(sk, self.model, external, list(pairs))
         external.robot = self
+
+    def _actuation(self, unactuated) -> None:
+        """robot.unactuated, actuated, actuated_v and na from the unactuated joint names."""
+        if isinstance(unactuated, str) or not isinstance(unactuated, Sequence) or \
+                not all(isinstance(j, str) for j in unactuated):
+            raise ValueError(f"unactuated must be a list of joint names, got {unactuated!r}")
+        bad = [j for j in unactuated if j not in self._v_col]
+        if bad:
+            raise ValueError(f"unactuated: {bad} are not independent joints of the robot; they are {self.joint_names}")
+        #: the independent joints without a drive, and those with one (the torque's joints, in v's order)
+        self.unactuated = [j for j in self.joint_names if j in unactuated]
+        self.actuated = [j for j in self.joint_names if j not in unactuated]
+        #: (na,) the velocity coordinates of the actuated joints, indices into v: the controller's torque
+        self.actuated_v = np.array([k for j in self.actuated for k in self.joint_dofs(j)], dtype=np.int64)
+        self.actuated_v.flags.writeable = False
+        self.na = int(self.actuated_v.size)  #: how many torques the drives take
+        #: (nv,) bool: the velocity coordinates a drive moves
+        self.actuated_mask = np.zeros(self.nv, dtype=bool)
+        self.actuated_mask[self.actuated_v] = True
+        self.actuated_mask.flags.writeable = False
+        if self.na == 0:
+            raise ValueError("unactuated: every joint is listed; the robot needs at least one drive")
+
+    def _sole(self, name: str, spec) -> Sole:
+        """The Sole of a soles entry, checked: a mapping of a frame of the model, a centre of three
+        finite numbers (m) and a size of two numbers > 0 (m)."""
+        where = f"soles[{name!r}]"
+        if not isinstance(spec, Mapping) or set(spec) != {"frame", "centre", "size"}:
+            raise ValueError(f"{where} must be a mapping {{'frame': frame, 'centre': [x, y, z], 'size': [length, "
+                             f"width]}}, got {spec!r}")
+        if not isinstance(spec["frame"], str) or not self.model.existFrame(spec["frame"]):
+            raise ValueError(f"{where}: frame must be a frame of the model, got {spec['frame']!r}")
+        try:
+            centre, size = np.array(spec["centre"], dtype=float), np.array(spec["size"], dtype=float)
+        except (TypeError, ValueError):
+            centre, size = np.zeros(0), np.zeros(0)
+        if centre.shape != (3,) or not np.all(np.isfinite(centre)):
+            raise ValueError(f"{where}: centre must be three finite numbers [x, y, z] (m), got {spec['centre']!r}")
+        if size.shape != (2,) or not np.all((size > 0) & np.isfinite(size)):
+            raise ValueError(f"{where}: size must be two numbers > 0 [length, width] (m), got {spec['size']!r}")
+        return Sole(name, spec["frame"], tuple(centre.tolist()), tuple(size.tolist()))
+
+    def expand_torque(self, tau_a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """The generalised force (nv,) of the drives' torques tau_a (na,), zero on the unactuated
+        coordinates."""
+        if out is None:
+            out = np.zeros(self.nv)
+        else:
+            out[:] = 0.0
+        out[self.actuated_v] = tau_a
+        return out
 
     def _arm(self, arm: str, spec: dict) -> Arm:
         """The Arm of an arms entry checked by :func:`arm_specs`: its joints and tcp on this robot."""

@@ -13,7 +13,9 @@ replacing the URDF's effort limits, e.g. where a spring the URDF leaves out carr
 ``speed`` ({joint: limit (rad/s or m/s), > 0, at most 1e3} replacing the URDF's velocity limits,
 e.g. where the URDF has placeholders such as iCub's ``velocity="50000"``);
 ``coupling`` ({coupled joint: {joint: coefficient}}); ``arms`` ({arm: {joints = [joint names], tcp =
-frame}}, no joint in two arms); ``neutral`` ({joint: value}, within the joint's limits; a joint of
+frame}}, no joint in two arms); ``unactuated`` (joints without a drive, e.g. a humanoid's free base
+``["root_joint"]``); ``soles`` ({name: {frame, centre = [x, y, z], size = [length, width]}}: the
+feet's sole rectangles in their frames' xy planes, m, :class:`wbc.model.robot.Sole`); ``neutral`` ({joint: value}, within the joint's limits; a joint of
 several coordinates as their list, e.g. a free base's ``root_joint = [x, y, z, qx, qy, qz, qw]``);
 ``segments`` (a list of {name, frame, a = [x, y, z], b = [x, y, z], 0 < radius <= 2, allow_point =
 true/false}); ``pairs`` and ``exclude`` (lists of two segment
@@ -43,7 +45,7 @@ from wbc.model.skeleton import Segment, SkeletonError
 from wbc.model.urdf import BASES, build, package_share, source_of
 
 SPEC_KEYS = {"name", "urdf", "package_dirs", "lock", "base", "unbounded", "d_start", "effort", "speed", "coupling",
-             "arms", "neutral", "segments", "pairs", "exclude", "world"}
+             "arms", "neutral", "segments", "pairs", "exclude", "world", "unactuated", "soles"}
 SEGMENT_KEYS = {"name", "frame", "a", "b", "radius", "allow_point"}
 ARM_KEYS = {"joints", "tcp"}
 #: the limit tables of a spec: {key: (pinocchio's limit, what a value is, its unit, its upper bound)}
@@ -160,6 +162,10 @@ def read_spec(path: str | Path) -> tuple[Robot, list]:
         if not _number(value) and not (isinstance(value, list) and value and all(_number(x) for x in value)):
             fail(f"neutral.{j} must be a number (rad or m), or a list of numbers for a joint of several "
                  f"coordinates (root_joint = [x, y, z, qx, qy, qz, qw] for a free base), got {value!r}")
+    unactuated = spec.get("unactuated", [])
+    if not isinstance(unactuated, list) or not all(isinstance(j, str) for j in unactuated):
+        fail(f"unactuated must be a list of joint names (root_joint for a free base), got {unactuated!r}")
+    soles = table("soles")
     segments = []
     raw = spec.get("segments", [])
     if not isinstance(raw, list):
@@ -206,7 +212,8 @@ def read_spec(path: str | Path) -> tuple[Robot, list]:
         set_limits(model, limits)
         _check_limits(model)
         robot = Robot(model, segments, pairs=pairs, exclude=exclude, coupling=mimic | coupling, coupling_offset=offset,
-                      arms=arms, neutral=neutral, name=name, source=source, d_start=d_start)
+                      arms=arms, neutral=neutral, name=name, source=source, d_start=d_start,
+                      unactuated=unactuated, soles=soles)
     except SkeletonError as exc:
         if str(exc).startswith(str(path)):
             raise
