@@ -15,7 +15,8 @@ e.g. where the URDF has placeholders such as iCub's ``velocity="50000"``);
 ``coupling`` ({coupled joint: {joint: coefficient}}); ``arms`` ({arm: {joints = [joint names], tcp =
 frame}}, no joint in two arms); ``unactuated`` (joints without a drive, e.g. a humanoid's free base
 ``["root_joint"]``); ``soles`` ({name: {frame, centre = [x, y, z], size = [length, width]}}: the
-feet's sole rectangles in their frames' xy planes, m, :class:`wbc.model.robot.Sole`); ``neutral`` ({joint: value}, within the joint's limits; a joint of
+feet's sole rectangles in their frames' xy planes, m, :class:`wbc.model.robot.Sole`); ``neutral``
+({joint: value}, within the joint's limits; a joint of
 several coordinates as their list, e.g. a free base's ``root_joint = [x, y, z, qx, qy, qz, qw]``);
 ``segments`` (a list of {name, frame, a = [x, y, z], b = [x, y, z], 0 < radius <= 2, allow_point =
 true/false}); ``pairs`` and ``exclude`` (lists of two segment
