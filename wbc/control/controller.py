@@ -14,6 +14,7 @@ from wbc.checks import choice, flag, positive, read_only, same_sizes, scalar
 from wbc.collision.config import PairConfig
 from wbc.collision.repulsion import smoothstep
 from wbc.compiled import announcing
+from wbc.control.balance import Balance
 from wbc.control.diagnostics import Diagnostics
 from wbc.control.loop import DELAY_MARGIN, EXT_CUTOFF, OBSERVER_CUTOFF, loop_rates
 from wbc.control.observer import EstimateError
@@ -193,7 +194,14 @@ class Controller:
             for frame in task.frames:
                 self.state.track(frame)
         self._names = self.state.pairs.names
-        self.qp = TorqueQP(robot, self.pair_config, qp_solver, qp_settings, constraints)
+        #: the contact tasks, and on a robot with unactuated coordinates the sum mode's force distribution
+        self.contacts = [t for t in self.tasks if t.generators > 0]
+        self.floating = robot.na < robot.nv
+        if self.contacts and not self.floating:
+            raise ValueError(f"contact tasks {[c.name for c in self.contacts]} need a robot with unactuated joints "
+                             f"(a free base, robot.unactuated); robot {robot.name!r} actuates every joint")
+        self.balance = Balance(robot, self.contacts) if self.floating else None
+        self.qp = TorqueQP(robot, self.pair_config, qp_solver, qp_settings, constraints, contacts=self.contacts)
         #: the avoidance task whose active pairs the diagnostics record, if any
         self._first_avoidance = self.tasks[self._avoidance[0]] if self._avoidance else None
         self._no_pairs = np.zeros(len(self._names), dtype=bool)
@@ -221,6 +229,8 @@ class Controller:
         if self.levels is not None:
             tau = prioritised_torque(st, rows, self.levels, self.tasks)
         saturate(tau, rows, self._protected, self.robot.torque_limit, np.empty_like(tau))
+        if self.floating:
+            self.balance.distribute(st, tau, 0.0)
 
     def _task_torques(self, st: State, rows: np.ndarray) -> np.ndarray:
         """Each task's torque into its row of rows (tasks, nv), N m; returns their potentials
@@ -314,8 +324,11 @@ class Controller:
         self._mode = value
 
     def compute(self, q: np.ndarray, v: np.ndarray, t: float = 0.0, tau_ext: np.ndarray | None = None) -> np.ndarray:
-        """Joint torque (nv,) N m at the configuration q (nq,), velocities v (nv,) (rad/s, m/s),
-        time t (s).
+        """Joint torque (na,) N m, one per drive in ``robot.actuated_v`` order (nv on a robot that
+        actuates every joint), at the configuration q (nq,), velocities v (nv,) (rad/s, m/s),
+        time t (s). On a floating base the contact forces carry the tasks' base wrench
+        (:mod:`wbc.control.balance` in sum mode, :class:`wbc.qp.constraints.contacts.ContactDynamics`
+        in qp mode).
 
         tau_ext: the external joint torque (nv,) N m as the joint torque sensors estimate it; the
         QP mode uses it to predict the acceleration its barrier rows bound (the sum mode ignores it,
@@ -375,9 +388,19 @@ class Controller:
         info = None
         need_qp = self._mode == "qp" or self._blend_from == "qp"
         alpha, clipped, tau_sum = 1.0, False, tau
-        if self._torque_limit is not None:  # the sum mode's torque, and the QP's fallback
+        u_sum = tau  # the generalised force the sum mode's torque and contact forces produce: the QP's fallback
+        if self.floating:  # the base wrench to the contacts, the rest to the drives (wbc.control.balance)
+            tau_sum, why = self.balance.distribute(st, tau, t)
+            fallback = why or fallback
+            if self._torque_limit is not None:
+                lim = self._torque_limit[self.robot.actuated_v]
+                clipped = bool(np.any(np.abs(tau_sum) > lim))
+                np.clip(tau_sum, -lim, lim, out=tau_sum)
+            u_sum = self.robot.expand_torque(tau_sum) + self.balance.force()
+        elif self._torque_limit is not None:  # the sum mode's torque, and the QP's fallback
             tau_sum = np.empty_like(tau)
             alpha, clipped = saturate(tau, rows, self._protected, self._torque_limit, tau_sum)
+            u_sum = tau_sum
         if need_qp and held_tau_ext < 0:  # not finite (its shape and type are checked)
             tau_ext = self._tau_ext
             tau_ext[:] = 0.0
@@ -386,8 +409,10 @@ class Controller:
             tau_ext = ext[1]
         if need_qp:
             levels = qp_levels(per_level, self.levels, self._avoidance) if per_level else ()
-            tau_qp, info = self.qp.solve(st, tau, tau_ext, levels, tau_sum)
+            tau_qp, info = self.qp.solve(st, tau, tau_ext, levels, u_sum)
             fallback = info.fallback or fallback
+            if self.floating:
+                tau_qp = self._drive_torque(tau_qp, tau_sum)
         blend = 1.0
         if self._blend_from is not None:
             if self._blend_start is None:
@@ -417,13 +442,38 @@ class Controller:
             min_clearance=st.pairs.clearance[k] if k >= 0 else np.inf,
             min_pair=self._names[k] if k >= 0 else ("", ""), T=st.T, avoidance=self._avoidance,
             pair_names=self._names, fallback=fallback, qp=info, blend=blend, saturation=alpha, clipped=clipped,
-            implausible=implausible)
+            implausible=implausible, **self._contact_record(need_qp))
         if self._inflight.maxlen:
             lim = self._torque_limit
             if len(self._inflight) == self._inflight.maxlen:
                 self._applied = self._inflight[0]  # over the period between the next two measurements
-            self._inflight.append(tau.copy() if lim is None else np.clip(tau, -lim, lim))
+            if self.floating:  # the generalised force, contact forces included, that the prediction integrates
+                lam = self.qp.x[self.qp.forces] if need_qp and self.qp.solved else self.balance.lam
+                self._inflight.append(self.robot.expand_torque(tau) + self.balance.force(lam))
+            else:
+                self._inflight.append(tau.copy() if lim is None else np.clip(tau, -lim, lim))
         return tau
+
+    def _contact_record(self, need_qp: bool) -> dict:
+        """The diagnostics' contact fields for the tick: the forces used (the QP's when it
+        answered) and the sum mode's base residual; nothing on a fully actuated robot."""
+        if not self.floating:
+            return {}
+        qp = self.qp
+        lam = qp.x[qp.forces] if need_qp and qp.solved and self._mode == "qp" else self.balance.lam
+        return {"contact_forces": lam.copy(), "base_residual": self.balance.residual}
+
+    def _drive_torque(self, u: np.ndarray, tau_sum: np.ndarray) -> np.ndarray:
+        """The drives' torque (na,) of the QP's generalised force u (nv,): u_a - A_a^T lambda with
+        the QP's contact forces, clipped to the drives' limits; tau_sum (the sum mode's) when the
+        QP fell back."""
+        qp = self.qp
+        if not qp.solved:
+            return tau_sum.copy()
+        act = self.robot.actuated_v
+        tau = u[act] - qp.x[qp.forces] @ self.balance.A[:, act]
+        lim = self.robot.torque_limit[act]
+        return np.clip(tau, -lim, lim, out=tau)
 
     def reset(self) -> None:
         """Start a new run: time may start again from any value, a mode switch in progress is

@@ -8,6 +8,9 @@ import numpy as np
 
 from wbc.qp import QPInfo
 
+_NO_FORCES = np.zeros(0)
+_NO_FORCES.flags.writeable = False
+
 
 @dataclass(slots=True, kw_only=True)
 class Diagnostics:
@@ -16,7 +19,8 @@ class Diagnostics:
     Attributes:
         t: time (s).
         mode: the mode that produced tau.
-        tau: the commanded torque (nv,), N m.
+        tau: the commanded torque, N m: (na,), one per drive (``robot.actuated_v``; nv on a
+            robot that actuates every joint).
         torques: (tasks, nv) each task's torque, rows in the order of task_names.
         task_names: the tasks' names.
         potentials: (tasks,) each task's potential (J).
@@ -34,6 +38,10 @@ class Diagnostics:
         clipped: the protected tasks' torque alone exceeded a limit and was clipped.
         implausible: the arguments ("q", "v", "tau_ext") whose sample had an implausible entry
             this tick, held (:mod:`wbc.control.plausibility`; the fallback says which entries).
+        contact_forces: (generators,) the contacts' pyramid forces (N) the torque was computed
+            with, the controller's contacts in order (empty without contacts).
+        base_residual: the part of the tasks' base wrench the contacts could not give (N, N m;
+            the sum mode's distribution, :mod:`wbc.control.balance`; 0 on a fixed base).
     Derived: U_c, the total repulsion potential U_c,tot (J); V = T + sum of the potentials, the
     storage function (paper II-D); task_torques, active, active_names.
     """
@@ -56,6 +64,8 @@ class Diagnostics:
     saturation: float = 1.0
     clipped: bool = False
     implausible: tuple[str, ...] = ()
+    contact_forces: np.ndarray = field(default_factory=lambda: _NO_FORCES)
+    base_residual: float = 0.0
 
     @property
     def U_c(self) -> float:

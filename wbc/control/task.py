@@ -39,6 +39,13 @@ class Task:
             avoidance task's); None otherwise.
         master, slaves: an avoidance task's master arm (a name of ``robot.arms``, or None) and
             slave arms (paper II-D); naming either requires the controller's priority levels.
+        generators: 0 for a task that is not a contact; else the number of its force variables
+            (:class:`wbc.tasks.Contact`), and the task gives, for the tick, ``A`` (generators, nv)
+            the generalised force of each (written by its compute), ``weight(t)`` in [0, 1],
+            ``f_min`` and ``f_max`` (N, the total normal force's bounds at weight 1), ``rows``,
+            ``jacobian_rows(state)`` (rows, nv) and ``drift(state)`` (rows,), the constrained
+            directions the QP holds still (J qdd = -drift). Contacts need a robot with unactuated
+            coordinates (``robot.na < robot.nv``): the controller chooses their forces.
     """
 
     name: str = "task"
@@ -49,6 +56,7 @@ class Task:
     active: np.ndarray | None = None
     master: str | None = None
     slaves: tuple[str, ...] = ()
+    generators: int = 0
 
     def compute(self, state: State, out: np.ndarray) -> float:
         """Write the task's torque (nv,) N m at this state into out; return its potential (J)."""

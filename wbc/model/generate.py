@@ -202,16 +202,28 @@ def leaf_chains(model: pin.Model) -> list[LeafChain]:
     return out
 
 
+def side_of(name: str) -> str | None:
+    """"left" or "right" when a frame's name says so ("left", or "l" between underscores), else None."""
+    return next((s for s in ("left", "right") if re.search(rf"(^|_){s[0]}(_|$)|{s}", name.lower())), None)
+
+
+def leg_chains(model: pin.Model) -> list[LeafChain]:
+    """The leaf chains a robot on a free base stands on: the "leg" ones (:func:`leaf_chains`), and the
+    chains too short for an arm whose joints or TCP are named like a leg's (LEG_WORDS: Solo8's legs
+    of two joints)."""
+    return [c for c in leaf_chains(model) if c.role == "leg" or named_like((c.tcp, *c.joints), LEG_WORDS)]
+
+
 def detect_arms(model: pin.Model) -> dict[str, dict]:
     """Arms guessed from the tree: the leaf chains whose role is "arm" (:func:`leaf_chains`: at least
     MIN_ARM_JOINTS 1-DoF joints, neither a leg nor a head), their TCP the deepest frame on their last
-    body; named "left"/"right" when the TCP's name says so, else arm0, arm1, ..."""
+    body; named "left"/"right" when the TCP's name says so (:func:`side_of`), else arm0, arm1, ..."""
     arms: dict[str, dict] = {}
     for chain in leaf_chains(model):
         if chain.role != "arm":
             continue
         tcp = chain.tcp
-        side = next((s for s in ("left", "right") if re.search(rf"(^|_){s[0]}(_|$)|{s}", tcp.lower())), None)
+        side = side_of(tcp)
         name = side if side and side not in arms else f"arm{len(arms)}"
         arms[name] = {"joints": list(chain.joints), "tcp": tcp}
     return arms

@@ -43,6 +43,7 @@ from wbc.collision.config import PairConfig
 from wbc.model.robot import Robot
 from wbc.qp.assembly import arguments, assemble, form
 from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, TorqueBounds, layout, user_constraints
+from wbc.qp.constraints.contacts import ContactDynamics
 from wbc.qp.feasibility import feasible
 from wbc.qp.path import SolvePath
 from wbc.qp.solvers import RescueChain, Solver, available_solvers, make_solver
@@ -189,6 +190,12 @@ class TorqueQP:
         constraints: further :class:`wbc.qp.constraints.Constraint` objects, after the library's.
         rescue: the solver (or its name) that gets a problem ``solver`` does not solve, or None
             (:class:`wbc.qp.solvers.RescueChain`, with ``RESCUE_TICKS``).
+        contacts: the controller's contact tasks. On a robot with unactuated coordinates the joint
+            columns are the generalised force u that drives and contacts produce together, and
+            :class:`wbc.qp.constraints.contacts.ContactDynamics` (the first constraint after the
+            library's) adds the contact forces, the base's balance and the drives' limits
+            (``self.dynamics``; ``self.forces`` the forces' columns of x); None on a fully actuated
+            robot, whose joint columns are the drives' torques.
 
     Every solve goes through :class:`wbc.qp.path.SolvePath` (``self.path``): the active-set guesses
     (``QPSettings.active_set``), then the solver and the rescue; ``self.path.answered`` counts who
@@ -197,7 +204,7 @@ class TorqueQP:
 
     def __init__(self, robot: Robot, pairs: PairConfig, solver: str | Solver = "proxqp",
                  settings: QPSettings | None = None, constraints: Sequence[Constraint] = (),
-                 rescue: str | Solver | None = "daqp"):
+                 rescue: str | Solver | None = "daqp", contacts: Sequence = ()):
         self.robot = robot
         if settings is not None and not isinstance(settings, QPSettings):
             raise ValueError(f"settings (the controller's qp_settings) must be a wbc.qp.QPSettings or None, "
@@ -210,9 +217,13 @@ class TorqueQP:
         self.pairs = PairBarriers(robot, pairs, s.k1, s.k2, s.margin, s.band, s.a_relax, s.pair_rows)
         self.pair_config = pairs  #: the pairs' d_start and Jacobian cut-off
         self.joints = JointLimits(robot, s.joint_rows, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q)
-        self.torque = TorqueBounds(robot)
-        self.constraints: list[Constraint] = [self.pairs, self.joints, self.torque, *user_constraints(constraints)]
         nv = robot.nv
+        floating = robot.na < nv
+        self.torque = TorqueBounds(robot, np.full(nv, np.inf) if floating else None)
+        self._h_eff = np.zeros(nv)
+        self.dynamics = ContactDynamics(robot, contacts, self._h_eff, robot.torque_limit) if floating else None
+        self.constraints: list[Constraint] = [self.pairs, self.joints, self.torque,
+                                              *([self.dynamics] if floating else []), *user_constraints(constraints)]
         lay = layout(self.constraints, nv, s.slack_weight)
         self.nv, self.P = nv, self.pairs.rows
         n, n_in = lay.n, lay.rows
@@ -230,7 +241,10 @@ class TorqueQP:
         self._slack_col = lay.contexts[0].slack  # the pair barriers'
         self._layout = lay
         self._no_slack = lay.no_slacks
-        self._h_eff, self._rhs, self._qdd0, self._no_ext = np.zeros(nv), np.zeros(nv), np.zeros(nv), np.zeros(nv)
+        self._rhs, self._qdd0, self._no_ext = np.zeros(nv), np.zeros(nv), np.zeros(nv)
+        #: the contact forces' columns of x (an empty slice on a fully actuated robot)
+        self.forces = self.slack_columns.get(ContactDynamics.name, slice(0, 0)) if floating else slice(0, 0)
+        self.solved = False  #: whether the last solve's x is the QP's answer (False: the fallback torque)
         #: the user's constraints' blocks (the library's rows are written by one compiled call, wbc.qp.assembly)
         self._user = [(c, ctx, self.G[sl], self.lq[sl], self.uq[sl])
                       for c, ctx in zip(self.constraints[3:], lay.contexts[3:], strict=True)
@@ -363,6 +377,7 @@ class TorqueQP:
             self.path.forget()
             self.x = self._x0.copy()
             self.x[:nv] = tau0
+            self.solved = True
             return tau0.copy(), QPInfo(status="unconstrained", iterations=0, slacks=self._no_slack, relaxed=False,
                                        binding=_NONE, limit_joints=limits, time=time.perf_counter() - start)
         self.to_torque(state, tau0)
@@ -382,11 +397,13 @@ class TorqueQP:
         if x is None:
             tau = np.clip(tau0 if fallback is None else fallback, lo, hi)
             self.x = np.concatenate([tau, self._x0[nv:]])
+            self.solved = False
             return tau, QPInfo(status=status, iterations=iters, slacks=self._no_slack, relaxed=False, binding=_NONE,
                                limit_joints=limits,
                                fallback=f"QP not solved ({status}): summation torque used (saturated, safety first)",
                                time=elapsed, over_budget=over)
         self.x = x
+        self.solved = True
         tau = np.empty(nv)
         n = finish(x, self.C, self.l, lo, hi, self._slack_col, self.pairs.chosen, tau, self._binding)
         binding = self._binding[:n].copy() if n else _NONE

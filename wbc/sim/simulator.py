@@ -291,6 +291,8 @@ class Simulator:
             else:
                 tau = ctrl.compute(qm, vm, tm, ext)
                 diag = ctrl.diagnostics
+                if ctrl.floating:  # the drives' torques, zero on the unactuated coordinates
+                    tau = robot.expand_torque(tau)
                 if unactuated is not None:
                     tau = np.where(unactuated, 0.0, tau)
             if plant is not ctrl.state or diag is None:  # a lost command left ctrl.state at the last tick

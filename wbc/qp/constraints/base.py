@@ -50,6 +50,9 @@ class Constraint:
     name: str = "constraint"
     rows: int = 0
     slacks: int = 0
+    #: what the own columns are: "slack" (a row's relaxation, reported in QPInfo.slacks) or "force"
+    #: (a variable of the problem, such as the contact forces, not reported as a relaxation)
+    kind: str = "slack"
     slack_weight: float | None = None
     _key: tuple = ()
     _args: tuple = ()
@@ -85,8 +88,10 @@ class Layout:
         slack_columns: the slack columns of each constraint that owns some, by name.
         contexts: the :class:`QPContext` of each constraint, in order.
         weights: (n - nv,) the cost of each slack column.
-        spans: (name, first, end) of each slack-owning constraint's columns: slack_columns as
-            tuples, derived from it.
+        relaxations: the names of the constraints whose own columns are slacks (kind "slack"),
+            the ones QPInfo.slacks reports; a "force" constraint's columns are variables.
+        spans: (name, first, end) of each of those constraints' columns: slack_columns as tuples,
+            derived from it.
     """
 
     n: int
@@ -95,15 +100,17 @@ class Layout:
     slack_columns: dict[str, slice]
     contexts: tuple[QPContext, ...]
     weights: np.ndarray
+    relaxations: tuple[str, ...] = ()
     spans: tuple[tuple[str, int, int], ...] = field(init=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "spans", tuple((name, c.start, c.stop) for name, c in self.slack_columns.items()))
+        object.__setattr__(self, "spans", tuple((name, c.start, c.stop) for name, c in self.slack_columns.items()
+                                                if name in self.relaxations))
 
     @property
     def no_slacks(self) -> Mapping[str, float]:
         """Every slack-owning constraint's slack 0, by name (read-only): a tick without a solve."""
-        return MappingProxyType(dict.fromkeys(self.slack_columns, 0.0))
+        return MappingProxyType(dict.fromkeys(self.relaxations, 0.0))
 
     def slacks(self, x: np.ndarray) -> dict[str, float]:
         """The largest slack of each constraint that owns some, by name, at x (n,) (one list of x:
@@ -147,4 +154,5 @@ def layout(constraints: Sequence[Constraint], nv: int, slack_weight: float) -> L
         contexts.append(QPContext(nv, col if c.slacks else -1, c.slacks))
         col += c.slacks
         weights += [slack_weight if c.slack_weight is None else float(c.slack_weight)] * c.slacks
-    return Layout(col, r, row_slices, slack_columns, tuple(contexts), np.array(weights, dtype=float))
+    relaxations = tuple(c.name for c in constraints if c.slacks and c.kind == "slack")
+    return Layout(col, r, row_slices, slack_columns, tuple(contexts), np.array(weights, dtype=float), relaxations)

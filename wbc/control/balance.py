@@ -1,0 +1,109 @@
+"""Sum mode on a floating base: the tasks' base wrench distributed to the contacts (docs/theory.md,
+"Balance").
+
+The summed tasks give a generalised force tau_d (nv,) (eq. 21, with gravity, the centre-of-mass
+and trunk compliances of the balance tasks, the impedances, posture and the skeleton's
+repulsion). The drives act on the actuated coordinates only; on the unactuated ones (a free
+base's six) the only forces are the contacts'. The contact forces are chosen so that they give the
+tasks' base wrench,
+
+    min_lambda 1/2 |A_b^T lambda - tau_d,b|^2 + eps/2 |lambda|^2,  lambda >= 0,
+    w_c f_min,c <= sum_{j in c} lambda_j <= w_c f_max,c  (every contact c),
+
+lambda the contacts' pyramid forces (:class:`wbc.tasks.Contact`), A their generalised force basis,
+b the unactuated coordinates, w_c the contact's weight; the drives then give the rest,
+tau_a = tau_d,a - A_a^T lambda. When the base wrench lies in the contacts' cones the whole tau_d
+acts (up to eps), and with the feet held by the ground (J_c v = 0) the closed loop is the one the
+tasks' potentials make passive: d/dt (T + V) = -v^T D v + (J_c v)^T (f - f*) = -v^T D v (Henze,
+Ott and Roa's passivity-based balancing; docs/theory.md). When it does not (the centre of mass
+outside the support polygon, a push beyond friction), the base wrench's least-squares residual is
+reported (``residual``, N and N m).
+
+The QP has fixed dimensions, is built once, and is solved by DAQP warm-started from the last
+active set; if it fails the last tick's forces are used (a fallback, reported).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from wbc.model.robot import Robot
+from wbc.qp.solvers import make_solver
+from wbc.qp.solvers.rescue import attempt
+
+#: the forces' regulariser eps, relative to the base rows' weight 1: it picks the least internal force
+REGULARISER = 1e-4
+
+
+class Balance:
+    """The contact force distribution of one controller (module docstring).
+
+    Args:
+        robot: the robot (underactuated: ``robot.na < robot.nv``).
+        contacts: the controller's contact tasks (``generators > 0``), in order.
+    """
+
+    def __init__(self, robot: Robot, contacts: Sequence):
+        self.robot = robot
+        self.contacts = list(contacts)
+        self.base = np.flatnonzero(~robot.actuated_mask)  #: the unactuated coordinates (indices into v)
+        self.spans = []  #: each contact's columns in lambda
+        n = 0
+        for c in self.contacts:
+            self.spans.append(slice(n, n + c.generators))
+            n += c.generators
+        self.n = n
+        self.A = np.zeros((n, robot.nv))  #: the stacked force basis (n, nv)
+        self.H, self.g = np.zeros((n, n)), np.zeros(n)
+        self.C = np.zeros((len(self.contacts), n))
+        for k, sl in enumerate(self.spans):
+            self.C[k, sl] = 1.0
+        self.l, self.u = np.zeros(len(self.contacts)), np.zeros(len(self.contacts))
+        self.lb, self.ub = np.zeros(n), np.full(n, np.inf)
+        self.lam = np.zeros(n)  #: the last forces (n,), N per pyramid edge
+        self.residual = 0.0  #: the last base wrench's residual |A_b^T lambda - tau_d,b| (N, N m)
+        self._solver = make_solver("daqp")
+        self._eye = REGULARISER * np.eye(n)
+
+    def stack(self, state) -> np.ndarray:
+        """The contacts' force bases (each contact's ``update`` ran in its compute this tick) stacked
+        into A (n, nv)."""
+        for c, sl in zip(self.contacts, self.spans, strict=True):
+            self.A[sl] = c.A
+        return self.A
+
+    def weights(self, t: float) -> None:
+        """Each contact's normal-force bounds at t into l, u; a contact switched off gets no force."""
+        for k, (c, sl) in enumerate(zip(self.contacts, self.spans, strict=True)):
+            w = c.weight(t)
+            self.l[k], self.u[k] = w * c.f_min, w * c.f_max
+            self.ub[sl] = np.inf if w > 0 else 0.0
+
+    def distribute(self, state, tau_d: np.ndarray, t: float) -> tuple[np.ndarray, str | None]:
+        """tau_a (na,) N m, the drives' torques that with the contact forces give tau_d (nv,), and
+        None or the fallback taken (the last tick's forces, when DAQP did not solve)."""
+        robot = self.robot
+        if self.n == 0:
+            self.residual = float(np.linalg.norm(tau_d[self.base]))
+            return tau_d[robot.actuated_v], None
+        A = self.stack(state)
+        self.weights(t)
+        Ab = A[:, self.base]
+        tb = tau_d[self.base]
+        np.dot(Ab, Ab.T, out=self.H)
+        self.H += self._eye
+        np.dot(Ab, -tb, out=self.g)
+        res = attempt(self._solver, "balance", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub)
+        fallback = None
+        if res.x is None:
+            fallback = f"contact forces not solved ({res.status}): the last tick's used"
+        else:
+            self.lam[:] = res.x
+        self.residual = float(np.linalg.norm(Ab.T @ self.lam - tb))
+        return tau_d[robot.actuated_v] - self.lam @ A[:, robot.actuated_v], fallback
+
+    def force(self, lam: np.ndarray | None = None) -> np.ndarray:
+        """The contacts' generalised force A^T lambda (nv,) of lam (n,) (default: the last forces)."""
+        return (self.lam if lam is None else lam) @ self.A

@@ -1,0 +1,106 @@
+"""The floating base's dynamics in the torque QP: contact forces as variables, the unactuated
+coordinates' balance, the contacts held, and the drives' torque limits (docs/theory.md, "QP mode
+on a floating base").
+
+On a robot with unactuated coordinates (``robot.na < robot.nv``) the torque QP's joint columns are
+the generalised force u (nv,) that acts on the robot, drives and contacts together:
+u = S_a^T tau_a + A^T lambda, lambda >= 0 the contacts' pyramid forces
+(:class:`wbc.tasks.Contact`), which are this constraint's own columns (costing eps/2 lambda^2,
+which picks the least internal force). Its rows, over (qdd, lambda) with M qdd = u - h_eff
+(h_eff = h - tau_ext, the QP's):
+
+- the unactuated coordinates: u_b = A_b^T lambda, i.e. M_b qdd - A_b^T lambda = -h_eff,b;
+- each active contact holds its frame: J_c qdd = -(dJ_c v + k_v J_c v) (6 rows a sole, 3 a point);
+- each contact's total normal force within [w f_min, w f_max] (w its weight; off: lambda = 0);
+- the drives' limits, |tau_a| = |u_a - A_a^T lambda| <= tau_max (the QP's box on u is then open).
+
+The summed tasks' u0 then becomes the nearest u (metric M^-1) the contacts and the drives can
+produce, with the skeleton's barriers and the joint limits on the same qdd.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from wbc.qp.constraints.base import Constraint, QPContext
+
+#: the cost of the contact forces (1/N^2 per pyramid edge): picks the least internal force
+FORCE_WEIGHT = 1e-6
+
+
+class ContactDynamics(Constraint):
+    """The rows of the module docstring for the robot's contacts.
+
+    Args:
+        robot: an underactuated robot.
+        contacts: the contact tasks (``generators > 0``), in order.
+        h_eff: the QP's (nv,) h - tau_ext array, written by its assembly before this fills.
+        torque_limit: (nv,) the drives' limits (N m); the actuated coordinates' are used.
+    """
+
+    name = "contacts"
+    kind = "force"
+
+    def __init__(self, robot, contacts: Sequence, h_eff: np.ndarray, torque_limit: np.ndarray):
+        self.robot = robot
+        self.contacts = list(contacts)
+        self.base = np.flatnonzero(~robot.actuated_mask)
+        self.act = robot.actuated_v
+        self.slacks = sum(c.generators for c in self.contacts)
+        self.slack_weight = FORCE_WEIGHT
+        self._h_eff = h_eff
+        self._limit = np.asarray(torque_limit, dtype=float)[self.act]
+        nb, na = self.base.size, self.act.size
+        self._contact_rows = [c.rows for c in self.contacts]
+        self.rows = nb + sum(self._contact_rows) + len(self.contacts) + na
+        self.lam = np.zeros(self.slacks)  #: the last solution's forces (set by the controller)
+        self._ub_off: list[tuple[int, int]] = []
+
+    def fill(self, state, ctx: QPContext, G, l, u) -> None:
+        """Write the rows of the module docstring for the tick (the contacts' force bases come from
+        their compute, which ran this tick)."""
+        nv, s0, t = ctx.nv, ctx.slack, state.t
+        M, h = state.M, self._h_eff
+        base, act = self.base, self.act
+        nb, na = base.size, act.size
+        G[:] = 0.0
+        G[:nb, :nv] = M[base]
+        l[:nb] = u[:nb] = -h[base]
+        col = s0
+        for c in self.contacts:
+            G[:nb, col:col + c.generators] = -c.A[:, base].T
+            col += c.generators
+        r = nb
+        col = s0
+        self._ub_off.clear()
+        for c, rows in zip(self.contacts, self._contact_rows, strict=True):
+            n, w = c.generators, c.weight(t)
+            if w > 0:
+                G[r:r + rows, :nv] = c.jacobian_rows(state)
+                l[r:r + rows] = u[r:r + rows] = -c.drift(state)
+            else:
+                l[r:r + rows], u[r:r + rows] = -np.inf, np.inf
+                self._ub_off.append((col, col + n))
+            r += rows
+            col += n
+        col = s0
+        for c in self.contacts:
+            n, w = c.generators, c.weight(t)
+            G[r, col:col + n] = 1.0
+            l[r], u[r] = w * c.f_min, w * c.f_max
+            r += 1
+            col += n
+        G[r:r + na, :nv] = M[act]
+        col = s0
+        for c in self.contacts:
+            G[r:r + na, col:col + c.generators] = -c.A[:, act].T
+            col += c.generators
+        l[r:r + na] = -self._limit - h[act]
+        u[r:r + na] = self._limit - h[act]
+
+    def bounds(self, state, lb, ub) -> None:
+        """The forces of a contact switched off are 0."""
+        for a, b in self._ub_off:
+            ub[a:b] = 0.0
