@@ -170,8 +170,10 @@ def test_the_floor_holds_a_falling_g1_the_own_engine_refuses_it(g1_base, height)
     assert np.all(log.tau[:, :6] == 0.0) and np.abs(log.tau[:, 6:]).max() > 1.0
     through = wbc.Simulator(robot, ctrl, engine="mujoco", floor=False).run(0.6, q0=q0, record=("q",))
     assert lowest(robot, through.q[-1]) < height - 1.0
+    sunk = robot.neutral()
+    sunk[2] -= lowest(robot, sunk) - height + 0.05  # the feet 5 cm below the floor
     with pytest.raises(ValueError, match="inside the floor"):
-        sim.run(0.1, q0=robot.neutral())  # the pelvis at the origin, the feet below the floor
+        sim.run(0.1, q0=sunk)
     start = sim.run(0.01, record=("q",)).q[0]  # by default: the neutral posture lowered onto the floor
     assert np.abs(robot.difference(start, robot.neutral())[[0, 1, *range(3, robot.nv)]]).max() == 0.0
     assert height - 1e-9 < lowest(robot, start) < height + 0.01  # a capsule or a sole sphere touches it

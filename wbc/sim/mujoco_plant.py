@@ -363,6 +363,29 @@ class MujocoPlant:
             raise ValueError(f"engine 'mujoco': the start state is {depth:.3f} m inside the floor (geom {worst!r}); "
                              "raise the base (q0[2], the free base's height) so that the feet stand on it")
 
+    def floor_forces(self, links) -> np.ndarray:
+        """(len(links), 3) the floor's force on each link (N, world), summed over the link's
+        contacts with the floor in the current step (MuJoCo's mj_contactForce); zeros without a
+        floor."""
+        mj, m, d = self._mj, self.model, self.data
+        forces = np.zeros((len(links), 3))
+        if self.floor is None:
+            return forces
+        floor = mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, self._floor_geom)
+        body = {mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, name): k for k, name in enumerate(links)}
+        f6 = np.zeros(6)
+        for i, c in enumerate(d.contact[:d.ncon]):
+            if floor not in (c.geom1, c.geom2):
+                continue
+            other = int(c.geom2 if c.geom1 == floor else c.geom1)
+            k = body.get(int(m.geom_bodyid[other]))
+            if k is None:
+                continue
+            mj.mj_contactForce(m, d, i, f6)
+            f = np.asarray(c.frame).reshape(3, 3).T @ f6[:3]  # the contact frame's rows are its axes
+            forces[k] += f if c.geom2 == other else -f  # MuJoCo's force acts on geom2
+        return forces
+
     def step(self, tau: np.ndarray, tau_ext: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Apply tau + tau_ext (nv,) N m on the independent joints for one step; the new (q, v).
         Raises :class:`Divergence` (joint, time) when MuJoCo reports a bad acceleration, instead

@@ -21,6 +21,7 @@ from wbc.geometry import closest_points
 from wbc.model.robot import Robot, check_robot
 from wbc.sim.faults import Faults
 from wbc.sim.human import Human, HumanMotion, human_reach_path
+from wbc.sim.humanoid import Push, StandRecord, humanoid_stack, reach_across, run_standing, squat, stand_push  # noqa: F401 - wbc.scenarios.<name>
 from wbc.sim.simulator import ENGINES, Log, Simulator
 from wbc.state import State
 from wbc.tasks import CartesianImpedance, GravityCompensation, JointLimitAvoidance, JointPosture, SkeletonAvoidance

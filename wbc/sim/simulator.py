@@ -182,6 +182,11 @@ class Simulator:
                                  "own engine has no ground (it would float): simulate it with engine='mujoco', "
                                  "whose floor it stands on")
 
+    @property
+    def plant(self) -> MujocoPlant | None:
+        """The MuJoCo plant (engine "mujoco"), or None for the own engine."""
+        return self._mujoco
+
     def run(self, duration: float, q0: np.ndarray | None = None, v0: np.ndarray | None = None,
             disturbance: Disturbance | Sequence[Disturbance] | None = None,
             progress: bool | None = None, viewer=None, record: Sequence[str] | None = None,

@@ -1,0 +1,335 @@
+"""Standing humanoids: the standard standing stack and its scenarios (pushes, reaching across the
+chest, a squat), measured in MuJoCo against its own contact forces.
+
+:func:`humanoid_stack` builds, for a robot with a free base and soles (``robot.soles``): gravity,
+a :class:`wbc.tasks.Contact` per sole, the centre of mass over the feet, the trunk's orientation,
+an impedance at each arm's TCP, a posture on the drives' joints, the joint limits and the
+skeleton over every limb. :func:`stand_push`, :func:`reach_across` and :func:`squat` run it and
+return a :class:`StandRecord` of what the floor saw.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+import wbc.robots
+from wbc.checks import choice, integer, nonnegative, positive, string, vector
+from wbc.control.controller import MODES, Controller
+from wbc.model.robot import Robot, check_robot
+from wbc.qp import QPSettings
+from wbc.sim.mujoco_plant import Floor
+from wbc.sim.simulator import Log, Simulator
+from wbc.state import State
+from wbc.tasks import (
+    CartesianImpedance,
+    CenterOfMass,
+    Contact,
+    GravityCompensation,
+    JointLimitAvoidance,
+    JointPosture,
+    SkeletonAvoidance,
+)
+from wbc.tasks.center_of_mass import margin, support_polygon
+
+#: the skeleton's repulsion at contact (N), as the fixed-base stacks' (wbc.sim.scenarios.CONTACT_FORCE)
+CONTACT_FORCE = 60.0
+#: the QP's pair rows on a full humanoid: the closest pairs within d_start (hundreds of pairs are kept)
+PAIR_ROWS = 24
+#: the floor's and the contacts' friction coefficient
+FRICTION = 0.8
+#: s: the start's settling on the floor (MuJoCo's soft contacts take a few ms and the feet bounce), after
+#: which a record's slip, cone and margins are taken
+SETTLE = 0.1
+
+
+def _base_frame(robot: Robot) -> str:
+    """The free base's body frame (the root link: G1's pelvis, TALOS's base_link)."""
+    model = robot.model
+    for f in model.frames:
+        if f.parentJoint == 1 and f.type == pin.FrameType.BODY:
+            return f.name
+    raise ValueError(f"robot {robot.name!r} has no body on its first joint")
+
+
+def _check_humanoid(robot: Robot) -> None:
+    check_robot(robot)
+    if robot.model.joints[1].shortname() != "JointModelFreeFlyer" or robot.na == robot.nv:
+        raise ValueError(f"robot {robot.name!r} needs a free base without drives (base = \"free\", unactuated = "
+                         "[\"root_joint\"] in its spec) to stand on its feet")
+    if len(robot.soles) < 1:
+        raise ValueError(f"robot {robot.name!r} has no soles (robot.soles, the spec's [soles] tables): a standing "
+                         "stack needs the feet it stands on")
+
+
+#: the legs' share of the posture stiffness: with the feet held, the centre of mass and the trunk set
+#: the legs' joints, and a stiff leg posture would fight them (a squat)
+LEG_POSTURE = 1.0
+
+
+def _posture_gains(robot: Robot, k) -> np.ndarray:
+    """The posture stiffness (na,) of the drives' joints: k, and LEG_POSTURE k on the joints
+    that move a sole."""
+    k = float(nonnegative("posture_stiffness", k))
+    legs = np.zeros(robot.nv, dtype=bool)
+    for sole in robot.soles.values():
+        legs |= robot.support[robot.model.frames[robot.frame_id(sole.frame)].parentJoint][robot._v_index]
+    return np.where(legs[robot.actuated_v], LEG_POSTURE * k, k)
+
+
+def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None, com_stiffness=300.0,
+                   trunk_stiffness=200.0, tcp_stiffness=300.0, posture_stiffness=30.0, friction: float = FRICTION,
+                   delay: float = 0.0) -> Controller:
+    """The standard standing stack (module docstring) of a free-base robot with soles, in mode
+    "sum" (the base wrench distributed to the soles, :mod:`wbc.control.balance`) or "qp" (the
+    torque QP with the contact forces, :class:`wbc.qp.constraints.contacts.ContactDynamics`).
+
+    com_stiffness (N/m), trunk_stiffness (N m/rad, the root link's orientation), tcp_stiffness
+    (N/m at each arm's TCP, rotational 1 %), posture_stiffness (N m/rad on the drives' joints);
+    d_start: the skeleton's (default ``robot.d_start``, else 0.10 m); friction: the soles'
+    coefficient. The contacts are ``ctrl.contacts``; the TCP tasks are named ``tcp_<arm>``."""
+    _check_humanoid(robot)
+    choice("mode", mode, MODES)
+    if d_start is None:
+        d_start = robot.d_start if robot.d_start is not None else 0.10
+    d_start = positive("d_start", d_start)
+    contacts = [Contact(robot, name, mu=friction, f_min=5.0, name=f"contact_{name}") for name in robot.soles]
+    tasks = [GravityCompensation(robot), *contacts,
+             CenterOfMass(robot, stiffness=com_stiffness),
+             CartesianImpedance(robot, _base_frame(robot), stiffness=[0, 0, 0, *nonnegative(
+                 "trunk_stiffness", trunk_stiffness, 3)], name="trunk"),
+             *(CartesianImpedance(robot, arm.tcp, stiffness=tcp_stiffness, damping_ratio=0.7, name=f"tcp_{name}")
+               for name, arm in robot.arms.items()),
+             JointPosture(robot, stiffness=_posture_gains(robot, posture_stiffness), joints=robot.actuated),
+             JointLimitAvoidance(robot),
+             SkeletonAvoidance(robot, d_start=d_start, stiffness=CONTACT_FORCE / d_start)]
+    # the oscillation watch is off: the feet's landing on the floor at the start and the pushes' impacts
+    # ring through the ankles at 40-80 Hz for a few ticks, which it took for the loop's own oscillation
+    return Controller(robot, tasks, mode=mode, qp_settings=QPSettings(pair_rows=PAIR_ROWS), delay=delay,
+                      oscillation_watch=False)
+
+
+class Push:
+    """A push of constant force (3,) N (world) on a frame from ``start`` for ``duration`` s, with
+    C1 ramps of ``ramp`` s at both ends; as a disturbance, J^T f (nv,) (:class:`wbc.Simulator`)."""
+
+    def __init__(self, frame: str, force, start: float, duration: float = 0.2, ramp: float = 0.02):
+        self.frame = string("frame", frame)
+        self.force = vector("force (N)", force, 3)
+        self.start, self.duration = float(nonnegative("start", start)), positive("duration", duration)
+        self.ramp = float(nonnegative("ramp", ramp))
+
+    def window(self, t: float) -> float:
+        """0 outside the push, 1 inside, C1 ramps between."""
+        s, e = self.start, self.start + self.duration
+        if t <= s or t >= e:
+            return 0.0
+        x = 1.0 if self.ramp == 0 else min(1.0, (t - s) / self.ramp, (e - t) / self.ramp)
+        return x * x * (3.0 - 2.0 * x)
+
+    def __call__(self, t: float, state: State) -> np.ndarray:
+        w = self.window(t)
+        if w == 0.0:
+            return np.zeros(state.robot.nv)
+        return state.frame(self.frame).J[:3].T @ (w * self.force)
+
+
+@dataclass
+class StandRecord:
+    """What a standing run did, per tick (N ticks, F feet), measured on the plant.
+
+    t (N,) s; height (N,) the root link's height over its start; slip (F,) each sole centre's
+    largest horizontal displacement from where it stood at SETTLE s (m); forces (N, F, 3) the floor's force on each
+    foot (N, world; MuJoCo's); cone (N, F) |f_t| / (mu f_n) of each loaded foot (0 unloaded): <= 1
+    inside the friction cone; com_margin (N,) the centre of mass's ground projection's distance to
+    the support polygon's nearest edge (m, > 0 inside); cop_margin (N, F) each foot's centre of
+    pressure to its sole's nearest edge (m, > 0 inside; the controller's forces); min_clearance
+    the run's smallest skeleton clearance (m); fallbacks the controller's; log the Simulator's.
+    ``settled`` (N,) marks the ticks from SETTLE s, over which :meth:`worst` takes its maxima.
+    """
+
+    t: np.ndarray
+    height: np.ndarray
+    slip: np.ndarray
+    forces: np.ndarray
+    cone: np.ndarray
+    com_margin: np.ndarray
+    cop_margin: np.ndarray
+    min_clearance: float
+    fallbacks: int
+    log: Log
+    feet: list[str] = field(default_factory=list)
+
+    @property
+    def settled(self) -> np.ndarray:
+        """(N,) bool: the ticks from SETTLE s on."""
+        return self.t >= SETTLE
+
+    def worst(self) -> dict[str, float]:
+        """The run's figures from SETTLE s: lowest height (of the start's), largest slip (m), cone
+        ratio and the least centre-of-mass and centre-of-pressure margins (m)."""
+        k = self.settled
+        return {"height": float(self.height.min()), "slip": float(self.slip.max()),
+                "cone": float(self.cone[k].max(initial=0.0)),
+                "com_margin": float(self.com_margin[k].min(initial=np.inf)),
+                "cop_margin": float(np.nanmin(self.cop_margin[k], initial=np.inf)), "clearance": self.min_clearance}
+
+    @property
+    def fell(self) -> bool:
+        """The root link dropped below 0.9 of its start height."""
+        return bool(np.min(self.height) < 0.9)
+
+
+class _Monitor:
+    """A disturbance that adds no force and records the plant's feet, forces and centre of mass."""
+
+    def __init__(self, robot: Robot, sim: Simulator, ctrl: Controller, n: int, friction: float):
+        self.robot, self.sim, self.ctrl = robot, sim, ctrl
+        self.feet = [robot.soles[name] for name in robot.soles]
+        self.links = [s.frame for s in self.feet]
+        self.base = _base_frame(robot)
+        self.mu = friction
+        F = len(self.feet)
+        self.t = np.zeros(n)
+        self.height, self.com_margin = np.zeros(n), np.zeros(n)
+        self.centres, self.forces, self.cone = np.zeros((n, F, 3)), np.zeros((n, F, 3)), np.zeros((n, F))
+        self.cop_margin = np.zeros((n, F))
+        self.k, self.data = 0, robot.model.createData()
+        self.zero = np.zeros(robot.nv)
+
+    def __call__(self, t: float, state: State) -> np.ndarray:
+        k = self.k
+        if k >= self.t.size:
+            return self.zero
+        robot = self.robot
+        self.t[k] = t
+        self.height[k] = state.frame(self.base).p[2]
+        corners = []
+        for i, sole in enumerate(self.feet):
+            fs = state.frame(sole.frame)
+            self.centres[k, i] = fs.p + fs.R @ np.asarray(sole.centre)
+            lx, ly = sole.size[0] / 2, sole.size[1] / 2
+            corners += [fs.p + fs.R @ (np.asarray(sole.centre) + [sx * lx, sy * ly, 0.0])
+                        for sx in (1, -1) for sy in (1, -1)]
+        plant = self.sim.plant
+        if plant is not None:
+            self.forces[k] = plant.floor_forces(self.links)
+        for i in range(len(self.feet)):
+            f = self.forces[k, i]
+            self.cone[k, i] = 0.0 if f[2] <= 1.0 else np.hypot(f[0], f[1]) / (self.mu * f[2])
+        com = pin.centerOfMass(robot.model, self.data, robot.full(state.q), False)
+        loaded = [i for i in range(len(self.feet)) if self.forces[k, i, 2] > 1.0] or list(range(len(self.feet)))
+        self.com_margin[k] = margin(support_polygon(np.array([c for i in loaded for c in corners[4 * i:4 * i + 4]])),
+                                    com)
+        diag = self.ctrl.diagnostics
+        if diag is not None and diag.contact_forces.size:
+            off = 0
+            for i, c in enumerate(self.ctrl.contacts[:len(self.feet)]):
+                lam = diag.contact_forces[off:off + c.generators]
+                off += c.generators
+                _, cop = c.resultant(state, lam)
+                sole = support_polygon(np.array(corners[4 * i:4 * i + 4]))
+                self.cop_margin[k, i] = margin(sole, cop) if lam.sum() > 1e-6 else np.nan
+        self.k += 1
+        return self.zero
+
+    def record(self, log: Log, z0: float) -> StandRecord:
+        n = self.k
+        k0 = min(int(np.searchsorted(self.t[:n], SETTLE)), max(n - 1, 0))
+        slip = np.max(np.linalg.norm(self.centres[k0:n, :, :2] - self.centres[k0, :, :2], axis=2), axis=0)
+        return StandRecord(t=self.t[:n], height=self.height[:n] / z0, slip=slip, forces=self.forces[:n],
+                           cone=self.cone[:n], com_margin=self.com_margin[:n], cop_margin=self.cop_margin[:n],
+                           min_clearance=log.min_clearance, fallbacks=log.peaks.fallbacks, log=log,
+                           feet=list(self.robot.soles))
+
+
+def _robot(robot: Robot | str) -> Robot:
+    return wbc.robots.load(robot) if isinstance(robot, str) else check_robot(robot)
+
+
+def run_standing(ctrl: Controller, duration: float, disturbances=(), motion=None, armature: float | None = None,
+                 friction: float = FRICTION, record=("q", "clearance")) -> StandRecord:
+    """Simulate the controller's standing robot in MuJoCo on a floor of ``friction`` for duration
+    s with the disturbances and the motion (:meth:`wbc.Simulator.run`'s), recording the feet
+    (:class:`StandRecord`)."""
+    robot = ctrl.robot
+    sim = Simulator(robot, ctrl, engine="mujoco", floor=Floor(0.0, friction), armature=armature)
+    n = int(round(duration / sim.dt))
+    monitor = _Monitor(robot, sim, ctrl, n, friction)
+    log = sim.run(duration, disturbance=[monitor, *disturbances], motion=motion, record=record)
+    z0 = monitor.height[0]
+    return monitor.record(log, z0)
+
+
+def stand_push(robot: Robot | str = "g1_full", mode: str = "sum", duration: float = 10.0, pushes: int = 20,
+               max_force: float | None = None, seed: int = 0, armature: float | None = None) -> StandRecord:
+    """Standing for ``duration`` s through ``pushes`` random pushes of 0.2 s on the root link or the
+    torso (evenly spaced from 0.5 s, random horizontal direction, magnitude uniform in
+    [max_force / 2, max_force]; default max_force 1.8 N per kg of the robot's mass: 60 N on G1,
+    170 N on TALOS)."""
+    robot = _robot(robot)
+    ctrl = humanoid_stack(robot, mode)
+    pushes = integer("pushes", pushes, 0)
+    duration = positive("duration", duration)
+    if max_force is None:
+        max_force = 1.8 * pin.computeTotalMass(robot.model)
+    max_force = positive("max_force", max_force)
+    rng = np.random.default_rng(seed)
+    frames = [_base_frame(robot)] + [f for f in ("torso_link", "torso_2_link") if robot.model.existFrame(f)]
+    spacing = (duration - 1.0) / max(pushes, 1)
+    events = []
+    for i in range(pushes):
+        a = rng.uniform(0, 2 * np.pi)
+        f = rng.uniform(0.5, 1.0) * max_force
+        events.append(Push(frames[int(rng.integers(len(frames)))], [f * np.cos(a), f * np.sin(a), 0.0],
+                           0.5 + i * spacing, 0.2))
+    return run_standing(ctrl, duration, events, armature=armature)
+
+
+def reach_across(robot: Robot | str = "g1_full", mode: str = "sum", duration: float = 4.0,
+                 armature: float | None = None) -> StandRecord:
+    """Both hands cross in front of the chest while standing: each TCP's target moves over 2 s
+    (C1) to the other side of the body's midline, 0.1 m past it, at chest height, so that the arms
+    meet each other and the torso and the skeleton's pairs bind; then holds."""
+    robot = _robot(robot)
+    ctrl = humanoid_stack(robot, mode)
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
+    for task in ctrl.tasks:
+        if task.name.startswith("tcp_"):
+            p0 = data.oMf[task.frame_id].translation.copy()
+            R0 = data.oMf[task.frame_id].rotation.copy()
+            goal = p0.copy()
+            goal[1] = -np.sign(p0[1]) * 0.10
+            goal[0] = p0[0] + 0.10
+            goal[2] = p0[2] + 0.15
+
+            def target(t, p0=p0, goal=goal, R0=R0):
+                x = min(max((t - 0.5) / 2.0, 0.0), 1.0)
+                s = x * x * (3 - 2 * x)
+                return pin.SE3(R0, p0 + s * (goal - p0))
+
+            task.set_target(target)
+    return run_standing(ctrl, duration, armature=armature)
+
+
+def squat(robot: Robot | str = "g1_full", mode: str = "sum", depth: float = 0.10, duration: float = 6.0,
+          armature: float | None = None) -> StandRecord:
+    """Down by ``depth`` m and back: the centre of mass's target height follows a C1 ramp down over
+    2 s from 0.5 s, holds 1 s, and comes back over 2 s."""
+    robot = _robot(robot)
+    depth = positive("depth", depth)
+    ctrl = humanoid_stack(robot, mode)
+    com = next(t for t in ctrl.tasks if isinstance(t, CenterOfMass))
+    c0 = com.target.copy()
+
+    def ramp(x):
+        x = min(max(x, 0.0), 1.0)
+        return x * x * (3 - 2 * x)
+
+    def lower(t: float) -> None:  # a motion: the target's height at t
+        com.target[2] = c0[2] - depth * (ramp((t - 0.5) / 2.0) - ramp((t - 3.5) / 2.0))
+
+    return run_standing(ctrl, duration, motion=lower, armature=armature)
