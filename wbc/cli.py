@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import shlex
 import signal
 import sys
 import threading
@@ -185,9 +186,9 @@ def cmd_skeleton(args) -> int:
                                       arms=arms, targets=targets or None, d_start=args.d_start,
                                       samples=args.samples, seed=args.seed,
                                       allow_no_pairs=args.allow_no_pairs, effort=effort, speed=speed,
-                                      srdf=args.from_srdf)
+                                      srdf=args.from_srdf, name=args.name, crouch=args.crouch)
     print(gen.report())
-    text = gen.toml(args.output)
+    text = gen.toml(args.output, command=_skeleton_command(args))
     if args.output:
         Path(args.output).parent.mkdir(parents=True, exist_ok=True)
         Path(args.output).write_text(text)
@@ -200,6 +201,27 @@ def cmd_skeleton(args) -> int:
     gen.export(urdf=args.urdf, srdf=args.srdf, placo=args.placo, capsule=capsule)
     _wrote(args)
     return 0
+
+
+def _skeleton_command(args) -> str:
+    """The ``wbc skeleton`` command line of args, for the spec's first comment: the URDF as given,
+    then every option given, in the parser's order."""
+    words = ["wbc", "skeleton", args.robot]
+    for option, value, default in (("--base", args.base, "fixed"), ("--d-start", args.d_start, 0.10),
+                                   ("--samples", args.samples, 2000), ("--seed", args.seed, 0),
+                                   ("--crouch", args.crouch, generate.CROUCH), ("--name", args.name, None),
+                                   ("--from-srdf", args.from_srdf, None)):
+        if value != default:
+            words += [option, f"{value:g}" if isinstance(value, float) else str(value)]
+    for option, values in (("--lock", args.lock), ("--effort", args.effort), ("--speed", args.speed),
+                           ("--arm", args.arm), ("--target", args.target), ("--package-dir", args.package_dir)):
+        for value in values:
+            words += [option, value]
+    if args.allow_no_pairs:
+        words.append("--allow-no-pairs")
+    if args.output:
+        words += ["-o", args.output]
+    return " ".join(shlex.quote(w) for w in words)
 
 
 def _distinct(outputs: dict[str, str | None], inputs: dict[str, str | None]) -> None:
@@ -318,7 +340,12 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--speed", action="append", default=[], metavar="JOINT=VALUE",
                    help="a velocity limit (rad/s or m/s) replacing the URDF's (glob patterns allowed), "
                         "e.g. --speed 'torso_*=2'")
-    k.add_argument("--base", default="fixed", choices=("fixed", "planar", "free"), help="the root link's joint")
+    k.add_argument("--base", default="fixed", choices=("fixed", "planar", "free"),
+                   help="the root link's joint; a free base with legs stands on its soles (wbc.model.standing)")
+    k.add_argument("--crouch", type=float, default=generate.CROUCH, metavar="FRACTION",
+                   help=f"on a free base with legs, the hips lowered by this fraction of the leg length "
+                        f"(default: {generate.CROUCH:g})")
+    k.add_argument("--name", default=None, help="the robot's name (default: the URDF file's stem)")
     k.add_argument("--arm", action="append", default=[], metavar="NAME=TCP",
                    help="an arm and its TCP frame (default: guessed from the tree's leaf chains)")
     k.add_argument("--target", action="append", default=[], metavar="FRAME=X,Y,Z",

@@ -13,6 +13,13 @@ The steps (docs/bring_your_robot.md):
    nearly always in contact, or in contact at neutral (:mod:`wbc.model.matrix`);
 4. the neutral posture: from the joints' midpoints or requested TCP positions, inside the limits
    and clear of the remaining pairs (:func:`wbc.model.neutral.find_neutral`).
+
+On a free base with legs (:func:`leg_chains`), the robot stands (:mod:`wbc.model.standing`): the
+spec gets ``unactuated = ["root_joint"]``, a sole per foot, and a neutral posture whose legs and
+base are the standing posture (feet flat, soles on z = 0); the neutral's search then moves only the
+other joints (arms, torso, head), the trunk (the joints in no arm) from upright (0) rather than from
+its midpoints, and pairs only the legs and the base move relative to each other are left out of it
+(the "neutral" rule excludes those in contact there).
 """
 
 from __future__ import annotations
@@ -52,6 +59,7 @@ from wbc.model.spec import (
     toml_number,
     toml_str,
 )
+from wbc.model.standing import CROUCH, MAX_CROUCH, SOLE_BAND, Balance, Standing, balance, feet, stand
 from wbc.model.urdf import UrdfSource, build, default_package_dirs, geometry, locked_joints, package_share, source_of
 
 MIN_ARM_JOINTS = 3  #: a leaf chain of at least this many joints is taken for an arm
@@ -79,6 +87,8 @@ class GeneratedSkeleton:
         effort: {joint: limit (N m or N)} replacing the URDF's, the spec's ``[effort]`` table.
         speed: {joint: limit (rad/s or m/s)} replacing the URDF's, the spec's ``[speed]`` table.
         srdf: the SRDF whose disabled pairs it started from, or None.
+        standing: the standing posture and soles of a robot on a free base with legs, else None.
+        balance: its centre of mass against the soles' support polygon at the neutral posture, or None.
     """
 
     robot: Robot
@@ -94,11 +104,14 @@ class GeneratedSkeleton:
     effort: dict[str, float] = field(default_factory=dict)
     speed: dict[str, float] = field(default_factory=dict)
     srdf: Path | None = None
+    standing: Standing | None = None
+    balance: Balance | None = None
 
-    def toml(self, spec_path: str | Path | None = None, name: str | None = None) -> str:
+    def toml(self, spec_path: str | Path | None = None, name: str | None = None, command: str | None = None) -> str:
         """The spec as robot.toml text; the URDF is written as an installed package's file when it is
-        one, else relative to spec_path's folder (absolute without spec_path)."""
-        return spec_text(self, spec_path, name)
+        one, else relative to spec_path's folder (absolute without spec_path); command, the command
+        line that generated it, is named in its first comment (else `wbc skeleton`)."""
+        return spec_text(self, spec_path, name, command)
 
     def report(self) -> str:
         """Per capsule: links, points, enclosure and volume ratio; then the pair counts by reason."""
@@ -366,7 +379,7 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
                        merge_below: float = 0.03, split_above: float = 2.5,
                        allow_no_pairs: bool = False, effort: Mapping[str, float] | None = None,
                        speed: Mapping[str, float] | None = None,
-                       srdf: str | Path | None = None) -> GeneratedSkeleton:
+                       srdf: str | Path | None = None, crouch: float = CROUCH) -> GeneratedSkeleton:
     """Build a skeleton spec for a URDF (module docstring).
 
     Args:
@@ -393,17 +406,24 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
         srdf: an SRDF (MoveIt's) to start from: a pair of segments all of whose links' pairs it
             disables (:func:`wbc.model.export.segment_links`) is excluded with reason "srdf" and
             the SRDF's reason; the sampling's rules then exclude more, never fewer.
+        crouch: on a free base with legs, the fraction of the leg length the hips are lowered by
+            when standing (:func:`wbc.model.standing.stand`).
 
     Raises:
         ValueError: for a bad argument, a URDF or mesh that cannot be read (naming the file and the
             link), a joint's effort or velocity limit (after effort and speed) that a spec refuses
             (:func:`limits_message`: the joints and the --effort/--speed options to give), a capsule
-            larger than MAX_CAPSULE, no arm found, or no pair left.
+            larger than MAX_CAPSULE, no arm found, or no pair left; on a free base with legs, a
+            foot without a level frame or shapes, a standing posture not found, or a centre of
+            mass outside the soles' support polygon at the neutral posture.
     """
     d_start = positive("d_start", d_start)
     samples = integer("samples", samples, minimum=1)
     seed = integer("seed", seed)
     margin = scalar("margin", margin)
+    crouch = scalar("crouch", crouch)
+    if not 0.0 <= crouch <= MAX_CROUCH:
+        raise ValueError(f"crouch must be a fraction of the leg length in [0, {MAX_CROUCH}], got {crouch!r}")
     arms = None if arms is None else arm_specs(arms)
     check_targets(targets)
     if name is not None:
@@ -432,7 +452,14 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
         arms = detect_arms(model)
         if not arms:
             raise ValueError(f"urdf {str(source.path)!r}: {no_arms_message(model)}")
-    _check_unique(model, [f.frame for f in fits] + [a["tcp"] for a in arms.values()])
+    legs = leg_chains(model) if source.base == "free" else []
+    standing = None
+    if legs:
+        sides = [side_of(c.tcp) for c in legs]
+        names = sides if None not in sides and len(set(sides)) == len(sides) else [c.tcp for c in legs]
+        standing = stand(model, feet(model, dict(zip(names, legs, strict=True)), collision, visual), crouch)
+    _check_unique(model, [f.frame for f in fits] + [a["tcp"] for a in arms.values()]
+                  + ([f.sole.frame for f in standing.feet.values()] if standing else []))
     unbounded = _continuous(model)
     bare = Robot(model, segments, pairs=[], coupling=mimic, coupling_offset=offset, arms=arms, name=name,
                  source=source)
@@ -440,7 +467,12 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     imported = {} if srdf is None else srdf_exclusions(bare, sampled, srdf)
     candidates, _ = collision_matrix(sampled, np.ones(len(sampled.names)), d_start)
     candidates = [p for p in candidates if frozenset(p) not in imported]
-    neutral = find_neutral(bare, segments, candidates, targets=targets, margin=margin)
+    hold = prefer = None
+    if standing is not None:
+        hold = standing.values
+        candidates = _movable(bare, segments, candidates, hold)
+        prefer = _upright(bare, arms, hold)
+    neutral = find_neutral(bare, segments, candidates, targets=targets, margin=margin, hold=hold, prefer=prefer)
     at_neutral = pair_clearance(bare, segments, sampled.names, neutral.q)
     pairs, exclusions = collision_matrix(sampled, at_neutral, d_start)
     if imported:
@@ -455,9 +487,46 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
         raise ValueError(f"urdf {str(source.path)!r}: {_no_pairs_message(model, fits, exclusions)}")
     excluded = [(e.a, e.b) for e in exclusions if e.reason != "adjacent"]
     robot = Robot(model, segments, exclude=excluded, coupling=mimic, coupling_offset=offset, arms=arms,
-                  neutral=neutral.values, name=name, source=source, d_start=d_start)
+                  neutral=neutral.values, name=name, source=source, d_start=d_start,
+                  unactuated=[model.names[1]] if standing else (), soles=standing.soles() if standing else None)
+    balanced = None
+    if standing is not None:
+        balanced = balance(model, robot.full(robot.neutral()), robot.soles.values())
+        if not balanced.inside:
+            raise ValueError(f"urdf {str(source.path)!r}: at the neutral posture the centre of mass (x, y) "
+                             f"{np.round(balanced.com[:2], 4).tolist()} m is {-balanced.margin * 1000:.1f} mm outside "
+                             f"the soles' support polygon {np.round(balanced.polygon, 4).tolist()}: the robot would "
+                             "fall; move the arms with targets (--target) or change the crouch")
     return GeneratedSkeleton(robot, source, list(fits), pairs, exclusions, neutral, arms, unbounded, d_start, samples,
-                             limits["effort"], limits["speed"], None if srdf is None else Path(srdf).resolve())
+                             limits["effort"], limits["speed"], None if srdf is None else Path(srdf).resolve(),
+                             standing, balanced)
+
+
+def _upright(robot: Robot, arms: Mapping[str, Mapping], hold: Mapping[str, object]) -> dict[str, float]:
+    """{joint: 0.0} for a standing robot's trunk (torso, waist, head: the 1-DoF joints in no arm, not
+    held) where 0 is within the limits: it starts upright rather than at its joints' midpoints."""
+    in_arms = {j for a in arms.values() for j in a["joints"]}
+    out = {}
+    for j in robot.joint_names:
+        if j in in_arms or j in hold or not robot.limited[robot.joint_index(j)]:
+            continue
+        k = robot.q_index_of_v[robot.joint_index(j)]
+        if robot.lower[k] <= 0.0 <= robot.upper[k]:
+            out[j] = 0.0
+    return out
+
+
+def _movable(robot: Robot, segments: Sequence[Segment], pairs: Sequence[tuple[str, str]],
+             hold: Mapping[str, object]) -> list[tuple[str, str]]:
+    """The pairs that a joint outside hold moves relative to each other (the others only the held
+    joints move: the neutral's search cannot change them)."""
+    model = robot.model
+    free = np.ones(model.nv, dtype=bool)
+    for j in hold:
+        jm = model.joints[model.getJointId(j)]
+        free[jm.idx_v:jm.idx_v + jm.nv] = False
+    joint = {s.name: model.frames[model.getFrameId(s.frame)].parentJoint for s in segments}
+    return [(a, b) for a, b in pairs if ((robot.support[joint[a]] ^ robot.support[joint[b]]) & free).any()]
 
 
 def srdf_exclusions(robot: Robot, sampled: PairSamples, srdf: str | Path) -> dict[frozenset[str], Exclusion]:
@@ -500,11 +569,13 @@ def _radius(r: float) -> str:
     return toml_number(np.ceil((float(r) + 0.5 * np.sqrt(3.0) * step) / step) * step)
 
 
-def spec_text(gen: GeneratedSkeleton, spec_path: str | Path | None = None, name: str | None = None) -> str:
+def spec_text(gen: GeneratedSkeleton, spec_path: str | Path | None = None, name: str | None = None,
+              command: str | None = None) -> str:
     """The robot.toml of a generated skeleton (see :meth:`GeneratedSkeleton.toml`)."""
     src, robot = gen.source, gen.robot
     spec_path = None if spec_path is None else Path(spec_path)
-    lines = [f"# Generated by `wbc skeleton` from {src.path.name}: {len(gen.fits)} segments, {len(gen.pairs)} pairs "
+    command = "wbc skeleton" if command is None else " ".join(string("command", command).split())
+    lines = [f"# Generated by `{command}` from {src.path.name}: {len(gen.fits)} segments, {len(gen.pairs)} pairs "
              f"({gen.samples} random samples, d_start {gen.d_start:.2f} m). Review it, then edit freely.",
              f"name = {toml_str(name or robot.name)}",
              f"urdf = {_location(src.path, spec_path)}"]
@@ -512,6 +583,9 @@ def spec_text(gen: GeneratedSkeleton, spec_path: str | Path | None = None, name:
     if extra_dirs:
         lines.append("package_dirs = [" + ", ".join(_location(d, spec_path) for d in extra_dirs) + "]")
     lines.append(f"base = {toml_str(src.base)}")
+    if gen.standing:
+        lines.append("# the free base has no drive: the robot stands on its soles (wbc.model.standing)")
+        lines.append("unactuated = [" + ", ".join(toml_str(j) for j in robot.unactuated) + "]")
     lines.append(f"d_start = {gen.d_start:.3f}")
     if gen.unbounded:
         lines.append("# continuous joints, controlled as unbounded joints (lock wheels and casters instead)")
@@ -540,10 +614,14 @@ def spec_text(gen: GeneratedSkeleton, spec_path: str | Path | None = None, name:
         lines.append(f"[arms.{toml_key(arm)}]")
         lines.append("joints = [" + ", ".join(toml_str(j) for j in spec["joints"]) + "]")
         lines.append(f"tcp = {toml_str(spec['tcp'])}")
+    if gen.standing:
+        lines += _soles_text(gen)
     lines.append("")
     lines.append(f"# Found by wbc.model.neutral.find_neutral in {gen.neutral.iterations} steps; smallest clearance "
                  f"{gen.neutral.min_clearance:.3f} m" + "".join(f"; {f} {e * 1000:.1f} mm from its target"
                                                             for f, e in gen.neutral.tcp_error.items()) + ".")
+    if gen.standing:
+        lines += _standing_text(gen)
     lines.append(gen.neutral.toml().rstrip("\n"))
     for fit in gen.fits:
         c = fit.capsule
@@ -560,6 +638,40 @@ def spec_text(gen: GeneratedSkeleton, spec_path: str | Path | None = None, name:
         if _point(c):
             lines.append("allow_point = true")
     return "\n".join(lines) + "\n"
+
+
+def _soles_text(gen: GeneratedSkeleton) -> list[str]:
+    """The [soles.<name>] tables of a standing robot, each with where it came from."""
+    lines = []
+    for name, foot in gen.standing.feet.items():
+        sole = foot.sole
+        lines.append("")
+        lines.append(f"# {foot.joint}'s body, {foot.source} shapes in frame {sole.frame} (wbc.model.standing.feet): "
+                     f"the rectangle around their {len(foot.points)} lowest points (within {SOLE_BAND * 1000:g} mm "
+                     "of the lowest), at the lowest; z up into the foot")
+        lines.append(f"[soles.{toml_key(name)}]")
+        lines.append(f"frame = {toml_str(sole.frame)}")
+        lines.append(f"centre = {_vec(sole.centre)}")
+        lines.append(f"size = {_vec(sole.size)}")
+    return lines
+
+
+def _standing_text(gen: GeneratedSkeleton) -> list[str]:
+    """The comment lines on a standing robot's neutral: the posture's origin and its balance."""
+    st, bal = gen.standing, gen.balance
+    legs = [j for f in st.feet.values() for j in f.leg]
+    lo, hi = bal.polygon.min(axis=0), bal.polygon.max(axis=0)
+    how = (f"the hips {st.drop * 1000:.1f} mm lower than at the zero leg posture (crouch {st.crouch:g} of the leg "
+           f"length {st.leg_length:.3f} m), each foot flat at its zero posture's x and y" if st.drop > 0
+           else f"the zero leg posture ({st.note})" if st.note else "the zero leg posture")
+    names = [j for j in gen.robot.joint_names if gen.robot.limited[gen.robot.joint_index(j)]]
+    return [f"# {next(iter(st.values))} and the legs ({', '.join(_compact(legs, names))}): the "
+            f"standing posture of wbc.model.standing.stand, {how}; the base level over the origin at "
+            f"{st.height:.4f} m, the soles on z = 0; held while the arms, torso and head were placed (the trunk from "
+            "upright; the smallest clearance above is over the pairs they move), and written in full so that the "
+            "soles stay on z = 0 as read back.",
+            f"# Centre of mass (x, y) {_vec(bal.com[:2])} m: {bal.margin * 1000:.1f} mm inside the support polygon of "
+            f"the soles (x {lo[0]:.4f} to {hi[0]:.4f}, y {lo[1]:.4f} to {hi[1]:.4f} m; centroid {_vec(bal.centre)})."]
 
 
 def report_text(gen: GeneratedSkeleton) -> str:
@@ -579,6 +691,13 @@ def report_text(gen: GeneratedSkeleton) -> str:
     rows.append(f"{len(gen.pairs)} pairs kept; excluded: " + ", ".join(f"{n} {r}" for r, n in counts.items())
                 + f" (of {gen.samples} samples, d_start {gen.d_start:.2f} m)")
     rows.append(f"neutral: smallest clearance {gen.neutral.min_clearance:.3f} m after {gen.neutral.iterations} steps")
+    if gen.standing:
+        st, bal = gen.standing, gen.balance
+        soles = ", ".join(f"{n} {f.sole.size[0]:.4f} x {f.sole.size[1]:.4f} m" for n, f in st.feet.items())
+        rows.append(f"standing: soles {soles}; hips {st.drop * 1000:.1f} mm lower (crouch {st.crouch:g}), base at "
+                    f"{st.height:.4f} m"
+                    + (f" ({st.note})" if st.note else "") + f"; centre of mass {bal.margin * 1000:.1f} mm inside the "
+                    "support polygon")
     near = [e for e in gen.exclusions if e.reason == "srdf" and e.srdf_reason.endswith("the sampled rules keep it")]
     if near:  # MoveIt's "Never" means never in contact for the meshes, not never within d_start
         rows.append(f"note: {len(near)} pair{'s' if len(near) > 1 else ''} the SRDF disables "

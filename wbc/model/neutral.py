@@ -13,6 +13,11 @@ at most MAX_STEP per joint (a joint held at a bound leaves the solve, so the oth
 clips q into the limits shrunk by ``limit_margin`` of each joint's range. The posture returned is
 the best one met: the largest clearance up to half the margin first, then the smallest total TCP
 error, so a margin out of reach never ends deeper in contact than the start.
+
+Joints given in ``hold`` (a standing robot's legs and free base, :mod:`wbc.model.standing`) start
+at their values and stay there: their velocity coordinates leave every step, and only the other
+joints move the pairs apart. Joints given in ``prefer`` (a standing robot's trunk, upright) start
+at their values instead of their midpoints, and the pull is towards those values.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import integer, scalar, vector
+from wbc.checks import finite, integer, scalar, vector
 from wbc.geometry import closest_points
 from wbc.model.matrix import endpoints
 from wbc.model.robot import check_robot
@@ -45,17 +50,27 @@ class Neutral:
         min_clearance: the smallest clearance of the pairs at q (m), inf without pairs.
         tcp_error: {frame: distance to its requested position (m)}.
         iterations: the steps taken (the posture is the best one met along them).
+        held: the joints held at given values (find_neutral's hold); values lists them too, a joint
+            of several coordinates (a free base) as their list.
     """
 
     q: np.ndarray
-    values: dict[str, float]
+    values: dict[str, float | list[float]]
     min_clearance: float
     tcp_error: dict[str, float]
     iterations: int
+    held: tuple[str, ...] = ()
 
     def toml(self) -> str:
-        """The posture as a robot.toml [neutral] table."""
-        return "[neutral]\n" + "".join(f"{toml_key(j)} = {toml_number(v)}\n" for j, v in self.values.items())
+        """The posture as a robot.toml [neutral] table: DIGITS decimals, the held joints' values in
+        full (Python's shortest repr, read back exactly: a standing robot's soles stay at z = 0)."""
+        def number(j, v):
+            if j not in self.held:
+                return toml_number(v)
+            if isinstance(v, list):
+                return "[" + ", ".join(repr(float(x) + 0.0) for x in v) + "]"
+            return repr(float(v) + 0.0)
+        return "[neutral]\n" + "".join(f"{toml_key(j)} = {number(j, v)}\n" for j, v in self.values.items())
 
 
 def _point_jacobian(robot, data: pin.Data, joint: int, p: np.ndarray) -> np.ndarray:
@@ -94,9 +109,40 @@ def check_targets(targets) -> dict[str, np.ndarray]:
     return {f: vector(f"targets[{f!r}] (m)", p, 3) for f, p in targets.items()}
 
 
+def _held(robot, hold, what: str = "hold") -> dict[str, np.ndarray]:
+    """{joint: its coordinates (nq_j,)} of a hold mapping {independent joint: value, or the list of the
+    coordinates of a joint of several (a free base's x y z qx qy qz qw)}, checked: known joints,
+    values within the limits, a unit quaternion (to 1e-6), else a ValueError naming the entry
+    (what: the argument's name); "prefer" takes 1-DoF joints only."""
+    if hold is None:
+        return {}
+    if not isinstance(hold, Mapping):
+        raise ValueError(f"{what} must be a mapping {{joint: value}} or None, got {hold!r}")
+    out = {}
+    q = robot.neutral()
+    for j, value in hold.items():
+        if not isinstance(j, str) or j not in robot.joint_names:
+            raise ValueError(f"{what}: {j!r} is not an independent joint of the robot; they are {robot.joint_names}")
+        cols = [k for k, n in enumerate(robot.q_names) if n == j or n.startswith(f"{j}[")]
+        if what == "prefer" and not robot.limited[robot.joint_index(j)]:
+            raise ValueError(f"prefer: {j!r} must be a 1-DoF joint with limits")
+        x = vector(f"{what}[{j!r}]", value, len(cols)) if len(cols) > 1 else np.array([finite(f"{what}[{j!r}]", value)])
+        lo, hi = robot.lower[cols], robot.upper[cols]
+        if not np.all((lo <= x) & (x <= hi)):
+            raise ValueError(f"{what}[{j!r}]: {x.tolist()} is outside the joint's limits {lo.tolist()} to "
+                             f"{hi.tolist()}")
+        q[cols] = x
+        out[j] = x
+    if not pin.isNormalized(robot.model, robot.full(q), 1e-6):
+        raise ValueError(f"{what}: a quaternion or (cos, sin) must have norm 1 (to 1e-6), got {dict(hold)!r}")
+    return out
+
+
 def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[str, str]] = (),
                  targets: Mapping[str, Sequence[float]] | None = None, margin: float = 0.02,
-                 limit_margin: float = 0.05, iterations: int = 300, damping: float = 0.05) -> Neutral:
+                 limit_margin: float = 0.05, iterations: int = 300, damping: float = 0.05,
+                 hold: Mapping[str, float | Sequence[float]] | None = None,
+                 prefer: Mapping[str, float] | None = None) -> Neutral:
     """A collision-free posture within the limits (module docstring).
 
     Args:
@@ -108,6 +154,10 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
         iterations: the most steps taken.
         damping: lambda of the damped least squares; 0 (plain least squares) needs at least as many
             rows (3 per target, 1 per pair) as the robot has velocity coordinates.
+        hold: {joint: value (rad or m), or the list of a joint's coordinates (a free base's x y z qx
+            qy qz qw)}: joints held at these values (module docstring), or None.
+        prefer: {1-DoF joint: value (rad or m)}: joints that start at, and are pulled towards, these
+            values instead of their midpoints, or None.
     """
     check_robot(robot)
     margin = scalar("margin", margin)
@@ -117,6 +167,11 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
     iterations = integer("iterations", iterations)
     damping = scalar("damping", damping)
     goal = check_targets(targets)
+    held = _held(robot, hold)
+    preferred = _held(robot, prefer, "prefer")
+    if set(preferred) & set(held):
+        raise ValueError(f"prefer and hold both name {sorted(set(preferred) & set(held))}: a joint is held or "
+                         "preferred, not both")
     frames = [f.name for f in robot.model.frames]
     unknown = [f for f in goal if f not in frames]
     if unknown:
@@ -140,6 +195,16 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
     q = robot.neutral()
     mid = q.copy()
     mid[bounded] = 0.5 * (lo_q[bounded] + hi_q[bounded])
+    hq = np.array([k for j in held for k, n in enumerate(robot.q_names) if n == j or n.startswith(f"{j}[")],
+                  dtype=np.int64)
+    hx = np.concatenate(list(held.values())) if held else np.zeros(0)
+    hv = np.zeros(robot.nv, dtype=bool)  # the held joints' velocity coordinates
+    for j in held:
+        hv[robot.joint_dofs(j)] = True
+    mid[hq] = qlo[hq] = qhi[hq] = hx
+    for j, x in preferred.items():
+        k = robot.q_index_of_v[robot.joint_index(j)]
+        mid[k] = np.clip(x[0], qlo[k], qhi[k])
     q = mid.copy()
     data = robot.model.createData()
 
@@ -182,8 +247,10 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
             break
         steps += 1
         pull = MIDPOINT_WEIGHT * robot.difference(q, mid)
+        pull[hv] = 0.0
         if rows:
             J, e = np.vstack(rows), np.concatenate(rhs)
+            J[:, hv] = 0.0
             dq = _solve(J, e, pull, damping)
             blocked = _blocked(robot, q, dq, qlo, qhi)
             if blocked.any():  # a joint held at its bound: the others take over its share
@@ -195,6 +262,7 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
         dq *= min(1.0, MAX_STEP / max(float(np.abs(dq).max()), 1e-12))
         q = robot.integrate(q, dq)
         q = np.clip(q, qlo, qhi)  # coordinates without limits have infinite bounds
+        q[hq] = hx  # exactly: integrate may round a held free base's pose
     q = best_q
     witness, c = evaluate(q)
     pin.framesForwardKinematics(robot.model, data, robot.full(q))
@@ -205,4 +273,6 @@ def find_neutral(robot, segments: Sequence[Segment] = (), pairs: Sequence[tuple[
         if robot.model.joints[jid].nq == 1 and robot.model.joints[jid].nv == 1:
             k = robot.joint_index(jname)
             values[jname] = float(q[robot.q_index_of_v[k]])
-    return Neutral(q, values, float(c.min()) if c.size else float("inf"), err, steps)
+        elif jname in held:
+            values[jname] = [float(x) for x in held[jname]]
+    return Neutral(q, values, float(c.min()) if c.size else float("inf"), err, steps, tuple(held))
