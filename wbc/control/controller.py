@@ -390,13 +390,14 @@ class Controller:
         alpha, clipped, tau_sum = 1.0, False, tau
         u_sum = tau  # the generalised force the sum mode's torque and contact forces produce: the QP's fallback
         if self.floating:  # the base wrench to the contacts, the rest to the drives (wbc.control.balance)
-            tau_sum, why = self.balance.distribute(st, tau, t)
-            fallback = why or fallback
-            if self._torque_limit is not None:
-                lim = self._torque_limit[self.robot.actuated_v]
-                clipped = bool(np.any(np.abs(tau_sum) > lim))
-                np.clip(tau_sum, -lim, lim, out=tau_sum)
-            u_sum = self.robot.expand_torque(tau_sum) + self.balance.force()
+            if self._mode == "sum" or self._blend_from is not None:  # else only if the QP falls back
+                tau_sum, clipped, why = self._distribute(tau, t)
+                fallback = why or fallback
+                u_sum = self.robot.expand_torque(tau_sum) + self.balance.force()
+            else:
+                self.balance.stack(st)
+                self.balance.residual = 0.0  # the QP's own base rows are equalities
+                tau_sum = u_sum = None
         elif self._torque_limit is not None:  # the sum mode's torque, and the QP's fallback
             tau_sum = np.empty_like(tau)
             alpha, clipped = saturate(tau, rows, self._protected, self._torque_limit, tau_sum)
@@ -412,6 +413,8 @@ class Controller:
             tau_qp, info = self.qp.solve(st, tau, tau_ext, levels, u_sum)
             fallback = info.fallback or fallback
             if self.floating:
+                if not self.qp.solved and tau_sum is None:
+                    tau_sum, clipped, _ = self._distribute(tau, t)
                 tau_qp = self._drive_torque(tau_qp, tau_sum)
         blend = 1.0
         if self._blend_from is not None:
@@ -462,6 +465,18 @@ class Controller:
         qp = self.qp
         lam = qp.x[qp.forces] if need_qp and qp.solved and self._mode == "qp" else self.balance.lam
         return {"contact_forces": lam.copy(), "base_residual": self.balance.residual}
+
+    def _distribute(self, tau: np.ndarray, t: float) -> tuple[np.ndarray, bool, str | None]:
+        """The sum mode's drive torques (na,) for the summed tasks' tau (nv,) (the base wrench to the
+        contacts, :mod:`wbc.control.balance`), clipped to the drives' limits; whether they were
+        clipped, and the distribution's fallback or None."""
+        tau_sum, why = self.balance.distribute(self.state, tau, t)
+        clipped = False
+        if self._torque_limit is not None:
+            lim = self._torque_limit[self.robot.actuated_v]
+            clipped = bool(np.any(np.abs(tau_sum) > lim))
+            np.clip(tau_sum, -lim, lim, out=tau_sum)
+        return tau_sum, clipped, why
 
     def _drive_torque(self, u: np.ndarray, tau_sum: np.ndarray) -> np.ndarray:
         """The drives' torque (na,) of the QP's generalised force u (nv,): u_a - A_a^T lambda with

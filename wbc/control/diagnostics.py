@@ -41,7 +41,8 @@ class Diagnostics:
         contact_forces: (generators,) the contacts' pyramid forces (N) the torque was computed
             with, the controller's contacts in order (empty without contacts).
         base_residual: the part of the tasks' base wrench the contacts could not give (N, N m;
-            the sum mode's distribution, :mod:`wbc.control.balance`; 0 on a fixed base).
+            the sum mode's distribution, :mod:`wbc.control.balance`; 0 on a fixed base, and in
+            qp mode, whose base rows are equalities, unless it fell back to the distribution).
     Derived: U_c, the total repulsion potential U_c,tot (J); V = T + sum of the potentials, the
     storage function (paper II-D); task_torques, active, active_names.
     """

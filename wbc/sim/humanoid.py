@@ -38,6 +38,8 @@ from wbc.tasks.center_of_mass import margin, support_polygon
 CONTACT_FORCE = 60.0
 #: the QP's pair rows on a full humanoid: the closest pairs within d_start (hundreds of pairs are kept)
 PAIR_ROWS = 24
+#: the QP's joint-limit rows: the joints nearest their limits (a dense solver pays for every row)
+JOINT_ROWS = 10
 #: the floor's and the contacts' friction coefficient
 FRICTION = 0.8
 #: s: the start's settling on the floor (MuJoCo's soft contacts take a few ms and the feet bounce), after
@@ -107,7 +109,7 @@ def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None
              SkeletonAvoidance(robot, d_start=d_start, stiffness=CONTACT_FORCE / d_start)]
     # the oscillation watch is off: the feet's landing on the floor at the start and the pushes' impacts
     # ring through the ankles at 40-80 Hz for a few ticks, which it took for the loop's own oscillation
-    return Controller(robot, tasks, mode=mode, qp_settings=QPSettings(pair_rows=PAIR_ROWS), delay=delay,
+    return Controller(robot, tasks, mode=mode, qp_settings=QPSettings(pair_rows=PAIR_ROWS, joint_rows=JOINT_ROWS), delay=delay,
                       oscillation_watch=False)
 
 
