@@ -109,8 +109,8 @@ def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None
              SkeletonAvoidance(robot, d_start=d_start, stiffness=CONTACT_FORCE / d_start)]
     # the oscillation watch is off: the feet's landing on the floor at the start and the pushes' impacts
     # ring through the ankles at 40-80 Hz for a few ticks, which it took for the loop's own oscillation
-    return Controller(robot, tasks, mode=mode, qp_settings=QPSettings(pair_rows=PAIR_ROWS, joint_rows=JOINT_ROWS), delay=delay,
-                      oscillation_watch=False)
+    return Controller(robot, tasks, mode=mode, qp_settings=QPSettings(pair_rows=PAIR_ROWS, joint_rows=JOINT_ROWS),
+                      delay=delay, oscillation_watch=False)
 
 
 class Push:
