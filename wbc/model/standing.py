@@ -135,6 +135,7 @@ class Balance:
 
     @property
     def inside(self) -> bool:
+        """Whether the CoM's x, y is strictly inside the support polygon (the robot stands)."""
         return self.margin > 0.0
 
 
