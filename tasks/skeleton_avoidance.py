@@ -19,6 +19,7 @@ from wbc.collision.repulsion import (
     D_START,
     MAX_FORCE,
     PARAMS,
+    RELATIVE,
     CustomShape,
     K,
     check_custom_shape,
@@ -178,6 +179,8 @@ class SkeletonAvoidance(Task):
         self._given = np.zeros((3, P))
         self._params = np.zeros(PARAMS)
         self._pair_params = np.zeros((P, PARAMS))
+        #: (pairs,) 1.0 for the robot's own pairs on a floating base: damped on their relative velocity
+        self._relative = np.where(sk.external_pairs, 0.0, 1.0) if robot.na < robot.nv else np.zeros(P)
         self._gains = {"stiffness": 0.0, "max_force": 0.0, "damping": -1.0, "damping_ratio": 0.0,
                        "extra_damping": 1.0, "extra_damping_band": 1.0, "damping_ramp": 1.0}
         self.stiffness = stiffness
@@ -252,12 +255,13 @@ class SkeletonAvoidance(Task):
         g = self._gains
         c_sat = -np.inf if self.custom is not None else shapes.at(self._code).saturation_clearance(
             g["stiffness"], self._d_start, self._d1, g["max_force"])
-        self._params[:] = (g["stiffness"], self._d_start, self._d1, g["max_force"], c_sat, g["damping"],
+        self._params[:RELATIVE] = (g["stiffness"], self._d_start, self._d1, g["max_force"], c_sat, g["damping"],
                            g["damping_ratio"], g["extra_damping"], g["extra_damping_band"], g["damping_ramp"])
         rows = self._pair_params
         rows[:] = self._params
         rows[:, K] = np.where(np.isnan(self._pair_k), g["stiffness"], self._pair_k)
         rows[:, D_START], rows[:, D1] = self.pair_d_start, self._pair_d1
+        rows[:, RELATIVE] = self._relative
         for p in np.flatnonzero((self._pair_code != self._code) | (rows[:, K] != g["stiffness"])
                                 | (rows[:, D_START] != self._d_start)):
             if self._pair_code[p] != CUSTOM:

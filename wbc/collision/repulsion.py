@@ -39,9 +39,11 @@ LINEAR, HYPERBOLIC, EXPONENTIAL, CUSTOM = 0, 1, 2, -1
 
 #: the columns of the kernels' per-pair parameters, params (P, PARAMS): stiffness k (the shape's unit),
 #: d_start (m), d1 (m), max_force (N), c_sat (m), damping (N s/m, < 0: critical), zeta, extra
-#: damping factor, extra-damping band (m), damping ramp (m)
-K, D_START, D1, MAX_FORCE, C_SAT, DAMPING, ZETA, EXTRA, EXTRA_BAND, RAMP = range(10)
-PARAMS = 10
+#: damping factor, extra-damping band (m), damping ramp (m), relative (1: damp the pair's relative
+#: normal velocity, equal and opposite on both points, for a robot pair on a floating base; 0: each
+#: point's own, as in the paper)
+K, D_START, D1, MAX_FORCE, C_SAT, DAMPING, ZETA, EXTRA, EXTRA_BAND, RAMP, RELATIVE = range(11)
+PARAMS = 11
 
 
 @dataclass(frozen=True)
@@ -198,7 +200,11 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
     """Repulsion and damping forces of every active pair (c < its d_start) and their joint torque.
 
     f_a = (h - c_a n^T (pdot_a - w_b)) n, f_b = (-h - c_b n^T (pdot_b - w_a)) n (eq. 12-13,
-    18-19, with D_a = c_a n n^T), tau = sum J_a^T f_a + J_b^T f_b (eq. 20); w_a, w_b are the
+    18-19, with D_a = c_a n n^T), tau = sum J_a^T f_a + J_b^T f_b (eq. 20); a pair whose RELATIVE
+    parameter is 1 (the robot's own pairs on a floating base) is damped on its relative normal
+    velocity instead, f_a = -f_b = (h - c n^T (pdot_a - pdot_b)) n, c = 2 zeta sqrt(kappa m_rel) capped
+    at rate[0] m_rel: equal and opposite, so that it puts no wrench on the free base (damping each
+    point's own velocity would brake the whole robot against the world); w_a, w_b are the
     velocities of the witness points of external segments (:func:`witness_velocity`; zero for the
     robot's own segments, so that a robot pair damps each point's own velocity as in the paper,
     and a robot point facing a moving obstacle is damped on their relative velocity). c_a is
@@ -262,8 +268,9 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
         w = smoothstep((d_start - c) / ramp)
         ma_inv = inverse_quadratic(L, Ld, ja, ya)
         mb_inv = inverse_quadratic(L, Ld, jb, yb)
+        relative = params[p, RELATIVE] > 0.0
         rel_inv = 0.0  # the pair's spring at most rate[1] times its relative mass
-        if rate[1] < np.inf:  # rel_inv = |L^-1 (ja - jb)|^2 from the two solves above
+        if rate[1] < np.inf or relative:  # rel_inv = |L^-1 (ja - jb)|^2 from the two solves above
             for j in range(nv):
                 rel_inv += (ya[j] - yb[j]) ** 2
         kappa_max = rate[1] / rel_inv if rel_inv > 0.0 else np.inf
@@ -288,8 +295,16 @@ def avoidance(scalars, points, jacobians, pair_index, v, L, Ld, rate, code, para
             cb = min(damping if damping >= 0.0 else 2.0 * zeta * np.sqrt(kappa / mb_inv), rate[0] / mb_inv) * w
         ca *= 1.0 + (extra - 1.0) * smoothstep((c - seg_min[pair_a[p]]) / extra_band)
         cb *= 1.0 + (extra - 1.0) * smoothstep((c - seg_min[pair_b[p]]) / extra_band)
-        sa_f = h - ca * va
-        sb_f = -h - cb * vb
+        if relative:
+            cr = 0.0
+            if rel_inv > 1e-12:
+                cr = min(damping if damping >= 0.0 else 2.0 * zeta * np.sqrt(kappa / rel_inv), rate[0] / rel_inv) * w
+                cr *= 1.0 + (extra - 1.0) * smoothstep((c - max(seg_min[pair_a[p]], seg_min[pair_b[p]])) / extra_band)
+            sa_f = h - cr * (va - vb)
+            sb_f = -sa_f
+        else:
+            sa_f = h - ca * va
+            sb_f = -h - cb * vb
         fa[p, 0], fa[p, 1], fa[p, 2] = sa_f * n0, sa_f * n1, sa_f * n2
         fb[p, 0], fb[p, 1], fb[p, 2] = sb_f * n0, sb_f * n1, sb_f * n2
         for j in range(nv):

@@ -68,7 +68,7 @@ def _check_humanoid(robot: Robot) -> None:
 
 #: the legs' share of the posture stiffness: with the feet held, the centre of mass and the trunk set
 #: the legs' joints, and a stiff leg posture would fight them (a squat)
-LEG_POSTURE = 1.0
+LEG_POSTURE = 0.1
 
 
 def _posture_gains(robot: Robot, k) -> np.ndarray:
@@ -81,14 +81,14 @@ def _posture_gains(robot: Robot, k) -> np.ndarray:
     return np.where(legs[robot.actuated_v], LEG_POSTURE * k, k)
 
 
-def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None, com_stiffness=300.0,
+def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None, com_stiffness=1000.0,
                    trunk_stiffness=200.0, tcp_stiffness=300.0, posture_stiffness=30.0, friction: float = FRICTION,
                    delay: float = 0.0) -> Controller:
     """The standard standing stack (module docstring) of a free-base robot with soles, in mode
     "sum" (the base wrench distributed to the soles, :mod:`wbc.control.balance`) or "qp" (the
     torque QP with the contact forces, :class:`wbc.qp.constraints.contacts.ContactDynamics`).
 
-    com_stiffness (N/m), trunk_stiffness (N m/rad, the root link's orientation), tcp_stiffness
+    com_stiffness (N/m, a number or per axis), trunk_stiffness (N m/rad, the root link's orientation), tcp_stiffness
     (N/m at each arm's TCP, rotational 1 %), posture_stiffness (N m/rad on the drives' joints);
     d_start: the skeleton's (default ``robot.d_start``, else 0.10 m); friction: the soles'
     coefficient. The contacts are ``ctrl.contacts``; the TCP tasks are named ``tcp_<arm>``."""
@@ -99,7 +99,7 @@ def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None
     d_start = positive("d_start", d_start)
     contacts = [Contact(robot, name, mu=friction, f_min=5.0, name=f"contact_{name}") for name in robot.soles]
     tasks = [GravityCompensation(robot), *contacts,
-             CenterOfMass(robot, stiffness=com_stiffness),
+             CenterOfMass(robot, stiffness=nonnegative("com_stiffness", com_stiffness, 3)),
              CartesianImpedance(robot, _base_frame(robot), stiffness=[0, 0, 0, *nonnegative(
                  "trunk_stiffness", trunk_stiffness, 3)], name="trunk"),
              *(CartesianImpedance(robot, arm.tcp, stiffness=tcp_stiffness, damping_ratio=0.7, name=f"tcp_{name}")
@@ -309,29 +309,40 @@ def reach_across(robot: Robot | str = "g1_full", mode: str = "sum", duration: fl
             goal[2] = p0[2] + 0.15
 
             def target(t, p0=p0, goal=goal, R0=R0):
-                x = min(max((t - 0.5) / 2.0, 0.0), 1.0)
-                s = x * x * (3 - 2 * x)
-                return pin.SE3(R0, p0 + s * (goal - p0))
+                return pin.SE3(R0, p0 + _ramp((t - 0.5) / 2.0) * (goal - p0))
 
             task.set_target(target)
     return run_standing(ctrl, duration, armature=armature)
 
 
+#: N/m: the centre of mass's vertical stiffness in a squat
+SQUAT_STIFFNESS = 5000.0
+
+
+def _ramp(x: float) -> float:
+    """The C1 smoothstep of x clipped to [0, 1]."""
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
 def squat(robot: Robot | str = "g1_full", mode: str = "sum", depth: float = 0.10, duration: float = 6.0,
           armature: float | None = None) -> StandRecord:
     """Down by ``depth`` m and back: the centre of mass's target height follows a C1 ramp down over
-    2 s from 0.5 s, holds 1 s, and comes back over 2 s."""
+    2 s from 0.5 s, holds 1 s, and comes back over 2 s; the hands' targets go down and up with it
+    (the hands keep their place before the chest); the centre of mass's vertical stiffness is
+    SQUAT_STIFFNESS (the legs' posture, limits and the skeleton's thigh pairs resist a squat).
+    ``record.log.q`` has the motion; the centre of mass's lowest target is ``depth`` below its start."""
     robot = _robot(robot)
     depth = positive("depth", depth)
-    ctrl = humanoid_stack(robot, mode)
+    ctrl = humanoid_stack(robot, mode, com_stiffness=(1000.0, 1000.0, SQUAT_STIFFNESS))
     com = next(t for t in ctrl.tasks if isinstance(t, CenterOfMass))
     c0 = com.target.copy()
+    hands = [(t, *(x.copy() for x in t.target_at(0.0))) for t in ctrl.tasks if t.name.startswith("tcp_")]
 
-    def ramp(x):
-        x = min(max(x, 0.0), 1.0)
-        return x * x * (3 - 2 * x)
-
-    def lower(t: float) -> None:  # a motion: the target's height at t
-        com.target[2] = c0[2] - depth * (ramp((t - 0.5) / 2.0) - ramp((t - 3.5) / 2.0))
+    def lower(t: float) -> None:  # a motion: the targets at t
+        drop = depth * (_ramp((t - 0.5) / 2.0) - _ramp((t - 3.5) / 2.0))
+        com.target[2] = c0[2] - drop
+        for task, R0, p0 in hands:
+            task.set_target(pin.SE3(R0, p0 - [0.0, 0.0, drop]))
 
     return run_standing(ctrl, duration, motion=lower, armature=armature)
