@@ -1,10 +1,11 @@
 """Contacts with the ground: a foot's sole (surface) or a point, whose forces the controller chooses.
 
 A contact adds no torque of its own. It gives the controller the directions its forces can take:
-each contact point (a sole's four corners, or the point) pushes along the edges of a pyramid
+each contact point (a sole's four corners, or the point) pushes along the edges of the square pyramid
 inscribed in its friction cone, f = sum_j lambda_j (n + mu' d_j), lambda_j >= 0, with n the
-surface normal, d_j = +-t_1, +-t_2 the tangents and mu' = mu / sqrt(2), so that every such force
-is inside the cone |f_t| <= mu f_n. Forces at the four corners of a sole keep the centre of
+surface normal, d_j = +-t_1 +- t_2 the tangents' diagonals and mu' = mu / sqrt(2): each edge lies
+on the cone (|mu' d_j| = mu), so every such force is inside it, |f_t| <= mu f_n, and the pyramid
+holds |f_x|, |f_y| <= mu' f_n along the sole's axes. Forces at the four corners of a sole keep the centre of
 pressure inside the sole and bound the yaw moment by what friction can hold (docs/theory.md,
 "Contacts"). The generalised force of lambda is A^T lambda with A (generators, nv): row (k, j) is
 J_k^T (n + mu' d_j), J_k the corner's world Jacobian. The controller distributes the tasks' base
@@ -23,6 +24,7 @@ import math
 
 import numba
 import numpy as np
+import pinocchio as pin
 
 from wbc.checks import nonnegative, positive, string, vector
 from wbc.collision.repulsion import smoothstep
@@ -31,16 +33,20 @@ from wbc.state import State
 
 from .base import Task
 
-#: the pyramid's edge directions in the contact frame's tangent plane: +x, -x, +y, -y
-_DIRECTIONS = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])
+#: while a contact switches on or off, its normal force is bounded by its weight times this many of
+#: the robot's weights (or f_max if lower)
+RAMP_WEIGHTS = 1.0
+
+#: the pyramid's edge directions in the contact frame's tangent plane: the diagonals (+-x +- y)
+_DIRECTIONS = np.array([[1.0, 1.0, 0.0], [1.0, -1.0, 0.0], [-1.0, 1.0, 0.0], [-1.0, -1.0, 0.0]])
 
 
 @numba.njit(cache=True, error_model="numpy")
 def contact_basis(R, J, corners, mu, A, normals):  # pragma: no cover - compiled
-    """A (K * 4, nv): the generalised force of a unit lambda on each pyramid edge at each corner;
-    R (3, 3), J (6, nv) the contact frame's world rotation and Jacobian (linear over angular, world
-    axes, at the frame's origin); corners (K, 3) in the frame (m); mu the inner pyramid's
-    tangential ratio; normals (3,) <- the frame's z axis in the world."""
+    """A (K * 4, nv): the generalised force of a unit lambda on each pyramid edge n + mu (+-t_1 +-
+    t_2) at each corner; R (3, 3), J (6, nv) the contact frame's world rotation and Jacobian (linear
+    over angular, world axes, at the frame's origin); corners (K, 3) in the frame (m); mu the
+    pyramid's ratio along each tangent (mu / sqrt(2)); normals (3,) <- the frame's z axis."""
     nv = J.shape[1]
     for a in range(3):
         normals[a] = R[a, 2]
@@ -51,10 +57,10 @@ def contact_basis(R, J, corners, mu, A, normals):  # pragma: no cover - compiled
         for a in range(3):
             r[a] = R[a, 0] * corners[k, 0] + R[a, 1] * corners[k, 1] + R[a, 2] * corners[k, 2]
         for j in range(4):
-            axis = j // 2
-            sign = 1.0 if j % 2 == 0 else -1.0
+            sx = 1.0 if j < 2 else -1.0
+            sy = 1.0 if j % 2 == 0 else -1.0
             for a in range(3):
-                g[a] = R[a, 2] + sign * mu * R[a, axis]
+                g[a] = R[a, 2] + mu * (sx * R[a, 0] + sy * R[a, 1])
             m[0] = r[1] * g[2] - r[2] * g[1]
             m[1] = r[2] * g[0] - r[0] * g[2]
             m[2] = r[0] * g[1] - r[1] * g[0]
@@ -106,7 +112,9 @@ class Contact(Task):
         centre: (3,) m, the sole's centre or the point, in the frame (a sole's own by default).
         mu: friction coefficient, > 0; the pyramid is inscribed in the cone (mu / sqrt(2)).
         f_max: the largest total normal force (N), > 0 (inf: none); f_min: the least (N), >= 0,
-            held while the contact is active (a few N keep a foot loaded).
+            held while the contact is active (a few N keep a foot loaded). While the contact
+            switches, its bound is w min(f_max, RAMP_WEIGHTS x the robot's weight), so that the
+            force goes to zero continuously even without an f_max.
         ramp: the time (s) over which the contact switches on or off, >= 0.
         k_v: the contact's velocity damping in qp mode (1/s), J_c qdd + dJ_c v = -k_v J_c v.
         active: whether the contact starts switched on.
@@ -150,6 +158,9 @@ class Contact(Task):
         if self.f_min >= self.f_max:
             raise ValueError(f"f_min ({f_min} N) must be below f_max ({f_max} N)")
         self.ramp = float(nonnegative("ramp", ramp))
+        weight = pin.computeTotalMass(robot.model) * float(np.linalg.norm(robot.model.gravity.linear))
+        #: the normal force bound (N) that the weight scales while the contact switches
+        self.f_ramp = float(min(self.f_max, RAMP_WEIGHTS * weight))
         self.k_v = float(nonnegative("k_v", k_v))
         self.generators = 4 * self.corners.shape[0]
         self.rows = 6 if self.kind == "surface" else 3
@@ -171,6 +182,12 @@ class Contact(Task):
         if a == b or self.ramp == 0.0:
             return b if t >= t0 else a
         return a + (b - a) * smoothstep.py_func((t - t0) / self.ramp)
+
+    def normal_bounds(self, t: float) -> tuple[float, float]:
+        """(lo, hi) N, the bounds of the total normal force at t: w f_min and f_max when on,
+        w f_ramp while switching (w the weight), 0 when off."""
+        w = self.weight(t)
+        return w * self.f_min, self.f_max if w >= 1.0 else w * self.f_ramp
 
     def activate(self, t: float) -> None:
         """Switch the contact on from time t (s) over ``ramp`` (from its weight at t)."""

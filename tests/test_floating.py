@@ -198,8 +198,8 @@ def with_points(model: pin.Model, fid: int, points) -> tuple[pin.Model, list[int
 
 
 def reference_force(model, contact: Contact, q, lam) -> np.ndarray:
-    """sum over corners of J_point^T f_corner, f_corner = sum_j lambda_j (n + mu/sqrt(2) d_j), with
-    pinocchio's LOCAL_WORLD_ALIGNED Jacobian of a frame added at each corner."""
+    """sum over corners of J_point^T f_corner, f_corner = sum_j lambda_j (n + mu/sqrt(2) d_j), d_j the
+    diagonals +-t1 +- t2, with pinocchio's LOCAL_WORLD_ALIGNED Jacobian of a frame added at each corner."""
     m2, ids = with_points(model, contact.frame_id, contact.corners)
     d2 = m2.createData()
     pin.computeJointJacobians(m2, d2, q)
@@ -207,7 +207,7 @@ def reference_force(model, contact: Contact, q, lam) -> np.ndarray:
     R = d2.oMf[contact.frame_id].rotation
     n, t1, t2 = R[:, 2], R[:, 0], R[:, 1]
     mu = contact.mu / np.sqrt(2.0)
-    edges = np.array([n + mu * t1, n - mu * t1, n + mu * t2, n - mu * t2])
+    edges = np.array([n + mu * (t1 + t2), n + mu * (t1 - t2), n + mu * (t2 - t1), n - mu * (t1 + t2)])
     out = np.zeros(model.nv)
     for k, i in enumerate(ids):
         f = lam[4 * k:4 * k + 4] @ edges
@@ -298,8 +298,8 @@ def test_every_generator_is_inside_the_friction_cone_and_the_cop_inside_the_sole
         fn, ft = f @ R[:, 2], np.linalg.norm(f - (f @ R[:, 2]) * R[:, 2])
         assert fn > 0 and ft <= c.mu * fn * (1 + 1e-12)
         ratios.append(ft / fn)
-    # the edges' tangential ratio is mu / sqrt(2) (docstring)
-    np.testing.assert_allclose(ratios, c.mu / np.sqrt(2.0), rtol=1e-12)
+    # every edge on the cone: the square pyramid inscribed in it (docstring)
+    np.testing.assert_allclose(ratios, c.mu, rtol=1e-12)
     half = np.array(g1.soles["left"].size) / 2
     centre = np.array(g1.soles["left"].centre)
     for _ in range(50):
@@ -552,18 +552,21 @@ def test_a_released_contact_carries_no_force_and_its_weight_is_c1(g1):
     assert left.weight(0.7) == pytest.approx(0.5)
 
 
-@pytest.mark.xfail(strict=True, reason="with f_max = inf (the default) the bound w f_max is inf for every w > 0: a "
-                   "released foot keeps its whole load through the ramp and drops it at its end (163 N -> 0)")
 def test_a_released_contact_unloads_continuously_with_the_default_f_max(g1):
-    """contact.py: 'the total normal force is bounded by w f_max ... so that forces, and the
-    torques, move continuously when a foot is placed or lifted'."""
+    """contact.py: while a contact switches its normal force is bounded by w f_ramp (the robot's
+    weight without an f_max), so that a lifted foot's force goes to zero continuously, at most at
+    the ramp's steepest rate 1.5 f_ramp / ramp (smoothstep's largest slope is 1.5)."""
     st, contacts, bal = _standing(g1)  # f_max inf, ramp 0.1 s
-    contacts[0].release(0.0)
+    c = contacts[0]
+    assert c.f_ramp == pytest.approx(pin.computeTotalMass(g1.model) * 9.81, rel=1e-3)
+    c.release(0.0)
+    dt = 1e-3
     loads = []
-    for t in np.arange(0.0, 0.12, 0.01):
+    for t in np.arange(0.0, 0.12, dt):
         bal.distribute(st, st.g, t)
         loads.append(bal.lam[bal.spans[0]].sum())
-    assert np.max(np.abs(np.diff(loads))) < 0.3 * loads[0]
+    assert loads[0] > 100.0 and loads[-1] == 0.0
+    assert np.max(np.abs(np.diff(loads))) <= 1.5 * c.f_ramp * dt / c.ramp * (1 + 1e-6)
 
 
 # ------------------------------------------------------------------ 6. the QP mode's rows
@@ -748,9 +751,7 @@ def test_contacts_need_a_floating_base():
     ({"soles": {"left": {"frame": "left_sole", "centre": [0, 0, 0], "size": [0.1, -0.1]}}},
      r"soles\['left'\]: size must be two numbers > 0"),
     pytest.param({"soles": {"left": {"frame": "left_sole", "centre": [0, 0, 0], "size": "big"}}},
-                 r"soles\['left'\]: size must be two numbers > 0", marks=pytest.mark.xfail(
-                     strict=True, reason="Robot._sole converts centre and size in one try: a size that is not "
-                     "numbers is reported as a bad centre")),
+                 r"soles\['left'\]: size must be two numbers > 0"),
 ])
 def test_bad_actuation_and_soles_are_named(kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -87,7 +87,8 @@ def test_neutral_is_collision_free_non_singular_arms_in_front(justin):
 
 def test_load_errors_list_valid_robots():
     with pytest.raises(ValueError, match=r"unknown robot 'nao'; available robots are \['baxter', 'dual_panda', "
-                                         r"'g1', 'icub', 'justin', 'pr2', 'talos', 'tiago'\]"):
+                                         r"'g1', 'g1_full', 'icub', 'justin', 'pr2', 'talos', 'talos_full', "
+                                         r"'tiago'\]"):
         wbc.robots.load("nao")
 
 

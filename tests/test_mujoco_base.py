@@ -144,7 +144,8 @@ def test_the_floor_holds_a_falling_g1_the_own_engine_refuses_it(g1_base, height)
     """G1 on a free base, held only by gravity compensation (which no drive can apply to the base:
     the log records zero there), dropped 2 cm above a floor at `height`: in MuJoCo it falls onto the
     floor and stays on it (its capsules at most 1 cm into it after 1.5 s); without a floor it falls
-    through. The floor touches every capsule and G1's sole spheres with its friction. A start
+    through. The floor touches every capsule but the feet's, the URDF's primitive shapes but the
+    feet's sole spheres, and the soles' boxes, with its friction. A start
     inside the floor is refused; the default start is the neutral posture standing on the floor.
     The own engine, which has no ground, refuses the robot, naming its feet and the MuJoCo engine."""
     robot = g1_base
@@ -158,9 +159,18 @@ def test_the_floor_holds_a_falling_g1_the_own_engine_refuses_it(g1_base, height)
     m = sim._mujoco.model
     on_floor = m.pair_geom1 == mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "wbc_floor")
     import xml.etree.ElementTree as ET
-    shapes = [g[0].tag for g in ET.parse(robot.source.path).getroot().iter("geometry") if g[0].tag in PRIMITIVES]
-    assert shapes.count("sphere") >= 8  # the soles' 2 x 4 spheres among them (the URDF's visuals have none)
-    assert on_floor.sum() == len(robot.skeleton.segments) + len(shapes)  # the capsules and the URDF's primitives
+    root = ET.parse(robot.source.path).getroot()
+    feet = {s.frame for s in robot.soles.values()}
+    assert feet == {"left_ankle_roll_link", "right_ankle_roll_link"}  # the generator's soles
+    shapes = [g[0].tag for link in root.iter("link") if link.get("name") not in feet
+              for g in link.iter("geometry") if g[0].tag in PRIMITIVES]
+    on_feet = [g[0].tag for link in root.iter("link") if link.get("name") in feet for g in link.iter("geometry")]
+    assert on_feet.count("sphere") == 8  # the soles' 2 x 4 spheres, which the soles' boxes stand in for
+    capsules = [s for s in robot.skeleton.segments if s.frame not in feet]
+    names = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in m.pair_geom2[on_floor]}
+    assert {"wbc_sole_left", "wbc_sole_right"} <= names
+    # the capsules and the URDF's primitives but the feet's, and the two soles
+    assert on_floor.sum() == len(capsules) + len(shapes) + 2
     assert np.all(m.pair_friction[on_floor, :2] == 0.8) and np.all(m.pair_friction[on_floor, 2:] == 0.0)
     assert m.geom_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "wbc_floor"), 2] == height
     log = sim.run(1.5, q0=q0, record=("q", "tau"))
@@ -176,7 +186,10 @@ def test_the_floor_holds_a_falling_g1_the_own_engine_refuses_it(g1_base, height)
         sim.run(0.1, q0=sunk)
     start = sim.run(0.01, record=("q",)).q[0]  # by default: the neutral posture lowered onto the floor
     assert np.abs(robot.difference(start, robot.neutral())[[0, 1, *range(3, robot.nv)]]).max() == 0.0
-    assert height - 1e-9 < lowest(robot, start) < height + 0.01  # a capsule or a sole sphere touches it
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, robot.full(start))
+    soles = [data.oMf[robot.frame_id(s.frame)].act(np.array(s.centre))[2] for s in robot.soles.values()]
+    assert np.allclose(soles, height, atol=1e-6)  # it stands on its soles, the neutral's feet flat on the floor
     with pytest.raises(ValueError, match=r"free base with legs \(.*ankle.*\).*engine='mujoco'"):
         wbc.Simulator(robot, ctrl)
     with pytest.raises(ValueError, match="floor and armature are the MuJoCo plant's"):
@@ -191,7 +204,8 @@ def test_legs_of_two_joints_are_legs_too():
     urdf = example_robot_data() / "solo_description" / "robots" / "solo.urdf"
     assert len(legged(skeleton_from_urdf(urdf, base="free", arms={}, samples=50).robot)) == 4
     assert legged(skeleton_from_urdf(urdf, base="planar", arms={}, samples=50).robot) == []
-    assert not any(legged(wbc.robots.load(n)) for n in wbc.robots.available())
+    standing = {n for n in wbc.robots.available() if legged(wbc.robots.load(n))}
+    assert standing == {"g1_full", "talos_full"}  # the shipped robots on legs: the full bodies
 
 
 def test_a_root_link_at_an_offset_from_the_world_is_refused(tmp_path):

@@ -8,7 +8,7 @@ base's six) the only forces are the contacts'. The contact forces are chosen so 
 tasks' base wrench,
 
     min_lambda 1/2 |A_b^T lambda - tau_d,b|^2 + eps/2 |lambda|^2,  lambda >= 0,
-    w_c f_min,c <= sum_{j in c} lambda_j <= w_c f_max,c  (every contact c),
+    w_c f_min,c <= sum_{j in c} lambda_j <= f_max,c (w_c f_ramp,c while it switches; every contact c),
 
 lambda the contacts' pyramid forces (:class:`wbc.tasks.Contact`), A their generalised force basis,
 b the unactuated coordinates, w_c the contact's weight; the drives then give the rest,
@@ -77,9 +77,8 @@ class Balance:
     def weights(self, t: float) -> None:
         """Each contact's normal-force bounds at t into l, u; a contact switched off gets no force."""
         for k, (c, sl) in enumerate(zip(self.contacts, self.spans, strict=True)):
-            w = c.weight(t)
-            self.l[k], self.u[k] = w * c.f_min, w * c.f_max
-            self.ub[sl] = np.inf if w > 0 else 0.0
+            self.l[k], self.u[k] = c.normal_bounds(t)
+            self.ub[sl] = np.inf if self.u[k] > 0 else 0.0
 
     def distribute(self, state, tau_d: np.ndarray, t: float) -> tuple[np.ndarray, str | None]:
         """tau_a (na,) N m, the drives' torques that with the contact forces give tau_d (nv,), and
@@ -100,7 +99,7 @@ class Balance:
         if res.x is None:
             fallback = f"contact forces not solved ({res.status}): the last tick's used"
         else:
-            self.lam[:] = res.x
+            np.clip(res.x, self.lb, self.ub, out=self.lam)  # DAQP's answer meets them to its tolerance
         self.residual = float(np.linalg.norm(Ab.T @ self.lam - tb))
         return tau_d[robot.actuated_v] - self.lam @ A[:, robot.actuated_v], fallback
 

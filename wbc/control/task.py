@@ -42,7 +42,7 @@ class Task:
         generators: 0 for a task that is not a contact; else the number of its force variables
             (:class:`wbc.tasks.Contact`), and the task gives, for the tick, ``A`` (generators, nv)
             the generalised force of each (written by its compute), ``weight(t)`` in [0, 1],
-            ``f_min`` and ``f_max`` (N, the total normal force's bounds at weight 1), ``rows``,
+            ``normal_bounds(t)`` (N, the total normal force's bounds at t), ``rows``,
             ``jacobian_rows(state)`` (rows, nv) and ``drift(state)`` (rows,), the constrained
             directions the QP holds still (J qdd = -drift). Contacts need a robot with unactuated
             coordinates (``robot.na < robot.nv``): the controller chooses their forces.

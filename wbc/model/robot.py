@@ -416,10 +416,15 @@ class Robot:
                              f"width]}}, got {spec!r}")
         if not isinstance(spec["frame"], str) or not self.model.existFrame(spec["frame"]):
             raise ValueError(f"{where}: frame must be a frame of the model, got {spec['frame']!r}")
+        centre, size = np.zeros(0), np.zeros(0)
         try:
-            centre, size = np.array(spec["centre"], dtype=float), np.array(spec["size"], dtype=float)
+            centre = np.array(spec["centre"], dtype=float)
         except (TypeError, ValueError):
-            centre, size = np.zeros(0), np.zeros(0)
+            pass
+        try:
+            size = np.array(spec["size"], dtype=float)
+        except (TypeError, ValueError):
+            pass
         if centre.shape != (3,) or not np.all(np.isfinite(centre)):
             raise ValueError(f"{where}: centre must be three finite numbers [x, y, z] (m), got {spec['centre']!r}")
         if size.shape != (2,) or not np.all((size > 0) & np.isfinite(size)):

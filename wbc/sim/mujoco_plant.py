@@ -32,8 +32,10 @@ Joints: revolute, prismatic or continuous (MuJoCo's hinge and slide; a continuou
   forces and yaw torque);
 - a floor (:class:`Floor`, by default under a free-base robot): a plane at ``height`` with
   MuJoCo's friction, in contact with every skeleton capsule and with the URDF's primitive
-  collision shapes (spheres, boxes, cylinders: the corner spheres of G1's soles); meshes are not
-  loaded;
+  collision shapes (spheres, boxes, cylinders); meshes are not loaded. A robot's soles
+  (``robot.soles``) stand on it as thin boxes whose bottom face is the sole's rectangle, in place
+  of the foot links' capsules and shapes (a capsule fitted around a foot reaches below its sole:
+  34 mm on TALOS);
 - ``armature``: the drives' reflected rotor inertia (kg m^2, or kg for a prismatic joint) on each
   1-DoF joint's diagonal, which URDFs leave out and the controller's model does not know.
 """
@@ -55,6 +57,7 @@ from wbc.model.urdf import locked_joints
 INERTIA = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
 PRIMITIVES = ("sphere", "box", "cylinder")  #: the URDF collision shapes kept for the floor's contacts
 START_DEPTH = 0.01  #: m: how far inside the floor a start state may be (a foot resting on it is a little)
+SOLE_THICKNESS = 0.005  #: m: the boxes that stand for the robot's soles on the floor
 
 
 @dataclass(frozen=True)
@@ -182,8 +185,12 @@ class MujocoPlant:
         if contacts:
             self._add_capsules(spec, mujoco)
         if self.floor is not None:
-            capsules = [f"wbc_{seg.name}" for seg in robot.skeleton.segments] if contacts else []
-            self._add_floor(spec, mujoco, capsules + shapes)
+            feet = {model.frames[robot.frame_id(sole.frame)].parentJoint for sole in robot.soles.values()}
+            feet_bodies = {self._body(spec, j).name for j in feet}
+            capsules = [f"wbc_{seg.name}" for seg in robot.skeleton.segments
+                        if model.frames[model.getFrameId(seg.frame)].parentJoint not in feet] if contacts else []
+            shapes = [g for g in shapes if spec.geom(g).parent.name not in feet_bodies]
+            self._add_floor(spec, mujoco, capsules + shapes + self._add_soles(spec, mujoco))
         self._add_couplings(spec, mujoco)
         for name, value in self.locked.items():
             eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=name, data=np.r_[value, np.zeros(11)])
@@ -257,19 +264,39 @@ class MujocoPlant:
             spec.add_pair(geomname1=floor, geomname2=name, condim=3, friction=[mu, mu, 0.0, 0.0, 0.0],
                           solref=[2.0 * self.dt, 1.0])
 
+    def _body(self, spec, joint: int):
+        """MuJoCo's body that pinocchio's joint moves (the world's for joint 0)."""
+        if joint == 0:
+            return spec.worldbody
+        if joint == 1 and self.base != "fixed":
+            return spec.worldbody.first_body()
+        return spec.joint(self.robot.model.names[joint]).parent
+
+    def _add_soles(self, spec, mujoco) -> list[str]:
+        """A thin box (SOLE_THICKNESS) per sole of the robot (``robot.soles``), its bottom face the
+        sole's rectangle, on the body that moves the sole's frame; their names."""
+        model, names = self.robot.model, []
+        for sole in self.robot.soles.values():
+            frame = model.frames[self.robot.frame_id(sole.frame)]
+            X = frame.placement
+            h = SOLE_THICKNESS / 2
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, np.ascontiguousarray(X.rotation).ravel())
+            name = f"wbc_sole_{sole.name}"
+            self._body(spec, frame.parentJoint).add_geom(
+                name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[sole.size[0] / 2, sole.size[1] / 2, h],
+                pos=X.act(np.asarray(sole.centre) + [0.0, 0.0, h]), quat=quat, contype=0, conaffinity=0,
+                mass=0.0, density=0.0)
+            names.append(name)
+        return names
+
     def _add_capsules(self, spec, mujoco) -> None:
         """A capsule per segment, in the body of the segment's parent joint, and a pair per skeleton pair."""
         model = self.robot.model
         sk = self.robot.skeleton
         for seg in sk.segments:
             frame = model.frames[model.getFrameId(seg.frame)]
-            joint = frame.parentJoint
-            if joint == 0:
-                body = spec.worldbody
-            elif joint == 1 and self.base != "fixed":
-                body = spec.worldbody.first_body()
-            else:
-                body = spec.joint(model.names[joint]).parent
+            body = self._body(spec, frame.parentJoint)
             X = frame.placement
             a, b = X.act(np.asarray(seg.a, dtype=float)), X.act(np.asarray(seg.b, dtype=float))
             shape = (dict(type=mujoco.mjtGeom.mjGEOM_SPHERE, pos=a) if np.linalg.norm(b - a) < 1e-9 else

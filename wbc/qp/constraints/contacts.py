@@ -11,7 +11,8 @@ which picks the least internal force). Its rows, over (qdd, lambda) with M qdd =
 
 - the unactuated coordinates: u_b = A_b^T lambda, i.e. M_b qdd - A_b^T lambda = -h_eff,b;
 - each active contact holds its frame: J_c qdd = -(dJ_c v + k_v J_c v) (6 rows a sole, 3 a point);
-- each contact's total normal force within [w f_min, w f_max] (w its weight; off: lambda = 0);
+- each contact's total normal force within its bounds (``normal_bounds``: [w f_min, f_max], w f_ramp
+  while it switches, w its weight; off: lambda = 0);
 - the drives' limits, |tau_a| = |u_a - A_a^T lambda| <= tau_max (the QP's box on u is then open).
 
 The summed tasks' u0 then becomes the nearest u (metric M^-1) the contacts and the drives can
@@ -87,9 +88,9 @@ class ContactDynamics(Constraint):
             col += n
         col = s0
         for c in self.contacts:
-            n, w = c.generators, c.weight(t)
+            n = c.generators
             G[r, col:col + n] = 1.0
-            l[r], u[r] = w * c.f_min, w * c.f_max
+            l[r], u[r] = c.normal_bounds(t)
             r += 1
             col += n
         G[r:r + na, :nv] = M[act]
