@@ -1,15 +1,17 @@
 """Standing full-body specs (wbc.model.standing, ``wbc skeleton URDF --base free``) checked
 independently: the soles' corners and frames from pinocchio's frame placements, the feet's
-placements against the zero posture's, the centre of mass (pinocchio's) against scipy's convex hull
-of the soles, and the sole rectangles against the foot's collision shapes read from the geometry
-model. The shipped G1 and TALOS, Romeo (not shipped) generated afresh, Solo12 (point feet on legs
-of 3 joints: it stands straight), and a fixed base (no soles, every joint driven)."""
+placements against the zero posture's (and the stance's outward move), the centre of mass
+(pinocchio's) against scipy's convex hull of the soles, and the sole rectangles against the foot's
+collision shapes read from the geometry model. The shipped G1 and TALOS (its legs apart), Romeo
+(not shipped) generated afresh, Solo12 (point feet on legs of 3 joints: it stands straight), a
+one-legged robot, and a fixed base (no soles, every joint driven)."""
 
 from __future__ import annotations
 
 import re
 import time
 import tomllib
+from types import SimpleNamespace
 
 import coal
 import numpy as np
@@ -30,6 +32,11 @@ ERD = example_robot_data()
 #: shipped name: (URDF, lock, drives, velocity coordinates)
 SHIPPED = {"g1_full": ("g1_description/urdf/g1_29dof_rev_1_0.urdf", {}, 29, 35),
            "talos_full": ("talos_data/robots/talos_full_v2.urdf", {"gripper_*": 0.0}, 30, 36)}
+#: shipped name: the stance (m) its spec was generated with (--stance)
+STANCE = {"g1_full": 0.0, "talos_full": 0.05}
+#: TALOS's legs standing with crouch 0.05 and no stance, as robots/talos_full/robot.toml had them
+#: before --stance (each side's, hip first)
+TALOS_NO_STANCE = (0.0, 0.0, -0.3144157859025943, 0.6843964646413401, -0.36998067873874574, 0.0)
 ROMEO = "romeo_description/urdf/romeo_small.urdf"
 BAND = 0.005  # m: the sole's points, as the module documents
 STEP = 1e-4  # m: the written rounding of soles
@@ -143,13 +150,11 @@ def test_g1s_soles_are_its_four_corner_spheres():
 @pytest.mark.parametrize("name", list(SHIPPED))
 def test_the_legs_put_the_feet_where_the_crouch_asks(name):
     """stand() on the URDF's model: each foot's placement relative to the base is its zero posture's
-    raised by 5 % of the leg length (hip joint over sole), the knees bent; the shipped spec's legs
-    and base are that posture exactly."""
-    urdf, lock, _, _ = SHIPPED[name]
-    src = source_of(ERD / urdf, lock=lock, base="free")
-    model = build(src)[0]
-    legs = {("left" if "left" in c.tcp else "right"): c for c in leg_chains(model)}
-    found = standing.stand(model, standing.feet(model, legs, geometry(model, src.path, "collision", src.package_dirs)))
+    raised by 5 % of the leg length (hip joint over sole) and moved outwards by the spec's stance,
+    the knees bent; the shipped spec's legs and base are that posture exactly."""
+    model, feet = model_and_feet(name)
+    stance = STANCE[name]
+    found = standing.stand(model, feet, stance=stance)
     zero = model.createData()
     pin.framesForwardKinematics(model, zero, pin.neutral(model))
     data = model.createData()
@@ -165,7 +170,8 @@ def test_the_legs_put_the_feet_where_the_crouch_asks(name):
         fid = model.getFrameId(foot.sole.frame)
         bMf = data.oMi[1].actInv(data.oMf[fid])
         np.testing.assert_allclose(bMf.rotation, zero.oMf[fid].rotation, atol=1e-9)
-        np.testing.assert_allclose(bMf.translation, zero.oMf[fid].translation + [0.0, 0.0, drop], atol=1e-9)
+        side = 1.0 if foot.name == "left" else -1.0
+        np.testing.assert_allclose(bMf.translation, zero.oMf[fid].translation + [0.0, side * stance, drop], atol=1e-9)
         knee = next(j for j in foot.leg if "knee" in j or j.endswith("_4_joint"))
         assert found.q[model.joints[model.getJointId(knee)].idx_q] > 0.3
     np.testing.assert_allclose(found.q[2], -min(corners(model, zero, f.sole)[:, 2].min() for f in found.feet.values())
@@ -174,6 +180,170 @@ def test_the_legs_put_the_feet_where_the_crouch_asks(name):
     q = robot.full(robot.neutral())
     idx = [0, 1, 2, 3, 4, 5, 6] + [model.joints[model.getJointId(j)].idx_q for f in found.feet.values() for j in f.leg]
     np.testing.assert_array_equal(q[idx], found.q[idx])
+
+
+def model_and_feet(name: str):
+    """A shipped robot's URDF model on a free base and its feet {"left", "right"}."""
+    urdf, lock, _, _ = SHIPPED[name]
+    src = source_of(ERD / urdf, lock=lock, base="free")
+    model = build(src)[0]
+    legs = {("left" if "left" in c.tcp else "right"): c for c in leg_chains(model)}
+    return model, standing.feet(model, legs, geometry(model, src.path, "collision", src.package_dirs))
+
+
+def sole_placements(model, q, feet) -> dict:
+    """{name: world placement of the foot's sole frame} at q (pinocchio's frame placements)."""
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    return {n: data.oMf[model.getFrameId(f.sole.frame)].copy() for n, f in feet.items()}
+
+
+@pytest.mark.parametrize("stance", [0.03, 0.05])
+def test_the_stance_moves_each_foot_outwards_by_it_and_keeps_it_flat(stance):
+    """TALOS: against stand() without a stance, each sole frame is the same but stance further from
+    the sagittal plane along the world y axis (left +y, right -y), same x, same orientation, level,
+    its corners on z = 0; the base where it was."""
+    model, feet = model_and_feet("talos_full")
+    narrow, wide = standing.stand(model, feet), standing.stand(model, feet, stance=stance)
+    assert wide.stance == stance and narrow.stance == 0.0 and wide.note == ""
+    np.testing.assert_allclose(wide.q[:7], narrow.q[:7], atol=1e-12)
+    before, after = sole_placements(model, narrow.q, feet), sole_placements(model, wide.q, feet)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, wide.q)
+    for n, foot in feet.items():
+        side = {"left": 1.0, "right": -1.0}[n]
+        np.testing.assert_allclose(after[n].translation - before[n].translation, [0.0, side * stance, 0.0], atol=1e-6)
+        np.testing.assert_allclose(after[n].rotation, before[n].rotation, atol=1e-9)
+        np.testing.assert_allclose(after[n].rotation[:, 2], [0.0, 0.0, 1.0], atol=1e-9)
+        np.testing.assert_allclose(corners(model, data, foot.sole)[:, 2], 0.0, atol=1e-9)
+    gap = after["left"].translation[1] - after["right"].translation[1]
+    assert gap == pytest.approx(before["left"].translation[1] - before["right"].translation[1] + 2 * stance, abs=1e-6)
+    roll = wide.q[model.joints[model.getJointId("leg_left_2_joint")].idx_q]
+    assert roll > 0.0 and wide.q[model.joints[model.getJointId("leg_right_2_joint")].idx_q] == pytest.approx(-roll)
+
+
+def test_no_stance_is_the_posture_before_the_stance_existed():
+    """stance 0 (the default) gives TALOS's legs exactly as its spec had them before --stance, and
+    G1's shipped spec (generated without a stance) exactly (test_the_legs_put_the_feet_where_the_crouch_asks)."""
+    model, feet = model_and_feet("talos_full")
+    default, zero = standing.stand(model, feet), standing.stand(model, feet, stance=0.0)
+    np.testing.assert_array_equal(default.q, zero.q)
+    assert default.values == zero.values
+    for side in ("left", "right"):
+        legs = [default.values[f"leg_{side}_{k}_joint"] for k in range(1, 7)]
+        assert legs == list(TALOS_NO_STANCE)
+    assert default.values["root_joint"] == [0.0, 0.0, 1.04283, 0.0, 0.0, 0.0, 1.0]
+
+
+ONE_LEG = """<robot name="pogo">
+  <link name="pelvis"><collision><geometry><box size="0.2 0.2 0.1"/></geometry></collision>
+    <inertial><mass value="10"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  {joints}
+  <link name="foot"><collision><origin xyz="0.03 0 -0.04"/><geometry><box size="0.2 0.1 0.02"/></geometry></collision>
+    <inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+</robot>"""
+
+
+def one_leg_model():
+    """A one-legged robot, its leg of 6 joints (yaw, roll, pitch, knee, pitch, roll) under y = 0."""
+    chain = [("hip_yaw", "0 0 1", "0 0 -0.05"), ("hip_roll", "1 0 0", "0 0 0"), ("hip_pitch", "0 1 0", "0 0 0"),
+             ("knee", "0 1 0", "0 0 -0.4"), ("ankle_pitch", "0 1 0", "0 0 -0.4"), ("ankle_roll", "1 0 0", "0 0 0")]
+    links = ["pelvis"] + [f"{n}_link" for n, _, _ in chain[:-1]] + ["foot"]
+    inertial = ('<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/>'
+                '</inertial>')
+    joints = "".join(
+        (f'<link name="{links[i]}">{inertial}</link>' if 0 < i else "")
+        + f'<joint name="{n}" type="revolute"><parent link="{links[i]}"/><child link="{links[i + 1]}"/>'
+        f'<origin xyz="{xyz}"/><axis xyz="{axis}"/><limit lower="-2.5" upper="2.5" effort="100" velocity="5"/></joint>'
+        for i, (n, axis, xyz) in enumerate(chain))
+    xml = ONE_LEG.format(joints=joints)
+    model = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer())
+    collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
+    leg = SimpleNamespace(tcp="foot", joints=[n for n, _, _ in chain])
+    return model, standing.feet(model, {"foot": leg}, collision)
+
+
+def test_a_foot_on_the_sagittal_plane_does_not_move_with_the_stance():
+    """A single foot under the base (y = 0 at the zero posture) keeps its x and y whatever the
+    stance; the crouch still lowers the hips."""
+    model, feet = one_leg_model()
+    found = standing.stand(model, feet, stance=0.1)
+    assert found.stance == 0.1 and found.drop > 0.0
+    zero = sole_placements(model, pin.neutral(model), feet)["foot"]
+    sole = sole_placements(model, found.q, feet)["foot"]
+    np.testing.assert_allclose(sole.translation[:2], zero.translation[:2], atol=1e-9)
+    np.testing.assert_allclose(sole.rotation, np.eye(3), atol=1e-9)
+    np.testing.assert_array_equal(found.q, standing.stand(model, feet).q)
+
+
+def test_a_bad_stance_is_refused_naming_it(capsys):
+    model, feet = model_and_feet("talos_full")
+    for bad, match in ((-0.01, "stance must be finite and >= 0, got -0.01"),
+                       (float("nan"), "stance must be finite and >= 0, got nan"),
+                       ("wide", "stance must be a number"),
+                       (0.41, r"stance must be each foot's outward move in \[0, 0.5 x the leg length\] = "
+                              r"\[0, 0.4062\] m, got 0.41")):
+        with pytest.raises(ValueError, match=match):
+            standing.stand(model, feet, stance=bad)
+    with pytest.raises(ValueError, match="stance must be finite and >= 0, got -1"):
+        skeleton_from_urdf(ERD / ROMEO, base="free", stance=-1)  # before anything is fitted
+    assert cli.main(["skeleton", str(ERD / ROMEO), "--base", "free", "--stance", "-0.1"]) == 2
+    assert "wbc skeleton: error: stance must be finite and >= 0, got -0.1" in capsys.readouterr().err
+
+
+def test_a_stance_on_point_feet_is_noted_and_not_applied():
+    """Solo12's legs of 3 joints cannot keep a foot flat as it moves out: it stands straight."""
+    src = source_of(ERD / "solo_description/robots/solo12.urdf", base="free")
+    model = build(src)[0]
+    feet = standing.feet(model, {c.tcp: c for c in leg_chains(model)},
+                         geometry(model, src.path, "collision", src.package_dirs))
+    found = standing.stand(model, feet, crouch=0.0, stance=0.02)
+    assert found.stance == 0.0 and "cannot keep their feet flat in a stance" in found.note
+    np.testing.assert_array_equal(found.q[7:], 0.0)
+
+
+def test_the_stance_is_on_the_command_line_and_in_the_spec():
+    """--stance after --crouch in the spec's command line (left out at 0); TALOS's spec records it."""
+    args = cli.parser().parse_args(["skeleton", "r.urdf", "--base", "free", "--stance", "0.05", "--crouch", "0.1"])
+    assert args.stance == 0.05
+    assert cli._skeleton_command(args) == "wbc skeleton r.urdf --base free --crouch 0.1 --stance 0.05"
+    assert cli._skeleton_command(cli.parser().parse_args(["skeleton", "r.urdf"])) == "wbc skeleton r.urdf"
+    text = (wbc.robots.HERE / "talos_full" / "robot.toml").read_text()
+    assert re.match(r"# Generated by `wbc skeleton \S+talos_full_v2\.urdf --base free --stance 0\.05 "
+                    r"--name talos_full ", text)
+    assert "each foot flat at its zero posture's x and y moved 50.0 mm outwards along y (stance 0.05 m)" in text
+
+
+def leg_pairs(robot) -> dict[tuple[str, str], float]:
+    """{(a, b): neutral clearance (m)} of the skeleton's pairs of a left leg and a right leg segment."""
+    frames = {s.name: s.frame for s in robot.skeleton.segments}
+    clearance = robot.neutral_clearance()
+    return {(p.a, p.b): float(clearance[k]) for k, p in enumerate(robot.skeleton.pairs)
+            if {frames[p.a][:9], frames[p.b][:9]} == {"leg_left_", "leg_right"}}
+
+
+def test_talos_stands_with_its_legs_apart():
+    """The shipped TALOS (stance 0.05 m): every leg-leg pair at least 65 mm apart at neutral (before
+    the stance: 3 mm foot to shin, 7 mm knee to knee) but the hip-roll links' (11 mm, their capsules'
+    inner ends on the roll axes: no stance moves them), the feet's pair kept (it was excluded, in
+    contact); the skeleton's avoidance at neutral then asks the hip rolls for 20 N m, not 290 N m
+    (their limit 160 N m); the centre of mass 49 mm inside the soles."""
+    robot = wbc.robots.load("talos_full")
+    pairs = leg_pairs(robot)
+    hips = ("leg_left_2_link", "leg_right_2_link")
+    assert pairs.pop(hips) > 0.010
+    assert len(pairs) >= 27 and min(pairs.values()) > 0.063
+    assert pairs[("leg_left_6_link", "leg_right_6_link")] > 0.078
+    state = wbc.State(robot)
+    state.update(robot.neutral(), np.zeros(robot.nv))
+    tau = np.zeros(robot.nv)
+    wbc.tasks.SkeletonAvoidance(robot, d_start=robot.d_start, stiffness=60.0 / robot.d_start).compute(state, tau)
+    for side in ("left", "right"):
+        k = 6 + robot.actuated.index(f"leg_{side}_2_joint")
+        assert abs(tau[k]) < 25.0
+    legs = [6 + i for i, n in enumerate(robot.actuated) if n.startswith("leg_")]
+    assert np.abs(tau[legs]).max() < 25.0
+    assert check_stands(robot) > 0.045
 
 
 @pytest.fixture(scope="module")

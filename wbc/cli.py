@@ -186,7 +186,8 @@ def cmd_skeleton(args) -> int:
                                       arms=arms, targets=targets or None, d_start=args.d_start,
                                       samples=args.samples, seed=args.seed,
                                       allow_no_pairs=args.allow_no_pairs, effort=effort, speed=speed,
-                                      srdf=args.from_srdf, name=args.name, crouch=args.crouch)
+                                      srdf=args.from_srdf, name=args.name, crouch=args.crouch,
+                                      stance=args.stance)
     print(gen.report())
     text = gen.toml(args.output, command=_skeleton_command(args))
     if args.output:
@@ -209,7 +210,8 @@ def _skeleton_command(args) -> str:
     words = ["wbc", "skeleton", args.robot]
     for option, value, default in (("--base", args.base, "fixed"), ("--d-start", args.d_start, 0.10),
                                    ("--samples", args.samples, 2000), ("--seed", args.seed, 0),
-                                   ("--crouch", args.crouch, generate.CROUCH), ("--name", args.name, None),
+                                   ("--crouch", args.crouch, generate.CROUCH), ("--stance", args.stance, 0.0),
+                                   ("--name", args.name, None),
                                    ("--from-srdf", args.from_srdf, None)):
         if value != default:
             words += [option, f"{value:g}" if isinstance(value, float) else str(value)]
@@ -345,6 +347,9 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--crouch", type=float, default=generate.CROUCH, metavar="FRACTION",
                    help=f"on a free base with legs, the hips lowered by this fraction of the leg length "
                         f"(default: {generate.CROUCH:g})")
+    k.add_argument("--stance", type=float, default=0.0, metavar="M",
+                   help="on a free base with legs, each foot moved this far (m) outwards along y from its zero "
+                        "posture's, to stand the legs apart (default: 0)")
     k.add_argument("--name", default=None, help="the robot's name (default: the URDF file's stem)")
     k.add_argument("--arm", action="append", default=[], metavar="NAME=TCP",
                    help="an arm and its TCP frame (default: guessed from the tree's leaf chains)")

@@ -379,7 +379,8 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
                        merge_below: float = 0.03, split_above: float = 2.5,
                        allow_no_pairs: bool = False, effort: Mapping[str, float] | None = None,
                        speed: Mapping[str, float] | None = None,
-                       srdf: str | Path | None = None, crouch: float = CROUCH) -> GeneratedSkeleton:
+                       srdf: str | Path | None = None, crouch: float = CROUCH,
+                       stance: float = 0.0) -> GeneratedSkeleton:
     """Build a skeleton spec for a URDF (module docstring).
 
     Args:
@@ -408,6 +409,9 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
             the SRDF's reason; the sampling's rules then exclude more, never fewer.
         crouch: on a free base with legs, the fraction of the leg length the hips are lowered by
             when standing (:func:`wbc.model.standing.stand`).
+        stance: on a free base with legs, how far (m) each foot is moved outwards along the world y
+            axis from its zero posture's y when standing, to stand the legs apart (at most
+            wbc.model.standing.MAX_STANCE of the leg length; :func:`wbc.model.standing.stand`).
 
     Raises:
         ValueError: for a bad argument, a URDF or mesh that cannot be read (naming the file and the
@@ -424,6 +428,7 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     crouch = scalar("crouch", crouch)
     if not 0.0 <= crouch <= MAX_CROUCH:
         raise ValueError(f"crouch must be a fraction of the leg length in [0, {MAX_CROUCH}], got {crouch!r}")
+    stance = scalar("stance", stance)  # its upper bound, a fraction of the leg length, is stand()'s
     arms = None if arms is None else arm_specs(arms)
     check_targets(targets)
     if name is not None:
@@ -457,7 +462,8 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
     if legs:
         sides = [side_of(c.tcp) for c in legs]
         names = sides if None not in sides and len(set(sides)) == len(sides) else [c.tcp for c in legs]
-        standing = stand(model, feet(model, dict(zip(names, legs, strict=True)), collision, visual), crouch)
+        standing = stand(model, feet(model, dict(zip(names, legs, strict=True)), collision, visual), crouch,
+                         stance)
     _check_unique(model, [f.frame for f in fits] + [a["tcp"] for a in arms.values()]
                   + ([f.sole.frame for f in standing.feet.values()] if standing else []))
     unbounded = _continuous(model)
@@ -496,7 +502,7 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
             raise ValueError(f"urdf {str(source.path)!r}: at the neutral posture the centre of mass (x, y) "
                              f"{np.round(balanced.com[:2], 4).tolist()} m is {-balanced.margin * 1000:.1f} mm outside "
                              f"the soles' support polygon {np.round(balanced.polygon, 4).tolist()}: the robot would "
-                             "fall; move the arms with targets (--target) or change the crouch")
+                             "fall; move the arms with targets (--target) or change the crouch or the stance")
     return GeneratedSkeleton(robot, source, list(fits), pairs, exclusions, neutral, arms, unbounded, d_start, samples,
                              limits["effort"], limits["speed"], None if srdf is None else Path(srdf).resolve(),
                              standing, balanced)
@@ -661,8 +667,11 @@ def _standing_text(gen: GeneratedSkeleton) -> list[str]:
     st, bal = gen.standing, gen.balance
     legs = [j for f in st.feet.values() for j in f.leg]
     lo, hi = bal.polygon.min(axis=0), bal.polygon.max(axis=0)
+    where = ("its zero posture's x and y" if st.stance == 0.0 else
+             f"its zero posture's x and y moved {st.stance * 1000:.1f} mm outwards along y (stance {st.stance:g} m)")
     how = (f"the hips {st.drop * 1000:.1f} mm lower than at the zero leg posture (crouch {st.crouch:g} of the leg "
-           f"length {st.leg_length:.3f} m), each foot flat at its zero posture's x and y" if st.drop > 0
+           f"length {st.leg_length:.3f} m), each foot flat at {where}" if st.drop > 0
+           else f"the hips at the zero leg posture's height, each foot flat at {where}" if st.stance > 0
            else f"the zero leg posture ({st.note})" if st.note else "the zero leg posture")
     names = [j for j in gen.robot.joint_names if gen.robot.limited[gen.robot.joint_index(j)]]
     return [f"# {next(iter(st.values))} and the legs ({', '.join(_compact(legs, names))}): the "
@@ -694,8 +703,9 @@ def report_text(gen: GeneratedSkeleton) -> str:
     if gen.standing:
         st, bal = gen.standing, gen.balance
         soles = ", ".join(f"{n} {f.sole.size[0]:.4f} x {f.sole.size[1]:.4f} m" for n, f in st.feet.items())
-        rows.append(f"standing: soles {soles}; hips {st.drop * 1000:.1f} mm lower (crouch {st.crouch:g}), base at "
-                    f"{st.height:.4f} m"
+        rows.append(f"standing: soles {soles}; hips {st.drop * 1000:.1f} mm lower (crouch {st.crouch:g})"
+                    + (f", each foot {st.stance * 1000:.1f} mm outwards (stance {st.stance:g} m)" if st.stance else "")
+                    + f", base at {st.height:.4f} m"
                     + (f" ({st.note})" if st.note else "") + f"; centre of mass {bal.margin * 1000:.1f} mm inside the "
                     "support polygon")
     near = [e for e in gen.exclusions if e.reason == "srdf" and e.srdf_reason.endswith("the sampled rules keep it")]

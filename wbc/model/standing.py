@@ -16,12 +16,14 @@ and its legs (:func:`wbc.model.generate.leg_chains`):
 3. the posture (:func:`stand`): the hips lowered by ``crouch`` of the leg length (the height of the
    leg's first joint over its sole at zero), each sole frame otherwise kept at its zero placement
    relative to the base (same x and y, same orientation, its z axis made exactly vertical where
-   the URDF's is within LEVEL of it, the soles in one plane); found by damped Gauss-Newton on
-   pinocchio's frame Jacobians and the log6 error of each foot's placement, from the zero posture
-   with each knee (the leg's lateral joint farthest from both its ends) bent by KNEE_SEED towards
-   the side its limits allow more of. A leg of fewer than 6 joints cannot keep its foot flat in a
+   the URDF's is within LEVEL of it, the soles in one plane) but for ``stance``: each foot moved
+   that far (m) outwards along the world y axis, away from the base's sagittal plane (the sign of
+   the sole frame's y at zero; a foot at y = 0 stays), to stand the legs apart; found by damped
+   Gauss-Newton on pinocchio's frame Jacobians and the log6 error of each foot's placement, from
+   the zero posture with each knee (the leg's lateral joint farthest from both its ends) bent by
+   KNEE_SEED towards the side its limits allow more of. A leg of fewer than 6 joints cannot keep its foot flat in a
    crouch: a robot with one (Solo's and ANYmal's point feet on legs of 3 joints) stands at its
-   zero leg posture, straight;
+   zero leg posture, straight (no crouch, no stance);
 4. the base: orientation identity, over the origin, at the height that puts the lowest corner of
    the soles at z = 0.
 
@@ -47,6 +49,7 @@ SOLE_BAND = 0.005  #: m: a foot's collision points this close to its lowest one 
 MIN_SOLE = 0.001  #: m: the smallest side of a sole rectangle (a point foot's)
 CROUCH = 0.05  #: the fraction of the leg length the hips are lowered by when standing
 MAX_CROUCH = 0.3  #: the deepest crouch accepted
+MAX_STANCE = 0.5  #: the widest stance accepted, a fraction of the leg length (each foot's outward move)
 KNEE_SEED = 0.3  #: rad: the knee's bend the posture's search starts from (a straight leg is singular)
 LEVEL = 1e-9  #: a frame is level when its z axis is within this of the world's (1 - cos of the tilt)
 TOLERANCE = 1e-12  #: the largest foot error (m, rad) at the standing posture
@@ -96,7 +99,9 @@ class Standing:
         height: the base's height over the ground (m).
         error: the largest foot error left (m, rad of the log6).
         iterations: the Gauss-Newton steps taken.
-        note: why the crouch asked for was not applied, else "".
+        note: why the crouch (or stance) asked for was not applied, else "".
+        stance: how far (m) each foot was moved outwards along the world y axis from its zero
+            posture's y (0 with a leg of fewer than 6 joints, see note).
     """
 
     q: np.ndarray
@@ -110,6 +115,7 @@ class Standing:
     error: float
     iterations: int
     note: str = ""
+    stance: float = 0.0
 
     def soles(self) -> dict[str, dict]:
         """{name: {"frame", "centre", "size"}}: the soles as :class:`wbc.Robot`'s soles argument."""
@@ -269,13 +275,21 @@ def _knee(model: pin.Model, data: pin.Data, leg: Iterable[str], foot: Foot) -> t
     return None if best is None else best[1:]
 
 
-def stand(model: pin.Model, feet: Mapping[str, Foot], crouch: float = CROUCH) -> Standing:
+def stand(model: pin.Model, feet: Mapping[str, Foot], crouch: float = CROUCH, stance: float = 0.0) -> Standing:
     """The standing posture of a model on a free base (module docstring, steps 3 and 4).
+
+    Args:
+        model: the model, its first joint a free-flyer.
+        feet: {sole name: :class:`Foot`} (:func:`feet`).
+        crouch: the fraction of the leg length the hips are lowered by, in [0, MAX_CROUCH].
+        stance: how far (m) each foot moves outwards along the world y axis from its zero posture's
+            y (the sign of the sole frame's y there; a foot at y = 0 stays), in [0, MAX_STANCE x the
+            leg length]; 0 keeps the zero posture's x and y.
 
     Raises:
         ValueError: for a model whose first joint is not a free-flyer, a crouch outside [0, MAX_CROUCH],
-            no feet, a search that does not reach TOLERANCE, or a leg joint outside its limits at the
-            posture found (crouch less).
+            a stance outside [0, MAX_STANCE x the leg length], no feet, a search that does not reach
+            TOLERANCE, or a leg joint outside its limits at the posture found (crouch or stance less).
     """
     check_model(model)
     if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
@@ -283,6 +297,7 @@ def stand(model: pin.Model, feet: Mapping[str, Foot], crouch: float = CROUCH) ->
     crouch = scalar("crouch", crouch)
     if not 0.0 <= crouch <= MAX_CROUCH:
         raise ValueError(f"crouch must be a fraction of the leg length in [0, {MAX_CROUCH}], got {crouch!r}")
+    stance = scalar("stance", stance)
     if not feet:
         raise ValueError("feet: a standing posture needs at least one foot")
     q, data = _zero(model)
@@ -290,21 +305,26 @@ def stand(model: pin.Model, feet: Mapping[str, Foot], crouch: float = CROUCH) ->
     lengths = [data.oMi[model.getJointId(f.leg[0])].translation[2] - sole_corners(model, data, f.sole)[:, 2].min()
                for f in feet.values()]
     leg_length = float(np.mean(lengths))
+    if stance > MAX_STANCE * leg_length:
+        raise ValueError(f"stance must be each foot's outward move in [0, {MAX_STANCE:g} x the leg length] = "
+                         f"[0, {MAX_STANCE * leg_length:.4f}] m, got {stance!r}")
     cols = {n: [model.joints[model.getJointId(j)].idx_v for j in f.leg] for n, f in feet.items()}
     short = [n for n, c in cols.items() if len(c) < 6]
     note = ""
-    if short and crouch > 0.0:
+    if short and (crouch > 0.0 or stance > 0.0):
         note = (f"legs of fewer than 6 joints ({', '.join(f'{n}: {len(cols[n])}' for n in short)}) cannot keep their "
-                "feet flat in a crouch: standing at the zero leg posture")
-        crouch = 0.0
+                f"feet flat in a {'crouch' if stance == 0.0 else 'crouch or a stance' if crouch > 0.0 else 'stance'}: "
+                "standing at the zero leg posture")
+        crouch = stance = 0.0
     drop = crouch * leg_length
     targets = {n: pin.SE3(data.oMf[i].rotation.copy() if short else _levelled(data.oMf[i].rotation),
-                          data.oMf[i].translation + [0.0, 0.0, drop]) for n, i in fids.items()}
+                          data.oMf[i].translation + [0.0, float(np.sign(data.oMf[i].translation[1])) * stance, drop])
+               for n, i in fids.items()}
     if not short:  # the soles in one plane (a URDF's feet may differ in height by its rounding)
         heights = {n: float(targets[n].act(np.array(f.sole.centre))[2]) for n, f in feet.items()}
         for n in targets:
             targets[n].translation = targets[n].translation + [0.0, 0.0, min(heights.values()) - heights[n]]
-    if drop > 0.0:
+    if drop > 0.0 or stance > 0.0:
         for f in feet.values():
             knee = _knee(model, data, f.leg, f)
             if knee is not None:
@@ -327,16 +347,19 @@ def stand(model: pin.Model, feet: Mapping[str, Foot], crouch: float = CROUCH) ->
             v[c] = -J.T @ np.linalg.solve(J @ J.T + DAMPING ** 2 * np.eye(J.shape[0]), pin.log6(iMd).vector)
         v *= min(1.0, MAX_STEP / max(float(np.abs(v).max()), 1e-300))
         q = pin.integrate(model, q, v)
+    wide = f", stance {stance:g} m" if stance > 0.0 else ""
     if worst > TOLERANCE:
-        raise ValueError(f"the standing posture (hips {drop * 1000:.1f} mm lower, crouch {crouch:g}) was not found: "
-                         f"a foot is {worst:.3g} (m, rad) from its placement after {steps} steps; try another crouch")
+        raise ValueError(f"the standing posture (hips {drop * 1000:.1f} mm lower, crouch {crouch:g}{wide}) was not "
+                         f"found: a foot is {worst:.3g} (m, rad) from its placement after {steps} steps; try another "
+                         f"crouch{' or stance' if wide else ''}")
     for f in feet.values():
         for name in f.leg:
             k = model.joints[model.getJointId(name)].idx_q
             lo, hi = model.lowerPositionLimit[k], model.upperPositionLimit[k]
             if not lo <= q[k] <= hi:
-                raise ValueError(f"the standing posture (crouch {crouch:g}) puts joint {name!r} at {q[k]:.4f}, outside "
-                                 f"its limits [{lo:.4f}, {hi:.4f}]; try a smaller crouch")
+                raise ValueError(f"the standing posture (crouch {crouch:g}{wide}) puts joint {name!r} at {q[k]:.4f}, "
+                                 f"outside its limits [{lo:.4f}, {hi:.4f}]; try a smaller crouch"
+                                 f"{' or stance' if wide else ''}")
     q = q.copy()
     legs = [model.joints[model.getJointId(j)].idx_q for f in feet.values() for j in f.leg]
     q[legs] = np.where(np.abs(q[legs]) < SNAP, 0.0, q[legs])  # the search's rounding noise on joints left at 0
@@ -347,7 +370,7 @@ def stand(model: pin.Model, feet: Mapping[str, Foot], crouch: float = CROUCH) ->
     values: dict[str, float | list[float]] = {model.names[1]: [float(x) for x in q[:7]]}
     for f in feet.values():
         values.update({j: float(q[model.joints[model.getJointId(j)].idx_q]) for j in f.leg})
-    return Standing(q, values, dict(feet), targets, crouch, leg_length, drop, -lowest, worst, steps, note)
+    return Standing(q, values, dict(feet), targets, crouch, leg_length, drop, -lowest, worst, steps, note, stance)
 
 
 def _hull(points: np.ndarray) -> np.ndarray:
