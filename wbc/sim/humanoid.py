@@ -266,11 +266,12 @@ def run_standing(ctrl: Controller, duration: float, disturbances=(), motion=None
 
 
 def stand_push(robot: Robot | str = "g1_full", mode: str = "sum", duration: float = 10.0, pushes: int = 20,
-               max_force: float | None = None, seed: int = 0, armature: float | None = None) -> StandRecord:
+               max_force: float | None = None, seed: int = 0, armature: float | None = None,
+               record=("q", "clearance")) -> StandRecord:
     """Standing for ``duration`` s through ``pushes`` random pushes of 0.2 s on the root link or the
     torso (evenly spaced from 0.5 s, random horizontal direction, magnitude uniform in
     [max_force / 2, max_force]; default max_force 1.8 N per kg of the robot's mass: 60 N on G1,
-    170 N on TALOS)."""
+    170 N on TALOS). record: the Log's fields (:meth:`wbc.Simulator.run`)."""
     robot = _robot(robot)
     ctrl = humanoid_stack(robot, mode)
     pushes = integer("pushes", pushes, 0)
@@ -287,7 +288,7 @@ def stand_push(robot: Robot | str = "g1_full", mode: str = "sum", duration: floa
         f = rng.uniform(0.5, 1.0) * max_force
         events.append(Push(frames[int(rng.integers(len(frames)))], [f * np.cos(a), f * np.sin(a), 0.0],
                            0.5 + i * spacing, 0.2))
-    return run_standing(ctrl, duration, events, armature=armature)
+    return run_standing(ctrl, duration, events, armature=armature, record=record)
 
 
 def reach_across(robot: Robot | str = "g1_full", mode: str = "sum", duration: float = 4.0,
