@@ -15,6 +15,7 @@ nav:
       - Extending a controller: extending.md
       - Real hardware, limits, faults: robustness.md
       - Humans and objects in the workspace: humans.md
+      - "Humanoids on their feet: floating base, contacts, balance": humanoids.md
       - "Position-controlled robots: the velocity mode": position_controlled.md
       - Watching the robot: visualisation.md
       - "Example: compose a task stack": examples/compose_task_stack.md

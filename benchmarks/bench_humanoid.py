@@ -29,7 +29,6 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 import placo
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

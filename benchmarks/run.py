@@ -51,8 +51,8 @@ def versions() -> dict[str, str]:
 def main(argv: list[str] | None = None) -> None:
     """All benchmarks; ``--only robots`` (the real robots), ``--only externals`` (the pair phase
     with external capsules), ``--only ik`` (the velocity mode against mink and pink) or ``--only
-    placo_robots`` (TALOS and G1 against placo) or ``--only tsid`` (the collision-free problem against
-    TSID, in its own venv) reruns that section alone into the last results (the figure, drawn
+    placo_robots`` (TALOS and G1 against placo), ``--only humanoid`` (standing G1 against placo) or
+    ``--only tsid`` (the collision-free problem against TSID, in its own venv) reruns that section alone into the last results (the figure, drawn
     from the other sections, is left as it is)."""
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--only"]:
@@ -86,6 +86,9 @@ def main(argv: list[str] | None = None) -> None:
         bench_placo_robots = importlib.import_module("bench_placo_robots")
         results["placo_robots"] = bench_placo_robots.run()
         print(bench_placo_robots.report(results["placo_robots"]), flush=True)
+        bench_humanoid = importlib.import_module("bench_humanoid")
+        results["humanoid"] = bench_humanoid.run()
+        print(bench_humanoid.report(results["humanoid"]), flush=True)
     try:
         results["tsid"] = bench_tsid.run(states["sum"])
     except bench_tsid.TsidUnavailable as exc:  # its venv comes from PyPI: no network or no python3, no peer
@@ -115,7 +118,7 @@ def main(argv: list[str] | None = None) -> None:
 
 #: the sections ``--only`` reruns alone: their module (run() and report())
 ONLY = {"robots": "bench_robots", "externals": "bench_externals", "ik": "bench_ik",
-        "placo_robots": "bench_placo_robots", "tsid": "bench_tsid"}
+        "placo_robots": "bench_placo_robots", "tsid": "bench_tsid", "humanoid": "bench_humanoid"}
 
 
 def write(results: dict, figure: bool = True) -> None:
@@ -238,6 +241,26 @@ def markdown(res: dict) -> str:
                          f"({met(r['controllers']['qp']['ratio_placo']['median_us'] <= 0.8)}), QP solved on "
                          f"{100 * r['solved_share']:.0f} % of the states, answered by {r['answered']}" for r in pr)
         lines += ["", f"**Target** qp-mode median at most 0.8x placo's: {goal}."]
+    hm = res.get("humanoid")
+    if hm:
+        lines += ["", "## A standing humanoid against placo, interleaved", "",
+                  f"G1 on a free base (`{hm['robot']}`, nv {hm['nv']}, {hm['pairs']} pairs): both feet in contact, "
+                  "the centre of mass, the trunk's orientation, both hands, the posture, torque and joint limits, "
+                  "and self-collision over the same capsules (placo's hard constraint; ours the skeleton); ours is "
+                  "`wbc.scenarios.humanoid_stack` (`benchmarks/bench_humanoid.py`). The states are every 4th tick "
+                  "of a `stand_push` run in MuJoCo (sum mode). `placo_free` is placo without its self-collision "
+                  "constraint." + (f" Measured {res['humanoid_date']} by `python benchmarks/run.py --only humanoid`."
+                                   if "humanoid_date" in res else ""), "",
+                  "| controller | median (us) | p99 (us) | / placo (median, p99) | ticks over 1 ms |",
+                  "|---|---|---|---|---|"]
+        for k, c in hm["controllers"].items():
+            f = c["ratio_placo"]
+            lines.append(f"| {k} | {c['median_us']:.1f} | {c['p99_us']:.1f} | {f['median_us']:.2f}, "
+                         f"{f['p99_us']:.2f} | {hm['over_1ms'][k]} |")
+        q = hm["controllers"]["qp"]["ratio_placo"]["median_us"]
+        lines += ["", f"placo's solve failed on {hm['placo_failures']} of the {hm['states']} states (its hard "
+                  f"self-collision constraint); our QPs were answered by {hm['answered']}. **Target** qp-mode median "
+                  f"at most 1.0x placo's: {q:.2f}x ({met(q <= 1.0)})."]
     if "tsid" in res:
         lines += tsid_markdown(res["tsid"], res.get("tsid_date", res["date"]))
     lines += ["", "## Control tick along each mode's own trajectories", "",

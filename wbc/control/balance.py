@@ -35,6 +35,8 @@ from wbc.qp.solvers.rescue import attempt
 
 #: the forces' regulariser eps, relative to the base rows' weight 1: it picks the least internal force
 REGULARISER = 1e-4
+#: the weight (1/m^2) of a free base's moment rows against its force rows in the distribution
+MOMENT_WEIGHT = 1.0
 
 
 class Balance:
@@ -65,6 +67,12 @@ class Balance:
         self.lam = np.zeros(n)  #: the last forces (n,), N per pyramid edge
         self.residual = 0.0  #: the last base wrench's residual |A_b^T lambda - tau_d,b| (N, N m)
         self._solver = make_solver("daqp")
+        #: (unactuated,) the weight of each base row's residual: a free base's force rows 1, its moment
+        #: rows MOMENT_WEIGHT (1/m^2), so that where the contacts cannot give the whole base wrench they
+        #: give the centre of mass's force first and the trunk's moment yields (a hip strategy)
+        self.row_weights = np.ones(self.base.size)
+        if robot.model.joints[1].shortname() == "JointModelFreeFlyer" and self.base[:6].tolist() == list(range(6)):
+            self.row_weights[3:6] = MOMENT_WEIGHT
         self._eye = REGULARISER * np.eye(n)
 
     def stack(self, state) -> np.ndarray:
@@ -91,9 +99,10 @@ class Balance:
         self.weights(t)
         Ab = A[:, self.base]
         tb = tau_d[self.base]
-        np.dot(Ab, Ab.T, out=self.H)
+        W = self.row_weights
+        np.dot(Ab * W, Ab.T, out=self.H)
         self.H += self._eye
-        np.dot(Ab, -tb, out=self.g)
+        np.dot(Ab, -W * tb, out=self.g)
         res = attempt(self._solver, "balance", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub)
         fallback = None
         if res.x is None:

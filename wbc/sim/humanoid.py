@@ -147,7 +147,8 @@ class StandRecord:
     foot (N, world; MuJoCo's); cone (N, F) |f_t| / (mu f_n) of each loaded foot (0 unloaded): <= 1
     inside the friction cone; com_margin (N,) the centre of mass's ground projection's distance to
     the support polygon's nearest edge (m, > 0 inside); cop_margin (N, F) each foot's centre of
-    pressure to its sole's nearest edge (m, > 0 inside; the controller's forces); min_clearance
+    pressure to its sole's nearest edge (m, > 0 inside; the controller's forces); tcp_error (N, H)
+    each hand's TCP distance to its task's target (m, the tasks named tcp_<arm>); min_clearance
     the run's smallest skeleton clearance (m); fallbacks the controller's; log the Simulator's.
     ``settled`` (N,) marks the ticks from SETTLE s, over which :meth:`worst` takes its maxima.
     """
@@ -163,6 +164,7 @@ class StandRecord:
     fallbacks: int
     log: Log
     feet: list[str] = field(default_factory=list)
+    tcp_error: np.ndarray | None = None
 
     @property
     def settled(self) -> np.ndarray:
@@ -198,6 +200,8 @@ class _Monitor:
         self.height, self.com_margin = np.zeros(n), np.zeros(n)
         self.centres, self.forces, self.cone = np.zeros((n, F, 3)), np.zeros((n, F, 3)), np.zeros((n, F))
         self.cop_margin = np.zeros((n, F))
+        self.hands = [t for t in ctrl.tasks if t.name.startswith("tcp_")]
+        self.tcp_error = np.zeros((n, len(self.hands)))
         self.k, self.data = 0, robot.model.createData()
         self.zero = np.zeros(robot.nv)
 
@@ -225,6 +229,8 @@ class _Monitor:
         loaded = [i for i in range(len(self.feet)) if self.forces[k, i, 2] > 1.0] or list(range(len(self.feet)))
         self.com_margin[k] = margin(support_polygon(np.array([c for i in loaded for c in corners[4 * i:4 * i + 4]])),
                                     com)
+        for i, task in enumerate(self.hands):
+            self.tcp_error[k, i] = np.linalg.norm(state.frame(task.frame_id).p - task.target_at(t)[1])
         diag = self.ctrl.diagnostics
         if diag is not None and diag.contact_forces.size:
             off = 0
@@ -244,7 +250,7 @@ class _Monitor:
         return StandRecord(t=self.t[:n], height=self.height[:n] / z0, slip=slip, forces=self.forces[:n],
                            cone=self.cone[:n], com_margin=self.com_margin[:n], cop_margin=self.cop_margin[:n],
                            min_clearance=log.min_clearance, fallbacks=log.peaks.fallbacks, log=log,
-                           feet=list(self.robot.soles))
+                           feet=list(self.robot.soles), tcp_error=self.tcp_error[:n])
 
 
 def _robot(robot: Robot | str) -> Robot:
