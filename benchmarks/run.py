@@ -52,8 +52,8 @@ def main(argv: list[str] | None = None) -> None:
     """All benchmarks; ``--only robots`` (the real robots), ``--only externals`` (the pair phase
     with external capsules), ``--only ik`` (the velocity mode against mink and pink) or ``--only
     placo_robots`` (TALOS and G1 against placo), ``--only humanoid`` (standing G1 against placo) or
-    ``--only tsid`` (the collision-free problem against TSID, in its own venv) reruns that section alone into the last results (the figure, drawn
-    from the other sections, is left as it is)."""
+    ``--only tsid`` (the collision-free problem against TSID, in its own venv) reruns that section
+    alone into the last results (the figure, drawn from the other sections, is left as it is)."""
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--only"]:
         if len(argv) != 2 or argv[1] not in ONLY:
