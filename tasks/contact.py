@@ -1,6 +1,7 @@
 """Contacts with the ground: a foot's sole (surface) or a point, whose forces the controller chooses.
 
-A contact adds no torque of its own. It gives the controller the directions its forces can take:
+A contact's own torque is a damping of its frame's velocity (zero while it holds, :meth:`Contact.compute`).
+It gives the controller the directions its forces can take:
 each contact point (a sole's four corners, or the point) pushes along the edges of the square pyramid
 inscribed in its friction cone, f = sum_j lambda_j (n + mu' d_j), lambda_j >= 0, with n the
 surface normal, d_j = +-t_1 +- t_2 the tangents' diagonals and mu' = mu / sqrt(2): each edge lies
@@ -100,8 +101,9 @@ def contact_drift(X, V, Agf, joint, R_jf, p_jf, gravity, out):  # pragma: no cov
 
 
 class Contact(Task):
-    """A contact of the robot with the ground (module docstring); in the task list, it adds no
-    torque (its compute writes zeros) and gives the controller its force directions.
+    """A contact of the robot with the ground (module docstring); in the task list, it adds the
+    damping of :meth:`compute` (zero while the contact holds) and gives the controller its force
+    directions.
 
     Args:
         robot: the robot.
@@ -116,7 +118,8 @@ class Contact(Task):
             switches, its bound is w min(f_max, RAMP_WEIGHTS x the robot's weight), so that the
             force goes to zero continuously even without an f_max.
         ramp: the time (s) over which the contact switches on or off, >= 0.
-        k_v: the contact's velocity damping in qp mode (1/s), J_c qdd + dJ_c v = -k_v J_c v.
+        k_v: the contact's velocity damping (1/s): in qp mode J_c qdd + dJ_c v = -k_v J_c v, in sum
+            mode the torque of :meth:`compute`.
         active: whether the contact starts switched on.
 
     The surface normal is the frame's z axis (out of the ground); the sole's corners are
@@ -175,6 +178,7 @@ class Contact(Task):
         self.normal = np.zeros(3)  #: the tick's surface normal (world)
         self._drift = np.zeros(6)
         self._J_point = np.zeros((3, robot.nv))
+        self._eps = 1e-9 * np.eye(self.rows)
 
     def weight(self, t: float) -> float:
         """The contact's weight w(t) in [0, 1]: 1 on, 0 off, a C1 ramp between after a switch."""
@@ -198,9 +202,23 @@ class Contact(Task):
         self._switch = (float(t), self.weight(t), 0.0)
 
     def compute(self, state: State, out: np.ndarray) -> float:
-        """No torque (zeros into out); potential 0 (J). Updates the tick's force basis A."""
+        """The contact's damping into out, -w k_v J_c^T Lambda_c J_c v (N m; zero while the contact
+        holds, J_c v = 0), Lambda_c = (J_c M^-1 J_c^T)^-1 the contact's inertia and w its weight:
+        in sum mode, a foot that rocks or slides is braked as the QP's contact rows brake it
+        (J_c qdd = -k_v J_c v), instead of moving freely under torques computed for a foot on the
+        ground; k_v is capped at ``state.max_damping_rate``. Potential 0 (J). Updates the tick's
+        force basis A."""
         self.update(state)
-        out[:] = 0.0
+        w = self.weight(state.t)
+        J = self.jacobian_rows(state)
+        Jv = J @ state.v
+        if w == 0.0 or self.k_v == 0.0 or not np.any(Jv):
+            out[:] = 0.0
+            return 0.0
+        JM = J @ state.Minv
+        Lam = np.linalg.inv(JM @ J.T + self._eps)
+        k = min(self.k_v, state.max_damping_rate)
+        np.dot(-w * k * (Lam @ Jv), J, out=out)
         return 0.0
 
     def update(self, state: State) -> np.ndarray:

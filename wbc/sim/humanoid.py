@@ -66,6 +66,14 @@ def _check_humanoid(robot: Robot) -> None:
                          "stack needs the feet it stands on")
 
 
+#: the centre of mass's and the trunk's default stiffness per kg of the robot (N/m/kg, N m/rad/kg):
+#: 1000 N/m and 1000 N m/rad on G1's 33 kg (with 200 N m/rad a lateral push of 56 N tipped G1 off
+#: one foot, and the lifted foot landed 6 cm away)
+COM_PER_KG = 30.0
+TRUNK_PER_KG = 30.0
+#: the contacts' damping k_v (1/s): in sum mode it brakes a foot that rocks or slides
+CONTACT_DAMPING = 40.0
+
 #: the legs' share of the posture stiffness: with the feet held, the centre of mass and the trunk set
 #: the legs' joints, and a stiff leg posture would fight them (a squat)
 LEG_POSTURE = 0.1
@@ -81,23 +89,30 @@ def _posture_gains(robot: Robot, k) -> np.ndarray:
     return np.where(legs[robot.actuated_v], LEG_POSTURE * k, k)
 
 
-def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None, com_stiffness=1000.0,
-                   trunk_stiffness=200.0, tcp_stiffness=300.0, posture_stiffness=30.0, friction: float = FRICTION,
-                   delay: float = 0.0) -> Controller:
+def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None, com_stiffness=None,
+                   trunk_stiffness=None, tcp_stiffness=300.0, posture_stiffness=30.0, friction: float = FRICTION,
+                   contact_damping: float = CONTACT_DAMPING, delay: float = 0.0) -> Controller:
     """The standard standing stack (module docstring) of a free-base robot with soles, in mode
     "sum" (the base wrench distributed to the soles, :mod:`wbc.control.balance`) or "qp" (the
     torque QP with the contact forces, :class:`wbc.qp.constraints.contacts.ContactDynamics`).
 
-    com_stiffness (N/m, a number or per axis), trunk_stiffness (N m/rad, the root link's orientation), tcp_stiffness
-    (N/m at each arm's TCP, rotational 1 %), posture_stiffness (N m/rad on the drives' joints);
-    d_start: the skeleton's (default ``robot.d_start``, else 0.10 m); friction: the soles'
-    coefficient. The contacts are ``ctrl.contacts``; the TCP tasks are named ``tcp_<arm>``."""
+    com_stiffness (N/m, a number or per axis; None: COM_PER_KG times the robot's mass, 1000 N/m on
+    G1), trunk_stiffness (N m/rad, the root link's orientation; None: TRUNK_PER_KG times the
+    mass), tcp_stiffness (N/m at each arm's TCP, rotational 1 %), posture_stiffness (N m/rad on
+    the drives' joints, LEG_POSTURE of it on the legs'); d_start: the skeleton's (default
+    ``robot.d_start``, else 0.10 m); friction: the soles' coefficient; contact_damping: the
+    contacts' k_v (1/s, :class:`wbc.tasks.Contact`). The contacts are ``ctrl.contacts``; the TCP
+    tasks are named ``tcp_<arm>``."""
     _check_humanoid(robot)
     choice("mode", mode, MODES)
+    mass = pin.computeTotalMass(robot.model)
+    com_stiffness = COM_PER_KG * mass if com_stiffness is None else com_stiffness
+    trunk_stiffness = TRUNK_PER_KG * mass if trunk_stiffness is None else trunk_stiffness
     if d_start is None:
         d_start = robot.d_start if robot.d_start is not None else 0.10
     d_start = positive("d_start", d_start)
-    contacts = [Contact(robot, name, mu=friction, f_min=5.0, name=f"contact_{name}") for name in robot.soles]
+    contacts = [Contact(robot, name, mu=friction, f_min=5.0, k_v=contact_damping, name=f"contact_{name}")
+                for name in robot.soles]
     tasks = [GravityCompensation(robot), *contacts,
              CenterOfMass(robot, stiffness=nonnegative("com_stiffness", com_stiffness, 3)),
              CartesianImpedance(robot, _base_frame(robot), stiffness=[0, 0, 0, *nonnegative(
@@ -148,7 +163,8 @@ class StandRecord:
     inside the friction cone; com_margin (N,) the centre of mass's ground projection's distance to
     the support polygon's nearest edge (m, > 0 inside); cop_margin (N, F) each foot's centre of
     pressure to its sole's nearest edge (m, > 0 inside; the controller's forces); tcp_error (N, H)
-    each hand's TCP distance to its task's target (m, the tasks named tcp_<arm>); min_clearance
+    each hand's TCP distance to its task's target (m, the tasks named tcp_<arm>); com (N, 3) the
+    centre of mass (m, world); min_clearance
     the run's smallest skeleton clearance (m); fallbacks the controller's; log the Simulator's.
     ``settled`` (N,) marks the ticks from SETTLE s, over which :meth:`worst` takes its maxima.
     """
@@ -165,6 +181,7 @@ class StandRecord:
     log: Log
     feet: list[str] = field(default_factory=list)
     tcp_error: np.ndarray | None = None
+    com: np.ndarray | None = None
 
     @property
     def settled(self) -> np.ndarray:
@@ -197,7 +214,7 @@ class _Monitor:
         self.mu = friction
         F = len(self.feet)
         self.t = np.zeros(n)
-        self.height, self.com_margin = np.zeros(n), np.zeros(n)
+        self.height, self.com_margin, self.com = np.zeros(n), np.zeros(n), np.zeros((n, 3))
         self.centres, self.forces, self.cone = np.zeros((n, F, 3)), np.zeros((n, F, 3)), np.zeros((n, F))
         self.cop_margin = np.zeros((n, F))
         self.hands = [t for t in ctrl.tasks if t.name.startswith("tcp_")]
@@ -225,7 +242,7 @@ class _Monitor:
         for i in range(len(self.feet)):
             f = self.forces[k, i]
             self.cone[k, i] = 0.0 if f[2] <= 1.0 else np.hypot(f[0], f[1]) / (self.mu * f[2])
-        com = pin.centerOfMass(robot.model, self.data, robot.full(state.q), False)
+        com = self.com[k] = pin.centerOfMass(robot.model, self.data, robot.full(state.q), False)
         loaded = [i for i in range(len(self.feet)) if self.forces[k, i, 2] > 1.0] or list(range(len(self.feet)))
         self.com_margin[k] = margin(support_polygon(np.array([c for i in loaded for c in corners[4 * i:4 * i + 4]])),
                                     com)
@@ -250,7 +267,7 @@ class _Monitor:
         return StandRecord(t=self.t[:n], height=self.height[:n] / z0, slip=slip, forces=self.forces[:n],
                            cone=self.cone[:n], com_margin=self.com_margin[:n], cop_margin=self.cop_margin[:n],
                            min_clearance=log.min_clearance, fallbacks=log.peaks.fallbacks, log=log,
-                           feet=list(self.robot.soles), tcp_error=self.tcp_error[:n])
+                           feet=list(self.robot.soles), tcp_error=self.tcp_error[:n], com=self.com[:n])
 
 
 def _robot(robot: Robot | str) -> Robot:
@@ -322,7 +339,7 @@ def reach_across(robot: Robot | str = "g1_full", mode: str = "sum", duration: fl
     return run_standing(ctrl, duration, armature=armature)
 
 
-#: N/m: the centre of mass's vertical stiffness in a squat
+#: N/m: the centre of mass's vertical stiffness in a squat on G1 (others: scaled by their mass)
 SQUAT_STIFFNESS = 5000.0
 
 
@@ -337,11 +354,13 @@ def squat(robot: Robot | str = "g1_full", mode: str = "sum", depth: float = 0.10
     """Down by ``depth`` m and back: the centre of mass's target height follows a C1 ramp down over
     2 s from 0.5 s, holds 1 s, and comes back over 2 s; the hands' targets go down and up with it
     (the hands keep their place before the chest); the centre of mass's vertical stiffness is
-    SQUAT_STIFFNESS (the legs' posture, limits and the skeleton's thigh pairs resist a squat).
+    SQUAT_STIFFNESS on G1, scaled by the mass on others (the legs' posture, limits and the
+    skeleton's thigh pairs resist a squat).
     ``record.log.q`` has the motion; the centre of mass's lowest target is ``depth`` below its start."""
     robot = _robot(robot)
     depth = positive("depth", depth)
-    ctrl = humanoid_stack(robot, mode, com_stiffness=(1000.0, 1000.0, SQUAT_STIFFNESS))
+    k = COM_PER_KG * pin.computeTotalMass(robot.model)
+    ctrl = humanoid_stack(robot, mode, com_stiffness=(k, k, SQUAT_STIFFNESS / COM_PER_KG * k))
     com = next(t for t in ctrl.tasks if isinstance(t, CenterOfMass))
     c0 = com.target.copy()
     hands = [(t, *(x.copy() for x in t.target_at(0.0))) for t in ctrl.tasks if t.name.startswith("tcp_")]
