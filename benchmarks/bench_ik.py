@@ -64,7 +64,6 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pinocchio as pin
@@ -231,7 +230,7 @@ def mujoco_model(robot: wbc.Robot):
     (``wbc_<segment>``, as MujocoPlant places them) and one site per TCP (``wbc_tcp_<arm>``)."""
     import mujoco
 
-    from wbc.sim.mujoco_plant import MujocoPlant, bare_urdf
+    from wbc.sim.mujoco_plant import add_capsules, bare_urdf
 
     text, _ = bare_urdf(robot.urdf_path)
     with tempfile.TemporaryDirectory() as tmp:
@@ -241,7 +240,7 @@ def mujoco_model(robot: wbc.Robot):
     spec.compiler.fusestatic = False
     for geom in spec.geoms:
         geom.contype, geom.conaffinity = 0, 0
-    MujocoPlant._add_capsules(SimpleNamespace(robot=robot, dt=DT), spec, mujoco)
+    add_capsules(spec, mujoco, robot, DT)
     model = robot.model
     for arm, spec_arm in robot.arms.items():
         frame = model.frames[model.getFrameId(spec_arm.tcp)]

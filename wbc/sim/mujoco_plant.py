@@ -186,7 +186,7 @@ class MujocoPlant:
             self._add_capsules(spec, mujoco)
         if self.floor is not None:
             feet = {model.frames[robot.frame_id(sole.frame)].parentJoint for sole in robot.soles.values()}
-            feet_bodies = {self._body(spec, j).name for j in feet}
+            feet_bodies = {body_of(spec, self.robot, self.base, j).name for j in feet}
             capsules = [f"wbc_{seg.name}" for seg in robot.skeleton.segments
                         if model.frames[model.getFrameId(seg.frame)].parentJoint not in feet] if contacts else []
             shapes = [g for g in shapes if spec.geom(g).parent.name not in feet_bodies]
@@ -264,13 +264,6 @@ class MujocoPlant:
             spec.add_pair(geomname1=floor, geomname2=name, condim=3, friction=[mu, mu, 0.0, 0.0, 0.0],
                           solref=[2.0 * self.dt, 1.0])
 
-    def _body(self, spec, joint: int):
-        """MuJoCo's body that pinocchio's joint moves (the world's for joint 0)."""
-        if joint == 0:
-            return spec.worldbody
-        if joint == 1 and self.base != "fixed":
-            return spec.worldbody.first_body()
-        return spec.joint(self.robot.model.names[joint]).parent
 
     def _add_soles(self, spec, mujoco) -> list[str]:
         """A thin box (SOLE_THICKNESS) per sole of the robot (``robot.soles``), its bottom face the
@@ -283,7 +276,7 @@ class MujocoPlant:
             quat = np.zeros(4)
             mujoco.mju_mat2Quat(quat, np.ascontiguousarray(X.rotation).ravel())
             name = f"wbc_sole_{sole.name}"
-            self._body(spec, frame.parentJoint).add_geom(
+            body_of(spec, self.robot, self.base, frame.parentJoint).add_geom(
                 name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[sole.size[0] / 2, sole.size[1] / 2, h],
                 pos=X.act(np.asarray(sole.centre) + [0.0, 0.0, h]), quat=quat, contype=0, conaffinity=0,
                 mass=0.0, density=0.0)
@@ -291,21 +284,8 @@ class MujocoPlant:
         return names
 
     def _add_capsules(self, spec, mujoco) -> None:
-        """A capsule per segment, in the body of the segment's parent joint, and a pair per skeleton pair."""
-        model = self.robot.model
-        sk = self.robot.skeleton
-        for seg in sk.segments:
-            frame = model.frames[model.getFrameId(seg.frame)]
-            body = self._body(spec, frame.parentJoint)
-            X = frame.placement
-            a, b = X.act(np.asarray(seg.a, dtype=float)), X.act(np.asarray(seg.b, dtype=float))
-            shape = (dict(type=mujoco.mjtGeom.mjGEOM_SPHERE, pos=a) if np.linalg.norm(b - a) < 1e-9 else
-                     dict(type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=np.concatenate([a, b])))
-            body.add_geom(name=f"wbc_{seg.name}", size=[seg.radius, 0, 0], contype=0, conaffinity=0, mass=0.0,
-                          density=0.0, **shape)
-        for pair in sk.pairs:
-            spec.add_pair(geomname1=f"wbc_{pair.a}", geomname2=f"wbc_{pair.b}", condim=3,
-                          solref=[2.0 * self.dt, 1.0])
+        """The skeleton's capsules and pairs (:func:`add_capsules`)."""
+        add_capsules(spec, mujoco, self.robot, self.dt, self.base)
 
     def _add_couplings(self, spec, mujoco) -> None:
         """q_c = sum_j c_j q_j + offset as the tendon sum_j c_j q_j - q_c = -offset, held."""
@@ -472,6 +452,34 @@ class MujocoPlant:
         """The base's orientation now, from MuJoCo's state."""
         return self._base_rotation(self._base_q())
 
+
+
+def body_of(spec, robot: Robot, base: str, joint: int):
+    """MuJoCo's body (in spec, an MjSpec of the robot's URDF) that pinocchio's joint moves: the
+    world's for joint 0, the root link's for a free or planar base's joint 1."""
+    if joint == 0:
+        return spec.worldbody
+    if joint == 1 and base != "fixed":
+        return spec.worldbody.first_body()
+    return spec.joint(robot.model.names[joint]).parent
+
+
+def add_capsules(spec, mujoco, robot: Robot, dt: float, base: str = "fixed") -> None:
+    """A capsule geom ``wbc_<segment>`` per skeleton segment, in the body of the segment's parent
+    joint, and a contact pair per skeleton pair (as stiff as the step dt allows)."""
+    model = robot.model
+    sk = robot.skeleton
+    for seg in sk.segments:
+        frame = model.frames[model.getFrameId(seg.frame)]
+        body = body_of(spec, robot, base, frame.parentJoint)
+        X = frame.placement
+        a, b = X.act(np.asarray(seg.a, dtype=float)), X.act(np.asarray(seg.b, dtype=float))
+        shape = (dict(type=mujoco.mjtGeom.mjGEOM_SPHERE, pos=a) if np.linalg.norm(b - a) < 1e-9 else
+                 dict(type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=np.concatenate([a, b])))
+        body.add_geom(name=f"wbc_{seg.name}", size=[seg.radius, 0, 0], contype=0, conaffinity=0, mass=0.0,
+                      density=0.0, **shape)
+    for pair in sk.pairs:
+        spec.add_pair(geomname1=f"wbc_{pair.a}", geomname2=f"wbc_{pair.b}", condim=3, solref=[2.0 * dt, 1.0])
 
 def _base(model: pin.Model) -> str:
     """"free", "planar" or "fixed": the model's first joint if it is a free-flyer or planar root_joint."""
