@@ -29,6 +29,7 @@ import pinocchio as pin
 
 from wbc.checks import nonnegative, positive, string, vector
 from wbc.collision.repulsion import smoothstep
+from wbc.linalg import solve_spd
 from wbc.model.robot import Robot, check_robot
 from wbc.state import State
 
@@ -98,6 +99,38 @@ def contact_drift(X, V, Agf, joint, R_jf, p_jf, gravity, out):  # pragma: no cov
     for a in range(3):
         out[a] = Rj[a, 0] * cl[0] + Rj[a, 1] * cl[1] + Rj[a, 2] * cl[2]
         out[3 + a] = Rj[a, 0] * aw[0] + Rj[a, 1] * aw[1] + Rj[a, 2] * aw[2]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def contact_damping(L, Ld, J, v, gain, out, Y, S, SL, Jv, x):  # pragma: no cover - compiled
+    """out (nv,) = -gain J^T Lambda J v, Lambda = (J M^-1 J^T)^-1 (M = L L^T, Ld = 1 / diag(L)), J
+    (R, nv); Y (nv, R), S, SL (R, R), Jv, x (R,) scratch. Returns False (out zero) when J M^-1 J^T
+    is not positive definite (a contact its joints cannot move)."""
+    R, n = J.shape
+    for r in range(R):
+        s = 0.0
+        for j in range(n):
+            s += J[r, j] * v[j]
+        Jv[r] = s
+        for i in range(n):  # Y[:, r] = L^-1 J[r]
+            t = J[r, i]
+            for k in range(i):
+                t -= L[i, k] * Y[k, r]
+            Y[i, r] = t * Ld[i]
+    for a in range(R):
+        for b in range(R):
+            t = 0.0
+            for i in range(n):
+                t += Y[i, a] * Y[i, b]
+            S[a, b] = t
+    out[:] = 0.0
+    if not solve_spd(S, Jv, SL, x):
+        return False
+    for r in range(R):
+        f = -gain * x[r]
+        for j in range(n):
+            out[j] += J[r, j] * f
+    return True
 
 
 class Contact(Task):
@@ -178,7 +211,8 @@ class Contact(Task):
         self.normal = np.zeros(3)  #: the tick's surface normal (world)
         self._drift = np.zeros(6)
         self._J_point = np.zeros((3, robot.nv))
-        self._eps = 1e-9 * np.eye(self.rows)
+        R = self.rows
+        self._damping_work = (np.zeros((robot.nv, R)), np.zeros((R, R)), np.zeros((R, R)), np.zeros(R), np.zeros(R))
 
     def weight(self, t: float) -> float:
         """The contact's weight w(t) in [0, 1]: 1 on, 0 off, a C1 ramp between after a switch."""
@@ -210,15 +244,11 @@ class Contact(Task):
         force basis A."""
         self.update(state)
         w = self.weight(state.t)
-        J = self.jacobian_rows(state)
-        Jv = J @ state.v
-        if w == 0.0 or self.k_v == 0.0 or not np.any(Jv):
+        if w == 0.0 or self.k_v == 0.0:
             out[:] = 0.0
             return 0.0
-        JM = J @ state.Minv
-        Lam = np.linalg.inv(JM @ J.T + self._eps)
-        k = min(self.k_v, state.max_damping_rate)
-        np.dot(-w * k * (Lam @ Jv), J, out=out)
+        contact_damping(state.L, state.L_inv_diag, self.jacobian_rows(state), state.v,
+                        w * min(self.k_v, state.max_damping_rate), out, *self._damping_work)
         return 0.0
 
     def update(self, state: State) -> np.ndarray:

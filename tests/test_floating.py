@@ -795,3 +795,32 @@ def test_standing_is_passive(g1, sum_ctrl):
     assert rise.max() < 0.05  # the kicked feet's impact on the floor, in the first ticks
     assert rise[log.t >= 0.02].max() < 0.01
     assert V[0] - V[-1] > 0.5 * log.T[0]  # the kick's energy is dissipated
+
+
+@pytest.mark.parametrize("weight", [1.0, 0.4])
+def test_contact_damping_is_the_contact_inertia_times_its_velocity(g1, weight):
+    """Contact.compute = -w k_v J^T (J M^-1 J^T)^-1 J v, with M from pinocchio's crba and J the
+    contact's rows (pinocchio's frame Jacobian; a point's shifted), k_v capped at the State's
+    damping rate; zero for a released contact; power -v^T tau >= 0 (it dissipates)."""
+    rng = np.random.default_rng(3)
+    contacts = _contacts(g1, k_v=25.0, ramp=1.0)
+    q, v = g1.random_configuration(rng), rng.normal(0, 0.3, g1.nv)
+    st = _state(g1, contacts, q, v)
+    M = pin.crba(g1.model, g1.model.createData(), g1.full(q))
+    M = np.triu(M) + np.triu(M, 1).T
+    for c in contacts:
+        if weight < 1.0:
+            c.release(-0.5)  # half way down its 1 s ramp at t = 0: weight 0.5
+        w = c.weight(0.0)
+        assert w == pytest.approx(weight if weight == 1.0 else 0.5)
+        J = c.jacobian_rows(st).copy()
+        out = np.zeros(g1.nv)
+        c.compute(st, out)
+        k = min(25.0, st.max_damping_rate)
+        expected = -w * k * J.T @ np.linalg.solve(J @ np.linalg.solve(M, J.T), J @ v)
+        np.testing.assert_allclose(out, expected, rtol=1e-8, atol=1e-9 * np.abs(expected).max())
+        assert -(v @ out) >= 0.0
+    contacts[0].release(-10.0)
+    out = np.ones(g1.nv)
+    contacts[0].compute(st, out)
+    assert not out.any()
