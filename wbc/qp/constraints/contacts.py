@@ -23,12 +23,38 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numba
 import numpy as np
 
 from wbc.qp.constraints.base import Constraint, QPContext
 
 #: the cost of the contact forces (1/N^2 per pyramid edge): picks the least internal force
 FORCE_WEIGHT = 1e-6
+
+
+@numba.njit(cache=True, error_model="numpy")
+def dynamics_rows(M, h, A, base, act, nv, s0, limit, G, l, u, top):  # pragma: no cover - compiled
+    """The base rows (0 to nb - 1) and the drives' rows (top to top + na - 1) of the module
+    docstring into G, l, u: M (nv, nv), h (nv,) h_eff, A (n, nv) the contacts' stacked force basis
+    whose columns start at s0, base (nb,) and act (na,) the unactuated and actuated coordinates,
+    limit (na,) the drives' limits (N m)."""
+    nb, na, n = base.shape[0], act.shape[0], A.shape[0]
+    for r in range(nb):
+        i = base[r]
+        for j in range(nv):
+            G[r, j] = M[i, j]
+        for k in range(n):
+            G[r, s0 + k] = -A[k, i]
+        l[r] = -h[i]
+        u[r] = -h[i]
+    for r in range(na):
+        i = act[r]
+        for j in range(nv):
+            G[top + r, j] = M[i, j]
+        for k in range(n):
+            G[top + r, s0 + k] = -A[k, i]
+        l[top + r] = -limit[r] - h[i]
+        u[top + r] = limit[r] - h[i]
 
 
 class ContactDynamics(Constraint):
@@ -56,50 +82,39 @@ class ContactDynamics(Constraint):
         nb, na = self.base.size, self.act.size
         self._contact_rows = [c.rows for c in self.contacts]
         self.rows = nb + sum(self._contact_rows) + len(self.contacts) + na
-        self.lam = np.zeros(self.slacks)  #: the last solution's forces (set by the controller)
         self._ub_off: list[tuple[int, int]] = []
+        self._A = np.zeros((self.slacks, robot.nv))  # the contacts' force bases, stacked
+        self._top = self.rows - na  # the drives' rows
 
     def fill(self, state, ctx: QPContext, G, l, u) -> None:
         """Write the rows of the module docstring for the tick (the contacts' force bases come from
         their compute, which ran this tick)."""
         nv, s0, t = ctx.nv, ctx.slack, state.t
-        M, h = state.M, self._h_eff
-        base, act = self.base, self.act
-        nb, na = base.size, act.size
-        G[:] = 0.0
-        G[:nb, :nv] = M[base]
-        l[:nb] = u[:nb] = -h[base]
-        col = s0
+        A = self._A
+        col = 0
         for c in self.contacts:
-            G[:nb, col:col + c.generators] = -c.A[:, base].T
+            A[col:col + c.generators] = c.A
             col += c.generators
-        r = nb
+        r = self.base.size
+        G[r:self._top] = 0.0  # the contact and force rows (the others are written whole below)
+        dynamics_rows(state.M, self._h_eff, A, self.base, self.act, nv, s0, self._limit, G, l, u, self._top)
         col = s0
         self._ub_off.clear()
         for c, rows in zip(self.contacts, self._contact_rows, strict=True):
-            n, w = c.generators, c.weight(t)
-            if w > 0:
+            if c.weight(t) > 0:
                 G[r:r + rows, :nv] = c.jacobian_rows(state)
                 l[r:r + rows] = u[r:r + rows] = -c.drift(state)
             else:
                 l[r:r + rows], u[r:r + rows] = -np.inf, np.inf
-                self._ub_off.append((col, col + n))
+                self._ub_off.append((col, col + c.generators))
             r += rows
-            col += n
+            col += c.generators
         col = s0
         for c in self.contacts:
-            n = c.generators
-            G[r, col:col + n] = 1.0
+            G[r, col:col + c.generators] = 1.0
             l[r], u[r] = c.normal_bounds(t)
             r += 1
-            col += n
-        G[r:r + na, :nv] = M[act]
-        col = s0
-        for c in self.contacts:
-            G[r:r + na, col:col + c.generators] = -c.A[:, act].T
             col += c.generators
-        l[r:r + na] = -self._limit - h[act]
-        u[r:r + na] = self._limit - h[act]
 
     def bounds(self, state, lb, ub) -> None:
         """The forces of a contact switched off are 0."""
