@@ -20,6 +20,8 @@ import wbc.tasks
 from fd import gradient
 from wbc.tasks import (
     CartesianImpedance,
+    CenterOfMass,
+    Contact,
     GravityCompensation,
     JointLimitAvoidance,
     JointPosture,
@@ -87,7 +89,13 @@ def avoidance(shape):
     return make
 
 
+def center_of_mass(robot, rng):
+    return CenterOfMass(robot, target=rng.uniform(-0.3, 0.3, 3) + [0.0, 0.0, 0.8],
+                        stiffness=rng.uniform(100.0, 500.0, 3)), robot.random_configuration(rng), None
+
+
 RECIPES: dict[type, list[Recipe]] = {
+    CenterOfMass: [center_of_mass],
     GravityCompensation: [gravity],
     CartesianImpedance: [impedance(stiffness=400.0), impedance(stiffness=(300, 400, 500, 20, 30, 40))],
     JointPosture: [posture],
@@ -98,11 +106,16 @@ CASES = [pytest.param(cls, k, id=f"{cls.__name__}-{k}") for cls, recipes in RECI
          for k in range(len(recipes))]
 
 
+#: tasks without a potential, whose torque at rest is zero (a contact's is a damping of its frame's
+#: velocity, checked against pinocchio in tests/test_floating.py)
+AT_REST_ZERO = {Contact}
+
+
 def test_every_task_has_a_recipe():
     """A Task subclass added to wbc.tasks without a recipe here fails (and a recipe of a removed one)."""
     found = task_classes()
     assert found, "no Task subclass found in wbc.tasks"
-    missing = sorted(c.__name__ for c in found - set(RECIPES))
+    missing = sorted(c.__name__ for c in found - set(RECIPES) - AT_REST_ZERO)
     assert not missing, f"add a recipe to RECIPES in tests/test_task_gradients.py for: {missing}"
     assert set(RECIPES) <= found, sorted(c.__name__ for c in set(RECIPES) - found)
 
@@ -139,3 +152,17 @@ def test_the_check_can_fail(justin, state):
     tau[3] += 0.01 * np.abs(tau).max()
     with pytest.raises(AssertionError):
         np.testing.assert_allclose(tau, -gradient(own, justin, q), rtol=0, atol=1e-5 * np.abs(tau).max())
+
+
+def test_a_contact_at_rest_gives_no_torque_and_no_potential(justin, state):
+    """A contact's torque is its frame's damping: at rest exactly zero, as the gradient of its zero
+    potential; moving, not zero (so the zero is not vacuous)."""
+    contact = Contact(justin, "left_tcp", size=(0.1, 0.05))
+    state.track("left_tcp")
+    q = justin.random_configuration(np.random.default_rng(5))
+    state.update(q, np.zeros(justin.nv), 0.0)
+    tau = np.full(justin.nv, np.nan)
+    assert contact.compute(state, tau) == 0.0 and not tau.any()
+    state.update(q, np.full(justin.nv, 0.3), 0.0)
+    contact.compute(state, tau)
+    assert np.abs(tau).max() > 0.1
