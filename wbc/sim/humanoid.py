@@ -314,23 +314,31 @@ def stand_push(robot: Robot | str = "g1_full", mode: str = "sum", duration: floa
     return run_standing(ctrl, duration, events, armature=armature, record=record)
 
 
+#: reach_across: each hand's target past the body's midline (m), forward, and up (the left hand's
+#: REACH_UP above the right's, so that the forearms cross one over the other)
+REACH_PAST, REACH_FORWARD, REACH_UP = 0.02, 0.08, 0.15
+#: reach_across's TCP stiffness (N/m) and posture stiffness (N m/rad): the hands must outpull the
+#: posture and the skeleton's resting pairs (G1's torso and shoulder capsules at 1.7 cm)
+REACH_TCP_STIFFNESS, REACH_POSTURE = 1000.0, 5.0
+
+
 def reach_across(robot: Robot | str = "g1_full", mode: str = "sum", duration: float = 4.0,
                  armature: float | None = None) -> StandRecord:
     """Both hands cross in front of the chest while standing: each TCP's target moves over 2 s
-    (C1) to the other side of the body's midline, 0.1 m past it, at chest height, so that the arms
-    meet each other and the torso and the skeleton's pairs bind; then holds."""
+    (C1) from 0.5 s to REACH_PAST m past the body's midline on the other side, REACH_FORWARD m
+    forward, the left hand REACH_UP m up (the right hand at its height), so that the forearms pass
+    one over the other and the arm-arm and arm-torso pairs bind; then holds. The stack's TCP and
+    posture stiffness are REACH_TCP_STIFFNESS and REACH_POSTURE."""
     robot = _robot(robot)
-    ctrl = humanoid_stack(robot, mode)
+    ctrl = humanoid_stack(robot, mode, tcp_stiffness=REACH_TCP_STIFFNESS, posture_stiffness=REACH_POSTURE)
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
     for task in ctrl.tasks:
         if task.name.startswith("tcp_"):
             p0 = data.oMf[task.frame_id].translation.copy()
             R0 = data.oMf[task.frame_id].rotation.copy()
-            goal = p0.copy()
-            goal[1] = -np.sign(p0[1]) * 0.10
-            goal[0] = p0[0] + 0.10
-            goal[2] = p0[2] + 0.15
+            side = np.sign(p0[1])
+            goal = p0 + [REACH_FORWARD, -side * REACH_PAST - p0[1], REACH_UP if side > 0 else 0.0]
 
             def target(t, p0=p0, goal=goal, R0=R0):
                 return pin.SE3(R0, p0 + _ramp((t - 0.5) / 2.0) * (goal - p0))
