@@ -187,7 +187,7 @@ def cmd_skeleton(args) -> int:
                                       samples=args.samples, seed=args.seed,
                                       allow_no_pairs=args.allow_no_pairs, effort=effort, speed=speed,
                                       srdf=args.from_srdf, name=args.name, crouch=args.crouch,
-                                      stance=args.stance)
+                                      stance=args.stance, limited=args.limited)
     print(gen.report())
     text = gen.toml(args.output, command=_skeleton_command(args))
     if args.output:
@@ -221,6 +221,8 @@ def _skeleton_command(args) -> str:
             words += [option, value]
     if args.allow_no_pairs:
         words.append("--allow-no-pairs")
+    if args.limited:
+        words.append("--limited")
     if args.output:
         words += ["-o", args.output]
     return " ".join(shlex.quote(w) for w in words)
@@ -361,6 +363,10 @@ def parser() -> argparse.ArgumentParser:
     k.add_argument("--seed", type=int, default=0, help="their random seed")
     k.add_argument("--allow-no-pairs", action="store_true",
                    help="accept a skeleton whose pairs are all excluded (it protects nothing)")
+    k.add_argument("--limited", action="store_true",
+                   help=f"also exclude the pairs at most {matrix.LIMITED_JOINTS} joints apart that never come within "
+                        f"{matrix.LIMITED_MARGIN * 1000:g} mm in the samples: their joints' limits keep them apart "
+                        "(wbc.model.matrix, reason limited)")
     k.add_argument("--srdf", default=None, metavar="FILE",
                    help="write the collision matrix as MoveIt's SRDF disabled collisions (over --urdf's links "
                         "when given, else the URDF's)")

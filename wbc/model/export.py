@@ -41,8 +41,9 @@ __all__ = ["MOVEIT_REASONS", "Exported", "LinkPairs", "host_link", "link_bodies"
            "read_srdf", "segment_links", "srdf_text", "urdf_text", "write"]
 
 #: MoveIt's name of each exclusion reason (wbc.model.matrix) in an SRDF; "srdf" keeps the imported one
-MOVEIT_REASONS = {"adjacent": "Adjacent", "neutral": "Default", "always": "Always", "never": "Never", "user": "User"}
-_RANK = ("adjacent", "neutral", "always", "never", "srdf", "user")  # the reason a link pair takes from several
+MOVEIT_REASONS = {"adjacent": "Adjacent", "neutral": "Default", "always": "Always", "never": "Never", "user": "User",
+                  "limited": "Never"}  # limited: never in contact, the joints' limits keep the pair apart
+_RANK = ("adjacent", "neutral", "always", "never", "limited", "srdf", "user")  # a link pair takes the first
 CAPSULES = ("cylinder", "capsule")
 
 

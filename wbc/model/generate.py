@@ -10,7 +10,8 @@ The steps (docs/bring_your_robot.md):
 2. the capsules: one per body, fitted to its links' collision shapes (visual ones where a link has
    none), tiny bodies merged into their parent, bulky ones split (:func:`wbc.model.fit.fit_capsules`);
 3. the pairs: every pair that is not adjacent, never within d_start over the random samples,
-   nearly always in contact, or in contact at neutral (:mod:`wbc.model.matrix`);
+   nearly always in contact, or in contact at neutral (:mod:`wbc.model.matrix`); with ``limited``
+   (``--limited``), nor one at most two joints apart that the joints' limits keep clear in every sample;
 4. the neutral posture: from the joints' midpoints or requested TCP positions, inside the limits
    and clear of the remaining pairs (:func:`wbc.model.neutral.find_neutral`).
 
@@ -89,6 +90,7 @@ class GeneratedSkeleton:
         srdf: the SRDF whose disabled pairs it started from, or None.
         standing: the standing posture and soles of a robot on a free base with legs, else None.
         balance: its centre of mass against the soles' support polygon at the neutral posture, or None.
+        limited: whether the "limited" rule excluded pairs (:mod:`wbc.model.matrix`).
     """
 
     robot: Robot
@@ -106,6 +108,7 @@ class GeneratedSkeleton:
     srdf: Path | None = None
     standing: Standing | None = None
     balance: Balance | None = None
+    limited: bool = False
 
     def toml(self, spec_path: str | Path | None = None, name: str | None = None, command: str | None = None) -> str:
         """The spec as robot.toml text; the URDF is written as an installed package's file when it is
@@ -296,7 +299,8 @@ def _no_pairs_message(model: pin.Model, fits: Sequence[CapsuleFit], exclusions: 
     fitted = {link for f in fits for link in f.links}
     bare = [model.names[j] for j in range(1, model.njoints)
             if not any(f.parentJoint == j and f.type == pin.FrameType.BODY and f.name in fitted for f in model.frames)]
-    counts = ", ".join(f"{sum(e.reason == r for e in exclusions)} {r}" for r in REASONS)
+    counts = ", ".join(f"{sum(e.reason == r for e in exclusions)} {r}" for r in REASONS
+                       if r != "limited" or any(e.reason == r for e in exclusions))
     return (f"the skeleton has no pair to check: {len(fits)} segments {[f.name for f in fits]}, every pair excluded "
             f"({counts}), so nothing is protected" + (f"; the bodies of joints {bare} have no collision or visual "
                                                       "shape and get no capsule" if bare else "")
@@ -380,7 +384,7 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
                        allow_no_pairs: bool = False, effort: Mapping[str, float] | None = None,
                        speed: Mapping[str, float] | None = None,
                        srdf: str | Path | None = None, crouch: float = CROUCH,
-                       stance: float = 0.0) -> GeneratedSkeleton:
+                       stance: float = 0.0, limited: bool = False) -> GeneratedSkeleton:
     """Build a skeleton spec for a URDF (module docstring).
 
     Args:
@@ -412,6 +416,11 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
         stance: on a free base with legs, how far (m) each foot is moved outwards along the world y
             axis from its zero posture's y when standing, to stand the legs apart (at most
             wbc.model.standing.MAX_STANCE of the leg length; :func:`wbc.model.standing.stand`).
+        limited: also exclude the pairs at most LIMITED_JOINTS joints apart that are never closer
+            than LIMITED_MARGIN in the samples and at the neutral posture, with reason "limited"
+            (:mod:`wbc.model.matrix`): the joints' limits keep them apart, and kept they would only
+            push as springs at rest. Off by default. The neutral posture is searched as without it
+            (the rule only leaves pairs out of the skeleton).
 
     Raises:
         ValueError: for a bad argument, a URDF or mesh that cannot be read (naming the file and the
@@ -435,6 +444,8 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
         string("name", name)
     if not isinstance(allow_no_pairs, bool):
         raise ValueError(f"allow_no_pairs must be True or False, got {allow_no_pairs!r}")
+    if not isinstance(limited, bool):
+        raise ValueError(f"limited must be True or False, got {limited!r}")
     source = source_of(urdf, package_dirs, lock, base)
     name = source.path.stem if name is None else name
     model, mimic, offset = build(source)
@@ -480,7 +491,7 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
         prefer = _upright(bare, arms, hold)
     neutral = find_neutral(bare, segments, candidates, targets=targets, margin=margin, hold=hold, prefer=prefer)
     at_neutral = pair_clearance(bare, segments, sampled.names, neutral.q)
-    pairs, exclusions = collision_matrix(sampled, at_neutral, d_start)
+    pairs, exclusions = collision_matrix(sampled, at_neutral, d_start, limited=limited)
     if imported:
         for p in pairs:  # the SRDF overrides the samples
             key = frozenset(p)
@@ -505,7 +516,7 @@ def skeleton_from_urdf(urdf: str | Path, *, package_dirs: Sequence[str | Path] =
                              "fall; move the arms with targets (--target) or change the crouch or the stance")
     return GeneratedSkeleton(robot, source, list(fits), pairs, exclusions, neutral, arms, unbounded, d_start, samples,
                              limits["effort"], limits["speed"], None if srdf is None else Path(srdf).resolve(),
-                             standing, balanced)
+                             standing, balanced, limited)
 
 
 def _upright(robot: Robot, arms: Mapping[str, Mapping], hold: Mapping[str, object]) -> dict[str, float]:
@@ -693,7 +704,7 @@ def report_text(gen: GeneratedSkeleton) -> str:
     worst = min(f.enclosed for f in gen.fits)
     ratios = [f.volume_ratio for f in gen.fits if np.isfinite(f.volume_ratio)]
     counts = {r: sum(e.reason == r for e in gen.exclusions)
-              for r in (*REASONS, *(("srdf",) if gen.srdf else ()))}
+              for r in (*(r for r in REASONS if r != "limited" or gen.limited), *(("srdf",) if gen.srdf else ()))}
     rows.append("")
     rows.append(f"{len(gen.fits)} segments; worst enclosure {100 * worst:.2f} %; volume ratio median "
                 f"{np.median(ratios):.2f}x, max {max(ratios):.2f}x")

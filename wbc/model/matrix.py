@@ -11,8 +11,17 @@ A pair is excluded when it is
 - ``never``: never closer than NEVER_MARGIN d_start (clearance d - r_a - r_b >= 1.25 d_start) in
   any of the random configurations, so the avoidance would never act on it; the 25 % margin covers
   the configurations the samples miss (a fresh 2000 samples found "never" pairs of an earlier rule,
-  without the margin, up to 4.5 cm inside d_start).
+  without the margin, up to 4.5 cm inside d_start);
+- ``limited`` (opt-in: ``collision_matrix(limited=True)``, ``wbc skeleton --limited``): at most
+  LIMITED_JOINTS joints apart along the kinematic chain (:func:`joints_apart`) and never closer than
+  LIMITED_MARGIN (clearance >= 5 mm) in any of the random configurations nor at the neutral posture.
+  The two segments' relative pose depends only on the joints between them, and with so few of them
+  the samples cover their relative configurations densely, so a pair that never touches in them
+  cannot touch within the joints' limits: the limits keep them apart (G1's pelvis and waist roll
+  link, 1.4 cm apart at neutral; a shoulder's pitch and yaw links). Kept, such a pair inside d_start
+  would only act as a spring at rest, pushing 40-52 N all the time against the tasks.
 
+The "limited" rule only excludes pairs the other rules keep (it changes no other pair's reason).
 The random configurations are uniform within the joint limits (:meth:`wbc.Robot.random_configuration`).
 """
 
@@ -24,14 +33,27 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbc.checks import integer, numbers, positive
+from wbc.checks import check_model, flag, integer, numbers, positive
 from wbc.geometry import closest_points
 from wbc.model.robot import check_robot
 from wbc.model.skeleton import Segment, _pair_list, _pair_names, build_skeleton, chain_neighbours
 
-REASONS = ("adjacent", "neutral", "always", "never")
+REASONS = ("adjacent", "neutral", "always", "never", "limited")
 TOUCH = 0.01  #: clearance (m) counted as touching for the "always" rule
 NEVER_MARGIN = 1.25  #: a "never" pair stays beyond this times d_start in every sample
+
+LIMITED_JOINTS = 2
+"""The "limited" rule's reach: a pair at most this many joints apart (:func:`joints_apart`) can be
+excluded by it. Two joints are few enough for 2000 random samples to cover the pair's relative
+configurations densely (about 45 values of each joint), and reach the pairs the repulsion held as
+springs at rest on G1 and TALOS (the pelvis and the waist roll link, a shoulder's pitch and yaw
+links, a hip's pitch and yaw links, the wrist links among themselves); pairs as close in the chain
+that do touch in the samples (G1's torso and shoulder roll links, the arm rolled in) stay."""
+
+LIMITED_MARGIN = 0.005
+"""The "limited" rule's margin (m): its pairs' clearance is at least this in every sample and at
+the neutral posture, so that the configurations between the samples, which the samples miss, are
+not in contact either."""
 
 
 @dataclass(frozen=True)
@@ -48,6 +70,7 @@ class Exclusion:
         min_clearance: the smallest clearance d - r_a - r_b over the samples (m).
         srdf_reason: for "srdf", the SRDF's reason (MoveIt's: Adjacent, Never, Default, Always, User)
             and the file, e.g. "Never in robot.srdf".
+        apart: for "limited", how many joints apart the segments are (:func:`joints_apart`).
     """
 
     a: str
@@ -57,6 +80,7 @@ class Exclusion:
     samples: int
     min_clearance: float
     srdf_reason: str = ""
+    apart: int = 0
 
     def why(self, d_start: float) -> str:
         """One line that states the reason with its evidence."""
@@ -66,6 +90,9 @@ class Exclusion:
             return f"neutral: in contact at the neutral posture and in {self.contacts} of {self.samples} samples"
         if self.reason == "always":
             return f"always: in contact or within {TOUCH:.2f} m in {self.contacts} of {self.samples} samples"
+        if self.reason == "limited":
+            return (f"limited: {self.apart} joints apart, clearance >= {self.min_clearance:.4f} m in all "
+                    f"{self.samples} samples (their joints' limits keep them apart)")
         if self.reason == "srdf":
             return (f"srdf: disabled by the SRDF ({self.srdf_reason}); sampled: in contact in {self.contacts} of "
                     f"{self.samples} samples, clearance >= {self.min_clearance:.3f} m")
@@ -84,11 +111,35 @@ class PairSamples:
         names: (pairs, 2) segment names.
         clearance: (samples, pairs) d - r_a - r_b (m).
         adjacent: the chain-neighbour pairs (segment names).
+        apart: (pairs,) how many joints apart each pair's segments are (:func:`joints_apart`), for
+            the "limited" rule; None when unknown (clearances made by hand).
     """
 
     names: list[tuple[str, str]]
     clearance: np.ndarray
     adjacent: list[tuple[str, str]]
+    apart: np.ndarray | None = None
+
+
+def joints_apart(model: pin.Model, a: int, b: int) -> int:
+    """How many joints apart two bodies of the model are: the joints on the tree path between joint
+    a and joint b (the joints of either one's ancestry, itself included, that are not the other's:
+    the joints that move one body relative to the other), each counted by its degrees of freedom (a
+    1-DoF joint once, a ball joint three times). 0 for the same body, 1 for a body and its child,
+    2 for a body and its grandchild or for two children of one body."""
+    check_model(model)
+    for what, j in (("a", a), ("b", b)):
+        if isinstance(j, bool) or not isinstance(j, int | np.integer) or not 0 <= int(j) < model.njoints:
+            raise ValueError(f"{what} must be a joint index of the model in [0, {model.njoints}), got {j!r}")
+
+    def ancestry(j: int) -> set[int]:
+        out = set()
+        while j > 0:
+            out.add(j)
+            j = model.parents[j]
+        return out
+
+    return int(sum(model.joints[j].nv for j in ancestry(int(a)) ^ ancestry(int(b))))
 
 
 def endpoints(robot, skeleton, q: np.ndarray, data: pin.Data | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -146,25 +197,33 @@ def sample_pairs(robot, segments: Sequence[Segment], samples: int = 2000, seed: 
     adjacent = sorted((sk.segments[i].name, sk.segments[k].name) for i, k in (sorted(n) for n in neighbours))
     i, j = sk.pair_index.T
     r = sk.radius[i] + sk.radius[j]
+    apart = np.array([joints_apart(robot.model, int(sk.joint[x]), int(sk.joint[y])) for x, y in zip(i, j, strict=True)],
+                     dtype=np.int64)
     data = robot.model.createData()
     rng = np.random.default_rng(seed)
     out = np.empty((samples, len(names)))
     for k in range(samples):
         A, B = endpoints(robot, sk, robot.random_configuration(rng), data)
         out[k] = closest_points(A[i], B[i], A[j], B[j])[4] - r
-    return PairSamples(names, out, adjacent)
+    return PairSamples(names, out, adjacent, apart)
 
 
-def collision_matrix(sampled: PairSamples, neutral: np.ndarray, d_start: float,
-                     always: float = 0.95) -> tuple[list[tuple[str, str]], list[Exclusion]]:
+def collision_matrix(sampled: PairSamples, neutral: np.ndarray, d_start: float, always: float = 0.95,
+                     limited: bool = False, limited_joints: int = LIMITED_JOINTS,
+                     limited_margin: float = LIMITED_MARGIN) -> tuple[list[tuple[str, str]], list[Exclusion]]:
     """(pairs kept, exclusions) from sampled clearances: adjacent, neutral, always and never pairs
-    are excluded (module docstring); every other pair is kept.
+    are excluded, and with ``limited`` the limited ones (module docstring); every other pair is kept.
 
     Args:
         sampled: :func:`sample_pairs` output.
         neutral: (pairs,) the clearances at the neutral posture (m), :func:`pair_clearance`.
         d_start: the avoidance's activation clearance (m) for the "never" rule.
         always: the fraction of samples in contact above which a pair is "always" in contact.
+        limited: apply the "limited" rule (off by default: the matrix is then the one without it);
+            needs ``sampled.apart``.
+        limited_joints: the rule's reach in joints apart (>= 1; default LIMITED_JOINTS).
+        limited_margin: the rule's smallest clearance (m) over the samples and the neutral (> 0;
+            default LIMITED_MARGIN).
     """
     if not isinstance(sampled, PairSamples):
         raise ValueError(f"sampled must be a wbc.model.matrix.PairSamples (sample_pairs' output), got "
@@ -173,7 +232,19 @@ def collision_matrix(sampled: PairSamples, neutral: np.ndarray, d_start: float,
     always = positive("always", always)
     if always > 1.0:
         raise ValueError(f"always must be a fraction in (0, 1], got {always!r}")
+    limited = flag("limited", limited)
+    limited_joints = integer("limited_joints", limited_joints, minimum=1)
+    limited_margin = positive("limited_margin", limited_margin)
     pairs = len(sampled.names)
+    apart = None
+    if limited:
+        if sampled.apart is None:
+            raise ValueError("limited: sampled.apart is None; the limited rule needs how many joints apart each pair "
+                             "is (sample_pairs gives it)")
+        apart = np.asarray(sampled.apart)
+        if apart.shape != (pairs,) or apart.dtype.kind not in "iu":
+            raise ValueError(f"sampled.apart must be one joint count per sampled pair ({pairs},), got shape "
+                             f"{apart.shape} of {apart.dtype}")
     neutral = numbers("neutral", neutral, f"one clearance per sampled pair ({pairs},) (m)")
     if neutral.shape != (pairs,):
         raise ValueError(f"neutral must be one clearance per sampled pair ({pairs},), got {neutral.shape}")
@@ -201,22 +272,29 @@ def collision_matrix(sampled: PairSamples, neutral: np.ndarray, d_start: float,
             out.append(Exclusion(a, b, "neutral", int(contacts[k]), n, low))
         elif low >= NEVER_MARGIN * d_start:
             out.append(Exclusion(a, b, "never", 0, n, low))
+        elif limited and apart[k] <= limited_joints and low >= limited_margin:
+            out.append(Exclusion(a, b, "limited", 0, n, low, apart=int(apart[k])))
         else:
             kept.append((a, b))
     return kept, out
 
 
-def explain(robot, samples: int = 2000, seed: int = 0, d_start: float | None = None) -> list[Exclusion]:
+def explain(robot, samples: int = 2000, seed: int = 0, d_start: float | None = None,
+            limited: bool = True) -> list[Exclusion]:
     """Why each pair of the robot's segments that its skeleton does not check is left out, by the
     rules of :func:`collision_matrix` over ``samples`` random configurations and the robot's
-    neutral posture at d_start (default ``robot.d_start``, else 0.10 m): adjacent, neutral, always
-    or never; "user" for a pair the spec excludes that no rule does (a spec edited by hand). For a
-    robot loaded from a spec, whose robot.toml keeps the reasons only as comments."""
+    neutral posture at d_start (default ``robot.d_start``, else 0.10 m): adjacent, neutral, always,
+    never or, with ``limited`` (the default: it names a reason only for a pair the other rules
+    keep, a spec generated with ``--limited`` excludes those), limited; "user" for a pair the spec
+    excludes that no rule does (a spec edited by hand). For a robot loaded from a spec, whose
+    robot.toml keeps the reasons only as comments."""
     check_robot(robot)
     d_start = positive("d_start", robot.d_start or 0.10 if d_start is None else d_start)
+    limited = flag("limited", limited)
     segments = robot.skeleton.segments
     sampled = sample_pairs(robot, segments, samples, seed)
-    _, rules = collision_matrix(sampled, pair_clearance(robot, segments, sampled.names, robot.neutral()), d_start)
+    _, rules = collision_matrix(sampled, pair_clearance(robot, segments, sampled.names, robot.neutral()), d_start,
+                                limited=limited)
     by_pair = {frozenset((e.a, e.b)): e for e in rules}
     kept = {frozenset((p.a, p.b)) for p in robot.skeleton.pairs}
     n = sampled.clearance.shape[0]
