@@ -496,19 +496,28 @@ def test_balance_reproduces_the_tasks_generalised_force(g1):
     total = sum(c.resultant(st, lam[sl])[0] for c, sl in zip(contacts, bal.spans, strict=True))
     m = pin.computeTotalMass(g1.model)
     np.testing.assert_allclose(total, [0.0, 0.0, m * GRAVITY], atol=1e-5 * m * GRAVITY)
-    # the same problem, solved elsewhere: min 1/2 |A_b^T lam - tau_b|^2 + eps/2 |lam|^2, lam >= 0,
-    # l <= sum per contact <= u
-    from wbc.control.balance import REGULARISER
+    # the same problem, solved elsewhere: min 1/2 |S T (A_b^T lam - tau_b)|^2 + eps/2 |lam|^2, lam >= 0,
+    # l <= sum per contact <= u, with T the base wrench to the force and the moment about the centre
+    # of mass (pinocchio's, in the base frame) and S = diag(1, 1, 1, sqrt(MOMENT_WEIGHT) x 3)
+    from wbc.control.balance import MOMENT_WEIGHT, REGULARISER
 
+    data = g1.model.createData()
+    com = pin.centerOfMass(g1.model, data, g1.neutral())
+    base = data.oMi[1]
+    rc = base.rotation.T @ (com - base.translation)
+    T = np.eye(6)
+    T[3:, :3] = -pin.skew(rc)
+    ST = np.diag([1.0, 1.0, 1.0, *[np.sqrt(MOMENT_WEIGHT)] * 3]) @ T
     Ab, tb = A[:, :6], tau_d[:6]
+    W = ST.T @ ST
     G = np.r_[bal.C, -bal.C]
     h = np.r_[bal.u, -bal.l]
     keep = np.isfinite(h)
-    x = qpsolvers.solve_qp(Ab @ Ab.T + REGULARISER * np.eye(bal.n), -Ab @ tb, G[keep], h[keep],
+    x = qpsolvers.solve_qp(Ab @ W @ Ab.T + REGULARISER * np.eye(bal.n), -Ab @ W @ tb, G[keep], h[keep],
                            lb=np.zeros(bal.n), solver="daqp")
     np.testing.assert_allclose(lam, x, atol=1e-6 * np.abs(x).max())
     # the normal-force bounds (5 N per contact here: f_min 0) are inactive: NNLS of the stacked system
-    xn, _ = nnls(np.r_[Ab.T, np.sqrt(REGULARISER) * np.eye(bal.n)], np.r_[tb, np.zeros(bal.n)])
+    xn, _ = nnls(np.r_[(ST @ Ab.T), np.sqrt(REGULARISER) * np.eye(bal.n)], np.r_[ST @ tb, np.zeros(bal.n)])
     np.testing.assert_allclose(lam, xn, atol=1e-6 * np.abs(x).max())
 
 

@@ -7,11 +7,15 @@ repulsion). The drives act on the actuated coordinates only; on the unactuated o
 base's six) the only forces are the contacts'. The contact forces are chosen so that they give the
 tasks' base wrench,
 
-    min_lambda 1/2 |A_b^T lambda - tau_d,b|^2 + eps/2 |lambda|^2,  lambda >= 0,
+    min_lambda 1/2 |A_b^T lambda - tau_d,b|^2_W + eps/2 |lambda|^2,  lambda >= 0,
     w_c f_min,c <= sum_{j in c} lambda_j <= f_max,c (w_c f_ramp,c while it switches; every contact c),
 
 lambda the contacts' pyramid forces (:class:`wbc.tasks.Contact`), A their generalised force basis,
-b the unactuated coordinates, w_c the contact's weight; the drives then give the rest,
+b the unactuated coordinates, w_c the contact's weight; on a free base the residual is weighed at
+the centre of mass, W = T^T diag(1, 1, 1, w_m, w_m, w_m) T with T taking the base wrench to the
+force and the moment about the centre of mass and w_m = MOMENT_WEIGHT, so that a base wrench the
+contacts cannot give yields its moment about the centre of mass before its force (the trunk
+turns, the centre of mass is held: a hip strategy); the drives then give the rest,
 tau_a = tau_d,a - A_a^T lambda. When the base wrench lies in the contacts' cones the whole tau_d
 acts (up to eps), and with the feet held by the ground (J_c v = 0) the closed loop is the one the
 tasks' potentials make passive: d/dt (T + V) = -v^T D v + (J_c v)^T (f - f*) = -v^T D v (Henze,
@@ -28,15 +32,18 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import pinocchio as pin
 
 from wbc.model.robot import Robot
 from wbc.qp.solvers import make_solver
 from wbc.qp.solvers.rescue import attempt
 
 #: the forces' regulariser eps, relative to the base rows' weight 1: it picks the least internal force
-REGULARISER = 1e-4
-#: the weight (1/m^2) of a free base's moment rows against its force rows in the distribution
-MOMENT_WEIGHT = 1.0
+REGULARISER = 1e-6
+#: the weight (1/m^2) of the moment about the centre of mass against the force in a free base's
+#: residual. Measured on G1 full, 10 s of 20 pushes up to 60 N in sum mode: 0.3 stood with the soles
+#: slipping 8 mm (9 mm on armature 0.01 kg m^2); 1.0 (no preference) and 0.03 fell, 0.1 slipped 5 cm
+MOMENT_WEIGHT = 0.3
 
 
 class Balance:
@@ -67,12 +74,15 @@ class Balance:
         self.lam = np.zeros(n)  #: the last forces (n,), N per pyramid edge
         self.residual = 0.0  #: the last base wrench's residual |A_b^T lambda - tau_d,b| (N, N m)
         self._solver = make_solver("daqp")
-        #: (unactuated,) the weight of each base row's residual: a free base's force rows 1, its moment
-        #: rows MOMENT_WEIGHT (1/m^2), so that where the contacts cannot give the whole base wrench they
-        #: give the centre of mass's force first and the trunk's moment yields (a hip strategy)
+        #: (unactuated,) the weight of each row of the residual: on a free base at the centre of mass
+        #: (force 1, moment MOMENT_WEIGHT, 1/m^2; module docstring), else of each coordinate's (1)
         self.row_weights = np.ones(self.base.size)
-        if robot.model.joints[1].shortname() == "JointModelFreeFlyer" and self.base[:6].tolist() == list(range(6)):
+        self._centroidal = (robot.model.joints[1].shortname() == "JointModelFreeFlyer"
+                            and self.base.tolist() == list(range(6)))
+        if self._centroidal:
             self.row_weights[3:6] = MOMENT_WEIGHT
+            self._T = np.eye(6)
+            self._data = robot.model.createData()
         self._eye = REGULARISER * np.eye(n)
 
     def stack(self, state) -> np.ndarray:
@@ -99,10 +109,22 @@ class Balance:
         self.weights(t)
         Ab = A[:, self.base]
         tb = tau_d[self.base]
-        W = self.row_weights
-        np.dot(Ab * W, Ab.T, out=self.H)
-        self.H += self._eye
-        np.dot(Ab, -W * tb, out=self.g)
+        if self._centroidal:  # the residual at the centre of mass: force, and moment about it
+            T = self._T
+            com = pin.centerOfMass(self.robot.model, self._data, state.q_model, False)
+            X = state.placements[1]  # the base's rotation (columns) and position
+            rc = X[:9].reshape(3, 3) @ (com - X[9:])  # R^T (c - p): the base frame's
+            T[3, 1], T[3, 2], T[4, 0], T[4, 2], T[5, 0], T[5, 1] = rc[2], -rc[1], -rc[2], rc[0], rc[1], -rc[0]
+            W = T.T @ (self.row_weights[:, None] * T)
+            AW = Ab @ W
+            np.dot(AW, Ab.T, out=self.H)
+            self.H += self._eye
+            np.dot(AW, -tb, out=self.g)
+        else:
+            W = self.row_weights
+            np.dot(Ab * W, Ab.T, out=self.H)
+            self.H += self._eye
+            np.dot(Ab, -W * tb, out=self.g)
         res = attempt(self._solver, "balance", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub)
         fallback = None
         if res.x is None:
