@@ -2,7 +2,8 @@
 chest, a squat), measured in MuJoCo against its own contact forces.
 
 :func:`humanoid_stack` builds, for a robot with a free base and soles (``robot.soles``): gravity,
-a :class:`wbc.tasks.Contact` per sole, the centre of mass over the feet, the trunk's orientation,
+a :class:`wbc.tasks.Contact` per sole, the centre of mass over the middle of the support polygon
+(at the neutral's height), the trunk's orientation,
 an impedance at each arm's TCP, a posture on the drives' joints, the joint limits and the
 skeleton over every limb. :func:`stand_push`, :func:`reach_across` and :func:`squat` run it and
 return a :class:`StandRecord` of what the floor saw.
@@ -89,6 +90,26 @@ def _posture_gains(robot: Robot, k) -> np.ndarray:
     return np.where(legs[robot.actuated_v], LEG_POSTURE * k, k)
 
 
+def _balanced(robot: Robot) -> np.ndarray:
+    """(3,) m: the centre of mass's target, over the middle of the support polygon (the soles'
+    corners at the neutral posture, the centroid of their hull), at the neutral's height."""
+    data = robot.model.createData()
+    q = robot.full(robot.neutral())
+    com = pin.centerOfMass(robot.model, data, q, False)
+    pin.framesForwardKinematics(robot.model, data, q)
+    corners = []
+    for sole in robot.soles.values():
+        X = data.oMf[robot.frame_id(sole.frame)]
+        lx, ly = sole.size[0] / 2, sole.size[1] / 2
+        corners += [X.act(np.asarray(sole.centre) + [sx * lx, sy * ly, 0.0]) for sx in (1, -1) for sy in (1, -1)]
+    hull = support_polygon(np.array(corners))
+    x, y = np.roll(hull[:, 0], -1), np.roll(hull[:, 1], -1)
+    cross = hull[:, 0] * y - x * hull[:, 1]
+    area = cross.sum() / 2
+    centre = [((hull[:, 0] + x) * cross).sum() / (6 * area), ((hull[:, 1] + y) * cross).sum() / (6 * area)]
+    return np.array([centre[0], centre[1], com[2]])
+
+
 def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None, com_stiffness=None,
                    trunk_stiffness=None, tcp_stiffness=300.0, posture_stiffness=30.0, friction: float = FRICTION,
                    contact_damping: float = CONTACT_DAMPING, delay: float = 0.0) -> Controller:
@@ -114,7 +135,7 @@ def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None
     contacts = [Contact(robot, name, mu=friction, f_min=5.0, k_v=contact_damping, name=f"contact_{name}")
                 for name in robot.soles]
     tasks = [GravityCompensation(robot), *contacts,
-             CenterOfMass(robot, stiffness=nonnegative("com_stiffness", com_stiffness, 3)),
+             CenterOfMass(robot, target=_balanced(robot), stiffness=nonnegative("com_stiffness", com_stiffness, 3)),
              CartesianImpedance(robot, _base_frame(robot), stiffness=[0, 0, 0, *nonnegative(
                  "trunk_stiffness", trunk_stiffness, 3)], name="trunk"),
              *(CartesianImpedance(robot, arm.tcp, stiffness=tcp_stiffness, damping_ratio=0.7, name=f"tcp_{name}")
@@ -293,14 +314,14 @@ def stand_push(robot: Robot | str = "g1_full", mode: str = "sum", duration: floa
                record=("q", "clearance")) -> StandRecord:
     """Standing for ``duration`` s through ``pushes`` random pushes of 0.2 s on the root link or the
     torso (evenly spaced from 0.5 s, random horizontal direction, magnitude uniform in
-    [max_force / 2, max_force]; default max_force 1.8 N per kg of the robot's mass: 60 N on G1,
-    170 N on TALOS). record: the Log's fields (:meth:`wbc.Simulator.run`)."""
+    [max_force / 2, max_force]; default max_force PUSH_PER_KG N per kg of the robot's mass, at
+    most PUSH_MAX: 60 N on G1, 150 N on TALOS). record: the Log's fields (:meth:`wbc.Simulator.run`)."""
     robot = _robot(robot)
     ctrl = humanoid_stack(robot, mode)
     pushes = integer("pushes", pushes, 0)
     duration = positive("duration", duration)
     if max_force is None:
-        max_force = 1.8 * pin.computeTotalMass(robot.model)
+        max_force = min(PUSH_PER_KG * pin.computeTotalMass(robot.model), PUSH_MAX)
     max_force = positive("max_force", max_force)
     rng = np.random.default_rng(seed)
     frames = [_base_frame(robot)] + [f for f in ("torso_link", "torso_2_link") if robot.model.existFrame(f)]
@@ -346,6 +367,9 @@ def reach_across(robot: Robot | str = "g1_full", mode: str = "sum", duration: fl
             task.set_target(target)
     return run_standing(ctrl, duration, armature=armature)
 
+
+#: stand_push's default largest push: PUSH_PER_KG N per kg of the robot, at most PUSH_MAX N
+PUSH_PER_KG, PUSH_MAX = 1.8, 150.0
 
 #: N/m: the centre of mass's vertical stiffness in a squat on G1 (others: scaled by their mass)
 SQUAT_STIFFNESS = 5000.0
