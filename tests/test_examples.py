@@ -19,6 +19,8 @@ EXPECTED = {
     "custom_robot.py": [r"Robot\('twoarm', nq=6", r"minimum clearance: 0\.\d+ m"],
     "replay_to_html.py": [r"wrote out/replay.html \([\d.]+ MB\)"],
     "velocity_mode.py": [r"sum: minimum clearance 0\.\d+ m", r"qp: minimum clearance 0\.\d+ m, .* solver fallbacks 0"],
+    "humanoid_push.py": [r"qp: 1 pushes, fell: False; soles slipped \d+\.\d mm; smallest clearance 0\.\d+ m; "
+                         r"controller fallbacks 0", "wrote out/humanoid_push.png"],
     "human_reach.py": [r"sum: closest approach of the person 0\.\d+ m, peak avoidance torque [\d.]+ N m",
                        r"wrote out/human_reach.html \([\d.]+ MB\)"],
 }

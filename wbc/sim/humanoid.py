@@ -145,8 +145,14 @@ def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None
              SkeletonAvoidance(robot, d_start=d_start, stiffness=CONTACT_FORCE / d_start)]
     # the oscillation watch is off: the feet's landing on the floor at the start and the pushes' impacts
     # ring through the ankles at 40-80 Hz for a few ticks, which it took for the loop's own oscillation
-    return Controller(robot, tasks, mode=mode, qp_settings=QPSettings(pair_rows=PAIR_ROWS, joint_rows=JOINT_ROWS),
-                      delay=delay, oscillation_watch=False)
+    ctrl = Controller(robot, tasks, mode=mode, qp_solver="daqp", delay=delay, oscillation_watch=False,
+                      qp_settings=QPSettings(pair_rows=PAIR_ROWS, joint_rows=JOINT_ROWS, active_set=False))
+    # DAQP from the last tick's active set, ProxQP its rescue: on G1 full's pushes (70 variables, 110
+    # rows) that answered every tick in 466 us median, 801 us p99, none over 1 ms; the active-set
+    # guesses first, then ProxQP, took 479 us median but 2.3 ms p99 (their KKT systems grow with the
+    # contacts' equality rows)
+    ctrl.qp.rescue = "proxqp"
+    return ctrl
 
 
 class Push:
@@ -185,7 +191,8 @@ class StandRecord:
     the support polygon's nearest edge (m, > 0 inside); cop_margin (N, F) each foot's centre of
     pressure to its sole's nearest edge (m, > 0 inside; the controller's forces); tcp_error (N, H)
     each hand's TCP distance to its task's target (m, the tasks named tcp_<arm>); com (N, 3) the
-    centre of mass (m, world); min_clearance
+    centre of mass (m, world); support (k, 2) the support polygon of all soles at SETTLE s (m,
+    counter-clockwise); min_clearance
     the run's smallest skeleton clearance (m); fallbacks the controller's; log the Simulator's.
     ``settled`` (N,) marks the ticks from SETTLE s, over which :meth:`worst` takes its maxima.
     """
@@ -203,6 +210,7 @@ class StandRecord:
     feet: list[str] = field(default_factory=list)
     tcp_error: np.ndarray | None = None
     com: np.ndarray | None = None
+    support: np.ndarray | None = None
 
     @property
     def settled(self) -> np.ndarray:
@@ -238,6 +246,7 @@ class _Monitor:
         self.height, self.com_margin, self.com = np.zeros(n), np.zeros(n), np.zeros((n, 3))
         self.centres, self.forces, self.cone = np.zeros((n, F, 3)), np.zeros((n, F, 3)), np.zeros((n, F))
         self.cop_margin = np.zeros((n, F))
+        self.corners = np.zeros((n, 4 * F, 3))
         self.hands = [t for t in ctrl.tasks if t.name.startswith("tcp_")]
         self.tcp_error = np.zeros((n, len(self.hands)))
         self.k, self.data = 0, robot.model.createData()
@@ -257,6 +266,7 @@ class _Monitor:
             lx, ly = sole.size[0] / 2, sole.size[1] / 2
             corners += [fs.p + fs.R @ (np.asarray(sole.centre) + [sx * lx, sy * ly, 0.0])
                         for sx in (1, -1) for sy in (1, -1)]
+        self.corners[k] = corners
         plant = self.sim.plant
         if plant is not None:
             self.forces[k] = plant.floor_forces(self.links)
@@ -288,7 +298,8 @@ class _Monitor:
         return StandRecord(t=self.t[:n], height=self.height[:n] / z0, slip=slip, forces=self.forces[:n],
                            cone=self.cone[:n], com_margin=self.com_margin[:n], cop_margin=self.cop_margin[:n],
                            min_clearance=log.min_clearance, fallbacks=log.peaks.fallbacks, log=log,
-                           feet=list(self.robot.soles), tcp_error=self.tcp_error[:n], com=self.com[:n])
+                           feet=list(self.robot.soles), tcp_error=self.tcp_error[:n], com=self.com[:n],
+                           support=support_polygon(self.corners[k0]) if n else np.zeros((0, 2)))
 
 
 def _robot(robot: Robot | str) -> Robot:

@@ -1,6 +1,6 @@
 """Figures and tables from simulation logs: the paper's Fig. 6, the per-pair summary, the torso's
-share of the avoidance (the paper's symmetry remark, sec. III) and how near the joints came to
-their limits."""
+share of the avoidance (the paper's symmetry remark, sec. III), how near the joints came to
+their limits, and a standing humanoid's balance (:func:`standing`)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from wbc.model.robot import Robot
+from wbc.sim.humanoid import StandRecord
 from wbc.sim.simulator import Log
 
 
@@ -141,3 +142,44 @@ def _finish(fig: Figure, axes, title: str) -> None:
     axes[0].set_title(title)
     axes[-1].set_xlabel("t (s)")
     fig.tight_layout()
+
+
+def standing(rec: StandRecord, title: str = "") -> Figure:
+    """A standing run (:class:`wbc.sim.humanoid.StandRecord`) in five panels: the centre of mass's
+    ground path against the support polygon (m); over time, the centre of mass's margin in the
+    polygon of the loaded soles (m, > 0 inside); each sole's centre-of-pressure margin (m, the
+    controller's forces); each foot's floor force against its friction cone (|f_t| / (mu f_n),
+    MuJoCo's; <= 1 inside); and the smallest skeleton clearance (m)."""
+    fig = Figure(figsize=(11, 7.5), layout="constrained")
+    grid = fig.add_gridspec(4, 2, width_ratios=(1, 2))
+    ground = fig.add_subplot(grid[:, 0])
+    if rec.support is not None and len(rec.support):
+        poly = np.vstack([rec.support, rec.support[:1]])
+        ground.fill(poly[:, 0], poly[:, 1], alpha=0.15, color="C0", label="support polygon")
+        ground.plot(poly[:, 0], poly[:, 1], color="C0")
+    if rec.com is not None:
+        ground.plot(rec.com[:, 0], rec.com[:, 1], color="C3", lw=1, label="centre of mass")
+    ground.set_aspect("equal")
+    ground.set_xlabel("x (m)")
+    ground.set_ylabel("y (m)")
+    ground.legend(loc="lower left", fontsize=8)
+    t, k = rec.t, rec.settled
+    panels = [("CoM margin (m)", [rec.com_margin]), ("CoP margin (m)", list(rec.cop_margin.T)),
+              ("|f_t| / (mu f_n)", list(rec.cone.T))]
+    axes = [fig.add_subplot(grid[i, 1]) for i in range(4)]
+    for ax, (label, series) in zip(axes, panels, strict=False):
+        for i, y in enumerate(series):
+            ax.plot(t[k], y[k], lw=0.8, label=rec.feet[i] if len(series) > 1 else None)
+        ax.axhline(1.0 if label.startswith("|f_t|") else 0.0, color="k", lw=0.6, ls="--")
+        ax.set_ylabel(label)
+        if len(series) > 1:
+            ax.legend(fontsize=8, loc="upper right")
+    clearance = rec.log.clearance
+    if clearance is not None and clearance.size:
+        axes[3].plot(rec.log.t, clearance.min(axis=1), lw=0.8, color="C2")
+    axes[3].axhline(0.0, color="k", lw=0.6, ls="--")
+    axes[3].set_ylabel("min clearance (m)")
+    axes[3].set_xlabel("t (s)")
+    if title:
+        fig.suptitle(title)
+    return fig
