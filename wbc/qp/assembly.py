@@ -80,13 +80,14 @@ def to_torque(G, l, u, Minv, h_eff, tau0, lb, ub, H, g, C, lt, ut, Mh):  # pragm
             ut[r] = u[r]
             continue
         shift = 0.0
-        for k in range(nv):
-            shift += G[r, k] * Mh[k]
         for j in range(nv):
-            s = 0.0
-            for k in range(nv):
-                s += G[r, k] * Minv[k, j]
-            C[r, j] = s
+            C[r, j] = 0.0
+        for k in range(nv):  # row by row of M^-1 (contiguous), skipping G's zeros (a joint row has one entry)
+            gk = G[r, k]
+            if gk != 0.0:
+                shift += gk * Mh[k]
+                for j in range(nv):
+                    C[r, j] += gk * Minv[k, j]
         for j in range(nv, G.shape[1]):
             C[r, j] = G[r, j]
         lt[r] = l[r] + shift
