@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
@@ -82,34 +80,3 @@ class CenterOfMass(Task):
         np.dot(F, J, out=out)
         return 0.5 * float(K @ (e * e))
 
-
-def support_polygon(points: np.ndarray) -> np.ndarray:
-    """The convex hull (k, 2) counter-clockwise of points (n, 2) (m), the support polygon of the
-    contacts' corners projected on the ground (Andrew's monotone chain)."""
-    pts = sorted(set(map(tuple, np.round(np.asarray(points, dtype=float)[:, :2], 12))))
-    if len(pts) < 3:
-        return np.array(pts, dtype=float)
-
-    def half(seq):
-        out: list = []
-        for p in seq:
-            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
-                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0:
-                out.pop()
-            out.append(p)
-        return out
-
-    lower, upper = half(pts), half(reversed(pts))
-    return np.array(lower[:-1] + upper[:-1], dtype=float)
-
-
-def margin(polygon: np.ndarray, point) -> float:
-    """The signed distance (m) of a ground point (2,) inside a convex counter-clockwise polygon
-    (k, 2) to its nearest edge: > 0 inside, < 0 outside (-inf for fewer than 3 vertices)."""
-    if len(polygon) < 3:
-        return -math.inf
-    p = np.asarray(point, dtype=float)[:2]
-    a, b = polygon, np.roll(polygon, -1, axis=0)
-    e = b - a
-    n = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.linalg.norm(e, axis=1)[:, None]  # outward
-    return float(np.min(-np.einsum("ij,ij->i", p - a, n)))

@@ -25,11 +25,11 @@ from hypothesis import strategies as hst
 from scipy.optimize import nnls
 from scipy.spatial import ConvexHull, QhullError
 from wbc.tasks import CenterOfMass, Contact, GravityCompensation
-from wbc.tasks.center_of_mass import margin, support_polygon
 
 import wbc
 from wbc.collision.repulsion import smoothstep
 from wbc.control.balance import Balance
+from wbc.model.standing import margin, support_polygon
 from wbc.sim.humanoid import humanoid_stack, run_standing
 from wbc.sim.mujoco_plant import Floor
 

@@ -82,7 +82,6 @@ class Balance:
         if self._centroidal:
             self.row_weights[3:6] = MOMENT_WEIGHT
             self._T = np.eye(6)
-            self._data = robot.model.createData()
         self._eye = REGULARISER * np.eye(n)
 
     def stack(self, state) -> np.ndarray:
@@ -111,7 +110,7 @@ class Balance:
         tb = tau_d[self.base]
         if self._centroidal:  # the residual at the centre of mass: force, and moment about it
             T = self._T
-            com = pin.centerOfMass(self.robot.model, self._data, state.q_model, False)
+            com = pin.centerOfMass(self.robot.model, state.data, False)  # on the tick's kinematics
             X = state.placements[1]  # the base's rotation (columns) and position
             rc = X[:9].reshape(3, 3) @ (com - X[9:])  # R^T (c - p): the base frame's
             T[3, 1], T[3, 2], T[4, 0], T[4, 2], T[5, 0], T[5, 1] = rc[2], -rc[1], -rc[2], rc[0], rc[1], -rc[0]

@@ -373,11 +373,13 @@ def stand(model: pin.Model, feet: Mapping[str, Foot], crouch: float = CROUCH, st
     return Standing(q, values, dict(feet), targets, crouch, leg_length, drop, -lowest, worst, steps, note, stance)
 
 
-def _hull(points: np.ndarray) -> np.ndarray:
-    """(k, 2) the convex hull of points (n, 2), counter-clockwise (Andrew's monotone chain)."""
-    pts = sorted({(float(x), float(y)) for x, y in points})
+def support_polygon(points: np.ndarray) -> np.ndarray:
+    """The convex hull (k, 2) counter-clockwise of points (n, 2) or (n, 3) (m; x, y are taken), the
+    support polygon of contacts' corners projected on the ground (Andrew's monotone chain); fewer
+    than 3 distinct points are returned as they are."""
+    pts = sorted(set(map(tuple, np.round(np.asarray(points, dtype=float)[:, :2], 12))))
     if len(pts) < 3:
-        return np.array(pts)
+        return np.array(pts, dtype=float)
 
     def half(seq):
         out: list = []
@@ -388,7 +390,26 @@ def _hull(points: np.ndarray) -> np.ndarray:
             out.append(p)
         return out[:-1]
 
-    return np.array(half(pts) + half(pts[::-1]))
+    return np.array(half(pts) + half(pts[::-1]), dtype=float)
+
+
+def margin(polygon: np.ndarray, point) -> float:
+    """The signed distance (m) of a ground point (its x, y) inside a convex counter-clockwise polygon
+    (k, 2) to its nearest edge: > 0 inside, < 0 outside (-inf for fewer than 3 vertices)."""
+    if len(polygon) < 3:
+        return -np.inf
+    p = np.asarray(point, dtype=float)[:2]
+    edges = np.roll(polygon, -1, axis=0) - polygon
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1)[:, None]  # outwards
+    return float(-((p - polygon) * normals).sum(axis=1).max())
+
+
+def centroid(polygon: np.ndarray) -> np.ndarray:
+    """(2,) the area centroid (m) of a counter-clockwise polygon (k, 2), k >= 3."""
+    x, y = polygon[:, 0], polygon[:, 1]
+    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+    area = 0.5 * cross.sum()
+    return np.array([((x + np.roll(x, -1)) * cross).sum(), ((y + np.roll(y, -1)) * cross).sum()]) / (6.0 * area)
 
 
 def balance(model: pin.Model, q: np.ndarray, soles: Iterable[Sole]) -> Balance:
@@ -398,13 +419,5 @@ def balance(model: pin.Model, q: np.ndarray, soles: Iterable[Sole]) -> Balance:
     data = model.createData()
     com = pin.centerOfMass(model, data, np.asarray(q, dtype=float))
     pin.framesForwardKinematics(model, data, np.asarray(q, dtype=float))
-    corners = np.vstack([sole_corners(model, data, s)[:, :2] for s in soles])
-    poly = _hull(corners)
-    edges = np.roll(poly, -1, axis=0) - poly
-    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1)[:, None]  # outwards
-    margin = float(-((com[:2] - poly) * normals).sum(axis=1).max())
-    x, y = poly[:, 0], poly[:, 1]
-    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
-    area = 0.5 * cross.sum()
-    centre = np.array([((x + np.roll(x, -1)) * cross).sum(), ((y + np.roll(y, -1)) * cross).sum()]) / (6.0 * area)
-    return Balance(np.array(com), poly, centre, margin)
+    poly = support_polygon(np.vstack([sole_corners(model, data, s) for s in soles]))
+    return Balance(np.array(com), poly, centroid(poly), margin(poly, com))

@@ -20,6 +20,7 @@ import wbc.robots
 from wbc.checks import choice, integer, nonnegative, positive, string, vector
 from wbc.control.controller import MODES, Controller
 from wbc.model.robot import Robot, check_robot
+from wbc.model.standing import balance, margin, support_polygon
 from wbc.qp import QPSettings
 from wbc.sim.mujoco_plant import Floor
 from wbc.sim.simulator import Log, Simulator
@@ -33,7 +34,6 @@ from wbc.tasks import (
     JointPosture,
     SkeletonAvoidance,
 )
-from wbc.tasks.center_of_mass import margin, support_polygon
 
 #: the skeleton's repulsion at contact (N), as the fixed-base stacks' (wbc.sim.scenarios.CONTACT_FORCE)
 CONTACT_FORCE = 60.0
@@ -91,23 +91,11 @@ def _posture_gains(robot: Robot, k) -> np.ndarray:
 
 
 def _balanced(robot: Robot) -> np.ndarray:
-    """(3,) m: the centre of mass's target, over the middle of the support polygon (the soles'
-    corners at the neutral posture, the centroid of their hull), at the neutral's height."""
-    data = robot.model.createData()
-    q = robot.full(robot.neutral())
-    com = pin.centerOfMass(robot.model, data, q, False)
-    pin.framesForwardKinematics(robot.model, data, q)
-    corners = []
-    for sole in robot.soles.values():
-        X = data.oMf[robot.frame_id(sole.frame)]
-        lx, ly = sole.size[0] / 2, sole.size[1] / 2
-        corners += [X.act(np.asarray(sole.centre) + [sx * lx, sy * ly, 0.0]) for sx in (1, -1) for sy in (1, -1)]
-    hull = support_polygon(np.array(corners))
-    x, y = np.roll(hull[:, 0], -1), np.roll(hull[:, 1], -1)
-    cross = hull[:, 0] * y - x * hull[:, 1]
-    area = cross.sum() / 2
-    centre = [((hull[:, 0] + x) * cross).sum() / (6 * area), ((hull[:, 1] + y) * cross).sum() / (6 * area)]
-    return np.array([centre[0], centre[1], com[2]])
+    """(3,) m: the centre of mass's target, over the middle of the support polygon (the centroid of
+    the soles' corners' hull at the neutral posture, :func:`wbc.model.standing.balance`), at the
+    neutral's height."""
+    b = balance(robot.model, robot.full(robot.neutral()), robot.soles.values())
+    return np.array([*b.centre, b.com[2]])
 
 
 def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None, com_stiffness=None,
