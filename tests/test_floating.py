@@ -597,10 +597,11 @@ def _independent_daqp(qp):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_qp_solution_meets_the_contact_dynamics(g1, qp_ctrl, seed):
-    """From a perturbed, moving state: x = (u, ..., lambda) has u_b = A_b^T lambda (A from pinocchio),
-    the soles held (pinocchio's classical acceleration of each sole at qdd = M^-1 (u - h) is
-    -k_v J v), lambda >= 0, the drives' torques u_a - A_a^T lambda are the returned torques and
-    within the limits, and x is DAQP's optimum of the same H, g, C, l, u, lb, ub."""
+    """From a perturbed, moving state: x = (tau, ..., lambda) has tau_b = 0 (no drive on the base, so
+    u = tau + A^T lambda has u_b = A_b^T lambda; A from pinocchio), the soles held (pinocchio's
+    classical acceleration of each sole at qdd = M^-1 (u - h) is -k_v J v), lambda >= 0, the
+    drives' torques tau_a are the returned torques and within the limits, and x is DAQP's optimum
+    of the same H, g, C, l, u, lb, ub."""
     ctrl = qp_ctrl
     ctrl.reset()
     q, v = _perturbed(g1, seed)
@@ -609,11 +610,12 @@ def test_qp_solution_meets_the_contact_dynamics(g1, qp_ctrl, seed):
     assert tau.shape == (g1.na,) and qp.solved and d.fallback is None, d.qp.status
     x = qp.x.copy()
     nv, act = g1.nv, g1.actuated_v
-    u, lam = x[:nv], x[qp.forces]
+    tau_x, lam = x[:nv], x[qp.forces]
     np.testing.assert_array_equal(d.contact_forces, lam)
     assert lam.size == 32 and lam.min() >= -1e-9
     A = np.vstack([reference_basis(g1.model, c, q) for c in ctrl.contacts])
-    np.testing.assert_allclose(u[:6], A[:, :6].T @ lam, atol=1e-6)
+    np.testing.assert_array_equal(tau_x[:6], 0.0)
+    u = tau_x + A.T @ lam
     M = _symmetric_M(g1.model, q)
     h = pin.nonLinearEffects(g1.model, g1.model.createData(), q, v)
     qdd = np.linalg.solve(M, u - h)
@@ -622,6 +624,7 @@ def test_qp_solution_meets_the_contact_dynamics(g1, qp_ctrl, seed):
         np.testing.assert_allclose(acc + c.k_v * J @ v, 0.0, atol=1e-6)
     tau_a = u[act] - A[:, act].T @ lam
     np.testing.assert_allclose(tau, tau_a, atol=1e-6)
+    np.testing.assert_array_equal(tau, tau_x[act])
     assert np.all(np.abs(tau_a) <= g1.torque_limit[act] * (1 + 1e-9))
     xi, (H, g) = _independent_daqp(qp)
     assert xi is not None
@@ -643,9 +646,9 @@ def test_qp_released_contact_gets_no_force_and_no_rows(g1, qp_ctrl):
         lam = qp.x[qp.forces]
         np.testing.assert_allclose(lam[:16], 0.0, atol=1e-9)
         assert lam[16:].sum() > 0
-        u = qp.x[:g1.nv]
         A = reference_basis(g1.model, ctrl.contacts[1], q)
-        np.testing.assert_allclose(u[:6], A[:, :6].T @ lam[16:], atol=1e-6)
+        np.testing.assert_array_equal(qp.x[:6], 0.0)
+        u = qp.x[:g1.nv] + A.T @ lam[16:]
         h = pin.nonLinearEffects(g1.model, g1.model.createData(), q, v)
         qdd = np.linalg.solve(_symmetric_M(g1.model, q), u - h)
         acc, J = reference_acceleration(g1.model, ctrl.contacts[1], q, v, qdd)

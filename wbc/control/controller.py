@@ -388,20 +388,20 @@ class Controller:
         info = None
         need_qp = self._mode == "qp" or self._blend_from == "qp"
         alpha, clipped, tau_sum = 1.0, False, tau
-        u_sum = tau  # the generalised force the sum mode's torque and contact forces produce: the QP's fallback
+        x_sum = tau  # the QP's joint columns' fallback: the sum mode's torque (nv,)
         if self.floating:  # the base wrench to the contacts, the rest to the drives (wbc.control.balance)
             if self._mode == "sum" or self._blend_from is not None:  # else only if the QP falls back
                 tau_sum, clipped, why = self._distribute(tau, t)
                 fallback = why or fallback
-                u_sum = self.robot.expand_torque(tau_sum) + self.balance.force()
+                x_sum = self.robot.expand_torque(tau_sum)
             else:
                 self.balance.stack(st)
-                self.balance.residual = 0.0  # the QP's own base rows are equalities
-                tau_sum = u_sum = None
+                self.balance.residual = 0.0  # the QP balances the base exactly (no drive acts there)
+                tau_sum = x_sum = None
         elif self._torque_limit is not None:  # the sum mode's torque, and the QP's fallback
             tau_sum = np.empty_like(tau)
             alpha, clipped = saturate(tau, rows, self._protected, self._torque_limit, tau_sum)
-            u_sum = tau_sum
+            x_sum = tau_sum
         if need_qp and held_tau_ext < 0:  # not finite (its shape and type are checked)
             tau_ext = self._tau_ext
             tau_ext[:] = 0.0
@@ -410,7 +410,7 @@ class Controller:
             tau_ext = ext[1]
         if need_qp:
             levels = qp_levels(per_level, self.levels, self._avoidance) if per_level else ()
-            tau_qp, info = self.qp.solve(st, tau, tau_ext, levels, u_sum)
+            tau_qp, info = self.qp.solve(st, tau, tau_ext, levels, x_sum)
             fallback = info.fallback or fallback
             if self.floating:
                 if not self.qp.solved and tau_sum is None:
@@ -478,17 +478,12 @@ class Controller:
             np.clip(tau_sum, -lim, lim, out=tau_sum)
         return tau_sum, clipped, why
 
-    def _drive_torque(self, u: np.ndarray, tau_sum: np.ndarray) -> np.ndarray:
-        """The drives' torque (na,) of the QP's generalised force u (nv,): u_a - A_a^T lambda with
-        the QP's contact forces, clipped to the drives' limits; tau_sum (the sum mode's) when the
-        QP fell back."""
-        qp = self.qp
-        if not qp.solved:
+    def _drive_torque(self, tau_qp: np.ndarray, tau_sum: np.ndarray) -> np.ndarray:
+        """The drives' torques (na,) of the QP's torque (nv,, within the drives' limits and 0 on the
+        unactuated coordinates); tau_sum (the sum mode's) when the QP fell back."""
+        if not self.qp.solved:
             return tau_sum.copy()
-        act = self.robot.actuated_v
-        tau = u[act] - qp.x[qp.forces] @ self.balance.A[:, act]
-        lim = self.robot.torque_limit[act]
-        return np.clip(tau, -lim, lim, out=tau)
+        return tau_qp[self.robot.actuated_v]
 
     def reset(self) -> None:
         """Start a new run: time may start again from any value, a mode switch in progress is

@@ -150,10 +150,10 @@ class QPInfo:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def finish(x, C, l, lb, ub, slack_col, chosen, tau, binding):  # pragma: no cover - compiled
+def finish(x, C, l, lb, ub, chosen, tau, binding):  # pragma: no cover - compiled
     """tau (nv,) = x's torque clipped to the box lb, ub, and the pairs whose barrier row binds at
-    it (row r of C, l for the pair chosen[r], with the pair slack x[slack_col]: within 1e-6
-    relative of its bound) written into binding; returns how many."""
+    it (row r of C, l for the pair chosen[r], with x's other columns: its slack, the contact
+    forces; within 1e-6 relative of its bound) written into binding; returns how many."""
     nv = tau.shape[0]
     for i in range(nv):
         tau[i] = min(max(x[i], lb[i]), ub[i])
@@ -161,9 +161,11 @@ def finish(x, C, l, lb, ub, slack_col, chosen, tau, binding):  # pragma: no cove
     for r in range(chosen.shape[0]):
         if chosen[r] < 0 or l[r] == -np.inf:
             continue
-        row = x[slack_col] - l[r]
+        row = -l[r]
         for j in range(nv):
             row += C[r, j] * tau[j]
+        for j in range(nv, x.shape[0]):
+            row += C[r, j] * x[j]
         if row < 1e-6 * (1.0 + abs(l[r])):
             binding[n] = chosen[r]
             n += 1
@@ -190,12 +192,12 @@ class TorqueQP:
         constraints: further :class:`wbc.qp.constraints.Constraint` objects, after the library's.
         rescue: the solver (or its name) that gets a problem ``solver`` does not solve, or None
             (:class:`wbc.qp.solvers.RescueChain`, with ``RESCUE_TICKS``).
-        contacts: the controller's contact tasks. On a robot with unactuated coordinates the joint
-            columns are the generalised force u that drives and contacts produce together, and
+        contacts: the controller's contact tasks. On a robot with unactuated coordinates
             :class:`wbc.qp.constraints.contacts.ContactDynamics` (the first constraint after the
-            library's) adds the contact forces, the base's balance and the drives' limits
-            (``self.dynamics``; ``self.forces`` the forces' columns of x); None on a fully actuated
-            robot, whose joint columns are the drives' torques.
+            library's) adds the contact forces as variables and the rows that hold the contacts
+            (``self.dynamics``; ``self.forces`` the forces' columns of x): the joint columns are
+            the drives' torques, 0 on the unactuated coordinates (the box), and the generalised
+            force is tau + A^T lambda. None on a fully actuated robot.
 
     Every solve goes through :class:`wbc.qp.path.SolvePath` (``self.path``): the active-set guesses
     (``QPSettings.active_set``), then the solver and the rescue; ``self.path.answered`` counts who
@@ -219,9 +221,9 @@ class TorqueQP:
         self.joints = JointLimits(robot, s.joint_rows, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q)
         nv = robot.nv
         floating = robot.na < nv
-        self.torque = TorqueBounds(robot, np.full(nv, np.inf) if floating else None)
+        self.torque = TorqueBounds(robot)
         self._h_eff = np.zeros(nv)
-        self.dynamics = ContactDynamics(robot, contacts, self._h_eff, robot.torque_limit) if floating else None
+        self.dynamics = ContactDynamics(robot, contacts) if floating else None
         self.constraints: list[Constraint] = [self.pairs, self.joints, self.torque,
                                               *([self.dynamics] if floating else []), *user_constraints(constraints)]
         lay = layout(self.constraints, nv, s.slack_weight)
@@ -238,12 +240,15 @@ class TorqueQP:
         self._ub0 = np.full(n, np.inf)
         self.row_slices: dict[str, slice] = lay.row_slices  #: the row range of each constraint in C, by name
         self.slack_columns: dict[str, slice] = lay.slack_columns  #: each constraint's slack columns in x, by name
-        self._slack_col = lay.contexts[0].slack  # the pair barriers'
         self._layout = lay
         self._no_slack = lay.no_slacks
         self._rhs, self._qdd0, self._no_ext = np.zeros(nv), np.zeros(nv), np.zeros(nv)
         #: the contact forces' columns of x (an empty slice on a fully actuated robot)
         self.forces = self.slack_columns.get(ContactDynamics.name, slice(0, 0)) if floating else slice(0, 0)
+        F = self.forces
+        #: the contact forces' arguments of the torque form (wbc.qp.assembly.to_torque): A, s0, K, their costs
+        self._contacts = ((self.dynamics.A, F.start, np.zeros((nv, F.stop - F.start)), lay.weights[F.start - nv:F.stop - nv])
+                          if floating else (np.zeros((0, nv)), 0, np.zeros((nv, 0)), np.zeros(0)))
         self.solved = False  #: whether the last solve's x is the QP's answer (False: the fallback torque)
         #: the user's constraints' blocks (the library's rows are written by one compiled call, wbc.qp.assembly)
         self._user = [(c, ctx, self.G[sl], self.lq[sl], self.uq[sl])
@@ -302,7 +307,7 @@ class TorqueQP:
             if solver is not None:
                 attempt(solver, "single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub)
         self.path.guess("single", *self.C.shape[::-1], self._key_count)
-        finish(self._x0, self.C, self.l, self.lb[:self.nv], self.ub[:self.nv], self._slack_col, self.pairs.chosen,
+        finish(self._x0, self.C, self.l, self.lb[:self.nv], self.ub[:self.nv], self.pairs.chosen,
                np.empty(self.nv), self._binding)
         self._warm = True
 
@@ -320,7 +325,8 @@ class TorqueQP:
                      *pb.arguments(state, ctx[0], self.G[pr], self.lq[pr], self.uq[pr]))
             joints = jl.arguments(state, ctx[1], self.G[jr], self.lq[jr], self.uq[jr])
             keyed = (pb.chosen, jl.chosen, self._joint_row0, len(self.robot.skeleton.pairs))
-            self._assembly = bind(arguments(qp, pairs, joints, self.torque.limit, keyed, not self._user))
+            self._assembly = bind(arguments(qp, pairs, joints, self.torque.limit, keyed, not self._user,
+                                            self._contacts))
             self._assembled_for = state
         return self._assembly
 
@@ -405,7 +411,8 @@ class TorqueQP:
         self.x = x
         self.solved = True
         tau = np.empty(nv)
-        n = finish(x, self.C, self.l, lo, hi, self._slack_col, self.pairs.chosen, tau, self._binding)
+        n = finish(x, self.C, self.l, lo, hi, self.pairs.chosen, tau, self._binding)
+        x[:nv] = tau  # the torque applied: within the box to the solver's tolerance, here exactly
         binding = self._binding[:n].copy() if n else _NONE
         slacks = self._layout.slacks(x)  # every column after tau is some constraint's slack
         relaxed = bool(max(slacks.values(), default=0.0) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
@@ -445,16 +452,19 @@ class TorqueQP:
             keys[:m] = self._keys
             r = m
             for JM in JMs:
-                C[r:r + JM.shape[0], :nv] = JM
-                l[r:r + JM.shape[0]] = u[r:r + JM.shape[0]] = JM @ x_above[:nv]
+                C[r:r + JM.shape[0]] = JM
+                l[r:r + JM.shape[0]] = u[r:r + JM.shape[0]] = JM @ x_above
                 r += JM.shape[0]
             if k < len(levels):
                 J, tau_k = levels[k]
-                JM = J @ Minv
-                Lam = np.linalg.inv(JM @ J.T + 1e-9 * np.eye(J.shape[0]))
-                H[:nv, :nv] = JM.T @ Lam @ JM + LEVEL_REGULARISER * Minv
-                g[:nv] = -H[:nv, :nv] @ tau_k
+                JMu = J @ Minv
+                Lam = np.linalg.inv(JMu @ J.T + 1e-9 * np.eye(J.shape[0]))
+                self._lift_cost(JMu.T @ Lam @ JMu + LEVEL_REGULARISER * Minv, tau_k, H, g)
                 self._start[:nv] = tau_k
+                JM = np.zeros((J.shape[0], H.shape[0]))
+                JM[:, :nv] = JMu
+                F = self.forces
+                JM[:, F] = JMu @ self.dynamics.A.T if self.dynamics is not None else 0.0
             else:
                 self._start[:nv] = tau0
             res = self.path.solve(f"level {k + 1}" if k < len(levels) else f"levels {k}", H, g, C, l, u, self.lb,
@@ -473,3 +483,18 @@ class TorqueQP:
                 JMs.append(JM)
                 done += JM.shape[0]
         return x_above, res.status, iters, None
+
+    def _lift_cost(self, Hu: np.ndarray, target: np.ndarray, H: np.ndarray, g: np.ndarray) -> None:
+        """A level's cost 1/2 (u - target)^T Hu (u - target) over the generalised force u (nv,)
+        into H, g over x: u = tau on a fully actuated robot, u = tau + A^T lambda with contact
+        forces (H[:nv, F] = Hu A^T, H[F, F] = A Hu A^T + their costs, g[F] = A g[:nv])."""
+        nv, F = self.nv, self.forces
+        H[:nv, :nv] = Hu
+        g[:nv] = -Hu @ target
+        if self.dynamics is not None and F.stop > F.start:
+            A = self.dynamics.A
+            HA = Hu @ A.T
+            H[:nv, F] = HA
+            H[F, :nv] = HA.T
+            H[F, F] = A @ HA + np.diag(self._contacts[3])
+            g[F] = A @ g[:nv]

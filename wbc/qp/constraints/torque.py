@@ -18,23 +18,27 @@ def tighten(lb, ub, limit):  # pragma: no cover - compiled
 
 
 class TorqueBounds(Constraint):
-    """|tau_i| <= limit_i (N m) for every joint, hard (box bounds, no rows).
+    """|tau_i| <= limit_i (N m) for every joint, hard (box bounds, no rows); on a robot with
+    unactuated coordinates (a floating base) their tau is 0: no drive acts there.
 
     Args:
         robot: the robot; its effort limits (the URDF's) unless ``limit`` is given.
-        limit: (nv,) torque limits (N m), > 0 (inf: none).
+        limit: (nv,) torque limits (N m), > 0 (inf: none); the unactuated coordinates' entries are
+            replaced by 0.
     """
 
     name = "torque_bounds"
 
     def __init__(self, robot, limit: np.ndarray | None = None):
         self._nv = robot.nv
+        self._undriven = np.flatnonzero(~robot.actuated_mask)
         self.limit = robot.effort_limit if limit is None else limit
 
     @property
     def limit(self) -> np.ndarray:
-        """The torque limits (nv,) N m, a read-only view: set the attribute (validated) to change them
-        (in place: the view and the compiled assembly see the new limits)."""
+        """The torque limits (nv,) N m (0 on the unactuated coordinates), a read-only view: set the
+        attribute (validated) to change them (in place: the view and the compiled assembly see the
+        new limits)."""
         return self._view
 
     @limit.setter
@@ -47,6 +51,7 @@ class TorqueBounds(Constraint):
         if (lim is None or isinstance(value, bool | str) or lim.shape != (nv,) or np.any(np.isnan(lim))
                 or not np.all(lim > 0)):
             raise ValueError(f"limit must be ({nv},) torques > 0 N m (inf for none), one per joint, got {value!r}")
+        lim[self._undriven] = 0.0
         if hasattr(self, "_limit"):  # in place: the compiled assembly holds the array
             self._limit[:] = lim
             return
