@@ -587,12 +587,30 @@ def _perturbed(robot, seed, speed=0.2):
     return robot.integrate(robot.neutral(), dq), rng.normal(0, speed, robot.nv)
 
 
-def _independent_daqp(qp):
-    H, g, C, l, u, lb, ub = (np.array(a, dtype=float) for a in (qp.H, qp.g, qp.C, qp.l, qp.u, qp.lb, qp.ub))
+def _independent_optimum(qp, M, A, tau0):
+    """DAQP's (qpsolvers) optimum of the torque QP posed directly over x = (tau, slacks, lambda):
+    1/2 (u - tau0)^T M^-1 (u - tau0) + sum w_j/2 x_j^2 with u = tau + A^T lambda, the rows over
+    (qdd, slacks) qp.G, qp.lq, qp.uq with qdd = M^-1 (u - h_eff), the box qp.lb, qp.ub; M from
+    pinocchio, A from reference_basis: none of the least-distance form the solver got."""
+    nv, n = qp.nv, qp.G.shape[1]
+    F = qp.forces
+    P = np.eye(n)
+    P[:nv, F] = A.T  # u = P[:nv] x
+    Minv = np.linalg.inv(M)
+    W = np.zeros((n, n))
+    W[:nv, :nv] = Minv
+    W[range(nv, n), range(nv, n)] = qp._layout.weights
+    H = P.T @ W @ P
+    g = -P[:nv].T @ Minv @ tau0
+    C = qp.G.copy()
+    C[:, :nv] = 0.0
+    C += qp.G[:, :nv] @ Minv @ P[:nv]
+    shift = qp.G[:, :nv] @ Minv @ qp._h_eff
+    l, u = qp.lq + shift, qp.uq + shift
     eq = np.isfinite(l) & (l == u)
     up, lo = ~eq & np.isfinite(u), ~eq & np.isfinite(l)
-    x = qpsolvers.solve_qp(H, g, np.r_[C[up], -C[lo]], np.r_[u[up], -l[lo]], C[eq], l[eq], lb, ub, solver="daqp")
-    return x, (H, g)
+    return qpsolvers.solve_qp(H, g, np.r_[C[up], -C[lo]], np.r_[u[up], -l[lo]], C[eq], l[eq], qp.lb, qp.ub,
+                              solver="daqp"), (H, g)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -601,7 +619,7 @@ def test_qp_solution_meets_the_contact_dynamics(g1, qp_ctrl, seed):
     u = tau + A^T lambda has u_b = A_b^T lambda; A from pinocchio), the soles held (pinocchio's
     classical acceleration of each sole at qdd = M^-1 (u - h) is -k_v J v), lambda >= 0, the
     drives' torques tau_a are the returned torques and within the limits, and x is DAQP's optimum
-    of the same H, g, C, l, u, lb, ub."""
+    of the QP posed directly over x (_independent_optimum)."""
     ctrl = qp_ctrl
     ctrl.reset()
     q, v = _perturbed(g1, seed)
@@ -626,11 +644,53 @@ def test_qp_solution_meets_the_contact_dynamics(g1, qp_ctrl, seed):
     np.testing.assert_allclose(tau, tau_a, atol=1e-6)
     np.testing.assert_array_equal(tau, tau_x[act])
     assert np.all(np.abs(tau_a) <= g1.torque_limit[act] * (1 + 1e-9))
-    xi, (H, g) = _independent_daqp(qp)
+    xi, (H, g) = _independent_optimum(qp, M, A, d.torques.sum(axis=0))
     assert xi is not None
     scale = max(1.0, np.abs(x).max())
     np.testing.assert_allclose(x, xi, atol=1e-5 * scale)
     assert 0.5 * x @ H @ x + g @ x == pytest.approx(0.5 * xi @ H @ xi + g @ xi, rel=1e-7)
+
+
+def test_the_least_distance_form_is_the_torque_qp_in_other_coordinates(g1, qp_ctrl):
+    """The solver's QP (H = I, wbc.qp.assembly.least_distance) at random z against the torque QP at
+    x = from_least(z), with M and A from pinocchio: the cost differs by a constant, each active row
+    over (qdd, slacks) has the same margin to its bounds (qdd = M^-1 (tau + A^T lambda - h_eff)),
+    the rows after them are the torques tau, and the box holds the slacks and forces alike."""
+    from wbc.qp.assembly import from_least
+
+    ctrl = qp_ctrl
+    ctrl.reset()
+    q, v = _perturbed(g1, 5)
+    ctrl.compute(q, v, 0.0)
+    qp, nv = ctrl.qp, g1.nv
+    H, g, C, l, u, zlb, zub = qp.problem
+    np.testing.assert_array_equal(H, np.eye(H.shape[0]))
+    M = _symmetric_M(g1.model, q)
+    A = np.vstack([reference_basis(g1.model, c, q) for c in ctrl.contacts])
+    F, m0 = qp.forces, qp.G.shape[0]
+    w = qp._layout.weights
+    tau0 = ctrl.diagnostics.torques.sum(axis=0)
+    rng = np.random.default_rng(0)
+    costs = []
+    active = np.isfinite(qp.lq) | np.isfinite(qp.uq)
+    for _ in range(3):
+        z = rng.normal(0.0, 3.0, H.shape[0])
+        x = np.empty_like(z)
+        from_least(z, ctrl.state.L, A, F.start, qp._scale, x)
+        uf = x[:nv] + A.T @ x[F]
+        costs.append((0.5 * z @ z + g @ z) - (0.5 * (uf - tau0) @ np.linalg.solve(M, uf - tau0)
+                                              + 0.5 * w @ x[nv:] ** 2))
+        qdd = np.linalg.solve(M, uf - qp._h_eff)
+        rows = qp.G[:, :nv] @ qdd + qp.G[:, nv:] @ x[nv:]
+        Cz = C @ z
+        lo = np.isfinite(qp.lq) & active
+        np.testing.assert_allclose((Cz[:m0] - l[:m0])[lo], (rows - qp.lq)[lo], rtol=1e-9, atol=1e-8)
+        np.testing.assert_allclose(Cz[m0:], x[:nv], rtol=1e-9, atol=1e-8)
+        np.testing.assert_allclose(l[m0:], qp.lb[:nv])
+        np.testing.assert_allclose(u[m0:], qp.ub[:nv])
+        np.testing.assert_allclose(zlb[nv:] * qp._scale, qp.lb[nv:])
+        np.testing.assert_allclose(zub[nv:] * qp._scale, qp.ub[nv:])
+    assert np.ptp(costs) < 1e-7 * max(1.0, abs(costs[0]))
 
 
 def test_qp_released_contact_gets_no_force_and_no_rows(g1, qp_ctrl):

@@ -38,7 +38,7 @@ def warmup(out=None) -> Warmup:
     for q, v, t in zip(log.q[::25], log.v[::25], log.t[::25], strict=True):
         ctrl.compute(q, v, t)
     for solver in (ctrl.qp.chain.solver, ctrl.qp.chain.rescue):
-        solver.solve("warmup", ctrl.qp.H, ctrl.qp.g, ctrl.qp.C, ctrl.qp.l, ctrl.qp.u, ctrl.qp.lb, ctrl.qp.ub)
+        solver.solve("warmup", *ctrl.qp.problem)
     master_slave(mode="qp", duration=0.2, robot=robot, progress=False)
     human_reach("qp", duration=0.2, progress=False)  # its own robot: it adds a capsule to it
     for mode in ("sum", "qp"):

@@ -27,10 +27,11 @@ from wbc.qp.constraints.pairs import fill_pairs
 from wbc.qp.constraints.torque import tighten
 from wbc.qp.feasibility import feasible
 
-__all__ = ["arguments", "assemble", "forces", "form", "predict", "redundant", "row_keys", "to_torque"]
+__all__ = ["arguments", "assemble", "form", "form_least", "forward", "from_least", "least_distance", "predict",
+           "redundant", "row_keys", "to_torque"]
 
 
-def arguments(qp, pairs, joints, limit, keyed, check, contacts) -> tuple:
+def arguments(qp, pairs, joints, limit, keyed, check, least) -> tuple:
     """The arguments :func:`assemble` and :func:`form` read from their :class:`wbc.bound.Bound`,
     in groups: ``qp`` (the State's L and nle, then the problem's lb, ub, lb0, ub0, h_eff, rhs,
     qdd0, G, lq, uq, H, g, C, l, u, keys and start), ``pairs`` (the largest d_start, whether the
@@ -38,10 +39,10 @@ def arguments(qp, pairs, joints, limit, keyed, check, contacts) -> tuple:
     <wbc.qp.constraints.PairBarriers.arguments>`), ``joints`` (:meth:`JointLimits.arguments
     <wbc.qp.constraints.JointLimits.arguments>`), ``limit`` (the torque limits (nv,)), ``keyed``
     (the pairs' and the joints' chosen rows, the first joint row, the skeleton's pairs:
-    :func:`row_keys`), ``check`` (whether :func:`assemble` checks tau0) and ``contacts`` (the
-    contact forces' basis A (n, nv), their first column s0, K (nv, n) scratch and their costs wf
-    (n,): :func:`to_torque`; n = 0 on a fully actuated robot)."""
-    return qp, pairs, joints, limit, keyed, check, contacts
+    :func:`row_keys`), ``check`` (whether :func:`assemble` checks tau0) and ``least`` (None: the
+    QP over x = (tau, slacks), :func:`to_torque`; or the arguments of :func:`least_distance`
+    after the problem's: y, A, s0, scale, zlb, zub)."""
+    return qp, pairs, joints, limit, keyed, check, least
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -58,19 +59,13 @@ def predict(L, tau0, nle, tau_ext, h_eff, rhs, qdd0, lb, ub, lb0, ub0):  # pragm
 
 
 @numba.njit(cache=True, error_model="numpy")
-def to_torque(G, l, u, Minv, h_eff, tau0, lb, ub, H, g, C, lt, ut, Mh, A, s0, K, wf):  # pragma: no cover - compiled
+def to_torque(G, l, u, Minv, h_eff, tau0, lb, ub, H, g, C, lt, ut, Mh):  # pragma: no cover - compiled
     """The QP in x = (tau, slacks): H[:nv, :nv] = M^-1, g[:nv] = -M^-1 tau0, and with
     qdd = M^-1 tau - M^-1 h_eff the rows C = [G_q M^-1, G_s], lt = l + G_q M^-1 h_eff (ut alike);
     Mh (nv,) is scratch. A row that every x within the box lb <= x <= ub meets (:func:`redundant`:
     no torque the drives can give reaches its bound this tick) is left empty (C = 0, lt = -inf,
-    ut = inf): the feasible set, and so the optimum, are the same without it.
-
-    Contact forces (a floating base, :mod:`wbc.qp.constraints.contacts`): the n columns s0 to
-    s0 + n - 1 of x are lambda, whose generalised force is A^T lambda (A (n, nv)), so
-    qdd = M^-1 (tau + A^T lambda - h_eff): each row's force columns add G_q K, K = M^-1 A^T (nv, n,
-    scratch), and the cost 1/2 (tau + A^T lambda - tau0)^T M^-1 (.) + 1/2 wf lambda^2 has
-    H[:nv, F] = K, H[F, F] = A K + diag(wf), g[F] = -K^T tau0 (n = 0: none)."""
-    nv, nf = tau0.shape[0], A.shape[0]
+    ut = inf): the feasible set, and so the optimum, are the same without it."""
+    nv = tau0.shape[0]
     for i in range(nv):
         s = 0.0
         t = 0.0
@@ -80,8 +75,6 @@ def to_torque(G, l, u, Minv, h_eff, tau0, lb, ub, H, g, C, lt, ut, Mh, A, s0, K,
             t += Minv[i, j] * h_eff[j]
         g[i] = -s
         Mh[i] = t
-    if nf:
-        forces(Minv, A, tau0, s0, wf, K, H, g)
     for r in range(G.shape[0]):
         if l[r] == -np.inf and u[r] == np.inf:  # an inactive row: nothing to substitute
             for j in range(G.shape[1]):
@@ -92,16 +85,14 @@ def to_torque(G, l, u, Minv, h_eff, tau0, lb, ub, H, g, C, lt, ut, Mh, A, s0, K,
         shift = 0.0
         for j in range(nv):
             C[r, j] = 0.0
-        for j in range(nv, G.shape[1]):
-            C[r, j] = G[r, j]
         for k in range(nv):  # row by row of M^-1 (contiguous), skipping G's zeros (a joint row has one entry)
             gk = G[r, k]
             if gk != 0.0:
                 shift += gk * Mh[k]
                 for j in range(nv):
                     C[r, j] += gk * Minv[k, j]
-                for f in range(nf):
-                    C[r, s0 + f] += gk * K[k, f]
+        for j in range(nv, G.shape[1]):
+            C[r, j] = G[r, j]
         lt[r] = l[r] + shift
         ut[r] = u[r] + shift
         if redundant(C[r], lt[r], ut[r], lb, ub):
@@ -112,37 +103,71 @@ def to_torque(G, l, u, Minv, h_eff, tau0, lb, ub, H, g, C, lt, ut, Mh, A, s0, K,
 
 
 @numba.njit(cache=True, error_model="numpy")
-def forces(Minv, A, tau0, s0, wf, K, H, g):  # pragma: no cover - compiled
-    """The contact forces' part of :func:`to_torque`'s cost: K = M^-1 A^T (skipping A's zeros: a
-    sole's basis touches the base's and its leg's columns), H[:nv, F] = H[F, :nv]^T = K,
-    H[F, F] = A K + diag(wf), g[F] = -K^T tau0 (F the columns s0 to s0 + n - 1)."""
-    nv, nf = Minv.shape[0], A.shape[0]
+def least_distance(G, l, u, L, h_eff, tau0, lb, ub, g, C, lt, ut,  # pragma: no cover - compiled
+                   y, A, s0, scale, zlb, zub):
+    """The QP in least-distance coordinates z = (w, z_s): w = L^-1 u (nv,) with u = tau + A^T lambda
+    the generalised force (M = L L^T), z_j = x_j / scale_j for the slack and force columns j >= nv
+    (scale_j = 1 / sqrt(cost_j)), so that the cost 1/2 |u - tau0|^2_{M^-1} + sum cost_j/2 x_j^2 is
+    1/2 |z|^2 + g^T z with g = (-L^-1 tau0, 0) and the Hessian is the identity (set once).
+
+    qdd = L^-T w - M^-1 h_eff, so a row over (qdd, slacks) becomes C = [(L^-1 G_q^T)^T, G_s scale]
+    (one forward substitution per row, from the row's first entry), lt = l + C_w . (L^-1 h_eff)
+    (ut alike; y (nv,) holds L^-1 h_eff); the rows after G's are the torques,
+    lb_i <= tau_i = L[i] w - sum_f A[f, i] lambda_f <= ub_i (the box of x: the drives' limits, 0
+    on the unactuated coordinates), A (n, nv) the force basis of the columns s0 to s0 + n - 1. The
+    box of z: w free, z_j within [lb_j, ub_j] / scale_j. Inactive rows (l = -inf, u = inf) stay
+    empty."""
+    nv, m, nf = tau0.shape[0], G.shape[0], A.shape[0]
+    forward(L, h_eff, y)
+    forward(L, tau0, g)
     for i in range(nv):
+        g[i] = -g[i]
+    for r in range(m):
+        for j in range(C.shape[1]):
+            C[r, j] = 0.0
+        if l[r] == -np.inf and u[r] == np.inf:
+            lt[r] = l[r]
+            ut[r] = u[r]
+            continue
+        k0 = 0
+        while k0 < nv and G[r, k0] == 0.0:
+            k0 += 1
+        shift = 0.0
+        for i in range(k0, nv):  # (L^-1 G_q^T)_i, forward from the row's first entry
+            s = G[r, i]
+            for k in range(k0, i):
+                s -= L[i, k] * C[r, k]
+            C[r, i] = s / L[i, i]
+            shift += C[r, i] * y[i]
+        for j in range(nv, G.shape[1]):
+            C[r, j] = G[r, j] * scale[j - nv]
+        lt[r] = l[r] + shift
+        ut[r] = u[r] + shift
+    for i in range(nv):
+        r = m + i
+        for j in range(C.shape[1]):
+            C[r, j] = 0.0
+        for j in range(i + 1):
+            C[r, j] = L[i, j]
         for f in range(nf):
-            K[i, f] = 0.0
-    for f in range(nf):
-        for j in range(nv):
-            a = A[f, j]
-            if a != 0.0:
-                for i in range(nv):  # M^-1 is symmetric: row j is column j
-                    K[i, f] += Minv[j, i] * a
-    for f in range(nf):
-        s = 0.0
-        for i in range(nv):
-            H[i, s0 + f] = K[i, f]
-            H[s0 + f, i] = K[i, f]
-            s += K[i, f] * tau0[i]
-        g[s0 + f] = -s
-        for f2 in range(f, nf):
-            s = 0.0
-            for j in range(nv):
-                a = A[f, j]
-                if a != 0.0:
-                    s += a * K[j, f2]
-            if f2 == f:
-                s += wf[f]
-            H[s0 + f, s0 + f2] = s
-            H[s0 + f2, s0 + f] = s
+            C[r, s0 + f] = -A[f, i] * scale[s0 - nv + f]
+        lt[r] = lb[i]
+        ut[r] = ub[i]
+        zlb[i] = -np.inf
+        zub[i] = np.inf
+    for j in range(nv, zlb.shape[0]):
+        zlb[j] = lb[j] / scale[j - nv]
+        zub[j] = ub[j] / scale[j - nv]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def forward(L, b, out):  # pragma: no cover - compiled
+    """out = L^-1 b for a lower-triangular L (n, n)."""
+    for i in range(b.shape[0]):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * out[k]
+        out[i] = s / L[i, i]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -181,7 +206,7 @@ def assemble(a, tau0, tau_ext, min_pair):  # pragma: no cover - compiled
     tau0 (nv,) and the measured external torque tau_ext (nv,); min_pair: the State's closest pair
     (-1: none). Returns whether tau0 meets every row and bound (True without the check, when the
     caller checks after rows of its own)."""
-    qp, pairs, joints, limit, keyed, check, contacts = a.args
+    qp, pairs, joints, limit, keyed, check, least = a.args
     L, nle, lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys, start = qp
     predict(L, tau0, nle, tau_ext, h_eff, rhs, qdd0, lb, ub, lb0, ub0)
     fill_pairs(min_pair, *pairs)
@@ -196,9 +221,37 @@ def assemble(a, tau0, tau_ext, min_pair):  # pragma: no cover - compiled
 def form(a, tau0, Minv):  # pragma: no cover - compiled
     """The QP over x = (tau, slacks) from the assembled rows (:func:`to_torque`, M^-1 (nv, nv)),
     each row's key (:func:`row_keys`) and the guesses' start point (tau0, 0)."""
-    qp, pairs, joints, limit, keyed, check, contacts = a.args
+    qp, pairs, joints, limit, keyed, check, least = a.args
     L, nle, lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys, start = qp
-    to_torque(G, lq, uq, Minv, h_eff, tau0, lb, ub, H, g, C, l, u, rhs, *contacts)
+    to_torque(G, lq, uq, Minv, h_eff, tau0, lb, ub, H, g, C, l, u, rhs)
     row_keys(keys, *keyed)
     for i in range(tau0.shape[0]):
         start[i] = tau0[i]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def form_least(a, tau0):  # pragma: no cover - compiled
+    """The QP in least-distance coordinates from the assembled rows (:func:`least_distance`: a
+    floating base), each row's key (:func:`row_keys`) and the guesses' start point (L^-1 tau0, 0)."""
+    qp, pairs, joints, limit, keyed, check, least = a.args
+    L, nle, lb, ub, lb0, ub0, h_eff, rhs, qdd0, G, lq, uq, H, g, C, l, u, keys, start = qp
+    least_distance(G, lq, uq, L, h_eff, tau0, lb, ub, g, C, l, u, *least)
+    row_keys(keys, *keyed)
+    for i in range(tau0.shape[0]):
+        start[i] = -g[i]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def from_least(z, L, A, s0, scale, x):  # pragma: no cover - compiled
+    """x = (tau, slacks) (n,) of the least-distance z (:func:`least_distance`): x_j = scale_j z_j
+    after tau, tau = L w - A^T lambda (w = z[:nv], lambda the force columns s0 on)."""
+    nv, nf = L.shape[0], A.shape[0]
+    for j in range(nv, x.shape[0]):
+        x[j] = scale[j - nv] * z[j]
+    for i in range(nv):
+        s = 0.0
+        for k in range(i + 1):
+            s += L[i, k] * z[k]
+        for f in range(nf):
+            s -= A[f, i] * x[s0 + f]
+        x[i] = s

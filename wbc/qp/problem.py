@@ -19,6 +19,11 @@ leaves a slack of order (violation it would need) / w_s, about 1e-3 m/s^2 with w
 (``QPSettings.slack_weight``, or the constraint's own ``slack_weight``); a slack above
 ``QPSettings.relaxed_above`` means the row was given up, and is reported as ``relaxed``.
 
+On a robot with unactuated coordinates (a floating base) the contact forces are variables too
+(:mod:`wbc.qp.constraints.contacts`) and the solver gets the same QP in least-distance
+coordinates, whose Hessian is the identity (:func:`wbc.qp.assembly.least_distance`, ``problem``);
+``x`` is always in the variables above.
+
 The problem has fixed dimensions (inactive rows have l = -inf), so a :class:`wbc.qp.solvers.Solver`
 (ProxQP by default, or any qpsolvers backend) keeps it and warm-starts, with a rescue solver
 (:class:`wbc.qp.solvers.RescueChain`). When tau0 itself meets
@@ -41,7 +46,7 @@ from wbc.bound import bind
 from wbc.checks import flag, integer, positive, scalar
 from wbc.collision.config import PairConfig
 from wbc.model.robot import Robot
-from wbc.qp.assembly import arguments, assemble, form
+from wbc.qp.assembly import arguments, assemble, form, form_least, from_least
 from wbc.qp.constraints import Constraint, JointLimits, PairBarriers, TorqueBounds, layout, user_constraints
 from wbc.qp.constraints.contacts import ContactDynamics
 from wbc.qp.feasibility import feasible
@@ -150,21 +155,15 @@ class QPInfo:
 
 
 @numba.njit(cache=True, error_model="numpy")
-def finish(x, C, l, lb, ub, chosen, tau, binding):  # pragma: no cover - compiled
-    """tau (nv,) = x's torque clipped to the box lb, ub, and the pairs whose barrier row binds at
-    it (row r of C, l for the pair chosen[r], with x's other columns: its slack, the contact
-    forces; within 1e-6 relative of its bound) written into binding; returns how many."""
-    nv = tau.shape[0]
-    for i in range(nv):
-        tau[i] = min(max(x[i], lb[i]), ub[i])
+def finish(x, C, l, chosen, binding):  # pragma: no cover - compiled
+    """The pairs whose barrier row binds at the solver's x (row r of C, l for the pair chosen[r]:
+    within 1e-6 relative of its bound) written into binding; returns how many."""
     n = 0
     for r in range(chosen.shape[0]):
         if chosen[r] < 0 or l[r] == -np.inf:
             continue
         row = -l[r]
-        for j in range(nv):
-            row += C[r, j] * tau[j]
-        for j in range(nv, x.shape[0]):
+        for j in range(x.shape[0]):
             row += C[r, j] * x[j]
         if row < 1e-6 * (1.0 + abs(l[r])):
             binding[n] = chosen[r]
@@ -220,7 +219,7 @@ class TorqueQP:
         self.pair_config = pairs  #: the pairs' d_start and Jacobian cut-off
         self.joints = JointLimits(robot, s.joint_rows, s.kq1, s.kq2, s.T_v, s.q_band, s.a_relax_q)
         nv = robot.nv
-        floating = robot.na < nv
+        self.floating = floating = robot.na < nv  #: the QP is formed in least-distance coordinates
         self.torque = TorqueBounds(robot)
         self._h_eff = np.zeros(nv)
         self.dynamics = ContactDynamics(robot, contacts) if floating else None
@@ -229,12 +228,16 @@ class TorqueQP:
         lay = layout(self.constraints, nv, s.slack_weight)
         self.nv, self.P = nv, self.pairs.rows
         n, n_in = lay.n, lay.rows
-        self.H, self.g = np.zeros((n, n)), np.zeros(n)
-        self.H[range(nv, n), range(nv, n)] = lay.weights
-        #: the rows over (qdd, slacks) (G, lq, uq) and over x = (tau, slacks) (C, l, u)
+        #: the rows over (qdd, slacks) (G, lq, uq); the box of x = (tau, slacks) (lb, ub)
         self.G, self.lq, self.uq = np.zeros((n_in, n)), np.zeros(n_in), np.zeros(n_in)
-        self.C, self.l, self.u = np.zeros((n_in, n)), np.zeros(n_in), np.zeros(n_in)
         self.lb, self.ub = np.zeros(n), np.zeros(n)
+        m = n_in + (nv if floating else 0)  # least-distance coordinates: the torques are rows
+        #: the solver's QP (H, g, C, l, u and the box zlb, zub): over x, or over z on a floating base
+        self.H, self.g = (np.eye(n), np.zeros(n)) if floating else (np.zeros((n, n)), np.zeros(n))
+        if not floating:
+            self.H[range(nv, n), range(nv, n)] = lay.weights
+        self.C, self.l, self.u = np.zeros((m, n)), np.zeros(m), np.zeros(m)
+        self.zlb, self.zub = (np.zeros(n), np.zeros(n)) if floating else (self.lb, self.ub)
         self._lo, self._hi = self.lb[:nv], self.ub[:nv]  # the torque's box
         self._lb0 = np.concatenate([np.full(nv, -np.inf), np.zeros(n - nv)])  # before the constraints' bounds
         self._ub0 = np.full(n, np.inf)
@@ -245,10 +248,11 @@ class TorqueQP:
         self._rhs, self._qdd0, self._no_ext = np.zeros(nv), np.zeros(nv), np.zeros(nv)
         #: the contact forces' columns of x (an empty slice on a fully actuated robot)
         self.forces = self.slack_columns.get(ContactDynamics.name, slice(0, 0)) if floating else slice(0, 0)
+        #: z_j = x_j / scale_j for the columns after tau (least-distance coordinates)
+        self._scale = 1.0 / np.sqrt(lay.weights)
         F = self.forces
-        #: the contact forces' arguments of the torque form (wbc.qp.assembly.to_torque): A, s0, K, their costs
-        self._contacts = ((self.dynamics.A, F.start, np.zeros((nv, F.stop - F.start)), lay.weights[F.start - nv:F.stop - nv])
-                          if floating else (np.zeros((0, nv)), 0, np.zeros((nv, 0)), np.zeros(0)))
+        self._least = ((np.zeros(nv), self.dynamics.A, F.start, self._scale, self.zlb, self.zub)
+                       if floating else None)  # wbc.qp.assembly.least_distance's own arguments
         self.solved = False  #: whether the last solve's x is the QP's answer (False: the fallback torque)
         #: the user's constraints' blocks (the library's rows are written by one compiled call, wbc.qp.assembly)
         self._user = [(c, ctx, self.G[sl], self.lq[sl], self.uq[sl])
@@ -260,9 +264,9 @@ class TorqueQP:
         # what each row stands for, so that an active set carries over by it: the pair rows by pair,
         # the joint rows by joint and side, the user's rows by row
         P_all, jr = len(robot.skeleton.pairs), self.row_slices[JointLimits.name]
-        self._keys = np.full(n_in, -1, dtype=np.int64)
-        self._keys[jr.stop:] = P_all + 2 * nv + np.arange(n_in - jr.stop)
-        self._key_count = P_all + 2 * nv + n_in - jr.stop
+        self._keys = np.full(m, -1, dtype=np.int64)
+        self._keys[jr.stop:] = P_all + 2 * nv + np.arange(m - jr.stop)
+        self._key_count = P_all + 2 * nv + m - jr.stop
         self._joint_row0 = jr.start
         self._binding = np.zeros(self.P, dtype=np.int64)
         self._stages: dict[tuple[int, int, bool], tuple] = {}  # the buffers of each priority level's QP
@@ -305,10 +309,11 @@ class TorqueQP:
         feasible(tau0, self._qdd0, self.G, self.lq, self.uq, self.lb, self.ub)
         for solver in (self.chain.solver, self.chain.rescue):
             if solver is not None:
-                attempt(solver, "single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub)
+                attempt(solver, "single", *self.problem)
         self.path.guess("single", *self.C.shape[::-1], self._key_count)
-        finish(self._x0, self.C, self.l, self.lb[:self.nv], self.ub[:self.nv], self.pairs.chosen,
-               np.empty(self.nv), self._binding)
+        finish(self._x0, self.C, self.l, self.pairs.chosen, self._binding)
+        if self.floating:
+            from_least(self._x0, state.L, self.dynamics.A, self.forces.start, self._scale, np.empty_like(self._x0))
         self._warm = True
 
     def _bound(self, state: State):
@@ -326,7 +331,7 @@ class TorqueQP:
             joints = jl.arguments(state, ctx[1], self.G[jr], self.lq[jr], self.uq[jr])
             keyed = (pb.chosen, jl.chosen, self._joint_row0, len(self.robot.skeleton.pairs))
             self._assembly = bind(arguments(qp, pairs, joints, self.torque.limit, keyed, not self._user,
-                                            self._contacts))
+                                            self._least))
             self._assembled_for = state
         return self._assembly
 
@@ -350,7 +355,17 @@ class TorqueQP:
     def to_torque(self, state: State, tau0: np.ndarray) -> None:
         """H, g and the rows C, l, u over x = (tau, slacks) from the assembled rows (M^-1 from
         the State), each row's key for the active-set guesses and their start point (tau0, 0)."""
-        form(self._bound(state), tau0, state.Minv)
+        if self.floating:
+            form_least(self._bound(state), tau0)
+        else:
+            form(self._bound(state), tau0, state.Minv)
+
+    @property
+    def problem(self) -> tuple[np.ndarray, ...]:
+        """The QP the solver gets, (H, g, C, l, u, lb, ub): over x = (tau, slacks), or on a floating
+        base over the least-distance coordinates z (H = I, :func:`wbc.qp.assembly.least_distance`;
+        x from z by :func:`wbc.qp.assembly.from_least`)."""
+        return self.H, self.g, self.C, self.l, self.u, self.zlb, self.zub
 
     def solve(self, state: State, tau0: np.ndarray, tau_ext: np.ndarray | None = None,
               levels: Sequence[tuple[np.ndarray, np.ndarray]] = (),
@@ -391,8 +406,7 @@ class TorqueQP:
         if levels:
             x, status, iters, iterate = self._solve_levels(state.Minv, levels, tau0)
         else:
-            res = self.path.solve("single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub, keys,
-                                  self._key_count, self._start)
+            res = self.path.solve("single", *self.problem, keys, self._key_count, self._start)
             x, status, iters, iterate = res.x, res.status, res.iterations, res.iterate
         elapsed = time.perf_counter() - start
         over = elapsed > self.settings.budget
@@ -408,23 +422,31 @@ class TorqueQP:
                                limit_joints=limits,
                                fallback=f"QP not solved ({status}): summation torque used (saturated, safety first)",
                                time=elapsed, over_budget=over)
+        n = finish(x, self.C, self.l, self.pairs.chosen, self._binding)
+        if self.floating:
+            x = self._from_least(x)
+        tau = np.clip(x[:nv], lo, hi)
+        x[:nv] = tau  # the torque applied: within the box to the solver's tolerance, here exactly
         self.x = x
         self.solved = True
-        tau = np.empty(nv)
-        n = finish(x, self.C, self.l, lo, hi, self.pairs.chosen, tau, self._binding)
-        x[:nv] = tau  # the torque applied: within the box to the solver's tolerance, here exactly
         binding = self._binding[:n].copy() if n else _NONE
         slacks = self._layout.slacks(x)  # every column after tau is some constraint's slack
         relaxed = bool(max(slacks.values(), default=0.0) > self.settings.relaxed_above or status.endswith("FEASIBLE"))
         return tau, QPInfo(status=status, iterations=iters, slacks=slacks, relaxed=relaxed, binding=binding,
                            limit_joints=limits, fallback=note, time=elapsed, over_budget=over)
 
+    def _from_least(self, z: np.ndarray) -> np.ndarray:
+        """x = (tau, slacks) of the least-distance solution z (a new array)."""
+        x = np.empty_like(z)
+        from_least(z, self._assembled_for.L, self.dynamics.A, self.forces.start, self._scale, x)
+        return x
+
     def _violation(self, x: np.ndarray) -> float:
-        """The largest violation of a row or bound of the single-level problem by x."""
+        """The largest violation of a row or bound of the single-level problem by the solver's x."""
         Cx = self.C @ x
         lo = np.max(self.l - Cx, initial=0.0)
         hi = np.max(Cx - self.u, initial=0.0)
-        box = max(np.max(self.lb - x, initial=0.0), np.max(x - self.ub, initial=0.0))
+        box = max(np.max(self.zlb - x, initial=0.0), np.max(x - self.zub, initial=0.0))
         return float(max(lo, hi, box))
 
     def _stage(self, k: int, rows: int, own_cost: bool) -> tuple:
@@ -452,29 +474,23 @@ class TorqueQP:
             keys[:m] = self._keys
             r = m
             for JM in JMs:
-                C[r:r + JM.shape[0]] = JM
-                l[r:r + JM.shape[0]] = u[r:r + JM.shape[0]] = JM @ x_above
+                C[r:r + JM.shape[0], :nv] = JM
+                l[r:r + JM.shape[0]] = u[r:r + JM.shape[0]] = JM @ x_above[:nv]
                 r += JM.shape[0]
             if k < len(levels):
                 J, tau_k = levels[k]
-                JMu = J @ Minv
-                Lam = np.linalg.inv(JMu @ J.T + 1e-9 * np.eye(J.shape[0]))
-                self._lift_cost(JMu.T @ Lam @ JMu + LEVEL_REGULARISER * Minv, tau_k, H, g)
-                self._start[:nv] = tau_k
-                JM = np.zeros((J.shape[0], H.shape[0]))
-                JM[:, :nv] = JMu
-                F = self.forces
-                JM[:, F] = JMu @ self.dynamics.A.T if self.dynamics is not None else 0.0
+                JM, H[:nv, :nv], target = self._level(J, tau_k, Minv)
+                g[:nv] = -H[:nv, :nv] @ target
+                self._start[:nv] = target
             else:
-                self._start[:nv] = tau0
-            res = self.path.solve(f"level {k + 1}" if k < len(levels) else f"levels {k}", H, g, C, l, u, self.lb,
-                                  self.ub, keys, self._key_count + done, self._start)
+                self._start[:nv] = self._coordinates(tau0)
+            res = self.path.solve(f"level {k + 1}" if k < len(levels) else f"levels {k}", H, g, C, l, u, self.zlb,
+                                  self.zub, keys, self._key_count + done, self._start)
             iters += res.iterations
             if res.x is None:
                 if k == 0:
-                    self._start[:nv] = tau0
-                    r1 = self.path.solve("single", self.H, self.g, self.C, self.l, self.u, self.lb, self.ub,
-                                         self._keys, self._key_count, self._start)
+                    self._start[:nv] = self._coordinates(tau0)
+                    r1 = self.path.solve("single", *self.problem, self._keys, self._key_count, self._start)
                     return (r1.x, f"level 1 {res.status}: single-level QP {r1.status}", iters + r1.iterations,
                             r1.iterate if r1.iterate is not None else res.iterate)
                 return x_above, f"level {k + 1} {res.status}: level {k}'s torque used", iters, None
@@ -484,17 +500,20 @@ class TorqueQP:
                 done += JM.shape[0]
         return x_above, res.status, iters, None
 
-    def _lift_cost(self, Hu: np.ndarray, target: np.ndarray, H: np.ndarray, g: np.ndarray) -> None:
-        """A level's cost 1/2 (u - target)^T Hu (u - target) over the generalised force u (nv,)
-        into H, g over x: u = tau on a fully actuated robot, u = tau + A^T lambda with contact
-        forces (H[:nv, F] = Hu A^T, H[F, F] = A Hu A^T + their costs, g[F] = A g[:nv])."""
-        nv, F = self.nv, self.forces
-        H[:nv, :nv] = Hu
-        g[:nv] = -Hu @ target
-        if self.dynamics is not None and F.stop > F.start:
-            A = self.dynamics.A
-            HA = Hu @ A.T
-            H[:nv, F] = HA
-            H[F, :nv] = HA.T
-            H[F, F] = A @ HA + np.diag(self._contacts[3])
-            g[F] = A @ g[:nv]
+    def _coordinates(self, tau: np.ndarray) -> np.ndarray:
+        """The QP's joint coordinates of the generalised force tau (nv,): tau, or L^-1 tau in
+        least-distance coordinates."""
+        return np.linalg.solve(self._assembled_for.L, tau) if self.floating else tau
+
+    def _level(self, J: np.ndarray, tau_k: np.ndarray, Minv: np.ndarray):
+        """Level terms over the QP's joint coordinates (the generalised force u, or w = L^-1 u):
+        the task's accelerations' rows B (B u or B w is J qdd + const), the cost's block
+        B^T Lambda B + LEVEL_REGULARISER R (R = M^-1, or I) and the level's target in the same
+        coordinates; Lambda = (J M^-1 J^T)^-1 the task's inertia."""
+        if self.floating:
+            B = np.linalg.solve(self._assembled_for.L, J.T).T  # J L^-T: J M^-1 u = J L^-T w
+            R = np.eye(self.nv)
+        else:
+            B, R = J @ Minv, Minv
+        Lam = np.linalg.inv(B @ (J.T if not self.floating else B.T) + 1e-9 * np.eye(J.shape[0]))
+        return B, B.T @ Lam @ B + LEVEL_REGULARISER * R, self._coordinates(tau_k)

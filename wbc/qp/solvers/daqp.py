@@ -7,7 +7,7 @@ from __future__ import annotations
 import daqp
 import numpy as np
 
-from wbc.checks import integer, positive
+from wbc.checks import flag, integer, positive
 from wbc.qp.solvers.base import Solver, SolverResult
 
 INF = 1e30  #: DAQP's infinity
@@ -22,13 +22,19 @@ class DAQP(Solver):
         iter_limit: active-set iterations per solve.
         time_limit: seconds per solve (DAQP stops and reports when exceeded).
         primal_tol: feasibility tolerance, > 0.
+        eq_reduction: DAQP's elimination of the equality rows before a solve (True: DAQP's automatic
+            choice, its default; False: off, the equalities enter its active set like any binding
+            row). Off here: on the floating base's least-distance QP (18 equalities, 69 variables)
+            the elimination took three quarters of the solve (136 against 50 us median, warm, G1).
     """
 
     name = "daqp"
 
-    def __init__(self, iter_limit: int = 200, time_limit: float = 1e-3, primal_tol: float = 1e-7):
+    def __init__(self, iter_limit: int = 200, time_limit: float = 1e-3, primal_tol: float = 1e-7,
+                 eq_reduction: bool = False):
         self.iter_limit = integer("iter_limit", iter_limit, 1)
         self.time_limit, self.primal_tol = positive("time_limit", time_limit), positive("primal_tol", primal_tol)
+        self.eq_reduction = flag("eq_reduction", eq_reduction)
         self._daqp = daqp
         self.max_iterations = self.iter_limit
         self._buffers: dict[str, tuple[np.ndarray, ...]] = {}  # per problem: upper, lower bounds, active set, start
@@ -49,7 +55,8 @@ class DAQP(Solver):
         start[:] = sense  # DAQP writes the final active set into the array it is given
         try:
             x, _, exitflag, info = self._daqp.solve(H, g, C, bu, bl, start, iter_limit=self.iter_limit,
-                                                    time_limit=self.time_limit, primal_tol=self.primal_tol)
+                                                    time_limit=self.time_limit, primal_tol=self.primal_tol,
+                                                    eq_reduction=0 if self.eq_reduction else -1)
         except Exception as exc:  # noqa: BLE001 - a solver error must not stop the control loop
             sense[:] = 0
             return SolverResult(None, f"error: {type(exc).__name__}: {exc}", 0)
