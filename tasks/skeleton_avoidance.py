@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from wbc.bound import bind
-from wbc.checks import check_same_robot, positive, scalar, string
+from wbc.checks import check_same_robot, flag, positive, scalar, string
 from wbc.collision import shapes
 from wbc.collision.layout import SIDE_A, SIDE_B
 from wbc.collision.pairs import PairEvaluator, PairResult
@@ -101,6 +101,14 @@ class SkeletonAvoidance(Task):
             "right")`` makes both arms slaves to a tracked person, :class:`wbc.External`), their
             pairs with each other and the torso staying summed. The controller's ``levels`` set
             the order itself.
+        resting: a pair of the robot's own that rests closer than d_start at the neutral posture
+            (``robot.neutral_clearance()``) starts repelling at that clearance instead: its d_start
+            is its neutral clearance, d1 shrinks with it and its stiffness is scaled so that the
+            shape is the task's compressed into the shorter range (the same force at contact), so
+            that it is not pushed apart at rest and still guards the last of its clearance; the
+            rule the torque QP's margins follow (:func:`wbc.qp.constraints.pairs.resting_margins`).
+            Not with a custom shape (made for one d_start). Default False (every pair the task's
+            d_start, the paper's).
 
     The gains (stiffness, max_force, damping, damping_ratio, extra_damping, extra_damping_band,
     damping_ramp) are attributes that may be set (validated); d_start, d1 and the shape are fixed.
@@ -112,7 +120,8 @@ class SkeletonAvoidance(Task):
                  stiffness: float = 200.0, damping: float | None = None, damping_ratio: float = 1.0,
                  d1: float | None = None, max_force: float = 200.0, extra_damping: float = 3.0,
                  extra_damping_band: float = 0.02, damping_ramp: float | None = None,
-                 master: str | None = None, slaves: Sequence[str] | None = None, name: str = "skeleton"):
+                 master: str | None = None, slaves: Sequence[str] | None = None, resting: bool = False,
+                 name: str = "skeleton"):
         self.robot = check_robot(robot)
         self.name = string("name", name)
         if not robot.skeleton.pairs:
@@ -176,6 +185,9 @@ class SkeletonAvoidance(Task):
         self.fb = self.forces[SIDE_B]   #: last tick: force on the collision point of segment b (N)
         self.active = np.zeros(P, dtype=np.bool_)  #: last tick: pairs with clearance < their d_start
         self._pair_shapes(sk)
+        self.resting = flag("resting", resting)
+        if self.resting:
+            self._resting_pairs(robot)
         self._given = np.zeros((3, P))
         self._params = np.zeros(PARAMS)
         self._pair_params = np.zeros((P, PARAMS))
@@ -206,6 +218,8 @@ class SkeletonAvoidance(Task):
         self.pair_d_start = np.full(P, self._d_start)
         self._pair_d1 = np.full(P, self._d1)
         self._pair_k = np.full(P, np.nan)  # NaN: the task's stiffness
+        self._pair_k_scale = np.ones(P)  # on the task's stiffness (the resting rule's)
+        self.resting_pairs = np.zeros(P, dtype=bool)
         for p, ext in sk.pair_externals():
             where = f"external {ext.name!r}"
             if ext.shape is not None:
@@ -225,6 +239,28 @@ class SkeletonAvoidance(Task):
         user = sorted({int(c) for c in self._pair_code if c != CUSTOM and not shapes.at(c).builtin})
         #: the compiled kernels for these pairs' shapes (the module's cached ones when all are built in)
         self._avoidance, self._pair_kernel, self._shape_kernel = kernels(tuple(shapes.at(c) for c in user))
+
+    def _resting_pairs(self, robot: Robot) -> None:
+        """The ``resting`` rule: each robot pair closer than its d_start at the neutral posture gets
+        d_start = its neutral clearance, d1 scaled by the same ratio rho = d_start' / d_start, and
+        its stiffness k / rho (a shape in N/m: linear, exponential) or k rho (in N m: hyperbolic),
+        so that h'(rho c) = h(c)."""
+        if self.custom is not None:
+            raise ValueError("resting=True needs a registered shape (a custom shape is made for one d_start)")
+        own = ~robot.skeleton.external_pairs
+        c0 = robot.neutral_clearance()
+        #: (pairs,) bool: the pairs the resting rule gave a shorter d_start (their neutral clearance)
+        self.resting_pairs = own & (c0 < self.pair_d_start)
+        for p in np.flatnonzero(self.resting_pairs):
+            rho = c0[p] / self.pair_d_start[p]
+            unit = shapes.at(self._pair_code[p]).unit
+            k = self._pair_k[p]  # NaN: the task's stiffness, applied when the gains are set
+            self._pair_k_scale[p] = 1.0 / rho if unit == "N/m" else rho if unit == "N m" else 1.0
+            self.pair_d_start[p] = c0[p]
+            self._pair_d1[p] *= rho
+            if not np.isnan(k):
+                self._pair_k[p] = k * self._pair_k_scale[p]
+                self._pair_k_scale[p] = 1.0
 
     def _check_user_shapes(self) -> None:
         """Check every registered user shape of the pairs at its pair's k, d_start and d1."""
@@ -259,7 +295,7 @@ class SkeletonAvoidance(Task):
                            g["damping_ratio"], g["extra_damping"], g["extra_damping_band"], g["damping_ramp"])
         rows = self._pair_params
         rows[:] = self._params
-        rows[:, K] = np.where(np.isnan(self._pair_k), g["stiffness"], self._pair_k)
+        rows[:, K] = np.where(np.isnan(self._pair_k), g["stiffness"] * self._pair_k_scale, self._pair_k)
         rows[:, D_START], rows[:, D1] = self.pair_d_start, self._pair_d1
         rows[:, RELATIVE] = self._relative
         for p in np.flatnonzero((self._pair_code != self._code) | (rows[:, K] != g["stiffness"])

@@ -128,3 +128,43 @@ def test_gains_are_attributes_the_next_tick_uses(justin):
             setattr(a, name, bad)
     with pytest.raises(AttributeError):
         a.d_start = 0.4
+
+
+@pytest.mark.parametrize("shape", ["linear", "hyperbolic", "exponential"])
+def test_resting_pairs_start_at_their_neutral_clearance(shape):
+    """resting=True: a robot pair closer than d_start at the neutral posture repels from its neutral
+    clearance c_n, with the task's shape compressed into [0, c_n] (h'(rho c) = h(c)); the others keep d_start;
+    no pair pushes at the neutral posture, and the torque is still minus the potential's gradient."""
+    robot = wbc.robots.load("g1_full")
+    k = 2.0 if shape == "hyperbolic" else 600.0
+    plain = SkeletonAvoidance(robot, 0.10, shape, stiffness=k)
+    rest = SkeletonAvoidance(robot, 0.10, shape, stiffness=k, resting=True)
+    c0 = robot.neutral_clearance()
+    inside = c0 < 0.10
+    assert inside.sum() >= 10 and not plain.resting_pairs.any()
+    np.testing.assert_array_equal(rest.resting_pairs, inside)
+    np.testing.assert_allclose(rest.pair_d_start, np.where(inside, c0, 0.10))
+    h0 = rest.pair_values(c0)[0]
+    assert np.all(h0[inside] == 0.0) and plain.pair_values(c0)[0][inside].min() > 0.0
+    for p in np.flatnonzero(inside)[:5]:  # the compressed shape: h'(rho c) = h(c)
+        rho = c0[p] / 0.10
+        c = np.full(len(c0), 1.0)
+        c[p] = 0.5 * c0[p]
+        h_rest = rest.pair_values(c)[0][p]
+        c[p] = 0.5 * 0.10
+        h_plain = plain.pair_values(c)[0][p]
+        np.testing.assert_allclose(h_rest, min(h_plain, plain.max_force), rtol=1e-9)
+        assert rho < 1
+    state = wbc.State(robot, pairs=wbc.collision.config.PairConfig.from_distances(len(c0), [rest.pair_d_start]))
+    q = robot.neutral().copy()
+    q[robot.joint_index("left_shoulder_roll_joint") + 1] -= 0.2  # the shoulder towards the torso
+    state.update(q, np.zeros(robot.nv))
+    tau = rest.torque(state)
+    assert rest.active[rest.resting_pairs].any()
+    fd = -gradient(rest.potential, robot, q)
+    np.testing.assert_allclose(tau, fd, atol=1e-5 * np.abs(fd).max())
+
+
+def test_resting_needs_a_registered_shape(justin):
+    with pytest.raises(ValueError, match="resting=True needs a registered shape"):
+        SkeletonAvoidance(justin, 0.30, (lambda c: 0.30 - c, lambda c: 0.5 * (0.30 - c) ** 2), resting=True)
