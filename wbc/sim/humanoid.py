@@ -19,6 +19,7 @@ import pinocchio as pin
 import wbc.robots
 from wbc.checks import choice, integer, nonnegative, positive, string, vector
 from wbc.control.controller import MODES, Controller
+from wbc.geometry import closest_points
 from wbc.model.robot import Robot, check_robot
 from wbc.model.standing import balance, margin, support_polygon
 from wbc.qp import QPSettings
@@ -130,7 +131,7 @@ def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None
                for name, arm in robot.arms.items()),
              JointPosture(robot, stiffness=_posture_gains(robot, posture_stiffness), joints=robot.actuated),
              JointLimitAvoidance(robot),
-             SkeletonAvoidance(robot, d_start=d_start, stiffness=CONTACT_FORCE / d_start)]
+             SkeletonAvoidance(robot, d_start=d_start, stiffness=CONTACT_FORCE / d_start, resting=True)]
     # the oscillation watch is off: the feet's landing on the floor at the start and the pushes' impacts
     # ring through the ankles at 40-80 Hz for a few ticks, which it took for the loop's own oscillation
     ctrl = Controller(robot, tasks, mode=mode, qp_solver="daqp", delay=delay, oscillation_watch=False,
@@ -334,36 +335,100 @@ def stand_push(robot: Robot | str = "g1_full", mode: str = "sum", duration: floa
     return run_standing(ctrl, duration, events, armature=armature, record=record)
 
 
-#: reach_across: each hand's target past the body's midline (m), forward, and up (the left hand's
-#: REACH_UP above the right's, so that the forearms cross one over the other)
+#: reach_across: each hand's target past the body's midline (m), at least REACH_FORWARD m forward, and up
+#: (the left hand at least REACH_UP above the right's, so that the forearms cross one over the other)
 REACH_PAST, REACH_FORWARD, REACH_UP = 0.02, 0.08, 0.15
-#: reach_across's TCP stiffness (N/m) and posture stiffness (N m/rad): the hands must outpull the
-#: posture and the skeleton's resting pairs (G1's torso and shoulder capsules at 1.7 cm)
-REACH_TCP_STIFFNESS, REACH_POSTURE = 1000.0, 5.0
+#: reach_across's gap: the hands' capsules at their targets (moved with the TCP, at the neutral
+#: orientation) clear the body's capsules and each other by at least REACH_GAP of d_start, so that the
+#: targets are reachable without contact while the arm-arm and arm-torso pairs stay within d_start
+REACH_GAP = 0.8
+#: m: the step by which reach_across moves a target forward (or the left one up) until it clears
+REACH_STEP = 0.01
+#: reach_across's TCP stiffness per kg of the robot (N/m/kg, as COM_PER_KG: 1000 N/m on G1's 33 kg,
+#: 2800 N/m on TALOS's 93 kg), rotational stiffness (N m/rad) and posture stiffness (N m/rad): the
+#: hands must outpull the posture and the skeleton; the targets are positions (the neutral
+#: orientation, 0.5 rad from the crossed hands' at rest, would pull against the reach)
+REACH_TCP_PER_KG, REACH_ROTATION, REACH_POSTURE = 30.0, 0.0, 2.0
+
+
+def _subtree(model: pin.Model, root: int) -> set[int]:
+    """The joints moved by joint root (itself included)."""
+    out = {root}
+    for j in range(root + 1, model.njoints):
+        if model.parents[j] in out:
+            out.add(j)
+    return out
+
+
+def reach_goals(robot: Robot, d_start: float | None = None) -> dict[str, np.ndarray]:
+    """{arm: (3,) m} reach_across's TCP targets (world) for the robot at its neutral posture: each
+    TCP REACH_PAST past the midline on the other side, REACH_FORWARD forward, the left one REACH_UP
+    up; then, in REACH_STEP steps, every target forward until the capsules of its hand (the TCP's
+    link's, moved with the TCP at the neutral orientation) clear the body's (every segment on
+    neither arm) by REACH_GAP d_start, and the left target up until the two hands clear each other
+    by as much. d_start: the skeleton's (default ``robot.d_start``, else 0.10 m)."""
+    if d_start is None:
+        d_start = robot.d_start if robot.d_start is not None else 0.10
+    gap = REACH_GAP * positive("d_start", d_start)
+    model, sk = robot.model, robot.skeleton
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, robot.full(robot.neutral()))
+    joint = np.asarray(sk.joint, dtype=int)
+    ends = np.array([[data.oMi[int(j)].act(a), data.oMi[int(j)].act(b)]
+                     for j, a, b in zip(joint, sk.a_joint, sk.b_joint, strict=True)])  # (segments, 2, 3)
+    arms, hands, p0 = set(), {}, {}
+    for name, arm in robot.arms.items():
+        first = model.getJointId(robot.v_names[min(arm.joints)])
+        arms |= _subtree(model, int(first))
+        fid = robot.frame_id(arm.tcp)
+        hands[name] = np.flatnonzero(joint == model.frames[fid].parentJoint)
+        p0[name] = data.oMf[fid].translation.copy()
+    body = np.flatnonzero([int(j) not in arms for j in joint])
+
+    def clearance(i, shift_i, j, shift_j):
+        a, b = ends[i] + shift_i, ends[j] + shift_j
+        return float(np.min(closest_points(a[:, None, 0], a[:, None, 1], b[None, :, 0], b[None, :, 1])[4]
+                            - sk.radius[i][:, None] - sk.radius[j][None, :]))
+
+    goals = {}
+    for name, p in p0.items():
+        side = np.sign(p[1])
+        goals[name] = p + [REACH_FORWARD, -side * REACH_PAST - p[1], REACH_UP if side > 0 else 0.0]
+        while hands[name].size and body.size and clearance(hands[name], goals[name] - p, body, 0.0) < gap:
+            goals[name][0] += REACH_STEP
+    left = [n for n in goals if p0[n][1] > 0]
+    right = [n for n in goals if p0[n][1] < 0]
+    if left and right and hands[left[0]].size and hands[right[0]].size:
+        lo, ro = left[0], right[0]
+        while clearance(hands[lo], goals[lo] - p0[lo], hands[ro], goals[ro] - p0[ro]) < gap:
+            goals[lo][2] += REACH_STEP
+    return goals
 
 
 def reach_across(robot: Robot | str = "g1_full", mode: str = "sum", duration: float = 4.0,
                  armature: float | None = None) -> StandRecord:
     """Both hands cross in front of the chest while standing: each TCP's target moves over 2 s
-    (C1) from 0.5 s to REACH_PAST m past the body's midline on the other side, REACH_FORWARD m
-    forward, the left hand REACH_UP m up (the right hand at its height), so that the forearms pass
-    one over the other and the arm-arm and arm-torso pairs bind; then holds. The stack's TCP and
-    posture stiffness are REACH_TCP_STIFFNESS and REACH_POSTURE."""
+    (C1) from 0.5 s to its :func:`reach_goals` target (past the body's midline on the other side,
+    forward, the left hand above the right, the hands' capsules clearing the body and each other by
+    REACH_GAP d_start), so that the forearms pass one over the other and the arm-arm and
+    arm-torso pairs bind; then holds. The stack's TCP and posture stiffness are
+    REACH_TCP_PER_KG times the robot's mass and REACH_POSTURE, the hands' rotational stiffness
+    REACH_ROTATION."""
     robot = _robot(robot)
-    ctrl = humanoid_stack(robot, mode, tcp_stiffness=REACH_TCP_STIFFNESS, posture_stiffness=REACH_POSTURE)
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
-    for task in ctrl.tasks:
-        if task.name.startswith("tcp_"):
-            p0 = data.oMf[task.frame_id].translation.copy()
-            R0 = data.oMf[task.frame_id].rotation.copy()
-            side = np.sign(p0[1])
-            goal = p0 + [REACH_FORWARD, -side * REACH_PAST - p0[1], REACH_UP if side > 0 else 0.0]
+    ctrl = humanoid_stack(robot, mode, tcp_stiffness=REACH_TCP_PER_KG * pin.computeTotalMass(robot.model),
+                          posture_stiffness=REACH_POSTURE)
+    sk = next(t for t in ctrl.tasks if isinstance(t, SkeletonAvoidance))
+    goals = reach_goals(robot, sk.d_start)
+    for name in robot.arms:
+        task = next(t for t in ctrl.tasks if t.name == f"tcp_{name}")
+        R0, p0 = (x.copy() for x in task.target_at(0.0))
+        goal = goals[name]
+        task.Kr = REACH_ROTATION
 
-            def target(t, p0=p0, goal=goal, R0=R0):
-                return pin.SE3(R0, p0 + _ramp((t - 0.5) / 2.0) * (goal - p0))
+        def target(t, p0=p0, goal=goal, R0=R0):
+            return pin.SE3(R0, p0 + _ramp((t - 0.5) / 2.0) * (goal - p0))
 
-            task.set_target(target)
+        task.set_target(target)
     return run_standing(ctrl, duration, armature=armature)
 
 
