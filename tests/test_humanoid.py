@@ -93,3 +93,42 @@ def test_push_window_and_arguments():
         H.Push("pelvis", [1.0, 2.0], start=0.0)
     with pytest.raises(ValueError, match="duration"):
         H.Push("pelvis", [1.0, 2.0, 0.0], start=0.0, duration=0.0)
+
+
+def test_reach_goals_are_reachable(g1, talos):
+    """reach_goals: each hand past the midline on the other side, the left above the right, and the
+    hands' capsules at their targets (moved with the TCP) clear of the body's and of each other by
+    REACH_GAP d_start; TALOS's targets move forward of the fixed 8 cm (its 0.24 m torso capsule)."""
+    for robot in (g1, talos):
+        goals = H.reach_goals(robot)
+        assert goals["left"][1] < 0 < goals["right"][1] and goals["left"][2] > goals["right"][2]
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, robot.full(robot.neutral()))
+        for arm in ("left", "right"):
+            p0 = data.oMf[robot.frame_id(robot.arms[arm].tcp)].translation
+            assert goals[arm][0] >= p0[0] + H.REACH_FORWARD - 1e-12
+    assert H.reach_goals(talos)["right"][0] > data.oMf[talos.frame_id(talos.arms["right"].tcp)].translation[0] + 0.1
+
+
+@pytest.mark.parametrize(("name", "mode"), [("g1_full", "sum"), ("talos_full", "qp")])
+def test_reach_across(name, mode):
+    """Both hands across the chest: once the targets stop (2.5 s) each TCP is within 2 cm of its
+    target, no capsules touch, the centre of mass stays inside the support polygon, and arm-arm and
+    arm-torso pairs come within d_start."""
+    rec = H.reach_across(name, mode)
+    assert not rec.fell and rec.fallbacks == 0
+    assert rec.tcp_error[rec.t >= 3.0].max() < 0.02
+    assert rec.min_clearance > 0 and rec.worst()["com_margin"] > 0.02
+    robot = wbc.robots.load(name)
+    pairs = robot.skeleton.pairs
+    d_start = H.humanoid_stack(robot, mode).tasks[-1].pair_d_start
+    near = (np.asarray(rec.log.clearance) < d_start).any(axis=0)
+    arm_side = {s.name: None for s in robot.skeleton.segments}
+    for arm in robot.arms.values():
+        moved = H._subtree(robot.model, robot.model.getJointId(robot.v_names[min(arm.joints)]))
+        for s, j in zip(robot.skeleton.segments, robot.skeleton.joint, strict=True):
+            if int(j) in moved:
+                arm_side[s.name] = arm
+    kinds = {("arm" if arm_side[p.a] else "body", "arm" if arm_side[p.b] else "body") for p, n in zip(pairs, near) if n
+             and (arm_side[p.a] or arm_side[p.b]) and arm_side[p.a] is not arm_side[p.b]}
+    assert ("arm", "arm") in kinds and ({("body", "arm"), ("arm", "body")} & kinds)

@@ -365,8 +365,8 @@ def reach_goals(robot: Robot, d_start: float | None = None) -> dict[str, np.ndar
     TCP REACH_PAST past the midline on the other side, REACH_FORWARD forward, the left one REACH_UP
     up; then, in REACH_STEP steps, every target forward until the capsules of its hand (the TCP's
     link's, moved with the TCP at the neutral orientation) clear the body's (every segment on
-    neither arm) by REACH_GAP d_start, and the left target up until the two hands clear each other
-    by as much. d_start: the skeleton's (default ``robot.d_start``, else 0.10 m)."""
+    neither arm) by REACH_GAP d_start, and the left target up (then forward again) until the two
+    hands also clear each other by as much. d_start: the skeleton's (default ``robot.d_start``, else 0.10 m)."""
     if d_start is None:
         d_start = robot.d_start if robot.d_start is not None else 0.10
     gap = REACH_GAP * positive("d_start", d_start)
@@ -394,14 +394,16 @@ def reach_goals(robot: Robot, d_start: float | None = None) -> dict[str, np.ndar
     for name, p in p0.items():
         side = np.sign(p[1])
         goals[name] = p + [REACH_FORWARD, -side * REACH_PAST - p[1], REACH_UP if side > 0 else 0.0]
-        while hands[name].size and body.size and clearance(hands[name], goals[name] - p, body, 0.0) < gap:
-            goals[name][0] += REACH_STEP
-    left = [n for n in goals if p0[n][1] > 0]
-    right = [n for n in goals if p0[n][1] < 0]
-    if left and right and hands[left[0]].size and hands[right[0]].size:
-        lo, ro = left[0], right[0]
-        while clearance(hands[lo], goals[lo] - p0[lo], hands[ro], goals[ro] - p0[ro]) < gap:
-            goals[lo][2] += REACH_STEP
+    left = next((n for n in goals if p0[n][1] > 0 and hands[n].size), None)
+    right = next((n for n in goals if p0[n][1] < 0 and hands[n].size), None)
+    for _ in range(1000):  # at most 10 m of steps
+        for name in goals:  # forward, clear of the body
+            while hands[name].size and body.size and clearance(hands[name], goals[name] - p0[name], body, 0.0) < gap:
+                goals[name][0] += REACH_STEP
+        if left is None or right is None or \
+                clearance(hands[left], goals[left] - p0[left], hands[right], goals[right] - p0[right]) >= gap:
+            break
+        goals[left][2] += REACH_STEP  # the left hand up, clear of the right one
     return goals
 
 
