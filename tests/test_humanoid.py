@@ -129,6 +129,7 @@ def test_reach_across(name, mode):
         for s, j in zip(robot.skeleton.segments, robot.skeleton.joint, strict=True):
             if int(j) in moved:
                 arm_side[s.name] = arm
-    kinds = {("arm" if arm_side[p.a] else "body", "arm" if arm_side[p.b] else "body") for p, n in zip(pairs, near, strict=True) if n
-             and (arm_side[p.a] or arm_side[p.b]) and arm_side[p.a] is not arm_side[p.b]}
+    kinds = {("arm" if arm_side[p.a] else "body", "arm" if arm_side[p.b] else "body")
+             for p, n in zip(pairs, near, strict=True)
+             if n and (arm_side[p.a] or arm_side[p.b]) and arm_side[p.a] is not arm_side[p.b]}
     assert ("arm", "arm") in kinds and ({("body", "arm"), ("arm", "body")} & kinds)
