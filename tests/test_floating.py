@@ -693,6 +693,48 @@ def test_the_least_distance_form_is_the_torque_qp_in_other_coordinates(g1, qp_ct
     assert np.ptp(costs) < 1e-7 * max(1.0, abs(costs[0]))
 
 
+def test_priority_levels_on_a_floating_base_are_strict(g1):
+    """Levels in qp mode on the standing G1 (safety: the skeleton's and the limits' rows; then the
+    contacts, the centre of mass and the trunk; then the hands; then the posture): moving the posture's target
+    changes neither higher level's task accelerations (J qdd with qdd = M^-1 (tau + A^T lambda - h),
+    M, h and A from pinocchio) beyond 1e-6, moving the right hand's target changes the first
+    level's not at all and its own by more than 1e-2; each solve keeps the feet held."""
+    q, v = _perturbed(g1, 7, speed=0.1)
+
+    def hierarchy():
+        tasks = humanoid_stack(g1, "qp").tasks
+        by = {t.name: t for t in tasks}
+        levels = [[by["gravity"], by["skeleton"], by["joint_limits"]],  # the safety level: the QP's rows
+                  [by[n] for n in ("contact_left", "contact_right", "com", "trunk")],
+                  [by["tcp_left"], by["tcp_right"]], [by["posture"]]]
+        ctrl = wbc.Controller(g1, tasks, mode="qp", levels=levels, qp_solver="daqp")
+        return ctrl, by
+
+    (c0, b0), (c1, b1), (c2, b2) = hierarchy(), hierarchy(), hierarchy()
+    b1["posture"].q_ref = b1["posture"].q_ref + 0.1
+    R, p = b2["tcp_right"].target_at(0.0)
+    b2["tcp_right"].set_target(pin.SE3(R, p + [0.05, 0.0, 0.05]))
+    M = _symmetric_M(g1.model, q)
+    h = pin.nonLinearEffects(g1.model, g1.model.createData(), q, v)
+    acc = []
+    for ctrl in (c0, c1, c2):
+        ctrl.compute(q, v, 0.0)
+        assert ctrl.qp.solved and ctrl.diagnostics.fallback is None, ctrl.diagnostics.qp.status
+        x = ctrl.qp.x
+        A = np.vstack([reference_basis(g1.model, c, q) for c in ctrl.contacts])
+        qdd = np.linalg.solve(M, x[:g1.nv] + A.T @ x[ctrl.qp.forces] - h)
+        for c in ctrl.contacts:
+            a, J = reference_acceleration(g1.model, c, q, v, qdd)
+            np.testing.assert_allclose(a + c.k_v * J @ v, 0.0, atol=1e-6)
+        st = ctrl.state
+        acc.append({n: b0[n].jacobian(st)[0] @ qdd for n in ("com", "trunk", "tcp_left", "tcp_right")})
+    for n in ("com", "trunk", "tcp_left", "tcp_right"):
+        np.testing.assert_allclose(acc[1][n], acc[0][n], atol=1e-6)
+    for n in ("com", "trunk"):
+        np.testing.assert_allclose(acc[2][n], acc[0][n], atol=1e-6)
+    assert np.abs(acc[2]["tcp_right"] - acc[0]["tcp_right"]).max() > 1e-2
+
+
 def test_qp_released_contact_gets_no_force_and_no_rows(g1, qp_ctrl):
     ctrl = qp_ctrl
     left = ctrl.contacts[0]
