@@ -6,7 +6,8 @@ placo's problem, built the way its documentation builds a standing humanoid:
 
 - each sole: a hard ``add_frame_task`` with kp 0 (the sole held still, J qdd = -kd J v, as our
   contacts' rows) and ``add_planar_contact`` on it with the sole's length and width and mu =
-  FRICTION (placo's unilateral contact: centre of pressure inside the rectangle, friction pyramid);
+  CONTACT_FRICTION, our contacts' (placo's unilateral contact: centre of pressure inside the rectangle,
+  friction pyramid);
 - ``add_com_task`` at the neutral's centre of mass and ``add_orientation_task`` on the pelvis
   (upright), soft, weight 1, kp COM_KP and TRUNK_KP;
 - a soft frame task at each hand's TCP holding its neutral pose (kp FRAME_KP, weight 1);
@@ -36,7 +37,7 @@ import bench_placo  # noqa: E402
 from common import interleaved, stats, ticker  # noqa: E402
 
 import wbc  # noqa: E402
-from wbc.sim.humanoid import FRICTION, humanoid_stack, stand_push  # noqa: E402
+from wbc.sim.humanoid import CONTACT_FRICTION, humanoid_stack, stand_push  # noqa: E402
 
 ROBOT = "g1_full"
 DT = 1e-3
@@ -93,7 +94,7 @@ def build(robot: wbc.Robot, urdf: Path, collisions: bool = True):
         task.configure(frame, "hard", 1.0, 1.0)
         task.position().kp = task.orientation().kp = 0.0  # held still, as our contacts' rows: J qdd = -kd J v
         contact = solver.add_planar_contact(task)
-        contact.length, contact.width, contact.mu = sole.size[0], sole.size[1], FRICTION
+        contact.length, contact.width, contact.mu = sole.size[0], sole.size[1], CONTACT_FRICTION
     com = solver.add_com_task(placo_robot.com_world())
     com.configure("com", "soft", 1.0)
     com.kp = COM_KP

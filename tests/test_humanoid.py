@@ -55,13 +55,14 @@ def test_the_floor_carries_the_weight_on_the_soles(g1):
 def test_g1_stands_through_pushes(g1, mode):
     """Four pushes of 0.2 s up to 60 N on the pelvis or torso in 3 s: no fall, the soles slip less
     than 1 cm, no capsule touches another, no fallback; the controller's forces keep each sole's
-    centre of pressure inside it."""
+    centre of pressure inside it and its resultant inside the friction cone on every tick."""
     rec = H.stand_push(g1, mode, duration=3.0, pushes=4)
     w = rec.worst()
     assert not rec.fell and w["height"] > 0.95
     assert w["slip"] < 0.01
     assert rec.min_clearance > 0.0 and rec.fallbacks == 0
     assert w["cop_margin"] >= -1e-9
+    assert 0.0 < w["plan_cone"] <= 1.0 + 1e-9
 
 
 @pytest.mark.parametrize("mode", ["sum", "qp"])

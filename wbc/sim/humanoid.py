@@ -42,8 +42,13 @@ CONTACT_FORCE = 60.0
 PAIR_ROWS = 24
 #: the QP's joint-limit rows: the joints nearest their limits (a dense solver pays for every row)
 JOINT_ROWS = 10
-#: the floor's and the contacts' friction coefficient
+#: the floor's friction coefficient (MuJoCo's)
 FRICTION = 0.8
+#: the contacts' friction coefficient in the standing stack: 3/4 of the floor's, a margin for a sole
+#: that rocks onto an edge and for a floor known only roughly (with the floor's own 0.8, G1's qp-mode
+#: pushes slid its soles 4.6 mm and held TALOS's floor force on its cone's edge; with 0.6, 0.8 mm and a
+#: largest ratio of 0.70)
+CONTACT_FRICTION = 0.6
 #: s: the start's settling on the floor (MuJoCo's soft contacts take a few ms and the feet bounce), after
 #: which a record's slip, cone and margins are taken
 SETTLE = 0.1
@@ -100,7 +105,8 @@ def _balanced(robot: Robot) -> np.ndarray:
 
 
 def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None, com_stiffness=None,
-                   trunk_stiffness=None, tcp_stiffness=300.0, posture_stiffness=30.0, friction: float = FRICTION,
+                   trunk_stiffness=None, tcp_stiffness=300.0, posture_stiffness=30.0,
+                   friction: float = CONTACT_FRICTION,
                    contact_damping: float = CONTACT_DAMPING, delay: float = 0.0) -> Controller:
     """The standard standing stack (module docstring) of a free-base robot with soles, in mode
     "sum" (the base wrench distributed to the soles, :mod:`wbc.control.balance`) or "qp" (the
@@ -110,7 +116,8 @@ def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None
     G1), trunk_stiffness (N m/rad, the root link's orientation; None: TRUNK_PER_KG times the
     mass), tcp_stiffness (N/m at each arm's TCP, rotational 1 %), posture_stiffness (N m/rad on
     the drives' joints, LEG_POSTURE of it on the legs'); d_start: the skeleton's (default
-    ``robot.d_start``, else 0.10 m); friction: the soles' coefficient; contact_damping: the
+    ``robot.d_start``, else 0.10 m); friction: the soles' coefficient (CONTACT_FRICTION, 3/4 of the
+    floor's FRICTION); contact_damping: the
     contacts' k_v (1/s, :class:`wbc.tasks.Contact`). The contacts are ``ctrl.contacts``; the TCP
     tasks are named ``tcp_<arm>``."""
     _check_humanoid(robot)
@@ -136,10 +143,9 @@ def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None
     # ring through the ankles at 40-80 Hz for a few ticks, which it took for the loop's own oscillation
     ctrl = Controller(robot, tasks, mode=mode, qp_solver="daqp", delay=delay, oscillation_watch=False,
                       qp_settings=QPSettings(pair_rows=PAIR_ROWS, joint_rows=JOINT_ROWS, active_set=False))
-    # DAQP from the last tick's active set, ProxQP its rescue: on G1 full's pushes (70 variables, 110
-    # rows) that answered every tick in 466 us median, 801 us p99, none over 1 ms; the active-set
-    # guesses first, then ProxQP, took 479 us median but 2.3 ms p99 (their KKT systems grow with the
-    # contacts' equality rows)
+    # DAQP from the last tick's active set on the least-distance QP (wbc.qp.assembly.least_distance: 69
+    # variables, 93 rows on G1 full, its Hessian the identity), ProxQP its rescue; the active-set
+    # guesses first took 2.3 ms p99 (their KKT systems grow with the contacts' equality rows)
     ctrl.qp.rescue = "proxqp"
     return ctrl
 
@@ -178,7 +184,10 @@ class StandRecord:
     foot (N, world; MuJoCo's); cone (N, F) |f_t| / (mu f_n) of each loaded foot (0 unloaded): <= 1
     inside the friction cone; com_margin (N,) the centre of mass's ground projection's distance to
     the support polygon's nearest edge (m, > 0 inside); cop_margin (N, F) each foot's centre of
-    pressure to its sole's nearest edge (m, > 0 inside; the controller's forces); tcp_error (N, H)
+    pressure to its sole's nearest edge (m, > 0 inside; the controller's forces); plan_cone (N, F)
+    |f_t| / (mu f_n) of each contact's resultant force as the controller commands it, about the
+    sole's normal (0 unloaded; <= 1 by construction: every pyramid edge lies on the cone);
+    tcp_error (N, H)
     each hand's TCP distance to its task's target (m, the tasks named tcp_<arm>); com (N, 3) the
     centre of mass (m, world); support (k, 2) the support polygon of all soles at SETTLE s (m,
     counter-clockwise); min_clearance
@@ -193,6 +202,7 @@ class StandRecord:
     cone: np.ndarray
     com_margin: np.ndarray
     cop_margin: np.ndarray
+    plan_cone: np.ndarray
     min_clearance: float
     fallbacks: int
     log: Log
@@ -208,10 +218,11 @@ class StandRecord:
 
     def worst(self) -> dict[str, float]:
         """The run's figures from SETTLE s: lowest height (of the start's), largest slip (m), cone
-        ratio and the least centre-of-mass and centre-of-pressure margins (m)."""
+        ratio (MuJoCo's floor force, and the controller's commanded force: plan_cone) and the least
+        centre-of-mass and centre-of-pressure margins (m)."""
         k = self.settled
         return {"height": float(self.height.min()), "slip": float(self.slip.max()),
-                "cone": float(self.cone[k].max(initial=0.0)),
+                "cone": float(self.cone[k].max(initial=0.0)), "plan_cone": float(self.plan_cone[k].max(initial=0.0)),
                 "com_margin": float(self.com_margin[k].min(initial=np.inf)),
                 "cop_margin": float(np.nanmin(self.cop_margin[k], initial=np.inf)), "clearance": self.min_clearance}
 
@@ -234,7 +245,7 @@ class _Monitor:
         self.t = np.zeros(n)
         self.height, self.com_margin, self.com = np.zeros(n), np.zeros(n), np.zeros((n, 3))
         self.centres, self.forces, self.cone = np.zeros((n, F, 3)), np.zeros((n, F, 3)), np.zeros((n, F))
-        self.cop_margin = np.zeros((n, F))
+        self.cop_margin, self.plan_cone = np.zeros((n, F)), np.zeros((n, F))
         self.corners = np.zeros((n, 4 * F, 3))
         self.hands = [t for t in ctrl.tasks if t.name.startswith("tcp_")]
         self.tcp_error = np.zeros((n, len(self.hands)))
@@ -274,9 +285,12 @@ class _Monitor:
             for i, c in enumerate(self.ctrl.contacts[:len(self.feet)]):
                 lam = diag.contact_forces[off:off + c.generators]
                 off += c.generators
-                _, cop = c.resultant(state, lam)
+                force, cop = c.resultant(state, lam)
                 sole = support_polygon(np.array(corners[4 * i:4 * i + 4]))
                 self.cop_margin[k, i] = margin(sole, cop) if lam.sum() > 1e-6 else np.nan
+                normal = state.frame(c.frame_id).R[:, 2]  # the cone's axis: the sole's normal
+                fn = float(force @ normal)
+                self.plan_cone[k, i] = 0.0 if fn <= 1.0 else np.linalg.norm(force - fn * normal) / (c.mu * fn)
         self.k += 1
         return self.zero
 
@@ -286,6 +300,7 @@ class _Monitor:
         slip = np.max(np.linalg.norm(self.centres[k0:n, :, :2] - self.centres[k0, :, :2], axis=2), axis=0)
         return StandRecord(t=self.t[:n], height=self.height[:n] / z0, slip=slip, forces=self.forces[:n],
                            cone=self.cone[:n], com_margin=self.com_margin[:n], cop_margin=self.cop_margin[:n],
+                           plan_cone=self.plan_cone[:n],
                            min_clearance=log.min_clearance, fallbacks=log.peaks.fallbacks, log=log,
                            feet=list(self.robot.soles), tcp_error=self.tcp_error[:n], com=self.com[:n],
                            support=support_polygon(self.corners[k0]) if n else np.zeros((0, 2)))
