@@ -134,3 +134,14 @@ def test_reach_across(name, mode):
              for p, n in zip(pairs, near, strict=True)
              if n and (arm_side[p.a] or arm_side[p.b]) and arm_side[p.a] is not arm_side[p.b]}
     assert ("arm", "arm") in kinds and ({("body", "arm"), ("arm", "body")} & kinds)
+
+
+def test_the_scenarios_import_under_wbc_scenarios():
+    """``from wbc.scenarios import stand_push`` works as ``wbc.scenarios.stand_push`` does: one module."""
+    import importlib
+
+    import wbc.sim.scenarios
+    module = importlib.import_module("wbc.scenarios")
+    assert module is wbc.scenarios is wbc.sim.scenarios
+    from wbc.scenarios import humanoid_stack, stand_push
+    assert stand_push is H.stand_push and humanoid_stack is H.humanoid_stack

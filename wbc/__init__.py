@@ -10,6 +10,8 @@ controller, priorities, diagnostics) and :mod:`wbc.kinematic` (velocity mode); :
 :mod:`wbc.sim` (simulator, scenarios, reports); :mod:`wbc.viz` (meshcat); the command line.
 """
 
+import sys as _sys
+
 from . import geometry, robots, tasks
 from .collision.externals import External
 from .control.controller import Controller, Diagnostics
@@ -19,6 +21,9 @@ from .model.skeleton import Pair, Segment, Skeleton, SkeletonError
 from .sim import scenarios
 from .sim.simulator import Log, Simulator
 from .state import State
+
+# wbc.scenarios is wbc.sim.scenarios: importable under that name too (from wbc.scenarios import stand_push)
+_sys.modules[f"{__name__}.scenarios"] = scenarios
 
 __all__ = ["Arm", "Controller", "Diagnostics", "External", "Log", "Pair", "Robot", "Segment", "Simulator", "Skeleton",
            "SkeletonError", "State", "geometry", "robots", "scenarios", "skeleton_from_urdf", "tasks"]
