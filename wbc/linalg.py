@@ -26,14 +26,20 @@ def inverse_quadratic(L, Ld, x, y):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, error_model="numpy")
-def cholesky_solve(L, b, out):  # pragma: no cover - compiled
-    """out = M^-1 b for M = L L^T."""
-    n = b.shape[0]
-    for i in range(n):
+def forward(L, b, out):  # pragma: no cover - compiled
+    """out = L^-1 b (forward substitution) for a lower-triangular L (n, n)."""
+    for i in range(b.shape[0]):
         s = b[i]
         for k in range(i):
             s -= L[i, k] * out[k]
         out[i] = s / L[i, i]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def cholesky_solve(L, b, out):  # pragma: no cover - compiled
+    """out = M^-1 b for M = L L^T: L^-1 b (:func:`forward`), then L^-T of it."""
+    n = b.shape[0]
+    forward(L, b, out)
     for i in range(n - 1, -1, -1):
         s = out[i]
         for k in range(i + 1, n):

@@ -21,13 +21,13 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from wbc.linalg import cholesky_solve
+from wbc.linalg import cholesky_solve, forward
 from wbc.qp.constraints.joints import joint_rows
 from wbc.qp.constraints.pairs import fill_pairs
 from wbc.qp.constraints.torque import tighten
 from wbc.qp.feasibility import feasible
 
-__all__ = ["arguments", "assemble", "form", "form_least", "forward", "from_least", "least_distance", "predict",
+__all__ = ["arguments", "assemble", "form", "form_least", "from_least", "least_distance", "predict",
            "redundant", "row_keys", "to_torque"]
 
 
@@ -158,16 +158,6 @@ def least_distance(G, l, u, L, h_eff, tau0, lb, ub, g, C, lt, ut,  # pragma: no 
     for j in range(nv, zlb.shape[0]):
         zlb[j] = lb[j] / scale[j - nv]
         zub[j] = ub[j] / scale[j - nv]
-
-
-@numba.njit(cache=True, error_model="numpy")
-def forward(L, b, out):  # pragma: no cover - compiled
-    """out = L^-1 b for a lower-triangular L (n, n)."""
-    for i in range(b.shape[0]):
-        s = b[i]
-        for k in range(i):
-            s -= L[i, k] * out[k]
-        out[i] = s / L[i, i]
 
 
 @numba.njit(cache=True, error_model="numpy")
