@@ -395,7 +395,6 @@ class Controller:
                 fallback = why or fallback
                 x_sum = self.robot.expand_torque(tau_sum)
             else:
-                self.balance.stack(st)
                 self.balance.residual = 0.0  # the QP balances the base exactly (no drive acts there)
                 tau_sum = x_sum = None
         elif self._torque_limit is not None:  # the sum mode's torque, and the QP's fallback
@@ -451,8 +450,9 @@ class Controller:
             if len(self._inflight) == self._inflight.maxlen:
                 self._applied = self._inflight[0]  # over the period between the next two measurements
             if self.floating:  # the generalised force, contact forces included, that the prediction integrates
-                lam = self.qp.x[self.qp.forces] if need_qp and self.qp.solved else self.balance.lam
-                self._inflight.append(self.robot.expand_torque(tau) + self.balance.force(lam))
+                qp = self.qp  # the QP's force basis when it answered, else the distribution's (it ran)
+                force = qp.x[qp.forces] @ qp.dynamics.A if need_qp and qp.solved else self.balance.force()
+                self._inflight.append(self.robot.expand_torque(tau) + force)
             else:
                 self._inflight.append(tau.copy() if lim is None else np.clip(tau, -lim, lim))
         return tau
