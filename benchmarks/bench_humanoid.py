@@ -34,7 +34,7 @@ import placo
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_placo  # noqa: E402
-from common import interleaved, stats, ticker  # noqa: E402
+from common import interleaved, placo_line, stats, ticker  # noqa: E402
 
 import wbc  # noqa: E402
 from wbc.sim.humanoid import CONTACT_FRICTION, humanoid_stack, stand_push  # noqa: E402
@@ -152,10 +152,7 @@ def report(r: dict) -> str:
     lines = [f"our standing tick against placo's DynamicsSolver on {r['robot']} (nv {r['nv']}, {r['pairs']} pairs, "
              f"{r['states']} states of a stand_push run; interleaved); placo failed on {r['placo_failures']}; our "
              f"QPs answered by {r['answered']}; ticks over 1 ms {r['over_1ms']}"]
-    for k, c in r["controllers"].items():
-        f = c["ratio_placo"]
-        lines.append(f"    {k:<11} median {c['median_us']:7.1f} us, p99 {c['p99_us']:7.1f} us; / placo "
-                     f"{f['median_us']:.2f}, p99 {f['p99_us']:.2f}")
+    lines += [placo_line(k, c, 11, 7) for k, c in r["controllers"].items()]
     return "\n".join(lines)
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_placo  # noqa: E402
-from common import interleaved, stats, ticker  # noqa: E402
+from common import interleaved, placo_line, stats, ticker  # noqa: E402
 
 import wbc  # noqa: E402
 from wbc.sim.scenarios import arm_stack  # noqa: E402
@@ -73,10 +73,7 @@ def report(res: list[dict]) -> str:
         lines.append(f"  {r['robot']}: nv {r['nv']} (placo {r['placo_nv']} + 6 masked base), {r['pairs']} pairs, "
                      f"{r['states']} states, our QP solves on {100 * r['solved_share']:.0f} %, placo failed on "
                      f"{r['placo_failures']}; our QPs answered by {r['answered']}")
-        for k, c in r["controllers"].items():
-            f = c["ratio_placo"]
-            lines.append(f"    {k:<10} median {c['median_us']:6.1f} us, p99 {c['p99_us']:6.1f} us; / placo "
-                         f"{f['median_us']:.2f}, p99 {f['p99_us']:.2f}")
+        lines += [placo_line(k, c, 10, 6) for k, c in r["controllers"].items()]
     return "\n".join(lines)
 
 

@@ -52,3 +52,11 @@ def interleaved(fns: dict[str, Callable[[object], object]], inputs: Sequence, ro
         for k, fn in fns.items():
             out[k].append(sample(fn, inputs, repeat, warmup=50))
     return {k: np.concatenate(v) for k, v in out.items()}
+
+
+def placo_line(name: str, c: dict, width: int, digits: int) -> str:
+    """A controller's console line against placo: median and p99 (us, ``digits`` wide) and their
+    ratios to placo's (``c["ratio_placo"]``), the name padded to ``width``."""
+    f = c["ratio_placo"]
+    return (f"    {name:<{width}} median {c['median_us']:{digits}.1f} us, p99 {c['p99_us']:{digits}.1f} us; / placo "
+            f"{f['median_us']:.2f}, p99 {f['p99_us']:.2f}")
