@@ -49,6 +49,8 @@ FRICTION = 0.8
 #: pushes slid its soles 4.6 mm and held TALOS's floor force on its cone's edge; with 0.6, 0.8 mm and a
 #: largest ratio of 0.70)
 CONTACT_FRICTION = 0.6
+#: the skeleton's d_start (m) on a robot whose spec gives none
+D_START = 0.10
 #: s: the start's settling on the floor (MuJoCo's soft contacts take a few ms and the feet bounce), after
 #: which a record's slip, cone and margins are taken
 SETTLE = 0.1
@@ -61,6 +63,13 @@ def _base_frame(robot: Robot) -> str:
         if f.parentJoint == 1 and f.type == pin.FrameType.BODY:
             return f.name
     raise ValueError(f"robot {robot.name!r} has no body on its first joint")
+
+
+def _d_start(robot: Robot, d_start: float | None) -> float:
+    """d_start (m, > 0), or the robot's (``robot.d_start``), else D_START."""
+    if d_start is None:
+        d_start = robot.d_start if robot.d_start is not None else D_START
+    return positive("d_start", d_start)
 
 
 def _check_humanoid(robot: Robot) -> None:
@@ -116,7 +125,7 @@ def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None
     G1), trunk_stiffness (N m/rad, the root link's orientation; None: TRUNK_PER_KG times the
     mass), tcp_stiffness (N/m at each arm's TCP, rotational 1 %), posture_stiffness (N m/rad on
     the drives' joints, LEG_POSTURE of it on the legs'); d_start: the skeleton's (default
-    ``robot.d_start``, else 0.10 m); friction: the soles' coefficient (CONTACT_FRICTION, 3/4 of the
+    ``robot.d_start``, else D_START, 0.10 m); friction: the soles' coefficient (CONTACT_FRICTION, 3/4 of the
     floor's FRICTION); contact_damping: the
     contacts' k_v (1/s, :class:`wbc.tasks.Contact`). The contacts are ``ctrl.contacts``; the TCP
     tasks are named ``tcp_<arm>``."""
@@ -125,9 +134,7 @@ def humanoid_stack(robot: Robot, mode: str = "sum", d_start: float | None = None
     mass = pin.computeTotalMass(robot.model)
     com_stiffness = COM_PER_KG * mass if com_stiffness is None else com_stiffness
     trunk_stiffness = TRUNK_PER_KG * mass if trunk_stiffness is None else trunk_stiffness
-    if d_start is None:
-        d_start = robot.d_start if robot.d_start is not None else 0.10
-    d_start = positive("d_start", d_start)
+    d_start = _d_start(robot, d_start)
     contacts = [Contact(robot, name, mu=friction, f_min=5.0, k_v=contact_damping, name=f"contact_{name}")
                 for name in robot.soles]
     tasks = [GravityCompensation(robot), *contacts,
@@ -381,10 +388,9 @@ def reach_goals(robot: Robot, d_start: float | None = None) -> dict[str, np.ndar
     up; then, in REACH_STEP steps, every target forward until the capsules of its hand (the TCP's
     link's, moved with the TCP at the neutral orientation) clear the body's (every segment on
     neither arm) by REACH_GAP d_start, and the left target up (then forward again) until the two
-    hands also clear each other by as much. d_start: the skeleton's (default ``robot.d_start``, else 0.10 m)."""
-    if d_start is None:
-        d_start = robot.d_start if robot.d_start is not None else 0.10
-    gap = REACH_GAP * positive("d_start", d_start)
+    hands also clear each other by as much. d_start: the skeleton's (default ``robot.d_start``, else
+    D_START, 0.10 m)."""
+    gap = REACH_GAP * _d_start(robot, d_start)
     model, sk = robot.model, robot.skeleton
     data = model.createData()
     pin.framesForwardKinematics(model, data, robot.full(robot.neutral()))
